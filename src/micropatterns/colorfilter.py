@@ -1,0 +1,247 @@
+"""Pre-filtered colour maps (METHOD §5): S(μ, σ) = E[C(X)], X ~ Normal(μ, diag σ²).
+
+The table holds the colour map blurred by Gaussians of a ladder of standard deviations,
+per axis, separably: for a 2D map, copy (i, j) is the map blurred by σ_i along x and σ_j
+along y. A lookup interpolates the position bilinearly inside a copy and blends the 2 (1D)
+or 2×2 (2D) copies that bracket σ, linearly in σ² — the blur is a heat flow whose time is
+σ²/2, so σ² is the variable in which the table is most nearly linear. It never picks the
+nearest level.
+
+Exactness: the map is piecewise (bi)linear between texel centres and constant beyond the
+edge centres (clamp-to-edge). Its convolution with a Gaussian has a closed form through
+Ψ(z) = zΦ(z) + φ(z), the second antiderivative of the normal density, so every copy is the
+exact blur of the same continuous map that :meth:`Colormap.lookup` reads — no truncated
+kernels, no zero padding, no wrap.
+
+Memory: a copy blurred by σ needs far fewer texels; copy k is stored at
+``R / 2^d`` texels per axis with ``d = floor(log2(σ / (keep · h)))`` (h = one map texel),
+all copies packed in one atlas (the layout the GPU uploads as-is).
+
+σ ladder per axis: 0, then ``σ_min · ratio^k`` from half a map texel up to ``σ_max``,
+twice the field's global standard deviation (fully averaged: no footprint can exceed it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import ndtr
+
+from .colormap import Colormap
+
+DEFAULT_RATIO = 2.0
+DEFAULT_KEEP = 2.0
+
+
+def _psi(z: np.ndarray) -> np.ndarray:
+    return z * ndtr(z) + np.exp(-0.5 * z * z) / np.sqrt(2 * np.pi)
+
+
+def blur_matrix(n_in: int, lo: float, hi: float, sigma: float, n_out: int) -> np.ndarray:
+    """Exact Gaussian blur of a clamped piecewise-linear signal, resampled.
+
+    Parameters
+    ----------
+    n_in : int
+        Texels of the input signal over ``[lo, hi]`` (centres at ``lo + (i + ½)h``).
+    sigma : float
+        Standard deviation, in domain units (> 0).
+    n_out : int
+        Texels of the output over the same domain.
+
+    Returns
+    -------
+    (n_out, n_in) float64
+        Row m holds the weights of the input texels in ``E[C(X)]``, X ~ N(μ_m, σ²), μ_m the
+        output texel centre; rows sum to 1.
+    """
+    h = (hi - lo) / n_in
+    xin = lo + (np.arange(n_in) + 0.5) * h
+    mu = lo + (np.arange(n_out) + 0.5) * (hi - lo) / n_out
+    if n_in == 1:
+        return np.ones((n_out, 1))
+    z = (mu[:, None] - xin[None, :]) / sigma  # (n_out, n_in)
+    dz = h / sigma
+    s = sigma / h
+    ramp = _psi(z)  # E[ReLU(X − x_n)] / σ
+    b = s * (_psi(z + dz) - 2.0 * ramp + _psi(z - dz))
+    # Edge texels extend to ±∞: one-sided ramps.
+    b[:, 0] = 1.0 - s * ramp[:, 0] + s * ramp[:, 1]
+    b[:, -1] = s * (ramp[:, -2] - ramp[:, -1])
+    return b
+
+
+@dataclass(frozen=True)
+class SigmaAxis:
+    """The σ ladder of one value axis and where each blurred copy sits in the atlas.
+
+    Attributes
+    ----------
+    lo, hi : float
+        Domain of the axis.
+    sigmas : (n,) float64
+        σ of each copy, increasing, ``sigmas[0] = 0``, then geometric with ``ratio``.
+    sizes : (n,) int64
+        Texels of each copy along this axis.
+    offsets : (n,) int64
+        First texel of each copy in the atlas, along this axis.
+    ratio : float
+    """
+
+    lo: float
+    hi: float
+    sigmas: np.ndarray
+    sizes: np.ndarray
+    offsets: np.ndarray
+    ratio: float
+
+    @property
+    def total(self) -> int:
+        return int(self.sizes.sum())
+
+    @classmethod
+    def make(cls, n_in: int, lo: float, hi: float, sigma_max: float,
+             ratio: float = DEFAULT_RATIO, keep: float = DEFAULT_KEEP, min_size: int = 4):
+        h = (hi - lo) / n_in
+        s_min = 0.5 * h
+        n = 1 + max(1, int(np.ceil(np.log(max(sigma_max, s_min * ratio) / s_min) / np.log(ratio) - 1e-9)) + 1)
+        sig = np.concatenate([[0.0], s_min * ratio ** np.arange(n - 1)])
+        with np.errstate(divide="ignore"):
+            d = np.floor(np.log2(np.maximum(sig, 1e-300) / (keep * h)) + 1e-9)
+        d = np.clip(np.nan_to_num(d, neginf=0.0), 0, None).astype(np.int64)
+        sizes = np.maximum(np.minimum(n_in, min_size), n_in >> d)
+        offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        return cls(float(lo), float(hi), sig, sizes.astype(np.int64), offsets, float(ratio))
+
+    def matrices(self, n_in: int) -> list[np.ndarray]:
+        """Blur-and-resample matrix of every copy, ``(sizes[k], n_in)``."""
+        out = []
+        for s, n in zip(self.sigmas, self.sizes):
+            out.append(np.eye(n_in) if s == 0 else blur_matrix(n_in, self.lo, self.hi, s, int(n)))
+        return out
+
+    def sigma_level(self, sigma: np.ndarray):
+        """Copy below σ and the blend weight towards the next one (linear in σ²)."""
+        sig = self.sigmas
+        n = len(sig)
+        sigma = np.maximum(np.asarray(sigma, dtype=np.float64), 0.0)
+        with np.errstate(divide="ignore"):
+            q = np.floor(np.log(np.maximum(sigma, 1e-300) / sig[1]) / np.log(self.ratio) + 1e-9) + 1
+        k = np.clip(np.where(sigma < sig[1], 0, q), 0, n - 2).astype(np.int64)
+        s0, s1 = sig[k], sig[k + 1]
+        t = np.clip((sigma * sigma - s0 * s0) / (s1 * s1 - s0 * s0), 0.0, 1.0)
+        return k, t
+
+    def taps(self, mean: np.ndarray, sigma: np.ndarray):
+        """The 4 atlas texels (2 copies × 2 texels) of a lookup along this axis.
+
+        Returns
+        -------
+        index : (..., 4) int64
+        weight : (..., 4) float64, summing to 1
+        """
+        k, t = self.sigma_level(sigma)
+        u = (np.asarray(mean, dtype=np.float64) - self.lo) / (self.hi - self.lo)
+        idx, wts = [], []
+        for kk, wk in ((k, 1.0 - t), (k + 1, t)):
+            n = self.sizes[kk]
+            x = np.clip(u * n - 0.5, 0.0, n - 1.0)
+            i0 = np.floor(x).astype(np.int64)
+            f = x - i0
+            i1 = np.minimum(i0 + 1, n - 1)
+            base = self.offsets[kk]
+            idx += [base + i0, base + i1]
+            wts += [wk * (1.0 - f), wk * f]
+        return np.stack(idx, -1), np.stack(wts, -1)
+
+
+@dataclass(frozen=True)
+class ColorTable:
+    """S(μ, σ) for a 1D map or S(μ1, μ2, σ1, σ2) for a 2D map (diagonal Σ).
+
+    Attributes
+    ----------
+    atlas : (Nx, 3) or (Ny, Nx, 3) float32
+        All blurred copies, linear RGB. For 2D, copy (i, j) is the block of rows
+        ``axes[1].offsets[j] + [0, sizes[j])`` and columns ``axes[0].offsets[i] + [0, sizes[i])``.
+    axes : tuple of SigmaAxis
+        One per value axis (x first).
+    """
+
+    atlas: np.ndarray
+    axes: tuple
+
+    @property
+    def ndim(self) -> int:
+        return len(self.axes)
+
+    @property
+    def nbytes(self) -> int:
+        return int(self.atlas.nbytes)
+
+    def texels(self) -> int:
+        return int(np.prod(self.atlas.shape[:-1]))
+
+    @classmethod
+    def build(cls, cmap: Colormap, sigma_max, ratio: float = DEFAULT_RATIO,
+              keep: float = DEFAULT_KEEP) -> "ColorTable":
+        """Tabulate S for ``cmap``.
+
+        Parameters
+        ----------
+        cmap : Colormap
+            In the units of the field it will be applied to.
+        sigma_max : float or sequence of float
+            Largest σ per axis (beyond it the lookup clamps), domain units.
+        ratio : float
+            Ratio between successive σ copies.
+        keep : float
+            A copy blurred by σ keeps at least σ/keep... texels per σ: smaller keep = less memory.
+        """
+        res = cmap.resolution
+        smax = np.broadcast_to(np.asarray(sigma_max, dtype=np.float64), (cmap.ndim,))
+        axes = tuple(
+            SigmaAxis.make(res[a], *cmap.domain[a], float(smax[a]), ratio, keep) for a in range(cmap.ndim)
+        )
+        c = cmap.texels
+        if cmap.ndim == 1:
+            atlas = np.concatenate([m @ c for m in axes[0].matrices(res[0])], axis=0)
+        else:
+            mx = axes[0].matrices(res[0])
+            my = axes[1].matrices(res[1])
+            ry, rx = c.shape[:2]
+            rows = []
+            for by in my:
+                t = (by @ c.reshape(ry, rx * 3)).reshape(by.shape[0], rx, 3).transpose(0, 2, 1)
+                rows.append(np.concatenate([t @ bx.T for bx in mx], axis=-1).transpose(0, 2, 1))
+            atlas = np.concatenate(rows, axis=0)
+        return cls(np.ascontiguousarray(atlas, dtype=np.float32), axes)
+
+    def lookup(self, mean: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+        """S(μ, σ).
+
+        Parameters
+        ----------
+        mean : (..., d) float
+            Footprint means, domain units.
+        sigma : (..., d) float
+            Footprint standard deviations per axis (≥ 0), domain units.
+
+        Returns
+        -------
+        (..., 3) float64 linear RGB
+        """
+        mean = np.asarray(mean, dtype=np.float64)
+        sigma = np.asarray(sigma, dtype=np.float64)
+        ix, wx = self.axes[0].taps(mean[..., 0], sigma[..., 0])
+        flat = self.atlas.reshape(-1, 3)
+        if self.ndim == 1:
+            idx, w = ix, wx
+        else:
+            iy, wy = self.axes[1].taps(mean[..., 1], sigma[..., 1])
+            nx = self.atlas.shape[1]
+            idx = (iy[..., :, None] * nx + ix[..., None, :]).reshape(ix.shape[:-1] + (16,))
+            w = (wy[..., :, None] * wx[..., None, :]).reshape(idx.shape)
+        vals = np.take(flat, idx, axis=0)  # (..., taps, 3) float32
+        return np.matmul(w.astype(np.float32)[..., None, :], vals)[..., 0, :].astype(np.float64)

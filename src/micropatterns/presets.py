@@ -1,0 +1,84 @@
+"""Built-in patterns: generated examples and colour maps, no files needed.
+
+Each preset is a recipe ``(size, seed) -> (examples, colour map)``; :func:`load_preset`
+turns it into a :class:`~micropatterns.pattern.Pattern`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .colormap import Colormap, builtin
+from .errors import MicropatternsError
+from .example import gabor_pair, spectral_noise
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str
+    description: str
+    make: Callable[[int, int], tuple[list[np.ndarray], Colormap]]
+
+
+def _bandpass(freq):
+    return lambda size, seed: spectral_noise(size, kind="bandpass", frequency=freq * size / 256, bandwidth=0.4, seed=seed)
+
+
+def _one(cmap: str, freq: float = 6.0):
+    return lambda size, seed: ([_bandpass(freq)(size, seed)], builtin(cmap))
+
+
+def _two(cmap: str, f1: float, f2: float, kind: str = "bandpass", angle: float = 0.0):
+    def make(size, seed):
+        kw = dict(kind=kind, bandwidth=0.4, angle=angle, anisotropy=6.0)
+        a = spectral_noise(size, frequency=f1 * size / 256, seed=seed, **kw)
+        b = spectral_noise(size, frequency=f2 * size / 256, seed=seed + 7919, **kw)
+        return [a, b], builtin(cmap)
+    return make
+
+
+def _phasor(profile: str, freq: float = 8.0):
+    def make(size, seed):
+        re, im = gabor_pair(size, frequency=freq * size / 256, angle=0.5, bandwidth=0.15, seed=seed)
+        return [re, im], builtin(f"phasor-{profile}")
+    return make
+
+
+PRESETS: dict[str, Preset] = {p.name: p for p in [
+    Preset("green", "1D: band-pass noise through a smooth map of green shades (seed §6.2.1)", _one("green")),
+    Preset("rgb", "1D: band-pass noise through a saturated map with sharp red/green/blue changes (seed §6.2.2)", _one("rgb")),
+    Preset("camo", "2D: two independent band-pass noises through Voronoi colour cells (camouflage)", _two("cells", 5.0, 7.0)),
+    Preset("rings", "2D: two band-pass noises through concentric rings (agate, wood)", _two("rings", 4.0, 6.0)),
+    Preset("bark", "2D: two oriented anisotropic noises through stripes (bark, sediment)", _two("stripes", 6.0, 9.0, "oriented", 1.2)),
+] + [
+    Preset(f"phasor-{p}", f"2D: complex Gabor pair (Re, Im) through a {p} profile of atan2 (phasor waves)", _phasor(p))
+    for p in ("sine", "square", "saw", "triangle", "sand")
+]}
+
+PRESET_NAMES = tuple(PRESETS)
+
+
+def preset_inputs(name: str, size: int = 512, seed: int = 0):
+    """The examples ``[(size, size), ...]`` in [0, 1] and the colour map of a preset."""
+    if name not in PRESETS:
+        raise MicropatternsError(f"unknown preset {name!r}: choose one of {', '.join(PRESETS)}")
+    if size < 16 or size & (size - 1):
+        raise MicropatternsError(f"preset size {size} must be a power of two >= 16")
+    return PRESETS[name].make(size, seed)
+
+
+def load_preset(name: str, size: int = 512, seed: int = 0, **pattern_kw):
+    """A ready :class:`Pattern` for a preset; ``pattern_kw`` go to ``NoiseField.from_arrays``
+    (``gaussianize_examples``, ``tile_scale``, ``form``) and ``Pattern`` (the rest)."""
+    from .field import NoiseField
+    from .pattern import Pattern
+
+    field_keys = {"gaussianize_examples", "tile_scale", "form"}
+    fkw = {k: v for k, v in pattern_kw.items() if k in field_keys}
+    pkw = {k: v for k, v in pattern_kw.items() if k not in field_keys}
+    examples, cmap = preset_inputs(name, size, seed)
+    field = NoiseField.from_arrays(examples, seed=seed, names=[f"{name}-{i + 1}" for i in range(len(examples))], **fkw)
+    return Pattern(field, cmap, **pkw)
