@@ -27,8 +27,11 @@ from .moments import MomentPyramid, channel_pairs
 from .noise import tile_positions
 from .texture import fetch_trilinear
 
-DEFAULT_PROBES = 2
+DEFAULT_PROBES = 0  # 0 = automatic (see probe_layout)
 DEFAULT_MAX_ANISO = 16
+AUTO_MIN_PROBES = 2
+AUTO_CELL_TEXELS = 8.0
+MAX_PROBES_PER_PIXEL = 256
 
 
 @dataclass(frozen=True)
@@ -81,8 +84,12 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_ani
     The parallelogram's width across its long edge ``h = |det J| / max(|dx|, |dy|)`` sets
     the cell size; the long edge gets ``aniso = ceil(long / h)`` (at most ``max_aniso``)
     times more probes. A capped footprint uses coarser cells ``long / max_aniso`` rather
-    than aliasing. Each cell is ``probes``-times finer than that: level
-    ``log2(cell · W / probes)``.
+    than aliasing. Each cell is cut into ``K × K`` probes at level ``log2(cell · W / K)``.
+
+    ``K = probes`` when ``probes ≥ 1``. ``probes = 0`` (the default) chooses K per pixel:
+    at least 2, and enough that no probe covers more than ``AUTO_CELL_TEXELS`` texels,
+    because one Gaussian per probe stops describing the noise beyond that (measured in
+    ``docs/architecture.md``); the total stays within ``MAX_PROBES_PER_PIXEL``.
 
     Parameters
     ----------
@@ -109,30 +116,75 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_ani
     # The small tolerance keeps a square footprint at one probe per side despite rounding.
     aniso = np.clip(np.ceil(np.minimum(ratio, 1e6) - 1e-6), 1, max_aniso).astype(np.int64)
     cell = np.maximum(h, long / aniso)
+    if probes >= 1:
+        k = np.full(cell.shape, int(probes), dtype=np.int64)
+    else:
+        k = np.maximum(AUTO_MIN_PROBES, np.ceil(cell / AUTO_CELL_TEXELS - 1e-6)).astype(np.int64)
+        k = np.minimum(k, np.floor(np.sqrt(MAX_PROBES_PER_PIXEL / aniso)).astype(np.int64))
+        k = np.maximum(k, 1)
     with np.errstate(divide="ignore"):
-        lod = np.log2(np.maximum(cell / probes, 1e-30))
+        lod = np.log2(np.maximum(cell / k, 1e-30))
     lod = np.maximum(lod, 0.0)
     x_long = ex >= ey
-    ns = np.where(x_long, aniso * probes, probes)
-    nt = np.where(x_long, probes, aniso * probes)
+    ns = np.where(x_long, aniso * k, k)
+    nt = np.where(x_long, k, aniso * k)
     return ns, nt, lod
 
 
-def _grid_estimate(pyr, geom, uv, dx, dy, ns: int, nt: int, lod):
-    """Footprint estimate with an ``ns × nt`` probe grid, same for every point of the batch."""
-    s = (np.arange(ns) + 0.5) / ns - 0.5
-    t = (np.arange(nt) + 0.5) / nt - 0.5
-    ss, tt = np.meshgrid(s, t, indexing="ij")
-    ss, tt = ss.ravel(), tt.ravel()  # (P,)
-    pos = uv[..., None, :] + ss[:, None] * dx[..., None, :] + tt[:, None] * dy[..., None, :]
-    m, c = texel_estimate(pyr, geom, pos, np.asarray(lod)[..., None])
-    mean = m.mean(axis=-2)
-    second = (c + m[..., :, None] * m[..., None, :]).mean(axis=-3)
+def collapse(means: np.ndarray, covs: np.ndarray):
+    """Eq. 52, 55, 56: one mean and covariance from equally weighted probes.
+
+    ``means (..., P, k)``, ``covs (..., P, k, k)`` -> ``(..., k)``, ``(..., k, k)``.
+    """
+    mean = means.mean(axis=-2)
+    second = (covs + means[..., :, None] * means[..., None, :]).mean(axis=-3)
     cov = second - mean[..., :, None] * mean[..., None, :]
-    k = pyr.k
+    k = means.shape[-1]
     idx = np.arange(k)
     cov[..., idx, idx] = np.maximum(cov[..., idx, idx], 0.0)
     return mean, cov
+
+
+def probe_grid(ns: int, nt: int) -> np.ndarray:
+    """Probe positions ``(ns·nt, 2)`` in footprint coordinates (s, t) ∈ [−½, ½]², cell centres."""
+    s = (np.arange(ns) + 0.5) / ns - 0.5
+    t = (np.arange(nt) + 0.5) / nt - 0.5
+    ss, tt = np.meshgrid(s, t, indexing="ij")
+    return np.stack([ss.ravel(), tt.ravel()], -1)
+
+
+def probe_estimates(pyr, geom, uv, dx, dy, ns: int, nt: int, lod):
+    """Texel estimates of every probe of an ``ns × nt`` grid (same grid for the whole batch).
+
+    Returns ``means (n, P, k)`` and ``covs (n, P, k, k)`` with ``P = ns·nt``.
+    """
+    st = probe_grid(ns, nt)
+    pos = uv[..., None, :] + st[:, :1] * dx[..., None, :] + st[:, 1:] * dy[..., None, :]
+    return texel_estimate(pyr, geom, pos, np.asarray(lod)[..., None])
+
+
+def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROBES,
+                    max_aniso: int = DEFAULT_MAX_ANISO):
+    """Run ``reduce(means, covs)`` on the probe estimates of every footprint.
+
+    ``uv, dx, dy`` are ``(n, 2)``. Points are grouped by probe grid so that each group is one
+    vectorised pass; ``reduce`` maps ``(m, P, k)``, ``(m, P, k, k)`` to an array or a tuple of
+    arrays with leading axis m, and the results are reassembled in input order.
+    """
+    ns, nt, lod = probe_layout(dx, dy, pyr.side, int(probes), int(max_aniso))
+    keys = ns * 4096 + nt
+    out = None
+    for key in np.unique(keys):
+        sel = np.nonzero(keys == key)[0]
+        a, b = int(key // 4096), int(key % 4096)
+        for chunk in np.array_split(sel, max(1, len(sel) * a * b // 262144)):
+            res = reduce(*probe_estimates(pyr, geom, uv[chunk], dx[chunk], dy[chunk], a, b, lod[chunk]))
+            res = res if isinstance(res, tuple) else (res,)
+            if out is None:
+                out = tuple(np.empty((uv.shape[0],) + r.shape[1:], r.dtype) for r in res)
+            for o, r in zip(out, res):
+                o[chunk] = r
+    return out if len(out) > 1 else out[0]
 
 
 def footprint_estimate(
@@ -154,7 +206,7 @@ def footprint_estimate(
     uv, dx, dy : (..., 2) float
         Pixel centres and footprint edges, in example periods (broadcast together).
     probes : int
-        Sub-probes per side (``1`` = the seed's estimator).
+        Sub-probes per side (``1`` = the seed's estimator, ``0`` = automatic).
     max_aniso : int
         Cap on the probe count ratio along the long edge.
 
@@ -168,17 +220,6 @@ def footprint_estimate(
     )
     shape = uv.shape[:-1]
     uv, dx, dy = (a.reshape(-1, 2) for a in (uv, dx, dy))
-    ns, nt, lod = probe_layout(dx, dy, pyr.side, int(probes), int(max_aniso))
+    mean, cov = over_footprints(pyr, geom, uv, dx, dy, collapse, probes=probes, max_aniso=max_aniso)
     k = pyr.k
-    mean = np.empty((uv.shape[0], k))
-    cov = np.empty((uv.shape[0], k, k))
-    # Points are grouped by probe grid so each group is one vectorised pass.
-    keys = ns * 4096 + nt
-    for key in np.unique(keys):
-        sel = np.nonzero(keys == key)[0]
-        a, b = int(key // 4096), int(key % 4096)
-        for chunk in np.array_split(sel, max(1, len(sel) * a * b // 262144)):
-            m, c = _grid_estimate(pyr, geom, uv[chunk], dx[chunk], dy[chunk], a, b, lod[chunk])
-            mean[chunk] = m
-            cov[chunk] = c
     return mean.reshape(shape + (k,)), cov.reshape(shape + (k, k))

@@ -9,7 +9,10 @@ Per pixel:
 * the estimated μ̂, Σ̂ (:meth:`NoiseField.moments`);
 * ``unfiltered`` (one sample at the centre), ``naive`` = C(μ̂), and the four S variants
   ``exact_exact`` = S(μ, σ), ``approx_exact`` = S(μ̂, σ), ``exact_approx`` = S(μ, σ̂) and
-  ``approx_approx`` = :meth:`Pattern.filtered` (the default method, S(μ̂, σ̂)).
+  ``approx_approx`` = :meth:`Pattern.filtered`, the default method. With ``probes=1``
+  that is the seed's S(μ̂, σ̂); with more probes it averages S over the probes (a Gaussian
+  mixture), which is why it can beat ``exact_exact``, a single Gaussian fitted to the whole
+  footprint.
 """
 
 from __future__ import annotations
@@ -53,7 +56,8 @@ def evaluate_footprint(pattern, size: int, footprint: int, *, probes: int | None
     field = pattern.field
     uv, dx, dy = footprint_pixels(size, footprint, field.side)
     ref = supersample(pattern, uv, dx, dy, spp=spp, seed=seed, progress=progress)
-    mean, cov = field.moments(uv, dx, dy, probes=probes or pattern.probes, max_aniso=pattern.max_aniso)
+    mean, cov = field.moments(uv, dx, dy, probes=pattern.probes if probes is None else probes,
+                              max_aniso=pattern.max_aniso)
     var = np.diagonal(cov, axis1=-2, axis2=-1)
     var_exact = np.diagonal(ref.cov, axis1=-2, axis2=-1)
     sd, sd_exact = np.sqrt(var), np.sqrt(var_exact)
@@ -86,3 +90,221 @@ def evaluate_footprint(pattern, size: int, footprint: int, *, probes: int | None
         "color_delta_e": {v: mean_delta_e(images[v], ref.colour) for v in VARIANTS},
     }
     return FootprintResult(int(footprint), images, row)
+
+
+# ----------------------------------------------------------------------------- a whole run
+
+#: Side, in pixels, of every image of the figure strips.
+FIGURE_CELL = 128
+#: Gain of the moment error images (errors in σ, or σ² for the variance).
+MOMENT_ERROR_GAIN = 4.0
+
+# (file, field-image kind, estimated image, exact image, symbol, power of σ of its unit)
+_MOMENT_FIGURES = (
+    ("fig01_mean.png", "mean", "mean", "mean_exact", "mu", 1),
+    ("fig02_variance.png", "var", "var", "var_exact", "var", 2),
+    ("fig03_std.png", "std", "std", "std_exact", "sigma", 1),
+)
+# (file, variant, image label, caption label): the seed's Fig. 4-11, S with exact or
+# estimated moments. Image labels are ASCII: the figures' built-in font has no Greek.
+_COLOUR_FIGURES = (
+    ("fig04_exact_exact.png", "exact_exact", "S(mu, sigma)", "S(μ, σ)"),
+    ("fig05_approx_exact.png", "approx_exact", "S(mu^, sigma)", "S(μ̂, σ)"),
+    ("fig06_exact_approx.png", "exact_approx", "S(mu, sigma^)", "S(μ, σ̂)"),
+    ("fig07_approx_approx.png", "approx_approx", "S(mu^, sigma^)", "S(μ̂, σ̂)"),
+)
+_OVERVIEW = (("reference", "reference S"), ("unfiltered", "unfiltered"),
+             ("naive", "naive C(mu^)"), ("approx_approx", "filtered S(mu^, sigma^)"))
+
+
+def figure_captions() -> dict[str, str]:
+    """File name -> caption of every figure strip :func:`run_evaluate` writes, in order."""
+    from .report import ERROR_GAIN, MEAN_RANGE, VARIANCE_GAIN
+
+    g = f"{MOMENT_ERROR_GAIN:g}"
+    return {
+        "fig00_overview.png": "Overview: the supersampled reference, the unfiltered pattern (one sample per "
+                              "pixel centre), the naive MIP C(μ̂) and the method S(μ̂, σ̂), per footprint.",
+        "fig01_mean.png": "Fig. 1: mean of each noise over the footprint, exact (supersampled) μ and estimated μ̂ "
+                          f"(grey: global mean ± {MEAN_RANGE:g} σ), and the error |μ̂ − μ| / σ × {g}.",
+        "fig02_variance.png": f"Fig. 2: variance over the footprint, exact and estimated, shown × {VARIANCE_GAIN:g} / σ², "
+                              f"and the error |σ̂² − σ²_exact| / σ² × {g} (σ: the noise's global standard deviation).",
+        "fig03_std.png": "Fig. 3: standard deviation over the footprint, exact and estimated, shown / σ, "
+                         f"and the error |σ̂ − σ_exact| / σ × {g}.",
+        **{f: f"Colour error of {cap} ({v}): the reference S, the approximation Ŝ and ‖S − Ŝ‖ "
+              f"(sRGB-encoded) × {ERROR_GAIN:g}."
+           for f, v, _, cap in _COLOUR_FIGURES},
+    }
+
+
+def check_footprints(size, footprints) -> tuple[int, ...]:
+    """Validate an evaluation region and its footprints; returns the footprints sorted.
+
+    Raises
+    ------
+    MicropatternsError
+        A footprint that is not a positive integer, none at all, a size that is not a
+        positive integer, smaller than the largest footprint or not a multiple of every
+        footprint (the pixels must tile the region exactly).
+    """
+    from .errors import MicropatternsError
+
+    try:
+        fps = sorted({int(f) for f in footprints})
+        ok = all(int(f) == f for f in footprints) and int(size) == size
+    except (TypeError, ValueError):
+        raise MicropatternsError(f"footprints {footprints!r} and size {size!r} must be integers") from None
+    if not fps:
+        raise MicropatternsError("no footprints given: pass e.g. --footprints 1,2,4,8")
+    if not ok or fps[0] < 1:
+        raise MicropatternsError(f"footprints {list(footprints)} must be positive integers (texels per pixel side)")
+    size = int(size)
+    if size < fps[-1]:
+        raise MicropatternsError(
+            f"size {size} is smaller than the largest footprint {fps[-1]}: the region must hold at "
+            "least one pixel; raise --size or drop that footprint"
+        )
+    bad = [f for f in fps if size % f]
+    if bad:
+        raise MicropatternsError(
+            f"size {size} is not a multiple of footprint {bad[0]}: the pixels must tile the region; "
+            "use power-of-two sizes and footprints"
+        )
+    return tuple(fps)
+
+
+def _figure_tiles(res: FootprintResult, field):
+    """The images one footprint contributes to each figure: ``(file, row label, tile)``."""
+    from .colormap import linear_to_srgb
+    from .report import ERROR_GAIN, to_display, upscale
+
+    im = res.images
+
+    def small(name):
+        # Subsampling first is exact (every display mapping is per pixel) and much cheaper.
+        return upscale(im[name], FIGURE_CELL)
+
+    for name, label in _OVERVIEW:
+        yield "fig00_overview.png", label, to_display(small(name), "rgb")
+    for fig, kind, est, exact, sym, power in _MOMENT_FIGURES:
+        e, x = small(est), small(exact)
+        for c in range(field.k):
+            mu, sd = float(field.mean[c]), float(field.std[c])
+            shown = {"mean": "", "var": " x10", "std": " / sigma"}[kind]
+            norm = "sigma" if power == 1 else "sigma^2"
+            yield fig, f"N{c + 1} exact {sym}{shown}", to_display(x[..., c], kind, mean=mu, sigma=sd)
+            yield fig, f"N{c + 1} estimated {sym}^{shown}", to_display(e[..., c], kind, mean=mu, sigma=sd)
+            yield fig, f"N{c + 1} |{sym}^ - {sym}| / {norm} x{MOMENT_ERROR_GAIN:g}", to_display(
+                (e[..., c] - x[..., c]) / sd ** power, "error", gain=MOMENT_ERROR_GAIN)
+    ref = small("reference")
+    for fig, variant, label, _ in _COLOUR_FIGURES:
+        approx = small(variant)
+        yield fig, "reference S", to_display(ref, "rgb")
+        yield fig, label, to_display(approx, "rgb")
+        yield fig, f"|S - {label}| x{ERROR_GAIN:g}", to_display(
+            linear_to_srgb(approx) - linear_to_srgb(ref), "error", gain=ERROR_GAIN)
+
+
+def _evaluate_page(metrics: dict) -> str:
+    from .report import Figure, Section, Table, index_html, metrics_table, moments_table
+
+    rows = metrics["rows"]
+    settings = metrics.get("settings", {})
+    what = (f"{metrics['channels']} noise(s) {', '.join(metrics['inputs'])} through colour map "
+            f"{metrics['colormap']}, region {metrics['size']}x{metrics['size']} texels; each footprint f "
+            "cuts it into (size/f)² square pixels. Errors are against a stratified supersampled reference "
+            "in linear RGB.")
+    return index_html("micropatterns evaluation", [
+        Section("Setup", what, table=Table(["setting", "value"], [[k, "default" if v is None else v] for k, v in settings.items()]),
+                links=[("metrics.json", "metrics.json (all numbers)")]),
+        Section("Error against footprint", figures=[Figure(
+            "error_vs_footprint.svg", "RMSE of the sRGB-encoded colours against the reference, per variant.")],
+            table=metrics_table(rows, VARIANTS, "color_rmse_srgb")),
+        Section("Figures", figures=[Figure(f, c) for f, c in figure_captions().items()]),
+        Section("Colour RMSE (linear RGB)", table=metrics_table(rows, VARIANTS, "color_rmse")),
+        Section("Mean CIE76 ΔE", table=metrics_table(rows, VARIANTS, "color_delta_e")),
+        Section("Moment errors (per noise channel)", table=moments_table(rows)),
+    ])
+
+
+def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, spp: int | None = None,
+                 seed: int = 0, out_dir, inputs, colormap_name: str, progress: bool = True) -> dict:
+    """Run the experiment at every footprint and write its figures, plot, metrics and page.
+
+    Parameters
+    ----------
+    pattern : Pattern
+    size : int
+        Side of the evaluated region in level-0 texels (a multiple of every footprint).
+    footprints : iterable of int
+        Texels per pixel side.
+    probes : int, optional
+        Estimator sub-probes (default: the pattern's).
+    spp : int, optional
+        Reference samples per pixel (default: :func:`~micropatterns.reference.default_spp`).
+    seed : int
+        Reference jitter seed.
+    out_dir : path
+        Output directory, replaced as a whole once everything is written (nothing is left
+        behind on failure): ``fig00_overview.png`` … ``fig07_approx_approx.png``,
+        ``error_vs_footprint.svg``, ``metrics.json`` and ``index.html``.
+    inputs : list of str
+        Descriptions of the noise inputs (file names), recorded in ``metrics.json``.
+    colormap_name : str
+    progress : bool
+        Show a progress bar over the reference pixels (on a terminal only: tqdm's
+        auto-disable keeps logs free of bar updates).
+
+    Returns
+    -------
+    dict
+        The content of ``metrics.json``: ``size``, ``channels``, ``colormap``, ``inputs``,
+        ``rows`` (one :attr:`FootprintResult.row` per footprint) and ``settings``.
+    """
+    import json
+    from collections import defaultdict
+
+    from tqdm import tqdm
+
+    from .io import atomic_directory, atomic_write_text, write_png
+    from .report import strip, svg_error_plot
+
+    fps = check_footprints(size, footprints)
+    size = int(size)
+    field = pattern.field
+    probes = int(probes or pattern.probes)
+    total = sum((size // f) ** 2 for f in fps)
+    tiles = defaultdict(lambda: defaultdict(list))  # file -> row label -> one tile per footprint
+    rows = []
+    with atomic_directory(out_dir) as tmp:
+        with tqdm(total=total, unit="px", desc="reference", disable=None if progress else True) as bar:
+            for f in fps:
+                res = evaluate_footprint(pattern, size, f, probes=probes, spp=spp, seed=seed, progress=bar.update)
+                rows.append(res.row)
+                for fig, label, tile in _figure_tiles(res, field):
+                    tiles[fig][label].append(tile)
+                del res  # the full-resolution images of a large run weigh hundreds of MB
+        metrics = {
+            "size": size,
+            "channels": int(field.k),
+            "colormap": str(colormap_name),
+            "inputs": [str(i) for i in inputs],
+            "rows": rows,
+            "settings": {
+                "probes": probes,
+                "max_aniso": int(pattern.max_aniso),
+                "seed": int(seed),
+                "spp": None if spp is None else int(spp),
+                "gaussianized": bool(field.gaussianized),
+                "moments": field.form,
+                "example_side": int(field.side),
+            },
+        }
+        for fig in figure_captions():
+            write_png(tmp / fig, strip(list(tiles[fig].items()), fps, FIGURE_CELL))
+        atomic_write_text(tmp / "error_vs_footprint.svg", svg_error_plot(
+            rows, VARIANTS, "color_rmse_srgb", title="Colour error against footprint",
+            ylabel="colour RMSE (sRGB)"))
+        atomic_write_text(tmp / "metrics.json", json.dumps(metrics, indent=2, allow_nan=False) + "\n")
+        atomic_write_text(tmp / "index.html", _evaluate_page(metrics))
+    return metrics

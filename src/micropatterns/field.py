@@ -11,6 +11,7 @@ from dataclasses import dataclass, field as dc_field
 
 import numpy as np
 
+from .batch import map_points
 from .errors import MicropatternsError
 from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, Geometry, footprint_estimate, texel_estimate
 from .example import GaussianTransform, gaussianize
@@ -36,6 +37,26 @@ def check_uv(name: str, a) -> np.ndarray:
     return a
 
 
+def footprints(uv, duv_dx, duv_dy):
+    """Validated, broadcast and flattened pixel footprints: three ``(n, 2)`` and the shape."""
+    uv, dx, dy = np.broadcast_arrays(check_uv("uv", uv), check_uv("duv_dx", duv_dx), check_uv("duv_dy", duv_dy))
+    shape = uv.shape[:-1]
+    return uv.reshape(-1, 2), dx.reshape(-1, 2), dy.reshape(-1, 2), shape
+
+
+def check_probes(probes, max_aniso) -> tuple[int, int]:
+    """``probes ≥ 0`` (0 = automatic) and ``max_aniso ≥ 1`` as ints."""
+    try:
+        p, a = int(probes), int(max_aniso)
+    except (TypeError, ValueError):
+        raise MicropatternsError("probes and max_aniso must be integers") from None
+    if p < 0 or p > 64 or a < 1 or a > 64:
+        raise MicropatternsError(
+            f"probes={p}, max_aniso={a}: probes must be 0 (automatic) to 64 and max_aniso 1 to 64"
+        )
+    return p, a
+
+
 @dataclass
 class NoiseField:
     """k-channel tiling-and-blending noise with its moment pyramids.
@@ -51,6 +72,8 @@ class NoiseField:
     form : {"centred", "raw"}
         Moment storage form (see :mod:`micropatterns.moments`).
     names : list of str
+    sharpen : bool
+        Deblurred mean pyramid (see :mod:`micropatterns.moments`).
     """
 
     examples: np.ndarray
@@ -59,18 +82,20 @@ class NoiseField:
     tile_scale: float = 1.0
     form: str = "centred"
     names: list = dc_field(default_factory=list)
+    sharpen: bool = True
 
     def __post_init__(self):
         ex = np.asarray(self.examples, dtype=np.float64)
         self.examples = ex
-        self.pyramid = MomentPyramid.build(ex, self.form)
+        self.pyramid = MomentPyramid.build(ex, self.form, self.sharpen)
         self._level0 = MipChain.from_levels([self.pyramid.chain.level(0)[..., : self.k]])
         self.geometry = Geometry(int(self.seed), float(self.tile_scale))
 
     # ------------------------------------------------------------------ constructors
     @classmethod
     def from_arrays(cls, arrays, *, seed: int = 0, gaussianize_examples: bool = True,
-                    tile_scale: float = 1.0, form: str = "centred", names=None, resize: bool = False):
+                    tile_scale: float = 1.0, form: str = "centred", names=None, resize: bool = False,
+                    sharpen: bool = True):
         """Field from 2D arrays (same square power-of-two size), in example units."""
         from .io import check_example
 
@@ -94,12 +119,14 @@ class NoiseField:
         else:
             ex = np.stack(arrays)
             transforms = [None] * len(arrays)
-        return cls(ex, transforms, int(seed), float(tile_scale), form, names)
+        if form not in ("centred", "raw"):
+            raise MicropatternsError(f"moment form {form!r} is unknown: use centred or raw")
+        return cls(ex, transforms, int(seed), float(tile_scale), form, names, bool(sharpen))
 
     @classmethod
     def from_images(cls, paths, *, seed: int = 0, gaussianize_examples: bool = True,
                     channel: str = "luma", resize: bool = False, tile_scale: float = 1.0,
-                    form: str = "centred"):
+                    form: str = "centred", sharpen: bool = True):
         """Field from grey example images (8/16-bit, grey/RGB/RGBA/palette PNG, JPEG)."""
         from pathlib import Path
 
@@ -109,7 +136,8 @@ class NoiseField:
             paths = [paths]
         arrays = load_examples(list(paths), channel=channel, resize=resize)
         return cls.from_arrays(arrays, seed=seed, gaussianize_examples=gaussianize_examples,
-                               tile_scale=tile_scale, form=form, names=[Path(p).name for p in paths])
+                               tile_scale=tile_scale, form=form, names=[Path(p).name for p in paths],
+                               sharpen=sharpen)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -136,7 +164,9 @@ class NoiseField:
     def sample(self, uv) -> np.ndarray:
         """The noise at ``uv`` (``(..., 2)`` example periods) -> ``(..., k)`` field units."""
         uv = check_uv("uv", uv)
-        return tiling_and_blending(self._level0, self.mean, uv, self.seed, self.tile_scale)
+        flat = uv.reshape(-1, 2)
+        out = map_points(lambda p: tiling_and_blending(self._level0, self.mean, p, self.seed, self.tile_scale), flat)
+        return out.reshape(uv.shape[:-1] + (self.k,))
 
     def texel_moments(self, uv, lod):
         """Eq. 51/54/58: mean ``(..., k)`` and covariance ``(..., k, k)`` over a level-lod texel."""
@@ -146,12 +176,12 @@ class NoiseField:
                 max_aniso: int = DEFAULT_MAX_ANISO):
         """Estimated mean ``(..., k)`` and covariance ``(..., k, k)`` of the noise over each
         pixel footprint ``uv + s·dx + t·dy``, ``s, t ∈ [−½, ½]`` (eq. 52, 55, 56)."""
-        if int(probes) < 1 or int(max_aniso) < 1:
-            raise MicropatternsError("probes and max_aniso must be at least 1")
-        return footprint_estimate(
-            self.pyramid, self.geometry, check_uv("uv", uv), check_uv("duv_dx", duv_dx),
-            check_uv("duv_dy", duv_dy), probes=int(probes), max_aniso=int(max_aniso),
-        )
+        uv, dx, dy, shape = footprints(uv, duv_dx, duv_dy)
+        probes, max_aniso = check_probes(probes, max_aniso)
+        mean, cov = map_points(
+            lambda a, b, c: footprint_estimate(self.pyramid, self.geometry, a, b, c,
+                                               probes=probes, max_aniso=max_aniso), uv, dx, dy)
+        return mean.reshape(shape + (self.k,)), cov.reshape(shape + (self.k, self.k))
 
     def to_example_units(self, values: np.ndarray) -> np.ndarray:
         """Apply T⁻¹ per channel (identity where not Gaussianised): ``(..., k)``."""

@@ -21,6 +21,15 @@ Two storage forms are supported, because which one filters better is a measured 
 
 All values are of the centred examples (``E0 − ē``), which is what keeps float16 storage of
 the raw form usable.
+
+Deblurring (``sharpen=True``, the default): the estimators read level l with bilinear
+fetches at random sub-texel offsets (the tile offsets), which average the blocks with a
+tent of one texel on top of the block's box — a kernel of variance 1/4 texel² per axis
+instead of the box's 1/12. The mean channels of levels ≥ 1 are therefore stored
+pre-corrected, ``E_l − (1/12) ∇² E_l`` (5-point periodic Laplacian), which cancels the
+excess 1/6 texel² to second order: a bilinear fetch then approximates the box average of
+the shifted block. In the raw form the second moments get the same correction so that
+``M − E²`` stays consistent. Level 0 is never changed: it is the noise itself.
 """
 
 from __future__ import annotations
@@ -50,6 +59,11 @@ def block_means(x: np.ndarray, levels: int) -> list[np.ndarray]:
     return out
 
 
+def laplacian(x: np.ndarray) -> np.ndarray:
+    """5-point periodic Laplacian over the first two axes of ``(S, S, c)``."""
+    return (np.roll(x, 1, 0) + np.roll(x, -1, 0) + np.roll(x, 1, 1) + np.roll(x, -1, 1)) - 4.0 * x
+
+
 @dataclass(frozen=True)
 class MomentPyramid:
     """Mean, (co)variance pyramids of a k-channel example stack.
@@ -71,6 +85,7 @@ class MomentPyramid:
     std: np.ndarray
     k: int
     form: str
+    sharpen: bool = True
 
     @property
     def side(self) -> int:
@@ -81,7 +96,7 @@ class MomentPyramid:
         return int(self.chain.data.nbytes)
 
     @classmethod
-    def build(cls, examples: np.ndarray, form: str = "centred") -> "MomentPyramid":
+    def build(cls, examples: np.ndarray, form: str = "centred", sharpen: bool = True) -> "MomentPyramid":
         """Build the pyramids.
 
         Parameters
@@ -89,6 +104,8 @@ class MomentPyramid:
         examples : (k, W, W) float
             The field's examples, in field units (Gaussianised or not).
         form : {"centred", "raw"}
+        sharpen : bool
+            Store deblurred mean (and raw second-moment) channels; see the module docstring.
         """
         if form not in FORMS:
             raise ValueError(f"moment form must be one of {FORMS}, not {form!r}")
@@ -110,8 +127,12 @@ class MomentPyramid:
                 second = np.concatenate([np.maximum(sq, 0.0)] + [x[..., None] for x in cross], -1)
             else:
                 second = m[..., k:]
-            levels.append(np.concatenate([e, second], axis=-1))
-        return cls(MipChain.from_levels(levels), mean, std, k, form)
+            lv = np.concatenate([e, second], axis=-1)
+            if sharpen and len(levels) > 0:
+                n = k if form == "centred" else lv.shape[-1]
+                lv[..., :n] -= laplacian(lv[..., :n]) / 12.0
+            levels.append(lv)
+        return cls(MipChain.from_levels(levels), mean, std, k, form, bool(sharpen))
 
     def split(self, texels: np.ndarray):
         """Split fetched texels ``(..., 2k + p)`` into mean ``(..., k)``, variance ``(..., k)``

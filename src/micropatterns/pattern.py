@@ -4,8 +4,12 @@ The four ways to colour a pixel, all returning linear RGB ``(..., 3)``:
 
 * :meth:`Pattern.sample` — unfiltered, C(N(uv)) at one point;
 * :meth:`Pattern.naive` — C(μ̂): the colour map of the footprint mean (the "naive MIP");
-* :meth:`Pattern.filtered` — the method: S(μ̂, σ̂) from the moment estimators and the
-  pre-filtered table;
+* :meth:`Pattern.filtered` — the method: the footprint is covered by probes (see
+  :func:`~micropatterns.estimate.probe_layout`), each probe's mean and covariance are
+  estimated from the moment pyramids (eq. 51, 54, 58), and the pixel's colour is the
+  average of S(μ̂_p, σ̂_p) over its probes — a Gaussian mixture rather than one Gaussian
+  fitted to the whole footprint. With one probe (``probes=1``) both are the seed's
+  S(μ̂, σ̂); ``mixture=False`` collapses the probes first (eq. 52, 55, 56);
 * :meth:`Pattern.reference` — the ground truth: dense stratified supersampling of
   :meth:`sample` over the footprint (see :mod:`micropatterns.reference`).
 """
@@ -17,8 +21,9 @@ import numpy as np
 from .colorfilter import DEFAULT_KEEP, DEFAULT_RATIO, ColorTable
 from .colormap import Colormap, fold_transforms
 from .errors import MicropatternsError
-from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES
-from .field import NoiseField
+from .batch import map_points
+from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, over_footprints
+from .field import NoiseField, check_probes, footprints
 
 
 class Pattern:
@@ -55,8 +60,7 @@ class Pattern:
             )
         self.field = field
         self.cmap = cmap
-        self.probes = int(probes)
-        self.max_aniso = int(max_aniso)
+        self.probes, self.max_aniso = check_probes(probes, max_aniso)
         self.field_cmap = fold_transforms(cmap, field.transforms)
         self.table = ColorTable.build(self.field_cmap, 2.0 * field.std, ratio, keep)
 
@@ -75,19 +79,47 @@ class Pattern:
         """Unfiltered colour at ``uv`` (``(..., 2)`` example periods)."""
         return self.colour(self.field.sample(uv))
 
-    def _moments(self, uv, dx, dy, probes, max_aniso):
-        return self.field.moments(uv, dx, dy, probes=probes or self.probes,
-                                  max_aniso=max_aniso or self.max_aniso)
+    def _settings(self, probes, max_aniso):
+        return check_probes(self.probes if probes is None else probes,
+                            self.max_aniso if max_aniso is None else max_aniso)
 
     def naive(self, uv, duv_dx, duv_dy, *, probes: int | None = None, max_aniso: int | None = None):
         """C(μ̂): the colour map of the estimated footprint mean."""
-        mean, _ = self._moments(uv, duv_dx, duv_dy, probes, max_aniso)
+        probes, max_aniso = self._settings(probes, max_aniso)
+        mean, _ = self.field.moments(uv, duv_dx, duv_dy, probes=probes, max_aniso=max_aniso)
         return self.colour(mean)
 
-    def filtered(self, uv, duv_dx, duv_dy, *, probes: int | None = None, max_aniso: int | None = None):
-        """S(μ̂, σ̂): the filtered colour of each pixel footprint."""
-        mean, cov = self._moments(uv, duv_dx, duv_dy, probes, max_aniso)
-        return self.colour_of_moments(mean, cov)
+    def filtered(self, uv, duv_dx, duv_dy, *, probes: int | None = None,
+                 max_aniso: int | None = None, mixture: bool = True):
+        """The filtered colour of each pixel footprint ``uv + s·dx + t·dy``, s, t ∈ [−½, ½].
+
+        Parameters
+        ----------
+        uv, duv_dx, duv_dy : (..., 2) float
+            Pixel centres and screen derivatives of uv, example periods.
+        probes : int, optional
+            Probes per side: 0 = automatic (the default), 1 = the seed's method.
+        max_aniso : int, optional
+        mixture : bool
+            Average S over the probes (default) or apply S once to the collapsed moments.
+
+        Returns
+        -------
+        (..., 3) float64 linear RGB
+        """
+        probes, max_aniso = self._settings(probes, max_aniso)
+        if not mixture:
+            mean, cov = self.field.moments(uv, duv_dx, duv_dy, probes=probes, max_aniso=max_aniso)
+            return self.colour_of_moments(mean, cov)
+        uv, dx, dy, shape = footprints(uv, duv_dx, duv_dy)
+        pyr, geom = self.field.pyramid, self.field.geometry
+
+        def per_probe(means, covs):
+            return self.colour_of_moments(means, covs).mean(axis=-2)
+
+        out = map_points(lambda a, b, c: over_footprints(pyr, geom, a, b, c, per_probe, probes=probes,
+                                                         max_aniso=max_aniso), uv, dx, dy)
+        return out.reshape(shape + (3,))
 
     def reference(self, uv, duv_dx, duv_dy, spp: int | None = None, *, seed: int = 0):
         """Supersampled average colour over each footprint (linear RGB)."""

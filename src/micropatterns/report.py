@@ -1,0 +1,500 @@
+"""Figures and pages of the experiments: image strips, error plots and an HTML index.
+
+Everything here is a pure function of arrays and metric rows: no file is read or written
+(the callers write the results through :mod:`micropatterns.io`, atomically), and nothing
+depends on a plotting library. Images come out as ``(H, W, 3)`` uint8 sRGB, plots as SVG
+text, pages as HTML text.
+
+Display conventions (the seed's figures, METHOD §8):
+
+* colours are linear RGB, encoded to sRGB for display;
+* a mean image maps ``[ē − 3σ, ē + 3σ]`` (ē, σ the field's global mean and standard
+  deviation) to black..white; a variance image shows ``10 · V / σ²``; a standard deviation
+  image shows ``s / σ``;
+* an error image shows a per-pixel Euclidean norm times a gain, clipped, in a dark-to-light
+  perceptual ramp (black = no error).
+
+Labels are drawn with Pillow's built-in default font, so no font file is needed. That font
+has no Greek letters: image labels spell ``mu``, ``sigma`` and write estimates as ``mu^``.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Sequence
+
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+from .colormap import Colormap, linear_to_srgb
+
+#: Default gain of colour error images: an sRGB error of 0.1 is shown at full scale.
+ERROR_GAIN = 10.0
+#: Half-width of the range a mean image shows, in global standard deviations.
+MEAN_RANGE = 3.0
+#: Factor of variance images (the seed shows variances ×10).
+VARIANCE_GAIN = 10.0
+
+KINDS = ("rgb", "grey", "mean", "var", "std", "error")
+
+# An approximation of matplotlib's "inferno" (sRGB keys): dark = small error, and the
+# lightness increases monotonically, so the ramp also reads in grey.
+_RAMP_KEYS = [
+    (0.0, "#000004"), (0.125, "#1f0c48"), (0.25, "#550f6d"), (0.375, "#88226a"),
+    (0.5, "#ba3655"), (0.625, "#e35933"), (0.75, "#f98e09"), (0.875, "#f6d543"),
+    (1.0, "#fcffa4"),
+]
+
+# Line colours of the error plots (the "tab10" palette), the method's variant darkest.
+_VARIANT_COLOURS = {
+    "unfiltered": "#7f7f7f", "naive": "#d62728", "exact_exact": "#2ca02c",
+    "approx_exact": "#ff7f0e", "exact_approx": "#9467bd", "approx_approx": "#1f3b8c",
+}
+_PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+            "#7f7f7f", "#bcbd22", "#17becf")
+
+_BACKGROUND = (255, 255, 255)
+_INK = (20, 20, 20)
+_MARGIN = 8
+_GAP = 4
+
+
+# ------------------------------------------------------------------------------ pixels
+
+def _to_uint8(x: np.ndarray) -> np.ndarray:
+    return np.clip(np.rint(np.asarray(x, dtype=np.float64) * 255.0), 0, 255).astype(np.uint8)
+
+
+@lru_cache(maxsize=1)
+def _ramp() -> Colormap:
+    return Colormap.from_palette(_RAMP_KEYS, resolution=256, name="error ramp")
+
+
+def upscale(img: np.ndarray, cell: int) -> np.ndarray:
+    """Resample an image to ``cell × cell`` pixels, nearest neighbour.
+
+    Parameters
+    ----------
+    img : (h, w) or (h, w, c) array
+    cell : int
+        Side of the output.
+
+    Returns
+    -------
+    (cell, cell) or (cell, cell, c) array, same dtype
+        Output pixel ``i`` takes input pixel ``floor((i + ½) · h / cell)``. An image larger
+        than the cell is subsampled, not averaged, so that every displayed pixel is one
+        evaluated pixel (averaging would hide the very aliasing the figures show).
+    """
+    a = np.asarray(img)
+    h, w = a.shape[:2]
+    rows = ((np.arange(cell) + 0.5) * h / cell).astype(np.int64)
+    cols = ((np.arange(cell) + 0.5) * w / cell).astype(np.int64)
+    return a[rows][:, cols]
+
+
+def _one_channel(img: np.ndarray, kind: str) -> np.ndarray:
+    a = np.asarray(img, dtype=np.float64)
+    if a.ndim == 3 and a.shape[-1] == 1:
+        a = a[..., 0]
+    if a.ndim != 2:
+        raise ValueError(f"a {kind!r} image must have one channel, not shape {a.shape}")
+    return a
+
+
+def _grey(v: np.ndarray) -> np.ndarray:
+    return np.repeat(_to_uint8(v)[..., None], 3, axis=-1)
+
+
+def to_display(img: np.ndarray, kind: str, *, mean: float = 0.0, sigma: float = 1.0,
+               gain: float = ERROR_GAIN) -> np.ndarray:
+    """Convert an evaluated image to displayable sRGB pixels.
+
+    Parameters
+    ----------
+    img : array
+        ``(h, w, 3)`` linear RGB for ``"rgb"``; ``(h, w)`` or ``(h, w, 1)`` for the moment
+        kinds and ``"grey"``; ``(h, w, c)`` differences (or ``(h, w)`` magnitudes) for
+        ``"error"``.
+    kind : {"rgb", "grey", "mean", "var", "std", "error"}
+        ``rgb``: encoded to sRGB. ``grey``: values in [0, 1] as grey levels (noise
+        examples). ``mean``: ``[mean − 3 sigma, mean + 3 sigma]`` -> black..white.
+        ``var``: ``10 · img / sigma²``. ``std``: ``img / sigma``. ``error``: the Euclidean
+        norm along the last axis times ``gain``, in a perceptual ramp.
+    mean, sigma : float
+        The field channel's global mean and standard deviation (moment kinds).
+    gain : float
+        Error gain (``error`` only).
+
+    Returns
+    -------
+    (h, w, 3) uint8
+    """
+    if kind == "rgb":
+        a = np.asarray(img, dtype=np.float64)
+        if a.ndim != 3 or a.shape[-1] != 3:
+            raise ValueError(f"an 'rgb' image must have shape (h, w, 3), not {a.shape}")
+        return _to_uint8(linear_to_srgb(a))
+    if kind == "error":
+        a = np.asarray(img, dtype=np.float64)
+        mag = np.abs(a) if a.ndim == 2 else np.sqrt(np.sum(a * a, axis=-1))
+        lin = _ramp().lookup(np.clip(mag * gain, 0.0, 1.0)[..., None])
+        return _to_uint8(linear_to_srgb(lin))
+    a = _one_channel(img, kind)
+    if kind == "grey":
+        return _grey(a)
+    if kind == "mean":
+        return _grey((a - mean) / (2.0 * MEAN_RANGE * sigma) + 0.5)
+    if kind == "var":
+        return _grey(VARIANCE_GAIN * a / (sigma * sigma))
+    if kind == "std":
+        return _grey(a / sigma)
+    raise ValueError(f"unknown display kind {kind!r}: use one of {', '.join(KINDS)}")
+
+
+def colormap_image(cmap: Colormap, cell: int = 128) -> np.ndarray:
+    """A colour map as a ``cell × cell`` sRGB picture: noise 1 to the right, noise 2 up.
+
+    A 1D map is drawn as vertical bands (the colour depends on x only).
+    """
+    t = cmap.texels
+    t = t[None] if cmap.ndim == 1 else t[::-1]  # image row 0 is the top, map row 0 is "low"
+    return upscale(to_display(t, "rgb"), cell)
+
+
+# ------------------------------------------------------------------------------ text
+
+@lru_cache(maxsize=4)
+def _font(size: int = 12):
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1: only the fixed bitmap font
+        return ImageFont.load_default()
+
+
+def _text_size(text: str, font) -> tuple[int, int]:
+    left, top, right, bottom = font.getbbox(text or " ")
+    return int(math.ceil(right)), int(math.ceil(bottom))
+
+
+def footprint_label(footprint) -> str:
+    """Column caption of a footprint: ``"f = 4"``."""
+    return f"f = {footprint}"
+
+
+def grid(rows: Sequence[tuple[str, Sequence]], headers: Sequence[str], *, cell: int = 128,
+         title: str | None = None) -> np.ndarray:
+    """Labelled grid of images: one row per label, one column per header.
+
+    Parameters
+    ----------
+    rows : list of (label, list of images)
+        Each image is ``(h, w, 3)`` uint8 (see :func:`to_display`), resampled to
+        ``cell × cell``; ``None`` leaves its cell blank. Rows may be shorter than
+        ``headers``.
+    headers : list of str
+        Column captions.
+    cell : int
+        Side of every image, pixels.
+    title : str, optional
+        A line above the grid.
+
+    Returns
+    -------
+    (H, W, 3) uint8
+    """
+    font = _font()
+    line = _text_size("Ag", font)[1]
+    label_w = max([_text_size(lab, font)[0] for lab, _ in rows] + [0]) + 2 * _MARGIN
+    ncol = max([len(headers)] + [len(ims) for _, ims in rows])
+    top = _MARGIN + ((line + _GAP) if title else 0)
+    head = line + _GAP
+    width = label_w + ncol * (cell + _GAP) - _GAP + _MARGIN
+    height = top + head + len(rows) * (cell + _GAP) - _GAP + _MARGIN
+    canvas = np.empty((height, width, 3), np.uint8)
+    canvas[:] = _BACKGROUND
+    for r, (_, images) in enumerate(rows):
+        y = top + head + r * (cell + _GAP)
+        for c, im in enumerate(images):
+            if im is not None:
+                x = label_w + c * (cell + _GAP)
+                canvas[y : y + cell, x : x + cell] = upscale(np.asarray(im, np.uint8), cell)
+    pic = Image.fromarray(canvas)
+    draw = ImageDraw.Draw(pic)
+    if title:
+        draw.text((_MARGIN, _MARGIN), title, font=font, fill=_INK)
+    for c, h in enumerate(headers):
+        tw = _text_size(h, font)[0]
+        draw.text((label_w + c * (cell + _GAP) + (cell - tw) // 2, top), h, font=font, fill=_INK)
+    for r, (lab, _) in enumerate(rows):
+        y = top + head + r * (cell + _GAP) + (cell - line) // 2
+        draw.text((_MARGIN, y), lab, font=font, fill=_INK)
+    return np.asarray(pic)
+
+
+def strip(rows: Sequence[tuple[str, Sequence]], footprints: Sequence, cell: int = 128, *,
+          title: str | None = None) -> np.ndarray:
+    """A figure strip: footprints left to right, one row per label (see :func:`grid`)."""
+    return grid(rows, [footprint_label(f) for f in footprints], cell=cell, title=title)
+
+
+def stack(images: Sequence[np.ndarray], gap: int = _GAP) -> np.ndarray:
+    """Images one above the other, left-aligned, on the figure background."""
+    width = max(im.shape[1] for im in images)
+    height = sum(im.shape[0] for im in images) + gap * (len(images) - 1)
+    out = np.empty((height, width, 3), np.uint8)
+    out[:] = _BACKGROUND
+    y = 0
+    for im in images:
+        out[y : y + im.shape[0], : im.shape[1]] = im
+        y += im.shape[0] + gap
+    return out
+
+
+# ------------------------------------------------------------------------------ plots
+
+def _nice_step(span: float, target: int = 5) -> float:
+    raw = span / max(target, 1)
+    mag = 10.0 ** math.floor(math.log10(raw))
+    return next(m * mag for m in (1, 2, 5, 10) if m * mag >= raw)
+
+
+def _linear_ticks(lo: float, hi: float) -> tuple[float, float, list[float]]:
+    if hi <= lo:
+        hi = lo + (abs(lo) or 1.0)
+    step = _nice_step(hi - lo)
+    a, b = math.floor(lo / step) * step, math.ceil(hi / step) * step
+    return a, b, [a + i * step for i in range(int(round((b - a) / step)) + 1)]
+
+
+def _log_ticks(lo: float, hi: float) -> tuple[float, float, list[float]]:
+    e0, e1 = math.floor(math.log10(lo)), math.ceil(math.log10(hi))
+    mantissas = (1,) if e1 - e0 > 4 else (1, 2, 5)
+    cands = [m * 10.0 ** e for e in range(e0, e1 + 1) for m in mantissas]
+    # The axis runs between the candidate ticks that enclose the data.
+    a = max(c for c in cands if c <= lo * (1 + 1e-9))
+    b = min(c for c in cands if c >= hi * (1 - 1e-9))
+    return a, b, [c for c in cands if a <= c <= b]
+
+
+def _tick_text(v: float) -> str:
+    return f"{v:.3g}"
+
+
+def svg_error_plot(rows: Sequence[dict], variants: Sequence[str], key: str = "color_rmse_srgb", *,
+                   title: str | None = None, ylabel: str | None = None, log_y: bool | None = None,
+                   width: int = 720, height: int = 420) -> str:
+    """Error against footprint, one polyline per variant, as SVG text.
+
+    Parameters
+    ----------
+    rows : list of dict
+        ``metrics.json`` rows: ``row["footprint"]`` and ``row[key][variant]``.
+    variants : list of str
+    key : str
+        Which error of the rows to plot.
+    title, ylabel : str, optional
+    log_y : bool, optional
+        Logarithmic error axis; by default, when the positive errors span over a decade.
+    width, height : int
+        Size in pixels.
+
+    Returns
+    -------
+    str
+        A standalone SVG document. The footprint axis is log2 with a tick per footprint.
+    """
+    fps = [float(r["footprint"]) for r in rows]
+    series = {v: [float(r[key][v]) for r in rows] for v in variants}
+    values = [y for ys in series.values() for y in ys if math.isfinite(y)]
+    positive = [y for y in values if y > 0]
+    if log_y is None:
+        log_y = bool(positive) and max(positive) / min(positive) > 10.0
+    if log_y and positive:
+        y0, y1, yticks = _log_ticks(min(positive), max(positive))
+        ty = lambda y: math.log10(y)  # noqa: E731
+    else:
+        log_y = False
+        y0, y1, yticks = _linear_ticks(min([0.0] + values), max(values or [1.0]))
+        ty = lambda y: y  # noqa: E731
+    xs = [math.log2(f) for f in fps] or [0.0]
+    x0, x1 = min(xs), max(xs)
+    if x1 == x0:
+        x0, x1 = x0 - 0.5, x1 + 0.5
+
+    left, right, top, bottom = 70, 190, 36 if title else 16, 50
+    pw, ph = width - left - right, height - top - bottom
+
+    def px(f):
+        return left + (math.log2(f) - x0) / (x1 - x0) * pw
+
+    def py(y):
+        return top + ph - (ty(y) - ty(y0)) / (ty(y1) - ty(y0)) * ph
+
+    esc = html.escape
+    out = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
+        f'viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="12">',
+        f'<rect width="{width}" height="{height}" fill="white"/>',
+    ]
+    if title:
+        out.append(f'<text x="{left}" y="20" font-size="14">{esc(title)}</text>')
+    for t in yticks:
+        y = py(t)
+        out.append(f'<line x1="{left}" y1="{y:.1f}" x2="{left + pw}" y2="{y:.1f}" stroke="#e4e4e4"/>')
+        out.append(f'<text x="{left - 6}" y="{y + 4:.1f}" text-anchor="end">{esc(_tick_text(t))}</text>')
+    for f in sorted(set(fps)):
+        x = px(f)
+        out.append(f'<line x1="{x:.1f}" y1="{top}" x2="{x:.1f}" y2="{top + ph}" stroke="#f0f0f0"/>')
+        out.append(f'<line x1="{x:.1f}" y1="{top + ph}" x2="{x:.1f}" y2="{top + ph + 5}" stroke="black"/>')
+        out.append(f'<text x="{x:.1f}" y="{top + ph + 18}" text-anchor="middle">{esc(_tick_text(f))}</text>')
+    out.append(f'<rect x="{left}" y="{top}" width="{pw}" height="{ph}" fill="none" stroke="black"/>')
+    out.append(f'<text x="{left + pw / 2:.1f}" y="{height - 12}" text-anchor="middle">'
+               'footprint (texels per pixel side, log2 scale)</text>')
+    ylab = (ylabel or key) + (" (log scale)" if log_y else "")
+    out.append(f'<text transform="translate(16 {top + ph / 2:.1f}) rotate(-90)" text-anchor="middle">'
+               f'{esc(ylab)}</text>')
+    for i, v in enumerate(variants):
+        colour = _VARIANT_COLOURS.get(v, _PALETTE[i % len(_PALETTE)])
+        pts = [(px(f), py(y)) for f, y in zip(fps, series[v]) if math.isfinite(y) and (y > 0 or not log_y)]
+        if pts:
+            path = " ".join(f"{x:.1f},{y:.1f}" for x, y in pts)
+            out.append(f'<polyline points="{path}" fill="none" stroke="{colour}" stroke-width="2"/>')
+            out += [f'<circle cx="{x:.1f}" cy="{y:.1f}" r="3" fill="{colour}"/>' for x, y in pts]
+        ly = top + 10 + 20 * i
+        lx = left + pw + 16
+        out.append(f'<line x1="{lx}" y1="{ly}" x2="{lx + 24}" y2="{ly}" stroke="{colour}" stroke-width="2"/>')
+        out.append(f'<text x="{lx + 30}" y="{ly + 4}">{esc(v)}</text>')
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
+# ------------------------------------------------------------------------------ tables
+
+@dataclass
+class Table:
+    """A table of a page: column names and rows of cells (numbers are formatted)."""
+
+    header: Sequence[str]
+    rows: Sequence[Sequence]
+
+
+def _cell(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, (list, tuple)):
+        return " / ".join(_cell(x) for x in v)
+    return str(v)
+
+
+def metrics_table(rows: Sequence[dict], variants: Sequence[str], key: str = "color_rmse_srgb") -> Table:
+    """One line per footprint: pixels, samples per pixel and ``row[key]`` of each variant."""
+    return Table(["footprint", "pixels", "spp", *variants],
+                 [[r["footprint"], r["pixels"], r.get("spp", ""), *(r[key][v] for v in variants)] for r in rows])
+
+
+def moments_table(rows: Sequence[dict]) -> Table:
+    """One line per footprint: the moment errors per channel (in σ, or σ² for the variance)."""
+    return Table(["footprint", "mean RMSE / sigma", "std RMSE / sigma", "var RMSE / sigma^2"],
+                 [[r["footprint"], r["mean_rmse"], r["std_rmse"], r["var_rmse"]] for r in rows])
+
+
+def text_table(table: Table) -> str:
+    """A table as aligned plain text, for terminals."""
+    cells = [list(map(str, table.header))] + [[_cell(v) for v in row] for row in table.rows]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(cells[0]))]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in cells]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def summary_table(rows: Sequence[dict], key: str = "color_rmse_srgb") -> str:
+    """The terminal summary of an evaluation: per footprint, the colour error of the naive
+    MIP, of the method and of the exact-moment filter, and how many times the method beats
+    the naive MIP."""
+    def ratio(r):
+        a = r[key]["approx_approx"]
+        return r[key]["naive"] / a if a > 0 else float("inf")
+
+    return text_table(Table(
+        ["footprint", "naive", "approx_approx", "exact_exact", "naive/approx"],
+        [[r["footprint"], r[key]["naive"], r[key]["approx_approx"], r[key]["exact_exact"], ratio(r)]
+         for r in rows],
+    ))
+
+
+# ------------------------------------------------------------------------------ pages
+
+@dataclass
+class Figure:
+    """An image (PNG or SVG, path relative to the page) and its caption."""
+
+    src: str
+    caption: str = ""
+
+
+@dataclass
+class Section:
+    """A titled part of a page: a paragraph, links, figures and an optional table."""
+
+    title: str
+    text: str = ""
+    figures: Sequence[Figure] = field(default_factory=list)
+    table: Table | None = None
+    links: Sequence[tuple[str, str]] = field(default_factory=list)
+
+
+_CSS = """
+body { font-family: sans-serif; margin: 2em; color: #141414; max-width: 1400px; }
+figure { margin: 1em 0 2em 0; }
+figure img { max-width: 100%; border: 1px solid #ddd; image-rendering: pixelated; }
+figcaption { font-size: 0.9em; color: #444; margin-top: 0.3em; }
+table { border-collapse: collapse; font-size: 0.85em; margin: 1em 0; }
+th, td { border: 1px solid #ccc; padding: 0.2em 0.6em; text-align: right; }
+th { background: #f2f2f2; }
+"""
+
+
+def _html_table(t: Table) -> str:
+    esc = html.escape
+    head = "".join(f"<th>{esc(str(h))}</th>" for h in t.header)
+    body = "".join("<tr>" + "".join(f"<td>{esc(_cell(v))}</td>" for v in row) + "</tr>" for row in t.rows)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def index_html(title: str, sections: Sequence[Section]) -> str:
+    """A standalone HTML page showing figures with captions and tables.
+
+    Parameters
+    ----------
+    title : str
+    sections : list of Section
+
+    Returns
+    -------
+    str
+        HTML5 text; every user-supplied string is escaped, images are linked (click for
+        full size), not embedded.
+    """
+    esc = html.escape
+    parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+             f"<title>{esc(title)}</title><style>{_CSS}</style></head><body>",
+             f"<h1>{esc(title)}</h1>"]
+    for s in sections:
+        parts.append(f"<h2>{esc(s.title)}</h2>")
+        if s.text:
+            parts.append(f"<p>{esc(s.text)}</p>")
+        if s.links:
+            items = "".join(f'<li><a href="{esc(href, quote=True)}">{esc(text)}</a></li>' for href, text in s.links)
+            parts.append(f"<ul>{items}</ul>")
+        for f in s.figures:
+            src = esc(f.src, quote=True)
+            parts.append(f'<figure><a href="{src}"><img src="{src}" alt="{esc(f.caption, quote=True)}"></a>'
+                         f"<figcaption>{esc(f.caption)}</figcaption></figure>")
+        if s.table is not None:
+            parts.append(_html_table(s.table))
+    parts.append("</body></html>")
+    return "\n".join(parts) + "\n"
