@@ -107,12 +107,17 @@ class Colormap:
         t = self.texels
         if self.ndim == 1:
             i0, i1, f = taps[0]
-            return t[i0] + (t[i1] - t[i0]) * f[..., None]
+            a, b = np.take(t, i0, axis=0), np.take(t, i1, axis=0)
+            return a + (b - a) * f[..., None]
         (x0, x1, fx), (y0, y1, fy) = taps
+        flat = t.reshape(-1, 3)
+        nx = t.shape[1]
         fx, fy = fx[..., None], fy[..., None]
-        top = t[y0, x0] * (1 - fx) + t[y0, x1] * fx
-        bot = t[y1, x0] * (1 - fx) + t[y1, x1] * fx
-        return top * (1 - fy) + bot * fy
+        t00, t01 = np.take(flat, y0 * nx + x0, axis=0), np.take(flat, y0 * nx + x1, axis=0)
+        t10, t11 = np.take(flat, y1 * nx + x0, axis=0), np.take(flat, y1 * nx + x1, axis=0)
+        top = t00 + (t01 - t00) * fx
+        bot = t10 + (t11 - t10) * fx
+        return top + (bot - top) * fy
 
     def average(self) -> np.ndarray:
         """Mean colour over the domain (uniform weight), ``(3,)``."""

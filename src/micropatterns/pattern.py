@@ -67,7 +67,9 @@ class Pattern:
     # ------------------------------------------------------------------ colour of values
     def colour(self, values: np.ndarray) -> np.ndarray:
         """C(N) for field values ``(..., k)``."""
-        return self.field_cmap.lookup(values)
+        values = np.asarray(values, dtype=np.float64)
+        flat = values.reshape(-1, values.shape[-1])
+        return map_points(self.field_cmap.lookup, flat).reshape(values.shape[:-1] + (3,))
 
     def colour_of_moments(self, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
         """S(μ, Σ) with the diagonal of Σ: ``(..., k)``, ``(..., k, k)`` -> ``(..., 3)``."""
