@@ -14,7 +14,7 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 AUTHORS_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "authors"
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def authors_dir() -> Path:
     """The authors' demo inputs (noise PNGs, ``colormap/``); skips when absent."""
     if not AUTHORS_DIR.is_dir():

@@ -30,7 +30,7 @@ from .texture import fetch_trilinear
 DEFAULT_PROBES = 0  # 0 = automatic (see probe_layout)
 DEFAULT_MAX_ANISO = 16
 AUTO_MIN_PROBES = 2
-AUTO_CELL_TEXELS = 8.0
+AUTO_CELL_TEXELS = 4.0
 MAX_PROBES_PER_PIXEL = 256
 
 

@@ -205,6 +205,14 @@ def _figure_tiles(res: FootprintResult, field):
             linear_to_srgb(approx) - linear_to_srgb(ref), "error", gain=ERROR_GAIN)
 
 
+def _setting_text(key: str, value) -> str:
+    if value is None:
+        return "default"
+    if key == "probes" and value == 0:
+        return "0 (automatic)"
+    return str(value)
+
+
 def _evaluate_page(metrics: dict) -> str:
     from .report import Figure, Section, Table, index_html, metrics_table, moments_table
 
@@ -215,7 +223,7 @@ def _evaluate_page(metrics: dict) -> str:
             "cuts it into (size/f)² square pixels. Errors are against a stratified supersampled reference "
             "in linear RGB.")
     return index_html("micropatterns evaluation", [
-        Section("Setup", what, table=Table(["setting", "value"], [[k, "default" if v is None else v] for k, v in settings.items()]),
+        Section("Setup", what, table=Table(["setting", "value"], [[k, _setting_text(k, v)] for k, v in settings.items()]),
                 links=[("metrics.json", "metrics.json (all numbers)")]),
         Section("Error against footprint", figures=[Figure(
             "error_vs_footprint.svg", "RMSE of the sRGB-encoded colours against the reference, per variant.")],
@@ -272,7 +280,7 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
     fps = check_footprints(size, footprints)
     size = int(size)
     field = pattern.field
-    probes = int(probes or pattern.probes)
+    probes = int(pattern.probes if probes is None else probes)  # 0 is a value: automatic
     total = sum((size // f) ** 2 for f in fps)
     tiles = defaultdict(lambda: defaultdict(list))  # file -> row label -> one tile per footprint
     rows = []

@@ -406,7 +406,9 @@ def text_table(table: Table) -> str:
     """A table as aligned plain text, for terminals."""
     cells = [list(map(str, table.header))] + [[_cell(v) for v in row] for row in table.rows]
     widths = [max(len(r[i]) for r in cells) for i in range(len(cells[0]))]
-    lines = ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in cells]
+    # Names read best left-aligned, numbers right-aligned.
+    lines = ["  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))
+             for r in cells]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
 

@@ -1,0 +1,273 @@
+"""The ``micropatterns`` command: ``evaluate``, ``demo`` and ``bench``.
+
+Exit status: 0 on success; 2 for bad input or an unusable environment (any
+:class:`~micropatterns.errors.MicropatternsError`, a bad option, an ``OSError``, running
+out of memory, an interrupt), reported as ONE line ``micropatterns: error: <message>`` on
+stderr; 3 for a bug, reported as one line too unless ``MICROPATTERNS_DEBUG=1`` asks for
+the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from .errors import MicropatternsError
+from .estimate import DEFAULT_PROBES
+from .evaluate import DEFAULT_FOOTPRINTS
+from .io import CHANNELS
+from .moments import FORMS
+from .presets import PRESET_NAMES
+
+PROG = "micropatterns"
+
+
+class UsageError(MicropatternsError):
+    """A bad command line, reported like any other bad input."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line and exit status 2 like every bad input
+    (argparse's own report is two lines: the usage and the message)."""
+
+    def error(self, message):
+        raise UsageError(f"{message}; see '{self.prog} --help'")
+
+
+# ------------------------------------------------------------------------------ option types
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{v} must be at least 1")
+    return v
+
+
+def _count(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{v} must be 0 (automatic) or more")
+    return v
+
+
+def _footprints(text: str) -> tuple[int, ...]:
+    try:
+        fps = tuple(int(t) for t in text.split(",") if t.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of integers, e.g. 1,4,16") from None
+    if not fps or min(fps) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must list positive integers, e.g. 1,4,16")
+    return fps
+
+
+# ------------------------------------------------------------------------------ commands
+
+def _load_pattern(args):
+    """The pattern of ``evaluate``'s inputs, its input names and its colour map's name."""
+    from .colormap import Colormap
+    from .field import NoiseField
+    from .pattern import Pattern
+    from .presets import load_preset
+
+    gaussianize = not args.no_gaussianize
+    if args.preset is not None:
+        given = [o for o, v in (("--noise", args.noise), ("--colormap", args.colormap),
+                                ("--channel", args.channel), ("--resize", args.resize)) if v]
+        if given:
+            raise UsageError(f"--preset makes its own inputs: drop {', '.join(given)} or drop --preset")
+        pattern = load_preset(args.preset, args.preset_size, args.seed, gaussianize_examples=gaussianize,
+                              form=args.moments, probes=args.probes)
+        tag = f"preset:{args.preset}@{args.preset_size}"
+        return pattern, [f"{tag}:{n}" for n in pattern.field.names], f"{tag}:{pattern.cmap.name}"
+    if not args.noise or not args.colormap:
+        raise UsageError("give --preset NAME, or --noise FILE (once or twice) and --colormap FILE")
+    if len(args.noise) > 2:
+        raise UsageError(f"{len(args.noise)} --noise files given: a pattern takes 1 or 2 noises")
+    field = NoiseField.from_images(args.noise, seed=args.seed, gaussianize_examples=gaussianize,
+                                   channel=args.channel or "luma", resize=args.resize, form=args.moments)
+    pattern = Pattern(field, Colormap.load(args.colormap), probes=args.probes)
+    return pattern, list(args.noise), args.colormap
+
+
+def cmd_evaluate(args) -> None:
+    from .evaluate import check_footprints, run_evaluate
+    from .report import summary_table
+
+    fps = check_footprints(args.size, args.footprints)  # before the slow loading
+    pattern, inputs, cmap_name = _load_pattern(args)
+    metrics = run_evaluate(pattern, size=args.size, footprints=fps, probes=args.probes, spp=args.spp,
+                           seed=args.seed, out_dir=args.out, inputs=inputs, colormap_name=cmap_name)
+    print(summary_table(metrics["rows"]))
+    print(f"colour RMSE of the sRGB values; wrote {Path(args.out) / 'index.html'}")
+
+
+def cmd_demo(args) -> None:
+    from .demo import run_demo
+    from .report import summary_table
+
+    metrics = run_demo(args.out, quick=args.quick)
+    print(summary_table(metrics["rows"]))
+    print(f"colour RMSE of the sRGB values; wrote {Path(args.out) / 'index.html'}")
+
+
+def cmd_bench(args) -> None:
+    import json
+
+    from .bench import format_bench, run_bench
+    from .io import atomic_write_text
+
+    result = run_bench(quick=args.quick, backend=args.backend)
+    print(format_bench(result))
+    if args.json:
+        atomic_write_text(args.json, json.dumps(result, indent=2, allow_nan=False) + "\n")
+        print(f"wrote {args.json}")
+
+
+# ------------------------------------------------------------------------------ parser
+
+_MAIN_EXAMPLES = f"""\
+Examples:
+  {PROG} demo                                   # gallery + evaluation, no files needed
+  {PROG} evaluate --preset camo --size 512      # the seed's experiments on a preset
+  {PROG} bench --json bench.json                # timings and memory
+
+Run '{PROG} COMMAND --help' for the options and examples of a command.
+"""
+
+_EVALUATE_EXAMPLES = f"""\
+Examples:
+  # a built-in pattern at the seed's experiment size (1024x1024 texels, footprints 1..128)
+  {PROG} evaluate --preset camo
+
+  # two noise images and a 2D colour map, a smaller region and fewer footprints
+  {PROG} evaluate --noise n1.png --noise n2.png --colormap cm.png --size 256 --footprints 1,4,16,64
+
+  # one noise through a 1D palette, 4x4 estimator probes, a fixed reference sample count
+  {PROG} evaluate --noise noise.png --colormap palette.json --probes 4 --spp 256 --out out/n
+
+Presets: {', '.join(PRESET_NAMES)}.
+Writes fig00_overview.png .. fig07_approx_approx.png, error_vs_footprint.svg, metrics.json
+and index.html into --out (replaced as a whole, only once everything is written).
+"""
+
+_DEMO_EXAMPLES = f"""\
+Examples:
+  {PROG} demo                  # writes out/demo/index.html
+  {PROG} demo --out /tmp/demo
+
+A gallery of built-in presets (input noises, colour map, the pattern at footprints 1, 4, 16
+and 64: unfiltered, naive MIP, filtered) and one full evaluation of preset camo at 512x512
+texels, all linked from DIR/index.html. No input files; about two minutes on two cores.
+"""
+
+_BENCH_EXAMPLES = f"""\
+Examples:
+  {PROG} bench
+  {PROG} bench --json bench.json
+  {PROG} bench --quick          # seconds; small sizes, numbers not comparable
+
+Measures the precomputation (field from two 1024x1024 examples, colour table of a 256x256
+map), the throughput of sample / naive / filtered (probes 1, 2, 4 and automatic) at
+footprint 8 on 1M random points, and the memory of the colour table and the moment pyramid.
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``micropatterns`` command."""
+    parser = _Parser(prog=PROG, description="Colour-mapped noise vector fields: generate, filter, evaluate.",
+                     epilog=_MAIN_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    raw = argparse.RawDescriptionHelpFormatter
+
+    ev = sub.add_parser("evaluate", help="estimated vs exact moments and colours per footprint (seed §6)",
+                        description="Run the seed's experiments on a pattern: per footprint, the estimated "
+                                    "moments and filtered colours against a supersampled reference.",
+                        epilog=_EVALUATE_EXAMPLES, formatter_class=raw)
+    src = ev.add_argument_group("inputs (either --preset, or --noise and --colormap)")
+    src.add_argument("--noise", action="append", metavar="FILE",
+                     help="noise example image or .npy (repeat for a second noise); square, power-of-two side")
+    src.add_argument("--colormap", metavar="FILE", help="colour map image (1 pixel high = 1D) or .json palette")
+    src.add_argument("--preset", metavar="NAME", help=f"built-in pattern: {', '.join(PRESET_NAMES)}")
+    src.add_argument("--preset-size", type=_positive_int, default=1024, metavar="N",
+                     help="side of the preset's generated examples (default 1024)")
+    src.add_argument("--channel", choices=CHANNELS, default=None,
+                     help="channel of colour noise images to use (default luma; files only)")
+    src.add_argument("--resize", action="store_true",
+                     help="resample non-square or non-power-of-two noise images (files only)")
+    ex = ev.add_argument_group("experiment")
+    ex.add_argument("--footprints", type=_footprints, default=DEFAULT_FOOTPRINTS, metavar="LIST",
+                    help="footprints in texels, comma-separated (default 1,2,4,...,128)")
+    ex.add_argument("--size", type=_positive_int, default=1024, metavar="N",
+                    help="side of the evaluated region in texels, >= the largest footprint (default 1024)")
+    ex.add_argument("--probes", type=_count, default=DEFAULT_PROBES, metavar="K",
+                    help="estimator probes per footprint side, 0 = automatic, 1 = the seed's "
+                         f"estimator (default {DEFAULT_PROBES})")
+    ex.add_argument("--spp", type=_positive_int, default=None, metavar="N",
+                    help="reference samples per pixel (default: 64 to 4096, growing with the footprint)")
+    ex.add_argument("--seed", type=int, default=0, help="tiling, preset and reference seed (default 0)")
+    ex.add_argument("--no-gaussianize", action="store_true",
+                    help="use the examples as they are instead of Gaussianising them")
+    ex.add_argument("--moments", choices=FORMS, default="centred", help="moment storage form (default centred)")
+    ev.add_argument("--out", default="out/evaluate", metavar="DIR", help="output directory (default out/evaluate)")
+    ev.set_defaults(run=cmd_evaluate)
+
+    de = sub.add_parser("demo", help="gallery of built-in patterns and one evaluation, no files needed",
+                        description="Render a gallery of the built-in presets and evaluate one of them.",
+                        epilog=_DEMO_EXAMPLES, formatter_class=raw)
+    de.add_argument("--out", default="out/demo", metavar="DIR", help="output directory (default out/demo)")
+    de.add_argument("--quick", action="store_true", help="tiny sizes (seconds), for tests")
+    de.set_defaults(run=cmd_demo)
+
+    be = sub.add_parser("bench", help="precomputation time, throughput and memory of the CPU path",
+                        description="Time the precomputation and the per-point evaluation, report memory.",
+                        epilog=_BENCH_EXAMPLES, formatter_class=raw)
+    be.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    be.add_argument("--backend", default="cpu", metavar="NAME", help="evaluation backend (only cpu is built)")
+    be.add_argument("--quick", action="store_true", help="small sizes and one repeat, for tests")
+    be.set_defaults(run=cmd_bench)
+    return parser
+
+
+# ------------------------------------------------------------------------------ entry point
+
+def _one_line(text: object) -> str:
+    return " ".join(str(text).split())
+
+
+def _error(message: str) -> int:
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    return 2
+
+
+def main(argv=None) -> int:
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+        args.run(args)
+        return 0
+    except SystemExit as e:  # --help and --version
+        return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+    except KeyboardInterrupt:
+        return _error("interrupted")
+    except MemoryError:
+        return _error("out of memory: use a smaller --size, fewer footprints or a lower --spp")
+    except (MicropatternsError, OSError) as e:
+        return _error(_one_line(e) or type(e).__name__)
+    except Exception as e:
+        if os.environ.get("MICROPATTERNS_DEBUG", "") not in ("", "0"):
+            raise
+        print(f"{PROG}: internal error: {type(e).__name__}: {_one_line(e)} "
+              "(set MICROPATTERNS_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

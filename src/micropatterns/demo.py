@@ -1,0 +1,141 @@
+"""The built-in demonstration: a gallery of presets and one full evaluation, no input files.
+
+The gallery follows the seed's Fig. 12: per preset, the input noises and the colour map,
+then the pattern seen from several distances, unfiltered, with the naive MIP and filtered.
+A distance is an orthographic footprint sweep: every pixel of a square tile covers
+``f × f`` texels (``dx = (f/W, 0)``, ``dy = (0, f/W)``), so the tile at ``f = 64`` shows
+``64×`` more of the plane than the one at ``f = 1``, as a receding surface would.
+
+The cost is dominated by the evaluation's supersampled reference; the sizes below keep the
+whole demo well under three minutes on two cores.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import numpy as np
+
+from .evaluate import DEFAULT_FOOTPRINTS, footprint_pixels, run_evaluate
+from .io import atomic_directory, atomic_write_text, write_png
+from .presets import PRESETS, load_preset, preset_inputs
+from .report import (
+    Figure, Section, colormap_image, grid, index_html, metrics_table, stack, strip, to_display,
+)
+
+
+@dataclass(frozen=True)
+class DemoSettings:
+    """What the demo renders.
+
+    Attributes
+    ----------
+    presets : tuple of str
+        Gallery presets.
+    example_size : int
+        Side of the gallery's generated examples.
+    tile : int
+        Side, in pixels, of every gallery tile.
+    distances : tuple of int
+        Footprints of the gallery sweep.
+    evaluate_preset : str
+    evaluate_size : int
+        Example side and evaluated region of the evaluation run.
+    evaluate_footprints : tuple of int
+    seed : int
+    """
+
+    presets: tuple = ("camo", "rings", "bark", "green", "rgb", "phasor-sine", "phasor-square", "phasor-sand")
+    example_size: int = 256
+    tile: int = 128
+    distances: tuple = (1, 4, 16, 64)
+    evaluate_preset: str = "camo"
+    evaluate_size: int = 512
+    evaluate_footprints: tuple = DEFAULT_FOOTPRINTS
+    seed: int = 0
+
+
+FULL = DemoSettings()
+#: A seconds-long version for tests: the same outputs, tiny sizes.
+QUICK = DemoSettings(presets=("camo", "green"), example_size=32, tile=32, distances=(1, 4, 16),
+                     evaluate_size=32, evaluate_footprints=(1, 4, 16))
+
+_SWEEP_ROWS = (("unfiltered", "unfiltered C(N(uv))"), ("naive", "naive C(mu^)"),
+               ("filtered", "filtered S(mu^, sigma^)"))
+
+
+def sweep(pattern, footprint: int, pixels: int) -> dict[str, np.ndarray]:
+    """The pattern on a ``pixels × pixels`` tile whose pixels each cover ``footprint`` texels.
+
+    Returns
+    -------
+    dict
+        ``unfiltered`` (:meth:`Pattern.sample` at the pixel centres), ``naive`` and
+        ``filtered``, each ``(pixels, pixels, 3)`` linear RGB.
+    """
+    uv, dx, dy = footprint_pixels(pixels * footprint, footprint, pattern.field.side)
+    return {"unfiltered": pattern.sample(uv), "naive": pattern.naive(uv, dx, dy),
+            "filtered": pattern.filtered(uv, dx, dy)}
+
+
+def gallery_figure(name: str, settings: DemoSettings = FULL) -> np.ndarray:
+    """One preset's gallery picture: its inputs above its distance sweep, ``(H, W, 3)`` uint8."""
+    examples, cmap = preset_inputs(name, settings.example_size, settings.seed)
+    pattern = load_preset(name, settings.example_size, settings.seed)
+    cell = settings.tile
+    inputs = [to_display(e, "grey") for e in examples] + [colormap_image(cmap, cell)]
+    headers = [f"noise {i + 1}" for i in range(len(examples))] + [f"colour map ({cmap.name})"]
+    top = grid([("inputs", inputs)], headers, cell=cell, title=f"{name}: {PRESETS[name].description}")
+    shots = [sweep(pattern, f, cell) for f in settings.distances]
+    rows = [(label, [to_display(s[key], "rgb") for s in shots]) for key, label in _SWEEP_ROWS]
+    return stack([top, strip(rows, settings.distances, cell)])
+
+
+def run_demo(out_dir, *, quick: bool = False, progress: bool = True) -> dict:
+    """Write the gallery and the evaluation under ``out_dir`` with an ``index.html``.
+
+    Parameters
+    ----------
+    out_dir : path
+        Replaced as a whole once everything is written: ``gallery/<preset>.png``,
+        ``evaluate/`` (see :func:`~micropatterns.evaluate.run_evaluate`) and ``index.html``.
+    quick : bool
+        Tiny sizes (:data:`QUICK`), for tests.
+    progress : bool
+        Progress bars on a terminal.
+
+    Returns
+    -------
+    dict
+        The evaluation's metrics.
+    """
+    from tqdm import tqdm
+
+    s = QUICK if quick else FULL
+    figures = []
+    with atomic_directory(out_dir) as tmp:
+        for name in tqdm(s.presets, desc="gallery", unit="preset", disable=None if progress else True):
+            write_png(tmp / "gallery" / f"{name}.png", gallery_figure(name, s))
+            figures.append(Figure(f"gallery/{name}.png", f"{name}: {PRESETS[name].description}"))
+        pattern = load_preset(s.evaluate_preset, s.evaluate_size, s.seed)
+        metrics = run_evaluate(
+            pattern, size=s.evaluate_size, footprints=s.evaluate_footprints, seed=s.seed,
+            out_dir=tmp / "evaluate", inputs=pattern.field.names, colormap_name=pattern.cmap.name,
+            progress=progress,
+        )
+        sweep_text = (
+            f"Each tile is {s.tile}x{s.tile} pixels; at f = n every pixel covers n x n texels of "
+            f"{s.example_size}x{s.example_size} examples (an orthographic view receding from the "
+            "surface). Unfiltered: one sample at the pixel centre (aliases). Naive: the colour map "
+            "of the estimated mean (colours drift to the wrong ones). Filtered: the method."
+        )
+        atomic_write_text(tmp / "index.html", index_html("micropatterns demo", [
+            Section("Gallery (seed Fig. 12)", sweep_text, figures=figures),
+            Section(f"Evaluation: preset {s.evaluate_preset}, {s.evaluate_size}x{s.evaluate_size} texels",
+                    "Colour RMSE (sRGB) against the supersampled reference.",
+                    figures=[Figure("evaluate/error_vs_footprint.svg", "Colour error against footprint."),
+                             Figure("evaluate/fig00_overview.png", "Reference, unfiltered, naive and filtered.")],
+                    table=metrics_table(metrics["rows"], ("naive", "exact_exact", "approx_approx")),
+                    links=[("evaluate/index.html", "all figures and metrics of the evaluation")]),
+        ]))
+    return metrics
+
