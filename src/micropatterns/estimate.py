@@ -110,7 +110,7 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_ani
     ey = np.hypot(dy[..., 0], dy[..., 1]) * side
     area = np.abs(dx[..., 0] * dy[..., 1] - dx[..., 1] * dy[..., 0]) * side * side
     long = np.maximum(ex, ey)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         h = np.where(long > 0, area / long, 0.0)
         ratio = np.where(h > 0, long / h, np.where(long > 0, np.inf, 1.0))
     # The small tolerance keeps a square footprint at one probe per side despite rounding.
@@ -171,12 +171,18 @@ def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROB
     vectorised pass; ``reduce`` maps ``(m, P, k)``, ``(m, P, k, k)`` to an array or a tuple of
     arrays with leading axis m, and the results are reassembled in input order.
     """
+    if uv.shape[0] == 0:
+        # Run on one dummy footprint to learn the output shapes, then keep none of it.
+        res = over_footprints(pyr, geom, np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)),
+                              reduce, probes=probes, max_aniso=max_aniso)
+        return tuple(r[:0] for r in res) if isinstance(res, tuple) else res[:0]
     ns, nt, lod = probe_layout(dx, dy, pyr.side, int(probes), int(max_aniso))
-    keys = ns * 4096 + nt
+    grids, group = np.unique(np.stack([ns, nt], -1), axis=0, return_inverse=True)
+    group = group.ravel()
     out = None
-    for key in np.unique(keys):
-        sel = np.nonzero(keys == key)[0]
-        a, b = int(key // 4096), int(key % 4096)
+    for g, (a, b) in enumerate(grids):
+        sel = np.nonzero(group == g)[0]
+        a, b = int(a), int(b)
         for chunk in np.array_split(sel, max(1, len(sel) * a * b // 262144)):
             res = reduce(*probe_estimates(pyr, geom, uv[chunk], dx[chunk], dy[chunk], a, b, lod[chunk]))
             res = res if isinstance(res, tuple) else (res,)

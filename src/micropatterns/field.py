@@ -39,7 +39,13 @@ def check_uv(name: str, a) -> np.ndarray:
 
 def footprints(uv, duv_dx, duv_dy):
     """Validated, broadcast and flattened pixel footprints: three ``(n, 2)`` and the shape."""
-    uv, dx, dy = np.broadcast_arrays(check_uv("uv", uv), check_uv("duv_dx", duv_dx), check_uv("duv_dy", duv_dy))
+    try:
+        uv, dx, dy = np.broadcast_arrays(check_uv("uv", uv), check_uv("duv_dx", duv_dx), check_uv("duv_dy", duv_dy))
+    except ValueError:
+        raise MicropatternsError(
+            f"uv {np.shape(uv)}, duv_dx {np.shape(duv_dx)} and duv_dy {np.shape(duv_dy)} do not broadcast: "
+            "give arrays of one shape (..., 2), or (2,) for a derivative shared by all points"
+        ) from None
     shape = uv.shape[:-1]
     return uv.reshape(-1, 2), dx.reshape(-1, 2), dy.reshape(-1, 2), shape
 

@@ -34,7 +34,11 @@ _SEED_MUL = np.uint32(0x9E3779B9)
 
 def pcg2d(v: np.ndarray) -> np.ndarray:
     """PCG2D hash: ``(..., 2) uint32 -> (..., 2) uint32`` (wrapping 32-bit arithmetic)."""
-    v = np.asarray(v, dtype=np.uint32)
+    with np.errstate(over="ignore"):
+        return _pcg2d(np.asarray(v, dtype=np.uint32))
+
+
+def _pcg2d(v: np.ndarray) -> np.ndarray:
     x = v[..., 0] * _PCG_MUL + _PCG_ADD
     y = v[..., 1] * _PCG_MUL + _PCG_ADD
     x = x + y * _PCG_MUL

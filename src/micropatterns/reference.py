@@ -61,11 +61,9 @@ def supersample(pattern, uv, dx, dy, spp: int | None = None, *, seed: int = 0,
     progress : callable, optional
         Called with the number of pixels done after each chunk.
     """
-    from .field import check_uv
+    from .field import footprints
 
-    uv, dx, dy = np.broadcast_arrays(check_uv("uv", uv), check_uv("duv_dx", dx), check_uv("duv_dy", dy))
-    shape = uv.shape[:-1]
-    uv, dx, dy = (a.reshape(-1, 2) for a in (uv, dx, dy))
+    uv, dx, dy, shape = footprints(uv, dx, dy)
     field = pattern.field
     if spp is None:
         spp = default_spp(dx, dy, field.side)
