@@ -165,7 +165,7 @@ Examples:
 
 A gallery of built-in presets (input noises, colour map, the pattern at footprints 1, 4, 16
 and 64: unfiltered, naive MIP, filtered) and one full evaluation of preset camo at 512x512
-texels, all linked from DIR/index.html. No input files; about two minutes on two cores.
+texels, all linked from DIR/index.html. No input files; one to two minutes on two cores.
 """
 
 _BENCH_EXAMPLES = f"""\

@@ -44,7 +44,8 @@ class DemoSettings:
     seed : int
     """
 
-    presets: tuple = ("camo", "rings", "bark", "green", "rgb", "phasor-sine", "phasor-square", "phasor-sand")
+    # Six presets: with the automatic probe count a filtered tile at f = 64 costs ~10 s.
+    presets: tuple = ("camo", "rings", "bark", "green", "rgb", "phasor-square")
     example_size: int = 256
     tile: int = 128
     distances: tuple = (1, 4, 16, 64)
@@ -115,7 +116,7 @@ def run_demo(out_dir, *, quick: bool = False, progress: bool = True) -> dict:
     with atomic_directory(out_dir) as tmp:
         for name in tqdm(s.presets, desc="gallery", unit="preset", disable=None if progress else True):
             write_png(tmp / "gallery" / f"{name}.png", gallery_figure(name, s))
-            figures.append(Figure(f"gallery/{name}.png", f"{name}: {PRESETS[name].description}"))
+            figures.append(Figure(f"gallery/{name}.png", f"Preset {name}."))
         pattern = load_preset(s.evaluate_preset, s.evaluate_size, s.seed)
         metrics = run_evaluate(
             pattern, size=s.evaluate_size, footprints=s.evaluate_footprints, seed=s.seed,

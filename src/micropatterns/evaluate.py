@@ -111,7 +111,8 @@ _COLOUR_FIGURES = (
     ("fig04_exact_exact.png", "exact_exact", "S(mu, sigma)", "S(μ, σ)"),
     ("fig05_approx_exact.png", "approx_exact", "S(mu^, sigma)", "S(μ̂, σ)"),
     ("fig06_exact_approx.png", "exact_approx", "S(mu, sigma^)", "S(μ, σ̂)"),
-    ("fig07_approx_approx.png", "approx_approx", "S(mu^, sigma^)", "S(μ̂, σ̂)"),
+    ("fig07_approx_approx.png", "approx_approx", "S(mu^, sigma^)",
+     "the method S(μ̂, σ̂) (Pattern.filtered: averaged over the probes when there are several)"),
 )
 _OVERVIEW = (("reference", "reference S"), ("unfiltered", "unfiltered"),
              ("naive", "naive C(mu^)"), ("approx_approx", "filtered S(mu^, sigma^)"))
@@ -125,10 +126,11 @@ def figure_captions() -> dict[str, str]:
     return {
         "fig00_overview.png": "Overview: the supersampled reference, the unfiltered pattern (one sample per "
                               "pixel centre), the naive MIP C(μ̂) and the method S(μ̂, σ̂), per footprint.",
-        "fig01_mean.png": "Fig. 1: mean of each noise over the footprint, exact (supersampled) μ and estimated μ̂ "
-                          f"(grey: global mean ± {MEAN_RANGE:g} σ), and the error |μ̂ − μ| / σ × {g}.",
-        "fig02_variance.png": f"Fig. 2: variance over the footprint, exact and estimated, shown × {VARIANCE_GAIN:g} / σ², "
-                              f"and the error |σ̂² − σ²_exact| / σ² × {g} (σ: the noise's global standard deviation).",
+        "fig01_mean.png": "Fig. 1: mean of each noise over the footprint, exact (supersampled) μ and "
+                          f"estimated μ̂ (grey: global mean ± {MEAN_RANGE:g} σ), and the error |μ̂ − μ| / σ × {g}.",
+        "fig02_variance.png": "Fig. 2: variance over the footprint, exact and estimated, shown "
+                              f"× {VARIANCE_GAIN:g} / σ², and the error |σ̂² − σ²_exact| / σ² × {g} "
+                              "(σ: the noise's global standard deviation).",
         "fig03_std.png": "Fig. 3: standard deviation over the footprint, exact and estimated, shown / σ, "
                          f"and the error |σ̂ − σ_exact| / σ × {g}.",
         **{f: f"Colour error of {cap} ({v}): the reference S, the approximation Ŝ and ‖S − Ŝ‖ "
@@ -176,9 +178,10 @@ def check_footprints(size, footprints) -> tuple[int, ...]:
 def _figure_tiles(res: FootprintResult, field):
     """The images one footprint contributes to each figure: ``(file, row label, tile)``."""
     from .colormap import linear_to_srgb
-    from .report import ERROR_GAIN, to_display, upscale
+    from .report import ERROR_GAIN, VARIANCE_GAIN, to_display, upscale
 
     im = res.images
+    shown = {"mean": "", "var": f" (x{VARIANCE_GAIN:g})", "std": ""}
 
     def small(name):
         # Subsampling first is exact (every display mapping is per pixel) and much cheaper.
@@ -190,10 +193,9 @@ def _figure_tiles(res: FootprintResult, field):
         e, x = small(est), small(exact)
         for c in range(field.k):
             mu, sd = float(field.mean[c]), float(field.std[c])
-            shown = {"mean": "", "var": " x10", "std": " / sigma"}[kind]
             norm = "sigma" if power == 1 else "sigma^2"
-            yield fig, f"N{c + 1} exact {sym}{shown}", to_display(x[..., c], kind, mean=mu, sigma=sd)
-            yield fig, f"N{c + 1} estimated {sym}^{shown}", to_display(e[..., c], kind, mean=mu, sigma=sd)
+            yield fig, f"N{c + 1} exact {sym}{shown[kind]}", to_display(x[..., c], kind, mean=mu, sigma=sd)
+            yield fig, f"N{c + 1} estimated {sym}^{shown[kind]}", to_display(e[..., c], kind, mean=mu, sigma=sd)
             yield fig, f"N{c + 1} |{sym}^ - {sym}| / {norm} x{MOMENT_ERROR_GAIN:g}", to_display(
                 (e[..., c] - x[..., c]) / sd ** power, "error", gain=MOMENT_ERROR_GAIN)
     ref = small("reference")
@@ -223,8 +225,8 @@ def _evaluate_page(metrics: dict) -> str:
             "cuts it into (size/f)² square pixels. Errors are against a stratified supersampled reference "
             "in linear RGB.")
     return index_html("micropatterns evaluation", [
-        Section("Setup", what, table=Table(["setting", "value"], [[k, _setting_text(k, v)] for k, v in settings.items()]),
-                links=[("metrics.json", "metrics.json (all numbers)")]),
+        Section("Setup", what, links=[("metrics.json", "metrics.json (all numbers)")],
+                table=Table(["setting", "value"], [[k, _setting_text(k, v)] for k, v in settings.items()])),
         Section("Error against footprint", figures=[Figure(
             "error_vs_footprint.svg", "RMSE of the sRGB-encoded colours against the reference, per variant.")],
             table=metrics_table(rows, VARIANTS, "color_rmse_srgb")),

@@ -583,7 +583,7 @@ def load_examples(
         if out and arr.shape != out[0].shape:
             raise MicropatternsError(
                 f"{_label(paths[0])} is {_size(out[0].shape)} but {_label(p)} is {_size(arr.shape)}: "
-                "the noises of one field must have the same size; resize them or pass --resize"
+                "the noises of one field must have the same size; resample one of them to match"
             )
         out.append(arr)
     return out

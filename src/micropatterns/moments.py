@@ -39,6 +39,7 @@ from itertools import combinations
 
 import numpy as np
 
+from .errors import MicropatternsError
 from .texture import MipChain
 
 FORMS = ("centred", "raw")
@@ -108,7 +109,7 @@ class MomentPyramid:
             Store deblurred mean (and raw second-moment) channels; see the module docstring.
         """
         if form not in FORMS:
-            raise ValueError(f"moment form must be one of {FORMS}, not {form!r}")
+            raise MicropatternsError(f"moment form {form!r} is unknown: use one of {', '.join(FORMS)}")
         ex = np.asarray(examples, dtype=np.float64)
         k, w, _ = ex.shape
         mean = ex.reshape(k, -1).mean(axis=1)

@@ -210,9 +210,12 @@ def grid(rows: Sequence[tuple[str, Sequence]], headers: Sequence[str], *, cell: 
     line = _text_size("Ag", font)[1]
     label_w = max([_text_size(lab, font)[0] for lab, _ in rows] + [0]) + 2 * _MARGIN
     ncol = max([len(headers)] + [len(ims) for _, ims in rows])
+    # Columns widen (images stay centred) rather than let long captions overlap.
+    col = max([cell] + [_text_size(h, font)[0] + 2 * _GAP for h in headers])
+    pad = (col - cell) // 2
     top = _MARGIN + ((line + _GAP) if title else 0)
     head = line + _GAP
-    width = label_w + ncol * (cell + _GAP) - _GAP + _MARGIN
+    width = max(label_w + ncol * (col + _GAP) - _GAP, _text_size(title or "", font)[0] + _MARGIN) + _MARGIN
     height = top + head + len(rows) * (cell + _GAP) - _GAP + _MARGIN
     canvas = np.empty((height, width, 3), np.uint8)
     canvas[:] = _BACKGROUND
@@ -220,7 +223,7 @@ def grid(rows: Sequence[tuple[str, Sequence]], headers: Sequence[str], *, cell: 
         y = top + head + r * (cell + _GAP)
         for c, im in enumerate(images):
             if im is not None:
-                x = label_w + c * (cell + _GAP)
+                x = label_w + c * (col + _GAP) + pad
                 canvas[y : y + cell, x : x + cell] = upscale(np.asarray(im, np.uint8), cell)
     pic = Image.fromarray(canvas)
     draw = ImageDraw.Draw(pic)
@@ -228,7 +231,7 @@ def grid(rows: Sequence[tuple[str, Sequence]], headers: Sequence[str], *, cell: 
         draw.text((_MARGIN, _MARGIN), title, font=font, fill=_INK)
     for c, h in enumerate(headers):
         tw = _text_size(h, font)[0]
-        draw.text((label_w + c * (cell + _GAP) + (cell - tw) // 2, top), h, font=font, fill=_INK)
+        draw.text((label_w + c * (col + _GAP) + (col - tw) // 2, top), h, font=font, fill=_INK)
     for r, (lab, _) in enumerate(rows):
         y = top + head + r * (cell + _GAP) + (cell - line) // 2
         draw.text((_MARGIN, y), lab, font=font, fill=_INK)
