@@ -177,12 +177,14 @@ def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROB
                               reduce, probes=probes, max_aniso=max_aniso)
         return tuple(r[:0] for r in res) if isinstance(res, tuple) else res[:0]
     ns, nt, lod = probe_layout(dx, dy, pyr.side, int(probes), int(max_aniso))
-    grids, group = np.unique(np.stack([ns, nt], -1), axis=0, return_inverse=True)
-    group = group.ravel()
+    # nt < 2^16 always (probes ≤ 64, aniso ≤ 64), so the key is collision-free; a batch of
+    # one grid (the common case) skips the sort.
+    keys = ns * 65536 + nt
+    uniq = keys[:1] if np.all(keys == keys[0]) else np.unique(keys)
     out = None
-    for g, (a, b) in enumerate(grids):
-        sel = np.nonzero(group == g)[0]
-        a, b = int(a), int(b)
+    for key in uniq:
+        sel = np.arange(len(keys)) if len(uniq) == 1 else np.nonzero(keys == key)[0]
+        a, b = int(key) // 65536, int(key) % 65536
         for chunk in np.array_split(sel, max(1, len(sel) * a * b // 262144)):
             res = reduce(*probe_estimates(pyr, geom, uv[chunk], dx[chunk], dy[chunk], a, b, lod[chunk]))
             res = res if isinstance(res, tuple) else (res,)
