@@ -7,7 +7,7 @@
 # possible it prints the command to run on stderr and exits 1.
 set -euo pipefail
 
-PACKAGES=(libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 glslang-tools chromium)
+PACKAGES=(libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 glslang-tools chromium nodejs)
 
 missing_packages() {
     local pkg status

@@ -1,0 +1,113 @@
+"""The ``micropatterns bake`` command: export a pattern's GPU data for engines.
+
+Wired into :mod:`micropatterns.cli` with two lines::
+
+    from .bake_cli import add_bake_parser      # with the other imports
+    add_bake_parser(sub)                       # in build_parser, after the bench parser
+
+The pattern's inputs are read by :func:`micropatterns.cli._load_pattern` (the options of
+``evaluate``), so a bake and an evaluation of the same options describe the same pattern.
+This module imports :mod:`micropatterns.cli` only inside its functions, so ``cli`` may
+import it at the top.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+_PROG = "micropatterns"
+
+_BAKE_EXAMPLES = f"""\
+Examples:
+  # a built-in pattern, float16 textures (the default), into out/bake
+  {_PROG} bake --preset camo
+
+  # a smaller preset, float32, a chosen seed and directory
+  {_PROG} bake --preset green --preset-size 256 --seed 7 --dtype float32 -o out/green
+
+  # two noise images and a 2D colour map
+  {_PROG} bake --noise n1.png --noise n2.png --colormap cm.png -o out/mine
+
+  # one noise through a 1D palette
+  {_PROG} bake --noise noise.png --colormap palette.json -o out/palette
+
+Writes into DIR (replaced as a whole, only once everything is written):
+  moments.ktx2        every level of the moment pyramid, RGBA SFLOAT: (E1, E2, V1, V2)
+                      for two noises, (E, V, 0, 0) for one; upload each level, never
+                      generate mipmaps; REPEAT, trilinear
+  covariance.ktx2     two noises only: R SFLOAT, C12, same levels
+  colour_table.ktx2   the pre-filtered colour table atlas, RGBA SFLOAT (alpha 1),
+                      CLAMP_TO_EDGE, bilinear inside each copy
+  *_l<level>.bin, colour_table.bin
+                      the same texels as raw little-endian floats, row 0 first (WebGL)
+  manifest.json       layout, samplers, noise mean, tiling seed and hash, the table's
+                      sigma ladders, estimator settings, per-file shape, dtype, sha256
+Row 0 of every texture is v low: upload rows in file order, without flipping.
+"""
+
+
+def add_bake_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``bake`` command to ``subparsers`` (the ``add_subparsers`` object of the
+    ``micropatterns`` parser); returns its parser."""
+    from .cli import _count, _positive_int
+    from .estimate import DEFAULT_PROBES
+    from .io import CHANNELS
+    from .moments import FORMS
+    from .presets import PRESET_NAMES
+
+    try:  # the full-covariance colour filter, where this version has it
+        from .correlated import FILTERS as filters
+    except ImportError:
+        filters = None
+    raw = argparse.RawDescriptionHelpFormatter
+    ba = subparsers.add_parser(
+        "bake", help="export a pattern's textures and manifest for engines (KTX2 + raw .bin)",
+        description="Export a pattern's GPU data — moment pyramid, covariance, colour table — as KTX2 "
+                    "textures, raw little-endian .bin files for WebGL and a manifest.json that says how "
+                    "to sample them.",
+        epilog=_BAKE_EXAMPLES, formatter_class=raw)
+    src = ba.add_argument_group("inputs (either --preset, or --noise and --colormap)")
+    src.add_argument("--noise", action="append", metavar="FILE",
+                     help="noise example image or .npy (repeat for a second noise); square, power-of-two side")
+    src.add_argument("--colormap", metavar="FILE", help="colour map image (1 pixel high = 1D) or .json palette")
+    src.add_argument("--preset", metavar="NAME", help=f"built-in pattern: {', '.join(PRESET_NAMES)}")
+    src.add_argument("--preset-size", type=_positive_int, default=1024, metavar="N",
+                     help="side of the preset's generated examples (default 1024)")
+    src.add_argument("--channel", choices=CHANNELS, default=None,
+                     help="channel of colour noise images to use (default luma; files only)")
+    src.add_argument("--resize", action="store_true",
+                     help="resample non-square or non-power-of-two noise images (files only)")
+    pa = ba.add_argument_group("pattern")
+    pa.add_argument("--seed", type=int, default=0, help="tiling (and preset) seed (default 0)")
+    pa.add_argument("--no-gaussianize", action="store_true",
+                    help="use the examples as they are instead of Gaussianising them")
+    pa.add_argument("--moments", choices=FORMS, default="centred", help="moment storage form (default centred)")
+    pa.add_argument("--probes", type=_count, default=DEFAULT_PROBES, metavar="K",
+                    help="estimator probes per footprint side recorded in the manifest, 0 = automatic "
+                         f"(default {DEFAULT_PROBES})")
+    if filters:
+        pa.add_argument("--colour-filter", choices=filters, default="diagonal",
+                        help="colour filter S(mu, Sigma) recorded in the manifest: diagonal uses the variances "
+                             "only, correlated the full 2x2 covariance (2D maps) (default diagonal)")
+    ba.add_argument("--dtype", choices=("float16", "float32"), default="float16",
+                    help="storage of every texture and .bin file (default float16)")
+    ba.add_argument("-o", "--out", default="out/bake", metavar="DIR", help="output directory (default out/bake)")
+    ba.set_defaults(run=cmd_bake, colour_filter="diagonal")
+    return ba
+
+
+def cmd_bake(args) -> None:
+    """Load the pattern of ``args``, write the bake, print one line per file."""
+    from .bake import write_bake
+    from .cli import _load_pattern
+
+    pattern, inputs, cmap_name = _load_pattern(args)
+    out = write_bake(pattern, args.out, dtype=args.dtype,
+                     inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
+    total = 0
+    for p in sorted(Path(out).iterdir()):
+        size = p.stat().st_size
+        total += size
+        print(f"{size:>12,d}  {p.name}")
+    print(f"{total:>12,d}  bytes in all; wrote {Path(out) / 'manifest.json'}")
