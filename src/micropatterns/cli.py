@@ -14,6 +14,8 @@ import os
 import sys
 from pathlib import Path
 
+from .correlated import FILTERS
+from .bake_cli import add_bake_parser
 from .errors import MicropatternsError
 from .estimate import DEFAULT_PROBES
 from .evaluate import DEFAULT_FOOTPRINTS
@@ -78,13 +80,17 @@ def _load_pattern(args):
     from .presets import load_preset
 
     gaussianize = not args.no_gaussianize
+    # Commands that share these inputs without the filter options (bake) get the defaults.
+    colour_filter = getattr(args, "colour_filter", "diagonal")
+    subtexel = getattr(args, "subtexel_covariance", False)
     if args.preset is not None:
         given = [o for o, v in (("--noise", args.noise), ("--colormap", args.colormap),
                                 ("--channel", args.channel), ("--resize", args.resize)) if v]
         if given:
             raise UsageError(f"--preset makes its own inputs: drop {', '.join(given)} or drop --preset")
         pattern = load_preset(args.preset, args.preset_size, args.seed, gaussianize_examples=gaussianize,
-                              form=args.moments, probes=args.probes)
+                              form=args.moments, probes=args.probes, colour_filter=colour_filter,
+                              subtexel=subtexel)
         tag = f"preset:{args.preset}@{args.preset_size}"
         return pattern, [f"{tag}:{n}" for n in pattern.field.names], f"{tag}:{pattern.cmap.name}"
     if not args.noise or not args.colormap:
@@ -93,7 +99,8 @@ def _load_pattern(args):
         raise UsageError(f"{len(args.noise)} --noise files given: a pattern takes 1 or 2 noises")
     field = NoiseField.from_images(args.noise, seed=args.seed, gaussianize_examples=gaussianize,
                                    channel=args.channel or "luma", resize=args.resize, form=args.moments)
-    pattern = Pattern(field, Colormap.load(args.colormap), probes=args.probes)
+    pattern = Pattern(field, Colormap.load(args.colormap), probes=args.probes, colour_filter=colour_filter,
+                      subtexel=subtexel)
     return pattern, list(args.noise), args.colormap
 
 
@@ -104,7 +111,8 @@ def cmd_evaluate(args) -> None:
     fps = check_footprints(args.size, args.footprints)  # before the slow loading
     pattern, inputs, cmap_name = _load_pattern(args)
     metrics = run_evaluate(pattern, size=args.size, footprints=fps, probes=args.probes, spp=args.spp,
-                           seed=args.seed, out_dir=args.out, inputs=inputs, colormap_name=cmap_name)
+                           seed=args.seed, out_dir=args.out, inputs=inputs, colormap_name=cmap_name,
+                           colour_filter=args.colour_filter)
     print(summary_table(metrics["rows"]))
     print(f"colour RMSE of the sRGB values; wrote {Path(args.out) / 'index.html'}")
 
@@ -152,6 +160,9 @@ Examples:
 
   # one noise through a 1D palette, 4x4 estimator probes, a fixed reference sample count
   {PROG} evaluate --noise noise.png --colormap palette.json --probes 4 --spp 256 --out out/n
+
+  # the colour filter with the full 2x2 covariance of the two noises
+  {PROG} evaluate --noise n1.png --noise n2.png --colormap cm.png --colour-filter correlated
 
 Presets: {', '.join(PRESET_NAMES)}.
 Writes fig00_overview.png .. fig07_approx_approx.png, error_vs_footprint.svg, metrics.json
@@ -216,6 +227,12 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--no-gaussianize", action="store_true",
                     help="use the examples as they are instead of Gaussianising them")
     ex.add_argument("--moments", choices=FORMS, default="centred", help="moment storage form (default centred)")
+    ex.add_argument("--colour-filter", choices=FILTERS, default="diagonal",
+                    help="colour filter S(mu, Sigma): diagonal uses the variances only, correlated the full "
+                         "2x2 covariance (sigma points along the correlation; 2D maps) (default diagonal)")
+    ex.add_argument("--subtexel-covariance", action="store_true",
+                    help="give estimator probes smaller than a texel the covariance of their cell, from the "
+                         "spread of the probe grid (footprints below 4 texels; pays most with --colour-filter correlated)")
     ev.add_argument("--out", default="out/evaluate", metavar="DIR", help="output directory (default out/evaluate)")
     ev.set_defaults(run=cmd_evaluate)
 
@@ -233,6 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--backend", default="cpu", metavar="NAME", help="evaluation backend (only cpu is built)")
     be.add_argument("--quick", action="store_true", help="small sizes and one repeat, for tests")
     be.set_defaults(run=cmd_bench)
+    add_bake_parser(sub)
     return parser
 
 

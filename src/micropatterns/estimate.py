@@ -153,6 +153,41 @@ def probe_grid(ns: int, nt: int) -> np.ndarray:
     return np.stack([ss.ravel(), tt.ravel()], -1)
 
 
+def grid_covariance(means: np.ndarray, ns: int, nt: int) -> np.ndarray:
+    """Covariance of a locally linear field over each probe's cell, from the probe grid.
+
+    A probe whose cell is at most one texel is fetched at level 0, where the pyramid holds
+    no variance (V_0 = C_0 = 0): the probe is a point sample although the noise varies
+    across its cell. Within a texel the noise is bilinear, nearly linear, so over a cell
+    with edges e_s, e_t it is N(p) + G·d with d uniform on the cell, of covariance
+    (G e_s)(G e_s)ᵀ/12 + (G e_t)(G e_t)ᵀ/12. G e_s is the change of N from one probe to the
+    next along s — which the grid already has: central differences of neighbouring probe
+    means (one-sided at the edges), no extra fetch. Over a linear field the mixture of
+    these cells then has exactly the footprint's covariance. The result is strongly
+    correlated (the two noises move together along the gradient), which only the
+    correlated colour filter can use.
+
+    Parameters
+    ----------
+    means : (m, ns·nt, k) float
+        Probe means in :func:`probe_grid` order (s major).
+    ns, nt : int
+        Probes along s (dx) and t (dy); an axis with one probe contributes nothing.
+
+    Returns
+    -------
+    (m, ns·nt, k, k) float64
+    """
+    m, p, k = means.shape
+    g = np.asarray(means, dtype=np.float64).reshape(m, ns, nt, k)
+    out = np.zeros((m, ns, nt, k, k))
+    for axis, n in ((1, ns), (2, nt)):
+        if n > 1:
+            d = np.gradient(g, axis=axis)
+            out += d[..., :, None] * d[..., None, :] / 12.0
+    return out.reshape(m, p, k, k)
+
+
 def probe_estimates(pyr, geom, uv, dx, dy, ns: int, nt: int, lod):
     """Texel estimates of every probe of an ``ns × nt`` grid (same grid for the whole batch).
 
@@ -164,17 +199,21 @@ def probe_estimates(pyr, geom, uv, dx, dy, ns: int, nt: int, lod):
 
 
 def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROBES,
-                    max_aniso: int = DEFAULT_MAX_ANISO):
+                    max_aniso: int = DEFAULT_MAX_ANISO, subtexel: bool = False):
     """Run ``reduce(means, covs)`` on the probe estimates of every footprint.
 
     ``uv, dx, dy`` are ``(n, 2)``. Points are grouped by probe grid so that each group is one
     vectorised pass; ``reduce`` maps ``(m, P, k)``, ``(m, P, k, k)`` to an array or a tuple of
     arrays with leading axis m, and the results are reassembled in input order.
+
+    ``subtexel`` adds :func:`grid_covariance` to the probes of cells below two texels,
+    weighted ``clip(1 − lod, 0, 1)`` (full at level 0, where the pyramid has no variance;
+    fading out as trilinear filtering blends in level 1's). Off by default.
     """
     if uv.shape[0] == 0:
         # Run on one dummy footprint to learn the output shapes, then keep none of it.
         res = over_footprints(pyr, geom, np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)),
-                              reduce, probes=probes, max_aniso=max_aniso)
+                              reduce, probes=probes, max_aniso=max_aniso, subtexel=subtexel)
         return tuple(r[:0] for r in res) if isinstance(res, tuple) else res[:0]
     ns, nt, lod = probe_layout(dx, dy, pyr.side, int(probes), int(max_aniso))
     # nt < 2^16 always (probes ≤ 64, aniso ≤ 64), so the key is collision-free; a batch of
@@ -186,7 +225,12 @@ def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROB
         sel = np.arange(len(keys)) if len(uniq) == 1 else np.nonzero(keys == key)[0]
         a, b = int(key) // 65536, int(key) % 65536
         for chunk in np.array_split(sel, max(1, len(sel) * a * b // 262144)):
-            res = reduce(*probe_estimates(pyr, geom, uv[chunk], dx[chunk], dy[chunk], a, b, lod[chunk]))
+            means, covs = probe_estimates(pyr, geom, uv[chunk], dx[chunk], dy[chunk], a, b, lod[chunk])
+            if subtexel:
+                wgt = np.clip(1.0 - lod[chunk], 0.0, 1.0)
+                if np.any(wgt > 0):
+                    covs = covs + wgt[:, None, None, None] * grid_covariance(means, a, b)
+            res = reduce(means, covs)
             res = res if isinstance(res, tuple) else (res,)
             if out is None:
                 out = tuple(np.empty((uv.shape[0],) + r.shape[1:], r.dtype) for r in res)
@@ -204,6 +248,7 @@ def footprint_estimate(
     *,
     probes: int = DEFAULT_PROBES,
     max_aniso: int = DEFAULT_MAX_ANISO,
+    subtexel: bool = False,
 ):
     """Estimated mean and covariance of the noise over each pixel footprint.
 
@@ -217,6 +262,8 @@ def footprint_estimate(
         Sub-probes per side (``1`` = the seed's estimator, ``0`` = automatic).
     max_aniso : int
         Cap on the probe count ratio along the long edge.
+    subtexel : bool
+        Give sub-texel probes the covariance of their cell (:func:`grid_covariance`).
 
     Returns
     -------
@@ -228,6 +275,7 @@ def footprint_estimate(
     )
     shape = uv.shape[:-1]
     uv, dx, dy = (a.reshape(-1, 2) for a in (uv, dx, dy))
-    mean, cov = over_footprints(pyr, geom, uv, dx, dy, collapse, probes=probes, max_aniso=max_aniso)
+    mean, cov = over_footprints(pyr, geom, uv, dx, dy, collapse, probes=probes, max_aniso=max_aniso,
+                                subtexel=subtexel)
     k = pyr.k
     return mean.reshape(shape + (k,)), cov.reshape(shape + (k, k))

@@ -13,6 +13,12 @@ Per pixel:
   that is the seed's S(μ̂, σ̂); with more probes it averages S over the probes (a Gaussian
   mixture), which is why it can beat ``exact_exact``, a single Gaussian fitted to the whole
   footprint.
+
+``colour_filter`` selects the S of all four variants: ``"diagonal"`` (the variances only)
+or ``"correlated"`` (the full covariance, :mod:`micropatterns.correlated`); then
+``exact_exact`` uses the exact Σ including its covariance, ``approx_exact`` the exact Σ,
+``exact_approx`` the estimated Σ̂ (collapsed over the probes) and ``approx_approx`` applies
+the chosen S to every probe of :meth:`Pattern.filtered`.
 """
 
 from __future__ import annotations
@@ -51,28 +57,35 @@ def footprint_pixels(size: int, footprint: int, side: int):
 
 
 def evaluate_footprint(pattern, size: int, footprint: int, *, probes: int | None = None,
-                       spp: int | None = None, seed: int = 0, progress=None) -> FootprintResult:
-    """Run the experiment at one footprint (see module docstring)."""
+                       spp: int | None = None, seed: int = 0, progress=None,
+                       colour_filter: str | None = None) -> FootprintResult:
+    """Run the experiment at one footprint (see module docstring).
+
+    ``colour_filter`` (``"diagonal"`` or ``"correlated"``; default: the pattern's) is the S
+    of all four S variants.
+    """
     field = pattern.field
     uv, dx, dy = footprint_pixels(size, footprint, field.side)
     ref = supersample(pattern, uv, dx, dy, spp=spp, seed=seed, progress=progress)
     mean, cov = field.moments(uv, dx, dy, probes=pattern.probes if probes is None else probes,
-                              max_aniso=pattern.max_aniso)
+                              max_aniso=pattern.max_aniso, subtexel=pattern.subtexel)
     var = np.diagonal(cov, axis1=-2, axis2=-1)
     var_exact = np.diagonal(ref.cov, axis1=-2, axis2=-1)
     sd, sd_exact = np.sqrt(var), np.sqrt(var_exact)
 
+    name = pattern.colour_filter if colour_filter is None else colour_filter
+
     def s(mu, sigma):
-        return pattern.table.lookup(mu, sigma)
+        return pattern.colour_of_moments(mu, sigma, name)
 
     images = {
         "reference": ref.colour,
         "unfiltered": pattern.sample(uv),
         "naive": pattern.colour(mean),
-        "exact_exact": s(ref.mean, sd_exact),
-        "approx_exact": s(mean, sd_exact),
-        "exact_approx": s(ref.mean, sd),
-        "approx_approx": pattern.filtered(uv, dx, dy, probes=probes),
+        "exact_exact": s(ref.mean, ref.cov),
+        "approx_exact": s(mean, ref.cov),
+        "exact_approx": s(ref.mean, cov),
+        "approx_approx": pattern.filtered(uv, dx, dy, probes=probes, colour_filter=name),
         "mean": mean, "mean_exact": ref.mean,
         "var": var, "var_exact": var_exact,
         "std": sd, "std_exact": sd_exact,
@@ -238,7 +251,8 @@ def _evaluate_page(metrics: dict) -> str:
 
 
 def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, spp: int | None = None,
-                 seed: int = 0, out_dir, inputs, colormap_name: str, progress: bool = True) -> dict:
+                 seed: int = 0, out_dir, inputs, colormap_name: str, progress: bool = True,
+                 colour_filter: str | None = None) -> dict:
     """Run the experiment at every footprint and write its figures, plot, metrics and page.
 
     Parameters
@@ -264,6 +278,8 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
     progress : bool
         Show a progress bar over the reference pixels (on a terminal only: tqdm's
         auto-disable keeps logs free of bar updates).
+    colour_filter : {"diagonal", "correlated"}, optional
+        S of the four S variants (default: the pattern's), recorded in ``settings``.
 
     Returns
     -------
@@ -283,13 +299,17 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
     size = int(size)
     field = pattern.field
     probes = int(pattern.probes if probes is None else probes)  # 0 is a value: automatic
+    from .correlated import check_filter
+
+    colour_filter = check_filter(pattern.colour_filter if colour_filter is None else colour_filter)
     total = sum((size // f) ** 2 for f in fps)
     tiles = defaultdict(lambda: defaultdict(list))  # file -> row label -> one tile per footprint
     rows = []
     with atomic_directory(out_dir) as tmp:
         with tqdm(total=total, unit="px", desc="reference", disable=None if progress else True) as bar:
             for f in fps:
-                res = evaluate_footprint(pattern, size, f, probes=probes, spp=spp, seed=seed, progress=bar.update)
+                res = evaluate_footprint(pattern, size, f, probes=probes, spp=spp, seed=seed, progress=bar.update,
+                                         colour_filter=colour_filter)
                 rows.append(res.row)
                 for fig, label, tile in _figure_tiles(res, field):
                     tiles[fig][label].append(tile)
@@ -303,6 +323,8 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
             "settings": {
                 "probes": probes,
                 "max_aniso": int(pattern.max_aniso),
+                "colour_filter": colour_filter,
+                "subtexel_covariance": bool(pattern.subtexel),
                 "seed": int(seed),
                 "spp": None if spp is None else int(spp),
                 "gaussianized": bool(field.gaussianized),

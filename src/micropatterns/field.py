@@ -179,14 +179,15 @@ class NoiseField:
         return texel_estimate(self.pyramid, self.geometry, check_uv("uv", uv), lod)
 
     def moments(self, uv, duv_dx, duv_dy, *, probes: int = DEFAULT_PROBES,
-                max_aniso: int = DEFAULT_MAX_ANISO):
+                max_aniso: int = DEFAULT_MAX_ANISO, subtexel: bool = False):
         """Estimated mean ``(..., k)`` and covariance ``(..., k, k)`` of the noise over each
-        pixel footprint ``uv + s·dx + t·dy``, ``s, t ∈ [−½, ½]`` (eq. 52, 55, 56)."""
+        pixel footprint ``uv + s·dx + t·dy``, ``s, t ∈ [−½, ½]`` (eq. 52, 55, 56).
+        ``subtexel``: see :func:`~micropatterns.estimate.grid_covariance` (off by default)."""
         uv, dx, dy, shape = footprints(uv, duv_dx, duv_dy)
         probes, max_aniso = check_probes(probes, max_aniso)
         mean, cov = map_points(
             lambda a, b, c: footprint_estimate(self.pyramid, self.geometry, a, b, c,
-                                               probes=probes, max_aniso=max_aniso), uv, dx, dy)
+                                               probes=probes, max_aniso=max_aniso, subtexel=subtexel), uv, dx, dy)
         return mean.reshape(shape + (self.k,)), cov.reshape(shape + (self.k, self.k))
 
     def to_example_units(self, values: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ import numpy as np
 
 from .colorfilter import DEFAULT_KEEP, DEFAULT_RATIO, ColorTable
 from .colormap import Colormap, fold_transforms
+from .correlated import check_filter, colour_filter as apply_colour_filter
 from .errors import MicropatternsError
 from .batch import map_points
 from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, over_footprints
@@ -40,6 +41,13 @@ class Pattern:
     ratio, keep : float
         σ-ladder ratio and resolution policy of the colour table
         (:class:`~micropatterns.colorfilter.ColorTable`).
+    colour_filter : {"diagonal", "correlated"}
+        Default S of :meth:`colour_of_moments` and :meth:`filtered`: the variances only, or
+        the full covariance (:func:`~micropatterns.correlated.correlated_lookup`).
+    subtexel : bool
+        Default of :meth:`filtered`: give probes whose cell is below two texels the
+        covariance of a linear field over the cell, from the probe grid
+        (:func:`~micropatterns.estimate.grid_covariance`). Off by default.
 
     Attributes
     ----------
@@ -52,7 +60,7 @@ class Pattern:
 
     def __init__(self, field: NoiseField, cmap: Colormap, *, probes: int = DEFAULT_PROBES,
                  max_aniso: int = DEFAULT_MAX_ANISO, ratio: float = DEFAULT_RATIO,
-                 keep: float = DEFAULT_KEEP):
+                 keep: float = DEFAULT_KEEP, colour_filter: str = "diagonal", subtexel: bool = False):
         if cmap.ndim != field.k:
             raise MicropatternsError(
                 f"colour map {cmap.name!r} is {cmap.ndim}D but the field has {field.k} noise(s): "
@@ -61,6 +69,8 @@ class Pattern:
         self.field = field
         self.cmap = cmap
         self.probes, self.max_aniso = check_probes(probes, max_aniso)
+        self.colour_filter = check_filter(colour_filter)
+        self.subtexel = bool(subtexel)
         self.field_cmap = fold_transforms(cmap, field.transforms)
         self.table = ColorTable.build(self.field_cmap, 2.0 * field.std, ratio, keep)
 
@@ -71,10 +81,17 @@ class Pattern:
         flat = values.reshape(-1, values.shape[-1])
         return map_points(self.field_cmap.lookup, flat).reshape(values.shape[:-1] + (3,))
 
-    def colour_of_moments(self, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
-        """S(μ, Σ) with the diagonal of Σ: ``(..., k)``, ``(..., k, k)`` -> ``(..., 3)``."""
-        var = np.diagonal(cov, axis1=-2, axis2=-1)
-        return self.table.lookup(mean, np.sqrt(np.maximum(var, 0.0)))
+    def colour_of_moments(self, mean: np.ndarray, cov: np.ndarray, colour_filter: str | None = None) -> np.ndarray:
+        """S(μ, Σ): ``(..., k)``, ``(..., k, k)`` -> ``(..., 3)``.
+
+        ``colour_filter`` (default: the pattern's) is ``"diagonal"`` (the variances of Σ
+        only) or ``"correlated"`` (the full 2×2 Σ; the same as diagonal for a 1D map).
+        """
+        name = self.colour_filter if colour_filter is None else check_filter(colour_filter)
+        # Not chunked through map_points: it may run inside the pool already (the mixture
+        # path), and the correlated filter loops over its nodes, so its peak memory is
+        # that of one diagonal lookup.
+        return apply_colour_filter(self.table, mean, cov, name)
 
     # ------------------------------------------------------------------ the four modes
     def sample(self, uv) -> np.ndarray:
@@ -92,7 +109,8 @@ class Pattern:
         return self.colour(mean)
 
     def filtered(self, uv, duv_dx, duv_dy, *, probes: int | None = None,
-                 max_aniso: int | None = None, mixture: bool = True):
+                 max_aniso: int | None = None, mixture: bool = True, colour_filter: str | None = None,
+                 subtexel: bool | None = None):
         """The filtered colour of each pixel footprint ``uv + s·dx + t·dy``, s, t ∈ [−½, ½].
 
         Parameters
@@ -104,23 +122,29 @@ class Pattern:
         max_aniso : int, optional
         mixture : bool
             Average S over the probes (default) or apply S once to the collapsed moments.
+        colour_filter : {"diagonal", "correlated"}, optional
+            S of every probe (mixture) or of the collapsed moments; default: the pattern's.
+        subtexel : bool, optional
+            Sub-texel probe covariance (see the class); default: the pattern's.
 
         Returns
         -------
         (..., 3) float64 linear RGB
         """
         probes, max_aniso = self._settings(probes, max_aniso)
+        name = self.colour_filter if colour_filter is None else check_filter(colour_filter)
+        sub = self.subtexel if subtexel is None else bool(subtexel)
         if not mixture:
-            mean, cov = self.field.moments(uv, duv_dx, duv_dy, probes=probes, max_aniso=max_aniso)
-            return self.colour_of_moments(mean, cov)
+            mean, cov = self.field.moments(uv, duv_dx, duv_dy, probes=probes, max_aniso=max_aniso, subtexel=sub)
+            return self.colour_of_moments(mean, cov, name)
         uv, dx, dy, shape = footprints(uv, duv_dx, duv_dy)
         pyr, geom = self.field.pyramid, self.field.geometry
 
         def per_probe(means, covs):
-            return self.colour_of_moments(means, covs).mean(axis=-2)
+            return self.colour_of_moments(means, covs, name).mean(axis=-2)
 
         out = map_points(lambda a, b, c: over_footprints(pyr, geom, a, b, c, per_probe, probes=probes,
-                                                         max_aniso=max_aniso), uv, dx, dy)
+                                                         max_aniso=max_aniso, subtexel=sub), uv, dx, dy)
         return out.reshape(shape + (3,))
 
     def reference(self, uv, duv_dx, duv_dy, spp: int | None = None, *, seed: int = 0):
