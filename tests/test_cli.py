@@ -165,10 +165,10 @@ def test_bench_quick_writes_json(tmp_path, capsys):
     assert not [p for p in path.parent.iterdir() if p.name != "bench.json"]
 
 
-def test_bench_other_backend_is_one_line_error(capsys):
-    assert cli.main(["bench", "--backend", "gpu"]) == 2
+def test_bench_unknown_backend_is_one_line_error(capsys):
+    assert cli.main(["bench", "--backend", "vulkan"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("micropatterns: error: ") and "not built yet" in err[0]
+    assert len(err) == 1 and err[0].startswith("micropatterns: error: ") and "vulkan" in err[0]
 
 
 # --------------------------------------------------------------------------- demo

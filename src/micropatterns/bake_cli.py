@@ -50,16 +50,8 @@ Row 0 of every texture is v low: upload rows in file order, without flipping.
 def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``bake`` command to ``subparsers`` (the ``add_subparsers`` object of the
     ``micropatterns`` parser); returns its parser."""
-    from .cli import _count, _positive_int
-    from .estimate import DEFAULT_PROBES
-    from .io import CHANNELS
-    from .moments import FORMS
-    from .presets import PRESET_NAMES
+    from .cli import add_pattern_arguments
 
-    try:  # the full-covariance colour filter, where this version has it
-        from .correlated import FILTERS as filters
-    except ImportError:
-        filters = None
     raw = argparse.RawDescriptionHelpFormatter
     ba = subparsers.add_parser(
         "bake", help="export a pattern's textures and manifest for engines (KTX2 + raw .bin)",
@@ -67,33 +59,11 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
                     "textures, raw little-endian .bin files for WebGL and a manifest.json that says how "
                     "to sample them.",
         epilog=_BAKE_EXAMPLES, formatter_class=raw)
-    src = ba.add_argument_group("inputs (either --preset, or --noise and --colormap)")
-    src.add_argument("--noise", action="append", metavar="FILE",
-                     help="noise example image or .npy (repeat for a second noise); square, power-of-two side")
-    src.add_argument("--colormap", metavar="FILE", help="colour map image (1 pixel high = 1D) or .json palette")
-    src.add_argument("--preset", metavar="NAME", help=f"built-in pattern: {', '.join(PRESET_NAMES)}")
-    src.add_argument("--preset-size", type=_positive_int, default=1024, metavar="N",
-                     help="side of the preset's generated examples (default 1024)")
-    src.add_argument("--channel", choices=CHANNELS, default=None,
-                     help="channel of colour noise images to use (default luma; files only)")
-    src.add_argument("--resize", action="store_true",
-                     help="resample non-square or non-power-of-two noise images (files only)")
-    pa = ba.add_argument_group("pattern")
-    pa.add_argument("--seed", type=int, default=0, help="tiling (and preset) seed (default 0)")
-    pa.add_argument("--no-gaussianize", action="store_true",
-                    help="use the examples as they are instead of Gaussianising them")
-    pa.add_argument("--moments", choices=FORMS, default="centred", help="moment storage form (default centred)")
-    pa.add_argument("--probes", type=_count, default=DEFAULT_PROBES, metavar="K",
-                    help="estimator probes per footprint side recorded in the manifest, 0 = automatic "
-                         f"(default {DEFAULT_PROBES})")
-    if filters:
-        pa.add_argument("--colour-filter", choices=filters, default="diagonal",
-                        help="colour filter S(mu, Sigma) recorded in the manifest: diagonal uses the variances "
-                             "only, correlated the full 2x2 covariance (2D maps) (default diagonal)")
+    add_pattern_arguments(ba)
     ba.add_argument("--dtype", choices=("float16", "float32"), default="float16",
                     help="storage of every texture and .bin file (default float16)")
     ba.add_argument("-o", "--out", default="out/bake", metavar="DIR", help="output directory (default out/bake)")
-    ba.set_defaults(run=cmd_bake, colour_filter="diagonal")
+    ba.set_defaults(run=cmd_bake)
     return ba
 
 

@@ -25,7 +25,7 @@ from .field import NoiseField
 from .pattern import Pattern
 from .presets import preset_inputs
 
-BACKENDS = ("cpu",)
+BACKENDS = ("cpu", "gpu")
 #: Probes per side of the filtered throughput runs; 0 is the library's automatic choice.
 PROBES = (1, 2, 4, 0)
 FOOTPRINT = 8
@@ -105,7 +105,7 @@ def run_bench(*, quick: bool = False, backend: str = "cpu") -> dict:
     quick : bool
         Small sizes and one repeat (seconds, for tests); the numbers are not comparable.
     backend : str
-        Only ``"cpu"`` exists.
+        ``"cpu"`` (this module) or ``"gpu"`` (:mod:`micropatterns.bench_gpu`).
 
     Raises
     ------
@@ -113,9 +113,11 @@ def run_bench(*, quick: bool = False, backend: str = "cpu") -> dict:
         Another backend.
     """
     if backend not in BACKENDS:
-        raise MicropatternsError(
-            f"backend {backend!r} is not built yet: only {', '.join(BACKENDS)} is available"
-        )
+        raise MicropatternsError(f"backend {backend!r} is unknown: use {' or '.join(BACKENDS)}")
+    if backend == "gpu":
+        from .bench_gpu import run_gpu_bench
+
+        return run_gpu_bench(quick=quick)
     sizes = _sizes(quick)
     examples, cmap = preset_inputs("camo", sizes["example_size"])
     pattern, pre = _precompute(examples, cmap, sizes["repeats"])
@@ -150,6 +152,10 @@ def format_bench(result: dict) -> str:
     """The result as a terminal report."""
     from .report import Table, text_table
 
+    if result["backend"] == "gpu":
+        from .bench_gpu import format_gpu_bench
+
+        return format_gpu_bench(result)
     pre, mem, mach = result["precompute"], result["memory"], result["machine"]
     n = pre["example_size"]
     lines = [

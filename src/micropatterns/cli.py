@@ -16,6 +16,7 @@ from pathlib import Path
 
 from .correlated import FILTERS
 from .bake_cli import add_bake_parser
+from .render_cli import add_render_parser
 from .errors import MicropatternsError
 from .estimate import DEFAULT_PROBES
 from .evaluate import DEFAULT_FOOTPRINTS
@@ -40,23 +41,29 @@ class _Parser(argparse.ArgumentParser):
 
 # ------------------------------------------------------------------------------ option types
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{v} must be at least 1")
-    return v
+def _int_at_least(low: int, what: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if v < low:
+            raise argparse.ArgumentTypeError(f"{v} must be {what}")
+        return v
+    return parse
 
 
-def _count(text: str) -> int:
+_positive_int = _int_at_least(1, "at least 1")
+_count = _int_at_least(0, "0 (automatic) or more")
+
+
+def _positive_float(text: str) -> float:
     try:
-        v = int(text)
+        v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{v} must be 0 (automatic) or more")
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text} must be a positive finite number")
     return v
 
 
@@ -70,6 +77,36 @@ def _footprints(text: str) -> tuple[int, ...]:
     return fps
 
 
+def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filter: bool = True):
+    """The options that say which pattern a command works on, shared by evaluate, bake and
+    render (read back by :func:`_load_pattern`); returns the "pattern" argument group."""
+    src = parser.add_argument_group("inputs (either --preset, or --noise and --colormap)")
+    src.add_argument("--noise", action="append", metavar="FILE",
+                     help="noise example image or .npy (repeat for a second noise); square, power-of-two side")
+    src.add_argument("--colormap", metavar="FILE", help="colour map image (1 pixel high = 1D) or .json palette")
+    src.add_argument("--preset", metavar="NAME", help=f"built-in pattern: {', '.join(PRESET_NAMES)}")
+    src.add_argument("--preset-size", type=_positive_int, default=1024, metavar="N",
+                     help="side of the preset's generated examples (default 1024)")
+    src.add_argument("--channel", choices=CHANNELS, default=None,
+                     help="channel of colour noise images to use (default luma; files only)")
+    src.add_argument("--resize", action="store_true",
+                     help="resample non-square or non-power-of-two noise images (files only)")
+    pa = parser.add_argument_group("pattern")
+    pa.add_argument("--seed", type=int, default=0, help="tiling, preset and reference seed (default 0)")
+    pa.add_argument("--no-gaussianize", action="store_true",
+                    help="use the examples as they are instead of Gaussianising them")
+    pa.add_argument("--moments", choices=FORMS, default="centred", help="moment storage form (default centred)")
+    shown = "the renderer's quality setting" if probes_default is None else probes_default
+    pa.add_argument("--probes", type=_count, default=probes_default, metavar="K",
+                    help=f"estimator probes per footprint side, 0 = automatic, 1 = the seed's estimator "
+                         f"(default {shown})")
+    if colour_filter:
+        pa.add_argument("--colour-filter", choices=FILTERS, default="diagonal",
+                        help="colour filter S(mu, Sigma): diagonal uses the variances only, correlated the full "
+                             "2x2 covariance (sigma points along the correlation; 2D maps) (default diagonal)")
+    return pa
+
+
 # ------------------------------------------------------------------------------ commands
 
 def _load_pattern(args):
@@ -80,6 +117,7 @@ def _load_pattern(args):
     from .presets import load_preset
 
     gaussianize = not args.no_gaussianize
+    probes = DEFAULT_PROBES if args.probes is None else args.probes
     # Commands that share these inputs without the filter options (bake) get the defaults.
     colour_filter = getattr(args, "colour_filter", "diagonal")
     subtexel = getattr(args, "subtexel_covariance", False)
@@ -89,7 +127,7 @@ def _load_pattern(args):
         if given:
             raise UsageError(f"--preset makes its own inputs: drop {', '.join(given)} or drop --preset")
         pattern = load_preset(args.preset, args.preset_size, args.seed, gaussianize_examples=gaussianize,
-                              form=args.moments, probes=args.probes, colour_filter=colour_filter,
+                              form=args.moments, probes=probes, colour_filter=colour_filter,
                               subtexel=subtexel)
         tag = f"preset:{args.preset}@{args.preset_size}"
         return pattern, [f"{tag}:{n}" for n in pattern.field.names], f"{tag}:{pattern.cmap.name}"
@@ -99,7 +137,7 @@ def _load_pattern(args):
         raise UsageError(f"{len(args.noise)} --noise files given: a pattern takes 1 or 2 noises")
     field = NoiseField.from_images(args.noise, seed=args.seed, gaussianize_examples=gaussianize,
                                    channel=args.channel or "luma", resize=args.resize, form=args.moments)
-    pattern = Pattern(field, Colormap.load(args.colormap), probes=args.probes, colour_filter=colour_filter,
+    pattern = Pattern(field, Colormap.load(args.colormap), probes=probes, colour_filter=colour_filter,
                       subtexel=subtexel)
     return pattern, list(args.noise), args.colormap
 
@@ -202,35 +240,15 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Run the seed's experiments on a pattern: per footprint, the estimated "
                                     "moments and filtered colours against a supersampled reference.",
                         epilog=_EVALUATE_EXAMPLES, formatter_class=raw)
-    src = ev.add_argument_group("inputs (either --preset, or --noise and --colormap)")
-    src.add_argument("--noise", action="append", metavar="FILE",
-                     help="noise example image or .npy (repeat for a second noise); square, power-of-two side")
-    src.add_argument("--colormap", metavar="FILE", help="colour map image (1 pixel high = 1D) or .json palette")
-    src.add_argument("--preset", metavar="NAME", help=f"built-in pattern: {', '.join(PRESET_NAMES)}")
-    src.add_argument("--preset-size", type=_positive_int, default=1024, metavar="N",
-                     help="side of the preset's generated examples (default 1024)")
-    src.add_argument("--channel", choices=CHANNELS, default=None,
-                     help="channel of colour noise images to use (default luma; files only)")
-    src.add_argument("--resize", action="store_true",
-                     help="resample non-square or non-power-of-two noise images (files only)")
+    pa = add_pattern_arguments(ev)
     ex = ev.add_argument_group("experiment")
     ex.add_argument("--footprints", type=_footprints, default=DEFAULT_FOOTPRINTS, metavar="LIST",
                     help="footprints in texels, comma-separated (default 1,2,4,...,128)")
     ex.add_argument("--size", type=_positive_int, default=1024, metavar="N",
                     help="side of the evaluated region in texels, >= the largest footprint (default 1024)")
-    ex.add_argument("--probes", type=_count, default=DEFAULT_PROBES, metavar="K",
-                    help="estimator probes per footprint side, 0 = automatic, 1 = the seed's "
-                         f"estimator (default {DEFAULT_PROBES})")
     ex.add_argument("--spp", type=_positive_int, default=None, metavar="N",
                     help="reference samples per pixel (default: 64 to 4096, growing with the footprint)")
-    ex.add_argument("--seed", type=int, default=0, help="tiling, preset and reference seed (default 0)")
-    ex.add_argument("--no-gaussianize", action="store_true",
-                    help="use the examples as they are instead of Gaussianising them")
-    ex.add_argument("--moments", choices=FORMS, default="centred", help="moment storage form (default centred)")
-    ex.add_argument("--colour-filter", choices=FILTERS, default="diagonal",
-                    help="colour filter S(mu, Sigma): diagonal uses the variances only, correlated the full "
-                         "2x2 covariance (sigma points along the correlation; 2D maps) (default diagonal)")
-    ex.add_argument("--subtexel-covariance", action="store_true",
+    pa.add_argument("--subtexel-covariance", action="store_true",
                     help="give estimator probes smaller than a texel the covariance of their cell, from the "
                          "spread of the probe grid (footprints below 4 texels; pays most with --colour-filter correlated)")
     ev.add_argument("--out", default="out/evaluate", metavar="DIR", help="output directory (default out/evaluate)")
@@ -247,10 +265,12 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Time the precomputation and the per-point evaluation, report memory.",
                         epilog=_BENCH_EXAMPLES, formatter_class=raw)
     be.add_argument("--json", metavar="FILE", help="also write the results as JSON")
-    be.add_argument("--backend", default="cpu", metavar="NAME", help="evaluation backend (only cpu is built)")
+    be.add_argument("--backend", default="cpu", metavar="NAME", help="cpu (the numpy path: precomputation, points/s, memory) or gpu (ms/frame on the "
+                         "perspective cameras, equal-error speedup) (default cpu)")
     be.add_argument("--quick", action="store_true", help="small sizes and one repeat, for tests")
     be.set_defaults(run=cmd_bench)
     add_bake_parser(sub)
+    add_render_parser(sub)
     return parser
 
 

@@ -1,0 +1,133 @@
+"""GPU benchmark: ms/frame of every filter mode on the perspective cameras, and the
+equal-error speedup over supersampling.
+
+* Frames: for each camera (oblique, grazing) and mode — unfiltered, naive, ours with
+  probes 1, 2, 4 and automatic, and aniso caps 1, 4, 16 — the median of ``frames`` frames
+  after a warm-up, each frame drawn, ``ctx.finish()``-ed and read back (llvmpipe can skip
+  a draw nobody reads).
+* Equal error: a 1024-spp in-shader reference is the ground truth; ours (the default
+  quality setting) has some colour RMSE against it; the supersampled renderer (the
+  reference mode at n² spp, another seed) is run at growing n until its RMSE falls to
+  ours. The speedup is that renderer's frame time divided by ours. Every ratio comes from
+  one run on one machine.
+"""
+
+from __future__ import annotations
+
+import statistics
+
+import numpy as np
+
+from .metrics import rmse
+
+CAMERAS = ("oblique", "grazing")
+PROBES = (1, 2, 4, 0)
+ANISO = (1, 4, 16)
+REFERENCE_SPP = 1024
+
+
+def _rmse(a, b, valid) -> float:
+    return rmse(a[valid], b[valid])
+
+
+def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
+                  default=None, progress=print) -> dict:
+    """Measure (see the module docstring); returns the JSON-ready result.
+
+    ``default`` is the default quality setting ``{"probes": K, "mixture": bool}``
+    (:data:`micropatterns.render.GPU_DEFAULT` when None). ``quick``: a 128² image, a
+    64² preset and few frames — for tests, the numbers are not comparable.
+    """
+    from .presets import load_preset
+    from .render import GPU_DEFAULT, gpu_renderer
+    from .scene import make_view
+
+    default = dict(GPU_DEFAULT if default is None else default)
+    if quick:
+        width = height = 128
+    frames, warmup = (3, 1) if quick else (20, 3)
+    pattern = load_preset("camo", 64 if quick else 1024)
+    r = gpu_renderer(pattern)
+    out = {"backend": "gpu", "renderer": r.renderer, "size": [int(width), int(height)],
+           "preset": "camo", "quick": bool(quick), "default_setting": default, "frames": [],
+           "equal_error": []}
+
+    def timed(view, mode, **kw):
+        return float(statistics.median(r.time_frames(view, mode, frames=frames, warmup=warmup, **kw)))
+
+    for camera in CAMERAS:
+        view = make_view(camera, width, height, side=pattern.field.side)
+        rows = [("unfiltered", {}), ("naive", {"probes": default["probes"]})]
+        for k in PROBES:
+            for aniso in ANISO:
+                for mixture in ((True, False) if k == 2 else (True,)):
+                    rows.append(("ours", {"probes": k, "max_aniso": aniso, "mixture": mixture}))
+        for mode, kw in rows:
+            ms = timed(view, mode, **kw)
+            is_default = (mode == "ours" and kw.get("probes") == default["probes"]
+                          and kw.get("mixture", True) == default["mixture"] and kw.get("max_aniso") == 16)
+            row = {"camera": camera, "filter": mode, "probes": kw.get("probes"),
+                   "aniso": kw.get("max_aniso", 16), "mixture": kw.get("mixture", True),
+                   "default": bool(is_default), "ms": ms}
+            out["frames"].append(row)
+            if progress:
+                progress(f"  {camera:8s} {mode:10s} probes={row['probes']} aniso={row['aniso']} "
+                         f"mixture={row['mixture']}: {ms:8.2f} ms")
+
+        ref_spp = 64 if quick else REFERENCE_SPP
+        valid = view.footprints()[3]
+        truth = r.render(view, "reference", spp=ref_spp, seed=1)
+        ours_kw = {"probes": default["probes"], "mixture": default["mixture"]}
+        ours = r.render(view, "ours", **ours_kw)
+        e_ours = _rmse(ours, truth, valid)
+        t_ours = timed(view, "ours", **ours_kw)
+        found = None
+        for n in range(1, 33):
+            spp = n * n
+            if spp >= ref_spp:
+                break
+            e = _rmse(r.render(view, "reference", spp=spp, seed=2), truth, valid)
+            if e <= e_ours:
+                found = (spp, e)
+                break
+        entry = {"camera": camera, "ours_rmse": e_ours, "ours_ms": t_ours,
+                 "unfiltered_rmse": _rmse(r.render(view, "unfiltered"), truth, valid),
+                 "naive_rmse": _rmse(r.render(view, "naive", probes=default["probes"]), truth, valid),
+                 "reference_spp_truth": ref_spp}
+        if found:
+            spp, e = found
+            t_ref = timed(view, "reference", spp=spp)
+            entry.update({"spp": spp, "reference_rmse": e, "reference_ms": t_ref, "speedup": t_ref / t_ours})
+        else:
+            # Supersampling never reached our error below the ground truth's own spp: the
+            # speedup is at least the truth's cost over ours.
+            t_ref = timed(view, "reference", spp=ref_spp)
+            entry.update({"spp": None, "reference_ms": t_ref, "speedup": t_ref / t_ours,
+                          "speedup_is_lower_bound": True})
+        out["equal_error"].append(entry)
+    unf = {f["camera"]: f["ms"] for f in out["frames"] if f["filter"] == "unfiltered"}
+    for f in out["frames"]:
+        f["ratio_to_unfiltered"] = f["ms"] / unf[f["camera"]]
+    return out
+
+
+def format_gpu_bench(result: dict) -> str:
+    """The result as a terminal report."""
+    from .report import Table, text_table
+
+    w, h = result["size"]
+    lines = [f"GPU: {result['renderer']}, {w}x{h}, preset {result['preset']}", ""]
+    lines.append(text_table(Table(
+        ["camera", "filter", "probes", "aniso", "mixture", "default", "ms/frame", "x unfiltered"],
+        [[f["camera"], f["filter"], "" if f["probes"] is None else ("auto" if f["probes"] == 0 else f["probes"]),
+          f["aniso"], f["mixture"], "*" if f["default"] else "", f"{f['ms']:.2f}",
+          f"{f['ratio_to_unfiltered']:.2f}"] for f in result["frames"]])))
+    lines.append("")
+    lines.append(text_table(Table(
+        ["camera", "ours RMSE", "naive RMSE", "unfiltered RMSE", "equal-error spp", "ref ms", "ours ms", "speedup"],
+        [[e["camera"], f"{e['ours_rmse']:.4f}", f"{e['naive_rmse']:.4f}", f"{e['unfiltered_rmse']:.4f}",
+          e["spp"] if e["spp"] else f"> {e['reference_spp_truth'] - 1}", f"{e['reference_ms']:.1f}",
+          f"{e['ours_ms']:.2f}",
+          (">= " if e.get("speedup_is_lower_bound") else "") + f"{e['speedup']:.1f}"]
+         for e in result["equal_error"]])))
+    return "\n".join(lines)

@@ -1,0 +1,119 @@
+"""Render a view of the textured plane with either backend.
+
+Both backends take the same inputs and return the same thing: ``(H, W, 3)`` float32 LINEAR
+RGB, rows top to bottom (the pixel convention of :mod:`micropatterns.scene`), sky pixels set
+to :data:`SKY`. Encode with :func:`micropatterns.colormap.linear_to_srgb` for display.
+
+* ``backend="cpu"`` (:func:`render_cpu`): the reference path — the view's footprints
+  (``view.footprints()``) through :class:`~micropatterns.pattern.Pattern`.
+* ``backend="gpu"``: :class:`micropatterns.gpu.GPURenderer`, the GLSL library of
+  ``shaders/`` mirroring the CPU path function for function.
+
+Modes: ``"unfiltered"`` (Pattern.sample), ``"naive"`` (Pattern.naive), ``"filtered"`` or
+``"ours"`` (Pattern.filtered), ``"reference"`` (Pattern.reference), or their numbers 0–3
+(the shader's ``MP_MODE``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .colormap import parse_colour
+from .errors import MicropatternsError
+
+#: Sky colour as written (sRGB); the one place both backends take it from.
+SKY_SRGB = "#c9d8e6"
+#: Linear RGB ``(3,)`` of sky pixels (rays that miss the plane or meet it beyond ``far``).
+SKY = parse_colour(SKY_SRGB)
+
+#: The GPU's default quality setting: 2×2 probes per cell, mixture of the probes. Measured on
+#: camo (1024²) at 256², sRGB RMSE against a 1024-spp reference, oblique / grazing:
+#: probes 1 0.0104 / 0.0066, probes 2 0.0036 / 0.0030 (collapsed 0.0140 / 0.0154),
+#: probes 4 0.0015 / 0.0014, automatic 0.0035 / 0.0028 at ~1.1–1.7× the time of probes 2.
+GPU_DEFAULT = {"probes": 2, "mixture": True}
+
+MODES = {"unfiltered": 0, "sample": 0, "naive": 1, "filtered": 2, "ours": 2, "reference": 3}
+MODE_NAMES = ("unfiltered", "naive", "filtered", "reference")
+BACKENDS = ("gpu", "cpu")
+
+
+def mode_id(mode) -> int:
+    """The shader's ``MP_MODE`` (0 unfiltered, 1 naive, 2 filtered, 3 reference) of a mode."""
+    if isinstance(mode, (int, np.integer)) and not isinstance(mode, bool) and 0 <= int(mode) <= 3:
+        return int(mode)
+    if isinstance(mode, str) and mode in MODES:
+        return MODES[mode]
+    raise MicropatternsError(
+        f"unknown render mode {mode!r}: use unfiltered, naive, filtered (or ours) or reference"
+    )
+
+
+def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
+               mixture: bool = True, spp: int = 256, seed: int = 0) -> np.ndarray:
+    """Render ``view`` of ``pattern`` on the CPU: ``(H, W, 3)`` float32 linear RGB.
+
+    Parameters
+    ----------
+    pattern : Pattern
+    view : PerspectiveView or SweepView
+    mode : str or int
+        See the module docstring.
+    probes, max_aniso : int, optional
+        Estimator settings of ``naive`` and ``filtered`` (default: the pattern's).
+    mixture : bool
+        ``filtered``: average S over the probes (True) or collapse them first.
+    spp, seed : int
+        ``reference``: samples per pixel (a square number n²) and jitter seed.
+    """
+    m = mode_id(mode)
+    uv, dx, dy, valid = view.footprints()
+    out = np.empty(uv.shape[:2] + (3,), dtype=np.float64)
+    out[...] = SKY
+    u, a, b = uv[valid], dx[valid], dy[valid]
+    if u.shape[0]:
+        if m == 0:
+            c = pattern.sample(u)
+        elif m == 1:
+            c = pattern.naive(u, a, b, probes=probes, max_aniso=max_aniso)
+        elif m == 2:
+            c = pattern.filtered(u, a, b, probes=probes, max_aniso=max_aniso, mixture=mixture)
+        else:
+            c = pattern.reference(u, a, b, spp=spp, seed=seed)
+        out[valid] = c
+    return out.astype(np.float32)
+
+
+#: Renderers of the most recently rendered patterns (a bounded cache: each holds GPU textures).
+_renderers: list = []
+_CACHE = 4
+
+
+def gpu_renderer(pattern):
+    """The cached :class:`~micropatterns.gpu.GPURenderer` of ``pattern`` on the default GL
+    context (moments f4, table f2); built on first use. The last few patterns stay
+    cached; older ones are released."""
+    from .gpu import GPUPattern, GPURenderer, default_context
+
+    for i, r in enumerate(_renderers):
+        if r.gpu.pattern is pattern:
+            _renderers.insert(0, _renderers.pop(i))
+            return r
+    r = GPURenderer(GPUPattern(pattern, default_context()))
+    _renderers.insert(0, r)
+    while len(_renderers) > _CACHE:
+        _renderers.pop().release()
+    return r
+
+
+def render(pattern, view, mode, backend: str = "gpu", **kw) -> np.ndarray:
+    """Render ``view`` of ``pattern`` with ``backend`` (``"gpu"`` or ``"cpu"``).
+
+    ``kw`` are the settings of :func:`render_cpu` / :meth:`GPURenderer.render`
+    (``probes``, ``max_aniso``, ``mixture``, ``spp``, ``seed``). Returns ``(H, W, 3)``
+    float32 linear RGB, rows top to bottom.
+    """
+    if backend == "cpu":
+        return render_cpu(pattern, view, mode, **kw)
+    if backend == "gpu":
+        return gpu_renderer(pattern).render(view, mode, **kw)
+    raise MicropatternsError(f"unknown backend {backend!r}: use gpu or cpu")

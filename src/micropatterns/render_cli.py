@@ -1,0 +1,128 @@
+"""The ``micropatterns render`` command: one view of a pattern, with either backend."""
+
+from __future__ import annotations
+
+import argparse
+
+_PROG = "micropatterns"
+
+_RENDER_EXAMPLES = f"""\
+Examples:
+  # the camo preset seen at a grazing angle, filtered on the GPU
+  {_PROG} render --preset camo --camera grazing -o grazing.png
+
+  # the same view unfiltered, and with the CPU reference path
+  {_PROG} render --preset camo --camera grazing --filter unfiltered -o aliased.png
+  {_PROG} render --preset camo --camera grazing --backend cpu -o cpu.png
+
+  # your own noises and colour map, a supersampled reference at 256 spp
+  {_PROG} render --noise n1.png --noise n2.png --colormap cm.png --filter reference --spp 256 -o ref.png
+
+  # unfiltered / naive / ours / reference side by side, with their errors
+  {_PROG} render --preset camo --camera grazing --size 384x384 --compare -o compare.png
+
+  # the orthographic footprint sweep: every pixel covers 16x16 texels
+  {_PROG} render --preset green --camera sweep --footprint 16 --size 256x256 -o sweep.png
+
+Cameras: top, oblique, grazing (reaches the horizon: footprints from ~1 to thousands of
+texels in one frame), sweep. Output: an sRGB PNG, written atomically.
+"""
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(t) for t in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not WIDTHxHEIGHT, e.g. 1024x768") from None
+    if not (1 <= w <= 8192 and 1 <= h <= 8192):
+        raise argparse.ArgumentTypeError(f"{text!r}: each side must be 1..8192 pixels")
+    return w, h
+
+
+def add_render_parser(subparsers) -> argparse.ArgumentParser:
+    """Add ``render`` to the ``micropatterns`` sub-commands; returns its parser."""
+    from .cli import _positive_float, _positive_int, add_pattern_arguments
+    from .render import BACKENDS, MODE_NAMES
+    from .scene import CAMERA_NAMES
+
+    re = subparsers.add_parser(
+        "render", help="render a view of the textured plane (GPU or CPU backend)",
+        description="Render a pattern on an infinite plane under a perspective camera, or as a "
+                    "footprint sweep, with one filter mode, to an sRGB PNG.",
+        epilog=_RENDER_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_pattern_arguments(re, probes_default=None, colour_filter=False)
+    vw = re.add_argument_group("view")
+    vw.add_argument("--camera", choices=CAMERA_NAMES, default="oblique", help="camera preset (default oblique)")
+    vw.add_argument("--scale", type=_positive_float, default=1.0,
+                    help="pattern scale: example periods per world unit (default 1)")
+    vw.add_argument("--size", type=_size, default=(1024, 1024), metavar="WxH", help="image size (default 1024x1024)")
+    vw.add_argument("--footprint", type=_positive_float, default=8.0,
+                    help="texels per pixel of the sweep camera (default 8)")
+    fl = re.add_argument_group("filtering")
+    fl.add_argument("--filter", choices=MODE_NAMES + ("ours",), default="ours",
+                    help="unfiltered, naive (colour map of the mean), ours (the method) or reference "
+                         "(supersampled) (default ours)")
+    fl.add_argument("--aniso", type=_positive_int, default=16, metavar="K",
+                    help="cap on anisotropic probes along the long footprint edge (default 16)")
+    fl.add_argument("--spp", type=_positive_int, default=256, metavar="N",
+                    help="samples per pixel of --filter reference (default 256, at most 1024 on the GPU)")
+    fl.add_argument("--collapse", action="store_true",
+                    help="ours: one Gaussian per footprint (the probes' collapsed moments) instead of "
+                         "the mixture of the probes")
+    re.add_argument("--compare", action="store_true",
+                    help="render unfiltered, naive, ours and the --spp reference side by side, with each "
+                         "one's sRGB RMSE against the reference (square --size recommended)")
+    re.add_argument("--backend", choices=BACKENDS, default="gpu", help="gpu (moderngl/EGL) or cpu (default gpu)")
+    re.add_argument("-o", "--out", default="out/render.png", metavar="FILE", help="output PNG (default out/render.png)")
+    re.set_defaults(run=cmd_render)
+    return re
+
+
+def cmd_render(args) -> None:
+    """Load the pattern, render the view, write the PNG."""
+    import time
+
+    from .cli import _load_pattern
+    from .colormap import linear_to_srgb
+    from .io import write_png
+    from .render import GPU_DEFAULT, render
+    from .scene import make_view
+
+    pattern, _, _ = _load_pattern(args)
+    w, h = args.size
+    view = make_view(args.camera, w, h, scale=args.scale, side=pattern.field.side, footprint=args.footprint)
+    # Both backends default to the GPU's quality setting, so their images are comparable.
+    probes = GPU_DEFAULT["probes"] if args.probes is None else args.probes
+    kw = dict(backend=args.backend, probes=probes, max_aniso=args.aniso, mixture=not args.collapse,
+              spp=args.spp, seed=args.seed)
+    t0 = time.perf_counter()
+    if args.compare:
+        img = _comparison(pattern, view, kw)
+    else:
+        img = linear_to_srgb(render(pattern, view, args.filter, **kw))
+    dt = time.perf_counter() - t0
+    write_png(args.out, img)
+    what = "comparison" if args.compare else args.filter
+    print(f"wrote {args.out} ({w}x{h}, {what}, {args.backend}, {dt:.2f} s)")
+
+
+def _comparison(pattern, view, kw) -> "np.ndarray":
+    """The four modes in one labelled row, errors against the reference in the captions."""
+    import numpy as np
+
+    from .colormap import linear_to_srgb
+    from .metrics import rmse_srgb
+    from .render import render
+    from .report import grid
+
+    valid = view.footprints()[3]
+    ref = render(pattern, view, "reference", **kw)
+    images, headers = [], []
+    for mode in ("unfiltered", "naive", "ours"):
+        img = render(pattern, view, mode, **kw)
+        images.append(img)
+        headers.append(f"{mode}: sRGB RMSE {rmse_srgb(img[valid], ref[valid]):.4f}")
+    images.append(ref)
+    headers.append(f"reference, {kw['spp']} spp")
+    tiles = [np.round(linear_to_srgb(im) * 255).astype(np.uint8) for im in images]
+    return grid([("", tiles)], headers, cell=max(view.width, view.height))

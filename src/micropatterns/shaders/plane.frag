@@ -1,0 +1,53 @@
+// plane.frag — the textured plane: per pixel, footprint -> mode -> LINEAR RGB (RGBA32F target).
+// sRGB encoding is the host's job after readback (like the CPU backend).
+//
+// Define MP_MODE: 0 unfiltered, 1 naive, 2 ours (mp_filtered), 3 reference (one pass of
+// strata), 4 debug: estimated footprint moments (mean.xy, var.xy), 5 debug: (cov, 0, 0, 0).
+
+#include "scene.glsl"
+#include "pattern.glsl"
+
+#ifndef MP_MODE
+#error "MP_MODE must be defined by the host (micropatterns.gpu)"
+#endif
+
+uniform vec3 mp_sky;          // linear RGB of sky pixels (micropatterns.render.SKY)
+uniform int mp_ref_n;         // reference: strata per side
+uniform int mp_ref_first;     // reference: first stratum of this pass
+uniform int mp_ref_count;     // reference: strata in this pass
+uniform uint mp_ref_seed;     // reference: uint32(seed) * 0x9E3779B9
+
+out vec4 mp_frag;
+
+void main()
+{
+    vec2 uv, dx, dy;
+    if (!mp_view_footprint(gl_FragCoord.xy, uv, dx, dy)) {
+#if MP_MODE == 3
+        // Passes are summed by additive blending: the sky goes in once, scaled like a pass.
+        mp_frag = vec4(mp_sky * (float(mp_ref_count) / float(mp_ref_n * mp_ref_n)), 1.0);
+#else
+        mp_frag = vec4(mp_sky, 1.0);
+#endif
+        return;
+    }
+#if MP_MODE == 0
+    mp_frag = vec4(mp_unfiltered(uv), 1.0);
+#elif MP_MODE == 1
+    mp_frag = vec4(mp_naive(uv, dx, dy), 1.0);
+#elif MP_MODE == 2
+    mp_frag = vec4(mp_filtered(uv, dx, dy), 1.0);
+#elif MP_MODE == 3
+    vec3 sum = mp_reference_strata(uv, dx, dy, uvec2(gl_FragCoord.xy), mp_ref_n, mp_ref_first,
+                                   mp_ref_count, mp_ref_seed);
+    mp_frag = vec4(sum / float(mp_ref_n * mp_ref_n), 1.0);
+#elif MP_MODE == 4
+    MpGauss g = mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso);
+    mp_frag = vec4(g.mean, g.var);
+#elif MP_MODE == 5
+    MpGauss g = mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso);
+    mp_frag = vec4(g.cov, 0.0, 0.0, 0.0);
+#else
+#error "MP_MODE must be 0..5"
+#endif
+}

@@ -1,0 +1,71 @@
+"""`micropatterns render` and `micropatterns bench --backend gpu`, end to end through the CLI."""
+
+import json
+
+import numpy as np
+from PIL import Image
+
+from micropatterns import cli
+
+
+def _png(path):
+    return np.asarray(Image.open(path).convert("RGB"), dtype=np.float64)
+
+
+def _psnr(a, b):
+    mse = np.mean((a - b) ** 2)
+    return float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse)
+
+
+BASE = ["render", "--preset", "camo", "--preset-size", "64", "--size", "48x32"]
+
+
+def test_every_mode_writes_a_png(tmp_path, capsys):
+    outs = {}
+    for mode in ("unfiltered", "naive", "ours", "reference"):
+        out = tmp_path / f"{mode}.png"
+        assert cli.main(BASE + ["--camera", "grazing", "--filter", mode, "--spp", "16", "-o", str(out)]) == 0
+        outs[mode] = _png(out)
+        assert outs[mode].shape == (32, 48, 3)
+    assert not np.array_equal(outs["unfiltered"], outs["ours"])
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_gpu_and_cpu_backends_agree(tmp_path):
+    imgs = []
+    for backend in ("gpu", "cpu"):
+        out = tmp_path / f"{backend}.png"
+        assert cli.main(BASE + ["--camera", "oblique", "--backend", backend, "-o", str(out)]) == 0
+        imgs.append(_png(out))
+    assert _psnr(*imgs) >= 40.0
+
+
+def test_sweep_and_compare(tmp_path):
+    out = tmp_path / "sweep.png"
+    assert cli.main(BASE + ["--camera", "sweep", "--footprint", "4", "-o", str(out)]) == 0
+    out = tmp_path / "compare.png"
+    assert cli.main(BASE + ["--camera", "grazing", "--size", "32x32", "--compare", "--spp", "16",
+                            "-o", str(out)]) == 0
+    img = _png(out)
+    assert img.shape[1] > 4 * 32 and img.shape[0] > 32  # four tiles and their captions
+
+
+def test_bad_render_options_are_one_line(tmp_path, capsys):
+    for extra in (["--camera", "bogus"], ["--size", "0x10"], ["--scale", "-1"], ["--filter", "magic"]):
+        assert cli.main(BASE + extra + ["-o", str(tmp_path / "x.png")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("micropatterns: error: "), err
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_bench_gpu_quick_writes_the_json_shape(tmp_path):
+    path = tmp_path / "gpu.json"
+    assert cli.main(["bench", "--backend", "gpu", "--quick", "--json", str(path)]) == 0
+    r = json.loads(path.read_text())
+    assert r["backend"] == "gpu" and r["renderer"] and r["size"] == [128, 128]
+    assert {"camera", "filter", "probes", "aniso", "default", "ms"} <= set(r["frames"][0])
+    assert sum(f["default"] for f in r["frames"]) == 2  # one default frame per camera
+    assert all(f["ms"] > 0 for f in r["frames"])
+    for e in r["equal_error"]:
+        assert {"camera", "ours_rmse", "spp", "reference_ms", "speedup"} <= set(e)
+        assert e["speedup"] > 0 and e["ours_rmse"] < e["unfiltered_rmse"]
