@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import struct
 import zlib
 from pathlib import Path
@@ -257,3 +258,25 @@ class ImageFactory:
 def make_image(tmp_path: Path) -> ImageFactory:
     """Factory ``make_image(kind, name=None, size=8) -> Path`` of test images in ``tmp_path``."""
     return ImageFactory(tmp_path)
+
+
+@pytest.fixture(scope="session")
+def ctx():
+    """The default headless GL context; a missing one FAILS the test with the install hint
+    (the GPU tests never skip)."""
+    from micropatterns import gpu
+    from micropatterns.errors import MicropatternsError
+
+    try:
+        return gpu.default_context()
+    except MicropatternsError as e:
+        pytest.fail(str(e))
+
+
+# Property tests explore the same examples on every run, so CI cannot turn red by chance;
+# HYPOTHESIS_PROFILE=explore searches afresh.
+from hypothesis import settings as _hyp_settings  # noqa: E402
+
+_hyp_settings.register_profile("repeatable", derandomize=True, deadline=None, print_blob=True)
+_hyp_settings.register_profile("explore", deadline=None, print_blob=True)
+_hyp_settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))

@@ -23,14 +23,6 @@ from micropatterns.scene import SweepView, make_view
 
 
 @pytest.fixture(scope="module")
-def ctx():
-    try:
-        return gpu.default_context()
-    except MicropatternsError as e:
-        pytest.fail(str(e))
-
-
-@pytest.fixture(scope="module")
 def patterns():
     return {"camo": mp.load_preset("camo", 128), "green": mp.load_preset("green", 64)}
 

@@ -18,17 +18,8 @@ import pytest
 
 import micropatterns as mp
 from micropatterns import gpu
-from micropatterns.errors import MicropatternsError
 from micropatterns.render import render_cpu
 from micropatterns.scene import make_view
-
-
-@pytest.fixture(scope="module")
-def ctx():
-    try:
-        return gpu.default_context()
-    except MicropatternsError as e:
-        pytest.fail(str(e))
 
 
 def rmse(a, b) -> float:

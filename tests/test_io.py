@@ -426,6 +426,16 @@ def weird_arrays(draw):
     return draw(hnp.arrays(dtype=dtype, shape=shape, elements=elements))
 
 
+def _assert_unchanged(arr, before):
+    """The input was not modified. Object arrays are compared by identity: NaN != NaN
+    element-wise, and a copy of an object array shares its elements."""
+    assert arr.shape == before.shape and arr.dtype == before.dtype
+    if arr.dtype == object:
+        assert all(a is b for a, b in zip(arr.ravel(), before.ravel()))
+    else:
+        np.testing.assert_array_equal(arr, before)
+
+
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(arr=weird_arrays(), resize=st.booleans())
 def test_check_example_property(arr, resize):
@@ -441,7 +451,7 @@ def test_check_example_property(arr, resize):
         assert mio.MIN_SIDE <= n <= mio.MAX_SIDE and n & (n - 1) == 0
         assert np.isfinite(out).all() and out.max() > out.min()
         assert not np.shares_memory(out, arr)
-    np.testing.assert_array_equal(arr, before)
+    _assert_unchanged(arr, before)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -37,14 +37,6 @@ def _validator() -> str:
     return exe
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    try:
-        return gpu.default_context()
-    except MicropatternsError as e:
-        pytest.fail(str(e))
-
-
 def _stage_wrapper(name: str) -> str:
     """A fragment stage that includes one library file (and so its own includes)."""
     return f'#include "{name}"\nout vec4 mp_check_out;\nvoid main() {{ mp_check_out = vec4(0.0); }}\n'

@@ -15,7 +15,8 @@ by ``[[1, −1/√3], [0, 2/√3]]``, so triangles are equilateral with edge
 
 Offsets come from PCG2D (Jarzynski & Olano 2020) on the integer vertex id, so they are
 exact at any distance from the origin (the sin-hash of the public shaders is not). The GLSL
-library (``shaders/noise.glsl``) implements the same functions bit for bit.
+library implements the same functions bit for bit (``shaders/hash.glsl``, ``grid.glsl``,
+``tiling.glsl``).
 """
 
 from __future__ import annotations
