@@ -2,7 +2,8 @@
 equal-error speedup over supersampling.
 
 * Frames: for each camera (oblique, grazing) and mode — unfiltered, naive, ours with
-  probes 1, 2, 4 and automatic, and aniso caps 1, 4, 16 — the median of ``frames`` frames
+  probes 1 and 2 at aniso caps 1, 4, 16 (probes 2 as mixture and collapsed), probes 4 and
+  automatic at aniso 16 — the median of ``frames`` frames
   after a warm-up, each frame drawn, ``ctx.finish()``-ed and read back (llvmpipe can skip
   a draw nobody reads).
 * Equal error: a 1024-spp in-shader reference is the ground truth; ours (the default
@@ -59,7 +60,9 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
         view = make_view(camera, width, height, side=pattern.field.side)
         rows = [("unfiltered", {}), ("naive", {"probes": default["probes"]})]
         for k in PROBES:
-            for aniso in ANISO:
+            # The aniso sweep for the cheap settings only: probes 4 and automatic cost
+            # seconds per frame on a software rasteriser.
+            for aniso in (ANISO if k in (1, 2) else ANISO[-1:]):
                 for mixture in ((True, False) if k == 2 else (True,)):
                     rows.append(("ours", {"probes": k, "max_aniso": aniso, "mixture": mixture}))
         for mode, kw in rows:
