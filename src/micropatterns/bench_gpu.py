@@ -8,8 +8,9 @@ equal-error speedup over supersampling.
   a draw nobody reads).
 * Equal error: a 1024-spp in-shader reference is the ground truth; ours (the default
   quality setting) has some colour RMSE against it; the supersampled renderer (the
-  reference mode at n² spp, another seed) is run at growing n until its RMSE falls to
-  ours. The speedup is that renderer's frame time divided by ours. Every ratio comes from
+  reference mode at n² spp, another seed) is run at coarse steps of n, then bisected, to
+  the smallest n whose RMSE falls to ours. The speedup is that renderer's frame time
+  (median of ≤ 5 frames: they take seconds each) divided by ours. Every ratio comes from
   one run on one machine.
 """
 
@@ -32,10 +33,11 @@ def _rmse(a, b, valid) -> float:
 
 
 def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
-                  default=None, progress=print) -> dict:
+                  default=None, progress=print, cameras=CAMERAS, frame_table: bool = True) -> dict:
     """Measure (see the module docstring); returns the JSON-ready result.
 
-    ``default`` is the default quality setting ``{"probes": K, "mixture": bool}``
+    ``cameras`` and ``frame_table`` (False: time only unfiltered and the default) narrow the
+    run. ``default`` is the default quality setting ``{"probes": K, "mixture": bool}``
     (:data:`micropatterns.render.GPU_DEFAULT` when None). ``quick``: a 128² image, a
     64² preset and few frames — for tests, the numbers are not comparable.
     """
@@ -56,9 +58,16 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
     def timed(view, mode, **kw):
         return float(statistics.median(r.time_frames(view, mode, frames=frames, warmup=warmup, **kw)))
 
-    for camera in CAMERAS:
+    def timed_slow(view, mode, **kw):
+        # Supersampled frames take seconds each; their spread is small relative to that.
+        return float(statistics.median(r.time_frames(view, mode, frames=min(frames, 5), warmup=1, **kw)))
+
+    for camera in cameras:
         view = make_view(camera, width, height, side=pattern.field.side)
         rows = [("unfiltered", {}), ("naive", {"probes": default["probes"]})]
+        if not frame_table:
+            rows = rows[:1] + [("ours", {"probes": default["probes"], "max_aniso": 16,
+                                         "mixture": default["mixture"]})]
         for k in PROBES:
             # The aniso sweep for the cheap settings only: probes 4 and automatic cost
             # seconds per frame on a software rasteriser.
@@ -84,27 +93,42 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
         ours = r.render(view, "ours", **ours_kw)
         e_ours = _rmse(ours, truth, valid)
         t_ours = timed(view, "ours", **ours_kw)
-        found = None
-        for n in range(1, 33):
-            spp = n * n
-            if spp >= ref_spp:
+        def error_at(n):
+            return _rmse(r.render(view, "reference", spp=n * n, seed=2), truth, valid)
+
+        # Coarse steps in n, then bisection: the smallest n whose error reaches ours,
+        # without rendering every n (each costs n² reference samples per pixel).
+        found, prev = None, 0
+        for n in (1, 2, 3, 4, 6, 8, 11, 16, 22, 31):
+            if n * n >= ref_spp:
                 break
-            e = _rmse(r.render(view, "reference", spp=spp, seed=2), truth, valid)
+            e = error_at(n)
             if e <= e_ours:
-                found = (spp, e)
+                found = (n, e)
                 break
+            prev = n
+        if found:
+            lo, (hi, e_hi) = prev, found
+            while hi - lo > 1:
+                mid = (lo + hi) // 2
+                e_mid = error_at(mid)
+                if e_mid <= e_ours:
+                    hi, e_hi = mid, e_mid
+                else:
+                    lo = mid
+            found = (hi * hi, e_hi)
         entry = {"camera": camera, "ours_rmse": e_ours, "ours_ms": t_ours,
                  "unfiltered_rmse": _rmse(r.render(view, "unfiltered"), truth, valid),
                  "naive_rmse": _rmse(r.render(view, "naive", probes=default["probes"]), truth, valid),
                  "reference_spp_truth": ref_spp}
         if found:
             spp, e = found
-            t_ref = timed(view, "reference", spp=spp)
+            t_ref = timed_slow(view, "reference", spp=spp)
             entry.update({"spp": spp, "reference_rmse": e, "reference_ms": t_ref, "speedup": t_ref / t_ours})
         else:
             # Supersampling never reached our error below the ground truth's own spp: the
             # speedup is at least the truth's cost over ours.
-            t_ref = timed(view, "reference", spp=ref_spp)
+            t_ref = timed_slow(view, "reference", spp=ref_spp)
             entry.update({"spp": None, "reference_ms": t_ref, "speedup": t_ref / t_ours,
                           "speedup_is_lower_bound": True})
         out["equal_error"].append(entry)
