@@ -65,15 +65,15 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
     for camera in cameras:
         view = make_view(camera, width, height, side=pattern.field.side)
         rows = [("unfiltered", {}), ("naive", {"probes": default["probes"]})]
-        if not frame_table:
-            rows = rows[:1] + [("ours", {"probes": default["probes"], "max_aniso": 16,
-                                         "mixture": default["mixture"]})]
-        for k in PROBES:
+        for k in PROBES if frame_table else ():
             # The aniso sweep for the cheap settings only: probes 4 and automatic cost
             # seconds per frame on a software rasteriser.
             for aniso in (ANISO if k in (1, 2) else ANISO[-1:]):
                 for mixture in ((True, False) if k == 2 else (True,)):
                     rows.append(("ours", {"probes": k, "max_aniso": aniso, "mixture": mixture}))
+        if not frame_table:
+            rows = [rows[0], ("ours", {"probes": default["probes"], "max_aniso": 16,
+                                       "mixture": default["mixture"]})]
         for mode, kw in rows:
             ms = timed(view, mode, **kw)
             is_default = (mode == "ours" and kw.get("probes") == default["probes"]
