@@ -69,3 +69,37 @@ def test_bench_gpu_quick_writes_the_json_shape(tmp_path):
     for e in r["equal_error"]:
         assert {"camera", "ours_rmse", "spp", "reference_ms", "speedup"} <= set(e)
         assert e["speedup"] > 0 and e["ours_rmse"] < e["unfiltered_rmse"]
+
+
+def test_no_gl_context_is_one_line_and_writes_nothing(tmp_path):
+    """A machine without a usable EGL driver (here: glvnd pointed at no vendor)."""
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "x.png"
+    env = dict(os.environ, __EGL_VENDOR_LIBRARY_FILENAMES=str(tmp_path / "none.json"))
+    p = subprocess.run([sys.executable, "-m", "micropatterns.cli"] + BASE + ["-o", str(out)],
+                       env=env, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no GL context" in lines[0] and "libegl" in lines[0], lines
+    assert not out.exists()
+
+
+def test_shader_that_does_not_compile_is_one_line(tmp_path, monkeypatch, capsys):
+    """A broken shader source reaches the user as one line naming the file and the error."""
+    from micropatterns import gpu, render
+
+    broken = tmp_path / "shaders"
+    broken.mkdir()
+    for name in gpu.shader_names():
+        (broken / name).write_text((gpu.SHADER_DIR / name).read_text())
+    (broken / "pattern.glsl").write_text((broken / "pattern.glsl").read_text() + "\nthis is not glsl;\n")
+    monkeypatch.setattr(gpu, "SHADER_DIR", broken)
+    monkeypatch.setattr(render, "_renderers", [])
+    out = tmp_path / "x.png"
+    assert cli.main(BASE + ["-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("micropatterns: error: ") and "pattern.glsl" in err[0], err
+    assert not out.exists()
