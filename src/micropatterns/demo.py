@@ -17,7 +17,7 @@ import numpy as np
 
 from .evaluate import DEFAULT_FOOTPRINTS, footprint_pixels, run_evaluate
 from .io import atomic_directory, atomic_write_text, write_png
-from .presets import PRESETS, load_preset, preset_inputs
+from .presets import PRESETS, load_preset, preset_inputs, preset_pattern
 from .report import (
     Figure, Section, colormap_image, grid, index_html, metrics_table, stack, strip, to_display,
 )
@@ -81,7 +81,7 @@ def sweep(pattern, footprint: int, pixels: int) -> dict[str, np.ndarray]:
 def gallery_figure(name: str, settings: DemoSettings = FULL) -> np.ndarray:
     """One preset's gallery picture: its inputs above its distance sweep, ``(H, W, 3)`` uint8."""
     examples, cmap = preset_inputs(name, settings.example_size, settings.seed)
-    pattern = load_preset(name, settings.example_size, settings.seed)
+    pattern = preset_pattern(name, examples, cmap, settings.seed)
     cell = settings.tile
     inputs = [to_display(e, "grey") for e in examples] + [colormap_image(cmap, cell)]
     headers = [f"noise {i + 1}" for i in range(len(examples))] + [f"colour map ({cmap.name})"]

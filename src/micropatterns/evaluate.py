@@ -50,10 +50,11 @@ class FootprintResult:
 
 def footprint_pixels(size: int, footprint: int, side: int):
     """Pixel centres ``(n, n, 2)`` and edges ``(2,)``, ``(2,)`` of the square grid."""
+    from .scene import SweepView
+
     n = max(1, size // footprint)
-    c = (np.arange(n) + 0.5) * footprint / side
-    uv = np.stack(np.meshgrid(c, c, indexing="xy"), -1)
-    return uv, np.array([footprint / side, 0.0]), np.array([0.0, footprint / side])
+    uv, dx, dy, _ = SweepView(footprint, n, n, side).footprints()
+    return uv, dx[0, 0], dy[0, 0]
 
 
 def evaluate_footprint(pattern, size: int, footprint: int, *, probes: int | None = None,

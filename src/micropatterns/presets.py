@@ -73,12 +73,18 @@ def preset_inputs(name: str, size: int = 512, seed: int = 0):
 def load_preset(name: str, size: int = 512, seed: int = 0, **pattern_kw):
     """A ready :class:`Pattern` for a preset; ``pattern_kw`` go to ``NoiseField.from_arrays``
     (``gaussianize_examples``, ``tile_scale``, ``form``) and ``Pattern`` (the rest)."""
+    examples, cmap = preset_inputs(name, size, seed)
+    return preset_pattern(name, examples, cmap, seed, **pattern_kw)
+
+
+def preset_pattern(name: str, examples, cmap, seed: int = 0, **pattern_kw):
+    """The :class:`Pattern` of already generated preset inputs (:func:`preset_inputs`), for
+    callers that also show the inputs themselves; ``pattern_kw`` as in :func:`load_preset`."""
     from .field import NoiseField
     from .pattern import Pattern
 
     field_keys = {"gaussianize_examples", "tile_scale", "form"}
     fkw = {k: v for k, v in pattern_kw.items() if k in field_keys}
     pkw = {k: v for k, v in pattern_kw.items() if k not in field_keys}
-    examples, cmap = preset_inputs(name, size, seed)
     field = NoiseField.from_arrays(examples, seed=seed, names=[f"{name}-{i + 1}" for i in range(len(examples))], **fkw)
     return Pattern(field, cmap, **pkw)
