@@ -125,8 +125,6 @@ class NoiseField:
         else:
             ex = np.stack(arrays)
             transforms = [None] * len(arrays)
-        if form not in ("centred", "raw"):
-            raise MicropatternsError(f"moment form {form!r} is unknown: use centred or raw")
         return cls(ex, transforms, int(seed), float(tile_scale), form, names, bool(sharpen))
 
     @classmethod
