@@ -280,3 +280,25 @@ from hypothesis import settings as _hyp_settings  # noqa: E402
 _hyp_settings.register_profile("repeatable", derandomize=True, deadline=None, print_blob=True)
 _hyp_settings.register_profile("explore", deadline=None, print_blob=True)
 _hyp_settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
+
+
+# --------------------------------------------------------------------------- browser
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """Headless Debian Chromium through Playwright (WebGL2 on llvmpipe). Fails, never skips,
+    when Chromium or Playwright is missing: CI must run the browser tests."""
+    import browser as chromium
+
+    why = chromium.missing()
+    if why:
+        pytest.fail(why)
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = chromium.launch(p)
+        try:
+            yield b
+        finally:
+            b.close()
