@@ -66,6 +66,11 @@ def test_bench_gpu_quick_writes_the_json_shape(tmp_path):
     assert {"camera", "filter", "probes", "aniso", "default", "ms"} <= set(r["frames"][0])
     assert sum(f["default"] for f in r["frames"]) == 2  # one default frame per camera
     assert all(f["ms"] > 0 for f in r["frames"])
+    # cost against error: more probes per pixel never filter worse than one
+    ours = {(f["camera"], f["probes"], f["aniso"], f["mixture"]): f["rmse"] for f in r["frames"] if f["filter"] == "ours"}
+    unf = {f["camera"]: f["rmse"] for f in r["frames"] if f["filter"] == "unfiltered"}
+    for cam in unf:
+        assert ours[(cam, 4, 16, True)] <= ours[(cam, 1, 16, True)] < unf[cam]
     for e in r["equal_error"]:
         assert {"camera", "ours_rmse", "spp", "reference_ms", "speedup"} <= set(e)
         assert e["speedup"] > 0 and e["ours_rmse"] < e["unfiltered_rmse"]

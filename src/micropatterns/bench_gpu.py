@@ -6,6 +6,8 @@ equal-error speedup over supersampling.
   automatic at aniso 16 — the median of ``frames`` frames
   after a warm-up, each frame drawn, ``ctx.finish()``-ed and read back (llvmpipe can skip
   a draw nobody reads).
+* Cost against error: every timed setting's colour RMSE (linear RGB, ground pixels)
+  against the ground truth below, next to its ms/frame.
 * Equal error: a 1024-spp in-shader reference is the ground truth; ours (the default
   quality setting) has some colour RMSE against it; the supersampled renderer (the
   reference mode at n² spp, another seed) is run at coarse steps of n, then bisected, to
@@ -62,8 +64,11 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
         # Supersampled frames take seconds each; their spread is small relative to that.
         return float(statistics.median(r.time_frames(view, mode, frames=min(frames, 5), warmup=1, **kw)))
 
+    ref_spp = 64 if quick else REFERENCE_SPP
     for camera in cameras:
         view = make_view(camera, width, height, side=pattern.field.side)
+        valid = view.footprints()[3]
+        truth = r.render(view, "reference", spp=ref_spp, seed=1)
         rows = [("unfiltered", {}), ("naive", {"probes": default["probes"]})]
         for k in PROBES if frame_table else ():
             # The aniso sweep for the cheap settings only: probes 4 and automatic cost
@@ -80,15 +85,14 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
                           and kw.get("mixture", True) == default["mixture"] and kw.get("max_aniso") == 16)
             row = {"camera": camera, "filter": mode, "probes": kw.get("probes"),
                    "aniso": kw.get("max_aniso", 16), "mixture": kw.get("mixture", True),
-                   "default": bool(is_default), "ms": ms}
+                   "default": bool(is_default), "ms": ms,
+                   # cost against error: every timed setting's colour RMSE against the truth
+                   "rmse": _rmse(r.render(view, mode, **kw), truth, valid)}
             out["frames"].append(row)
             if progress:
                 progress(f"  {camera:8s} {mode:10s} probes={row['probes']} aniso={row['aniso']} "
-                         f"mixture={row['mixture']}: {ms:8.2f} ms")
+                         f"mixture={row['mixture']}: {ms:8.2f} ms, RMSE {row['rmse']:.5f}")
 
-        ref_spp = 64 if quick else REFERENCE_SPP
-        valid = view.footprints()[3]
-        truth = r.render(view, "reference", spp=ref_spp, seed=1)
         ours_kw = {"probes": default["probes"], "mixture": default["mixture"]}
         ours = r.render(view, "ours", **ours_kw)
         e_ours = _rmse(ours, truth, valid)
@@ -145,10 +149,10 @@ def format_gpu_bench(result: dict) -> str:
     w, h = result["size"]
     lines = [f"GPU: {result['renderer']}, {w}x{h}, preset {result['preset']}", ""]
     lines.append(text_table(Table(
-        ["camera", "filter", "probes", "aniso", "mixture", "default", "ms/frame", "x unfiltered"],
+        ["camera", "filter", "probes", "aniso", "mixture", "default", "ms/frame", "x unfiltered", "RMSE"],
         [[f["camera"], f["filter"], "" if f["probes"] is None else ("auto" if f["probes"] == 0 else f["probes"]),
           f["aniso"], f["mixture"], "*" if f["default"] else "", f"{f['ms']:.2f}",
-          f"{f['ratio_to_unfiltered']:.2f}"] for f in result["frames"]])))
+          f"{f['ratio_to_unfiltered']:.2f}", f"{f['rmse']:.5f}"] for f in result["frames"]])))
     lines.append("")
     lines.append(text_table(Table(
         ["camera", "ours RMSE", "naive RMSE", "unfiltered RMSE", "equal-error spp", "ref ms", "ours ms", "speedup"],
