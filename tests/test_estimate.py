@@ -11,7 +11,7 @@ from hypothesis.extra import numpy as hnp
 from micropatterns import estimate
 from micropatterns.colormap import Colormap
 from micropatterns.errors import MicropatternsError
-from micropatterns.estimate import collapse, footprint_estimate, probe_layout, texel_estimate
+from micropatterns.estimate import CAPPED_PROBE_WIDTHS, collapse, footprint_estimate, probe_layout, texel_estimate
 from micropatterns.example import spectral_noise
 from micropatterns.field import NoiseField
 from micropatterns.noise import tiling_and_blending
@@ -76,11 +76,16 @@ def test_max_aniso_cap_is_honoured():
     dx, dy = np.array([100.0 / W, 0.0]), np.array([0.0, 1.0 / W])
     ns, nt, lod = layout(dx, dy, 1, max_aniso=8)
     assert (ns, nt) == (8, 1)
-    # Capped: the cells grow to long / max_aniso = 12.5 texels instead of aliasing.
-    assert lod == pytest.approx(np.log2(100.0 / 8), abs=1e-9)
+    # Capped: the cells grow to long / max_aniso = 12.5 texels, but the probes stay at most
+    # CAPPED_PROBE_WIDTHS footprint widths (1 texel) wide: gaps, not blur across the footprint.
+    assert lod == pytest.approx(np.log2(CAPPED_PROBE_WIDTHS * 1.0), abs=1e-9)
     assert layout(dx, dy, 1, max_aniso=1)[:2] == (1, 1)
-    assert layout(dx, dy, 1, max_aniso=1)[2] == pytest.approx(np.log2(100.0), abs=1e-9)
+    assert layout(dx, dy, 1, max_aniso=1)[2] == pytest.approx(np.log2(CAPPED_PROBE_WIDTHS), abs=1e-9)
     assert layout(dx, dy, 1, max_aniso=200)[:2] == (100, 1)
+    assert layout(dx, dy, 1, max_aniso=200)[2] == pytest.approx(0.0, abs=1e-9)
+    # A cap that leaves cells narrower than CAPPED_PROBE_WIDTHS widths changes nothing.
+    wide = np.array([12.0 / W, 0.0]), np.array([0.0, 8.0 / W])
+    assert layout(*wide, 1, max_aniso=1) == (1, 1, pytest.approx(np.log2(12.0), abs=1e-9))
 
 
 @pytest.mark.parametrize("probes", [0, 1, 3])

@@ -32,6 +32,9 @@ DEFAULT_MAX_ANISO = 16
 AUTO_MIN_PROBES = 2
 AUTO_CELL_TEXELS = 4.0
 MAX_PROBES_PER_PIXEL = 256
+#: A footprint whose anisotropy exceeds ``max_aniso`` gets probes at most this many times
+#: as wide as the footprint itself (see :func:`probe_layout`).
+CAPPED_PROBE_WIDTHS = 2.0
 
 
 @dataclass(frozen=True)
@@ -83,8 +86,14 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_ani
 
     The parallelogram's width across its long edge ``h = |det J| / max(|dx|, |dy|)`` sets
     the cell size; the long edge gets ``aniso = ceil(long / h)`` (at most ``max_aniso``)
-    times more probes. A capped footprint uses coarser cells ``long / max_aniso`` rather
-    than aliasing. Each cell is cut into ``K × K`` probes at level ``log2(cell · W / K)``.
+    times more probes. Each cell is cut into ``K × K`` probes at level
+    ``log2(cell · W / K)``.
+
+    A capped footprint (``ratio > max_aniso``) has longer cells ``long / max_aniso``, but
+    its probes are at most ``CAPPED_PROBE_WIDTHS · h`` wide: square probes as long as the
+    cells would blur the pattern across the footprint, and measured on the grazing camera
+    (camo preset, probes 1, ``max_aniso`` 1–4), leaving gaps between narrower probes along
+    the long edge gives 15–20 % less colour error than covering it with wide ones.
 
     ``K = probes`` when ``probes ≥ 1``. ``probes = 0`` (the default) chooses K per pixel:
     at least 2, and enough that no probe covers more than ``AUTO_CELL_TEXELS`` texels,
@@ -122,8 +131,9 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_ani
         k = np.maximum(AUTO_MIN_PROBES, np.ceil(cell / AUTO_CELL_TEXELS - 1e-6)).astype(np.int64)
         k = np.minimum(k, np.floor(np.sqrt(MAX_PROBES_PER_PIXEL / aniso)).astype(np.int64))
         k = np.maximum(k, 1)
+    width = np.where(h > 0, np.minimum(cell, CAPPED_PROBE_WIDTHS * h), cell)
     with np.errstate(divide="ignore"):
-        lod = np.log2(np.maximum(cell / k, 1e-30))
+        lod = np.log2(np.maximum(width / k, 1e-30))
     lod = np.maximum(lod, 0.0)
     x_long = ex >= ey
     ns = np.where(x_long, aniso * k, k)
@@ -199,12 +209,14 @@ def probe_estimates(pyr, geom, uv, dx, dy, ns: int, nt: int, lod):
 
 
 def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROBES,
-                    max_aniso: int = DEFAULT_MAX_ANISO, subtexel: bool = False):
-    """Run ``reduce(means, covs)`` on the probe estimates of every footprint.
+                    max_aniso: int = DEFAULT_MAX_ANISO, subtexel: bool = False, extra: tuple = ()):
+    """Run ``reduce(means, covs, *extra)`` on the probe estimates of every footprint.
 
     ``uv, dx, dy`` are ``(n, 2)``. Points are grouped by probe grid so that each group is one
     vectorised pass; ``reduce`` maps ``(m, P, k)``, ``(m, P, k, k)`` to an array or a tuple of
-    arrays with leading axis m, and the results are reassembled in input order.
+    arrays with leading axis m, and the results are reassembled in input order. ``extra``
+    are per-point arrays ``(n, ...)`` handed to ``reduce`` cut like the points (e.g. the
+    view direction of each pixel).
 
     ``subtexel`` adds :func:`grid_covariance` to the probes of cells below two texels,
     weighted ``clip(1 − lod, 0, 1)`` (full at level 0, where the pyramid has no variance;
@@ -213,7 +225,8 @@ def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROB
     if uv.shape[0] == 0:
         # Run on one dummy footprint to learn the output shapes, then keep none of it.
         res = over_footprints(pyr, geom, np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)),
-                              reduce, probes=probes, max_aniso=max_aniso, subtexel=subtexel)
+                              reduce, probes=probes, max_aniso=max_aniso, subtexel=subtexel,
+                              extra=tuple(np.zeros((1,) + np.shape(e)[1:]) for e in extra))
         return tuple(r[:0] for r in res) if isinstance(res, tuple) else res[:0]
     ns, nt, lod = probe_layout(dx, dy, pyr.side, int(probes), int(max_aniso))
     # nt < 2^16 always (probes ≤ 64, aniso ≤ 64), so the key is collision-free; a batch of
@@ -230,7 +243,7 @@ def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROB
                 wgt = np.clip(1.0 - lod[chunk], 0.0, 1.0)
                 if np.any(wgt > 0):
                     covs = covs + wgt[:, None, None, None] * grid_covariance(means, a, b)
-            res = reduce(means, covs)
+            res = reduce(means, covs, *(e[chunk] for e in extra))
             res = res if isinstance(res, tuple) else (res,)
             if out is None:
                 out = tuple(np.empty((uv.shape[0],) + r.shape[1:], r.dtype) for r in res)

@@ -3,12 +3,13 @@
 //
 // Defines (from micropatterns.gpu, whose values come from estimate.py — one source of truth):
 //   MP_AUTO_MIN_PROBES, MP_AUTO_CELL_TEXELS, MP_MAX_PROBES_PER_PIXEL (automatic probes = 0),
+//   MP_CAPPED_PROBE_WIDTHS (widest probe of a capped footprint, in footprint widths),
 //   MP_COVARIANCE (1: also estimate the covariance of the two noises; reads mp_covariance).
 
 #include "tiling.glsl"
 
-#if !defined(MP_AUTO_MIN_PROBES) || !defined(MP_AUTO_CELL_TEXELS) || !defined(MP_MAX_PROBES_PER_PIXEL)
-#error "MP_AUTO_MIN_PROBES, MP_AUTO_CELL_TEXELS and MP_MAX_PROBES_PER_PIXEL must come from the host"
+#if !defined(MP_AUTO_MIN_PROBES) || !defined(MP_AUTO_CELL_TEXELS) || !defined(MP_MAX_PROBES_PER_PIXEL) || !defined(MP_CAPPED_PROBE_WIDTHS)
+#error "MP_AUTO_MIN_PROBES, MP_AUTO_CELL_TEXELS, MP_MAX_PROBES_PER_PIXEL and MP_CAPPED_PROBE_WIDTHS must come from the host"
 #endif
 
 uniform float mp_side;         // example side W in texels
@@ -82,7 +83,9 @@ MpProbes mp_probe_layout(vec2 dx, vec2 dy, float side, int probes, int max_aniso
         k = max(k, 1);
     }
     MpProbes P;
-    P.lod = max(log2(max(cell / float(k), 1e-30)), 0.0);
+    // A capped footprint's probes stay at most MP_CAPPED_PROBE_WIDTHS · h wide.
+    float width = h > 0.0 ? min(cell, MP_CAPPED_PROBE_WIDTHS * h) : cell;
+    P.lod = max(log2(max(width / float(k), 1e-30)), 0.0);
     bool x_long = ex >= ey;
     P.ns = x_long ? aniso * k : k;
     P.nt = x_long ? k : aniso * k;
