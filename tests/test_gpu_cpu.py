@@ -71,6 +71,11 @@ def test_functions_match_on_sweep(exact, patterns, name):
             ("filtered", {"probes": 0}, lambda: pat.filtered(uv, dx, dy, probes=0)),
             ("filtered", {"probes": 2, "mixture": False},
              lambda: pat.filtered(uv, dx, dy, probes=2, mixture=False)),
+            # the full-covariance colour filter (shaders/correlated.glsl)
+            ("filtered", {"probes": 2, "colour_filter": "correlated"},
+             lambda: pat.filtered(uv, dx, dy, probes=2, colour_filter="correlated")),
+            ("filtered", {"probes": 1, "mixture": False, "colour_filter": "correlated"},
+             lambda: pat.filtered(uv, dx, dy, probes=1, mixture=False, colour_filter="correlated")),
         ]
         for mode, kw, cpu in cases:
             g = r.render(view, mode, **kw)
@@ -113,7 +118,8 @@ def test_raw_form_matches(ctx):
 
 END_TO_END = [("unfiltered", {}), ("naive", {"probes": 1}), ("filtered", {"probes": 1}),
               ("filtered", {"probes": 2}), ("filtered", {"probes": 0}),
-              ("filtered", {"probes": 2, "mixture": False})]
+              ("filtered", {"probes": 2, "mixture": False}),
+              ("filtered", {"probes": 2, "colour_filter": "correlated"})]
 
 
 @pytest.mark.parametrize("name", ["camo", "green"])

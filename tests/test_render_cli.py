@@ -71,6 +71,10 @@ def test_bench_gpu_quick_writes_the_json_shape(tmp_path):
     unf = {f["camera"]: f["rmse"] for f in r["frames"] if f["filter"] == "unfiltered"}
     for cam in unf:
         assert ours[(cam, 4, 16, True)] <= ours[(cam, 1, 16, True)] < unf[cam]
+    # the correlated colour filter is timed at the default setting, against the diagonal one
+    corr = [f for f in r["frames"] if f["colour_filter"] == "correlated"]
+    assert {f["camera"] for f in corr} == set(unf) == set(r["correlated_over_diagonal"])
+    assert all(f["rmse"] < unf[f["camera"]] for f in corr)
     for e in r["equal_error"]:
         assert {"camera", "ours_rmse", "spp", "reference_ms", "speedup"} <= set(e)
         assert e["speedup"] > 0 and e["ours_rmse"] < e["unfiltered_rmse"]

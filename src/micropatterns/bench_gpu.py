@@ -39,7 +39,7 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
     """Measure (see the module docstring); returns the JSON-ready result.
 
     ``cameras`` and ``frame_table`` (False: time only unfiltered and the default) narrow the
-    run. ``default`` is the default quality setting ``{"probes": K, "mixture": bool}``
+    run. ``default`` is the default quality setting ``{"probes": K, "max_aniso": A, "mixture": bool}``
     (:data:`micropatterns.render.GPU_DEFAULT` when None). ``quick``: a 128² image, a
     64² preset and few frames — for tests, the numbers are not comparable.
     """
@@ -69,7 +69,9 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
         view = make_view(camera, width, height, side=pattern.field.side)
         valid = view.footprints()[3]
         truth = r.render(view, "reference", spp=ref_spp, seed=1)
-        rows = [("unfiltered", {}), ("naive", {"probes": default["probes"]})]
+        ours_kw = {"probes": default["probes"], "max_aniso": default["max_aniso"],
+                   "mixture": default["mixture"]}
+        rows = [("unfiltered", {}), ("naive", {"probes": default["probes"], "max_aniso": default["max_aniso"]})]
         for k in PROBES if frame_table else ():
             # The aniso sweep for the cheap settings only: probes 4 and automatic cost
             # seconds per frame on a software rasteriser.
@@ -77,26 +79,28 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
                 for mixture in ((True, False) if k == 2 else (True,)):
                     rows.append(("ours", {"probes": k, "max_aniso": aniso, "mixture": mixture}))
         if not frame_table:
-            rows = [rows[0], ("ours", {"probes": default["probes"], "max_aniso": 16,
-                                       "mixture": default["mixture"]})]
+            rows = rows[:1]
+        if ("ours", ours_kw) not in rows:
+            rows.append(("ours", ours_kw))
+        # The full-covariance colour filter at the default setting: its cost over the diagonal.
+        rows.append(("ours", dict(ours_kw, colour_filter="correlated")))
         for mode, kw in rows:
             ms = timed(view, mode, **kw)
-            is_default = (mode == "ours" and kw.get("probes") == default["probes"]
-                          and kw.get("mixture", True) == default["mixture"] and kw.get("max_aniso") == 16)
+            is_default = mode == "ours" and kw == ours_kw
             row = {"camera": camera, "filter": mode, "probes": kw.get("probes"),
                    "aniso": kw.get("max_aniso", 16), "mixture": kw.get("mixture", True),
+                   "colour_filter": kw.get("colour_filter", "diagonal"),
                    "default": bool(is_default), "ms": ms,
                    # cost against error: every timed setting's colour RMSE against the truth
                    "rmse": _rmse(r.render(view, mode, **kw), truth, valid)}
             out["frames"].append(row)
             if progress:
                 progress(f"  {camera:8s} {mode:10s} probes={row['probes']} aniso={row['aniso']} "
-                         f"mixture={row['mixture']}: {ms:8.2f} ms, RMSE {row['rmse']:.5f}")
+                         f"mixture={row['mixture']} {row['colour_filter']}: {ms:8.2f} ms, RMSE {row['rmse']:.5f}")
 
-        ours_kw = {"probes": default["probes"], "mixture": default["mixture"]}
         ours = r.render(view, "ours", **ours_kw)
         e_ours = _rmse(ours, truth, valid)
-        t_ours = timed(view, "ours", **ours_kw)
+        t_ours = next(f["ms"] for f in out["frames"] if f["camera"] == camera and f["default"])
         def error_at(n):
             return _rmse(r.render(view, "reference", spp=n * n, seed=2), truth, valid)
 
@@ -123,7 +127,8 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
             found = (hi * hi, e_hi)
         entry = {"camera": camera, "ours_rmse": e_ours, "ours_ms": t_ours,
                  "unfiltered_rmse": _rmse(r.render(view, "unfiltered"), truth, valid),
-                 "naive_rmse": _rmse(r.render(view, "naive", probes=default["probes"]), truth, valid),
+                 "naive_rmse": _rmse(r.render(view, "naive", probes=default["probes"],
+                                               max_aniso=default["max_aniso"]), truth, valid),
                  "reference_spp_truth": ref_spp}
         if found:
             spp, e = found
@@ -139,6 +144,10 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
     unf = {f["camera"]: f["ms"] for f in out["frames"] if f["filter"] == "unfiltered"}
     for f in out["frames"]:
         f["ratio_to_unfiltered"] = f["ms"] / unf[f["camera"]]
+    # The correlated filter's cost over the diagonal one, both at the default setting.
+    out["correlated_over_diagonal"] = {
+        c: next(f["ms"] for f in out["frames"] if f["camera"] == c and f["colour_filter"] == "correlated")
+        / next(f["ms"] for f in out["frames"] if f["camera"] == c and f["default"]) for c in unf}
     return out
 
 
@@ -149,9 +158,9 @@ def format_gpu_bench(result: dict) -> str:
     w, h = result["size"]
     lines = [f"GPU: {result['renderer']}, {w}x{h}, preset {result['preset']}", ""]
     lines.append(text_table(Table(
-        ["camera", "filter", "probes", "aniso", "mixture", "default", "ms/frame", "x unfiltered", "RMSE"],
+        ["camera", "filter", "probes", "aniso", "mixture", "S", "default", "ms/frame", "x unfiltered", "RMSE"],
         [[f["camera"], f["filter"], "" if f["probes"] is None else ("auto" if f["probes"] == 0 else f["probes"]),
-          f["aniso"], f["mixture"], "*" if f["default"] else "", f"{f['ms']:.2f}",
+          f["aniso"], f["mixture"], f["colour_filter"], "*" if f["default"] else "", f"{f['ms']:.2f}",
           f"{f['ratio_to_unfiltered']:.2f}", f"{f['rmse']:.5f}"] for f in result["frames"]])))
     lines.append("")
     lines.append(text_table(Table(

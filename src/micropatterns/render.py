@@ -30,7 +30,7 @@ SKY = parse_colour(SKY_SRGB)
 #: camo (1024²) at 256², sRGB RMSE against a 1024-spp reference, oblique / grazing:
 #: probes 1 0.0104 / 0.0066, probes 2 0.0036 / 0.0030 (collapsed 0.0140 / 0.0154),
 #: probes 4 0.0015 / 0.0014, automatic 0.0035 / 0.0028 at ~1.1–1.7× the time of probes 2.
-GPU_DEFAULT = {"probes": 2, "mixture": True}
+GPU_DEFAULT = {"probes": 2, "max_aniso": 16, "mixture": True}
 
 MODES = {"unfiltered": 0, "sample": 0, "naive": 1, "filtered": 2, "ours": 2, "reference": 3}
 MODE_NAMES = ("unfiltered", "naive", "filtered", "reference")
@@ -49,7 +49,8 @@ def mode_id(mode) -> int:
 
 
 def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
-               mixture: bool = True, spp: int = 256, seed: int = 0) -> np.ndarray:
+               mixture: bool = True, spp: int = 256, seed: int = 0,
+               colour_filter: str | None = None) -> np.ndarray:
     """Render ``view`` of ``pattern`` on the CPU: ``(H, W, 3)`` float32 linear RGB.
 
     Parameters
@@ -62,6 +63,9 @@ def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int
         Estimator settings of ``naive`` and ``filtered`` (default: the pattern's).
     mixture : bool
         ``filtered``: average S over the probes (True) or collapse them first.
+    colour_filter : {"diagonal", "correlated"}, optional
+        ``filtered``: S of the variances only or of the full covariance (default: the
+        pattern's).
     spp, seed : int
         ``reference``: samples per pixel (a square number n²) and jitter seed.
     """
@@ -76,7 +80,8 @@ def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int
         elif m == 1:
             c = pattern.naive(u, a, b, probes=probes, max_aniso=max_aniso)
         elif m == 2:
-            c = pattern.filtered(u, a, b, probes=probes, max_aniso=max_aniso, mixture=mixture)
+            c = pattern.filtered(u, a, b, probes=probes, max_aniso=max_aniso, mixture=mixture,
+                                 colour_filter=colour_filter)
         else:
             c = pattern.reference(u, a, b, spp=spp, seed=seed)
         out[valid] = c
@@ -98,7 +103,9 @@ def gpu_renderer(pattern):
         if r.gpu.pattern is pattern:
             _renderers.insert(0, _renderers.pop(i))
             return r
-    r = GPURenderer(GPUPattern(pattern, default_context()))
+    # A pattern with no pyramids (gabor.GaborPattern) says how it goes to the GPU.
+    upload = getattr(pattern, "gpu_data", None) or (lambda ctx: GPUPattern(pattern, ctx))
+    r = GPURenderer(upload(default_context()))
     _renderers.insert(0, r)
     while len(_renderers) > _CACHE:
         _renderers.pop().release()
@@ -109,7 +116,7 @@ def render(pattern, view, mode, backend: str = "gpu", **kw) -> np.ndarray:
     """Render ``view`` of ``pattern`` with ``backend`` (``"gpu"`` or ``"cpu"``).
 
     ``kw`` are the settings of :func:`render_cpu` / :meth:`GPURenderer.render`
-    (``probes``, ``max_aniso``, ``mixture``, ``spp``, ``seed``). Returns ``(H, W, 3)``
+    (``probes``, ``max_aniso``, ``mixture``, ``colour_filter``, ``spp``, ``seed``). Returns ``(H, W, 3)``
     float32 linear RGB, rows top to bottom.
     """
     if backend == "cpu":

@@ -3,13 +3,23 @@
 // All colours are LINEAR RGB.
 //
 // Defines: MP_MIXTURE (1: average S over the probes, Pattern.filtered(mixture=True);
-//          0: collapse the probes first, mixture=False).
+//          0: collapse the probes first, mixture=False),
+//          MP_CORRELATED (1: S with the full covariance, Pattern colour_filter="correlated";
+//          needs MP_COVARIANCE; 0: the diagonal table).
 
 #include "estimate.glsl"
 #include "colortable.glsl"
+#include "correlated.glsl"
+#include "strata.glsl"
 
 #ifndef MP_MIXTURE
 #error "MP_MIXTURE must be defined by the host (micropatterns.gpu)"
+#endif
+#ifndef MP_CORRELATED
+#define MP_CORRELATED 0
+#endif
+#if MP_CORRELATED && !(MP_COVARIANCE && MP_K == 2)
+#error "MP_CORRELATED needs MP_COVARIANCE and two noises"
 #endif
 
 uniform int mp_probes;        // probes per side, 0 = automatic (Pattern.filtered probes)
@@ -27,8 +37,19 @@ vec3 mp_naive(vec2 uv, vec2 dx, vec2 dy)
     return mp_color_map(mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso).mean);
 }
 
-// mp_filtered — mirrors Pattern.filtered: S(μ̂_p, σ̂_p) averaged over the probes (mixture) or
-// S of the collapsed moments (MP_MIXTURE == 0). Only the diagonal of Σ is used by S.
+// mp_colour_of_moments — mirrors Pattern.colour_of_moments: S of one Gaussian by the
+// program's colour filter (the diagonal table, or the full covariance).
+vec3 mp_colour_of_moments(MpGauss g)
+{
+#if MP_CORRELATED
+    return mp_color_table_full(g.mean, g.var, g.cov);
+#else
+    return mp_color_table_var(g.mean, max(g.var, 0.0));
+#endif
+}
+
+// mp_filtered — mirrors Pattern.filtered: S(μ̂_p, Σ̂_p) averaged over the probes (mixture) or
+// S of the collapsed moments (MP_MIXTURE == 0).
 vec3 mp_filtered(vec2 uv, vec2 dx, vec2 dy)
 {
 #if MP_MIXTURE
@@ -36,13 +57,11 @@ vec3 mp_filtered(vec2 uv, vec2 dx, vec2 dy)
     vec3 sum = vec3(0.0);
     int is = 0, it = 0;
     do {
-        MpGauss g = mp_texel_estimate(mp_probe_at(G, is, it), G.lod);
-        sum += mp_color_table_var(g.mean, max(g.var, 0.0));
+        sum += mp_colour_of_moments(mp_texel_estimate(mp_probe_at(G, is, it), G.lod));
     } while (mp_probe_next(G, is, it));
     return sum / float(G.ns * G.nt);
 #else
-    MpGauss g = mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso);
-    return mp_color_table_var(g.mean, g.var);
+    return mp_colour_of_moments(mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso));
 #endif
 }
 
@@ -54,11 +73,9 @@ vec3 mp_filtered(vec2 uv, vec2 dx, vec2 dy)
 vec3 mp_reference_strata(vec2 uv, vec2 dx, vec2 dy, uvec2 pixel, int n, int first, int count, uint seed)
 {
     vec3 sum = vec3(0.0);
-    float inv_n = 1.0 / float(n);
     int s = first;
     do {   // count ≥ 1; do-while: no extra masked iteration (see mp_probe_next)
-        vec2 jitter = mp_unit24(mp_pcg2d(uvec2(pixel.x | (uint(s) << 16u), pixel.y ^ seed)));
-        vec2 st = (vec2(float(s % n), float(s / n)) + jitter) * inv_n - 0.5;
+        vec2 st = mp_stratum_offset(pixel, s, n, seed);
         sum += mp_unfiltered(uv + st.x * dx + st.y * dy);
     } while (++s < first + count);
     return sum;
