@@ -47,6 +47,18 @@ def _phasor(profile: str, freq: float = 8.0):
     return make
 
 
+def _slopes(cmap: str, freq: float, angle: float, anisotropy: float):
+    """Slope preset: the gradient (∂h/∂x, ∂h/∂y) of one oriented height noise, so the two
+    noises are strongly correlated (shading.slope_pair; ``--shading specular``)."""
+    def make(size, seed):
+        from .shading import slope_pair
+
+        h = spectral_noise(size, kind="oriented", frequency=freq * size / 256, bandwidth=0.4, angle=angle,
+                           anisotropy=anisotropy, seed=seed)
+        return slope_pair(h), builtin(cmap)
+    return make
+
+
 PRESETS: dict[str, Preset] = {p.name: p for p in [
     Preset("green", "1D: band-pass noise through a smooth map of green shades (seed §6.2.1)", _one("green")),
     Preset("rgb", "1D: band-pass noise through a saturated map with sharp red/green/blue changes (seed §6.2.2)", _one("rgb")),
@@ -56,6 +68,11 @@ PRESETS: dict[str, Preset] = {p.name: p for p in [
 ] + [
     Preset(f"phasor-{p}", f"2D: complex Gabor pair (Re, Im) through a {p} profile of atan2 (phasor waves)", _phasor(p))
     for p in ("sine", "square", "saw", "triangle", "sand")
+] + [
+    # Slope presets (normal-map filtering, docs/shading.md): two noises that are the slopes
+    # of one height, correlated through the ridges' orientation.
+    Preset("ridges", "slopes: gradient of oriented ridges at 35° — correlated slopes for --shading specular",
+           _slopes("stripes", 6.0, 0.6, 8.0)),
 ]}
 
 PRESET_NAMES = tuple(PRESETS)
