@@ -228,14 +228,65 @@ def _profile(name: str, phase: np.ndarray, duty: float = 0.5) -> np.ndarray:
 PROFILES = ("sine", "square", "saw", "triangle", "sand")
 
 
-def phasor_map(profile: str = "sine", resolution: int = 256, dark="#10131a", light="#e8dcc0",
-               duty: float = 0.5, centre=(0.5, 0.5)) -> Colormap:
-    """profile ∘ atan2 around ``centre``: the colour depends only on the phase of (N1, N2)."""
+def _row_profile(row: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """A sampled profile read at ``phase``: sample i sits at phase (i + ½)/n, linear and
+    periodic between samples. ``row`` (n,) or (n, c) -> (..., ) or (..., c)."""
+    n = row.shape[0]
+    x = phase * n - 0.5
+    i0 = np.floor(x).astype(np.int64)
+    f = x - i0
+    a, b = row[i0 % n], row[(i0 + 1) % n]
+    if row.ndim == 2:
+        f = f[..., None]
+    return a + (b - a) * f
+
+
+def phasor_map(profile="sine", resolution: int = 256, dark="#10131a", light="#e8dcc0",
+               duty: float = 0.5, centre=(0.5, 0.5), name: str | None = None) -> Colormap:
+    """profile ∘ atan2 around ``centre``: the colour depends only on the phase of (N1, N2).
+
+    Parameters
+    ----------
+    profile : str, callable or array
+        A built-in profile (:data:`PROFILES`); a function ``phase (...) in [0, 1) -> (...)``
+        values in [0, 1]; or an image row, sampled at phases ``(i + ½)/n``: ``(n,)`` values
+        in [0, 1] (between ``dark`` and ``light``) or ``(n, 3)`` sRGB colours (the row's
+        own colours). Phase 0 is the +N1 axis, increasing towards +N2.
+    """
     x, y = _grid2(resolution)
     phase = (np.arctan2(y - centre[1], x - centre[0]) / (2 * np.pi)) % 1.0
-    v = _profile(profile, phase, duty)[..., None]
     a, b = parse_colour(dark), parse_colour(light)
-    return Colormap(a + (b - a) * v, ((0.0, 1.0),) * 2, f"phasor-{profile}")
+    if isinstance(profile, str):
+        tex = a + (b - a) * _profile(profile, phase, duty)[..., None]
+        label = profile
+    elif callable(profile):
+        v = np.asarray(profile(phase), dtype=np.float64)
+        if v.shape != phase.shape or not np.all(np.isfinite(v)):
+            raise MicropatternsError("a profile function must map a phase array to finite values of the same shape")
+        tex = a + (b - a) * np.clip(v, 0.0, 1.0)[..., None]
+        label = "custom"
+    else:
+        row = np.asarray(profile, dtype=np.float64)
+        if row.ndim not in (1, 2) or row.shape[0] < 1 or (row.ndim == 2 and row.shape[1] != 3) \
+                or not np.all(np.isfinite(row)):
+            raise MicropatternsError(
+                f"a profile row has shape {row.shape}: give (n,) values or (n, 3) sRGB colours, finite"
+            )
+        row = np.clip(row, 0.0, 1.0)
+        if row.ndim == 1:
+            tex = a + (b - a) * _row_profile(row, phase)[..., None]
+        else:
+            tex = _row_profile(srgb_to_linear(row), phase)
+        label = "row"
+    return Colormap(tex, ((0.0, 1.0),) * 2, name or f"phasor-{label}")
+
+
+def phasor_profile_row(path) -> np.ndarray:
+    """An image's bottom row (a one-pixel-high image: its only row) as sRGB ``(W, 3)``: a
+    user profile for :func:`phasor_map`, phase running left to right."""
+    from .io import read_colormap_image
+
+    return read_colormap_image(path)[0]
 
 
 def rings_map(resolution: int = 256, rings: float = 5.0,

@@ -229,7 +229,7 @@ def _setting_text(key: str, value) -> str:
     return str(value)
 
 
-def _evaluate_page(metrics: dict) -> str:
+def _evaluate_page(metrics: dict, extra_figures=()) -> str:
     from .report import Figure, Section, Table, index_html, metrics_table, moments_table
 
     rows = metrics["rows"]
@@ -244,7 +244,8 @@ def _evaluate_page(metrics: dict) -> str:
         Section("Error against footprint", figures=[Figure(
             "error_vs_footprint.svg", "RMSE of the sRGB-encoded colours against the reference, per variant.")],
             table=metrics_table(rows, VARIANTS, "color_rmse_srgb")),
-        Section("Figures", figures=[Figure(f, c) for f, c in figure_captions().items()]),
+        Section("Figures", figures=[Figure(f, c) for f, _, c in extra_figures]
+                + [Figure(f, c) for f, c in figure_captions().items()]),
         Section("Colour RMSE (linear RGB)", table=metrics_table(rows, VARIANTS, "color_rmse")),
         Section("Mean CIE76 ΔE", table=metrics_table(rows, VARIANTS, "color_delta_e")),
         Section("Moment errors (per noise channel)", table=moments_table(rows)),
@@ -253,7 +254,7 @@ def _evaluate_page(metrics: dict) -> str:
 
 def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, spp: int | None = None,
                  seed: int = 0, out_dir, inputs, colormap_name: str, progress: bool = True,
-                 colour_filter: str | None = None) -> dict:
+                 colour_filter: str | None = None, extra_figures=()) -> dict:
     """Run the experiment at every footprint and write its figures, plot, metrics and page.
 
     Parameters
@@ -263,8 +264,9 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
         Side of the evaluated region in level-0 texels (a multiple of every footprint).
     footprints : iterable of int
         Texels per pixel side.
-    probes : int, optional
-        Estimator sub-probes (default: the pattern's).
+    probes : int or callable, optional
+        Estimator sub-probes (default: the pattern's), or a rule ``footprint -> probes``
+        (its ``description`` attribute goes into ``settings``; each row records its count).
     spp : int, optional
         Reference samples per pixel (default: :func:`~micropatterns.reference.default_spp`).
     seed : int
@@ -281,6 +283,8 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
         auto-disable keeps logs free of bar updates).
     colour_filter : {"diagonal", "correlated"}, optional
         S of the four S variants (default: the pattern's), recorded in ``settings``.
+    extra_figures : sequence of (file, (H, W, 3) uint8, caption)
+        More figures to write and show first (e.g. the phasor profiles).
 
     Returns
     -------
@@ -299,7 +303,8 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
     fps = check_footprints(size, footprints)
     size = int(size)
     field = pattern.field
-    probes = int(pattern.probes if probes is None else probes)  # 0 is a value: automatic
+    rule = probes if callable(probes) else None
+    probes = None if rule else int(pattern.probes if probes is None else probes)  # 0 is a value: automatic
     from .correlated import check_filter
 
     colour_filter = check_filter(pattern.colour_filter if colour_filter is None else colour_filter)
@@ -309,8 +314,11 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
     with atomic_directory(out_dir) as tmp:
         with tqdm(total=total, unit="px", desc="reference", disable=None if progress else True) as bar:
             for f in fps:
-                res = evaluate_footprint(pattern, size, f, probes=probes, spp=spp, seed=seed, progress=bar.update,
+                p = int(rule(f)) if rule else probes
+                res = evaluate_footprint(pattern, size, f, probes=p, spp=spp, seed=seed, progress=bar.update,
                                          colour_filter=colour_filter)
+                if rule:
+                    res.row["probes"] = p
                 rows.append(res.row)
                 for fig, label, tile in _figure_tiles(res, field):
                     tiles[fig][label].append(tile)
@@ -322,7 +330,7 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
             "inputs": [str(i) for i in inputs],
             "rows": rows,
             "settings": {
-                "probes": probes,
+                "probes": getattr(rule, "description", "per footprint") if rule else probes,
                 "max_aniso": int(pattern.max_aniso),
                 "colour_filter": colour_filter,
                 "subtexel_covariance": bool(pattern.subtexel),
@@ -333,11 +341,13 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
                 "example_side": int(field.side),
             },
         }
+        for fig, image, _ in extra_figures:
+            write_png(tmp / fig, image)
         for fig in figure_captions():
             write_png(tmp / fig, strip(list(tiles[fig].items()), fps, FIGURE_CELL))
         atomic_write_text(tmp / "error_vs_footprint.svg", svg_error_plot(
             rows, VARIANTS, "color_rmse_srgb", title="Colour error against footprint",
             ylabel="colour RMSE (sRGB)"))
         atomic_write_text(tmp / "metrics.json", json.dumps(metrics, indent=2, allow_nan=False) + "\n")
-        atomic_write_text(tmp / "index.html", _evaluate_page(metrics))
+        atomic_write_text(tmp / "index.html", _evaluate_page(metrics, extra_figures))
     return metrics
