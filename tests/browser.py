@@ -10,21 +10,9 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-CHROMIUM = "/usr/bin/chromium"
-
-FLAGS = [
-    "--no-sandbox",
-    "--headless=new",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-    "--disable-quic",
-    # WebGL2 on llvmpipe
-    "--use-angle=gl-egl",
-    "--use-gl=angle",
-    "--ignore-gpu-blocklist",
-]
+# The flags live in the package, so `micropatterns bench --backend browser` launches the
+# same browser as the tests.
+from micropatterns.bench_browser import CHROMIUM, FLAGS  # noqa: E402,F401
 
 ARTIFACTS = Path(__file__).resolve().parents[1] / "test-artifacts"
 
@@ -42,4 +30,6 @@ def missing() -> str | None:
 
 def launch(playwright):
     """A Chromium ``Browser`` with the project's flags."""
-    return playwright.chromium.launch(executable_path=CHROMIUM, args=FLAGS, headless=True)
+    from micropatterns.bench_browser import launch as launch_chromium
+
+    return launch_chromium(playwright)

@@ -25,7 +25,7 @@ from .field import NoiseField
 from .pattern import Pattern
 from .presets import preset_inputs
 
-BACKENDS = ("cpu", "gpu")
+BACKENDS = ("cpu", "gpu", "browser")
 #: Probes per side of the filtered throughput runs; 0 is the library's automatic choice.
 PROBES = (1, 2, 4, 0)
 FOOTPRINT = 8
@@ -105,7 +105,8 @@ def run_bench(*, quick: bool = False, backend: str = "cpu") -> dict:
     quick : bool
         Small sizes and one repeat (seconds, for tests); the numbers are not comparable.
     backend : str
-        ``"cpu"`` (this module) or ``"gpu"`` (:mod:`micropatterns.bench_gpu`).
+        ``"cpu"`` (this module), ``"gpu"`` (:mod:`micropatterns.bench_gpu`) or ``"browser"``
+        (:mod:`micropatterns.bench_browser`: the WebGL2 viewer in headless Chromium).
 
     Raises
     ------
@@ -114,6 +115,10 @@ def run_bench(*, quick: bool = False, backend: str = "cpu") -> dict:
     """
     if backend not in BACKENDS:
         raise MicropatternsError(f"backend {backend!r} is unknown: use {' or '.join(BACKENDS)}")
+    if backend == "browser":
+        from .bench_browser import run_browser_bench
+
+        return run_browser_bench(quick=quick)
     if backend == "gpu":
         from .bench_gpu import run_gpu_bench
 
@@ -152,6 +157,10 @@ def format_bench(result: dict) -> str:
     """The result as a terminal report."""
     from .report import Table, text_table
 
+    if result["backend"] == "browser":
+        from .bench_browser import format_browser_bench
+
+        return format_browser_bench(result)
     if result["backend"] == "gpu":
         from .bench_gpu import format_gpu_bench
 

@@ -1,0 +1,740 @@
+// micropatterns viewer: draws a bake with the package's GLSL (served assembled for GLSL ES
+// 3.00 by micropatterns.view). This file holds no shader logic and no precomputation: it
+// uploads the bake's textures, sets the uniforms the server computed, derives the camera
+// uniforms (micropatterns.scene.Camera.basis) and handles interaction.
+"use strict";
+
+(() => {
+  const $ = (id) => document.getElementById(id);
+  const params = new URLSearchParams(location.search);
+
+  const S = {
+    config: null,
+    pattern: null,        // the page_pattern JSON of the pattern on screen
+    gpu: null,            // its programs and textures
+    cam: { tx: 0, ty: 0, dist: 1, pitch: 0.8, yaw: 0, fov: 1.0472 },
+    scale: 1, modeL: 2, modeR: 0, split: false, splitX: 0.5,
+    probes: 2, aniso: 16, spp: 64, res: 1,
+    cursor: null,         // canvas pixel under the mouse, or null
+    frameMs: [],
+    dirty: true,
+    files: {},            // upload field -> File
+  };
+  let gl = null;
+  let target = null;      // linear RGB float target: { fbo, tex, w, h }
+  let targetFormat = null;
+
+  // ------------------------------------------------------------------ messages
+  function message(text) { $("message").textContent = text || ""; }
+  function error(text) { $("error").textContent = text || ""; }
+
+  async function fetchJSON(url, init) {
+    const r = await fetch(url, init);
+    let body = null;
+    try { body = await r.json(); } catch (e) { body = null; }
+    if (!r.ok) throw new Error((body && body.error) || `${url}: HTTP ${r.status}`);
+    return body;
+  }
+
+  async function fetchBin(url) {
+    const r = await fetch(url);
+    if (!r.ok) throw new Error(`${url}: HTTP ${r.status}`);
+    return r.arrayBuffer();
+  }
+
+  // ------------------------------------------------------------------ GL plumbing
+  function compile(type, source, what) {
+    const sh = gl.createShader(type);
+    gl.shaderSource(sh, source);
+    gl.compileShader(sh);
+    if (!gl.getShaderParameter(sh, gl.COMPILE_STATUS)) {
+      const log = (gl.getShaderInfoLog(sh) || "").split("\n").find((l) => /error/i.test(l)) || "unknown error";
+      gl.deleteShader(sh);
+      throw new Error(`shader ${what} failed to compile: ${log.trim()}`);
+    }
+    return sh;
+  }
+
+  function program(vsrc, fsrc, what) {
+    const vs = compile(gl.VERTEX_SHADER, vsrc, "quad.vert");
+    const fs = compile(gl.FRAGMENT_SHADER, fsrc, what);
+    const p = gl.createProgram();
+    gl.attachShader(p, vs);
+    gl.attachShader(p, fs);
+    gl.linkProgram(p);
+    gl.deleteShader(vs);
+    gl.deleteShader(fs);
+    if (!gl.getProgramParameter(p, gl.LINK_STATUS)) {
+      throw new Error(`shader ${what} failed to link: ${gl.getProgramInfoLog(p)}`);
+    }
+    const uniforms = {};
+    const n = gl.getProgramParameter(p, gl.ACTIVE_UNIFORMS);
+    for (let i = 0; i < n; i++) {
+      const info = gl.getActiveUniform(p, i);
+      const name = info.name.replace(/\[0\]$/, "");
+      uniforms[name] = { loc: gl.getUniformLocation(p, info.name), type: info.type, size: info.size };
+    }
+    return { p, uniforms };
+  }
+
+  // Uniform values arrive as numbers or (nested) arrays; the active uniform's type picks
+  // the setter, and arrays the compiler shortened are cut to the length it kept.
+  function setUniforms(prog, values) {
+    for (const [name, v] of Object.entries(values)) {
+      const u = prog.uniforms[name];
+      if (!u) continue;
+      const a = Array.isArray(v) ? v.flat(Infinity) : [v];
+      const t = u.type;
+      const cut = (c) => a.slice(0, c * u.size);
+      switch (t) {
+        case gl.FLOAT: gl.uniform1fv(u.loc, cut(1)); break;
+        case gl.FLOAT_VEC2: gl.uniform2fv(u.loc, cut(2)); break;
+        case gl.FLOAT_VEC3: gl.uniform3fv(u.loc, cut(3)); break;
+        case gl.FLOAT_VEC4: gl.uniform4fv(u.loc, cut(4)); break;
+        case gl.INT: case gl.BOOL: case gl.SAMPLER_2D: gl.uniform1iv(u.loc, cut(1)); break;
+        case gl.INT_VEC2: gl.uniform2iv(u.loc, cut(2)); break;
+        case gl.INT_VEC4: gl.uniform4iv(u.loc, cut(4)); break;
+        case gl.UNSIGNED_INT: gl.uniform1uiv(u.loc, cut(1)); break;
+        case gl.UNSIGNED_INT_VEC2: gl.uniform2uiv(u.loc, cut(2)); break;
+        default: throw new Error(`uniform ${name}: unhandled GL type 0x${t.toString(16)}`);
+      }
+    }
+  }
+
+  // The bake's texels, as stored: float16 -> HALF_FLOAT into RGBA16F, float32 -> FLOAT.
+  function texelData(buf, dtype) {
+    return dtype === "float16"
+      ? { data: new Uint16Array(buf), type: gl.HALF_FLOAT, internal: gl.RGBA16F }
+      : { data: new Float32Array(buf), type: gl.FLOAT, internal: gl.RGBA32F };
+  }
+
+  // Every level of the project's pyramid uploaded as it is: never generateMipmap (the levels
+  // are deblurred means and exact block variances, not box-filtered copies).
+  function mipTexture(levels, dtype, side) {
+    const tex = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, tex);
+    gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+    gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+    levels.forEach((buf, l) => {
+      const s = Math.max(1, side >> l);
+      const d = texelData(buf, dtype);
+      gl.texImage2D(gl.TEXTURE_2D, l, d.internal, s, s, 0, gl.RGBA, d.type, d.data);
+    });
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels.length - 1);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+    return tex;
+  }
+
+  function tableTexture(buf, dtype, nx, ny) {
+    const tex = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, tex);
+    gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+    const d = texelData(buf, dtype);
+    gl.texImage2D(gl.TEXTURE_2D, 0, d.internal, nx, ny, 0, gl.RGBA, d.type, d.data);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+    return tex;
+  }
+
+  function ensureTarget(w, h) {
+    if (target && target.w === w && target.h === h) return target;
+    if (target) { gl.deleteFramebuffer(target.fbo); gl.deleteTexture(target.tex); }
+    const tex = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, tex);
+    gl.texStorage2D(gl.TEXTURE_2D, 1, targetFormat, w, h);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+    const fbo = gl.createFramebuffer();
+    gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+    if (gl.checkFramebufferStatus(gl.FRAMEBUFFER) !== gl.FRAMEBUFFER_COMPLETE) {
+      throw new Error("the float render target is not supported by this WebGL2");
+    }
+    target = { fbo, tex, w, h };
+    return target;
+  }
+
+  // ------------------------------------------------------------------ patterns
+  async function loadPattern(info) {
+    const manifest = await fetchJSON(info.manifest);
+    const files = manifest.files;
+    const nlev = manifest.levels;
+    const urls = [];
+    for (let l = 0; l < nlev; l++) urls.push(info.base + files[`moments_l${l}`].bin);
+    urls.push(info.base + files.colour_table.bin);
+    const bufs = await Promise.all(urls.map(fetchBin));
+    const table = bufs.pop();
+    const sh = info.shaders;
+    const progs = {};
+    for (const m of Object.keys(sh.plane)) progs[m] = program(sh.vertex, sh.plane[m], `plane.frag (MP_MODE ${m})`);
+    const present = program(sh.vertex, sh.present, "view_present.frag");
+    const footprint = program(sh.vertex, sh.footprint, "view_footprint.frag");
+    const [ny, nx] = files.colour_table.shape;
+    const next = {
+      progs, present, footprint,
+      moments: mipTexture(bufs, files.moments_l0.dtype, manifest.example_side),
+      table: tableTexture(table, files.colour_table.dtype, nx, ny),
+      vao: gl.createVertexArray(),
+    };
+    const old = S.gpu;
+    S.gpu = next;
+    S.pattern = info;
+    S.manifest = manifest;
+    S.frameMs = [];
+    if (old) {
+      for (const p of [...Object.values(old.progs), old.present, old.footprint]) gl.deleteProgram(p.p);
+      gl.deleteTexture(old.moments);
+      gl.deleteTexture(old.table);
+      gl.deleteVertexArray(old.vao);
+    }
+    $("pattern-label").textContent = info.label;
+    showInputs();
+    const presetName = (info.label.match(/^(\S+) \(preset/) || [])[1];
+    if (presetName) $("preset").value = presetName;
+    requestRender();
+  }
+
+  function showInputs() {
+    const box = $("inputs");
+    box.replaceChildren();
+    for (const inp of S.pattern.inputs) {
+      const fig = document.createElement("figure");
+      const img = document.createElement("img");
+      img.src = inp.url;
+      img.alt = inp.label;
+      const cap = document.createElement("figcaption");
+      cap.textContent = inp.label;
+      fig.append(img, cap);
+      box.append(fig);
+    }
+  }
+
+  // ------------------------------------------------------------------ camera
+  // Mirrors micropatterns.scene.Camera.basis: yaw 0 looks along +y, pitch below the horizon.
+  function basis(pitch, yaw) {
+    const h = [Math.sin(yaw), Math.cos(yaw), 0];
+    const cp = Math.cos(pitch), sp = Math.sin(pitch);
+    const f = [cp * h[0], cp * h[1], -sp];
+    const r = [Math.cos(yaw), -Math.sin(yaw), 0];
+    const u = [r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0]];
+    return { f, r, u };
+  }
+
+  function eye() {
+    const c = S.cam;
+    const { f } = basis(c.pitch, c.yaw);
+    return [c.tx - c.dist * f[0], c.ty - c.dist * f[1], -c.dist * f[2]];
+  }
+
+  // A preset (eye, pitch, yaw, fov) as an orbit around the point it looks at on the plane.
+  function setCamera(name) {
+    const p = S.config.cameras[name];
+    const { f } = basis(p.pitch, p.yaw);
+    const t = p.eye[2] / -f[2];
+    S.cam = { tx: p.eye[0] + t * f[0], ty: p.eye[1] + t * f[1], dist: t, pitch: p.pitch, yaw: p.yaw, fov: p.fov_y };
+    requestRender();
+  }
+
+  function viewUniforms(w, h) {
+    const c = S.cam;
+    const { f, r, u } = basis(c.pitch, c.yaw);
+    return {
+      mp_view_kind: 0,
+      mp_view_size: [w, h],
+      mp_view_eye: eye(),
+      mp_view_forward: f, mp_view_right: r, mp_view_up: u,
+      mp_view_tan_half: Math.tan(c.fov / 2),
+      mp_view_scale: S.scale,
+      mp_view_far: S.config.far,
+      mp_view_footprint_texels: 0,
+    };
+  }
+
+  // ------------------------------------------------------------------ drawing
+  function drawMode(mode, x0, w, h, view) {
+    const g = S.gpu;
+    const prog = g.progs[String(mode)];
+    gl.useProgram(prog.p);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, g.moments);
+    gl.activeTexture(gl.TEXTURE2);
+    gl.bindTexture(gl.TEXTURE_2D, g.table);
+    setUniforms(prog, S.pattern.uniforms);
+    setUniforms(prog, view);
+    setUniforms(prog, { mp_sky: S.config.sky, mp_probes: S.probes, mp_max_aniso: S.aniso });
+    gl.scissor(x0, 0, w, h);
+    if (mode !== 3) {
+      gl.disable(gl.BLEND);
+      gl.drawArrays(gl.TRIANGLES, 0, 3);
+      return;
+    }
+    // The reference: n² strata in passes of at most 64, summed by additive blending (as
+    // micropatterns.gpu.GPURenderer does).
+    const n = Math.max(1, Math.round(Math.sqrt(S.spp)));
+    gl.clearColor(0, 0, 0, 0);
+    gl.clear(gl.COLOR_BUFFER_BIT);
+    gl.enable(gl.BLEND);
+    gl.blendFunc(gl.ONE, gl.ONE);
+    gl.blendEquation(gl.FUNC_ADD);
+    setUniforms(prog, { mp_ref_n: n, mp_ref_seed: S.config.ref_seed_mix });
+    for (let first = 0; first < n * n; first += S.config.reference_pass) {
+      setUniforms(prog, { mp_ref_first: first, mp_ref_count: Math.min(S.config.reference_pass, n * n - first) });
+      gl.drawArrays(gl.TRIANGLES, 0, 3);
+    }
+    gl.disable(gl.BLEND);
+  }
+
+  function splitPixel(w) { return Math.round(S.splitX * w); }
+
+  function draw() {
+    const canvas = $("view");
+    const w = canvas.width, h = canvas.height;
+    const t = ensureTarget(w, h);
+    const view = viewUniforms(w, h);
+    gl.bindVertexArray(S.gpu.vao);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, t.fbo);
+    gl.viewport(0, 0, w, h);
+    gl.enable(gl.SCISSOR_TEST);
+    const sx = splitPixel(w);
+    if (S.split) {
+      if (sx > 0) drawMode(S.modeL, 0, sx, h, view);
+      if (sx < w) drawMode(S.modeR, sx, w - sx, h, view);
+    } else {
+      drawMode(S.modeL, 0, w, h, view);
+    }
+    gl.disable(gl.SCISSOR_TEST);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    gl.viewport(0, 0, w, h);
+    const pr = S.gpu.present;
+    gl.useProgram(pr.p);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, t.tex);
+    setUniforms(pr, { mp_present_frame: 0, mp_present_split: S.split ? sx : -1, mp_present_line: [1, 1, 1] });
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    const names = Object.fromEntries(Object.entries(S.config.modes).map(([k, v]) => [v, k]));
+    $("label-left").textContent = names[S.modeL] === "filtered" ? "ours" : names[S.modeL];
+    $("label-right").textContent = S.split ? (names[S.modeR] === "filtered" ? "ours" : names[S.modeR]) : "";
+  }
+
+  const syncPixel = new Uint8Array(4);
+  // One frame, timed to completion: llvmpipe (and any GPU) runs the draw only when a result
+  // is needed, so the timed frame ends with a read back of the canvas.
+  function frame(readAll) {
+    const canvas = $("view");
+    const t0 = performance.now();
+    draw();
+    if (readAll) {
+      const buf = readAll;
+      gl.readPixels(0, 0, canvas.width, canvas.height, gl.RGBA, gl.UNSIGNED_BYTE, buf);
+    } else {
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, syncPixel);
+    }
+    const ms = performance.now() - t0;
+    S.frameMs.push(ms);
+    if (S.frameMs.length > 30) S.frameMs.shift();
+    return ms;
+  }
+
+  function showTiming() {
+    const a = S.frameMs.slice(-5);
+    if (!a.length) return;
+    const ms = a.reduce((x, y) => x + y, 0) / a.length;
+    $("fps").textContent = `${(1000 / ms).toFixed(1)} FPS · ${ms.toFixed(1)} ms/frame`;
+  }
+
+  // The footprint under the cursor, from scene.glsl itself (view_footprint.frag) on one
+  // pixel of the float target (after the frame was presented, so it can be overwritten).
+  function probeFootprint() {
+    if (!S.cursor || !S.gpu) { $("footprint").textContent = "footprint: move the cursor over the plane"; return; }
+    const canvas = $("view");
+    const w = canvas.width, h = canvas.height;
+    const [px, py] = S.cursor;
+    const wy = h - 1 - py;
+    const fp = S.gpu.footprint;
+    gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
+    gl.viewport(0, 0, w, h);
+    gl.enable(gl.SCISSOR_TEST);
+    gl.scissor(px, wy, 1, 1);
+    gl.useProgram(fp.p);
+    setUniforms(fp, viewUniforms(w, h));
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    gl.disable(gl.SCISSOR_TEST);
+    const out = new Float32Array(4);
+    gl.readPixels(px, wy, 1, 1, gl.RGBA, gl.FLOAT, out);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    const side = S.pattern.side;
+    if (out[2] < 0) {
+      $("footprint").textContent = `footprint at (${px}, ${py}): sky`;
+      S.lastFootprint = null;
+      return;
+    }
+    const a = out[2] * side, b = out[3] * side;
+    S.lastFootprint = { pixel: [px, py], uv: [out[0], out[1]], texels: [a, b], long: Math.max(a, b) };
+    $("footprint").textContent =
+      `footprint ${fmt(Math.max(a, b))} texels (edges ${fmt(a)} × ${fmt(b)}) at uv (${out[0].toFixed(2)}, ${out[1].toFixed(2)})`;
+  }
+
+  function fmt(x) { return x >= 100 ? x.toFixed(0) : x >= 10 ? x.toFixed(1) : x.toFixed(2); }
+
+  function requestRender() {
+    if (S.dirty) return;
+    S.dirty = true;
+    requestAnimationFrame(tick);
+  }
+
+  function tick() {
+    if (!S.gpu) { S.dirty = false; return; }
+    S.dirty = false;
+    try {
+      frame(null);
+      showTiming();
+      probeFootprint();
+    } catch (e) {
+      error(String(e.message || e));
+      return;
+    }
+    if ($("continuous").checked) requestRender();
+  }
+
+  // ------------------------------------------------------------------ interaction
+  const pointers = new Map();
+  let drag = null;
+
+  function canvasPixel(e) {
+    const c = $("view");
+    const r = c.getBoundingClientRect();
+    return [(e.clientX - r.left) * c.width / r.width, (e.clientY - r.top) * c.height / r.height];
+  }
+
+  function worldPerPixel() {
+    return 2 * S.cam.dist * Math.tan(S.cam.fov / 2) / $("view").height;
+  }
+
+  function pan(dx, dy) {
+    const { r } = basis(S.cam.pitch, S.cam.yaw);
+    const g = [Math.sin(S.cam.yaw), Math.cos(S.cam.yaw)];   // ground direction of the view
+    const k = worldPerPixel();
+    const along = k / Math.max(Math.sin(S.cam.pitch), 0.05);
+    S.cam.tx += -dx * k * r[0] + dy * along * g[0];
+    S.cam.ty += -dx * k * r[1] + dy * along * g[1];
+  }
+
+  function orbit(dx, dy) {
+    S.cam.yaw -= dx * 0.006;
+    S.cam.pitch = Math.min(Math.PI / 2, Math.max(0.005, S.cam.pitch + dy * 0.004));
+  }
+
+  function zoom(factor) {
+    S.cam.dist = Math.min(500, Math.max(1e-3, S.cam.dist * factor));
+  }
+
+  function setupInteraction() {
+    const c = $("view");
+    c.addEventListener("contextmenu", (e) => e.preventDefault());
+    c.addEventListener("pointerdown", (e) => {
+      try { c.setPointerCapture(e.pointerId); } catch (err) { /* a synthetic pointer has nothing to capture */ }
+      const p = canvasPixel(e);
+      pointers.set(e.pointerId, p);
+      if (pointers.size === 2) {
+        const [a, b] = [...pointers.values()];
+        drag = { kind: "pinch", d: Math.hypot(a[0] - b[0], a[1] - b[1]), m: [(a[0] + b[0]) / 2, (a[1] + b[1]) / 2] };
+      } else if (S.split && Math.abs(p[0] - splitPixel(c.width)) < 8) {
+        drag = { kind: "divider" };
+      } else {
+        drag = { kind: e.button === 2 || e.button === 1 || e.shiftKey ? "pan" : "orbit", p };
+      }
+      e.preventDefault();
+    });
+    c.addEventListener("pointermove", (e) => {
+      const p = canvasPixel(e);
+      S.cursor = [Math.min(c.width - 1, Math.max(0, Math.floor(p[0]))), Math.min(c.height - 1, Math.max(0, Math.floor(p[1])))];
+      if (drag && pointers.has(e.pointerId)) {
+        pointers.set(e.pointerId, p);
+        if (drag.kind === "pinch" && pointers.size >= 2) {
+          const [a, b] = [...pointers.values()];
+          const d = Math.hypot(a[0] - b[0], a[1] - b[1]);
+          const m = [(a[0] + b[0]) / 2, (a[1] + b[1]) / 2];
+          if (d > 0 && drag.d > 0) zoom(drag.d / d);
+          pan(m[0] - drag.m[0], m[1] - drag.m[1]);
+          drag.d = d;
+          drag.m = m;
+        } else if (drag.kind === "divider") {
+          S.splitX = Math.min(1, Math.max(0, p[0] / c.width));
+        } else if (drag.kind === "pan" || drag.kind === "orbit") {
+          const dx = p[0] - drag.p[0], dy = p[1] - drag.p[1];
+          if (drag.kind === "pan") pan(dx, dy); else orbit(dx, dy);
+          drag.p = p;
+        }
+      }
+      requestRender();
+    });
+    const up = (e) => {
+      pointers.delete(e.pointerId);
+      if (pointers.size === 1 && drag && drag.kind === "pinch") {
+        drag = { kind: "orbit", p: [...pointers.values()][0] };
+      } else if (pointers.size === 0) {
+        drag = null;
+      }
+    };
+    c.addEventListener("pointerup", up);
+    c.addEventListener("pointercancel", up);
+    c.addEventListener("pointerleave", () => { if (!drag) { S.cursor = null; probeFootprintSafe(); } });
+    c.addEventListener("wheel", (e) => {
+      e.preventDefault();
+      zoom(Math.exp(e.deltaY * 0.0015));
+      requestRender();
+    }, { passive: false });
+  }
+
+  function probeFootprintSafe() { try { probeFootprint(); } catch (e) { error(String(e.message || e)); } }
+
+  // ------------------------------------------------------------------ controls
+  function option(sel, value, text) {
+    const o = document.createElement("option");
+    o.value = value;
+    o.textContent = text;
+    sel.append(o);
+  }
+
+  function setupControls() {
+    const cfg = S.config;
+    const ps = $("preset");
+    option(ps, "", "(none)");
+    for (const p of cfg.presets) option(ps, p.name, p.name);
+    ps.title = "";
+    ps.addEventListener("change", async () => {
+      if (!ps.value) return;
+      await choosePreset(ps.value);
+    });
+    const cams = $("cameras");
+    for (const name of Object.keys(cfg.cameras)) {
+      const b = document.createElement("button");
+      b.type = "button";
+      b.textContent = name;
+      b.dataset.camera = name;
+      b.addEventListener("click", () => setCamera(name));
+      cams.append(b);
+    }
+    for (const id of ["mode-left", "mode-right"]) {
+      const sel = $(id);
+      for (const [name, v] of Object.entries(cfg.modes)) {
+        option(sel, v, { filtered: "ours (filtered)", naive: "naive MIP", reference: "supersampled reference", unfiltered: "unfiltered" }[name] || name);
+      }
+    }
+    $("mode-left").value = String(S.modeL);
+    $("mode-right").value = String(S.modeR);
+    for (const k of [1, 2, 4, 8, 16, 32]) option($("aniso"), k, String(k));
+    $("aniso").value = String(S.aniso);
+    for (const [v, t] of [[0, "automatic"], [1, "1 (the seed's estimator)"], [2, "2×2"], [4, "4×4"]]) option($("probes"), v, t);
+    if (![...$("probes").options].some((o) => Number(o.value) === S.probes)) option($("probes"), S.probes, `${S.probes}×${S.probes}`);
+    $("probes").value = String(S.probes);
+    for (const v of [16, 64, 256, 1024]) option($("spp"), v, String(v));
+    $("spp").value = String(S.spp);
+    // A new setting starts a new timing window: the readout is of what is on screen.
+    const bind = (id, fn) => $(id).addEventListener("input", () => { fn($(id)); S.frameMs = []; requestRender(); });
+    bind("mode-left", (el) => { S.modeL = Number(el.value); });
+    bind("mode-right", (el) => { S.modeR = Number(el.value); });
+    bind("split", (el) => { S.split = el.checked; });
+    bind("aniso", (el) => { S.aniso = Number(el.value); });
+    bind("probes", (el) => { S.probes = Number(el.value); });
+    bind("spp", (el) => { S.spp = Number(el.value); });
+    bind("scale", (el) => { S.scale = Math.pow(2, Number(el.value)); $("scale-out").textContent = S.scale.toPrecision(3); });
+    bind("continuous", () => {});
+    bind("resolution", (el) => { S.res = Number(el.value); sizeCanvas(); });
+    $("show-inputs").addEventListener("input", () => { $("inputs").hidden = !$("show-inputs").checked; });
+    setupUpload();
+  }
+
+  async function choosePreset(name) {
+    error("");
+    message(`baking ${name}…`);
+    try {
+      await loadPattern(await fetchJSON("/api/preset", {
+        method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ name }),
+      }));
+      message(`showing ${S.pattern.label}`);
+    } catch (e) {
+      message("");
+      error(String(e.message || e));
+    }
+  }
+
+  // ------------------------------------------------------------------ upload
+  function setFile(field, file) {
+    if (file) {
+      S.files[field] = file;
+    } else {
+      delete S.files[field];
+      // Forget the picker's selection too, or picking the same file again fires no change.
+      document.querySelector(`input[data-field="${field}"]`).value = "";
+    }
+    const slot = document.querySelector(`.slot[data-field="${field}"] .file`);
+    slot.textContent = file ? `${file.name} (${(file.size / 1024).toFixed(0)} kB)` : (field === "noise2" ? "optional" : "drop or pick");
+  }
+
+  // Files dropped on the plane: a name that says colour map / palette / cm is the map, else
+  // the last file; the others are the noises in name order.
+  function assignDropped(list) {
+    const files = [...list].sort((a, b) => a.name.localeCompare(b.name));
+    if (files.length < 2 || files.length > 3) {
+      error("drop two noises and a colour map, or one noise and a 1D colour map");
+      return;
+    }
+    let i = files.findIndex((f) => /(colou?r.?map|palette|(^|[^a-z])cm)/i.test(f.name));
+    if (i < 0) i = files.length - 1;
+    const cmap = files.splice(i, 1)[0];
+    ["noise1", "noise2", "colormap"].forEach((f) => setFile(f, null));
+    files.forEach((f, k) => setFile(`noise${k + 1}`, f));
+    setFile("colormap", cmap);
+    upload();
+  }
+
+  function setupUpload() {
+    for (const slot of document.querySelectorAll(".slot")) {
+      const field = slot.dataset.field;
+      const input = slot.querySelector("input");
+      input.addEventListener("change", () => setFile(field, input.files[0] || null));
+      slot.addEventListener("dragover", (e) => { e.preventDefault(); slot.classList.add("over"); });
+      slot.addEventListener("dragleave", () => slot.classList.remove("over"));
+      slot.addEventListener("drop", (e) => {
+        e.preventDefault();
+        e.stopPropagation();
+        slot.classList.remove("over");
+        if (e.dataTransfer.files.length) setFile(field, e.dataTransfer.files[0]);
+      });
+    }
+    const stage = $("stage");
+    stage.addEventListener("dragover", (e) => { e.preventDefault(); $("drop-hint").hidden = false; });
+    stage.addEventListener("dragleave", () => { $("drop-hint").hidden = true; });
+    stage.addEventListener("drop", (e) => {
+      e.preventDefault();
+      $("drop-hint").hidden = true;
+      assignDropped(e.dataTransfer.files);
+    });
+    $("upload").addEventListener("click", () => upload());
+    $("clear-files").addEventListener("click", () => ["noise1", "noise2", "colormap"].forEach((f) => setFile(f, null)));
+  }
+
+  async function upload() {
+    error("");
+    if (!S.files.noise1 || !S.files.colormap) {
+      error("pick noise 1 and a colour map (and noise 2 for a 2D colour map)");
+      return;
+    }
+    const total = Object.values(S.files).reduce((n, f) => n + f.size, 0);
+    if (total > S.config.max_upload) {
+      error(`the files are ${(total / 1048576).toFixed(1)} MB: at most ${S.config.max_upload / 1048576} MB can be uploaded`);
+      return;
+    }
+    const form = new FormData();
+    for (const f of S.config.upload_fields) if (S.files[f]) form.append(f, S.files[f], S.files[f].name);
+    message("uploading and baking…");
+    try {
+      const info = await fetchJSON("/api/upload", { method: "POST", body: form });
+      await loadPattern(info);
+      $("preset").value = "";
+      message(`showing ${info.label}`);
+    } catch (e) {
+      message("");
+      error(String(e.message || e));
+    }
+  }
+
+  // ------------------------------------------------------------------ start
+  function sizeCanvas() {
+    const c = $("view");
+    const fixed = params.get("size");
+    if (fixed) {
+      const [w, h] = fixed.split("x").map(Number);
+      c.width = w; c.height = h || w;
+      c.style.width = `${c.width}px`;
+      c.style.height = `${c.height}px`;
+      document.body.classList.add("fixed");
+      return;
+    }
+    const r = c.getBoundingClientRect();
+    // Below full resolution the canvas is drawn smaller and the browser scales it up: a
+    // software renderer (llvmpipe) stays interactive.
+    const k = (window.devicePixelRatio || 1) * S.res;
+    c.classList.toggle("scaled", S.res < 1);
+    const w = Math.max(1, Math.round(r.width * k)), h = Math.max(1, Math.round(r.height * k));
+    if (c.width !== w || c.height !== h) { c.width = w; c.height = h; requestRender(); }
+  }
+
+  async function main() {
+    const c = $("view");
+    sizeCanvas();
+    if (!params.get("size")) new ResizeObserver(sizeCanvas).observe($("stage"));
+    gl = c.getContext("webgl2", { antialias: false, alpha: false, depth: false, stencil: false, preserveDrawingBuffer: true });
+    if (!gl) { error("this browser has no WebGL2: the viewer needs it"); return; }
+    if (!gl.getExtension("EXT_color_buffer_float")) {
+      error("this WebGL2 cannot render to float textures (EXT_color_buffer_float): the viewer needs it");
+      return;
+    }
+    // The reference sums its passes by blending: 32-bit float blending needs EXT_float_blend.
+    targetFormat = gl.getExtension("EXT_float_blend") ? gl.RGBA32F : gl.RGBA16F;
+    const dbg = gl.getExtension("WEBGL_debug_renderer_info");
+    S.renderer = dbg ? gl.getParameter(dbg.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER);
+    $("renderer").textContent = S.renderer;
+    try {
+      S.config = await fetchJSON("/api/config");
+      const d = S.config.defaults;
+      S.modeL = S.config.modes[d.mode];
+      S.probes = d.probes;
+      S.aniso = d.max_aniso;
+      S.spp = d.spp;
+      S.scale = d.scale;
+      setupControls();
+      setupInteraction();
+      setCamera(d.camera);
+      S.dirty = false;
+      await loadPattern(S.config.initial);
+      S.ready = true;
+    } catch (e) {
+      error(String(e.message || e));
+    }
+  }
+
+  // For tests and `micropatterns bench --backend browser`: set the state, render, time.
+  window.mpViewer = {
+    get ready() { return !!S.ready; },
+    get renderer() { return S.renderer; },
+    get state() {
+      return { cam: { ...S.cam }, scale: S.scale, modeL: S.modeL, modeR: S.modeR, split: S.split, splitX: S.splitX,
+               probes: S.probes, aniso: S.aniso, spp: S.spp, pattern: S.pattern && S.pattern.id,
+               label: S.pattern && S.pattern.label, footprint: S.lastFootprint || null };
+    },
+    viewUniforms: () => viewUniforms($("view").width, $("view").height),
+    eye,
+    set(opts) {
+      if (opts.camera) setCamera(opts.camera);
+      for (const k of ["scale", "modeL", "modeR", "split", "splitX", "probes", "aniso", "spp"]) if (k in opts) S[k] = opts[k];
+      if (opts.cam) Object.assign(S.cam, opts.cam);
+      S.frameMs = [];
+      frame(null);
+      probeFootprint();
+      return this.state;
+    },
+    bench(mode, frames, warmup) {
+      S.modeL = mode;
+      S.split = false;
+      const c = $("view");
+      const buf = new Uint8Array(c.width * c.height * 4);
+      const out = [];
+      for (let i = 0; i < warmup + frames; i++) {
+        const ms = frame(buf);
+        if (i >= warmup) out.push(ms);
+      }
+      return out;
+    },
+    choosePreset,
+  };
+
+  main();
+})();
