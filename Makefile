@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 PYTEST_ARGS ?=
 
-.PHONY: all install system-deps test demo clean
+.PHONY: all install system-deps test demo docs docs-images clean
 
 all: test
 
@@ -24,6 +24,14 @@ test: system-deps $(VENV)/.installed
 
 demo: $(VENV)/.installed
 	$(VENV)/bin/micropatterns demo --out out/demo
+
+# The documentation site (MkDocs + mkdocstrings) into out/site; any warning fails the build.
+docs: $(VENV)/.installed
+	$(VENV)/bin/mkdocs build --strict --site-dir out/site
+
+# Regenerate docs/images with the tool (renders, evaluate figures, the bake's example page).
+docs-images: $(VENV)/.installed
+	bash scripts/docs_images.sh
 
 clean:
 	rm -rf out build dist .pytest_cache .hypothesis test-artifacts src/*.egg-info

@@ -41,7 +41,8 @@ def pattern(request, camo, green):
 
 
 def _files(d: Path) -> dict[str, str]:
-    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(d.iterdir())}
+    return {p.relative_to(d).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(d.rglob("*")) if p.is_file()}
 
 
 def _siblings(d: Path) -> list[str]:
@@ -73,7 +74,7 @@ def test_bake_arrays_are_the_uploaded_data(camo, green):
     assert m["noise"]["mean"] == pytest.approx(list(camo.field.mean))
     assert m["noise"]["moment_form"] == "centred" and m["noise"]["gaussianized"] is True
     assert set(m["estimator"]) == {"probes", "max_aniso", "auto_min_probes", "auto_cell_texels",
-                                   "max_probes_per_pixel"}
+                                   "max_probes_per_pixel", "capped_probe_widths"}
     ax = camo.table.axes[1]
     assert m["colour_table"]["axes"][1]["offsets"] == [int(o) for o in ax.offsets]
     assert m["colour_table"]["axes"][1]["sigmas"] == [float(s) for s in ax.sigmas]
@@ -114,7 +115,8 @@ def test_round_trip_float32_is_exact(pattern, tmp_path):
                                else {"moments.ktx2", "colour_table.ktx2"})
     rest = {k: v for k, v in lm.items() if k not in ("ktx2", "inputs")}
     assert rest == json.loads(json.dumps(m))
-    expected = {e["bin"] for e in m["files"].values()} | set(lm["ktx2"]) | {"manifest.json"}
+    expected = ({e["bin"] for e in m["files"].values()} | set(lm["ktx2"]) | {"manifest.json", "example"}
+                | {m["shaders"]["gl330"], m["shaders"]["es300"]})
     assert set(p.name for p in out.iterdir()) == expected
 
 
@@ -162,7 +164,8 @@ def test_bakes_are_byte_identical(camo, tmp_path, dtype):
     again = load_preset("camo", 64)
     b = write_bake(again, tmp_path / "two" / "nested", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"})
     fa, fb = _files(a), _files(b)
-    assert fa == fb and len(fa) == 2 * 7 + 1 + 3 + 1
+    # .bin per level (moments, covariance) + table, 3 KTX2, manifest, 2 GLSL includes, example page
+    assert fa == fb and len(fa) == 2 * 7 + 1 + 3 + 1 + 2 + 1
 
 
 def test_other_seed_other_bake(tmp_path):

@@ -16,6 +16,14 @@ can draw the filtered pattern without this package:
 * ``manifest.json`` — format, layout, samplers, the field's mean, the tiling's seed and
   hash, the table's σ ladders, the estimator's settings and, per file, its shape, dtype
   and SHA-256.
+* ``micropatterns.glsl``, ``micropatterns_es300.glsl`` — the standalone GLSL include
+  (:mod:`micropatterns.bake_glsl`): the shader library flattened, this bake's values baked
+  in; only the samplers are left to bind.
+* ``example/index.html`` — a WebGL2 page that loads the ``.bin`` files and the ES include
+  and renders the plane (package data ``example_page/index.html``).
+
+:class:`BakedPattern` (:func:`load_baked_pattern`) renders a bake on the GPU backend, as
+``micropatterns render --bake DIR`` does.
 
 Row 0 of every texture is v (or y) low and is sampled at texture coordinate v in
 ``[0, 1/side)``: upload rows in file order, without flipping. The KTX2 files are written
@@ -36,7 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MicropatternsError
-from .estimate import AUTO_CELL_TEXELS, AUTO_MIN_PROBES, MAX_PROBES_PER_PIXEL
+from .estimate import AUTO_CELL_TEXELS, AUTO_MIN_PROBES, CAPPED_PROBE_WIDTHS, MAX_PROBES_PER_PIXEL
 
 __all__ = [
     "FORMAT",
@@ -48,6 +56,9 @@ __all__ = [
     "encode_ktx2",
     "write_bake",
     "load_bake",
+    "example_page",
+    "BakedPattern",
+    "load_baked_pattern",
 ]
 
 FORMAT = "micropatterns-bake"
@@ -253,12 +264,20 @@ def _arrays(pattern):
             "folded": fcm is not pattern.cmap,
             "resolution": [int(r) for r in fcm.resolution],
         },
+        "shaders": {
+            "gl330": "micropatterns.glsl",
+            "es300": "micropatterns_es300.glsl",
+            "example": "example/index.html",
+            "about": "standalone GLSL include (samplers mp_moments, mp_table; entry points mp_filtered, "
+                     "mp_filtered_grad, mp_unfiltered; see its header) and a WebGL2 page that renders the bake",
+        },
         "estimator": {
             "probes": int(pattern.probes),
             "max_aniso": int(pattern.max_aniso),
             "auto_min_probes": int(AUTO_MIN_PROBES),
             "auto_cell_texels": float(AUTO_CELL_TEXELS),
             "max_probes_per_pixel": int(MAX_PROBES_PER_PIXEL),
+            "capped_probe_widths": float(CAPPED_PROBE_WIDTHS),
         },
     }
     return manifest, blobs, where
@@ -447,6 +466,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None) -> Path
     pathlib.Path
         ``out_dir``.
     """
+    from .bake_glsl import include_files
     from .io import atomic_directory
 
     manifest, blobs, encoded = _bake(pattern, dtype)
@@ -478,11 +498,17 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None) -> Path
         }
     manifest["ktx2"] = ktx_info
     text = _manifest_text(manifest)
+    shaders = include_files(manifest)
+    page = example_page()
     out = Path(os.fspath(out_dir))
     with atomic_directory(out) as tmp:
         try:
             for fname, data in ktx.items():
                 _write_file(tmp / fname, data)
+            for fname, src in shaders.items():
+                _write_file(tmp / fname, src.encode("utf-8"))
+            (tmp / "example").mkdir()
+            _write_file(tmp / manifest["shaders"]["example"], page)
             for name, entry in manifest["files"].items():
                 _write_file(tmp / entry["bin"], encoded[name])
             _write_file(tmp / MANIFEST, text.encode("utf-8"))
@@ -492,6 +518,13 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None) -> Path
                 "its permissions and the free space"
             ) from None
     return out
+
+
+def example_page() -> bytes:
+    """The bake's ``example/index.html``: a self-contained WebGL2 page (package data
+    ``example_page/index.html``) that loads ``../manifest.json``, the ``.bin`` files and
+    ``../micropatterns_es300.glsl`` and renders the plane."""
+    return (Path(__file__).with_name("example_page") / "index.html").read_bytes()
 
 
 # ------------------------------------------------------------------------------ reading
@@ -628,3 +661,93 @@ def load_bake(path, *, check_ktx2: bool = True):
                 raise MicropatternsError(
                     f"{fpath} does not match its sha256 in the manifest: it was altered; bake again")
     return manifest, blobs
+
+
+# ------------------------------------------------------------------------------ rendering a bake
+
+class _Chain:
+    """The levels of a baked moment pyramid, as :class:`MomentPyramid.chain` serves them."""
+
+    def __init__(self, levels):
+        self._levels = levels
+        self.levels = len(levels)
+
+    def level(self, lv: int) -> np.ndarray:
+        return self._levels[lv]
+
+
+class BakedPattern:
+    """A bake read back as the GPU backend renders it: the attributes of a
+    :class:`~micropatterns.pattern.Pattern` that :class:`micropatterns.gpu.GPUPattern` and
+    :class:`micropatterns.gpu.GPURenderer` read, filled from the manifest and the ``.bin``
+    files (no examples, no colour map: a bake holds only the GPU data).
+
+    Parameters
+    ----------
+    manifest : dict
+    blobs : dict of str -> float32 ndarray
+        As :func:`load_bake` returns them.
+
+    Attributes
+    ----------
+    field : namespace
+        ``pyramid`` (``k``, ``side``, ``mean``, ``form``, ``chain`` with level l
+        ``(W >> l, W >> l, 2k + (k == 2))``: ``(E.., V.., C12)``), ``side``, ``tile_scale``,
+        ``seed``.
+    table : namespace
+        ``atlas`` ``(Ny, Nx, 3)`` (``(Nx, 3)`` for a 1D map), ``ndim``, ``axes`` (``lo``,
+        ``hi``, ``sigmas``, ``sizes``, ``offsets``, ``ratio``).
+    probes, max_aniso : int
+        The bake's estimator settings.
+    colour_filter : str
+        ``"diagonal"`` or ``"correlated"``, as baked.
+    manifest : dict
+    """
+
+    def __init__(self, manifest: dict, blobs: dict):
+        from types import SimpleNamespace
+
+        self.colour_filter = str(manifest["colour_table"].get("filter", "diagonal"))
+        k = int(manifest["channels"])
+        levels = []
+        for lv in range(int(manifest["levels"])):
+            m = blobs[f"moments_l{lv}"][..., : 2 * k]
+            if k == 2:
+                m = np.concatenate([m, blobs[f"covariance_l{lv}"]], axis=-1)
+            levels.append(np.ascontiguousarray(m))
+        noise = manifest["noise"]
+        side = int(manifest["example_side"])
+        pyramid = SimpleNamespace(k=k, side=side, mean=np.asarray(noise["mean"], np.float64),
+                                  std=np.asarray(noise["std"], np.float64), form=noise["moment_form"],
+                                  chain=_Chain(levels))
+        tiling = manifest["tiling"]
+        self.field = SimpleNamespace(pyramid=pyramid, side=side, k=k, seed=int(tiling["seed"]),
+                                     tile_scale=float(tiling["tile_scale"]))
+        ct = manifest["colour_table"]
+        atlas = blobs["colour_table"][..., :3]
+        ndim = int(ct["ndim"])
+        axes = [SimpleNamespace(lo=float(a["lo"]), hi=float(a["hi"]), sigmas=np.asarray(a["sigmas"], np.float64),
+                                sizes=np.asarray(a["sizes"], np.int64), offsets=np.asarray(a["offsets"], np.int64),
+                                ratio=float(a["ratio"])) for a in ct["axes"]]
+        self.table = SimpleNamespace(atlas=atlas if ndim == 2 else atlas[0], ndim=ndim, axes=axes)
+        self.probes = int(manifest["estimator"]["probes"])
+        self.max_aniso = int(manifest["estimator"]["max_aniso"])
+        self.manifest = manifest
+
+    def _cpu_only(self, *_, **__):
+        raise MicropatternsError("a bake renders on the GPU backend only (it holds no examples): "
+                                 "drop --backend cpu, or render the pattern's own inputs")
+
+    sample = naive = filtered = reference = _cpu_only
+
+
+def load_baked_pattern(path) -> BakedPattern:
+    """:func:`load_bake` of ``path`` (``.bin`` files; the KTX2 files are not needed) as a
+    :class:`BakedPattern`, ready for ``micropatterns.render.render(..., backend="gpu")``."""
+    manifest, blobs = load_bake(path, check_ktx2=False)
+    try:
+        return BakedPattern(manifest, blobs)
+    except (KeyError, TypeError, ValueError, IndexError):
+        raise MicropatternsError(
+            f"{Path(os.fspath(path)) / MANIFEST} lacks the noise, tiling, colour_table or estimator "
+            "entries a render needs: the manifest is corrupt; bake again") from None

@@ -43,7 +43,18 @@ Writes into DIR (replaced as a whole, only once everything is written):
                       the same texels as raw little-endian floats, row 0 first (WebGL)
   manifest.json       layout, samplers, noise mean, tiling seed and hash, the table's
                       sigma ladders, estimator settings, per-file shape, dtype, sha256
+  micropatterns.glsl  the standalone GLSL 3.30 include: samplers mp_moments, mp_table;
+                      vec3 mp_filtered(vec2 uv), mp_filtered_grad(uv, dx, dy),
+                      mp_unfiltered(uv); everything else baked in (see its header)
+  micropatterns_es300.glsl
+                      the same for GLSL ES 3.00 / WebGL2
+  example/index.html  a WebGL2 page (no build step) that loads the .bin files and the ES
+                      include and renders the plane: serve DIR over HTTP, open example/
 Row 0 of every texture is v low: upload rows in file order, without flipping.
+
+  # look at it in a browser, then render it again from its files
+  python3 -m http.server -d out/bake 8000      # open http://127.0.0.1:8000/example/
+  {_PROG} render --bake out/bake --camera grazing -o baked.png
 """
 
 
@@ -76,8 +87,42 @@ def cmd_bake(args) -> None:
     out = write_bake(pattern, args.out, dtype=args.dtype,
                      inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
     total = 0
-    for p in sorted(Path(out).iterdir()):
+    for p in sorted(q for q in Path(out).rglob("*") if q.is_file()):
         size = p.stat().st_size
         total += size
-        print(f"{size:>12,d}  {p.name}")
+        print(f"{size:>12,d}  {p.relative_to(out).as_posix()}")
     print(f"{total:>12,d}  bytes in all; wrote {Path(out) / 'manifest.json'}")
+
+
+#: Options that choose a pattern's inputs: a bake already holds its pattern.
+_INPUT_OPTIONS = (("--preset", "preset"), ("--noise", "noise"), ("--colormap", "colormap"),
+                  ("--channel", "channel"), ("--resize", "resize"), ("--no-gaussianize", "no_gaussianize"))
+
+
+def bake_for_render(args):
+    """The :class:`~micropatterns.bake.BakedPattern` of ``render --bake DIR``.
+
+    Raises
+    ------
+    UsageError
+        Input options given beside ``--bake`` (the bake fixes the pattern), ``--moments``
+        other than the bake's, or ``--backend cpu`` / ``--shading specular`` (a bake holds
+        the GPU colour data only).
+    MicropatternsError
+        ``DIR`` is not a readable bake (see :func:`micropatterns.bake.load_bake`).
+    """
+    from .bake import load_baked_pattern
+    from .cli import UsageError
+
+    given = [opt for opt, dest in _INPUT_OPTIONS if getattr(args, dest, None)]
+    if given:
+        raise UsageError(f"--bake holds its own pattern: drop {', '.join(given)} or drop --bake")
+    if getattr(args, "backend", "gpu") != "gpu":
+        raise UsageError("--bake renders on the GPU backend only (a bake holds no examples): drop --backend cpu")
+    if getattr(args, "shading", "colour") != "colour":
+        raise UsageError("--bake holds the colour pattern only: drop --shading specular")
+    pattern = load_baked_pattern(args.bake)
+    form = pattern.field.pyramid.form
+    if getattr(args, "moments", form) not in (form, "centred"):
+        raise UsageError(f"the bake stores {form} moments: drop --moments {args.moments}")
+    return pattern

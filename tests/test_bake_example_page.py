@@ -1,0 +1,119 @@
+"""The bake's example page (DIR/example/index.html) in headless Chromium (WebGL2 on llvmpipe).
+
+The page loads the .bin files, the manifest and the ES include over HTTP, as an integrator's
+page would, and draws the plane as geometry with screen derivatives (mp_filtered(uv)); the
+image must match micropatterns.render.render of the same camera (analytic footprints) at
+PSNR >= 35 dB. Fails, never skips, without Chromium or Playwright (fixture ``browser``).
+"""
+
+from __future__ import annotations
+
+import functools
+import shutil
+import threading
+from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
+
+import numpy as np
+import pytest
+
+from micropatterns.bake import write_bake
+from micropatterns.colormap import linear_to_srgb
+from micropatterns.presets import load_preset
+from micropatterns.render import SKY_SRGB, render
+from micropatterns.scene import make_view
+
+from browser import ARTIFACTS
+
+
+class _Quiet(SimpleHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+@pytest.fixture
+def serve():
+    """``serve(dir) -> base URL``: a throwaway HTTP server on 127.0.0.1 for the test."""
+    servers = []
+
+    def start(root):
+        srv = ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(_Quiet, directory=str(root)))
+        threading.Thread(target=srv.serve_forever, daemon=True).start()
+        servers.append(srv)
+        return f"http://127.0.0.1:{srv.server_port}"
+
+    yield start
+    for srv in servers:
+        srv.shutdown()
+        srv.server_close()
+
+
+def _query(view, probes: int) -> str:
+    c = view.camera
+    num = lambda x: repr(float(x))  # noqa: E731  (numpy 2 scalars repr as np.float64(...))
+    return (f"size={view.width},{view.height}&eye={','.join(num(x) for x in c.eye)}"
+            f"&pitch={num(c.pitch)}&yaw={num(c.yaw)}&fov={num(c.fov_y)}&scale={num(view.scale)}"
+            f"&far={num(view.far)}&sky={SKY_SRGB.lstrip('#')}&probes={probes}")
+
+
+def _open(browser, url: str):
+    page = browser.new_page()
+    try:
+        page.goto(url)
+        page.wait_for_function("document.title === 'ready' || document.title === 'error'", timeout=120_000)
+        return page.evaluate("window.mpError || null"), page.evaluate("window.mpResult || null")
+    finally:
+        page.close()
+
+
+def _psnr(a, b) -> float:
+    mse = float(np.mean((a.astype(np.float64) - b.astype(np.float64)) ** 2))
+    return float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse)
+
+
+@pytest.mark.parametrize("preset,dtype,camera,colour_filter,scale,probes", [
+    ("camo", "float16", "oblique", "diagonal", 1.0, 2),
+    ("green", "float32", "grazing", "diagonal", 1.0, 2),
+    # the page binds the covariance: one probe over footprints of several texels, where the
+    # correlated filter differs from the diagonal one
+    ("camo", "float16", "oblique", "correlated", 4.0, 1),
+])
+def test_example_page_matches_the_renderer(browser, serve, tmp_path, preset, dtype, camera, colour_filter,
+                                           scale, probes):
+    pattern = load_preset(preset, 64, colour_filter=colour_filter)
+    out = write_bake(pattern, tmp_path / "bake", dtype=dtype)
+    view = make_view(camera, 160, 120, side=pattern.field.side, scale=scale)
+    err, res = _open(browser, f"{serve(out)}/example/index.html?{_query(view, probes)}")
+    assert err is None, f"the example page failed: {err}"
+    got = np.asarray(res["pixels"], np.uint8).reshape(view.height, view.width, 4)[::-1, :, :3]
+    want = np.round(linear_to_srgb(render(pattern, view, "ours", probes=probes)) * 255).astype(np.uint8)
+    psnr = _psnr(got, want)
+    if psnr < 35.0:
+        from PIL import Image
+
+        ARTIFACTS.mkdir(exist_ok=True)
+        Image.fromarray(np.concatenate([got, want], axis=1)).save(ARTIFACTS / f"example_page_{preset}_{colour_filter}.png")
+    print(f"{preset} {dtype} {camera} {colour_filter}: PSNR {psnr:.2f} dB")
+    assert psnr >= 35.0, f"{preset} {camera} {colour_filter}: PSNR {psnr:.1f} dB against render() (see {ARTIFACTS})"
+    if colour_filter == "correlated":   # closer to its own filter than to the diagonal one
+        diag = render(load_preset(preset, 64), view, "ours", probes=probes)
+        other = _psnr(got, np.round(linear_to_srgb(diag) * 255).astype(np.uint8))
+        print(f"  against the diagonal filter: {other:.2f} dB")
+        assert psnr > other + 3.0, (psnr, other)
+    # Not a blank or constant image: the plane is there, with a pattern on it.
+    assert got.reshape(-1, 3).std(axis=0).max() > 5
+
+
+def test_example_page_reports_a_missing_bake(browser, serve, tmp_path):
+    root = tmp_path / "empty"
+    (root / "example").mkdir(parents=True)
+    src = write_bake(load_preset("green", 16), tmp_path / "bake") / "example" / "index.html"
+    shutil.copy(src, root / "example" / "index.html")
+    err, res = _open(browser, f"{serve(root)}/example/index.html")
+    assert res is None and err is not None and "manifest.json" in err and "404" in err
+
+
+def test_example_page_rejects_a_bad_query(browser, serve, tmp_path):
+    base = serve(write_bake(load_preset("green", 16), tmp_path / "bake"))
+    for query, words in (("eye=0,zero,1", "eye"), ("filter=blurred", "filter")):
+        err, res = _open(browser, f"{base}/example/index.html?{query}")
+        assert res is None and err is not None and words in err, (query, err)

@@ -1,0 +1,96 @@
+"""The documentation: the site builds with MkDocs --strict (warnings fail it, as `make docs`
+does), the API reference comes from the docstrings, the commands the pages show parse, and
+every CLI command's --help has examples. Fails (never skips) without mkdocs."""
+
+from __future__ import annotations
+
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from micropatterns import cli
+
+REPO = Path(__file__).resolve().parents[1]
+PAGES = ("index.md", "guide.md", "engine.md", "how-it-works.md", "api.md")
+
+
+def _mkdocs() -> list[str]:
+    try:
+        import mkdocs  # noqa: F401
+        import mkdocstrings_handlers.python  # noqa: F401
+    except ImportError as e:
+        pytest.fail(f"{e.name} is missing: pip install -e '.[docs]' (mkdocs, mkdocstrings-python)")
+    return [sys.executable, "-m", "mkdocs", "build", "--strict"]
+
+
+def _build(config: Path, site: Path):
+    return subprocess.run(_mkdocs() + ["-f", str(config), "--site-dir", str(site)], capture_output=True,
+                          text=True, timeout=300, cwd=config.parent)
+
+
+def test_docs_build_without_warnings(tmp_path):
+    r = _build(REPO / "mkdocs.yml", tmp_path / "site")
+    log = r.stdout + r.stderr
+    assert r.returncode == 0 and "WARNING" not in log, log
+    site = tmp_path / "site"
+    for page in PAGES:
+        assert (site / page.replace(".md", ".html")).is_file(), page
+    api = (site / "api.html").read_text(encoding="utf-8")
+    # Generated from the docstrings: signatures and parameter sections of the code.
+    for name in ("micropatterns.bake_glsl.include_source", "micropatterns.render.render", "write_bake",
+                 "load_baked_pattern", "Pattern"):
+        assert name in api, name
+    assert "MicropatternsError" in api and "Parameters" in api
+
+
+def test_docs_build_fails_on_a_warning(tmp_path):
+    docs = tmp_path / "docs"
+    shutil.copytree(REPO / "docs", docs)
+    (docs / "guide.md").write_text((docs / "guide.md").read_text() + "\n[broken](no-such-page.md)\n")
+    text = (REPO / "mkdocs.yml").read_text()
+    text = text.replace("paths: [src]", f"paths: [{(REPO / 'src').as_posix()}]")
+    config = tmp_path / "mkdocs.yml"
+    config.write_text(text)
+    r = _build(config, tmp_path / "site")
+    assert r.returncode != 0 and "no-such-page.md" in r.stdout + r.stderr
+
+
+def _commands(page: str):
+    """The `micropatterns ...` lines of a page's shell blocks, as argument lists."""
+    text = (REPO / "docs" / page).read_text(encoding="utf-8")
+    for block in re.findall(r"```sh\n(.*?)```", text, flags=re.S):
+        for line in block.splitlines():
+            line = line.strip()
+            if line.startswith("micropatterns "):
+                yield shlex.split(line.split(" #")[0])[1:]
+
+
+@pytest.mark.parametrize("page", ["guide.md", "engine.md"])
+def test_commands_in_the_docs_parse(page):
+    parser = cli.build_parser()
+    found = list(_commands(page))
+    assert len(found) >= 3, page
+    for argv in found:
+        args = parser.parse_args(argv)   # a stale option raises UsageError
+        assert callable(args.run), argv
+
+
+def test_every_command_has_help_with_examples():
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    assert {"evaluate", "demo", "bench", "bake", "render"} <= set(sub.choices)
+    for name, p in sub.choices.items():
+        text = p.format_help()
+        assert "Examples:" in text, name
+        assert re.search(rf"^\s+micropatterns {name}\b", text, flags=re.M), name
+    assert "Examples:" in parser.format_help()
+
+
+def test_readme_names_the_docs_command():
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    assert "make docs" in readme and "docs/guide.md" in readme
