@@ -17,6 +17,9 @@ from pathlib import Path
 from .correlated import FILTERS
 from .bake_cli import add_bake_parser
 from .render_cli import add_render_parser
+from .phasor import add_phasor_arguments
+from .shading import add_shading_arguments
+from .view_cli import add_view_parser
 from .errors import MicropatternsError
 from .estimate import DEFAULT_PROBES
 from .evaluate import DEFAULT_FOOTPRINTS
@@ -116,6 +119,10 @@ def _load_pattern(args):
     from .pattern import Pattern
     from .presets import load_preset
 
+    from .phasor import load_pattern as load_phasor, wants_phasor
+
+    if wants_phasor(args):   # --phasor / --route: either route of a phasor pattern
+        return load_phasor(args)
     gaussianize = not args.no_gaussianize
     probes = DEFAULT_PROBES if args.probes is None else args.probes
     # Commands that share these inputs without the filter options (bake) get the defaults.
@@ -146,6 +153,15 @@ def cmd_evaluate(args) -> None:
     from .evaluate import check_footprints, run_evaluate
     from .report import summary_table
 
+    if args.shading == "specular":
+        from .shading import evaluate_command
+
+        return evaluate_command(args)
+
+    from .phasor import evaluate_command as evaluate_phasor, wants_phasor
+
+    if wants_phasor(args):
+        return evaluate_phasor(args)
     fps = check_footprints(args.size, args.footprints)  # before the slow loading
     pattern, inputs, cmap_name = _load_pattern(args)
     metrics = run_evaluate(pattern, size=args.size, footprints=fps, probes=args.probes, spp=args.spp,
@@ -170,8 +186,16 @@ def cmd_bench(args) -> None:
     from .bench import format_bench, run_bench
     from .io import atomic_write_text
 
-    result = run_bench(quick=args.quick, backend=args.backend)
-    print(format_bench(result))
+    if getattr(args, "phasor", False):
+        from .bench_phasor import format_phasor_bench, run_phasor_bench
+
+        if args.backend != "gpu":
+            raise UsageError("bench --phasor times the GLSL procedural route: add --backend gpu")
+        result = run_phasor_bench(quick=args.quick)
+        print(format_phasor_bench(result))
+    else:
+        result = run_bench(quick=args.quick, backend=args.backend)
+        print(format_bench(result))
     if args.json:
         atomic_write_text(args.json, json.dumps(result, indent=2, allow_nan=False) + "\n")
         print(f"wrote {args.json}")
@@ -184,6 +208,8 @@ Examples:
   {PROG} demo                                   # gallery + evaluation, no files needed
   {PROG} evaluate --preset camo --size 512      # the seed's experiments on a preset
   {PROG} bench --json bench.json                # timings and memory
+  {PROG} render --preset camo --camera grazing --compare -o compare.png   # GPU render
+  {PROG} bake --preset camo -o out/bake         # textures + GLSL include for engines
 
 Run '{PROG} COMMAND --help' for the options and examples of a command.
 """
@@ -201,6 +227,13 @@ Examples:
 
   # the colour filter with the full 2x2 covariance of the two noises
   {PROG} evaluate --noise n1.png --noise n2.png --colormap cm.png --colour-filter correlated
+
+  # phasor noise (seed Figs. 13-17): procedural Gabor kernels, or the Gabor pair images
+  {PROG} evaluate --phasor square --size 512
+  {PROG} evaluate --phasor sine --route example --noise re.png --noise im.png --colormap phasor.png
+
+  # the noises as slopes of a shiny surface: radiance RMSE of unfiltered / mean / lean-diag / lean
+  {PROG} evaluate --shading specular --preset ridges --size 256
 
 Presets: {', '.join(PRESET_NAMES)}.
 Writes fig00_overview.png .. fig07_approx_approx.png, error_vs_footprint.svg, metrics.json
@@ -251,6 +284,8 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--subtexel-covariance", action="store_true",
                     help="give estimator probes smaller than a texel the covariance of their cell, from the "
                          "spread of the probe grid (footprints below 4 texels; pays most with --colour-filter correlated)")
+    add_shading_arguments(ev)
+    add_phasor_arguments(ev)
     ev.add_argument("--out", default="out/evaluate", metavar="DIR", help="output directory (default out/evaluate)")
     ev.set_defaults(run=cmd_evaluate)
 
@@ -266,11 +301,15 @@ def build_parser() -> argparse.ArgumentParser:
                         epilog=_BENCH_EXAMPLES, formatter_class=raw)
     be.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     be.add_argument("--backend", default="cpu", metavar="NAME", help="cpu (the numpy path: precomputation, points/s, memory) or gpu (ms/frame on the "
-                         "perspective cameras, equal-error speedup) (default cpu)")
+                         "perspective cameras, equal-error speedup) or browser (ms/frame of the WebGL2 viewer at 1024x1024 "
+                         "in headless Chromium) (default cpu)")
     be.add_argument("--quick", action="store_true", help="small sizes and one repeat, for tests")
+    be.add_argument("--phasor", action="store_true",
+                    help="with --backend gpu: procedural phasor noise, filtered against unfiltered ms/frame")
     be.set_defaults(run=cmd_bench)
     add_bake_parser(sub)
     add_render_parser(sub)
+    add_view_parser(sub)
     return parser
 
 

@@ -30,7 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MicropatternsError
-from .estimate import AUTO_CELL_TEXELS, AUTO_MIN_PROBES, MAX_PROBES_PER_PIXEL
+from .estimate import AUTO_CELL_TEXELS, AUTO_MIN_PROBES, CAPPED_PROBE_WIDTHS, MAX_PROBES_PER_PIXEL
+from .correlated import DEFAULT_NODES as CORR_NODES, DEFAULT_RULE as CORR_RULE, check_filter, node_rule
 from .field import check_probes
 from .render import SKY, mode_id
 
@@ -55,6 +56,8 @@ LIBRARY_DEFINES = {
     "MP_AUTO_MIN_PROBES": int(AUTO_MIN_PROBES),
     "MP_AUTO_CELL_TEXELS": float(AUTO_CELL_TEXELS),
     "MP_MAX_PROBES_PER_PIXEL": int(MAX_PROBES_PER_PIXEL),
+    "MP_CAPPED_PROBE_WIDTHS": float(CAPPED_PROBE_WIDTHS),
+    "MP_CORR_NODES": int(CORR_NODES),
     "MP_MAX_COPIES": MAX_COPIES,
 }
 #: Defaults of the per-program switches (see the shaders' headers).
@@ -65,6 +68,7 @@ DEFAULT_DEFINES = {
     "MP_RAW_MOMENTS": 0,
     "MP_MOMENT_AFFINE": 0,
     "MP_COVARIANCE": 0,
+    "MP_CORRELATED": 0,
     "MP_SCREEN_DERIVATIVES": 0,
 }
 
@@ -372,6 +376,103 @@ def _vec(a, n: int, fill: float = 0.0) -> tuple:
     return tuple(a + [fill] * (n - len(a)))
 
 
+def table_uniforms(axes, atlas_size, max_copies: int = MAX_COPIES) -> dict:
+    """The colour-table uniforms of ``shaders/colortable.glsl``.
+
+    Parameters
+    ----------
+    axes : sequence of 1 or 2 objects with ``lo``, ``hi``, ``sigmas``, ``sizes``,
+        ``offsets``, ``ratio``
+        :attr:`ColorTable.axes` (or the same fields read back from a bake's manifest); a
+        1D table's single axis also fills the second slot.
+    atlas_size : (int, int)
+        Atlas width and height in texels.
+    max_copies : int
+        The program's ``MP_MAX_COPIES`` (copies per axis the arrays hold).
+
+    Returns
+    -------
+    dict
+        ``mp_table_texel`` (2,), ``mp_table_axis`` (2, 4) float32, ``mp_table_count`` (2,)
+        int32, ``mp_table_copy`` (2 · max_copies, 4) float32.
+    """
+    axes = list(axes)
+    axes = axes + [axes[0]] * (2 - len(axes))
+    copies = np.zeros((2, max_copies, 4), np.float32)
+    axis_info = np.zeros((2, 4), np.float32)
+    counts = np.zeros(2, np.int32)
+    for a, ax in enumerate(axes):
+        n = len(ax.sigmas)
+        if n > max_copies:
+            raise MicropatternsError(
+                f"colour table axis {a} has {n} sigma copies: the GPU backend takes at most {max_copies}; "
+                "use a larger ratio"
+            )
+        s2 = np.asarray(ax.sigmas, np.float64) ** 2
+        copies[a, :n, 0] = s2
+        copies[a, :n, 1] = ax.sizes
+        copies[a, :n, 2] = ax.offsets
+        copies[a, : n - 1, 3] = 1.0 / np.diff(s2)
+        axis_info[a] = (ax.lo, 1.0 / (ax.hi - ax.lo), s2[1], 0.5 / np.log2(ax.ratio))
+        counts[a] = n
+    nx, ny = atlas_size
+    return {
+        "mp_table_texel": (1.0 / nx, 1.0 / ny),
+        "mp_table_axis": axis_info,
+        "mp_table_count": counts,
+        "mp_table_copy": copies.reshape(-1, 4),
+    }
+
+
+def upload_color_table(ctx, table, table_dtype: str = "f2"):
+    """The :class:`ColorTable` atlas as stored on the CPU, as an RGBA texture (alpha 1),
+    CLAMP_TO_EDGE, LINEAR; returns the texture, its GPU bytes and its
+    :func:`table_uniforms`."""
+    import moderngl
+
+    atlas = table.atlas if table.ndim == 2 else table.atlas[None]   # (Ny, Nx, 3)
+    ny, nx = atlas.shape[:2]
+    rgba = np.concatenate([atlas, np.ones((ny, nx, 1), atlas.dtype)], axis=-1)
+    data = _encode(rgba, table_dtype)
+    tex = ctx.texture((nx, ny), 4, data.tobytes(), dtype=_MGL_DTYPE[table_dtype])
+    tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+    tex.repeat_x = False
+    tex.repeat_y = False
+    return tex, int(data.nbytes), table_uniforms(table.axes, (nx, ny))
+
+
+def pattern_uniforms(mean, side: int, tile_scale: float, seed: int) -> dict:
+    """The uniforms of a pattern that need no GPU: the field and its tiling, the correlated
+    filter's rule, the sampler units, and the identity storage transform of float moment
+    textures (:class:`GPUPattern` overrides it for RGBA8). The colour table's come from
+    :func:`table_uniforms`.
+
+    Parameters
+    ----------
+    mean : (k,) float
+        The field's mean (:attr:`MomentPyramid.mean`), k = 1 or 2.
+    side : int
+        Example side in texels.
+    tile_scale : float
+    seed : int
+        The tiling seed (hashed by :func:`seed_mix`).
+    """
+    return {
+        "mp_moment_scale": (1.0, 1.0, 1.0, 1.0),
+        "mp_moment_bias": (0.0, 0.0, 0.0, 0.0),
+        "mp_cov_scale_bias": (1.0, 0.0),
+        "mp_field_mean": _vec(mean, 2),
+        "mp_side": float(side),
+        "mp_tile_scale": float(tile_scale),
+        "mp_seed_mix": seed_mix(seed),
+        # (z_i, w_i) of the correlated filter's rule (programs built with MP_CORRELATED).
+        "mp_corr_node": np.stack(node_rule(CORR_NODES, CORR_RULE), -1).astype(np.float32),
+        "mp_moments": 0,
+        "mp_covariance": 1,
+        "mp_table": 2,
+    }
+
+
 class GPUPattern:
     """A :class:`Pattern`'s data on the GPU.
 
@@ -403,6 +504,9 @@ class GPUPattern:
         The pattern's compile-time switches (``MP_K``, ``MP_RAW_MOMENTS``, ``MP_MOMENT_AFFINE``).
     """
 
+    #: Colour filters its programs implement (correlated: shaders/correlated.glsl).
+    colour_filters = ("diagonal", "correlated")
+
     def __init__(self, pattern, ctx=None, *, moment_dtype: str = "f4", table_dtype: str = "f2"):
         import moderngl
 
@@ -423,7 +527,7 @@ class GPUPattern:
         chain = pyr.chain
         levels = [chain.level(lv) for lv in range(chain.levels)]
         main = [lv[..., : 2 * k] for lv in levels]                 # (E.., V..)
-        uniforms = {}
+        uniforms = pattern_uniforms(pyr.mean, pyr.side, field.tile_scale, field.seed)
         if moment_dtype == "u1":
             scale, bias = _affine(main)
         else:
@@ -443,47 +547,8 @@ class GPUPattern:
             cs, cb = _affine(cov) if moment_dtype == "u1" else (np.ones(1), np.zeros(1))
             self.covariance, nb_c = upload_mip_chain(self.ctx, cov, moment_dtype, cs, cb)
             uniforms["mp_cov_scale_bias"] = (float(cs[0]), float(cb[0]))
-        uniforms["mp_field_mean"] = _vec(pyr.mean, 2)
-        uniforms["mp_side"] = float(pyr.side)
-        uniforms["mp_tile_scale"] = float(field.tile_scale)
-        uniforms["mp_seed_mix"] = seed_mix(field.seed)
-
-        # Colour table: the atlas as stored, RGBA.
-        table = pattern.table
-        atlas = table.atlas if table.ndim == 2 else table.atlas[None]   # (Ny, Nx, 3)
-        ny, nx = atlas.shape[:2]
-        rgba = np.concatenate([atlas, np.ones((ny, nx, 1), atlas.dtype)], axis=-1)
-        data = _encode(rgba, table_dtype)
-        self.table = self.ctx.texture((nx, ny), 4, data.tobytes(), dtype=_MGL_DTYPE[table_dtype])
-        self.table.filter = (moderngl.LINEAR, moderngl.LINEAR)
-        self.table.repeat_x = False
-        self.table.repeat_y = False
-        nb_t = int(data.nbytes)
-        axes = list(table.axes) + [table.axes[0]] * (2 - table.ndim)
-        copies = np.zeros((2, MAX_COPIES, 4), np.float32)
-        axis_info = np.zeros((2, 4), np.float32)
-        counts = np.zeros(2, np.int32)
-        for a, ax in enumerate(axes):
-            n = len(ax.sigmas)
-            if n > MAX_COPIES:
-                raise MicropatternsError(
-                    f"colour table axis {a} has {n} sigma copies: the GPU backend takes at most {MAX_COPIES}; "
-                    "use a larger ratio"
-                )
-            s2 = np.asarray(ax.sigmas, np.float64) ** 2
-            copies[a, :n, 0] = s2
-            copies[a, :n, 1] = ax.sizes
-            copies[a, :n, 2] = ax.offsets
-            copies[a, : n - 1, 3] = 1.0 / np.diff(s2)
-            axis_info[a] = (ax.lo, 1.0 / (ax.hi - ax.lo), s2[1], 0.5 / np.log2(ax.ratio))
-            counts[a] = n
-        uniforms["mp_table_texel"] = (1.0 / nx, 1.0 / ny)
-        uniforms["mp_table_axis"] = axis_info
-        uniforms["mp_table_count"] = counts
-        uniforms["mp_table_copy"] = copies.reshape(-1, 4)
-        uniforms["mp_moments"] = 0
-        uniforms["mp_covariance"] = 1
-        uniforms["mp_table"] = 2
+        self.table, nb_t, tu = upload_color_table(self.ctx, pattern.table, table_dtype)
+        uniforms.update(tu)
         self.uniforms = uniforms
         self.nbytes = {"moments": nb_m, "covariance": nb_c, "table": nb_t}
         self.defines = {
@@ -561,14 +626,18 @@ class GPURenderer:
 
     # ---------------------------------------------------------------- programs
     def program(self, mode: int, *, mixture: bool = True, covariance: bool = False,
-                screen_derivatives: bool = False):
-        """The (cached) program and its empty vertex array for an ``MP_MODE``."""
-        key = (int(mode), bool(mixture), bool(covariance), bool(screen_derivatives))
+                screen_derivatives: bool = False, correlated: bool = False):
+        """The (cached) program and its empty vertex array for an ``MP_MODE``
+        (``correlated``: the full-covariance colour filter, which reads the covariance)."""
+        covariance = bool(covariance or correlated)
+        key = (int(mode), bool(mixture), covariance, bool(screen_derivatives), bool(correlated))
         if key not in self._programs:
             defines = dict(self.gpu.defines, MP_MODE=int(mode), MP_MIXTURE=int(bool(mixture)),
-                           MP_COVARIANCE=int(bool(covariance)),
+                           MP_COVARIANCE=int(covariance), MP_CORRELATED=int(bool(correlated)),
                            MP_SCREEN_DERIVATIVES=int(bool(screen_derivatives)))
-            prog = build_program(self.ctx, "plane.frag", "quad.vert", target=self.target, defines=defines)
+            # A data object may bring its own fragment stage (gabor.GaborGPU: phasor.frag).
+            frag = getattr(self.gpu, "fragment", "plane.frag")
+            prog = build_program(self.ctx, frag, "quad.vert", target=self.target, defines=defines)
             self._programs[key] = (prog, self.ctx.vertex_array(prog, []))
         return self._programs[key]
 
@@ -589,18 +658,28 @@ class GPURenderer:
                             pat.max_aniso if max_aniso is None else max_aniso)
 
     def _frame(self, view, mode: int, *, probes=None, max_aniso=None, mixture=True, spp=256, seed=0,
-               covariance=False, screen_derivatives=False):
+               covariance=False, screen_derivatives=False, colour_filter=None):
         """Everything for one frame: returns ``draw()`` (renders into the target)."""
         import moderngl
 
         probes, max_aniso = self._settings(probes, max_aniso)
-        if mode == 2 and getattr(self.gpu.pattern, "colour_filter", "diagonal") != "diagonal":
+        if mode not in getattr(self.gpu, "modes", range(6)):
             raise MicropatternsError(
-                "the GPU backend filters with the diagonal colour table only: "
-                "build the Pattern with colour_filter='diagonal' or render with backend='cpu'"
+                f"this pattern's GPU program has no {('unfiltered', 'naive', 'filtered', 'reference')[mode] if mode < 4 else mode} "
+                "mode: render it with backend='cpu'"
             )
+        filters = getattr(self.gpu, "colour_filters", ("diagonal",))
+        name = check_filter(getattr(self.gpu.pattern, "colour_filter", "diagonal")
+                            if colour_filter is None else colour_filter)
+        if mode == 2 and name not in filters:
+            raise MicropatternsError(
+                f"this pattern's GPU program has no {name} colour filter: "
+                f"use {' or '.join(filters)}, or render with backend='cpu'"
+            )
+        # A 1D map has no cross term: its correlated filter is the diagonal one.
+        correlated = mode == 2 and name == "correlated" and self.gpu.k == 2
         prog, vao = self.program(mode, mixture=mixture, covariance=covariance,
-                                 screen_derivatives=screen_derivatives)
+                                 screen_derivatives=screen_derivatives, correlated=correlated)
         width, height = int(view.width), int(view.height)
         fbo = self._target(width, height)
         passes = [(0, 0)]
@@ -646,7 +725,7 @@ class GPURenderer:
     # ---------------------------------------------------------------- public
     def render(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
                mixture: bool = True, spp: int = 256, seed: int = 0,
-               screen_derivatives: bool = False) -> np.ndarray:
+               screen_derivatives: bool = False, colour_filter: str | None = None) -> np.ndarray:
         """Render ``view`` (PerspectiveView or SweepView): ``(H, W, 3)`` float32 linear RGB.
 
         ``mode``: unfiltered, naive, filtered (ours) or reference (or 0–3). ``probes`` and
@@ -654,11 +733,12 @@ class GPURenderer:
         ``spp`` (≤ 1024, rounded to n²) and ``seed`` drive the reference, which runs in
         passes of ≤ 64 strata summed by additive blending. ``screen_derivatives`` uses
         dFdx/dFdy of uv instead of the view's analytic derivatives (GPU only: what a user's
-        own scene would have; not identical to the CPU's footprints).
+        own scene would have; not identical to the CPU's footprints). ``colour_filter``
+        (``"diagonal"`` or ``"correlated"``) defaults to the pattern's.
         """
         draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
                                       mixture=mixture, spp=spp, seed=seed,
-                                      screen_derivatives=screen_derivatives)
+                                      screen_derivatives=screen_derivatives, colour_filter=colour_filter)
         draw()
         return np.ascontiguousarray(self._read(fbo, w, h)[..., :3])
 
@@ -680,11 +760,11 @@ class GPURenderer:
 
     def time_frames(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
                     mixture: bool = True, spp: int = 256, seed: int = 0, frames: int = 20,
-                    warmup: int = 3) -> list[float]:
+                    warmup: int = 3, colour_filter: str | None = None) -> list[float]:
         """Milliseconds per frame (draw + ``ctx.finish()`` + readback), ``frames`` frames after
         ``warmup`` untimed ones (finish every frame: llvmpipe may skip unread draws)."""
         draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
-                                      mixture=mixture, spp=spp, seed=seed)
+                                      mixture=mixture, spp=spp, seed=seed, colour_filter=colour_filter)
         out = []
         for i in range(int(warmup) + int(frames)):
             t0 = time.perf_counter()

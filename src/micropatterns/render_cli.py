@@ -21,6 +21,16 @@ Examples:
   # unfiltered / naive / ours / reference side by side, with their errors
   {_PROG} render --preset camo --camera grazing --size 384x384 --compare -o compare.png
 
+  # shiny normal-mapped ridges (the noises as slopes): LEAN filtering, or all modes side by side
+  {_PROG} render --preset ridges --camera grazing --shading specular --filter lean -o lean.png
+  {_PROG} render --preset ridges --camera grazing --shading specular --compare -o shading.png
+
+  # a bake (micropatterns bake -o out/bake) rendered from its own files, on the GPU
+  {_PROG} render --bake out/bake --camera grazing -o baked.png
+
+  # procedural phasor noise: Gabor kernels per pixel, closed-form filtering, no texture
+  {_PROG} render --preset phasor-sine --route procedural --camera grazing -o phasor.png
+
   # the orthographic footprint sweep: every pixel covers 16x16 texels
   {_PROG} render --preset green --camera sweep --footprint 16 --size 256x256 -o sweep.png
 
@@ -44,13 +54,17 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
     from .cli import _positive_float, _positive_int, add_pattern_arguments
     from .render import BACKENDS, MODE_NAMES
     from .scene import CAMERA_NAMES
+    from .shading import SHADING_ONLY, add_shading_arguments
 
     re = subparsers.add_parser(
         "render", help="render a view of the textured plane (GPU or CPU backend)",
         description="Render a pattern on an infinite plane under a perspective camera, or as a "
                     "footprint sweep, with one filter mode, to an sRGB PNG.",
         epilog=_RENDER_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_pattern_arguments(re, probes_default=None, colour_filter=False)
+    add_pattern_arguments(re, probes_default=None)
+    re.add_argument("--bake", metavar="DIR",
+                    help="render a directory written by 'micropatterns bake' instead of --preset / --noise "
+                         "(GPU backend only)")
     vw = re.add_argument_group("view")
     vw.add_argument("--camera", choices=CAMERA_NAMES, default="oblique", help="camera preset (default oblique)")
     vw.add_argument("--scale", type=_positive_float, default=1.0,
@@ -59,16 +73,23 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
     vw.add_argument("--footprint", type=_positive_float, default=8.0,
                     help="texels per pixel of the sweep camera (default 8)")
     fl = re.add_argument_group("filtering")
-    fl.add_argument("--filter", choices=MODE_NAMES + ("ours",), default="ours",
+    fl.add_argument("--filter", choices=MODE_NAMES + ("ours",) + SHADING_ONLY, default=None,
                     help="unfiltered, naive (colour map of the mean), ours (the method) or reference "
-                         "(supersampled) (default ours)")
-    fl.add_argument("--aniso", type=_positive_int, default=16, metavar="K",
-                    help="cap on anisotropic probes along the long footprint edge (default 16)")
+                         "(supersampled) (default ours); with --shading specular: unfiltered, mean, "
+                         "lean-diag, lean or reference (default lean)")
+    fl.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
+                    help="cap on anisotropic probes along the long footprint edge (default: the "
+                         "renderer's quality setting, micropatterns.render.GPU_DEFAULT)")
     fl.add_argument("--spp", type=_positive_int, default=256, metavar="N",
                     help="samples per pixel of --filter reference (default 256, at most 1024 on the GPU)")
     fl.add_argument("--collapse", action="store_true",
-                    help="ours: one Gaussian per footprint (the probes' collapsed moments) instead of "
+                    help="ours (and lean, lean-diag with --shading specular): one Gaussian per footprint "
+                         "(the probes' collapsed moments) instead of "
                          "the mixture of the probes")
+    add_shading_arguments(re)
+    from .phasor import add_phasor_arguments
+
+    add_phasor_arguments(re, evaluate=False)
     re.add_argument("--compare", action="store_true",
                     help="render unfiltered, naive, ours and the --spp reference side by side, with each "
                          "one's sRGB RMSE against the reference (square --size recommended)")
@@ -82,27 +103,40 @@ def cmd_render(args) -> None:
     """Load the pattern, render the view, write the PNG."""
     import time
 
-    from .cli import _load_pattern
+    from .cli import UsageError, _load_pattern
     from .colormap import linear_to_srgb
     from .io import write_png
     from .render import GPU_DEFAULT, render
     from .scene import make_view
+    from .shading import SHADING_ONLY, load_pattern
 
-    pattern, _, _ = _load_pattern(args)
+    if args.bake is not None:
+        from .bake_cli import bake_for_render
+
+        pattern = bake_for_render(args)
+    else:
+        pattern = load_pattern(args)[0] if args.shading == "specular" else _load_pattern(args)[0]
     w, h = args.size
     view = make_view(args.camera, w, h, scale=args.scale, side=pattern.field.side, footprint=args.footprint)
     # Both backends default to the GPU's quality setting, so their images are comparable.
     probes = GPU_DEFAULT["probes"] if args.probes is None else args.probes
+    if args.aniso is None:   # resolved once: the shading path reads args.aniso too
+        args.aniso = GPU_DEFAULT["max_aniso"]
     kw = dict(backend=args.backend, probes=probes, max_aniso=args.aniso, mixture=not args.collapse,
               spp=args.spp, seed=args.seed)
     t0 = time.perf_counter()
-    if args.compare:
-        img = _comparison(pattern, view, kw)
+    if args.shading == "specular":
+        from .shading import render_command
+
+        img, what = render_command(args, pattern, view)
+    elif args.filter in SHADING_ONLY:
+        raise UsageError(f"--filter {args.filter} filters normals: add --shading specular")
+    elif args.compare:
+        img, what = _comparison(pattern, view, kw), "comparison"
     else:
-        img = linear_to_srgb(render(pattern, view, args.filter, **kw))
+        img, what = linear_to_srgb(render(pattern, view, args.filter or "ours", **kw)), args.filter or "ours"
     dt = time.perf_counter() - t0
     write_png(args.out, img)
-    what = "comparison" if args.compare else args.filter
     print(f"wrote {args.out} ({w}x{h}, {what}, {args.backend}, {dt:.2f} s)")
 
 
