@@ -393,14 +393,14 @@ def table_uniforms(axes, atlas_size, max_copies: int = MAX_COPIES) -> dict:
     Returns
     -------
     dict
-        ``mp_table_texel`` (2,), ``mp_table_axis`` (2, 4) float32, ``mp_table_count`` (2,)
-        int32, ``mp_table_copy`` (2 · max_copies, 4) float32.
+        ``mp_table_texel`` (2,), ``mp_table_axis`` (2, 4) float32, ``mp_table_ladder``
+        (2, 2) float32, ``mp_table_copy`` (2 · max_copies, 4) float32.
     """
     axes = list(axes)
     axes = axes + [axes[0]] * (2 - len(axes))
     copies = np.zeros((2, max_copies, 4), np.float32)
     axis_info = np.zeros((2, 4), np.float32)
-    counts = np.zeros(2, np.int32)
+    ladder = np.zeros((2, 2), np.float32)
     for a, ax in enumerate(axes):
         n = len(ax.sigmas)
         if n > max_copies:
@@ -408,18 +408,22 @@ def table_uniforms(axes, atlas_size, max_copies: int = MAX_COPIES) -> dict:
                 f"colour table axis {a} has {n} sigma copies: the GPU backend takes at most {max_copies}; "
                 "use a larger ratio"
             )
-        s2 = np.asarray(ax.sigmas, np.float64) ** 2
-        copies[a, :n, 0] = s2
-        copies[a, :n, 1] = ax.sizes
-        copies[a, :n, 2] = ax.offsets
-        copies[a, : n - 1, 3] = 1.0 / np.diff(s2)
-        axis_info[a] = (ax.lo, 1.0 / (ax.hi - ax.lo), s2[1], 0.5 / np.log2(ax.ratio))
-        counts[a] = n
+        s = np.asarray(ax.sigmas, np.float64)
+        # The shader rebuilds the ladder from sigmas[1] and the ratio: it must be geometric.
+        if n < 3 or s[0] != 0 or not np.allclose(s[2:], s[1] * float(ax.ratio) ** np.arange(1, n - 1), rtol=1e-9):
+            raise MicropatternsError(f"colour table axis {a}: sigmas are not 0 then geometric with ratio {ax.ratio}")
+        sizes, offsets = np.asarray(ax.sizes), np.asarray(ax.offsets)
+        copies[a, :n, 0] = offsets
+        copies[a, :n, 1] = sizes
+        copies[a, : n - 1, 2] = offsets[1:]
+        copies[a, : n - 1, 3] = sizes[1:]
+        axis_info[a] = (ax.lo, 1.0 / (ax.hi - ax.lo), s[1] ** 2, 0.5 / np.log2(ax.ratio))
+        ladder[a] = (1.0 / (float(ax.ratio) ** 2 - 1.0), n - 2)
     nx, ny = atlas_size
     return {
         "mp_table_texel": (1.0 / nx, 1.0 / ny),
         "mp_table_axis": axis_info,
-        "mp_table_count": counts,
+        "mp_table_ladder": ladder,
         "mp_table_copy": copies.reshape(-1, 4),
     }
 
@@ -758,20 +762,28 @@ class GPURenderer:
         draw()
         return mean, var, self._read(fbo, w, h)[..., 0].copy()
 
-    def time_frames(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
-                    mixture: bool = True, spp: int = 256, seed: int = 0, frames: int = 20,
-                    warmup: int = 3, colour_filter: str | None = None) -> list[float]:
-        """Milliseconds per frame (draw + ``ctx.finish()`` + readback), ``frames`` frames after
-        ``warmup`` untimed ones (finish every frame: llvmpipe may skip unread draws)."""
+    def frame_timer(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
+                    mixture: bool = True, spp: int = 256, seed: int = 0,
+                    colour_filter: str | None = None):
+        """A function that draws one frame of ``view`` and returns its milliseconds (draw +
+        ``ctx.finish()`` + readback: llvmpipe may skip a draw nobody reads). Benchmarks
+        interleave the timers of the settings they compare, so that a slow spell of a
+        shared machine hits them all alike."""
         draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
                                       mixture=mixture, spp=spp, seed=seed, colour_filter=colour_filter)
-        out = []
-        for i in range(int(warmup) + int(frames)):
+
+        def timed() -> float:
             t0 = time.perf_counter()
             draw()
             self.ctx.finish()
             fbo.read(components=4, dtype="f4")
-            dt = (time.perf_counter() - t0) * 1000.0
-            if i >= warmup:
-                out.append(dt)
-        return out
+            return (time.perf_counter() - t0) * 1000.0
+        return timed
+
+    def time_frames(self, view, mode, *, frames: int = 20, warmup: int = 3, **kw) -> list[float]:
+        """Milliseconds per frame of ``frames`` frames after ``warmup`` untimed ones
+        (:meth:`frame_timer`; ``kw`` as there)."""
+        timed = self.frame_timer(view, mode, **kw)
+        for _ in range(int(warmup)):
+            timed()
+        return [timed() for _ in range(int(frames))]
