@@ -3,9 +3,12 @@ equal-error speedup over supersampling.
 
 * Frames: for each camera (oblique, grazing) and mode — unfiltered, naive, ours with
   probes 1 and 2 at aniso caps 1, 4, 16 (probes 2 as mixture and collapsed), probes 4 and
-  automatic at aniso 16 — the median of ``frames`` frames
-  after a warm-up, each frame drawn, ``ctx.finish()``-ed and read back (llvmpipe can skip
-  a draw nobody reads).
+  automatic at aniso 16, the default setting with the correlated colour filter — the
+  median of ``frames`` frames after a warm-up, each frame drawn, ``ctx.finish()``-ed and
+  read back (llvmpipe can skip a draw nobody reads). The settings are drawn in turn, one
+  frame each, round after round: on a shared machine a slow spell then slows them all
+  alike instead of whichever setting it falls on (measured here: sequential runs put the
+  same ratio anywhere from 3.3× to 4.3×).
 * Cost against error: every timed setting's colour RMSE (linear RGB, ground pixels)
   against the ground truth below, next to its ms/frame.
 * Equal error: a 1024-spp in-shader reference is the ground truth; ours (the default
@@ -57,12 +60,17 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
            "preset": "camo", "quick": bool(quick), "default_setting": default, "frames": [],
            "equal_error": []}
 
-    def timed(view, mode, **kw):
-        return float(statistics.median(r.time_frames(view, mode, frames=frames, warmup=warmup, **kw)))
-
-    def timed_slow(view, mode, **kw):
-        # Supersampled frames take seconds each; their spread is small relative to that.
-        return float(statistics.median(r.time_frames(view, mode, frames=min(frames, 5), warmup=1, **kw)))
+    def interleaved(view, settings, rounds, warmup_rounds):
+        """Median ms of each ``(mode, kw)``, one frame of each in turn per round."""
+        timers = [r.frame_timer(view, mode, **kw) for mode, kw in settings]
+        for _ in range(warmup_rounds):
+            for t in timers:
+                t()
+        times = [[] for _ in timers]
+        for _ in range(rounds):
+            for i, t in enumerate(timers):
+                times[i].append(t())
+        return [float(statistics.median(ts)) for ts in times]
 
     ref_spp = 64 if quick else REFERENCE_SPP
     for camera in cameras:
@@ -84,8 +92,7 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
             rows.append(("ours", ours_kw))
         # The full-covariance colour filter at the default setting: its cost over the diagonal.
         rows.append(("ours", dict(ours_kw, colour_filter="correlated")))
-        for mode, kw in rows:
-            ms = timed(view, mode, **kw)
+        for (mode, kw), ms in zip(rows, interleaved(view, rows, frames, warmup)):
             is_default = mode == "ours" and kw == ours_kw
             row = {"camera": camera, "filter": mode, "probes": kw.get("probes"),
                    "aniso": kw.get("max_aniso", 16), "mixture": kw.get("mixture", True),
@@ -100,7 +107,6 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
 
         ours = r.render(view, "ours", **ours_kw)
         e_ours = _rmse(ours, truth, valid)
-        t_ours = next(f["ms"] for f in out["frames"] if f["camera"] == camera and f["default"])
         def error_at(n):
             return _rmse(r.render(view, "reference", spp=n * n, seed=2), truth, valid)
 
@@ -125,19 +131,21 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
                 else:
                     lo = mid
             found = (hi * hi, e_hi)
-        entry = {"camera": camera, "ours_rmse": e_ours, "ours_ms": t_ours,
+        entry = {"camera": camera, "ours_rmse": e_ours,
                  "unfiltered_rmse": _rmse(r.render(view, "unfiltered"), truth, valid),
                  "naive_rmse": _rmse(r.render(view, "naive", probes=default["probes"],
                                                max_aniso=default["max_aniso"]), truth, valid),
                  "reference_spp_truth": ref_spp}
+        # Supersampled frames take seconds each: a few rounds, against ours in the same rounds.
+        spp = found[0] if found else ref_spp
+        t_ref, t_ours = interleaved(view, [("reference", {"spp": spp}), ("ours", ours_kw)],
+                                    min(frames, 5), 1)
+        entry["ours_ms"] = t_ours
         if found:
-            spp, e = found
-            t_ref = timed_slow(view, "reference", spp=spp)
-            entry.update({"spp": spp, "reference_rmse": e, "reference_ms": t_ref, "speedup": t_ref / t_ours})
+            entry.update({"spp": spp, "reference_rmse": found[1], "reference_ms": t_ref, "speedup": t_ref / t_ours})
         else:
             # Supersampling never reached our error below the ground truth's own spp: the
             # speedup is at least the truth's cost over ours.
-            t_ref = timed_slow(view, "reference", spp=ref_spp)
             entry.update({"spp": None, "reference_ms": t_ref, "speedup": t_ref / t_ours,
                           "speedup_is_lower_bound": True})
         out["equal_error"].append(entry)
