@@ -61,7 +61,7 @@ Row 0 of every texture is v low: upload rows in file order, without flipping.
 def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``bake`` command to ``subparsers`` (the ``add_subparsers`` object of the
     ``micropatterns`` parser); returns its parser."""
-    from .cli import add_pattern_arguments
+    from .cli import _positive_int, add_pattern_arguments
 
     raw = argparse.RawDescriptionHelpFormatter
     ba = subparsers.add_parser(
@@ -70,7 +70,10 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
                     "textures, raw little-endian .bin files for WebGL and a manifest.json that says how "
                     "to sample them.",
         epilog=_BAKE_EXAMPLES, formatter_class=raw)
-    add_pattern_arguments(ba)
+    add_pattern_arguments(ba, probes_default=None)
+    ba.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
+                    help="cap on anisotropic probes along the long footprint edge, baked into the "
+                         "include (default: the renderer's quality setting, micropatterns.render.GPU_DEFAULT)")
     ba.add_argument("--dtype", choices=("float16", "float32"), default="float16",
                     help="storage of every texture and .bin file (default float16)")
     ba.add_argument("-o", "--out", default="out/bake", metavar="DIR", help="output directory (default out/bake)")
@@ -83,7 +86,15 @@ def cmd_bake(args) -> None:
     from .bake import write_bake
     from .cli import _load_pattern
 
+    from .field import check_probes
+    from .render import GPU_DEFAULT
+
+    # An engine renders in real time: the include defaults to the GPU renderer's setting.
+    if args.probes is None:
+        args.probes = GPU_DEFAULT["probes"]
     pattern, inputs, cmap_name = _load_pattern(args)
+    pattern.probes, pattern.max_aniso = check_probes(
+        args.probes, GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso)
     out = write_bake(pattern, args.out, dtype=args.dtype,
                      inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
     total = 0

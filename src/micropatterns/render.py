@@ -26,11 +26,15 @@ SKY_SRGB = "#c9d8e6"
 #: Linear RGB ``(3,)`` of sky pixels (rays that miss the plane or meet it beyond ``far``).
 SKY = parse_colour(SKY_SRGB)
 
-#: The GPU's default quality setting: 2×2 probes per cell, mixture of the probes. Measured on
-#: camo (1024²) at 256², sRGB RMSE against a 1024-spp reference, oblique / grazing:
-#: probes 1 0.0104 / 0.0066, probes 2 0.0036 / 0.0030 (collapsed 0.0140 / 0.0154),
-#: probes 4 0.0015 / 0.0014, automatic 0.0035 / 0.0028 at ~1.1–1.7× the time of probes 2.
-GPU_DEFAULT = {"probes": 2, "max_aniso": 16, "mixture": True}
+#: The GPU's default quality setting: one probe per cell, at most 4 cells along the long
+#: edge of a footprint, mixture of the probes — the most accurate setting measured within
+#: 3.5× the frame time of unfiltered tiling and blending on llvmpipe (camo preset with
+#: 1024² examples, 1024² frames, `micropatterns bench --backend gpu`, frames interleaved).
+#: Colour RMSE against a 1024-spp reference, oblique / grazing, and cost × unfiltered:
+#: probes 1 aniso 1 0.0099 / 0.0235 (1.6×), aniso 2 0.0061 / 0.0121 (2.8× / 2.3×),
+#: aniso 4 0.0054 / 0.0070 (3.4× / 3.3×), aniso 16 0.0054 / 0.0042 (3.4× / 5.4×);
+#: probes 2 aniso 16 0.0019 / 0.0016 at 10–20×. `--probes`/`--aniso` trade cost for error.
+GPU_DEFAULT = {"probes": 1, "max_aniso": 4, "mixture": True}
 
 MODES = {"unfiltered": 0, "sample": 0, "naive": 1, "filtered": 2, "ours": 2, "reference": 3}
 MODE_NAMES = ("unfiltered", "naive", "filtered", "reference")

@@ -140,7 +140,6 @@ def page_shaders(manifest: dict) -> dict:
 
 def config(initial: dict | None = None) -> dict:
     """What the page needs before any pattern: presets, cameras, modes, sky, defaults."""
-    from .estimate import DEFAULT_MAX_ANISO
     from .gpu import REFERENCE_PASS, seed_mix
     from .presets import PRESETS
     from .render import GPU_DEFAULT, MODE_NAMES, SKY
@@ -153,7 +152,7 @@ def config(initial: dict | None = None) -> dict:
         "modes": {name: i for i, name in enumerate(MODE_NAMES)},
         "sky": [float(x) for x in SKY],
         "far": float(PerspectiveView.far),
-        "defaults": {"probes": int(GPU_DEFAULT["probes"]), "max_aniso": int(DEFAULT_MAX_ANISO),
+        "defaults": {"probes": int(GPU_DEFAULT["probes"]), "max_aniso": int(GPU_DEFAULT["max_aniso"]),
                      "camera": "oblique", "mode": "filtered", "scale": 1.0, "spp": 64},
         "ref_seed_mix": seed_mix(0),
         "reference_pass": int(REFERENCE_PASS),

@@ -14,7 +14,7 @@
     gpu: null,            // its programs and textures
     cam: { tx: 0, ty: 0, dist: 1, pitch: 0.8, yaw: 0, fov: 1.0472 },
     scale: 1, modeL: 2, modeR: 0, split: false, splitX: 0.5,
-    probes: 2, aniso: 16, spp: 64, res: 1,
+    probes: 1, aniso: 4, spp: 64, res: 1,   // replaced by /api/config defaults
     cursor: null,         // canvas pixel under the mouse, or null
     frameMs: [],
     dirty: true,
