@@ -2,7 +2,8 @@
 
 The KTX2 files are checked by an independent reader, the npm package ktx-parse (run by
 ``tests/js/check_ktx2.mjs`` with node; installed into ``tests/js/node_modules`` with
-``npm ci`` on first use), and by libktx's Python binding pyktx where it is installed.
+``npm ci`` on first use). libktx's Python binding pyktx is not used: it is published as
+source only and needs a system libktx, which Debian does not package here.
 """
 
 from __future__ import annotations
@@ -373,27 +374,6 @@ def test_ktx2_odd_sizes_read_by_ktx_parse(tmp_path, ktx_parse):
         encode_ktx2(levels, "float16", metadata={"KTXfoo": "x"})
     with pytest.raises(MicropatternsError, match="level 1"):
         encode_ktx2([levels[0], levels[2]], "float32")
-
-
-def test_ktx2_read_by_libktx(camo, tmp_path):
-    """libktx's own reader, through its Python binding, where it is installed."""
-    pyktx = pytest.importorskip("pyktx", reason="pyktx (libktx's Python binding) is not installed")
-    for dtype in ("float16", "float32"):
-        out = write_bake(camo, tmp_path / dtype, dtype=dtype)
-        m, blobs, encoded = bake._bake(camo, dtype)
-        for tex, names in (("moments", [f"moments_l{lv}" for lv in range(m["levels"])]),
-                           ("covariance", [f"covariance_l{lv}" for lv in range(m["levels"])]),
-                           ("colour_table", ["colour_table"])):
-            t = pyktx.KtxTexture2.create_from_named_file(
-                str(out / f"{tex}.ktx2"), pyktx.KtxTextureCreateFlagBits.LOAD_IMAGE_DATA_BIT)
-            vk = getattr(t.vk_format, "value", t.vk_format)
-            assert vk == VK_FORMATS[(dtype, blobs[names[0]].shape[-1])][0]
-            assert (t.base_width, t.base_height, t.num_levels) == (
-                blobs[names[0]].shape[1], blobs[names[0]].shape[0], len(names))
-            data = t.data()
-            for lv, name in enumerate(names):
-                off, size = t.image_offset(lv, 0, 0), t.image_size(lv)
-                assert data[off:off + size] == encoded[name]
 
 
 # ------------------------------------------------------------------------------ command line
