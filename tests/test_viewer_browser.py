@@ -1,8 +1,10 @@
 """The WebGL2 viewer in headless Debian Chromium (Playwright; WebGL2 on llvmpipe; flags in
 DEVELOPERS.md): it loads without console errors, its canvas matches the moderngl render of
-the same view (PSNR ≥ 35 dB, ours and unfiltered), modes, split screen, camera, footprint
-readout, preset picker and uploads (good files render, a bad one shows its message and
-keeps the previous pattern). One page load for the whole module; 256² canvas, 128² examples.
+the same view (PSNR ≥ 35 dB, ours and unfiltered, the correlated colour filter, the lean
+shading of the ridges preset), modes, split screen, camera, footprint readout, preset picker,
+the toggles (disabled for a 1D map) and uploads (good files render, a bad one shows its
+message and keeps the previous pattern). One page load for the whole module; 256² canvas,
+128² examples.
 
 Never skips: without Chromium or Playwright the ``browser`` fixture fails with the fix.
 """
@@ -25,6 +27,7 @@ from micropatterns.pattern import Pattern
 from micropatterns.presets import load_preset
 from micropatterns.render import render
 from micropatterns.scene import CAMERAS, PerspectiveView
+from micropatterns.shading import Lighting, render_shading
 
 SIZE = 256
 PRESET_SIZE = 128
@@ -60,6 +63,14 @@ class Viewer:
             "(old) => (mpViewer.state.pattern !== old) || document.getElementById('error').textContent",
             arg=old, timeout=60_000)
 
+    def pick_preset(self, name: str):
+        """Choose ``name`` in the preset picker and wait until it is drawn without error."""
+        old = self.state()["pattern"]
+        self.page.select_option("#preset", name)
+        self.wait_pattern_change(old)
+        assert self.page.text_content("#error") == ""
+        assert self.state()["label"].startswith(name)
+
 
 @pytest.fixture(scope="module")
 def viewer(browser, tmp_path_factory):
@@ -85,9 +96,9 @@ def camo():
     return load_preset("camo", PRESET_SIZE)
 
 
-def moderngl_render(pattern, camera: str, mode: str, scale: float = 1.0) -> np.ndarray:
+def moderngl_render(pattern, camera: str, mode: str, scale: float = 1.0, **kw) -> np.ndarray:
     v = PerspectiveView(CAMERAS[camera], SIZE, SIZE, scale)
-    return srgb8(render(pattern, v, mode, backend="gpu", probes=2, max_aniso=16, spp=64))
+    return srgb8(render(pattern, v, mode, backend="gpu", probes=2, max_aniso=16, spp=64, **kw))
 
 
 # ------------------------------------------------------------------------------ loading
@@ -219,11 +230,7 @@ def test_readouts_and_inputs_panel(viewer):
 
 
 def test_preset_picker(viewer):
-    old = viewer.state()["pattern"]
-    viewer.page.select_option("#preset", "green")
-    viewer.wait_pattern_change(old)
-    assert viewer.page.text_content("#error") == ""
-    assert viewer.state()["label"].startswith("green")
+    viewer.pick_preset("green")
     viewer.set(camera="oblique", scale=1.0, modeL=2, split=False, probes=2, aniso=16)
     got = viewer.pixels()
     assert psnr(got, moderngl_render(load_preset("green", PRESET_SIZE), "oblique", "ours")) >= MIN_PSNR
@@ -310,4 +317,94 @@ def test_drop_one_noise_and_a_1d_map(viewer, tmp_path):
                       Colormap.load(str(tmp_path / "palette.png")))
     assert psnr(viewer.pixels(), moderngl_render(pattern, "grazing", "ours")) >= MIN_PSNR
     bad = [entry for entry in viewer.logs if entry[0] == "pageerror"]
+    assert bad == [], bad
+
+
+# ------------------------------------------------------------------------------ toggles
+
+def test_toggles_are_disabled_for_a_1d_map(viewer):
+    """After the drop above the pattern is one noise and a 1D map: no cross term, no slopes."""
+    assert viewer.state()["label"].startswith("stone.png")
+    st = viewer.set(colourFilter="correlated", shading="specular", modeL=2)
+    assert st["effective"] == {"correlated": False, "specular": False}
+    assert viewer.page.is_disabled("#colour-filter") and viewer.page.is_disabled("#shading")
+    assert viewer.page.input_value("#shading") == "colour"
+    viewer.set(colourFilter="diagonal", shading="colour")
+
+
+@pytest.fixture(scope="module")
+def ridges(viewer):
+    viewer.pick_preset("ridges")
+    return load_preset("ridges", PRESET_SIZE)
+
+
+@pytest.mark.parametrize("camera, scale", [("grazing", 1.0), ("oblique", 4.0)])
+def test_correlated_colour_filter_matches_moderngl(viewer, ridges, camera, scale):
+    """The toggle draws plane.frag's correlated variant with the covariance pyramid. The
+    ridges' two noises are strongly correlated, so the filters differ visibly (on camo's
+    independent noises they agree to within a few 8-bit steps)."""
+    page = viewer.page
+    viewer.set(camera=camera, scale=scale, modeL=2, split=False, probes=2, aniso=16, colourFilter="diagonal")
+    diagonal = viewer.pixels()
+    page.select_option("#colour-filter", "correlated")
+    st = viewer.set()
+    assert st["effective"]["correlated"] and page.text_content("#label-left") == "ours (correlated)"
+    got = viewer.pixels()
+    want = moderngl_render(ridges, camera, "ours", scale, colour_filter="correlated")
+    want_diag = moderngl_render(ridges, camera, "ours", scale, colour_filter="diagonal")
+    viewer.set(colourFilter="diagonal")
+    assert psnr(got, want) >= MIN_PSNR, psnr(got, want)
+    # Another image than the diagonal filter's, on the page and in moderngl alike.
+    assert np.abs(got.astype(int) - diagonal.astype(int)).max() >= 8
+    assert psnr(got, want) > psnr(got, want_diag) + 3.0, (psnr(got, want), psnr(got, want_diag))
+    assert page.text_content("#error") == ""
+
+
+def shading_render(pattern, camera: str, mode: str, scale: float = 1.0) -> np.ndarray:
+    v = PerspectiveView(CAMERAS[camera], SIZE, SIZE, scale)
+    return srgb8(render_shading(pattern, v, mode, Lighting(), "gpu", probes=2, max_aniso=16, spp=64))
+
+
+@pytest.mark.parametrize("camera, scale", [("grazing", 1.0), ("oblique", 4.0)])
+def test_shading_lean_matches_shading_renderer(viewer, ridges, camera, scale):
+    """shading.frag served as ES 3.00, the light from shading.Lighting: the canvas is
+    ShadingRenderer's image of the same view."""
+    page = viewer.page
+    page.select_option("#shading", "specular")
+    # The mode selectors now list the shading modes.
+    assert page.eval_on_selector_all("#mode-left option", "os => os.map(o => o.value)") == \
+        ["unfiltered", "mean", "lean-diag", "lean", "reference"]
+    st = viewer.set(camera=camera, scale=scale, shadeL="lean", split=False, probes=2, aniso=16)
+    assert st["effective"]["specular"] and page.text_content("#label-left") == "specular: lean"
+    got = viewer.pixels()
+    want = shading_render(ridges, camera, "lean", scale)
+    assert psnr(got, want) >= MIN_PSNR, psnr(got, want)
+    # The cross term is there (the covariance pyramid is bound): closer to lean than to lean-diag.
+    diag = shading_render(ridges, camera, "lean-diag", scale)
+    assert psnr(got, want) > psnr(got, diag) + 3.0, (psnr(got, want), psnr(got, diag))
+    # mean (the naive MIP of the normals) is another image.
+    viewer.set(shadeL="mean")
+    mean = viewer.pixels()
+    assert psnr(mean, shading_render(ridges, camera, "mean", scale)) >= MIN_PSNR
+    assert np.abs(mean.astype(int) - got.astype(int)).max() >= 8
+    assert page.text_content("#error") == ""
+
+
+def test_shading_split_screen_and_back_to_colour(viewer, ridges):
+    page = viewer.page
+    viewer.set(camera="grazing", scale=1.0, shading="specular", shadeL="unfiltered", shadeR="lean", split=True,
+               splitX=0.5)
+    both = viewer.pixels().astype(int)
+    viewer.set(split=False, shadeL="lean")
+    lean = viewer.pixels().astype(int)
+    half = SIZE // 2
+    assert np.array_equal(both[:, half + 1:], lean[:, half + 1:])
+    assert page.text_content("#label-right") == ""
+    page.select_option("#shading", "colour")
+    st = viewer.set(modeL=2)
+    assert not st["effective"]["specular"] and page.text_content("#label-left") == "ours"
+    assert page.eval_on_selector_all("#mode-left option", "os => os.length") == 4
+    assert psnr(viewer.pixels(), moderngl_render(ridges, "grazing", "ours")) >= MIN_PSNR
+    # (The refused uploads above logged their HTTP 400s: only script and shader errors count.)
+    bad = [entry for entry in viewer.logs if entry[0] == "pageerror" or "shader" in entry[1]]
     assert bad == [], bad

@@ -555,6 +555,14 @@ def summary(rows) -> str:
 
 # ----------------------------------------------------------------------------- GPU
 
+def shading_defines(pattern_defines: dict, mode: str, mixture: bool = True) -> dict:
+    """The defines of ``shaders/shading.frag`` for a shading ``mode``: the pattern's
+    (``MP_K``, ``MP_RAW_MOMENTS``, ``MP_MOMENT_AFFINE``) plus the mode's switches; only
+    ``lean`` reads the covariance pyramid. Used by :class:`ShadingRenderer` and the viewer."""
+    return dict(pattern_defines, MP_SHADING_MODE=MODE_IDS[check_mode(mode)], MP_COVARIANCE=int(mode == "lean"),
+                MP_MIXTURE=int(bool(mixture)))
+
+
 class ShadingRenderer(GPURenderer):
     """Renders the shaded plane with ``shaders/shading.frag`` from a
     :class:`~micropatterns.gpu.GPUPattern` (its moment and covariance pyramids): a
@@ -567,8 +575,7 @@ class ShadingRenderer(GPURenderer):
 
         key = ("shading", mode, bool(mixture))
         if key not in self._programs:
-            defines = dict(self.gpu.defines, MP_SHADING_MODE=MODE_IDS[mode], MP_COVARIANCE=int(mode == "lean"),
-                           MP_MIXTURE=int(bool(mixture)))
+            defines = shading_defines(self.gpu.defines, mode, mixture)
             prog = build_program(self.ctx, "shading.frag", "quad.vert", target=self.target, defines=defines)
             self._programs[key] = (prog, self.ctx.vertex_array(prog, []))
         return self._programs[key]

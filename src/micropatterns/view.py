@@ -11,7 +11,8 @@ Routes (all JSON unless noted):
 
 * ``GET /``, ``GET /viewer.js`` ... — the viewer's static files (only those).
 * ``GET /api/config`` — presets, camera presets (:data:`micropatterns.scene.CAMERAS`),
-  modes, sky colour, defaults and the initial pattern.
+  modes, colour filters, shading modes and their lighting (:class:`micropatterns.shading.
+  Lighting`), sky colour, defaults and the initial pattern.
 * ``POST /api/preset`` ``{"name": NAME}`` — bake a preset (cached); returns its pattern.
 * ``POST /api/upload`` (multipart/form-data: ``noise1``, optional ``noise2``,
   ``colormap``) — validate and bake uploaded PNG/JPEG files; returns the pattern.
@@ -59,6 +60,8 @@ UPLOAD_FIELDS = ("noise1", "noise2", "colormap")
 VIEW_DTYPE = "float16"
 #: The plane.frag modes the page compiles (unfiltered, naive, ours, reference).
 PAGE_MODES = (0, 1, 2, 3)
+#: The modes the colour filter changes (ours), as in :meth:`gpu.GPURenderer.render`.
+CORRELATED_MODES = (2,)
 
 _ID = re.compile(r"^[a-z0-9][a-z0-9-]{0,95}$")
 _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,127}$")
@@ -91,16 +94,26 @@ def image_kind(data: bytes) -> str | None:
     return None
 
 
-def plane_defines(manifest: dict, mode: int) -> dict:
-    """The defines of ``plane.frag`` for a bake and a mode, as :class:`gpu.GPURenderer`
-    builds them for a float moment pyramid (mixture on, no covariance)."""
+def bake_defines(manifest: dict) -> dict:
+    """The pattern's compile-time switches for a bake's float textures (what
+    :attr:`gpu.GPUPattern.defines` holds for the same pattern)."""
     return {
         "MP_K": int(manifest["channels"]),
         "MP_RAW_MOMENTS": int(manifest["noise"]["moment_form"] == "raw"),
         "MP_MOMENT_AFFINE": 0,
+    }
+
+
+def plane_defines(manifest: dict, mode: int, correlated: bool = False) -> dict:
+    """The defines of ``plane.frag`` for a bake and a mode, as :class:`gpu.GPURenderer`
+    builds them for a float moment pyramid (mixture on); ``correlated``: the full-covariance
+    colour filter (two noises only), which reads the covariance pyramid."""
+    return {
+        **bake_defines(manifest),
         "MP_MODE": int(mode),
         "MP_MIXTURE": 1,
-        "MP_COVARIANCE": 0,
+        "MP_COVARIANCE": int(bool(correlated)),
+        "MP_CORRELATED": int(bool(correlated)),
         "MP_SCREEN_DERIVATIVES": 0,
     }
 
@@ -126,34 +139,55 @@ def pattern_uniforms(manifest: dict) -> dict:
 
 def page_shaders(manifest: dict) -> dict:
     """Every GLSL ES 3.00 source the page compiles for a bake: the vertex stage, plane.frag
-    per mode, the present pass and the footprint probe."""
+    per mode, the present pass and the footprint probe; for two noises also ``correlated``
+    (plane.frag's ``ours`` with the correlated colour filter, :data:`CORRELATED_MODES`) and
+    ``shading`` (shading.frag per mode of :data:`micropatterns.shading.MODES`, the two
+    noises as slopes). The page compiles each program when it is first drawn."""
     from .gpu import shader_source
+    from .shading import MODES, shading_defines
 
     base = plane_defines(manifest, 2)
+    two = int(manifest["channels"]) == 2
     return {
         "vertex": shader_source("quad.vert", "es300", base),
         "plane": {str(m): shader_source("plane.frag", "es300", plane_defines(manifest, m)) for m in PAGE_MODES},
+        "correlated": {str(m): shader_source("plane.frag", "es300", plane_defines(manifest, m, correlated=True))
+                       for m in (CORRELATED_MODES if two else ())},
+        "shading": {m: shader_source("shading.frag", "es300", shading_defines(bake_defines(manifest), m))
+                    for m in (MODES if two else ())},
         "present": shader_source("view_present.frag", "es300"),
         "footprint": shader_source("view_footprint.frag", "es300"),
     }
 
 
-def config(initial: dict | None = None) -> dict:
-    """What the page needs before any pattern: presets, cameras, modes, sky, defaults."""
+def config(initial: dict | None = None, lighting=None) -> dict:
+    """What the page needs before any pattern: presets, cameras, modes, colour filters,
+    shading modes and the ``mp_shading_*`` uniforms of ``lighting`` (a
+    :class:`micropatterns.shading.Lighting`; default ``Lighting()``), sky, defaults."""
+    from .correlated import FILTERS
     from .gpu import REFERENCE_PASS, seed_mix
     from .presets import PRESETS
     from .render import GPU_DEFAULT, MODE_NAMES, SKY
     from .scene import CAMERAS, PerspectiveView
+    from .shading import MODES as SHADING_MODES
+    from .shading import Lighting
 
     return {
         "presets": [{"name": p.name, "description": p.description} for p in PRESETS.values()],
         "cameras": {name: {"eye": [float(x) for x in c.eye], "pitch": float(c.pitch), "yaw": float(c.yaw),
                            "fov_y": float(c.fov_y)} for name, c in CAMERAS.items()},
         "modes": {name: i for i, name in enumerate(MODE_NAMES)},
+        "colour_filters": list(FILTERS),
+        # Shading (two noises as slopes): its modes and the fixed light of shading.Lighting.
+        "shading_modes": list(SHADING_MODES),
+        "lighting": {name: (list(v) if isinstance(v, tuple) else v)
+                     for name, v in (lighting or Lighting()).uniforms().items()},
         "sky": [float(x) for x in SKY],
         "far": float(PerspectiveView.far),
         "defaults": {"probes": int(GPU_DEFAULT["probes"]), "max_aniso": int(GPU_DEFAULT["max_aniso"]),
-                     "camera": "oblique", "mode": "filtered", "scale": 1.0, "spp": 64},
+                     "camera": "oblique", "mode": "filtered", "scale": 1.0, "spp": 64,
+                     "colour_filter": "diagonal", "shading": "colour", "shading_left": "lean",
+                     "shading_right": "mean"},
         "ref_seed_mix": seed_mix(0),
         "reference_pass": int(REFERENCE_PASS),
         "max_upload": MAX_UPLOAD,
@@ -590,7 +624,10 @@ class ViewerServer(ThreadingHTTPServer):
         Log every request on stderr.
     defaults : dict, optional
         Overrides of the page's initial settings (``probes``, ``max_aniso``, ``camera``,
-        ``mode``, ``scale``, ``spp``; see :func:`config`).
+        ``mode``, ``scale``, ``spp``, ``colour_filter``, ``shading`` (``colour`` or
+        ``specular``), ``shading_left``/``shading_right``; see :func:`config`).
+    lighting : micropatterns.shading.Lighting, optional
+        The light, material and slope scale of the shading modes (default ``Lighting()``).
 
     Use ``serve_forever()`` (blocking) or :meth:`start` (a daemon thread) and
     :meth:`close`.
@@ -600,13 +637,14 @@ class ViewerServer(ThreadingHTTPServer):
     allow_reuse_address = True
 
     def __init__(self, cache: Cache, initial: dict, *, port: int = 0, verbose: bool = False,
-                 defaults: dict | None = None):
+                 defaults: dict | None = None, lighting=None):
         if not 0 <= int(port) <= 65535:
             raise MicropatternsError(f"port {port} is out of range: use 0 (any free port) to 65535")
         self.cache = cache
         self.initial = initial
         self.verbose = verbose
         self.defaults = dict(defaults or {})
+        self.lighting = lighting
         self.static = {p.name for p in VIEWER_DIR.iterdir() if p.is_file() and not p.name.startswith(".")}
         self._thread = None
         try:
@@ -621,7 +659,7 @@ class ViewerServer(ThreadingHTTPServer):
         return f"http://{HOST}:{self.server_address[1]}/"
 
     def config(self) -> dict:
-        cfg = config(page_pattern(self.cache, self.initial))
+        cfg = config(page_pattern(self.cache, self.initial), self.lighting)
         cfg["defaults"].update(self.defaults)
         return cfg
 

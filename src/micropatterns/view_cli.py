@@ -32,11 +32,17 @@ Examples:
   # a directory written by 'micropatterns bake'
   {_PROG} view out/bake
 
+  # the slope preset, shaded (diffuse + specular), lean filtering; the correlated colour filter
+  {_PROG} view --preset ridges --shading specular
+  {_PROG} view --preset camo --colour-filter correlated
+
 The page: drag to orbit, right-drag (or shift-drag, or two fingers) to pan, wheel or pinch
 to zoom; camera presets top / oblique / grazing; pattern scale, filter mode (unfiltered,
-naive, ours, supersampled reference), anisotropy K, a split-screen divider with one mode on
-each side, a preset picker, FPS and ms/frame, the inputs, the footprint under the cursor in
-texels, and "load your own" (PNG/JPEG noises and colour map, picked or dropped).
+naive, ours, supersampled reference), the colour filter (diagonal / correlated, 2D maps),
+shading (colour / specular: the two noises as slopes, modes unfiltered, mean, lean-diag,
+lean, reference), anisotropy K, a split-screen divider with one mode on each side, a
+preset picker, FPS and ms/frame, the inputs, the footprint under the cursor in texels, and
+"load your own" (PNG/JPEG noises and colour map, picked or dropped).
 The server listens on 127.0.0.1 only and writes only into --cache. Ctrl-C stops it.
 """
 
@@ -44,6 +50,7 @@ The server listens on 127.0.0.1 only and writes only into --cache. Ctrl-C stops 
 def add_view_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``view`` command to ``subparsers``; returns its parser."""
     from .cli import _int_at_least, add_pattern_arguments
+    from .shading import add_shading_arguments
 
     vp = subparsers.add_parser(
         "view", help="real-time WebGL2 viewer in the browser (local server)",
@@ -52,7 +59,9 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
         epilog=_VIEW_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
     vp.add_argument("bake", nargs="?", metavar="DIR", help="a bake directory to show ('micropatterns bake')")
     vp.add_argument("--bake", dest="bake_opt", metavar="DIR", help="the same as DIR")
-    add_pattern_arguments(vp, probes_default=None, colour_filter=False)
+    # --colour-filter and --shading set the page's toggles at start.
+    add_pattern_arguments(vp, probes_default=None, colour_filter=True)
+    add_shading_arguments(vp)
     se = vp.add_argument_group("server")
     se.add_argument("--port", type=_int_at_least(0, "0 (any free port) or more"), default=8765, metavar="P",
                     help="port on 127.0.0.1 (default 8765; 0 = any free port)")
@@ -94,6 +103,7 @@ def initial_entry(args, cache):
 def cmd_view(args) -> None:
     """Bake the initial pattern, serve the page until Ctrl-C."""
     from .cli import UsageError
+    from .shading import _lighting
     from .view import Cache, ViewerServer, default_cache_dir
 
     if args.port > 65535:
@@ -103,8 +113,14 @@ def cmd_view(args) -> None:
     cache = Cache(args.cache or default_cache_dir(), preset_size=args.preset_size, seed=args.seed,
                   gaussianize=not args.no_gaussianize, form=args.moments)
     entry = initial_entry(args, cache)
-    defaults = {} if args.probes is None else {"probes": args.probes}
-    server = ViewerServer(cache, entry, port=args.port, defaults=defaults)
+    wants = [opt for opt, on in (("--shading specular", args.shading == "specular"),
+                                 ("--colour-filter correlated", args.colour_filter == "correlated")) if on]
+    if wants and int(cache.manifest(entry["id"])["channels"]) != 2:
+        raise UsageError(f"{wants[0]} needs two noises and a 2D colour map; {entry['label']} has one noise")
+    defaults = {"colour_filter": args.colour_filter, "shading": args.shading}
+    if args.probes is not None:
+        defaults["probes"] = args.probes
+    server = ViewerServer(cache, entry, port=args.port, defaults=defaults, lighting=_lighting(args))
     print(f"micropatterns view: {entry['label']} at {server.url} (cache {cache.root}); Ctrl-C stops",
           flush=True)
     if not args.no_browser:

@@ -14,6 +14,9 @@
     gpu: null,            // its programs and textures
     cam: { tx: 0, ty: 0, dist: 1, pitch: 0.8, yaw: 0, fov: 1.0472 },
     scale: 1, modeL: 2, modeR: 0, split: false, splitX: 0.5,
+    colourFilter: "diagonal",             // ours: "diagonal" or "correlated" (2D maps only)
+    shading: "colour",                    // "colour" or "specular" (two noises as slopes)
+    shadeL: "lean", shadeR: "mean",       // shading modes (micropatterns.shading.MODES)
     probes: 1, aniso: 4, spp: 64, res: 1,   // replaced by /api/config defaults
     cursor: null,         // canvas pixel under the mouse, or null
     frameMs: [],
@@ -101,24 +104,27 @@
     }
   }
 
-  // The bake's texels, as stored: float16 -> HALF_FLOAT into RGBA16F, float32 -> FLOAT.
-  function texelData(buf, dtype) {
+  // The bake's texels, as stored: float16 -> HALF_FLOAT into RGBA16F / R16F, float32 ->
+  // FLOAT; 4 channels (moments, colour table) or 1 (the covariance C12).
+  function texelData(buf, dtype, channels) {
+    const one = channels === 1;
+    const format = one ? gl.RED : gl.RGBA;
     return dtype === "float16"
-      ? { data: new Uint16Array(buf), type: gl.HALF_FLOAT, internal: gl.RGBA16F }
-      : { data: new Float32Array(buf), type: gl.FLOAT, internal: gl.RGBA32F };
+      ? { data: new Uint16Array(buf), type: gl.HALF_FLOAT, internal: one ? gl.R16F : gl.RGBA16F, format }
+      : { data: new Float32Array(buf), type: gl.FLOAT, internal: one ? gl.R32F : gl.RGBA32F, format };
   }
 
   // Every level of the project's pyramid uploaded as it is: never generateMipmap (the levels
   // are deblurred means and exact block variances, not box-filtered copies).
-  function mipTexture(levels, dtype, side) {
+  function mipTexture(levels, dtype, side, channels = 4) {
     const tex = gl.createTexture();
     gl.bindTexture(gl.TEXTURE_2D, tex);
     gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
     gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
     levels.forEach((buf, l) => {
       const s = Math.max(1, side >> l);
-      const d = texelData(buf, dtype);
-      gl.texImage2D(gl.TEXTURE_2D, l, d.internal, s, s, 0, gl.RGBA, d.type, d.data);
+      const d = texelData(buf, dtype, channels);
+      gl.texImage2D(gl.TEXTURE_2D, l, d.internal, s, s, 0, d.format, d.type, d.data);
     });
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels.length - 1);
@@ -133,8 +139,8 @@
     const tex = gl.createTexture();
     gl.bindTexture(gl.TEXTURE_2D, tex);
     gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
-    const d = texelData(buf, dtype);
-    gl.texImage2D(gl.TEXTURE_2D, 0, d.internal, nx, ny, 0, gl.RGBA, d.type, d.data);
+    const d = texelData(buf, dtype, 4);
+    gl.texImage2D(gl.TEXTURE_2D, 0, d.internal, nx, ny, 0, d.format, d.type, d.data);
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
@@ -165,11 +171,15 @@
     const manifest = await fetchJSON(info.manifest);
     const files = manifest.files;
     const nlev = manifest.levels;
+    // Two noises: the covariance pyramid too (the correlated colour filter and lean read it).
+    const hasCov = info.channels === 2 && !!files.covariance_l0;
     const urls = [];
     for (let l = 0; l < nlev; l++) urls.push(info.base + files[`moments_l${l}`].bin);
+    if (hasCov) for (let l = 0; l < nlev; l++) urls.push(info.base + files[`covariance_l${l}`].bin);
     urls.push(info.base + files.colour_table.bin);
     const bufs = await Promise.all(urls.map(fetchBin));
     const table = bufs.pop();
+    const covBufs = hasCov ? bufs.splice(nlev, nlev) : [];
     const sh = info.shaders;
     const progs = {};
     for (const m of Object.keys(sh.plane)) progs[m] = program(sh.vertex, sh.plane[m], `plane.frag (MP_MODE ${m})`);
@@ -178,7 +188,9 @@
     const [ny, nx] = files.colour_table.shape;
     const next = {
       progs, present, footprint,
+      variants: {},       // correlated / shading programs, compiled when first drawn
       moments: mipTexture(bufs, files.moments_l0.dtype, manifest.example_side),
+      covariance: hasCov ? mipTexture(covBufs, files.covariance_l0.dtype, manifest.example_side, 1) : null,
       table: tableTexture(table, files.colour_table.dtype, nx, ny),
       vao: gl.createVertexArray(),
     };
@@ -188,12 +200,16 @@
     S.manifest = manifest;
     S.frameMs = [];
     if (old) {
-      for (const p of [...Object.values(old.progs), old.present, old.footprint]) gl.deleteProgram(p.p);
+      for (const p of [...Object.values(old.progs), ...Object.values(old.variants), old.present, old.footprint]) {
+        gl.deleteProgram(p.p);
+      }
       gl.deleteTexture(old.moments);
+      if (old.covariance) gl.deleteTexture(old.covariance);
       gl.deleteTexture(old.table);
       gl.deleteVertexArray(old.vao);
     }
     $("pattern-label").textContent = info.label;
+    syncPatternControls();
     showInputs();
     const presetName = (info.label.match(/^(\S+) \(preset/) || [])[1];
     if (presetName) $("preset").value = presetName;
@@ -257,14 +273,65 @@
   }
 
   // ------------------------------------------------------------------ drawing
-  function drawMode(mode, x0, w, h, view) {
+  // The toggles apply to two-noise patterns only (a 1D map has no cross term and no slopes).
+  function twoNoises() { return !!(S.pattern && S.pattern.channels === 2 && S.gpu && S.gpu.covariance); }
+  function specular() { return S.shading === "specular" && twoNoises(); }
+  function correlated() { return S.colourFilter === "correlated" && twoNoises(); }
+
+  // A program of the server's variants (kind "correlated" by plane.frag mode, "shading" by
+  // shading mode), compiled on first use.
+  function variant(kind, key) {
     const g = S.gpu;
-    const prog = g.progs[String(mode)];
-    gl.useProgram(prog.p);
+    const id = `${kind}:${key}`;
+    if (!g.variants[id]) {
+      const src = S.pattern.shaders[kind][key];
+      if (!src) throw new Error(`the server sent no ${kind} shader for ${key}`);
+      g.variants[id] = program(S.pattern.shaders.vertex, src,
+                               kind === "shading" ? `shading.frag (${key})` : `plane.frag (MP_MODE ${key}, correlated)`);
+    }
+    return g.variants[id];
+  }
+
+  function bindTextures() {
+    const g = S.gpu;
     gl.activeTexture(gl.TEXTURE0);
     gl.bindTexture(gl.TEXTURE_2D, g.moments);
+    gl.activeTexture(gl.TEXTURE1);
+    gl.bindTexture(gl.TEXTURE_2D, g.covariance);
     gl.activeTexture(gl.TEXTURE2);
     gl.bindTexture(gl.TEXTURE_2D, g.table);
+  }
+
+  function refStrata() { return Math.max(1, Math.round(Math.sqrt(S.spp))); }
+
+  // The shaded plane (shading.frag): one draw, the reference's n² strata included (as
+  // micropatterns.shading.ShadingRenderer does); the light is the server's Lighting.
+  function drawShading(mode, x0, w, h, view) {
+    const prog = variant("shading", mode);
+    gl.useProgram(prog.p);
+    bindTextures();
+    setUniforms(prog, S.pattern.uniforms);
+    setUniforms(prog, view);
+    setUniforms(prog, S.config.lighting);
+    setUniforms(prog, { mp_sky: S.config.sky, mp_probes: S.probes, mp_max_aniso: S.aniso,
+                        mp_ref_n: refStrata(), mp_ref_seed: S.config.ref_seed_mix });
+    gl.scissor(x0, 0, w, h);
+    gl.disable(gl.BLEND);
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+  }
+
+  // One side of the screen: a colour mode (plane.frag) or, with shading on, a shading mode.
+  function drawSide(left, x0, w, h, view) {
+    if (specular()) drawShading(left ? S.shadeL : S.shadeR, x0, w, h, view);
+    else drawMode(left ? S.modeL : S.modeR, x0, w, h, view);
+  }
+
+  function drawMode(mode, x0, w, h, view) {
+    const g = S.gpu;
+    const corr = correlated() && String(mode) in S.pattern.shaders.correlated;
+    const prog = corr ? variant("correlated", String(mode)) : g.progs[String(mode)];
+    gl.useProgram(prog.p);
+    bindTextures();
     setUniforms(prog, S.pattern.uniforms);
     setUniforms(prog, view);
     setUniforms(prog, { mp_sky: S.config.sky, mp_probes: S.probes, mp_max_aniso: S.aniso });
@@ -276,7 +343,7 @@
     }
     // The reference: n² strata in passes of at most 64, summed by additive blending (as
     // micropatterns.gpu.GPURenderer does).
-    const n = Math.max(1, Math.round(Math.sqrt(S.spp)));
+    const n = refStrata();
     gl.clearColor(0, 0, 0, 0);
     gl.clear(gl.COLOR_BUFFER_BIT);
     gl.enable(gl.BLEND);
@@ -303,10 +370,10 @@
     gl.enable(gl.SCISSOR_TEST);
     const sx = splitPixel(w);
     if (S.split) {
-      if (sx > 0) drawMode(S.modeL, 0, sx, h, view);
-      if (sx < w) drawMode(S.modeR, sx, w - sx, h, view);
+      if (sx > 0) drawSide(true, 0, sx, h, view);
+      if (sx < w) drawSide(false, sx, w - sx, h, view);
     } else {
-      drawMode(S.modeL, 0, w, h, view);
+      drawSide(true, 0, w, h, view);
     }
     gl.disable(gl.SCISSOR_TEST);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
@@ -317,9 +384,16 @@
     gl.bindTexture(gl.TEXTURE_2D, t.tex);
     setUniforms(pr, { mp_present_frame: 0, mp_present_split: S.split ? sx : -1, mp_present_line: [1, 1, 1] });
     gl.drawArrays(gl.TRIANGLES, 0, 3);
+    $("label-left").textContent = sideLabel(true);
+    $("label-right").textContent = S.split ? sideLabel(false) : "";
+  }
+
+  function sideLabel(left) {
+    if (specular()) return `specular: ${left ? S.shadeL : S.shadeR}`;
     const names = Object.fromEntries(Object.entries(S.config.modes).map(([k, v]) => [v, k]));
-    $("label-left").textContent = names[S.modeL] === "filtered" ? "ours" : names[S.modeL];
-    $("label-right").textContent = S.split ? (names[S.modeR] === "filtered" ? "ours" : names[S.modeR]) : "";
+    const name = names[left ? S.modeL : S.modeR];
+    if (name !== "filtered") return name;
+    return correlated() ? "ours (correlated)" : "ours";
   }
 
   const syncPixel = new Uint8Array(4);
@@ -521,14 +595,9 @@
       b.addEventListener("click", () => setCamera(name));
       cams.append(b);
     }
-    for (const id of ["mode-left", "mode-right"]) {
-      const sel = $(id);
-      for (const [name, v] of Object.entries(cfg.modes)) {
-        option(sel, v, { filtered: "ours (filtered)", naive: "naive MIP", reference: "supersampled reference", unfiltered: "unfiltered" }[name] || name);
-      }
-    }
-    $("mode-left").value = String(S.modeL);
-    $("mode-right").value = String(S.modeR);
+    for (const f of cfg.colour_filters) option($("colour-filter"), f, f);
+    for (const [v, t] of [["colour", "colour"], ["specular", "specular (the noises as slopes)"]]) option($("shading"), v, t);
+    fillModeSelects();
     for (const k of [1, 2, 4, 8, 16, 32]) option($("aniso"), k, String(k));
     $("aniso").value = String(S.aniso);
     for (const [v, t] of [[0, "automatic"], [1, "1 (the seed's estimator)"], [2, "2×2"], [4, "4×4"]]) option($("probes"), v, t);
@@ -538,8 +607,10 @@
     $("spp").value = String(S.spp);
     // A new setting starts a new timing window: the readout is of what is on screen.
     const bind = (id, fn) => $(id).addEventListener("input", () => { fn($(id)); S.frameMs = []; requestRender(); });
-    bind("mode-left", (el) => { S.modeL = Number(el.value); });
-    bind("mode-right", (el) => { S.modeR = Number(el.value); });
+    bind("mode-left", (el) => { if (specular()) S.shadeL = el.value; else S.modeL = Number(el.value); });
+    bind("mode-right", (el) => { if (specular()) S.shadeR = el.value; else S.modeR = Number(el.value); });
+    bind("colour-filter", (el) => { S.colourFilter = el.value; });
+    bind("shading", (el) => { S.shading = el.value; syncPatternControls(); });
     bind("split", (el) => { S.split = el.checked; });
     bind("aniso", (el) => { S.aniso = Number(el.value); });
     bind("probes", (el) => { S.probes = Number(el.value); });
@@ -549,6 +620,38 @@
     bind("resolution", (el) => { S.res = Number(el.value); sizeCanvas(); });
     $("show-inputs").addEventListener("input", () => { $("inputs").hidden = !$("show-inputs").checked; });
     setupUpload();
+  }
+
+  // The mode selectors list the colour modes, or the shading modes when shading is on.
+  function fillModeSelects() {
+    const spec = specular();
+    for (const [id, left] of [["mode-left", true], ["mode-right", false]]) {
+      const sel = $(id);
+      sel.replaceChildren();
+      if (spec) {
+        for (const m of S.config.shading_modes) option(sel, m, m === "reference" ? "supersampled reference" : m);
+        sel.value = left ? S.shadeL : S.shadeR;
+      } else {
+        for (const [name, v] of Object.entries(S.config.modes)) {
+          option(sel, v, { filtered: "ours (filtered)", naive: "naive MIP", reference: "supersampled reference", unfiltered: "unfiltered" }[name] || name);
+        }
+        sel.value = String(left ? S.modeL : S.modeR);
+      }
+    }
+  }
+
+  // The colour filter and shading toggles need two noises: disabled (and shown as off) for
+  // a 1D map.
+  function syncPatternControls() {
+    const two = twoNoises();
+    const why = two ? "" : "needs two noises and a 2D colour map";
+    for (const [id, value] of [["colour-filter", two ? S.colourFilter : "diagonal"], ["shading", two ? S.shading : "colour"]]) {
+      $(id).disabled = !two;
+      $(id).title = why;
+      $(id).value = value;
+    }
+    $("colour-filter").disabled = !two || specular();
+    fillModeSelects();
   }
 
   async function choosePreset(name) {
@@ -690,6 +793,10 @@
       S.aniso = d.max_aniso;
       S.spp = d.spp;
       S.scale = d.scale;
+      S.colourFilter = d.colour_filter;
+      S.shading = d.shading;
+      S.shadeL = d.shading_left;
+      S.shadeR = d.shading_right;
       setupControls();
       setupInteraction();
       setCamera(d.camera);
@@ -708,22 +815,28 @@
     get state() {
       return { cam: { ...S.cam }, scale: S.scale, modeL: S.modeL, modeR: S.modeR, split: S.split, splitX: S.splitX,
                probes: S.probes, aniso: S.aniso, spp: S.spp, pattern: S.pattern && S.pattern.id,
+               colourFilter: S.colourFilter, shading: S.shading, shadeL: S.shadeL, shadeR: S.shadeR,
+               effective: { correlated: correlated(), specular: specular() },
                label: S.pattern && S.pattern.label, footprint: S.lastFootprint || null };
     },
     viewUniforms: () => viewUniforms($("view").width, $("view").height),
     eye,
     set(opts) {
       if (opts.camera) setCamera(opts.camera);
-      for (const k of ["scale", "modeL", "modeR", "split", "splitX", "probes", "aniso", "spp"]) if (k in opts) S[k] = opts[k];
+      for (const k of ["scale", "modeL", "modeR", "split", "splitX", "probes", "aniso", "spp", "colourFilter", "shading",
+                       "shadeL", "shadeR"]) if (k in opts) S[k] = opts[k];
+      syncPatternControls();
       if (opts.cam) Object.assign(S.cam, opts.cam);
       S.frameMs = [];
       frame(null);
       probeFootprint();
       return this.state;
     },
+    // mode: a plane.frag mode number (colour), or a shading mode name (specular).
     bench(mode, frames, warmup) {
-      S.modeL = mode;
+      if (typeof mode === "string") { S.shading = "specular"; S.shadeL = mode; } else { S.shading = "colour"; S.modeL = mode; }
       S.split = false;
+      syncPatternControls();
       const c = $("view");
       const buf = new Uint8Array(c.width * c.height * 4);
       const out = [];
