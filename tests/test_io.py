@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import stat
-import time
 import warnings
 from pathlib import Path
 
@@ -156,31 +155,50 @@ def test_not_a_path():
         mio.read_image(12)  # type: ignore[arg-type]
 
 
-def test_unreadable_file(make_image):
-    if os.geteuid() == 0:
-        pytest.skip("root can read any file")
+def test_unreadable_file(make_image, monkeypatch):
     path = make_image("rgb")
     path.chmod(0)
+    if os.geteuid() == 0:
+        # root reads any file (CI runs as root): refuse the open the way the kernel would.
+        import builtins
+
+        real_open = builtins.open
+
+        def refuse(file, *a, **kw):
+            if os.fspath(file) == os.fspath(path):
+                raise PermissionError(13, "Permission denied", os.fspath(file))
+            return real_open(file, *a, **kw)
+
+        monkeypatch.setattr(builtins, "open", refuse)
     with pytest.raises(MicropatternsError) as excinfo:
         mio.read_image(path)
-    assert_one_line_error(excinfo, path)
+    assert_one_line_error(excinfo, path, "ermission")
 
 
-def test_oversized_refused_from_header(make_image):
+def test_oversized_refused_from_header(make_image, monkeypatch):
     path = make_image("oversized")  # header says 9000x9000, the data is 8x8
-    start = time.perf_counter()
+    # Refused from the header alone: decoding the pixels would fail this test.
+    from PIL import ImageFile
+
+    def no_decode(self):
+        raise AssertionError("an oversized image was decoded")
+
+    monkeypatch.setattr(ImageFile.ImageFile, "load", no_decode)
     with pytest.raises(MicropatternsError) as excinfo:
         mio.read_image(path)
-    assert time.perf_counter() - start < 0.5
     assert_one_line_error(excinfo, path, "9000x9000", "8192")
 
 
-def test_decompression_bomb_refused_from_header(make_image):
+def test_decompression_bomb_refused_from_header(make_image, monkeypatch):
     path = make_image("bomb")  # header says 20000x20000: Pillow's own error
-    start = time.perf_counter()
+    from PIL import ImageFile
+
+    def no_decode(self):
+        raise AssertionError("a decompression bomb was decoded")
+
+    monkeypatch.setattr(ImageFile.ImageFile, "load", no_decode)
     with pytest.raises(MicropatternsError) as excinfo:
         mio.read_image(path, max_side=100_000)
-    assert time.perf_counter() - start < 0.5
     assert_one_line_error(excinfo, path, "400000000 pixels", "decompression-bomb")
 
 

@@ -2,7 +2,9 @@
 refusal of the issue's safety list — 127.0.0.1 only, Host/Origin (DNS rebinding), the 32 MB
 cap, PNG/JPEG only, no path outside its own files, no write outside its cache — with raw
 http.client requests. Also the viewer's own shaders (they validate; the present pass's sRGB
-is colormap.linear_to_srgb) and that the uniforms it sends are GPUPattern's.
+is colormap.linear_to_srgb; the correlated and shading variants are the renderers' programs,
+two-noise patterns only) and that the uniforms and defines it sends are GPUPattern's, the
+lighting shading.Lighting's, and the command's --colour-filter / --shading start values.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ from micropatterns import gpu, view
 from micropatterns.bake import write_bake
 from micropatterns.colormap import linear_to_srgb
 from micropatterns.presets import load_preset
+from micropatterns.shading import MODES as SHADING_MODES
+from micropatterns.shading import Lighting, shading_defines
 
 PRESET_SIZE = 32
 
@@ -155,11 +159,42 @@ def test_pattern_uniforms_are_gpupatterns(ctx, tmp_path):
         for name, value in gp.uniforms.items():
             np.testing.assert_allclose(np.ravel(sent[name]), np.ravel(value), rtol=1e-6, err_msg=name)
         assert set(sent) == set(gp.uniforms)
+        # The toggles' programs are the ones GPURenderer and ShadingRenderer build.
+        assert view.bake_defines(manifest) == gp.defines
+        shaders = view.page_shaders(manifest)
+        # (GPURenderer.program's defines for render(..., "ours", colour_filter="correlated").)
+        assert shaders["correlated"] == {"2": gpu.shader_source("plane.frag", "es300", dict(
+            gp.defines, MP_MODE=2, MP_MIXTURE=1, MP_COVARIANCE=1, MP_CORRELATED=1, MP_SCREEN_DERIVATIVES=0))}
+        assert list(shaders["shading"]) == list(SHADING_MODES)
+        for mode, src in shaders["shading"].items():
+            assert src == gpu.shader_source("shading.frag", "es300", shading_defines(gp.defines, mode)), mode
+        assert "#define MP_CORRELATED 1" in shaders["correlated"]["2"]
+        assert "#define MP_COVARIANCE 1" in shaders["shading"]["lean"]
+        assert "#define MP_COVARIANCE 0" in shaders["shading"]["mean"]
     finally:
         gp.release()
 
 
-def test_viewer_shaders_validate(tmp_path):
+def test_one_noise_has_no_toggle_shaders(tmp_path):
+    """A 1D map has no cross term and no slopes: no correlated or shading programs."""
+    write_bake(load_preset("green", 16), tmp_path / "g", dtype="float16")
+    shaders = view.page_shaders(json.loads((tmp_path / "g" / "manifest.json").read_text()))
+    assert shaders["correlated"] == {} and shaders["shading"] == {} and set(shaders["plane"]) == {"0", "1", "2", "3"}
+
+
+def test_config_lighting_is_shadings():
+    cfg = view.config()
+    assert cfg["colour_filters"] == ["diagonal", "correlated"] and cfg["shading_modes"] == list(SHADING_MODES)
+    for light in (Lighting(), Lighting(amplitude=0.5, roughness=0.3)):
+        got = view.config(None, light)["lighting"]
+        want = light.uniforms()
+        assert set(got) == set(want)
+        for k, v in want.items():
+            np.testing.assert_allclose(np.ravel(got[k]), np.ravel(v), rtol=1e-12, err_msg=k)
+    json.dumps(cfg, allow_nan=False)
+
+
+def test_viewer_shaders_validate(served, tmp_path):
     exe = shutil.which("glslangValidator")
     if exe is None:
         pytest.fail("glslangValidator not found: apt-get install glslang-tools")
@@ -169,6 +204,16 @@ def test_viewer_shaders_validate(tmp_path):
             path.write_text(gpu.shader_source(name, target))
             r = subprocess.run([exe, str(path)], capture_output=True, text=True, timeout=60)
             assert r.returncode == 0, r.stdout + r.stderr
+    # Every ES 3.00 program the page may compile for a two-noise pattern, variants included.
+    shaders = json.loads(served[1].request("GET", "/api/config")[2])["initial"]["shaders"]
+    sources = [("plane", m, src) for m, src in shaders["plane"].items()]
+    sources += [(kind, m, src) for kind in ("correlated", "shading") for m, src in shaders[kind].items()]
+    assert len(sources) == 4 + 1 + 5
+    for kind, m, src in sources:
+        path = tmp_path / f"{kind}_{m}.frag"
+        path.write_text(src)
+        r = subprocess.run([exe, str(path)], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0, f"{kind} {m}: " + r.stdout + r.stderr
 
 
 def test_present_pass_is_linear_to_srgb(ctx):
@@ -407,6 +452,9 @@ def _cli(*args, timeout=60):
     (["{missing}", "--bake", "x"], "once"),
     (["--preset", "nope"], "unknown preset"),
     (["--preset", "camo", "--noise", "a.png"], "--preset"),
+    (["--preset", "green", "--shading", "specular"], "two noises"),
+    (["--preset", "green", "--colour-filter", "correlated"], "two noises"),
+    (["--colour-filter", "full"], "--colour-filter"),
 ])
 def test_view_command_bad_input(tmp_path, args, needle):
     args = [a.format(missing=tmp_path / "nope") for a in args]
@@ -426,17 +474,14 @@ def _serve(tmp_path, *args):
         line = proc.stdout.readline()
         assert " at http://127.0.0.1:" in line, line + proc.stderr.read()
         port = int(line.split("http://127.0.0.1:")[1].split("/")[0])
-        deadline = time.time() + 30
-        while True:
+        for _ in range(300):   # the server is up once it printed its URL; retry briefly anyway
             try:
                 c = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
                 c.request("GET", "/api/config")
-                cfg = json.loads(c.getresponse().read())
-                break
+                return json.loads(c.getresponse().read())
             except ConnectionError:
-                assert time.time() < deadline
                 time.sleep(0.1)
-        return cfg
+        raise AssertionError(f"the view server on port {port} never answered")
     finally:
         proc.terminate()
         proc.wait(timeout=10)
@@ -459,3 +504,13 @@ def test_view_command_serves_files(tmp_path):
     assert init["channels"] == 1 and init["label"] == "n.npy + p.json" and cfg["defaults"]["probes"] == 3
     assert [i["role"] for i in init["inputs"]] == ["noise1", "colormap"]
     assert list((tmp_path / "c").iterdir()) and {p.name for p in tmp_path.iterdir()} == {"n.npy", "p.json", "c"}
+
+
+def test_view_command_starts_the_toggles(tmp_path):
+    """--colour-filter and --shading set the page's start values; --amplitude its light."""
+    cfg = _serve(tmp_path, "--preset", "ridges", "--preset-size", "16", "--colour-filter", "correlated",
+                 "--shading", "specular", "--amplitude", "0.5")
+    d = cfg["defaults"]
+    assert (d["colour_filter"], d["shading"]) == ("correlated", "specular")
+    assert cfg["lighting"]["mp_shading_amplitude"] == 0.5 and cfg["initial"]["channels"] == 2
+    assert set(cfg["initial"]["shaders"]["shading"]) == set(SHADING_MODES)
