@@ -2,7 +2,8 @@
 
 The viewer (:mod:`micropatterns.view`) is served on an ephemeral 127.0.0.1 port with a
 temporary cache, and Debian Chromium, driven through Playwright, renders preset ``camo``
-(1024² examples) on a 1024² canvas: ours (filtered, the GPU default 2×2 probe mixture) and
+(1024² examples) on a 1024² canvas: ours (filtered, the page's default setting, which is
+:data:`micropatterns.render.GPU_DEFAULT`) and
 unfiltered, on the oblique and grazing cameras. Every timed frame is the full frame —
 plane.frag into the float target, the sRGB present pass — and ends with a read back of
 the whole canvas, so the draw has run (llvmpipe renders only what is read). Ratios are of
@@ -84,6 +85,7 @@ def open_viewer(browser, url: str, size: int, *, timeout_ms: int = 120_000):
 def run_browser_bench(*, quick: bool = False) -> dict:
     """Measure; returns the JSON-ready result (see the module docstring)."""
     from .bench import machine
+    from .render import GPU_DEFAULT
     from .view import Cache, ViewerServer
 
     why = missing()
@@ -123,7 +125,8 @@ def run_browser_bench(*, quick: bool = False) -> dict:
         "canvas": [size, size],
         "example_size": example,
         "preset": "camo",
-        "probes": 2,
+        "probes": int(GPU_DEFAULT["probes"]),
+        "max_aniso": int(GPU_DEFAULT["max_aniso"]),
         "renderer": renderer,
         "chromium": version,
         "flags": FLAGS,
@@ -142,7 +145,8 @@ def format_browser_bench(result: dict) -> str:
         f"browser: Chromium {result['chromium']}, WebGL2 renderer: {result['renderer']}",
         f"machine: {result['machine']['cpu']} ({result['machine']['cpu_count']} CPUs)",
         f"viewer frame {w}x{h}, preset {result['preset']} ({result['example_size']}² examples), "
-        f"ours = 2x2 probe mixture; full frame + canvas read back per frame",
+        f"ours = probes {result['probes']}, aniso {result['max_aniso']}, mixture; "
+        "full frame + canvas read back per frame",
         text_table(Table(["camera", "mode", "frames", "ms/frame (median)", "ms/frame (min)"], [
             [r["camera"], r["mode"], r["frames"], f"{r['ms_median']:.1f}", f"{r['ms_min']:.1f}"]
             for r in result["timings"]
