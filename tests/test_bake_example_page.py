@@ -117,3 +117,43 @@ def test_example_page_rejects_a_bad_query(browser, serve, tmp_path):
     for query, words in (("eye=0,zero,1", "eye"), ("filter=blurred", "filter")):
         err, res = _open(browser, f"{base}/example/index.html?{query}")
         assert res is None and err is not None and words in err, (query, err)
+
+
+def test_example_page_matches_the_viewer(browser, serve, tmp_path):
+    """The issue's check as stated: the example page and the viewer (``micropatterns view
+    DIR``) show the same bake at the same camera to PSNR >= 35 dB."""
+    import base64
+    import io
+
+    from PIL import Image
+
+    from micropatterns import view as viewer_server
+
+    pattern = load_preset("camo", 128)
+    out = write_bake(pattern, tmp_path / "bake", dtype="float16")
+    size, probes, aniso = 192, 2, int(pattern.max_aniso)
+    v = make_view("oblique", size, size, side=pattern.field.side)
+    err, res = _open(browser, f"{serve(out)}/example/index.html?{_query(v, probes)}")
+    assert err is None, f"the example page failed: {err}"
+    example = np.asarray(res["pixels"], np.uint8).reshape(size, size, 4)[::-1, :, :3]
+
+    cache = viewer_server.Cache(tmp_path / "cache", preset_size=128)
+    server = viewer_server.ViewerServer(cache, cache.add_bake(out), port=0).start()
+    page = browser.new_page(viewport={"width": size + 340, "height": 760})
+    try:
+        page.goto(f"{server.url}?size={size}x{size}")
+        page.wait_for_function("() => (window.mpViewer && mpViewer.ready) || "
+                               "document.getElementById('error').textContent", timeout=120_000)
+        assert page.text_content("#error") == ""
+        page.evaluate("(o) => mpViewer.set(o)", {"camera": "oblique", "scale": 1.0, "split": False,
+                                                "modeL": 2, "probes": probes, "aniso": aniso})
+        url = page.evaluate("document.getElementById('view').toDataURL('image/png')")
+        shown = np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB"))
+    finally:
+        page.close()
+        server.close()
+    assert shown.shape == example.shape
+    p = _psnr(example, shown)
+    print(f"example page against the viewer: PSNR {p:.2f} dB")
+    assert p >= 35.0, f"example page against the viewer: PSNR {p:.1f} dB"
+    assert shown.reshape(-1, 3).std(axis=0).max() > 5
