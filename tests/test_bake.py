@@ -55,7 +55,7 @@ def _siblings(d: Path) -> list[str]:
 def test_bake_arrays_are_the_uploaded_data(camo, green):
     m, blobs = bake_arrays(camo)
     chain = camo.field.pyramid.chain
-    assert m["format"] == "micropatterns-bake" and m["version"] == 1
+    assert m["format"] == "micropatterns-bake" and m["version"] == bake.VERSION
     assert m["channels"] == 2 and m["example_side"] == 64 and m["levels"] == chain.levels == 7
     for lv in range(chain.levels):
         s = 64 >> lv
@@ -255,7 +255,7 @@ def test_load_bake_rejects_damage(green, tmp_path):
         (d / "manifest.json").write_text(json.dumps(m))
         return d
 
-    _one_line_error(edited("v2", lambda m: m.update(version=2)), "version 2; this micropatterns reads version 1")
+    _one_line_error(edited("v1", lambda m: m.update(version=1)), f"version 1; this micropatterns reads version {bake.VERSION}")
     _one_line_error(edited("fmt", lambda m: m.update(format="other")), "not a micropatterns-bake manifest")
     _one_line_error(edited("shape", lambda m: m["files"]["moments_l0"].update(shape=[32, 32, 4])),
                     r"moments_l0 has shape \[32, 32, 4\], expected \[64, 64, 4\]")

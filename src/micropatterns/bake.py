@@ -62,7 +62,8 @@ __all__ = [
 ]
 
 FORMAT = "micropatterns-bake"
-VERSION = 1
+#: 2: the estimator block records capped_probe_widths (capped footprints changed then).
+VERSION = 2
 DTYPES = ("float16", "float32")
 MANIFEST = "manifest.json"
 
