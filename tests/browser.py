@@ -28,6 +28,18 @@ def missing() -> str | None:
     return None
 
 
+def canvas_pixels(page, selector: str = "#view"):
+    """The canvas ``selector`` of ``page`` as displayed, ``(H, W, 3)`` uint8, rows top to bottom."""
+    import base64
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    url = page.evaluate("(s) => document.querySelector(s).toDataURL('image/png')", selector)
+    return np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB"))
+
+
 def launch(playwright):
     """A Chromium ``Browser`` with the project's flags."""
     from micropatterns.bench_browser import launch as launch_chromium

@@ -17,12 +17,12 @@ import numpy as np
 import pytest
 
 from micropatterns.bake import write_bake
-from micropatterns.colormap import linear_to_srgb
+from micropatterns.metrics import psnr, srgb8
 from micropatterns.presets import load_preset
 from micropatterns.render import SKY_SRGB, render
 from micropatterns.scene import make_view
 
-from browser import ARTIFACTS
+from browser import ARTIFACTS, canvas_pixels
 
 
 class _Quiet(SimpleHTTPRequestHandler):
@@ -65,11 +65,6 @@ def _open(browser, url: str):
         page.close()
 
 
-def _psnr(a, b) -> float:
-    mse = float(np.mean((a.astype(np.float64) - b.astype(np.float64)) ** 2))
-    return float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse)
-
-
 @pytest.mark.parametrize("preset,dtype,camera,colour_filter,scale,probes", [
     ("camo", "float16", "oblique", "diagonal", 1.0, 2),
     ("green", "float32", "grazing", "diagonal", 1.0, 2),
@@ -85,20 +80,20 @@ def test_example_page_matches_the_renderer(browser, serve, tmp_path, preset, dty
     err, res = _open(browser, f"{serve(out)}/example/index.html?{_query(view, probes)}")
     assert err is None, f"the example page failed: {err}"
     got = np.asarray(res["pixels"], np.uint8).reshape(view.height, view.width, 4)[::-1, :, :3]
-    want = np.round(linear_to_srgb(render(pattern, view, "ours", probes=probes)) * 255).astype(np.uint8)
-    psnr = _psnr(got, want)
-    if psnr < 35.0:
+    want = srgb8(render(pattern, view, "ours", probes=probes))
+    p = psnr(got, want)
+    if p < 35.0:
         from PIL import Image
 
         ARTIFACTS.mkdir(exist_ok=True)
         Image.fromarray(np.concatenate([got, want], axis=1)).save(ARTIFACTS / f"example_page_{preset}_{colour_filter}.png")
-    print(f"{preset} {dtype} {camera} {colour_filter}: PSNR {psnr:.2f} dB")
-    assert psnr >= 35.0, f"{preset} {camera} {colour_filter}: PSNR {psnr:.1f} dB against render() (see {ARTIFACTS})"
+    print(f"{preset} {dtype} {camera} {colour_filter}: PSNR {p:.2f} dB")
+    assert p >= 35.0, f"{preset} {camera} {colour_filter}: PSNR {p:.1f} dB against render() (see {ARTIFACTS})"
     if colour_filter == "correlated":   # closer to its own filter than to the diagonal one
         diag = render(load_preset(preset, 64), view, "ours", probes=probes)
-        other = _psnr(got, np.round(linear_to_srgb(diag) * 255).astype(np.uint8))
+        other = psnr(got, srgb8(diag))
         print(f"  against the diagonal filter: {other:.2f} dB")
-        assert psnr > other + 3.0, (psnr, other)
+        assert p > other + 3.0, (p, other)
     # Not a blank or constant image: the plane is there, with a pattern on it.
     assert got.reshape(-1, 3).std(axis=0).max() > 5
 
@@ -122,12 +117,8 @@ def test_example_page_rejects_a_bad_query(browser, serve, tmp_path):
 def test_example_page_matches_the_viewer(browser, serve, tmp_path):
     """The issue's check as stated: the example page and the viewer (``micropatterns view
     DIR``) show the same bake at the same camera to PSNR >= 35 dB."""
-    import base64
-    import io
-
-    from PIL import Image
-
     from micropatterns import view as viewer_server
+    from micropatterns.bench_browser import open_viewer
 
     pattern = load_preset("camo", 128)
     out = write_bake(pattern, tmp_path / "bake", dtype="float16")
@@ -139,21 +130,16 @@ def test_example_page_matches_the_viewer(browser, serve, tmp_path):
 
     cache = viewer_server.Cache(tmp_path / "cache", preset_size=128)
     server = viewer_server.ViewerServer(cache, cache.add_bake(out), port=0).start()
-    page = browser.new_page(viewport={"width": size + 340, "height": 760})
     try:
-        page.goto(f"{server.url}?size={size}x{size}")
-        page.wait_for_function("() => (window.mpViewer && mpViewer.ready) || "
-                               "document.getElementById('error').textContent", timeout=120_000)
-        assert page.text_content("#error") == ""
+        page = open_viewer(browser, server.url, size)
         page.evaluate("(o) => mpViewer.set(o)", {"camera": "oblique", "scale": 1.0, "split": False,
                                                 "modeL": 2, "probes": probes, "aniso": aniso})
-        url = page.evaluate("document.getElementById('view').toDataURL('image/png')")
-        shown = np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB"))
-    finally:
+        shown = canvas_pixels(page)
         page.close()
+    finally:
         server.close()
     assert shown.shape == example.shape
-    p = _psnr(example, shown)
+    p = psnr(example, shown)
     print(f"example page against the viewer: PSNR {p:.2f} dB")
     assert p >= 35.0, f"example page against the viewer: PSNR {p:.1f} dB"
     assert shown.reshape(-1, 3).std(axis=0).max() > 5

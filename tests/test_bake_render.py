@@ -9,20 +9,11 @@ from PIL import Image
 
 from micropatterns import cli
 from micropatterns.bake import BakedPattern, load_baked_pattern, write_bake
-from micropatterns.colormap import linear_to_srgb
 from micropatterns.errors import MicropatternsError
+from micropatterns.metrics import psnr, psnr_srgb8
 from micropatterns.presets import load_preset
 from micropatterns.render import render
 from micropatterns.scene import make_view
-
-
-def _srgb8(a):
-    return np.round(linear_to_srgb(a) * 255.0)
-
-
-def _psnr(a, b) -> float:
-    mse = float(np.mean((np.asarray(a, np.float64) - np.asarray(b, np.float64)) ** 2))
-    return float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse)
 
 
 @pytest.mark.parametrize("preset", ["camo", "green"])
@@ -37,7 +28,7 @@ def test_round_trip_render(tmp_path, preset, dtype):
             kw = dict(probes=2, spp=16)
             direct = render(pattern, view, mode, **kw)
             again = render(baked, view, mode, **kw)
-            psnr = _psnr(_srgb8(direct), _srgb8(again))
+            psnr = psnr_srgb8(direct, again)
             assert psnr >= 50.0, (preset, dtype, camera, mode, psnr)
             if dtype == "float32":    # the same texels and uniforms: the same image
                 np.testing.assert_array_equal(direct, again)
@@ -70,7 +61,7 @@ def test_render_cli_from_a_bake(tmp_path, capsys):
     assert cli.main(["render", "--bake", str(bake_dir), *common, "-o", str(tmp_path / "baked.png")]) == 0
     assert cli.main(["render", "--preset", "camo", "--preset-size", "64", *common,
                      "-o", str(tmp_path / "direct.png")]) == 0
-    assert _psnr(_png(tmp_path / "baked.png"), _png(tmp_path / "direct.png")) >= 50.0
+    assert psnr(_png(tmp_path / "baked.png"), _png(tmp_path / "direct.png")) >= 50.0
     capsys.readouterr()
     bad = [
         (["--preset", "camo"], "drop --preset"),

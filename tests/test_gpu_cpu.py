@@ -16,8 +16,8 @@ import pytest
 
 import micropatterns as mp
 from micropatterns import gpu, noise
-from micropatterns.colormap import linear_to_srgb
 from micropatterns.errors import MicropatternsError
+from micropatterns.metrics import psnr_srgb8
 from micropatterns.render import SKY, render, render_cpu
 from micropatterns.scene import SweepView, make_view
 
@@ -37,13 +37,6 @@ def exact(ctx, patterns):
 @pytest.fixture(scope="module")
 def default(ctx, patterns):
     return {k: gpu.GPURenderer(gpu.GPUPattern(p, ctx)) for k, p in patterns.items()}
-
-
-def psnr8(a: np.ndarray, b: np.ndarray) -> float:
-    qa = np.rint(linear_to_srgb(a) * 255.0)
-    qb = np.rint(linear_to_srgb(b) * 255.0)
-    mse = float(np.mean((qa - qb) ** 2))
-    return float("inf") if mse == 0 else 10.0 * np.log10(255.0 ** 2 / mse)
 
 
 def rmse(a, b) -> float:
@@ -133,7 +126,7 @@ def test_end_to_end_psnr(default, patterns, name, camera):
         g = r.render(view, mode, **kw)
         c = render_cpu(pat, view, mode, **kw)
         assert g.shape == c.shape == (64, 96, 3)
-        p = psnr8(g, c)
+        p = psnr_srgb8(g, c)
         assert p >= 40.0, f"{name} {camera} {mode} {kw}: PSNR {p:.1f} dB"
         # Sky pixels are the one SKY constant on both backends.
         assert np.allclose(g[~valid], SKY.astype(np.float32)) and np.allclose(c[~valid], SKY)
@@ -144,7 +137,7 @@ def test_render_dispatch_and_es300(ctx, patterns):
     view = make_view("oblique", 32, 24)
     g = render(pat, view, "ours", probes=1)
     c = render(pat, view, "filtered", backend="cpu", probes=1)
-    assert psnr8(g, c) >= 40.0
+    assert psnr_srgb8(g, c) >= 40.0
     es = gpu.GPURenderer(gpu.GPUPattern(pat, ctx), target="es300")
     assert np.abs(es.render(view, "filtered", probes=1) - g).max() < 1e-5
     with pytest.raises(MicropatternsError):
@@ -159,7 +152,7 @@ def test_screen_derivatives_option(default, patterns):
     view = make_view("oblique", 64, 48)
     a = r.render(view, "filtered", probes=1)
     b = r.render(view, "filtered", probes=1, screen_derivatives=True)
-    assert psnr8(a, b) >= 30.0
+    assert psnr_srgb8(a, b) >= 30.0
 
 
 # ----------------------------------------------------------------------------- (c)

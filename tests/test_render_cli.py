@@ -6,15 +6,11 @@ import numpy as np
 from PIL import Image
 
 from micropatterns import cli
+from micropatterns.metrics import psnr
 
 
 def _png(path):
     return np.asarray(Image.open(path).convert("RGB"), dtype=np.float64)
-
-
-def _psnr(a, b):
-    mse = np.mean((a - b) ** 2)
-    return float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse)
 
 
 BASE = ["render", "--preset", "camo", "--preset-size", "64", "--size", "48x32"]
@@ -37,7 +33,7 @@ def test_gpu_and_cpu_backends_agree(tmp_path):
         out = tmp_path / f"{backend}.png"
         assert cli.main(BASE + ["--camera", "oblique", "--backend", backend, "-o", str(out)]) == 0
         imgs.append(_png(out))
-    assert _psnr(*imgs) >= 40.0
+    assert psnr(*imgs) >= 40.0
 
 
 def test_sweep_and_compare(tmp_path):

@@ -18,8 +18,8 @@ from scipy.stats import multivariate_normal
 import micropatterns as mp
 from micropatterns import gpu, shading
 from micropatterns.cli import main
-from micropatterns.colormap import linear_to_srgb
 from micropatterns.errors import MicropatternsError
+from micropatterns.metrics import psnr_srgb8
 from micropatterns.scene import SweepView, make_view
 
 L = shading.Lighting()
@@ -33,13 +33,6 @@ def ridges():
 @pytest.fixture(scope="module")
 def ridges256():
     return mp.load_preset("ridges", 256)
-
-
-def psnr8(a: np.ndarray, b: np.ndarray) -> float:
-    qa = np.rint(linear_to_srgb(a) * 255.0)
-    qb = np.rint(linear_to_srgb(b) * 255.0)
-    mse = float(np.mean((qa - qb) ** 2))
-    return float("inf") if mse == 0 else 10.0 * np.log10(255.0 ** 2 / mse)
 
 
 # ----------------------------------------------------------------------------- the model
@@ -140,7 +133,7 @@ def test_gpu_matches_cpu(renderer, ridges, camera):
         g = renderer.render(view, mode, L, mixture=mixture)
         c = shading.render_shading_cpu(ridges.field, view, mode, L, mixture=mixture)
         assert g.shape == c.shape == (48, 48, 3)
-        p = psnr8(g, c)
+        p = psnr_srgb8(g, c)
         assert p >= 40.0, f"{camera} {mode} mixture={mixture}: PSNR {p:.1f} dB"
         if mode != "unfiltered":       # a point sample near the horizon is float32-sensitive
             assert np.abs(g[valid] - c[valid]).max() < 1e-3

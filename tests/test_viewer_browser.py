@@ -12,7 +12,6 @@ Never skips: without Chromium or Playwright the ``browser`` fixture fails with t
 from __future__ import annotations
 
 import base64
-import io
 import json
 
 import numpy as np
@@ -21,8 +20,9 @@ from PIL import Image
 
 import browser as chromium
 from micropatterns import gpu, view
-from micropatterns.colormap import Colormap, linear_to_srgb
+from micropatterns.colormap import Colormap
 from micropatterns.field import NoiseField
+from micropatterns.metrics import psnr, srgb8
 from micropatterns.pattern import Pattern
 from micropatterns.presets import load_preset
 from micropatterns.render import render
@@ -34,23 +34,13 @@ PRESET_SIZE = 128
 MIN_PSNR = 35.0
 
 
-def psnr(a: np.ndarray, b: np.ndarray) -> float:
-    mse = float(np.mean((a.astype(np.float64) - b.astype(np.float64)) ** 2))
-    return float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse)
-
-
-def srgb8(linear: np.ndarray) -> np.ndarray:
-    return np.rint(linear_to_srgb(linear) * 255.0).astype(np.uint8)
-
-
 class Viewer:
     def __init__(self, page, server, logs):
         self.page, self.server, self.logs = page, server, logs
 
     def pixels(self) -> np.ndarray:
         """The canvas as displayed, ``(H, W, 3)`` uint8, rows top to bottom."""
-        url = self.page.evaluate("document.getElementById('view').toDataURL('image/png')")
-        return np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB"))
+        return chromium.canvas_pixels(self.page)
 
     def set(self, **opts) -> dict:
         return self.page.evaluate("(o) => mpViewer.set(o)", opts)

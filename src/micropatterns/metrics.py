@@ -29,6 +29,23 @@ def rmse_srgb(a: np.ndarray, b: np.ndarray) -> float:
     return rmse(linear_to_srgb(a), linear_to_srgb(b))
 
 
+def srgb8(linear: np.ndarray) -> np.ndarray:
+    """Linear RGB -> the 8-bit sRGB code values a PNG of it stores (``round(255 · sRGB)``)."""
+    return np.rint(linear_to_srgb(linear) * 255.0).astype(np.uint8)
+
+
+def psnr(a: np.ndarray, b: np.ndarray) -> float:
+    """PSNR in dB of two 8-bit images (``inf`` when they are equal)."""
+    d = np.asarray(a, np.float64) - np.asarray(b, np.float64)
+    mse = float(np.mean(d * d))
+    return float("inf") if mse == 0 else 10.0 * np.log10(255.0 ** 2 / mse)
+
+
+def psnr_srgb8(a: np.ndarray, b: np.ndarray) -> float:
+    """PSNR of two linear-RGB images as 8-bit sRGB (how GPU ≡ CPU is judged)."""
+    return psnr(srgb8(a), srgb8(b))
+
+
 def linear_to_lab(rgb: np.ndarray) -> np.ndarray:
     """Linear sRGB ``(..., 3)`` (clipped to [0, 1]) -> CIE L*a*b* (D65)."""
     xyz = np.clip(rgb, 0.0, 1.0) @ _RGB_TO_XYZ.T / _WHITE

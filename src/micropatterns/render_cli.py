@@ -142,10 +142,7 @@ def cmd_render(args) -> None:
 
 def _comparison(pattern, view, kw) -> "np.ndarray":
     """The four modes in one labelled row, errors against the reference in the captions."""
-    import numpy as np
-
-    from .colormap import linear_to_srgb
-    from .metrics import rmse_srgb
+    from .metrics import rmse_srgb, srgb8
     from .render import render
     from .report import grid
 
@@ -158,5 +155,5 @@ def _comparison(pattern, view, kw) -> "np.ndarray":
         headers.append(f"{mode}: sRGB RMSE {rmse_srgb(img[valid], ref[valid]):.4f}")
     images.append(ref)
     headers.append(f"reference, {kw['spp']} spp")
-    tiles = [np.round(linear_to_srgb(im) * 255).astype(np.uint8) for im in images]
+    tiles = [srgb8(im) for im in images]
     return grid([("", tiles)], headers, cell=max(view.width, view.height))

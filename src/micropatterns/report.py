@@ -29,7 +29,8 @@ from typing import Sequence
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from .colormap import Colormap, linear_to_srgb
+from .colormap import Colormap
+from .metrics import srgb8
 
 #: Default gain of colour error images: an sRGB error of 0.1 is shown at full scale.
 ERROR_GAIN = 10.0
@@ -137,12 +138,12 @@ def to_display(img: np.ndarray, kind: str, *, mean: float = 0.0, sigma: float = 
         a = np.asarray(img, dtype=np.float64)
         if a.ndim != 3 or a.shape[-1] != 3:
             raise ValueError(f"an 'rgb' image must have shape (h, w, 3), not {a.shape}")
-        return _to_uint8(linear_to_srgb(a))
+        return srgb8(a)
     if kind == "error":
         a = np.asarray(img, dtype=np.float64)
         mag = np.abs(a) if a.ndim == 2 else np.sqrt(np.sum(a * a, axis=-1))
         lin = _ramp().lookup(np.clip(mag * gain, 0.0, 1.0)[..., None])
-        return _to_uint8(linear_to_srgb(lin))
+        return srgb8(lin)
     a = _one_channel(img, kind)
     if kind == "grey":
         return _grey(a)

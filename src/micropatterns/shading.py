@@ -405,9 +405,9 @@ def render_shading(pattern, view, mode: str, lighting: Lighting = Lighting(), ba
 
 def display(img: np.ndarray) -> np.ndarray:
     """Linear radiance image -> sRGB uint8 for PNGs (clipped at 1: E = 1 lights white)."""
-    from .colormap import linear_to_srgb
+    from .metrics import srgb8
 
-    return np.round(linear_to_srgb(img) * 255.0).astype(np.uint8)
+    return srgb8(img)
 
 
 # ----------------------------------------------------------------------------- slope presets
