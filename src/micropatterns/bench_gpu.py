@@ -105,8 +105,9 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
                 progress(f"  {camera:8s} {mode:10s} probes={row['probes']} aniso={row['aniso']} "
                          f"mixture={row['mixture']} {row['colour_filter']}: {ms:8.2f} ms, RMSE {row['rmse']:.5f}")
 
-        ours = r.render(view, "ours", **ours_kw)
-        e_ours = _rmse(ours, truth, valid)
+        # The errors of the default, unfiltered and naive were measured with their frames.
+        here = [f for f in out["frames"] if f["camera"] == camera]
+        e_ours = next(f["rmse"] for f in here if f["default"])
         def error_at(n):
             return _rmse(r.render(view, "reference", spp=n * n, seed=2), truth, valid)
 
@@ -132,9 +133,8 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
                     lo = mid
             found = (hi * hi, e_hi)
         entry = {"camera": camera, "ours_rmse": e_ours,
-                 "unfiltered_rmse": _rmse(r.render(view, "unfiltered"), truth, valid),
-                 "naive_rmse": _rmse(r.render(view, "naive", probes=default["probes"],
-                                               max_aniso=default["max_aniso"]), truth, valid),
+                 "unfiltered_rmse": next(f["rmse"] for f in here if f["filter"] == "unfiltered"),
+                 "naive_rmse": next(f["rmse"] for f in here if f["filter"] == "naive"),
                  "reference_spp_truth": ref_spp}
         # Supersampled frames take seconds each: a few rounds, against ours in the same rounds.
         spp = found[0] if found else ref_spp
