@@ -16,7 +16,7 @@ from micropatterns.correlated import (
     strata_rule,
 )
 from micropatterns.errors import MicropatternsError
-from micropatterns.estimate import grid_covariance
+from micropatterns.estimate import grid_corrected_covariance, grid_covariance
 
 RULES = [("strata", n) for n in (2, 3, 4, 6)] + [("hermite", n) for n in (2, 3, 5)]
 
@@ -314,6 +314,40 @@ def test_grid_covariance_of_a_linear_field_completes_the_footprint_covariance():
     assert np.all(grid_covariance(np.zeros((3, 1, 2)), 1, 1) == 0)
 
 
+def test_grid_corrected_covariance_takes_the_grid_correlation_and_the_larger_variances():
+    rng = np.random.default_rng(12)
+    m, p = 40, 4
+    a = rng.normal(size=(m, p, 2, 3))
+    pyr = a @ np.swapaxes(a, -1, -2) / 3          # PSD, arbitrary correlation
+    b = rng.normal(size=(m, p, 2, 2))
+    grid = b @ np.swapaxes(b, -1, -2) / 2
+    lod = rng.uniform(0.0, 3.0, m)
+    lod[:5] = 0.0
+    out = grid_corrected_covariance(pyr, grid, lod)
+    fade = np.clip(1 - lod, 0, 1)[:, None, None]
+    base = pyr + fade[..., None] * grid
+    for i in (0, 1):
+        np.testing.assert_allclose(out[..., i, i], np.maximum(base[..., i, i], grid[..., i, i]))
+    np.testing.assert_allclose(out[..., 0, 1], grid[..., 0, 1])   # the pyramid's Σ12 is dropped
+    np.testing.assert_allclose(out, np.swapaxes(out, -1, -2))
+    assert np.linalg.eigvalsh(out).min() > -1e-12                # G + a non-negative diagonal
+    # Level 0, where the pyramid holds no variance: exactly the grid's cell covariance.
+    np.testing.assert_allclose(grid_corrected_covariance(np.zeros_like(grid[:5]), grid[:5], lod[:5]), grid[:5])
+
+
+def test_grid_covariance_is_used_only_with_a_grid(small_pattern_2d):
+    """``subtexel`` with one probe per footprint has no neighbours to difference: the
+    pyramid's estimate, unchanged."""
+    pat = small_pattern_2d
+    rng = np.random.default_rng(13)
+    uv = rng.random((30, 2))
+    d = np.array([8 / pat.field.side, 0.0]), np.array([0.0, 8 / pat.field.side])
+    for filt in ("diagonal", "correlated"):
+        np.testing.assert_array_equal(pat.filtered(uv, *d, probes=1, colour_filter=filt, subtexel=True),
+                                      pat.filtered(uv, *d, probes=1, colour_filter=filt, subtexel=False))
+    assert np.abs(pat.filtered(uv, *d, probes=2, subtexel=True) - pat.filtered(uv, *d, probes=2)).max() > 0
+
+
 # --------------------------------------------------------------------------- the pipeline
 
 
@@ -360,6 +394,25 @@ def test_evaluate_bound_on_the_camouflage_pair(authors_dir):
             d = rows["diagonal"][metric]["exact_exact"]
             c = rows["correlated"][metric]["exact_exact"]
             assert c <= 0.7 * d, (f, metric, c, d)
+
+
+@pytest.mark.authors
+def test_approx_approx_gain_with_grid_covariance_on_the_camouflage_pair(authors_dir):
+    """The method itself (``filtered``, default probes, probe covariances from the grid for
+    both filters): correlated ≤ 0.85 × diagonal at footprints 1–8 (measured at 512²:
+    0.56 / 0.66 / 0.71 / 0.80, docs/correlated.md; here 128²)."""
+    from micropatterns.colormap import Colormap
+    from micropatterns.evaluate import evaluate_footprint
+    from micropatterns.field import NoiseField
+    from micropatterns.pattern import Pattern
+
+    field = NoiseField.from_images([authors_dir / "noise_1024_2.png", authors_dir / "noise_1024_4.png"])
+    pat = Pattern(field, Colormap.load(authors_dir / "colormap" / "cm1.png"), subtexel=True)
+    for f in (1, 2, 4, 8):
+        rows = {cf: evaluate_footprint(pat, 128, f, colour_filter=cf).row for cf in ("diagonal", "correlated")}
+        d = rows["diagonal"]["color_rmse_srgb"]["approx_approx"]
+        c = rows["correlated"]["color_rmse_srgb"]["approx_approx"]
+        assert c <= 0.85 * d, (f, c, d)
 
 
 def test_cli_records_the_filter_and_rejects_unknown_ones(tmp_path, capsys):

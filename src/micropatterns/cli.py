@@ -282,8 +282,9 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--spp", type=_positive_int, default=None, metavar="N",
                     help="reference samples per pixel (default: 64 to 4096, growing with the footprint)")
     pa.add_argument("--subtexel-covariance", action="store_true",
-                    help="give estimator probes smaller than a texel the covariance of their cell, from the "
-                         "spread of the probe grid (footprints below 4 texels; pays most with --colour-filter correlated)")
+                    help="take the estimator probes' covariance from the spread of the probe grid (sub-texel "
+                         "and cross-tile variation, with its correlation), the pyramid's variances as a floor; "
+                         "CPU only, pays most with --colour-filter correlated")
     add_shading_arguments(ev)
     add_phasor_arguments(ev)
     ev.add_argument("--out", default="out/evaluate", metavar="DIR", help="output directory (default out/evaluate)")

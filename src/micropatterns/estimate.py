@@ -198,6 +198,43 @@ def grid_covariance(means: np.ndarray, ns: int, nt: int) -> np.ndarray:
     return out.reshape(m, p, k, k)
 
 
+def grid_corrected_covariance(covs: np.ndarray, grid: np.ndarray, lod) -> np.ndarray:
+    """Probe covariances with the correlation of the probe grid: ``G + diag(max(P' − G, 0))``.
+
+    ``P' = P + clip(1 − lod, 0, 1)·G`` is the pyramid's estimate (eq. 54, 58) with the
+    sub-texel cell covariance faded in below level 1, where the pyramid has no variance yet.
+    ``G`` (:func:`grid_covariance`) comes from differences of neighbouring *blended* probe
+    means, so unlike eq. 58 — a sum of per-tile covariances that drops the cross-tile terms
+    ``w_i w_j cov(T_i, T_j)`` — it holds the whole field's local linear variation, with its
+    correlation. The pyramid still knows the variation below the cell scale, which a linear
+    model misses: each variance is the larger of the two, the excess uncorrelated.
+
+    Measured (``docs/correlated.md``, approx_approx with the correlated filter, 512² regions,
+    footprints 4–128): 0.71–0.83× the diagonal error on the camouflage pair where the
+    pyramid's own Σ̂12 gave 0.84–0.89×, and no regression on the phasor pair (0.99–1.01×,
+    against up to 1.08×). Over a linear field at level 0 it is exactly ``G`` (``P = 0``).
+
+    Parameters
+    ----------
+    covs : (m, P, k, k) float
+        Pyramid probe covariances.
+    grid : (m, P, k, k) float
+        :func:`grid_covariance` of the same probes.
+    lod : (m,) float
+        Probe level of each footprint.
+
+    Returns
+    -------
+    (m, P, k, k) float64, symmetric positive semi-definite where ``grid`` is
+    """
+    fade = np.clip(1.0 - np.asarray(lod, dtype=np.float64), 0.0, 1.0)[:, None, None, None]
+    base = covs + fade * grid
+    out = np.array(grid, dtype=np.float64)
+    idx = np.arange(out.shape[-1])
+    out[..., idx, idx] = np.maximum(base[..., idx, idx], grid[..., idx, idx])
+    return out
+
+
 def probe_estimates(pyr, geom, uv, dx, dy, ns: int, nt: int, lod):
     """Texel estimates of every probe of an ``ns × nt`` grid (same grid for the whole batch).
 
@@ -218,9 +255,9 @@ def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROB
     are per-point arrays ``(n, ...)`` handed to ``reduce`` cut like the points (e.g. the
     view direction of each pixel).
 
-    ``subtexel`` adds :func:`grid_covariance` to the probes of cells below two texels,
-    weighted ``clip(1 − lod, 0, 1)`` (full at level 0, where the pyramid has no variance;
-    fading out as trilinear filtering blends in level 1's). Off by default.
+    ``subtexel`` gives every probe of a grid of two or more the covariance of
+    :func:`grid_corrected_covariance`: the probe grid's local linear covariance (sub-texel
+    at level 0, cross-tile above) with the pyramid's variances as a floor. Off by default.
     """
     if uv.shape[0] == 0:
         # Run on one dummy footprint to learn the output shapes, then keep none of it.
@@ -239,10 +276,8 @@ def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROB
         a, b = int(key) // 65536, int(key) % 65536
         for chunk in np.array_split(sel, max(1, len(sel) * a * b // 262144)):
             means, covs = probe_estimates(pyr, geom, uv[chunk], dx[chunk], dy[chunk], a, b, lod[chunk])
-            if subtexel:
-                wgt = np.clip(1.0 - lod[chunk], 0.0, 1.0)
-                if np.any(wgt > 0):
-                    covs = covs + wgt[:, None, None, None] * grid_covariance(means, a, b)
+            if subtexel and a * b > 1:
+                covs = grid_corrected_covariance(covs, grid_covariance(means, a, b), lod[chunk])
             res = reduce(means, covs, *(e[chunk] for e in extra))
             res = res if isinstance(res, tuple) else (res,)
             if out is None:
@@ -276,7 +311,7 @@ def footprint_estimate(
     max_aniso : int
         Cap on the probe count ratio along the long edge.
     subtexel : bool
-        Give sub-texel probes the covariance of their cell (:func:`grid_covariance`).
+        Probe covariances from the probe grid (:func:`grid_corrected_covariance`).
 
     Returns
     -------

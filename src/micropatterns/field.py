@@ -180,7 +180,7 @@ class NoiseField:
                 max_aniso: int = DEFAULT_MAX_ANISO, subtexel: bool = False):
         """Estimated mean ``(..., k)`` and covariance ``(..., k, k)`` of the noise over each
         pixel footprint ``uv + s·dx + t·dy``, ``s, t ∈ [−½, ½]`` (eq. 52, 55, 56).
-        ``subtexel``: see :func:`~micropatterns.estimate.grid_covariance` (off by default)."""
+        ``subtexel``: see :func:`~micropatterns.estimate.grid_corrected_covariance` (off by default)."""
         uv, dx, dy, shape = footprints(uv, duv_dx, duv_dy)
         probes, max_aniso = check_probes(probes, max_aniso)
         mean, cov = map_points(

@@ -45,9 +45,10 @@ class Pattern:
         Default S of :meth:`colour_of_moments` and :meth:`filtered`: the variances only, or
         the full covariance (:func:`~micropatterns.correlated.correlated_lookup`).
     subtexel : bool
-        Default of :meth:`filtered`: give probes whose cell is below two texels the
-        covariance of a linear field over the cell, from the probe grid
-        (:func:`~micropatterns.estimate.grid_covariance`). Off by default.
+        Default of :meth:`filtered`: probe covariances from the probe grid, the local
+        linear variation of the blended field over each cell with the pyramid's variances
+        as a floor (:func:`~micropatterns.estimate.grid_corrected_covariance`). Off by
+        default: the GPU path has no probe grid to take it from.
 
     Attributes
     ----------
