@@ -23,8 +23,8 @@ def main(d, metric="color_rmse_srgb"):
             continue
         print(f"\n#### {inp} ({metric})\n")
         print("| f | exact_exact diag | corr | ratio | approx_approx diag | corr | ratio "
-              "| diag+sub | corr+sub | corr+sub / diag | exact_approx ratio | approx_exact ratio |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+              "| diag+sub | corr+sub | corr+sub / diag+sub | corr+sub / diag | exact_approx ratio | approx_exact ratio |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         rows = {k: {r["footprint"]: r[metric] for r in v["rows"]} for k, v in runs.items() if v}
         for f in sorted(rows["diagonal"]):
             D, C = rows["diagonal"][f], rows["correlated"][f]
@@ -34,9 +34,10 @@ def main(d, metric="color_rmse_srgb"):
             if "diagonal-sub" in rows and "correlated-sub" in rows:
                 DS, CS = rows["diagonal-sub"][f], rows["correlated-sub"][f]
                 cells += [f"{DS['approx_approx']:.4f}", f"{CS['approx_approx']:.4f}",
+                          f"{CS['approx_approx'] / DS['approx_approx']:.2f}",
                           f"{CS['approx_approx'] / D['approx_approx']:.2f}"]
             else:
-                cells += ["-", "-", "-"]
+                cells += ["-", "-", "-", "-"]
             cells += [f"{C['exact_approx'] / D['exact_approx']:.2f}", f"{C['approx_exact'] / D['approx_exact']:.2f}"]
             print(f"| {f} | " + " | ".join(cells) + " |")
 
