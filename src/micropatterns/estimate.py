@@ -227,11 +227,12 @@ def grid_corrected_covariance(covs: np.ndarray, grid: np.ndarray, lod) -> np.nda
     -------
     (m, P, k, k) float64, symmetric positive semi-definite where ``grid`` is
     """
-    fade = np.clip(1.0 - np.asarray(lod, dtype=np.float64), 0.0, 1.0)[:, None, None, None]
-    base = covs + fade * grid
+    # Only the diagonal of P' is used: form just that.
+    idx = np.arange(grid.shape[-1])
+    fade = np.clip(1.0 - np.asarray(lod, dtype=np.float64), 0.0, 1.0)[:, None, None]
+    g = grid[..., idx, idx]
     out = np.array(grid, dtype=np.float64)
-    idx = np.arange(out.shape[-1])
-    out[..., idx, idx] = np.maximum(base[..., idx, idx], grid[..., idx, idx])
+    out[..., idx, idx] = np.maximum(covs[..., idx, idx] + fade * g, g)
     return out
 
 
