@@ -426,9 +426,14 @@ def weird_arrays(draw):
         )
     )
     if dtype.kind == "f":
+        # Huge finite values, each exactly representable in the dtype (hypothesis rejects an
+        # element that the dtype would round, such as 3e38 for float32): the dtype's largest
+        # finite value and a large one rounded to the dtype.
+        top = float(np.finfo(dtype).max)
+        large = float(dtype.type(1e300 if dtype.itemsize == 8 else 3e38))
         elements = st.one_of(
             st.floats(width=dtype.itemsize * 8, allow_nan=True, allow_infinity=True),
-            st.sampled_from([0.0, 1.0, 1e300 if dtype.itemsize == 8 else 3e38, -1e300 if dtype.itemsize == 8 else -3e38]),
+            st.sampled_from([0.0, 1.0, large, -large, top, -top]),
         )
     elif dtype.kind == "c":
         elements = st.complex_numbers(allow_nan=True, allow_infinity=True)
