@@ -2,36 +2,67 @@
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
+PIP := $(PY) -m pip --disable-pip-version-check
 PYTEST_ARGS ?=
+# `make lock` only: the uv that resolves requirements/*.txt, and flags for it
+# (`make lock LOCK_FLAGS=--upgrade` moves every pin to the newest release the ranges allow).
+UV_VERSION := 0.13.15
+LOCK_FLAGS ?=
 
-.PHONY: all install system-deps test demo docs docs-images clean
+.PHONY: all install system-deps test demo docs docs-images lock clean
 
 all: test
 
-# The virtual environment, rebuilt when the project's dependencies change.
-$(VENV)/.installed: pyproject.toml
+# The virtual environment, from the hash-pinned lock files of requirements/ only (written by
+# `make lock` from pyproject.toml): the locked packages, then the project itself without
+# dependencies and with the locked build backend. One stamp per lock, rebuilt when the lock or
+# pyproject.toml changes. A larger lock holds the smaller ones with the same pins
+# (tests/test_lock.py), so installing it touches their stamps too: `make demo` after
+# `make test` installs nothing.
+#   runtime.txt  numpy scipy pillow tqdm   (make demo)
+#   gpu.txt      runtime + moderngl        (make install, for render)
+#   dev.txt      every extra: gpu test docs (make test, make docs)
+define install-lock
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -e '.[test]'
-	touch $@
+	$(PIP) install --require-hashes -r requirements/$(1).txt
+	$(PIP) install --no-deps --no-build-isolation -e .
+	touch $(addprefix $(VENV)/.installed-,$(1) $(2))
+endef
 
-install: $(VENV)/.installed
+$(VENV)/.installed-runtime: requirements/runtime.txt pyproject.toml
+	$(call install-lock,runtime)
+
+$(VENV)/.installed-gpu: requirements/gpu.txt pyproject.toml
+	$(call install-lock,gpu,runtime)
+
+$(VENV)/.installed-dev: requirements/dev.txt pyproject.toml
+	$(call install-lock,dev,gpu runtime)
+
+install: $(VENV)/.installed-gpu
 
 system-deps:
 	bash scripts/system-deps.sh
 
-test: system-deps $(VENV)/.installed
+test: system-deps $(VENV)/.installed-dev
 	$(PY) -m pytest -q $(PYTEST_ARGS)
 
-demo: $(VENV)/.installed
+demo: $(VENV)/.installed-runtime
 	$(VENV)/bin/micropatterns demo --out out/demo
 
 # The documentation site (MkDocs + mkdocstrings) into out/site; any warning fails the build.
-docs: $(VENV)/.installed
+docs: $(VENV)/.installed-dev
 	$(VENV)/bin/mkdocs build --strict --site-dir out/site
 
 # Regenerate docs/images with the tool (renders, evaluate figures, the bake's example page).
-docs-images: $(VENV)/.installed
+docs-images: $(VENV)/.installed-dev
 	bash scripts/docs_images.sh
+
+# Regenerate requirements/*.txt from pyproject.toml (then commit them). uv goes into the venv
+# for this only; the installs above use pip.
+lock:
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PIP) install --quiet uv==$(UV_VERSION)
+	$(PY) requirements/lock.py --uv $(VENV)/bin/uv $(LOCK_FLAGS)
 
 clean:
 	rm -rf out build dist .pytest_cache .hypothesis test-artifacts src/*.egg-info
