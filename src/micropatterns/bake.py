@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MicropatternsError
+from .noise import seed_mix
 from .estimate import AUTO_CELL_TEXELS, AUTO_MIN_PROBES, CAPPED_PROBE_WIDTHS, MAX_PROBES_PER_PIXEL
 
 __all__ = [
@@ -122,10 +123,6 @@ def _floats(a) -> list:
 
 def _ints(a) -> list:
     return [int(x) for x in np.ravel(a)]
-
-
-def _seed_mix(seed: int) -> int:
-    return ((int(seed) & 0xFFFFFFFF) * 0x9E3779B9) & 0xFFFFFFFF
 
 
 def _moment_channels(k: int, form: str) -> tuple[list[str], list[str]]:
@@ -240,7 +237,7 @@ def _arrays(pattern):
             "hash": "pcg2d",
             "pcg2d": {"mul": 1664525, "add": 1013904223},
             "seed": int(field.seed),
-            "seed_mix": _seed_mix(field.seed),
+            "seed_mix": seed_mix(field.seed),
             "offset_bits": 24,
             "offset": "o(v) = (pcg2d(uint32(v) ^ seed_mix) >> 8) / 2^24, v the integer vertex id (two's complement)",
             "tile_scale": float(field.tile_scale),

@@ -52,7 +52,7 @@ import numpy as np
 
 from .batch import map_points
 from .errors import MicropatternsError
-from .noise import _SEED_MUL, pcg2d
+from .noise import pcg2d, seed_mix
 from .pattern import Pattern
 
 SQRT_2PI = float(np.sqrt(2.0 * np.pi))
@@ -134,9 +134,8 @@ class GaborNoise:
 
     @property
     def seed_word(self) -> np.uint32:
-        """``uint32(seed) · 0x9E3779B9``: xor-ed into the cell ids (as :func:`noise.tile_offsets`)."""
-        with np.errstate(over="ignore"):
-            return np.uint32(self.seed & 0xFFFFFFFF) * _SEED_MUL
+        """:func:`noise.seed_mix` of the seed: xor-ed into the cell ids (as :func:`noise.tile_offsets`)."""
+        return np.uint32(seed_mix(self.seed))
 
     def frequency_at(self, pos: np.ndarray) -> np.ndarray:
         """Frequency vectors f(x) = F (cos ω(x), sin ω(x)): ``(..., 2)`` -> ``(..., 2)`` cycles per period."""
@@ -537,7 +536,7 @@ class GaborGPU:
 
     def __init__(self, pattern: "GaborPattern", ctx=None, *, table_dtype: str = "f2"):
         from .correlated import DEFAULT_NODES, node_rule
-        from .gpu import default_context, seed_mix, upload_color_table
+        from .gpu import default_context, upload_color_table
 
         self.pattern = pattern
         self.ctx = ctx if ctx is not None else default_context()

@@ -33,6 +33,7 @@ from .errors import MicropatternsError
 from .estimate import AUTO_CELL_TEXELS, AUTO_MIN_PROBES, CAPPED_PROBE_WIDTHS, MAX_PROBES_PER_PIXEL
 from .correlated import DEFAULT_NODES as CORR_NODES, DEFAULT_RULE as CORR_RULE, check_filter, node_rule
 from .field import check_probes
+from .noise import seed_mix
 from .render import SKY, mode_id
 
 SHADER_DIR = Path(__file__).with_name("shaders")
@@ -75,15 +76,9 @@ DEFAULT_DEFINES = {
 NO_CONTEXT = ("no GL context available (EGL): install libegl1 libegl-mesa0 libgl1-mesa-dri, "
               "or run where a GPU driver is present")
 
-_SEED_MUL = 0x9E3779B9
 #: Uniforms of ``view.uniforms()`` whose GLSL name differs: ``mp_view_footprint`` is also the
 #: name of the scene function, so the shader's uniform is ``mp_view_footprint_texels``.
 VIEW_UNIFORM_NAMES = {"mp_view_footprint": "mp_view_footprint_texels"}
-
-
-def seed_mix(seed: int) -> int:
-    """``uint32(seed) * 0x9E3779B9`` (mod 2³²): the seed word of :func:`noise.tile_offsets`."""
-    return ((int(seed) & 0xFFFFFFFF) * _SEED_MUL) & 0xFFFFFFFF
 
 
 # ------------------------------------------------------------------------------ sources

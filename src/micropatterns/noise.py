@@ -33,6 +33,14 @@ _PCG_ADD = np.uint32(1013904223)
 _SEED_MUL = np.uint32(0x9E3779B9)
 
 
+def seed_mix(seed: int) -> int:
+    """``uint32(seed) · 0x9E3779B9`` (mod 2³²): the seed word xor-ed into the integer ids of
+    :func:`tile_offsets` (vertices) and of the Gabor cells, here, in the shaders' uniforms
+    and in a bake's manifest. The one place the seed hash is written."""
+    with np.errstate(over="ignore"):
+        return int(np.uint32(int(seed) & 0xFFFFFFFF) * _SEED_MUL)
+
+
 def pcg2d(v: np.ndarray) -> np.ndarray:
     """PCG2D hash: ``(..., 2) uint32 -> (..., 2) uint32`` (wrapping 32-bit arithmetic)."""
     with np.errstate(over="ignore"):
@@ -71,8 +79,7 @@ def tile_offsets(vertex: np.ndarray, seed: int) -> np.ndarray:
     """
     with np.errstate(over="ignore"):
         v = np.asarray(vertex).astype(np.int64).astype(np.uint32)
-        s = np.uint32(seed & 0xFFFFFFFF) * _SEED_MUL
-        h = pcg2d(v ^ s)
+        h = pcg2d(v ^ np.uint32(seed_mix(seed)))
     return (h >> np.uint32(8)).astype(np.float64) * (1.0 / 16777216.0)
 
 

@@ -588,7 +588,8 @@ class ShadingRenderer(GPURenderer):
         import moderngl
 
         from .field import check_probes
-        from .gpu import MAX_REFERENCE_SPP, seed_mix, set_uniforms, view_uniforms
+        from .gpu import MAX_REFERENCE_SPP, set_uniforms, view_uniforms
+        from .noise import seed_mix
         from .render import SKY
 
         check_field(self.gpu.pattern.field)

@@ -165,7 +165,8 @@ def config(initial: dict | None = None, lighting=None) -> dict:
     shading modes and the ``mp_shading_*`` uniforms of ``lighting`` (a
     :class:`micropatterns.shading.Lighting`; default ``Lighting()``), sky, defaults."""
     from .correlated import FILTERS
-    from .gpu import REFERENCE_PASS, seed_mix
+    from .gpu import REFERENCE_PASS
+    from .noise import seed_mix
     from .presets import PRESETS
     from .render import GPU_DEFAULT, MODE_NAMES, SKY
     from .scene import CAMERAS, PerspectiveView
