@@ -160,7 +160,7 @@ def test_pattern_uniforms_are_gpupatterns(ctx, tmp_path):
             np.testing.assert_allclose(np.ravel(sent[name]), np.ravel(value), rtol=1e-6, err_msg=name)
         assert set(sent) == set(gp.uniforms)
         # The toggles' programs are the ones GPURenderer and ShadingRenderer build.
-        assert view.bake_defines(manifest) == gp.defines
+        assert gpu.manifest_defines(manifest) == gp.defines
         shaders = view.page_shaders(manifest)
         # (GPURenderer.program's defines for render(..., "ours", colour_filter="correlated").)
         assert shaders["correlated"] == {"2": gpu.shader_source("plane.frag", "es300", dict(

@@ -26,6 +26,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .errors import MicropatternsError
+from .gpu import manifest_defines
 
 __all__ = ["ENTRY", "INCLUDE_FILES", "include_defines", "include_constants", "include_source",
            "include_files"]
@@ -89,12 +90,9 @@ def _correlated(manifest) -> bool:
 def include_defines(manifest: dict) -> dict:
     """The compile-time switches of a bake's include (``#define`` name -> value): the
     pattern's (k, moment form, colour filter) and the estimator's constants."""
-    k = int(manifest["channels"])
     correlated = int(_correlated(manifest))
     return {
-        "MP_K": k,
-        "MP_RAW_MOMENTS": int(manifest["noise"]["moment_form"] == "raw"),
-        "MP_MOMENT_AFFINE": 0,           # float16 / float32 textures hold the values as they are
+        **manifest_defines(manifest),
         "MP_MIXTURE": 1,
         # The full-covariance colour filter reads the covariance pyramid; the diagonal one not.
         "MP_COVARIANCE": correlated,

@@ -536,7 +536,7 @@ class GaborGPU:
 
     def __init__(self, pattern: "GaborPattern", ctx=None, *, table_dtype: str = "f2"):
         from .correlated import DEFAULT_NODES, node_rule
-        from .gpu import default_context, upload_color_table
+        from .gpu import default_context, pattern_defines, upload_color_table
 
         self.pattern = pattern
         self.ctx = ctx if ctx is not None else default_context()
@@ -559,7 +559,7 @@ class GaborGPU:
         self.uniforms = uniforms
         self.nbytes = {"table": nb_t}
         self.defines = {
-            "MP_K": 2,
+            **pattern_defines(2),  # no pyramid: the moment switches keep their defaults
             "MP_GABOR_FIELD": int(any(nz.orientation_gradient)),
             "MP_CORR_NODES": int(DEFAULT_NODES),
         }

@@ -73,6 +73,22 @@ DEFAULT_DEFINES = {
     "MP_SCREEN_DERIVATIVES": 0,
 }
 
+
+
+def pattern_defines(k: int, *, raw: bool = False, affine: bool = False) -> dict:
+    """A pattern's compile-time switches: ``MP_K`` (noise channels), ``MP_RAW_MOMENTS`` (a
+    raw-form pyramid, ``(E, M)`` rather than centred ``(E, V)``) and ``MP_MOMENT_AFFINE``
+    (8-bit storage with a scale and bias). The one place they are built, for
+    :class:`GPUPattern`, :class:`gabor.GaborGPU`, the viewer's page and a bake's include."""
+    return {"MP_K": int(k), "MP_RAW_MOMENTS": int(bool(raw)), "MP_MOMENT_AFFINE": int(bool(affine))}
+
+
+def manifest_defines(manifest: dict) -> dict:
+    """:func:`pattern_defines` of a bake: its float16 / float32 textures hold the values as
+    they are (no affine storage)."""
+    return pattern_defines(int(manifest["channels"]), raw=manifest["noise"]["moment_form"] == "raw")
+
+
 NO_CONTEXT = ("no GL context available (EGL): install libegl1 libegl-mesa0 libgl1-mesa-dri, "
               "or run where a GPU driver is present")
 
@@ -550,11 +566,7 @@ class GPUPattern:
         uniforms.update(tu)
         self.uniforms = uniforms
         self.nbytes = {"moments": nb_m, "covariance": nb_c, "table": nb_t}
-        self.defines = {
-            "MP_K": k,
-            "MP_RAW_MOMENTS": int(pyr.form == "raw"),
-            "MP_MOMENT_AFFINE": int(moment_dtype == "u1"),
-        }
+        self.defines = pattern_defines(k, raw=pyr.form == "raw", affine=moment_dtype == "u1")
 
     def bind(self, program) -> None:
         """Set the pattern's uniforms present in ``program`` and bind its textures."""

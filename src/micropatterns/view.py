@@ -49,6 +49,7 @@ from urllib.parse import unquote, urlsplit
 import numpy as np
 
 from .errors import MicropatternsError
+from .gpu import manifest_defines
 
 VIEWER_DIR = Path(__file__).with_name("viewer")
 HOST = "127.0.0.1"
@@ -94,22 +95,12 @@ def image_kind(data: bytes) -> str | None:
     return None
 
 
-def bake_defines(manifest: dict) -> dict:
-    """The pattern's compile-time switches for a bake's float textures (what
-    :attr:`gpu.GPUPattern.defines` holds for the same pattern)."""
-    return {
-        "MP_K": int(manifest["channels"]),
-        "MP_RAW_MOMENTS": int(manifest["noise"]["moment_form"] == "raw"),
-        "MP_MOMENT_AFFINE": 0,
-    }
-
-
 def plane_defines(manifest: dict, mode: int, correlated: bool = False) -> dict:
     """The defines of ``plane.frag`` for a bake and a mode, as :class:`gpu.GPURenderer`
     builds them for a float moment pyramid (mixture on); ``correlated``: the full-covariance
     colour filter (two noises only), which reads the covariance pyramid."""
     return {
-        **bake_defines(manifest),
+        **manifest_defines(manifest),
         "MP_MODE": int(mode),
         "MP_MIXTURE": 1,
         "MP_COVARIANCE": int(bool(correlated)),
@@ -153,7 +144,7 @@ def page_shaders(manifest: dict) -> dict:
         "plane": {str(m): shader_source("plane.frag", "es300", plane_defines(manifest, m)) for m in PAGE_MODES},
         "correlated": {str(m): shader_source("plane.frag", "es300", plane_defines(manifest, m, correlated=True))
                        for m in (CORRELATED_MODES if two else ())},
-        "shading": {m: shader_source("shading.frag", "es300", shading_defines(bake_defines(manifest), m))
+        "shading": {m: shader_source("shading.frag", "es300", shading_defines(manifest_defines(manifest), m))
                     for m in (MODES if two else ())},
         "present": shader_source("view_present.frag", "es300"),
         "footprint": shader_source("view_footprint.frag", "es300"),
