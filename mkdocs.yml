@@ -15,6 +15,8 @@ nav:
   - How it works: how-it-works.md
   - Architecture and measurements: architecture.md
   - Correlated colour filter: correlated.md
+  - Phasor noise: phasor.md
+  - Normal-map filtering (shading): shading.md
   - Python API: api.md
 markdown_extensions:
   - tables

@@ -16,7 +16,7 @@ import pytest
 from micropatterns import cli
 
 REPO = Path(__file__).resolve().parents[1]
-PAGES = ("index.md", "guide.md", "engine.md", "how-it-works.md", "api.md")
+PAGES = ("index.md", "guide.md", "engine.md", "how-it-works.md", "api.md", "phasor.md", "shading.md")
 
 
 def _mkdocs() -> list[str]:
@@ -58,6 +58,26 @@ def test_docs_build_fails_on_a_warning(tmp_path):
     config.write_text(text)
     r = _build(config, tmp_path / "site")
     assert r.returncode != 0 and "no-such-page.md" in r.stdout + r.stderr
+
+
+def _nav_pages(nav) -> set[str]:
+    """The page files of an mkdocs ``nav`` (nested sections included)."""
+    if isinstance(nav, str):
+        return {nav}
+    if isinstance(nav, dict):
+        return set().union(*map(_nav_pages, nav.values()))
+    return set().union(*map(_nav_pages, nav)) if nav else set()
+
+
+def test_every_docs_page_is_in_the_nav():
+    # mkdocs only reports a page left out of the nav at "info" level, so --strict passes.
+    import yaml
+
+    config = yaml.safe_load((REPO / "mkdocs.yml").read_text(encoding="utf-8"))
+    nav = _nav_pages(config["nav"])
+    pages = {p.relative_to(REPO / "docs").as_posix() for p in (REPO / "docs").rglob("*.md")}
+    assert pages - nav == set(), f"docs pages missing from the mkdocs.yml nav: {sorted(pages - nav)}"
+    assert nav - pages == set(), f"nav entries without a page: {sorted(nav - pages)}"
 
 
 def _commands(page: str):
