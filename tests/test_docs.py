@@ -114,3 +114,16 @@ def test_every_command_has_help_with_examples():
 def test_readme_names_the_docs_command():
     readme = (REPO / "README.md").read_text(encoding="utf-8")
     assert "make docs" in readme and "docs/guide.md" in readme
+
+
+def test_bench_help_names_every_backend():
+    from micropatterns.bench import BACKENDS
+
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    summary = next(a.help for a in sub._choices_actions if a.dest == "bench")
+    text = sub.choices["bench"].format_help()
+    for backend in BACKENDS:
+        assert f"--backend {backend}" in text, backend
+    # The one-line summary of `micropatterns --help` covers the three, not the CPU path alone.
+    assert all(w in summary.lower() for w in ("cpu", "gpu", "browser")), summary

@@ -255,10 +255,15 @@ Examples:
   {PROG} bench
   {PROG} bench --json bench.json
   {PROG} bench --quick          # seconds; small sizes, numbers not comparable
+  {PROG} bench --backend gpu    # OpenGL ms/frame (a GPU, or Mesa llvmpipe without one)
+  {PROG} bench --backend browser
 
-Measures the precomputation (field from two 1024x1024 examples, colour table of a 256x256
-map), the throughput of sample / naive / filtered (probes 1, 2, 4 and automatic) at
-footprint 8 on 1M random points, and the memory of the colour table and the moment pyramid.
+--backend cpu (the default) measures the precomputation (field from two 1024x1024 examples,
+colour table of a 256x256 map), the throughput of sample / naive / filtered (probes 1, 2, 4
+and automatic) at footprint 8 on 1M random points, and the memory of the colour table and
+the moment pyramid. --backend gpu times every filter mode on the oblique and grazing
+cameras at 1024x1024 and the equal-error speedup over supersampling; --backend browser
+times the WebGL2 viewer in headless Chromium.
 """
 
 
@@ -297,8 +302,9 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--quick", action="store_true", help="tiny sizes (seconds), for tests")
     de.set_defaults(run=cmd_demo)
 
-    be = sub.add_parser("bench", help="precomputation time, throughput and memory of the CPU path",
-                        description="Time the precomputation and the per-point evaluation, report memory.",
+    be = sub.add_parser("bench", help="timings: the CPU path (default), the GPU renderer or the browser viewer",
+                        description="Time one backend (--backend): the numpy CPU path, the OpenGL "
+                                    "renderer or the WebGL2 viewer.",
                         epilog=_BENCH_EXAMPLES, formatter_class=raw)
     be.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     be.add_argument("--backend", default="cpu", metavar="NAME", help="cpu (the numpy path: precomputation, points/s, memory) or gpu (ms/frame on the "
