@@ -36,7 +36,7 @@ def test_gpu_and_cpu_backends_agree(tmp_path):
     assert psnr(*imgs) >= 40.0
 
 
-def test_sweep_and_compare(tmp_path):
+def test_sweep_and_compare(tmp_path, capsys):
     out = tmp_path / "sweep.png"
     assert cli.main(BASE + ["--camera", "sweep", "--footprint", "4", "-o", str(out)]) == 0
     out = tmp_path / "compare.png"
@@ -44,6 +44,9 @@ def test_sweep_and_compare(tmp_path):
                             "-o", str(out)]) == 0
     img = _png(out)
     assert img.shape[1] > 4 * 32 and img.shape[0] > 32  # four tiles and their captions
+    # The line names the size of the file written, not the --size of one tile.
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert f"({img.shape[1]}x{img.shape[0]}, comparison," in last, last
 
 
 def test_bad_render_options_are_one_line(tmp_path, capsys):

@@ -137,7 +137,8 @@ def cmd_render(args) -> None:
         img, what = linear_to_srgb(render(pattern, view, args.filter or "ours", **kw)), args.filter or "ours"
     dt = time.perf_counter() - t0
     write_png(args.out, img)
-    print(f"wrote {args.out} ({w}x{h}, {what}, {args.backend}, {dt:.2f} s)")
+    # The written size, not the view's: --compare writes four tiles and their captions.
+    print(f"wrote {args.out} ({img.shape[1]}x{img.shape[0]}, {what}, {args.backend}, {dt:.2f} s)")
 
 
 def _comparison(pattern, view, kw) -> "np.ndarray":
