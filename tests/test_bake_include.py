@@ -93,6 +93,23 @@ def test_include_validates(tmp_path, which, target, camo, green):
               f"{which}_{target}.vert")
 
 
+def test_header_states_the_gpu_default(camo):
+    """Every header line that speaks of the GPU default names render.GPU_DEFAULT's probes and
+    anisotropy cap."""
+    import re
+
+    from micropatterns.render import GPU_DEFAULT
+
+    head = bake_glsl.include_source(bake_arrays(camo)[0]).split("#ifndef MP_PROBES")[0]
+    lines = [ln for ln in head.splitlines() if "GPU default" in ln]
+    assert lines, head
+    for ln in lines:
+        assert re.search(rf"MP_PROBES {GPU_DEFAULT['probes']}\b", ln), ln
+        assert re.search(rf"MP_MAX_ANISO {GPU_DEFAULT['max_aniso']}\b", ln), ln
+    # "seed" in the header is the tiling's random seed only; the estimator is the paper's.
+    assert "the paper's estimator" in head and "the seed's" not in head
+
+
 def _render_include(ctx, pattern, source: str, view: SweepView) -> np.ndarray:
     """The include with a tiny main (the sweep's footprints) on GPUPattern's textures."""
     gp = gpu.GPUPattern(pattern, ctx)

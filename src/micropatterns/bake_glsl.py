@@ -28,7 +28,7 @@ import numpy as np
 from .errors import MicropatternsError
 
 __all__ = ["ENTRY", "INCLUDE_FILES", "include_defines", "include_constants", "include_source",
-           "include_files"]
+           "include_files", "gpu_default_text"]
 
 #: The library file the include is flattened from.
 ENTRY = "library.glsl"
@@ -137,6 +137,15 @@ def include_constants(manifest: dict) -> dict:
     return out
 
 
+def gpu_default_text() -> str:
+    """The include header's statement of micropatterns' GPU default quality setting, as
+    ``#define`` overrides: written from :data:`micropatterns.render.GPU_DEFAULT`, so it
+    cannot drift from what ``render`` and the viewer use."""
+    from .render import GPU_DEFAULT
+
+    return f"MP_PROBES {int(GPU_DEFAULT['probes'])}, MP_MAX_ANISO {int(GPU_DEFAULT['max_aniso'])}"
+
+
 def _header(manifest: dict, target: str, defines: dict) -> list[str]:
     est = manifest["estimator"]
     k = int(manifest["channels"])
@@ -170,10 +179,11 @@ def _header(manifest: dict, target: str, defines: dict) -> list[str]:
 //   vec3 mp_linear_to_srgb(vec3 c)                     sRGB encoding of a linear colour
 //
 // OVERRIDES (#define before this file):
-//   MP_PROBES n       probes per footprint side; 0 = automatic (up to {est['max_probes_per_pixel']} per pixel), 1 = the seed's
-//                     estimator, 2 = micropatterns' GPU default (default here: {est['probes']}, the bake's setting)
-//   MP_MAX_ANISO n    cap on the cells along a long footprint (default {est['max_aniso']})
+//   MP_PROBES n       probes per footprint side; 0 = automatic (up to {est['max_probes_per_pixel']} per pixel), 1 = one probe
+//                     per cell (with MP_MAX_ANISO 1: the paper's estimator); default here: {est['probes']}, the bake's setting
+//   MP_MAX_ANISO n    cap on the cells along a long footprint; default here: {est['max_aniso']}, the bake's setting
 //   MP_NO_DERIVATIVES leave out the dFdx/dFdy overloads (vertex or compute stages)
+// micropatterns' GPU default (micropatterns render, the viewer): {gpu_default_text()}
 //
 // BAKED IN: {', '.join(f'{n} {v}' for n, v in defines.items())};
 // the table's sigma ladders, the field mean and the tiling as constants (names as the uniforms of
