@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import html
 import io
 import json
 import math
@@ -13,7 +14,7 @@ import pytest
 from PIL import Image
 
 from micropatterns import cli
-from micropatterns.evaluate import VARIANTS
+from micropatterns.evaluate import VARIANT_LABELS, VARIANT_LEGEND, VARIANTS
 
 FIGURES = (
     "fig00_overview.png", "fig01_mean.png", "fig02_variance.png", "fig03_std.png",
@@ -184,6 +185,12 @@ def test_demo_quick(tmp_path, capsys):
     for name in gallery:
         assert f"gallery/{name}" in page
     assert "evaluate/index.html" in page
+    # The curves' words and legend are on the demo page itself, not only on evaluate/.
+    assert html.escape(VARIANT_LEGEND) in page
+    for v in ("naive", "exact_exact", "approx_approx"):
+        assert html.escape(f"{v}: {VARIANT_LABELS[v]}") in page, v
+    svg = (out / "evaluate" / "error_vs_footprint.svg").read_text()
+    assert html.escape(f"exact_exact: {VARIANT_LABELS['exact_exact']}") in svg
     assert {p.name for p in (out / "evaluate").iterdir()} == OUTPUTS
     m = json.loads((out / "evaluate" / "metrics.json").read_text())
     check_metrics(m, size=32, channels=2, footprints=(1, 4, 16), inputs=2)

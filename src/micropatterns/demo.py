@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 import numpy as np
 
-from .evaluate import DEFAULT_FOOTPRINTS, footprint_pixels, run_evaluate
+from .evaluate import DEFAULT_FOOTPRINTS, VARIANT_LABELS, VARIANT_LEGEND, footprint_pixels, run_evaluate
 from .io import atomic_directory, atomic_write_text, write_png
 from .presets import PRESETS, load_preset, preset_inputs, preset_pattern
 from .report import (
@@ -132,10 +132,11 @@ def run_demo(out_dir, *, quick: bool = False, progress: bool = True) -> dict:
         atomic_write_text(tmp / "index.html", index_html("micropatterns demo", [
             Section("Gallery (seed Fig. 12)", sweep_text, figures=figures),
             Section(f"Evaluation: preset {s.evaluate_preset}, {s.evaluate_size}x{s.evaluate_size} texels",
-                    "Colour RMSE (sRGB) against the supersampled reference.",
+                    "Colour RMSE (sRGB) against the supersampled reference. " + VARIANT_LEGEND,
                     figures=[Figure("evaluate/error_vs_footprint.svg", "Colour error against footprint."),
                              Figure("evaluate/fig00_overview.png", "Reference, unfiltered, naive and filtered.")],
-                    table=metrics_table(metrics["rows"], ("naive", "exact_exact", "approx_approx")),
+                    table=metrics_table(metrics["rows"], ("naive", "exact_exact", "approx_approx"),
+                                        labels=VARIANT_LABELS),
                     links=[("evaluate/index.html", "all figures and metrics of the evaluation")]),
         ]))
     return metrics

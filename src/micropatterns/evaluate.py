@@ -31,6 +31,24 @@ from .metrics import mean_delta_e, moment_rmse, rmse, rmse_srgb
 from .reference import supersample
 
 VARIANTS = ("unfiltered", "naive", "exact_exact", "approx_exact", "exact_approx", "approx_approx")
+#: The words of each variant, the one place the plot legends, tables and captions take them
+#: from (``metrics.json`` keeps the names). ``X_Y``: X is the mean, Y the (co)variance.
+VARIANT_LABELS = {
+    "unfiltered": "one sample at the pixel centre, C(N(uv))",
+    "naive": "the naive MIP C(μ̂), the colour of the estimated mean",
+    "exact_exact": "S(μ, σ): exact mean, exact variance",
+    "approx_exact": "S(μ̂, σ): estimated mean, exact variance",
+    "exact_approx": "S(μ, σ̂): exact mean, estimated variance",
+    "approx_approx": "ours, S(μ̂, σ̂): estimated mean and variance",
+}
+#: The one-line legend of the variants' names, shown on the pages.
+VARIANT_LEGEND = (
+    "Names read mean_variance: exact = the footprint's true moments, measured from the reference "
+    "samples; approx = estimated from the moment pyramid, as a render does; all four apply the same "
+    "colour filter S. Why exact_exact can lose to ours (approx_approx): exact_exact is not the "
+    "reference, it fits one Gaussian to the whole footprint, while ours, with several probes (the "
+    "default), averages S over them (a mixture of Gaussians), closer to the footprint's distribution."
+)
 DEFAULT_FOOTPRINTS = (1, 2, 4, 8, 16, 32, 64, 128)
 
 
@@ -120,7 +138,8 @@ _MOMENT_FIGURES = (
     ("fig03_std.png", "std", "std", "std_exact", "sigma", 1),
 )
 # (file, variant, image label, caption label): the seed's Fig. 4-11, S with exact or
-# estimated moments. Image labels are ASCII: the figures' built-in font has no Greek.
+# estimated moments. Image labels are ASCII so that they read the same in Pillow's built-in
+# font, the fallback when DejaVu Sans is missing (report._font).
 _COLOUR_FIGURES = (
     ("fig04_exact_exact.png", "exact_exact", "S(mu, sigma)", "S(μ, σ)"),
     ("fig05_approx_exact.png", "approx_exact", "S(mu^, sigma)", "S(μ̂, σ)"),
@@ -147,9 +166,9 @@ def figure_captions() -> dict[str, str]:
                               "(σ: the noise's global standard deviation).",
         "fig03_std.png": "Fig. 3: standard deviation over the footprint, exact and estimated, shown / σ, "
                          f"and the error |σ̂ − σ_exact| / σ × {g}.",
-        **{f: f"Colour error of {cap} ({v}): the reference S, the approximation Ŝ and ‖S − Ŝ‖ "
-              f"(sRGB-encoded) × {ERROR_GAIN:g}."
-           for f, v, _, cap in _COLOUR_FIGURES},
+        **{f: f"Colour error of {v} = {VARIANT_LABELS[v]}: the reference S, this approximation Ŝ and "
+              f"‖S − Ŝ‖ (sRGB-encoded) × {ERROR_GAIN:g}."
+           for f, v, _, _ in _COLOUR_FIGURES},
     }
 
 
@@ -241,13 +260,13 @@ def _evaluate_page(metrics: dict, extra_figures=()) -> str:
     return index_html("micropatterns evaluation", [
         Section("Setup", what, links=[("metrics.json", "metrics.json (all numbers)")],
                 table=Table(["setting", "value"], [[k, _setting_text(k, v)] for k, v in settings.items()])),
-        Section("Error against footprint", figures=[Figure(
+        Section("Error against footprint", VARIANT_LEGEND, figures=[Figure(
             "error_vs_footprint.svg", "RMSE of the sRGB-encoded colours against the reference, per variant.")],
-            table=metrics_table(rows, VARIANTS, "color_rmse_srgb")),
+            table=metrics_table(rows, VARIANTS, "color_rmse_srgb", VARIANT_LABELS)),
         Section("Figures", figures=[Figure(f, c) for f, _, c in extra_figures]
                 + [Figure(f, c) for f, c in figure_captions().items()]),
-        Section("Colour RMSE (linear RGB)", table=metrics_table(rows, VARIANTS, "color_rmse")),
-        Section("Mean CIE76 ΔE", table=metrics_table(rows, VARIANTS, "color_delta_e")),
+        Section("Colour RMSE (linear RGB)", table=metrics_table(rows, VARIANTS, "color_rmse", VARIANT_LABELS)),
+        Section("Mean CIE76 ΔE", table=metrics_table(rows, VARIANTS, "color_delta_e", VARIANT_LABELS)),
         Section("Moment errors (per noise channel)", table=moments_table(rows)),
     ])
 
@@ -347,7 +366,7 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
             write_png(tmp / fig, strip(list(tiles[fig].items()), fps, FIGURE_CELL))
         atomic_write_text(tmp / "error_vs_footprint.svg", svg_error_plot(
             rows, VARIANTS, "color_rmse_srgb", title="Colour error against footprint",
-            ylabel="colour RMSE (sRGB)"))
+            ylabel="colour RMSE (sRGB)", labels=VARIANT_LABELS))
         atomic_write_text(tmp / "metrics.json", json.dumps(metrics, indent=2, allow_nan=False) + "\n")
         atomic_write_text(tmp / "index.html", _evaluate_page(metrics, extra_figures))
     return metrics

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import html
 import math
+import textwrap
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Sequence
@@ -31,6 +32,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from .colormap import Colormap
 from .metrics import srgb8
+from .plot import svg_error_plot  # noqa: F401  (the experiments take their figures from here)
 
 #: Default gain of colour error images: an sRGB error of 0.1 is shown at full scale.
 ERROR_GAIN = 10.0
@@ -48,14 +50,6 @@ _RAMP_KEYS = [
     (0.5, "#ba3655"), (0.625, "#e35933"), (0.75, "#f98e09"), (0.875, "#f6d543"),
     (1.0, "#fcffa4"),
 ]
-
-# Line colours of the error plots (the "tab10" palette), the method's variant darkest.
-_VARIANT_COLOURS = {
-    "unfiltered": "#7f7f7f", "naive": "#d62728", "exact_exact": "#2ca02c",
-    "approx_exact": "#ff7f0e", "exact_approx": "#9467bd", "approx_approx": "#1f3b8c",
-}
-_PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-            "#7f7f7f", "#bcbd22", "#17becf")
 
 _BACKGROUND = (255, 255, 255)
 _INK = (20, 20, 20)
@@ -258,124 +252,6 @@ def stack(images: Sequence[np.ndarray], gap: int = _GAP) -> np.ndarray:
     return out
 
 
-# ------------------------------------------------------------------------------ plots
-
-def _nice_step(span: float, target: int = 5) -> float:
-    raw = span / max(target, 1)
-    mag = 10.0 ** math.floor(math.log10(raw))
-    return next(m * mag for m in (1, 2, 5, 10) if m * mag >= raw)
-
-
-def _linear_ticks(lo: float, hi: float) -> tuple[float, float, list[float]]:
-    if hi <= lo:
-        hi = lo + (abs(lo) or 1.0)
-    step = _nice_step(hi - lo)
-    a, b = math.floor(lo / step) * step, math.ceil(hi / step) * step
-    return a, b, [a + i * step for i in range(int(round((b - a) / step)) + 1)]
-
-
-def _log_ticks(lo: float, hi: float) -> tuple[float, float, list[float]]:
-    e0, e1 = math.floor(math.log10(lo)), math.ceil(math.log10(hi))
-    mantissas = (1,) if e1 - e0 > 4 else (1, 2, 5)
-    cands = [m * 10.0 ** e for e in range(e0, e1 + 1) for m in mantissas]
-    # The axis runs between the candidate ticks that enclose the data.
-    a = max(c for c in cands if c <= lo * (1 + 1e-9))
-    b = min(c for c in cands if c >= hi * (1 - 1e-9))
-    return a, b, [c for c in cands if a <= c <= b]
-
-
-def _tick_text(v: float) -> str:
-    return f"{v:.3g}"
-
-
-def svg_error_plot(rows: Sequence[dict], variants: Sequence[str], key: str = "color_rmse_srgb", *,
-                   title: str | None = None, ylabel: str | None = None, log_y: bool | None = None,
-                   width: int = 720, height: int = 420) -> str:
-    """Error against footprint, one polyline per variant, as SVG text.
-
-    Parameters
-    ----------
-    rows : list of dict
-        ``metrics.json`` rows: ``row["footprint"]`` and ``row[key][variant]``.
-    variants : list of str
-    key : str
-        Which error of the rows to plot.
-    title, ylabel : str, optional
-    log_y : bool, optional
-        Logarithmic error axis; by default, when the positive errors span over a decade.
-    width, height : int
-        Size in pixels.
-
-    Returns
-    -------
-    str
-        A standalone SVG document. The footprint axis is log2 with a tick per footprint.
-    """
-    fps = [float(r["footprint"]) for r in rows]
-    series = {v: [float(r[key][v]) for r in rows] for v in variants}
-    values = [y for ys in series.values() for y in ys if math.isfinite(y)]
-    positive = [y for y in values if y > 0]
-    if log_y is None:
-        log_y = bool(positive) and max(positive) / min(positive) > 10.0
-    if log_y and positive:
-        y0, y1, yticks = _log_ticks(min(positive), max(positive))
-        ty = lambda y: math.log10(y)  # noqa: E731
-    else:
-        log_y = False
-        y0, y1, yticks = _linear_ticks(min([0.0] + values), max(values or [1.0]))
-        ty = lambda y: y  # noqa: E731
-    xs = [math.log2(f) for f in fps] or [0.0]
-    x0, x1 = min(xs), max(xs)
-    if x1 == x0:
-        x0, x1 = x0 - 0.5, x1 + 0.5
-
-    left, right, top, bottom = 70, 190, 36 if title else 16, 50
-    pw, ph = width - left - right, height - top - bottom
-
-    def px(f):
-        return left + (math.log2(f) - x0) / (x1 - x0) * pw
-
-    def py(y):
-        return top + ph - (ty(y) - ty(y0)) / (ty(y1) - ty(y0)) * ph
-
-    esc = html.escape
-    out = [
-        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
-        f'viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="12">',
-        f'<rect width="{width}" height="{height}" fill="white"/>',
-    ]
-    if title:
-        out.append(f'<text x="{left}" y="20" font-size="14">{esc(title)}</text>')
-    for t in yticks:
-        y = py(t)
-        out.append(f'<line x1="{left}" y1="{y:.1f}" x2="{left + pw}" y2="{y:.1f}" stroke="#e4e4e4"/>')
-        out.append(f'<text x="{left - 6}" y="{y + 4:.1f}" text-anchor="end">{esc(_tick_text(t))}</text>')
-    for f in sorted(set(fps)):
-        x = px(f)
-        out.append(f'<line x1="{x:.1f}" y1="{top}" x2="{x:.1f}" y2="{top + ph}" stroke="#f0f0f0"/>')
-        out.append(f'<line x1="{x:.1f}" y1="{top + ph}" x2="{x:.1f}" y2="{top + ph + 5}" stroke="black"/>')
-        out.append(f'<text x="{x:.1f}" y="{top + ph + 18}" text-anchor="middle">{esc(_tick_text(f))}</text>')
-    out.append(f'<rect x="{left}" y="{top}" width="{pw}" height="{ph}" fill="none" stroke="black"/>')
-    out.append(f'<text x="{left + pw / 2:.1f}" y="{height - 12}" text-anchor="middle">'
-               'footprint (texels per pixel side, log2 scale)</text>')
-    ylab = (ylabel or key) + (" (log scale)" if log_y else "")
-    out.append(f'<text transform="translate(16 {top + ph / 2:.1f}) rotate(-90)" text-anchor="middle">'
-               f'{esc(ylab)}</text>')
-    for i, v in enumerate(variants):
-        colour = _VARIANT_COLOURS.get(v, _PALETTE[i % len(_PALETTE)])
-        pts = [(px(f), py(y)) for f, y in zip(fps, series[v]) if math.isfinite(y) and (y > 0 or not log_y)]
-        if pts:
-            path = " ".join(f"{x:.1f},{y:.1f}" for x, y in pts)
-            out.append(f'<polyline points="{path}" fill="none" stroke="{colour}" stroke-width="2"/>')
-            out += [f'<circle cx="{x:.1f}" cy="{y:.1f}" r="3" fill="{colour}"/>' for x, y in pts]
-        ly = top + 10 + 20 * i
-        lx = left + pw + 16
-        out.append(f'<line x1="{lx}" y1="{ly}" x2="{lx + 24}" y2="{ly}" stroke="{colour}" stroke-width="2"/>')
-        out.append(f'<text x="{lx + 30}" y="{ly + 4}">{esc(v)}</text>')
-    out.append("</svg>")
-    return "\n".join(out) + "\n"
-
-
 # ------------------------------------------------------------------------------ tables
 
 @dataclass
@@ -394,9 +270,12 @@ def _cell(v) -> str:
     return str(v)
 
 
-def metrics_table(rows: Sequence[dict], variants: Sequence[str], key: str = "color_rmse_srgb") -> Table:
-    """One line per footprint: pixels, samples per pixel and ``row[key]`` of each variant."""
-    return Table(["footprint", "pixels", "spp", *variants],
+def metrics_table(rows: Sequence[dict], variants: Sequence[str], key: str = "color_rmse_srgb",
+                  labels: dict | None = None) -> Table:
+    """One line per footprint: pixels, samples per pixel and ``row[key]`` of each variant
+    (column ``"name: words"`` where ``labels`` has words for it)."""
+    names = [f"{v}: {labels[v]}" if labels and v in labels else v for v in variants]
+    return Table(["footprint", "pixels", "spp", *names],
                  [[r["footprint"], r["pixels"], r.get("spp", ""), *(r[key][v] for v in variants)] for r in rows])
 
 
@@ -420,16 +299,21 @@ def text_table(table: Table) -> str:
 def summary_table(rows: Sequence[dict], key: str = "color_rmse_srgb") -> str:
     """The terminal summary of an evaluation: per footprint, the colour error of the naive
     MIP, of the method and of the exact-moment filter, and how many times the method beats
-    the naive MIP."""
+    the naive MIP; then what the columns are."""
+    from .evaluate import VARIANT_LABELS, VARIANT_LEGEND
+
+    shown = ("naive", "approx_approx", "exact_exact")
+
     def ratio(r):
         a = r[key]["approx_approx"]
         return r[key]["naive"] / a if a > 0 else float("inf")
 
-    return text_table(Table(
-        ["footprint", "naive", "approx_approx", "exact_exact", "naive/approx"],
-        [[r["footprint"], r[key]["naive"], r[key]["approx_approx"], r[key]["exact_exact"], ratio(r)]
-         for r in rows],
+    table = text_table(Table(
+        ["footprint", *shown, "naive/approx"],
+        [[r["footprint"], *(r[key][v] for v in shown), ratio(r)] for r in rows],
     ))
+    return "\n".join([table, "", *(f"  {v}: {VARIANT_LABELS[v]}" for v in shown),
+                      textwrap.fill(VARIANT_LEGEND, 100)])
 
 
 # ------------------------------------------------------------------------------ pages
