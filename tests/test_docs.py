@@ -127,3 +127,17 @@ def test_bench_help_names_every_backend():
         assert f"--backend {backend}" in text, backend
     # The one-line summary of `micropatterns --help` covers the three, not the CPU path alone.
     assert all(w in summary.lower() for w in ("cpu", "gpu", "browser")), summary
+
+
+def test_docs_list_the_debian_packages_system_deps_installs():
+    """README and DEVELOPERS.md name exactly the packages of scripts/system-deps.sh (whose
+    apt-get line, printed when it cannot install, is built from the same list)."""
+    script = (REPO / "scripts" / "system-deps.sh").read_text()
+    packages = re.search(r"^PACKAGES=\(([^)]*)\)", script, re.M).group(1).split()
+    assert "fonts-dejavu-core" in packages   # the figures' font (micropatterns.report.FONT_FILE)
+    line = " ".join(packages)
+    assert f"\n{line}\n" in (REPO / "README.md").read_text()
+    developers = (REPO / "DEVELOPERS.md").read_text()
+    assert f"`{line}`" in developers.replace("\n", " ")
+    table = re.findall(r"^\| ([a-z0-9, .-]+) \| \d", developers, re.M)   # the tested versions
+    assert {p for row in table for p in row.split(", ")} == set(packages)

@@ -1,5 +1,5 @@
 """Figures and pages of the experiments (micropatterns.report): the variants' words in the
-plot, tables and pages, every curve visible when curves coincide."""
+plot, tables and pages, every curve visible when curves coincide, and caption glyphs."""
 
 from __future__ import annotations
 
@@ -119,3 +119,32 @@ def test_coinciding_curves_all_show_in_chromium(browser):
     counts = {v: _near(img, colours[v]) for v in S_VARIANTS}
     assert all(n > 200 for n in counts.values()), counts
 
+
+# ------------------------------------------------------------------------------ glyphs
+
+def _title_pixels(text: str) -> np.ndarray:
+    return report.grid([("", [None])], [""], cell=8, title=text)
+
+
+def test_caption_font_has_the_section_sign():
+    font = report._font()
+    assert not report._missing(font, "§"), (
+        f"{report.FONT_FILE} not found, captions fall back to ASCII: apt-get install fonts-dejavu-core "
+        "(scripts/system-deps.sh)")
+    # Drawn, § is not the missing-glyph box (a code point no font has).
+    assert not np.array_equal(_title_pixels("§ 6"), _title_pixels("\U0010fffd 6"))
+
+
+def test_captions_without_the_font_spell_missing_glyphs(monkeypatch):
+    """With Pillow's own font (no §, no Greek) nothing is drawn as a box."""
+    monkeypatch.setattr(report, "FONT_FILE", "no-such-font-micropatterns.ttf")
+    report._font.cache_clear()
+    try:
+        font = report._font()
+        assert report._missing(font, "§") and not report._missing(font, "A")
+        assert report._drawable("paper supplement §6.2 S(μ̂, σ)", font) == "paper supplement sec. 6.2 S(mu^, sigma)"
+        text = report._drawable("§ μ × ‖ ★", font)
+        assert not any(report._missing(font, c) for c in text if c != " "), text
+        assert not np.array_equal(_title_pixels("§ 6"), _title_pixels("\U0010fffd 6"))
+    finally:
+        report._font.cache_clear()

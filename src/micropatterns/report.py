@@ -14,8 +14,11 @@ Display conventions (the seed's figures, METHOD §8):
 * an error image shows a per-pixel Euclidean norm times a gain, clipped, in a dark-to-light
   perceptual ramp (black = no error).
 
-Labels are drawn with Pillow's built-in default font, so no font file is needed. That font
-has no Greek letters: image labels spell ``mu``, ``sigma`` and write estimates as ``mu^``.
+Labels are drawn in DejaVu Sans (:data:`FONT_FILE`, Debian ``fonts-dejavu-core``), which has
+§, Greek and the maths signs of the captions. Without it they fall back to Pillow's built-in
+font, which has none of these: every character it would draw as a missing-glyph box is
+spelled in ASCII instead (``§`` as ``sec.``, ``μ`` as ``mu``, ...). Image labels spell ``mu``,
+``sigma`` and write estimates as ``mu^`` either way.
 """
 
 from __future__ import annotations
@@ -162,12 +165,43 @@ def colormap_image(cmap: Colormap, cell: int = 128) -> np.ndarray:
 
 # ------------------------------------------------------------------------------ text
 
+#: The figures' font; Pillow finds a bare file name in the system's font folders.
+FONT_FILE = "DejaVuSans.ttf"
+# ASCII spellings of the captions' other characters, for a font that lacks them.
+_ASCII = {"§": "sec. ", "μ": "mu", "σ": "sigma", "Σ": "Sigma", "\u0302": "^", "²": "^2", "×": "x",
+          "−": "-", "–": "-", "—": "-", "±": "+/-", "·": "*", "‖": "||", "≤": "<=", "≥": ">="}
+
+
 @lru_cache(maxsize=4)
 def _font(size: int = 12):
     try:
-        return ImageFont.load_default(size=size)
-    except TypeError:  # Pillow < 10.1: only the fixed bitmap font
-        return ImageFont.load_default()
+        return ImageFont.truetype(FONT_FILE, size)
+    except OSError:  # not installed: Pillow's own font, with ASCII spellings (_drawable)
+        try:
+            return ImageFont.load_default(size=size)
+        except TypeError:  # Pillow < 10.1: only the fixed bitmap font
+            return ImageFont.load_default()
+
+
+def _mask(font, ch: str):
+    try:
+        m = font.getmask(ch)
+    except UnicodeError:  # the bitmap font encodes text as Latin-1
+        return None
+    return m.size, bytes(m)
+
+
+@lru_cache(maxsize=1024)
+def _missing(font, ch: str) -> bool:
+    """Whether ``font`` draws ``ch`` as its missing-glyph box: the glyph of a private-use code
+    point, which no font has."""
+    m = _mask(font, ch)
+    return m is None or m == _mask(font, "\U0010fffd")
+
+
+def _drawable(text: str, font) -> str:
+    """``text`` with every character ``font`` lacks spelled in ASCII (``?`` if unknown)."""
+    return "".join(_ASCII.get(c, "?") if not c.isascii() and _missing(font, c) else c for c in text)
 
 
 def _text_size(text: str, font) -> tuple[int, int]:
@@ -202,6 +236,9 @@ def grid(rows: Sequence[tuple[str, Sequence]], headers: Sequence[str], *, cell: 
     (H, W, 3) uint8
     """
     font = _font()
+    title = _drawable(title, font) if title else title
+    headers = [_drawable(h, font) for h in headers]
+    rows = [(_drawable(lab, font), ims) for lab, ims in rows]
     line = _text_size("Ag", font)[1]
     label_w = max([_text_size(lab, font)[0] for lab, _ in rows] + [0]) + 2 * _MARGIN
     ncol = max([len(headers)] + [len(ims) for _, ims in rows])
