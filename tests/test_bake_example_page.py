@@ -143,3 +143,78 @@ def test_example_page_matches_the_viewer(browser, serve, tmp_path):
     print(f"example page against the viewer: PSNR {p:.2f} dB")
     assert p >= 35.0, f"example page against the viewer: PSNR {p:.1f} dB"
     assert shown.reshape(-1, 3).std(axis=0).max() > 5
+
+
+# ------------------------------------------------------------------ a user opening the page
+
+def test_example_page_from_a_file_says_how_to_serve_it(browser, tmp_path):
+    """Opened from file:// (a double click), where fetch() fails: the page tells the user, at
+    the top of the page, the command that serves the bake and the URL to open."""
+    out = write_bake(load_preset("green", 16), tmp_path / "bake")
+    page = browser.new_page(viewport={"width": 800, "height": 600})
+    try:
+        page.goto((out / "example" / "index.html").as_uri())
+        page.wait_for_function("document.title === 'ready' || document.title === 'error'", timeout=60_000)
+        err = page.evaluate("window.mpError || null")
+        box = page.locator("#log").bounding_box()
+        shown = page.locator("#log").inner_text()
+    finally:
+        page.close()
+    assert err is not None and "file://" in err and "Failed to fetch" not in err, err
+    assert f"python3 -m http.server -d {out} 8000" in err and "http://127.0.0.1:8000/example/" in err, err
+    assert shown.strip() == err.strip()
+    assert box is not None and box["y"] < 50 and box["height"] > 40, box   # in view, not below the canvas
+
+
+def test_example_page_says_when_no_server_answers(browser, serve, tmp_path):
+    """Served, but a file's request gets no answer at all (the server stopped): not a bare
+    "Failed to fetch" but which file, and how to serve the bake."""
+    url = f"{serve(write_bake(load_preset('green', 16), tmp_path / 'bake'))}/example/index.html?size=32,24"
+    page = browser.new_page()
+    try:
+        page.route("**/manifest.json", lambda route: route.abort())
+        page.goto(url)
+        page.wait_for_function("document.title === 'ready' || document.title === 'error'", timeout=60_000)
+        err = page.evaluate("window.mpError || null")
+    finally:
+        page.close()
+    assert err is not None and err.startswith("manifest.json: ") and "python3 -m http.server -d" in err, err
+
+
+def test_example_page_default_view_shows_the_horizon_and_orbits(browser, serve, tmp_path):
+    """The default camera (no camera in the query) grazes the plane: sky in the top rows,
+    the pattern below the horizon. A mouse drag orbits (the camera turns, the image changes),
+    the wheel zooms."""
+    out = write_bake(load_preset("camo", 32), tmp_path / "bake", dtype="float16")
+    W, H = 96, 64
+    page = browser.new_page(viewport={"width": 400, "height": 300})
+    try:
+        page.goto(f"{serve(out)}/example/index.html?size={W},{H}&probes=1")
+        page.wait_for_function("document.title === 'ready' || document.title === 'error'", timeout=120_000)
+        assert page.evaluate("window.mpError || null") is None
+        cam0 = page.evaluate("({...window.mpCamera})")
+        before = canvas_pixels(page)
+        page.mouse.move(W / 2, H / 2)
+        page.mouse.down()
+        page.mouse.move(W / 2 + 30, H / 2 + 10, steps=3)
+        page.mouse.up()
+        page.wait_for_function("window.mpFrames >= 2", timeout=60_000)
+        cam1 = page.evaluate("({...window.mpCamera})")
+        dragged = canvas_pixels(page)
+        frames = page.evaluate("window.mpFrames")
+        page.mouse.wheel(0, 400)
+        page.wait_for_function(f"window.mpFrames > {frames}", timeout=60_000)
+        cam2 = page.evaluate("({...window.mpCamera})")
+    finally:
+        page.close()
+    fov = np.pi / 3
+    assert 0 < cam0["pitch"] < fov / 2, cam0   # the horizon is inside the frame
+    sky = np.array([int(SKY_SRGB[i:i + 2], 16) for i in (1, 3, 5)])
+    top, bottom = before[: H // 8].reshape(-1, 3), before[-H // 4:].reshape(-1, 3)
+    assert np.abs(top.astype(int) - sky).max() <= 2, "the top rows are not sky"
+    assert np.abs(bottom.astype(int) - sky).max(axis=1).min() > 10, "the bottom rows are not the plane"
+    assert bottom.std(axis=0).max() > 5   # a pattern on it, not a flat colour
+    assert cam1["yaw"] < cam0["yaw"] and cam1["pitch"] > cam0["pitch"], (cam0, cam1)
+    np.testing.assert_allclose(cam1["target"], cam0["target"])   # an orbit: the point looked at stays
+    assert np.abs(dragged.astype(int) - before.astype(int)).mean() > 5, "the drag did not change the image"
+    assert cam2["dist"] > cam1["dist"], (cam1, cam2)

@@ -50,6 +50,7 @@ Writes into DIR (replaced as a whole, only once everything is written):
                       the same for GLSL ES 3.00 / WebGL2
   example/index.html  a WebGL2 page (no build step) that loads the .bin files and the ES
                       include and renders the plane: serve DIR over HTTP, open example/
+                      (from file:// browsers refuse its fetches); drag orbits, wheel zooms
 Row 0 of every texture is v low: upload rows in file order, without flipping.
 
   # look at it in a browser, then render it again from its files
