@@ -16,7 +16,7 @@ import pytest
 from micropatterns import cli
 
 REPO = Path(__file__).resolve().parents[1]
-PAGES = ("index.md", "guide.md", "engine.md", "how-it-works.md", "api.md")
+PAGES = ("index.md", "guide.md", "engine.md", "how-it-works.md", "api.md", "phasor.md", "shading.md")
 
 
 def _mkdocs() -> list[str]:
@@ -60,6 +60,26 @@ def test_docs_build_fails_on_a_warning(tmp_path):
     assert r.returncode != 0 and "no-such-page.md" in r.stdout + r.stderr
 
 
+def _nav_pages(nav) -> set[str]:
+    """The page files of an mkdocs ``nav`` (nested sections included)."""
+    if isinstance(nav, str):
+        return {nav}
+    if isinstance(nav, dict):
+        return set().union(*map(_nav_pages, nav.values()))
+    return set().union(*map(_nav_pages, nav)) if nav else set()
+
+
+def test_every_docs_page_is_in_the_nav():
+    # mkdocs only reports a page left out of the nav at "info" level, so --strict passes.
+    import yaml
+
+    config = yaml.safe_load((REPO / "mkdocs.yml").read_text(encoding="utf-8"))
+    nav = _nav_pages(config["nav"])
+    pages = {p.relative_to(REPO / "docs").as_posix() for p in (REPO / "docs").rglob("*.md")}
+    assert pages - nav == set(), f"docs pages missing from the mkdocs.yml nav: {sorted(pages - nav)}"
+    assert nav - pages == set(), f"nav entries without a page: {sorted(nav - pages)}"
+
+
 def _commands(page: str):
     """The `micropatterns ...` lines of a page's shell blocks, as argument lists."""
     text = (REPO / "docs" / page).read_text(encoding="utf-8")
@@ -94,3 +114,30 @@ def test_every_command_has_help_with_examples():
 def test_readme_names_the_docs_command():
     readme = (REPO / "README.md").read_text(encoding="utf-8")
     assert "make docs" in readme and "docs/guide.md" in readme
+
+
+def test_bench_help_names_every_backend():
+    from micropatterns.bench import BACKENDS
+
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    summary = next(a.help for a in sub._choices_actions if a.dest == "bench")
+    text = sub.choices["bench"].format_help()
+    for backend in BACKENDS:
+        assert f"--backend {backend}" in text, backend
+    # The one-line summary of `micropatterns --help` covers the three, not the CPU path alone.
+    assert all(w in summary.lower() for w in ("cpu", "gpu", "browser")), summary
+
+
+def test_docs_list_the_debian_packages_system_deps_installs():
+    """README and DEVELOPERS.md name exactly the packages of scripts/system-deps.sh (whose
+    apt-get line, printed when it cannot install, is built from the same list)."""
+    script = (REPO / "scripts" / "system-deps.sh").read_text()
+    packages = re.search(r"^PACKAGES=\(([^)]*)\)", script, re.M).group(1).split()
+    assert "fonts-dejavu-core" in packages   # the figures' font (micropatterns.report.FONT_FILE)
+    line = " ".join(packages)
+    assert f"\n{line}\n" in (REPO / "README.md").read_text()
+    developers = (REPO / "DEVELOPERS.md").read_text()
+    assert f"`{line}`" in developers.replace("\n", " ")
+    table = re.findall(r"^\| ([a-z0-9, .-]+) \| \d", developers, re.M)   # the tested versions
+    assert {p for row in table for p in row.split(", ")} == set(packages)
