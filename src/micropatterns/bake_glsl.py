@@ -110,27 +110,19 @@ def include_constants(manifest: dict) -> dict:
     what :class:`micropatterns.gpu.GPUPattern` uploads for the same pattern (float32 moments,
     no affine storage). ``mp_probes`` and ``mp_max_aniso`` are the names of the
     ``MP_PROBES`` / ``MP_MAX_ANISO`` defines, which a user may set before the include."""
-    from .correlated import DEFAULT_NODES, DEFAULT_RULE, node_rule
-    from .gpu import table_uniforms
+    from .gpu import pattern_uniforms, table_uniforms
 
     ct = manifest["colour_table"]
     axes = [SimpleNamespace(**ax) for ax in ct["axes"]]
     # Arrays sized to this table (MP_MAX_COPIES of include_defines), not to the renderer's cap.
     table = table_uniforms(axes, tuple(ct["atlas_size"]), max_copies=_copies(manifest))
-    mean = list(manifest["noise"]["mean"]) + [0.0] * (2 - len(manifest["noise"]["mean"]))
-    out = {
-        "mp_field_mean": mean,
-        "mp_side": float(manifest["example_side"]),
-        "mp_tile_scale": float(manifest["tiling"]["tile_scale"]),
-        "mp_seed_mix": int(manifest["tiling"]["seed_mix"]),
-        "mp_moment_scale": (1.0, 1.0, 1.0, 1.0),
-        "mp_moment_bias": (0.0, 0.0, 0.0, 0.0),
-        "mp_cov_scale_bias": (1.0, 0.0),
-        "mp_probes": "MP_PROBES",
-        "mp_max_aniso": "MP_MAX_ANISO",
-        # (z_i, w_i) of the correlated filter's rule, as GPUPattern uploads it.
-        "mp_corr_node": np.stack(node_rule(DEFAULT_NODES, DEFAULT_RULE), -1).astype(np.float32),
-    }
+    # The uniforms GPUPattern uploads for the same pattern, from the one function that writes
+    # them; the include binds its own samplers (SAMPLERS).
+    out = {k: v for k, v in pattern_uniforms(manifest["noise"]["mean"], int(manifest["example_side"]),
+                                             float(manifest["tiling"]["tile_scale"]),
+                                             int(manifest["tiling"]["seed"])).items()
+           if k not in ("mp_moments", "mp_covariance", "mp_table")}
+    out.update({"mp_probes": "MP_PROBES", "mp_max_aniso": "MP_MAX_ANISO"})
     out.update(table)
     return out
 
