@@ -45,6 +45,51 @@ def stratified(n: int, count: int, rng: np.random.Generator) -> np.ndarray:
     return (cell + rng.random((count, n * n, 2))) / n - 0.5
 
 
+def strata(dx: np.ndarray, dy: np.ndarray, side: int, spp: int | None = None) -> int:
+    """``n`` of the ``n × n`` strata that ``spp`` samples per pixel round to (default
+    :func:`default_spp`); at most 256."""
+    if spp is None:
+        spp = default_spp(dx, dy, side)
+    n = max(1, int(round(np.sqrt(spp))))
+    if n > 256:
+        raise MicropatternsError(f"spp {spp} is too many: at most 65536 samples per pixel")
+    return n
+
+
+def footprint_samples(field, uv, dx, dy, spp: int | None = None, *, seed: int = 0,
+                      chunk_samples: int = 1 << 21):
+    """The field over each footprint ``uv + s·dx + t·dy``, ``s, t`` in ``[−½, ½]``, at
+    :func:`stratified` jittered positions, in chunks of about ``chunk_samples`` samples: the one
+    sampling loop of every supersampled reference (colours here, radiance in
+    :func:`micropatterns.shading.reference_radiance`).
+
+    Parameters
+    ----------
+    field : NoiseField
+    uv, dx, dy : (n, 2) float
+        Flat pixel centres and footprint edges, example periods.
+    spp : int, optional
+        Samples per pixel (rounded to a square); default :func:`default_spp`.
+    seed : int
+        Jitter seed (deterministic for a seed).
+
+    Yields
+    ------
+    a, b : int
+        The chunk's pixel range ``[a, b)``.
+    v : (b - a, n², k) float
+        The field's values at the chunk's samples.
+    """
+    n = strata(dx, dy, field.side, spp)
+    rng = np.random.default_rng(seed)
+    step = max(1, chunk_samples // (n * n))
+    for a in range(0, uv.shape[0], step):
+        b = min(uv.shape[0], a + step)
+        st = stratified(n, b - a, rng)
+        pos = uv[a:b, None, :] + st[..., :1] * dx[a:b, None, :] + st[..., 1:] * dy[a:b, None, :]
+        yield a, b, field.sample(pos)
+
+
 def supersample(pattern, uv, dx, dy, spp: int | None = None, *, seed: int = 0,
                 chunk_samples: int = 1 << 21, progress=None) -> Supersampled:
     """Reference colour and exact moments over each footprint.
@@ -65,29 +110,19 @@ def supersample(pattern, uv, dx, dy, spp: int | None = None, *, seed: int = 0,
 
     uv, dx, dy, shape = footprints(uv, dx, dy)
     field = pattern.field
-    if spp is None:
-        spp = default_spp(dx, dy, field.side)
-    n = max(1, int(round(np.sqrt(spp))))
-    if n > 256:
-        raise MicropatternsError(f"spp {spp} is too many: at most 65536 samples per pixel")
     k = field.k
     npix = uv.shape[0]
     colour = np.empty((npix, 3))
     mean = np.empty((npix, k))
     cov = np.empty((npix, k, k))
-    rng = np.random.default_rng(seed)
-    step = max(1, chunk_samples // (n * n))
-    for a in range(0, npix, step):
-        b = min(npix, a + step)
-        st = stratified(n, b - a, rng)
-        pos = uv[a:b, None, :] + st[..., :1] * dx[a:b, None, :] + st[..., 1:] * dy[a:b, None, :]
-        v = field.sample(pos)  # (m, n², k)
+    count = strata(dx, dy, field.side, spp) ** 2
+    for a, b, v in footprint_samples(field, uv, dx, dy, spp, seed=seed, chunk_samples=chunk_samples):
         colour[a:b] = pattern.colour(v).mean(axis=1)
         mu = v.mean(axis=1)
         d = v - mu[:, None, :]
         mean[a:b] = mu
-        cov[a:b] = np.einsum("msi,msj->mij", d, d) / (n * n)
+        cov[a:b] = np.einsum("msi,msj->mij", d, d) / count
         if progress is not None:
             progress(b - a)
     return Supersampled(colour.reshape(shape + (3,)), mean.reshape(shape + (k,)),
-                        cov.reshape(shape + (k, k)), n * n)
+                        cov.reshape(shape + (k, k)), count)

@@ -287,24 +287,13 @@ def reference_radiance(field, uv, dx, dy, view_dir, lighting: Lighting, spp: int
     """Supersampled unfiltered radiance over each footprint ``uv + s·dx + t·dy``.
 
     ``uv, dx, dy`` ``(n, 2)``, ``view_dir`` ``(n, 3)``; ``spp`` defaults to
-    :func:`micropatterns.reference.default_spp`; stratified jittered samples
-    (:func:`micropatterns.reference.stratified`), deterministic for a seed. Returns ``(n,)``.
+    :func:`micropatterns.reference.default_spp`; the samples of
+    :func:`micropatterns.reference.footprint_samples`, deterministic for a seed. Returns ``(n,)``.
     """
-    from .reference import default_spp, stratified
+    from .reference import footprint_samples
 
-    if spp is None:
-        spp = default_spp(dx, dy, field.side)
-    n = max(1, int(round(np.sqrt(spp))))
-    if n > 256:
-        raise MicropatternsError(f"spp {spp} is too many: at most 65536 samples per pixel")
     out = np.empty(uv.shape[0])
-    rng = np.random.default_rng(seed)
-    step = max(1, chunk_samples // (n * n))
-    for a in range(0, uv.shape[0], step):
-        b = min(uv.shape[0], a + step)
-        st = stratified(n, b - a, rng)
-        pos = uv[a:b, None, :] + st[..., :1] * dx[a:b, None, :] + st[..., 1:] * dy[a:b, None, :]
-        v = field.sample(pos)
+    for a, b, v in footprint_samples(field, uv, dx, dy, spp, seed=seed, chunk_samples=chunk_samples):
         out[a:b] = shade_values(v, view_dir[a:b, None, :], field.mean, lighting).mean(axis=1)
     return out
 
