@@ -284,13 +284,17 @@ def _arrays(pattern):
     return manifest, blobs, where
 
 
-def _bake(pattern, dtype: str):
-    """Manifest (with ``files``), float32 blobs and their encoded bytes."""
+def _bake(pattern, dtype: str, bar=None):
+    """Manifest (with ``files``), float32 blobs and their encoded bytes; ``bar`` (a
+    :func:`micropatterns.progress.progress` bar) ticks once per encoded level."""
     _check_dtype(dtype)
     manifest, blobs, where = _arrays(pattern)
     encoded: dict[str, bytes] = {}
     files = {}
     for name, a in blobs.items():
+        if bar is not None:
+            bar.set_postfix_str(f"encode {name}")
+            bar.update()
         data = _encode(name, a, dtype)
         encoded[name] = data
         tex, lv = where[name]
@@ -448,7 +452,7 @@ def _manifest_text(manifest: dict) -> str:
     return json.dumps(manifest, sort_keys=True, indent=2, allow_nan=False) + "\n"
 
 
-def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None) -> Path:
+def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progress: bool = False) -> Path:
     """Write the bake of ``pattern`` into ``out_dir``, atomically.
 
     Parameters
@@ -461,16 +465,26 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None) -> Path
         Storage of every texture and ``.bin`` file.
     inputs : JSON-serialisable, optional
         What the pattern was made from (file names, preset), recorded as ``inputs``.
+    progress : bool
+        A bar on a terminal (:mod:`micropatterns.progress`) that ticks per level encoded,
+        per KTX2 texture and per file written (``micropatterns bake`` turns it on).
 
     Returns
     -------
     pathlib.Path
         ``out_dir``.
     """
-    from .bake_glsl import include_files
+    from .progress import progress as progress_bar
+
+    with progress_bar(desc="bake", unit="step", enabled=progress) as bar:
+        return _write_bake(pattern, out_dir, dtype, inputs, bar)
+
+
+def _write_bake(pattern, out_dir, dtype, inputs, bar) -> Path:
+    from .bake_glsl import INCLUDE_FILES, include_files
     from .io import atomic_directory
 
-    manifest, blobs, encoded = _bake(pattern, dtype)
+    manifest, blobs, encoded = _bake(pattern, dtype, bar)
     manifest["inputs"] = inputs if inputs is not None else []
     k = manifest["channels"]
     main, cov = _moment_channels(k, manifest["noise"]["moment_form"])
@@ -483,7 +497,13 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None) -> Path
         textures["covariance.ktx2"] = ([blobs[f"covariance_l{lv}"] for lv in range(nlev)], False, ",".join(cov))
     ktx = {}
     ktx_info = {}
+    # Now every step is known: the levels encoded, the KTX2 textures, then each file written
+    # (textures, includes, example page, .bin files, manifest).
+    bar.total = len(blobs) + 2 * len(textures) + len(INCLUDE_FILES) + 1 + len(encoded) + 1
+    bar.refresh()
     for fname in sorted(textures):
+        bar.set_postfix_str(f"KTX2 {fname}")
+        bar.update()
         lvls, colour, channels = textures[fname]
         data = encode_ktx2(lvls, dtype, colour=colour, metadata={"micropatterns.channels": channels})
         ktx[fname] = data
@@ -502,17 +522,23 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None) -> Path
     shaders = include_files(manifest)
     page = example_page()
     out = Path(os.fspath(out_dir))
+    bar.set_postfix_str("write files")
+
+    def write(path, data):
+        _write_file(path, data)
+        bar.update()
+
     with atomic_directory(out) as tmp:
         try:
             for fname, data in ktx.items():
-                _write_file(tmp / fname, data)
+                write(tmp / fname, data)
             for fname, src in shaders.items():
-                _write_file(tmp / fname, src.encode("utf-8"))
+                write(tmp / fname, src.encode("utf-8"))
             (tmp / "example").mkdir()
-            _write_file(tmp / manifest["shaders"]["example"], page)
+            write(tmp / manifest["shaders"]["example"], page)
             for name, entry in manifest["files"].items():
-                _write_file(tmp / entry["bin"], encoded[name])
-            _write_file(tmp / MANIFEST, text.encode("utf-8"))
+                write(tmp / entry["bin"], encoded[name])
+            write(tmp / MANIFEST, text.encode("utf-8"))
         except OSError as e:
             raise MicropatternsError(
                 f"cannot write the bake {out}: {e.strerror or type(e).__name__}; check the path, "

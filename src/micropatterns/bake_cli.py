@@ -62,6 +62,7 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``bake`` command to ``subparsers`` (the ``add_subparsers`` object of the
     ``micropatterns`` parser); returns its parser."""
     from .cli import _positive_int, add_pattern_arguments
+    from .progress import add_quiet_argument
 
     raw = argparse.RawDescriptionHelpFormatter
     ba = subparsers.add_parser(
@@ -77,6 +78,7 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     ba.add_argument("--dtype", choices=("float16", "float32"), default="float16",
                     help="storage of every texture and .bin file (default float16)")
     ba.add_argument("-o", "--out", default="out/bake", metavar="DIR", help="output directory (default out/bake)")
+    add_quiet_argument(ba)
     ba.set_defaults(run=cmd_bake)
     return ba
 
@@ -87,15 +89,19 @@ def cmd_bake(args) -> None:
     from .cli import _load_pattern
 
     from .field import check_probes
+    from .progress import stage
     from .render import GPU_DEFAULT
 
     # An engine renders in real time: the include defaults to the GPU renderer's setting.
     if args.probes is None:
         args.probes = GPU_DEFAULT["probes"]
+    # Building the pattern (Gaussianisation, moment pyramids, colour table) is most of a
+    # bake's time and has no units to count: say so before it starts.
+    stage("bake: building the pattern (Gaussianisation, moment pyramid, colour table)", enabled=not args.quiet)
     pattern, inputs, cmap_name = _load_pattern(args)
     pattern.probes, pattern.max_aniso = check_probes(
         args.probes, GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso)
-    out = write_bake(pattern, args.out, dtype=args.dtype,
+    out = write_bake(pattern, args.out, dtype=args.dtype, progress=not args.quiet,
                      inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
     total = 0
     for p in sorted(q for q in Path(out).rglob("*") if q.is_file()):

@@ -60,9 +60,10 @@ def machine() -> dict:
     }
 
 
-def _precompute(examples, cmap, repeats: int):
+def _precompute(examples, cmap, repeats: int, bar):
     field_s, table_s, total_s = [], [], []
     for _ in range(repeats):
+        bar.set_postfix_str("precomputation")
         t0 = time.perf_counter()
         field = NoiseField.from_arrays(examples)
         t1 = time.perf_counter()
@@ -71,33 +72,40 @@ def _precompute(examples, cmap, repeats: int):
         field_s.append(t1 - t0)
         table_s.append(t2 - t1)
         total_s.append(t2 - t0)
+        bar.update()
     med = statistics.median
     return pattern, {"field_s": med(field_s), "table_s": med(table_s), "total_s": med(total_s)}
 
 
-def _throughput(pattern, points: int) -> list[dict]:
+def _modes(pattern) -> list:
+    """The timed settings: ``(mode, probes, fn(uv, dx, dy))``."""
+    modes = [("sample", None, lambda a, b, c: pattern.sample(a)),
+             ("naive", pattern.probes, lambda a, b, c: pattern.naive(a, b, c))]
+    return modes + [("filtered", k, lambda a, b, c, k=k: pattern.filtered(a, b, c, probes=k)) for k in PROBES]
+
+
+def _throughput(pattern, points: int, bar) -> list[dict]:
     side = pattern.field.side
     rng = np.random.default_rng(0)
     uv = rng.random((points, 2)) * 8.0  # eight periods: the tiling's offsets vary
     d = FOOTPRINT / side
     dx = np.broadcast_to(np.array([d, 0.0]), uv.shape)
     dy = np.broadcast_to(np.array([0.0, d]), uv.shape)
-    modes = [("sample", None, lambda a, b, c: pattern.sample(a)),
-             ("naive", pattern.probes, lambda a, b, c: pattern.naive(a, b, c))]
-    modes += [("filtered", k, lambda a, b, c, k=k: pattern.filtered(a, b, c, probes=k)) for k in PROBES]
     warm = min(points, 2 * batch.CHUNK)  # more than one chunk, so the pool starts too
     out = []
-    for mode, probes, fn in modes:
+    for mode, probes, fn in _modes(pattern):
+        bar.set_postfix_str(f"{mode} probes {_probes_text(probes) or '-'}")
         batch.map_points(fn, uv[:warm], dx[:warm], dy[:warm])
         t0 = time.perf_counter()
         batch.map_points(fn, uv, dx, dy)
         dt = time.perf_counter() - t0
         out.append({"mode": mode, "probes": probes, "footprint": FOOTPRINT, "points": points,
                     "seconds": dt, "points_per_s": points / dt})
+        bar.update()
     return out
 
 
-def run_bench(*, quick: bool = False, backend: str = "cpu") -> dict:
+def run_bench(*, quick: bool = False, backend: str = "cpu", progress: bool = True) -> dict:
     """Measure; returns the JSON-ready result (see the module docstring).
 
     Parameters
@@ -107,6 +115,9 @@ def run_bench(*, quick: bool = False, backend: str = "cpu") -> dict:
     backend : str
         ``"cpu"`` (this module), ``"gpu"`` (:mod:`micropatterns.bench_gpu`) or ``"browser"``
         (:mod:`micropatterns.bench_browser`: the WebGL2 viewer in headless Chromium).
+    progress : bool
+        A bar over the timed settings on a terminal (cpu, browser), one stderr line per
+        timed setting (gpu); False: silent (:mod:`micropatterns.progress`).
 
     Raises
     ------
@@ -118,14 +129,21 @@ def run_bench(*, quick: bool = False, backend: str = "cpu") -> dict:
     if backend == "browser":
         from .bench_browser import run_browser_bench
 
-        return run_browser_bench(quick=quick)
+        return run_browser_bench(quick=quick, progress=progress)
     if backend == "gpu":
         from .bench_gpu import run_gpu_bench
+        from .progress import stage
 
-        return run_gpu_bench(quick=quick)
+        return run_gpu_bench(quick=quick, progress=stage if progress else None)
+    from .progress import progress as progress_bar
+
     sizes = _sizes(quick)
     examples, cmap = preset_inputs("camo", sizes["example_size"])
-    pattern, pre = _precompute(examples, cmap, sizes["repeats"])
+    # One tick per precomputation repeat and per timed throughput setting.
+    with progress_bar(total=sizes["repeats"] + len(PROBES) + 2, desc="bench", unit="setting",
+                      enabled=progress) as bar:
+        pattern, pre = _precompute(examples, cmap, sizes["repeats"], bar)
+        throughput = _throughput(pattern, sizes["points"], bar)
     table, pyr = pattern.table, pattern.field.pyramid
     return {
         "backend": backend,
@@ -134,7 +152,7 @@ def run_bench(*, quick: bool = False, backend: str = "cpu") -> dict:
             "example_size": sizes["example_size"], "examples": len(examples),
             "colormap_size": list(cmap.resolution), "repeats": sizes["repeats"], **pre,
         },
-        "throughput": _throughput(pattern, sizes["points"]),
+        "throughput": throughput,
         "memory": {
             "color_table_bytes": table.nbytes,
             "color_table_texels": table.texels(),

@@ -82,9 +82,11 @@ def open_viewer(browser, url: str, size: int, *, timeout_ms: int = 120_000):
     return page
 
 
-def run_browser_bench(*, quick: bool = False) -> dict:
-    """Measure; returns the JSON-ready result (see the module docstring)."""
+def run_browser_bench(*, quick: bool = False, progress: bool = True) -> dict:
+    """Measure; returns the JSON-ready result (see the module docstring). ``progress``: a
+    bar over the camera × mode settings on a terminal."""
     from .bench import machine
+    from .progress import progress as progress_bar
     from .render import GPU_DEFAULT
     from .view import Cache, ViewerServer
 
@@ -105,12 +107,16 @@ def run_browser_bench(*, quick: bool = False) -> dict:
                     page = open_viewer(browser, server.url, size)
                     renderer = page.evaluate("mpViewer.renderer")
                     version = browser.version
-                    for cam in CAMERAS:
-                        page.evaluate(f"mpViewer.set({{camera: '{cam}', scale: 1, split: false}})")
-                        for name, mid in MODES:
-                            ms = page.evaluate(f"mpViewer.bench({mid}, {frames}, {warmup})")
-                            rows.append({"camera": cam, "mode": name, "frames": len(ms),
-                                         "ms_median": statistics.median(ms), "ms_min": min(ms), "ms": ms})
+                    with progress_bar(total=len(CAMERAS) * len(MODES), desc="bench", unit="setting",
+                                      enabled=progress) as bar:
+                        for cam in CAMERAS:
+                            page.evaluate(f"mpViewer.set({{camera: '{cam}', scale: 1, split: false}})")
+                            for name, mid in MODES:
+                                bar.set_postfix_str(f"{cam} {name}")
+                                ms = page.evaluate(f"mpViewer.bench({mid}, {frames}, {warmup})")
+                                rows.append({"camera": cam, "mode": name, "frames": len(ms),
+                                             "ms_median": statistics.median(ms), "ms_min": min(ms), "ms": ms})
+                                bar.update()
                 finally:
                     browser.close()
         finally:

@@ -26,6 +26,7 @@ from .evaluate import DEFAULT_FOOTPRINTS
 from .io import CHANNELS
 from .moments import FORMS
 from .presets import PRESET_NAMES
+from .progress import add_quiet_argument
 
 PROG = "micropatterns"
 
@@ -166,7 +167,7 @@ def cmd_evaluate(args) -> None:
     pattern, inputs, cmap_name = _load_pattern(args)
     metrics = run_evaluate(pattern, size=args.size, footprints=fps, probes=args.probes, spp=args.spp,
                            seed=args.seed, out_dir=args.out, inputs=inputs, colormap_name=cmap_name,
-                           colour_filter=args.colour_filter)
+                           colour_filter=args.colour_filter, progress=not args.quiet)
     print(summary_table(metrics["rows"]))
     print(f"colour RMSE of the sRGB values; wrote {Path(args.out) / 'index.html'}")
 
@@ -175,9 +176,18 @@ def cmd_demo(args) -> None:
     from .demo import run_demo
     from .report import summary_table
 
-    metrics = run_demo(args.out, quick=args.quick)
+    metrics = run_demo(args.out, quick=args.quick, progress=not args.quiet)
+    page = (Path(args.out) / "index.html").resolve()
     print(summary_table(metrics["rows"]))
-    print(f"colour RMSE of the sRGB values; wrote {Path(args.out) / 'index.html'}")
+    print(f"colour RMSE of the sRGB values; wrote {page}")
+    print(f"open {page.as_uri()} in a browser")
+
+
+def _bench_lines(args):
+    """Where the GPU benchmarks' one line per timed setting goes: stderr, unless --quiet."""
+    from .progress import stage
+
+    return None if args.quiet else stage
 
 
 def cmd_bench(args) -> None:
@@ -191,10 +201,10 @@ def cmd_bench(args) -> None:
 
         if args.backend != "gpu":
             raise UsageError("bench --phasor times the GLSL procedural route: add --backend gpu")
-        result = run_phasor_bench(quick=args.quick)
+        result = run_phasor_bench(quick=args.quick, progress=_bench_lines(args))
         print(format_phasor_bench(result))
     else:
-        result = run_bench(quick=args.quick, backend=args.backend)
+        result = run_bench(quick=args.quick, backend=args.backend, progress=not args.quiet)
         print(format_bench(result))
     if args.json:
         atomic_write_text(args.json, json.dumps(result, indent=2, allow_nan=False) + "\n")
@@ -288,6 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_shading_arguments(ev)
     add_phasor_arguments(ev)
     ev.add_argument("--out", default="out/evaluate", metavar="DIR", help="output directory (default out/evaluate)")
+    add_quiet_argument(ev)
     ev.set_defaults(run=cmd_evaluate)
 
     de = sub.add_parser("demo", help="gallery of built-in patterns and one evaluation, no files needed",
@@ -295,6 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
                         epilog=_DEMO_EXAMPLES, formatter_class=raw)
     de.add_argument("--out", default="out/demo", metavar="DIR", help="output directory (default out/demo)")
     de.add_argument("--quick", action="store_true", help="tiny sizes (seconds), for tests")
+    add_quiet_argument(de)
     de.set_defaults(run=cmd_demo)
 
     be = sub.add_parser("bench", help="precomputation time, throughput and memory of the CPU path",
@@ -307,6 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--quick", action="store_true", help="small sizes and one repeat, for tests")
     be.add_argument("--phasor", action="store_true",
                     help="with --backend gpu: procedural phasor noise, filtered against unfiltered ms/frame")
+    add_quiet_argument(be)
     be.set_defaults(run=cmd_bench)
     add_bake_parser(sub)
     add_render_parser(sub)

@@ -6,8 +6,12 @@ A distance is an orthographic footprint sweep: every pixel of a square tile cove
 ``f × f`` texels (``dx = (f/W, 0)``, ``dy = (0, f/W)``), so the tile at ``f = 64`` shows
 ``64×`` more of the plane than the one at ``f = 1``, as a receding surface would.
 
-The cost is dominated by the evaluation's supersampled reference; the sizes below keep the
-whole demo well under three minutes on two cores.
+``make demo`` is a new user's first run, so :data:`FULL` is sized to finish in about a
+minute on two cores: a filtered tile costs its pixels × the automatic probe count (4-texel
+probe cells, 8 × 8 probes at f = 32 but 16 × 16 at f = 64), so the sweep stops at f = 32
+(already 16 example periods per tile), and the evaluation covers 256² texels at footprints
+1 to 64 (its reference at f = 1 was a third of the whole at 512²). ``micropatterns
+evaluate`` keeps the seed's full sizes.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 import numpy as np
 
-from .evaluate import DEFAULT_FOOTPRINTS, footprint_pixels, run_evaluate
+from .evaluate import footprint_pixels, run_evaluate
 from .io import atomic_directory, atomic_write_text, write_png
 from .presets import PRESETS, load_preset, preset_inputs, preset_pattern
 from .report import (
@@ -44,14 +48,15 @@ class DemoSettings:
     seed : int
     """
 
-    # Six presets: with the automatic probe count a filtered tile at f = 64 costs ~10 s.
+    # Six presets; with the automatic probe count a filtered 128² tile costs ~3 s at f = 32
+    # and ~12 s at f = 64 (two cores), hence the sweep's last distance.
     presets: tuple = ("camo", "rings", "bark", "green", "rgb", "phasor-square")
     example_size: int = 256
     tile: int = 128
-    distances: tuple = (1, 4, 16, 64)
+    distances: tuple = (1, 4, 16, 32)
     evaluate_preset: str = "camo"
-    evaluate_size: int = 512
-    evaluate_footprints: tuple = DEFAULT_FOOTPRINTS
+    evaluate_size: int = 256
+    evaluate_footprints: tuple = (1, 2, 4, 8, 16, 32, 64)
     seed: int = 0
 
 
@@ -78,15 +83,25 @@ def sweep(pattern, footprint: int, pixels: int) -> dict[str, np.ndarray]:
             "filtered": pattern.filtered(uv, dx, dy)}
 
 
-def gallery_figure(name: str, settings: DemoSettings = FULL) -> np.ndarray:
-    """One preset's gallery picture: its inputs above its distance sweep, ``(H, W, 3)`` uint8."""
+def gallery_figure(name: str, settings: DemoSettings = FULL, *, tick=None, patterns=None) -> np.ndarray:
+    """One preset's gallery picture: its inputs above its distance sweep, ``(H, W, 3)`` uint8.
+
+    ``tick()`` is called after each distance of the sweep; ``patterns`` (a dict) receives the
+    preset's pattern, so that the evaluation of the same preset and size need not build it again.
+    """
     examples, cmap = preset_inputs(name, settings.example_size, settings.seed)
     pattern = preset_pattern(name, examples, cmap, settings.seed)
+    if patterns is not None:
+        patterns[name] = pattern
     cell = settings.tile
     inputs = [to_display(e, "grey") for e in examples] + [colormap_image(cmap, cell)]
     headers = [f"noise {i + 1}" for i in range(len(examples))] + [f"colour map ({cmap.name})"]
     top = grid([("inputs", inputs)], headers, cell=cell, title=f"{name}: {PRESETS[name].description}")
-    shots = [sweep(pattern, f, cell) for f in settings.distances]
+    shots = []
+    for f in settings.distances:
+        shots.append(sweep(pattern, f, cell))
+        if tick is not None:
+            tick()
     rows = [(label, [to_display(s[key], "rgb") for s in shots]) for key, label in _SWEEP_ROWS]
     return stack([top, strip(rows, settings.distances, cell)])
 
@@ -109,20 +124,38 @@ def run_demo(out_dir, *, quick: bool = False, progress: bool = True) -> dict:
     dict
         The evaluation's metrics.
     """
-    from tqdm import tqdm
+    import time
+
+    from .progress import progress as progress_bar, stage
 
     s = QUICK if quick else FULL
     figures = []
+    patterns = {}
+    t0 = time.perf_counter()
     with atomic_directory(out_dir) as tmp:
-        for name in tqdm(s.presets, desc="gallery", unit="preset", disable=None if progress else True):
-            write_png(tmp / "gallery" / f"{name}.png", gallery_figure(name, s))
-            figures.append(Figure(f"gallery/{name}.png", f"Preset {name}."))
-        pattern = load_preset(s.evaluate_preset, s.evaluate_size, s.seed)
+        stage(f"demo: gallery of {len(s.presets)} presets, footprints {', '.join(map(str, s.distances))} "
+              f"on {s.tile}x{s.tile} tiles", enabled=progress)
+        with progress_bar(total=len(s.presets) * len(s.distances), desc="demo: gallery", unit="tile",
+                          enabled=progress) as bar:
+            for name in s.presets:
+                bar.set_postfix_str(name)
+                keep = patterns if name == s.evaluate_preset else None  # the rest need not stay in memory
+                write_png(tmp / "gallery" / f"{name}.png", gallery_figure(name, s, tick=bar.update,
+                                                                          patterns=keep))
+                figures.append(Figure(f"gallery/{name}.png", f"Preset {name}."))
+        stage(f"demo: gallery done ({time.perf_counter() - t0:.0f} s); evaluating preset {s.evaluate_preset} "
+              f"at {s.evaluate_size}x{s.evaluate_size} texels, footprints "
+              f"{', '.join(map(str, s.evaluate_footprints))}", enabled=progress)
+        # The gallery built this very pattern when its example size is the evaluated size.
+        pattern = (patterns.get(s.evaluate_preset) if s.example_size == s.evaluate_size else None) \
+            or load_preset(s.evaluate_preset, s.evaluate_size, s.seed)
         metrics = run_evaluate(
             pattern, size=s.evaluate_size, footprints=s.evaluate_footprints, seed=s.seed,
             out_dir=tmp / "evaluate", inputs=pattern.field.names, colormap_name=pattern.cmap.name,
             progress=progress,
         )
+        stage(f"demo: evaluation done ({time.perf_counter() - t0:.0f} s in all); writing the page",
+              enabled=progress)
         sweep_text = (
             f"Each tile is {s.tile}x{s.tile} pixels; at f = n every pixel covers n x n texels of "
             f"{s.example_size}x{s.example_size} examples (an orthographic view receding from the "
@@ -132,7 +165,10 @@ def run_demo(out_dir, *, quick: bool = False, progress: bool = True) -> dict:
         atomic_write_text(tmp / "index.html", index_html("micropatterns demo", [
             Section("Gallery (seed Fig. 12)", sweep_text, figures=figures),
             Section(f"Evaluation: preset {s.evaluate_preset}, {s.evaluate_size}x{s.evaluate_size} texels",
-                    "Colour RMSE (sRGB) against the supersampled reference.",
+                    "Colour RMSE (sRGB) against the supersampled reference, at footprints "
+                    f"{', '.join(map(str, s.evaluate_footprints))}. The demo evaluates a smaller region "
+                    "than 'micropatterns evaluate' (1024x1024, footprints 1 to 128) to finish in about "
+                    "a minute.",
                     figures=[Figure("evaluate/error_vs_footprint.svg", "Colour error against footprint."),
                              Figure("evaluate/fig00_overview.png", "Reference, unfiltered, naive and filtered.")],
                     table=metrics_table(metrics["rows"], ("naive", "exact_exact", "approx_approx")),

@@ -279,8 +279,8 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
         Descriptions of the noise inputs (file names), recorded in ``metrics.json``.
     colormap_name : str
     progress : bool
-        Show a progress bar over the reference pixels (on a terminal only: tqdm's
-        auto-disable keeps logs free of bar updates).
+        Show a progress bar over the reference pixels of every footprint (on a terminal
+        only, :func:`micropatterns.progress.show_bars`: logs get no bar updates).
     colour_filter : {"diagonal", "correlated"}, optional
         S of the four S variants (default: the pattern's), recorded in ``settings``.
     extra_figures : sequence of (file, (H, W, 3) uint8, caption)
@@ -295,9 +295,8 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
     import json
     from collections import defaultdict
 
-    from tqdm import tqdm
-
     from .io import atomic_directory, atomic_write_text, write_png
+    from .progress import progress as progress_bar
     from .report import strip, svg_error_plot
 
     fps = check_footprints(size, footprints)
@@ -312,8 +311,9 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
     tiles = defaultdict(lambda: defaultdict(list))  # file -> row label -> one tile per footprint
     rows = []
     with atomic_directory(out_dir) as tmp:
-        with tqdm(total=total, unit="px", desc="reference", disable=None if progress else True) as bar:
+        with progress_bar(total=total, unit="px", desc="evaluate: reference", enabled=progress) as bar:
             for f in fps:
+                bar.set_postfix_str(f"footprint {f}")
                 p = int(rule(f)) if rule else probes
                 res = evaluate_footprint(pattern, size, f, probes=p, spp=spp, seed=seed, progress=bar.update,
                                          colour_filter=colour_filter)

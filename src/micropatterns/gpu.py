@@ -698,7 +698,7 @@ class GPURenderer:
         ctx = self.ctx
         gp = self.gpu
 
-        def draw():
+        def draw(tick=None):
             fbo.use()
             ctx.viewport = (0, 0, width, height)
             gp.bind(prog)
@@ -708,6 +708,9 @@ class GPURenderer:
             if mode != 3:
                 ctx.disable(moderngl.BLEND)
                 vao.render(moderngl.TRIANGLES, vertices=3)
+                if tick is not None:
+                    ctx.finish()
+                    tick(1)
                 return
             fbo.clear(0.0, 0.0, 0.0, 0.0)
             ctx.enable(moderngl.BLEND)
@@ -717,8 +720,12 @@ class GPURenderer:
             for first, count in passes:
                 set_uniforms(prog, {"mp_ref_first": first, "mp_ref_count": count})
                 vao.render(moderngl.TRIANGLES, vertices=3)
+                if tick is not None:
+                    ctx.finish()   # a bar ticks when the pass is drawn, not when it is queued
+                    tick(1)
             ctx.disable(moderngl.BLEND)
 
+        draw.passes = len(passes)
         return draw, fbo, width, height
 
     @staticmethod
@@ -729,7 +736,8 @@ class GPURenderer:
     # ---------------------------------------------------------------- public
     def render(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
                mixture: bool = True, spp: int = 256, seed: int = 0,
-               screen_derivatives: bool = False, colour_filter: str | None = None) -> np.ndarray:
+               screen_derivatives: bool = False, colour_filter: str | None = None,
+               progress=None) -> np.ndarray:
         """Render ``view`` (PerspectiveView or SweepView): ``(H, W, 3)`` float32 linear RGB.
 
         ``mode``: unfiltered, naive, filtered (ours) or reference (or 0–3). ``probes`` and
@@ -738,12 +746,17 @@ class GPURenderer:
         passes of ≤ 64 strata summed by additive blending. ``screen_derivatives`` uses
         dFdx/dFdy of uv instead of the view's analytic derivatives (GPU only: what a user's
         own scene would have; not identical to the CPU's footprints). ``colour_filter``
-        (``"diagonal"`` or ``"correlated"``) defaults to the pattern's.
+        (``"diagonal"`` or ``"correlated"``) defaults to the pattern's. ``progress`` (a
+        :func:`micropatterns.progress.progress` bar) grows by the frame's passes and ticks
+        as each is drawn.
         """
+        from .progress import add_work
+
         draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
                                       mixture=mixture, spp=spp, seed=seed,
                                       screen_derivatives=screen_derivatives, colour_filter=colour_filter)
-        draw()
+        add_work(progress, draw.passes)
+        draw(None if progress is None else progress.update)
         return np.ascontiguousarray(self._read(fbo, w, h)[..., :3])
 
     def moments(self, view, *, probes: int | None = None, max_aniso: int | None = None,

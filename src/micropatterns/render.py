@@ -54,7 +54,7 @@ def mode_id(mode) -> int:
 
 def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
                mixture: bool = True, spp: int = 256, seed: int = 0,
-               colour_filter: str | None = None) -> np.ndarray:
+               colour_filter: str | None = None, progress=None) -> np.ndarray:
     """Render ``view`` of ``pattern`` on the CPU: ``(H, W, 3)`` float32 linear RGB.
 
     Parameters
@@ -72,24 +72,48 @@ def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int
         pattern's).
     spp, seed : int
         ``reference``: samples per pixel (a square number n²) and jitter seed.
+    progress : progress bar, optional
+        A :func:`micropatterns.progress.progress` bar: its total grows by the ground
+        pixels, and it ticks as they are done.
     """
+    from .progress import add_work
+    from .reference import supersample
+
     m = mode_id(mode)
     uv, dx, dy, valid = view.footprints()
     out = np.empty(uv.shape[:2] + (3,), dtype=np.float64)
     out[...] = SKY
     u, a, b = uv[valid], dx[valid], dy[valid]
-    if u.shape[0]:
-        if m == 0:
-            c = pattern.sample(u)
-        elif m == 1:
-            c = pattern.naive(u, a, b, probes=probes, max_aniso=max_aniso)
-        elif m == 2:
-            c = pattern.filtered(u, a, b, probes=probes, max_aniso=max_aniso, mixture=mixture,
-                                 colour_filter=colour_filter)
-        else:
-            c = pattern.reference(u, a, b, spp=spp, seed=seed)
+    n = u.shape[0]
+    add_work(progress, n)
+    tick = None if progress is None else progress.update
+    if n and m == 3:
+        # The reference ticks per chunk of its own; its jitter is drawn chunk after chunk,
+        # so it must see all pixels in one call (same image as Pattern.reference).
+        out[valid] = supersample(pattern, u, a, b, spp=spp, seed=seed, progress=tick).colour
+    elif n:
+        def shade(u, a, b):
+            if m == 0:
+                return pattern.sample(u)
+            if m == 1:
+                return pattern.naive(u, a, b, probes=probes, max_aniso=max_aniso)
+            return pattern.filtered(u, a, b, probes=probes, max_aniso=max_aniso, mixture=mixture,
+                                    colour_filter=colour_filter)
+
+        # Every mode is per pixel, so slices give the same image; each slice still spans
+        # many of batch's chunks, so all cores stay busy. Without a bar: one call.
+        step = n if tick is None else max(_CPU_SLICE, -(-n // 100))
+        c = np.empty((n, 3))
+        for i in range(0, n, step):
+            c[i:i + step] = shade(u[i:i + step], a[i:i + step], b[i:i + step])
+            if tick is not None:
+                tick(min(step, n - i))
         out[valid] = c
     return out.astype(np.float32)
+
+
+#: Pixels per progress tick of :func:`render_cpu` (a few of batch's chunks per worker).
+_CPU_SLICE = 1 << 18
 
 
 #: Renderers of the most recently rendered patterns (a bounded cache: each holds GPU textures).
@@ -120,7 +144,7 @@ def render(pattern, view, mode, backend: str = "gpu", **kw) -> np.ndarray:
     """Render ``view`` of ``pattern`` with ``backend`` (``"gpu"`` or ``"cpu"``).
 
     ``kw`` are the settings of :func:`render_cpu` / :meth:`GPURenderer.render`
-    (``probes``, ``max_aniso``, ``mixture``, ``colour_filter``, ``spp``, ``seed``). Returns ``(H, W, 3)``
+    (``probes``, ``max_aniso``, ``mixture``, ``colour_filter``, ``spp``, ``seed``, ``progress``). Returns ``(H, W, 3)``
     float32 linear RGB, rows top to bottom.
     """
     if backend == "cpu":

@@ -52,6 +52,7 @@ def _size(text: str) -> tuple[int, int]:
 def add_render_parser(subparsers) -> argparse.ArgumentParser:
     """Add ``render`` to the ``micropatterns`` sub-commands; returns its parser."""
     from .cli import _positive_float, _positive_int, add_pattern_arguments
+    from .progress import add_quiet_argument
     from .render import BACKENDS, MODE_NAMES
     from .scene import CAMERA_NAMES
     from .shading import SHADING_ONLY, add_shading_arguments
@@ -95,6 +96,7 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
                          "one's sRGB RMSE against the reference (square --size recommended)")
     re.add_argument("--backend", choices=BACKENDS, default="gpu", help="gpu (moderngl/EGL) or cpu (default gpu)")
     re.add_argument("-o", "--out", default="out/render.png", metavar="FILE", help="output PNG (default out/render.png)")
+    add_quiet_argument(re)
     re.set_defaults(run=cmd_render)
     return re
 
@@ -106,6 +108,7 @@ def cmd_render(args) -> None:
     from .cli import UsageError, _load_pattern
     from .colormap import linear_to_srgb
     from .io import write_png
+    from .progress import progress
     from .render import GPU_DEFAULT, render
     from .scene import make_view
     from .shading import SHADING_ONLY, load_pattern
@@ -131,10 +134,17 @@ def cmd_render(args) -> None:
         img, what = render_command(args, pattern, view)
     elif args.filter in SHADING_ONLY:
         raise UsageError(f"--filter {args.filter} filters normals: add --shading specular")
-    elif args.compare:
-        img, what = _comparison(pattern, view, kw), "comparison"
     else:
-        img, what = linear_to_srgb(render(pattern, view, args.filter or "ours", **kw)), args.filter or "ours"
+        # One bar for the whole image (all four of --compare): ground pixels on the CPU,
+        # draw passes on the GPU (the reference draws spp / 64 of them).
+        unit = "pass" if args.backend == "gpu" else "px"
+        with progress(desc="render", unit=unit, enabled=not args.quiet, unit_scale=unit == "px") as bar:
+            kw["progress"] = bar
+            if args.compare:
+                img, what = _comparison(pattern, view, kw), "comparison"
+            else:
+                img = linear_to_srgb(render(pattern, view, args.filter or "ours", **kw))
+                what = args.filter or "ours"
     dt = time.perf_counter() - t0
     write_png(args.out, img)
     print(f"wrote {args.out} ({w}x{h}, {what}, {args.backend}, {dt:.2f} s)")

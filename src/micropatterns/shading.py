@@ -491,10 +491,12 @@ def evaluate_shading_footprint(field, size: int, footprint: int, lighting: Light
 
 
 def run_shading_evaluate(pattern, *, size: int, footprints, out_dir, inputs, probes: int | None = None,
-                         spp: int | None = None, seed: int = 0, lighting: Lighting = Lighting()) -> dict:
+                         spp: int | None = None, seed: int = 0, lighting: Lighting = Lighting(),
+                         progress: bool = True) -> dict:
     """``evaluate --shading specular``: radiance RMSE of every filter against the reference
     over the footprint sweep; writes ``metrics.json``, ``shading.png`` (the modes per
     footprint), ``error_vs_footprint.svg`` and ``index.html`` into ``out_dir`` atomically.
+    ``progress``: a bar over the footprints on a terminal (:mod:`micropatterns.progress`).
 
     Returns the content of ``metrics.json``: ``rows`` (per footprint ``radiance_rmse``
     ``{"unfiltered", "mean", "lean-diag", "lean"}`` and ``mean_radiance``), ``lighting``,
@@ -504,6 +506,7 @@ def run_shading_evaluate(pattern, *, size: int, footprints, out_dir, inputs, pro
 
     from .evaluate import FIGURE_CELL, check_footprints
     from .io import atomic_directory, atomic_write_text, write_png
+    from .progress import progress as progress_bar
     from .report import Figure, Section, Table, index_html, metrics_table, strip, svg_error_plot, upscale
 
     field = pattern.field
@@ -512,7 +515,7 @@ def run_shading_evaluate(pattern, *, size: int, footprints, out_dir, inputs, pro
     probes = int(pattern.probes if probes is None else probes)
     rows, tiles = [], {m: [] for m in MODES}
     with atomic_directory(out_dir) as tmp:
-        for f in fps:
+        for f in progress_bar(fps, desc="evaluate: footprints", unit="footprint", enabled=progress):
             row, images = evaluate_shading_footprint(field, int(size), f, lighting, probes=probes,
                                                      max_aniso=pattern.max_aniso, spp=spp, seed=seed)
             rows.append(row)
@@ -724,6 +727,7 @@ def evaluate_command(args) -> None:
     fps = check_footprints(args.size, args.footprints)
     pattern, inputs = load_pattern(args)
     metrics = run_shading_evaluate(pattern, size=args.size, footprints=fps, out_dir=args.out, inputs=inputs,
-                                   probes=args.probes, spp=args.spp, seed=args.seed, lighting=_lighting(args))
+                                   probes=args.probes, spp=args.spp, seed=args.seed, lighting=_lighting(args),
+                                   progress=not args.quiet)
     print(summary(metrics["rows"]))
     print(f"radiance RMSE against the supersampled reference; wrote {Path(args.out) / 'index.html'}")
