@@ -291,6 +291,10 @@ def _bake(pattern, dtype: str, bar=None):
     manifest, blobs, where = _arrays(pattern)
     encoded: dict[str, bytes] = {}
     files = {}
+    if bar is not None:
+        from .progress import add_work
+
+        add_work(bar, len(blobs))
     for name, a in blobs.items():
         if bar is not None:
             bar.set_postfix_str(f"encode {name}")
@@ -452,7 +456,7 @@ def _manifest_text(manifest: dict) -> str:
     return json.dumps(manifest, sort_keys=True, indent=2, allow_nan=False) + "\n"
 
 
-def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progress: bool = False) -> Path:
+def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progress=None) -> Path:
     """Write the bake of ``pattern`` into ``out_dir``, atomically.
 
     Parameters
@@ -465,25 +469,21 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
         Storage of every texture and ``.bin`` file.
     inputs : JSON-serialisable, optional
         What the pattern was made from (file names, preset), recorded as ``inputs``.
-    progress : bool
-        A bar on a terminal (:mod:`micropatterns.progress`) that ticks per level encoded,
-        per KTX2 texture and per file written (``micropatterns bake`` turns it on).
+    progress : progress bar, optional
+        A :func:`micropatterns.progress.progress` bar (``micropatterns bake``'s): its total
+        grows by the steps of the bake, and it ticks per level encoded, per KTX2 texture
+        and per file written.
 
     Returns
     -------
     pathlib.Path
         ``out_dir``.
     """
-    from .progress import progress as progress_bar
-
-    with progress_bar(desc="bake", unit="step", enabled=progress) as bar:
-        return _write_bake(pattern, out_dir, dtype, inputs, bar)
-
-
-def _write_bake(pattern, out_dir, dtype, inputs, bar) -> Path:
     from .bake_glsl import INCLUDE_FILES, include_files
     from .io import atomic_directory
+    from .progress import add_work, progress as progress_bar
 
+    bar = progress_bar(enabled=False) if progress is None else progress  # a silent one: no checks below
     manifest, blobs, encoded = _bake(pattern, dtype, bar)
     manifest["inputs"] = inputs if inputs is not None else []
     k = manifest["channels"]
@@ -497,10 +497,9 @@ def _write_bake(pattern, out_dir, dtype, inputs, bar) -> Path:
         textures["covariance.ktx2"] = ([blobs[f"covariance_l{lv}"] for lv in range(nlev)], False, ",".join(cov))
     ktx = {}
     ktx_info = {}
-    # Now every step is known: the levels encoded, the KTX2 textures, then each file written
-    # (textures, includes, example page, .bin files, manifest).
-    bar.total = len(blobs) + 2 * len(textures) + len(INCLUDE_FILES) + 1 + len(encoded) + 1
-    bar.refresh()
+    # The rest of the steps: the KTX2 textures, then each file written (textures, includes,
+    # example page, .bin files, manifest).
+    add_work(bar, len(blobs) + 2 * len(textures) + len(INCLUDE_FILES) + 2)
     for fname in sorted(textures):
         bar.set_postfix_str(f"KTX2 {fname}")
         bar.update()

@@ -89,20 +89,22 @@ def cmd_bake(args) -> None:
     from .cli import _load_pattern
 
     from .field import check_probes
-    from .progress import stage
+    from .progress import progress
     from .render import GPU_DEFAULT
 
     # An engine renders in real time: the include defaults to the GPU renderer's setting.
     if args.probes is None:
         args.probes = GPU_DEFAULT["probes"]
-    # Building the pattern (Gaussianisation, moment pyramids, colour table) is most of a
-    # bake's time and has no units to count: say so before it starts.
-    stage("bake: building the pattern (Gaussianisation, moment pyramid, colour table)", enabled=not args.quiet)
-    pattern, inputs, cmap_name = _load_pattern(args)
-    pattern.probes, pattern.max_aniso = check_probes(
-        args.probes, GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso)
-    out = write_bake(pattern, args.out, dtype=args.dtype, progress=not args.quiet,
-                     inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
+    with progress(desc="bake", unit="step", enabled=not args.quiet) as bar:
+        # Building the pattern (Gaussianisation, moment pyramids, colour table) is most of a
+        # bake's time and has no units to count: the bar says what it waits for. A bar, not
+        # a line: it is erased if the inputs are bad, so the error stays the only line.
+        bar.set_postfix_str("building the pattern")
+        pattern, inputs, cmap_name = _load_pattern(args)
+        pattern.probes, pattern.max_aniso = check_probes(
+            args.probes, GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso)
+        out = write_bake(pattern, args.out, dtype=args.dtype, progress=bar,
+                         inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
     total = 0
     for p in sorted(q for q in Path(out).rglob("*") if q.is_file()):
         size = p.stat().st_size

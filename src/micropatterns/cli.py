@@ -255,9 +255,11 @@ Examples:
   {PROG} demo                  # writes out/demo/index.html
   {PROG} demo --out /tmp/demo
 
-A gallery of built-in presets (input noises, colour map, the pattern at footprints 1, 4, 16
-and 64: unfiltered, naive MIP, filtered) and one full evaluation of preset camo at 512x512
-texels, all linked from DIR/index.html. No input files; one to two minutes on two cores.
+A gallery of six built-in presets (input noises, colour map, the pattern at footprints 1, 4,
+16 and 32: unfiltered, naive MIP, filtered) and one evaluation of preset camo at 256x256
+texels (footprints 1 to 64), all linked from DIR/index.html, whose path and file:// URL it
+prints at the end. No input files; about a minute on two cores, stages and progress bars on
+stderr (--quiet: none).
 """
 
 _BENCH_EXAMPLES = f"""\
