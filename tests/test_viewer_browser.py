@@ -398,3 +398,65 @@ def test_shading_split_screen_and_back_to_colour(viewer, ridges):
     # (The refused uploads above logged their HTTP 400s: only script and shader errors count.)
     bad = [entry for entry in viewer.logs if entry[0] == "pageerror" or "shader" in entry[1]]
     assert bad == [], bad
+
+
+# ------------------------------------------------------------------------------ bake overlay
+
+_OVERLAY_BOX = """() => {
+  const o = document.getElementById('overlay'), r = o.getBoundingClientRect(), c = document.getElementById('view').getBoundingClientRect();
+  return {hidden: o.hidden, shown: getComputedStyle(o).display !== 'none', text: o.textContent, cls: o.className,
+          top: r.top, bottom: r.bottom, left: r.left, right: r.right, vw: innerWidth, vh: innerHeight,
+          ctop: c.top, cleft: c.left, cright: c.right};
+}"""
+
+
+def test_bake_overlay_is_on_the_canvas_while_baking_and_shows_errors(viewer):
+    """The bake state shows over the top of the canvas, inside the viewport, while the bake
+    request is pending (held here), is gone once the pattern is drawn, and an error shows there."""
+    page = viewer.page
+    if viewer.state()["label"].startswith("rings"):
+        viewer.pick_preset("camo")
+    held, mode = [], {"now": "hold"}
+
+    def handle(route):
+        if mode["now"] == "hold":
+            held.append(route)
+        elif mode["now"] == "fail":
+            route.fulfill(status=500, content_type="application/json",
+                          body=json.dumps({"error": "the bake broke: try again"}))
+        else:
+            route.continue_()
+
+    page.route("**/api/preset", handle)
+    try:
+        old = viewer.state()["pattern"]
+        page.select_option("#preset", "rings")
+        page.wait_for_function("() => !document.getElementById('overlay').hidden", timeout=30_000)
+        box = page.evaluate(_OVERLAY_BOX)
+        assert box["shown"] and "baking" in box["text"] and "rings" in box["text"] and box["cls"] == "busy", box
+        # In the viewport, over the canvas's top rows, not below the fold.
+        assert 0 <= box["top"] < box["bottom"] <= box["vh"] and 0 <= box["left"] < box["right"] <= box["vw"], box
+        assert box["ctop"] <= box["top"] < box["ctop"] + SIZE / 2 and box["cleft"] <= box["left"] < box["cright"], box
+        assert len(held) == 1
+        mode["now"] = "pass"
+        held.pop().continue_()
+        viewer.wait_pattern_change(old)
+        page.wait_for_function("() => document.getElementById('overlay').hidden", timeout=30_000)
+        assert page.text_content("#error") == ""
+
+        # A failed bake: its message replaces the bake state on the canvas.
+        mode["now"] = "fail"
+        page.select_option("#preset", "green")
+        page.wait_for_function("() => document.getElementById('overlay').className === 'failed'", timeout=30_000)
+        box = page.evaluate(_OVERLAY_BOX)
+        assert box["shown"] and "the bake broke" in box["text"] and 0 <= box["top"] < box["vh"], box
+        assert "the bake broke" in page.text_content("#error")
+        page.click("#overlay")
+        assert page.evaluate("document.getElementById('overlay').hidden")
+    finally:
+        mode["now"] = "pass"
+        for route in held:
+            route.continue_()
+        page.unroute("**/api/preset", handle)
+    if not viewer.state()["label"].startswith("camo"):
+        viewer.pick_preset("camo")

@@ -29,7 +29,23 @@
 
   // ------------------------------------------------------------------ messages
   function message(text) { $("message").textContent = text || ""; }
-  function error(text) { $("error").textContent = text || ""; }
+  // The overlay on the canvas: `busy(text)` while a bake runs (busy("") hides it), and every
+  // error, which stays until the next action clears it or the user clicks it away.
+  function overlay(text, kind) {
+    const o = $("overlay");
+    // Just below the canvas's top edge (the stage centres a fixed-size canvas; the labels
+    // take the first rows), so it is on the picture wherever the picture is.
+    o.style.top = `${Math.max(0, $("view").offsetTop) + 30}px`;
+    o.textContent = text || "";
+    o.className = text ? kind : "";
+    o.hidden = !text;
+  }
+  function busy(text) { overlay(text, "busy"); }
+  function error(text) {
+    $("error").textContent = text || "";
+    if (text) overlay(text, "failed");
+    else if ($("overlay").className === "failed") overlay("");
+  }
 
   async function fetchJSON(url, init) {
     const r = await fetch(url, init);
@@ -657,12 +673,15 @@
   async function choosePreset(name) {
     error("");
     message(`baking ${name}…`);
+    busy(`baking preset ${name}…`);
     try {
       await loadPattern(await fetchJSON("/api/preset", {
         method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ name }),
       }));
+      busy("");
       message(`showing ${S.pattern.label}`);
     } catch (e) {
+      busy("");
       message("");
       error(String(e.message || e));
     }
@@ -738,18 +757,24 @@
     const form = new FormData();
     for (const f of S.config.upload_fields) if (S.files[f]) form.append(f, S.files[f], S.files[f].name);
     message("uploading and baking…");
+    const names = S.config.upload_fields.filter((f) => S.files[f]).map((f) => S.files[f].name);
+    busy(`uploading and baking ${names.join(", ")}…`);
     try {
       const info = await fetchJSON("/api/upload", { method: "POST", body: form });
       await loadPattern(info);
+      busy("");
       $("preset").value = "";
       message(`showing ${info.label}`);
     } catch (e) {
+      busy("");
       message("");
       error(String(e.message || e));
     }
   }
 
   // ------------------------------------------------------------------ start
+  $("overlay").addEventListener("click", () => { if ($("overlay").className === "failed") overlay(""); });
+
   function sizeCanvas() {
     const c = $("view");
     const fixed = params.get("size");
@@ -801,9 +826,12 @@
       setupInteraction();
       setCamera(d.camera);
       S.dirty = false;
+      busy(`loading ${(S.config.initial && S.config.initial.label) || "the pattern"}…`);
       await loadPattern(S.config.initial);
+      busy("");
       S.ready = true;
     } catch (e) {
+      busy("");
       error(String(e.message || e));
     }
   }
