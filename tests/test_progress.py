@@ -12,6 +12,7 @@ import sys
 import termios
 import threading
 
+import numpy as np
 import pytest
 
 from micropatterns import cli
@@ -174,3 +175,34 @@ def test_demo_says_where_its_page_is(tmp_path, capsys):
     # Stages go to stderr, one line each, even in a log (no bar there).
     assert any(line.startswith("demo: gallery") for line in cap.err.splitlines()), cap.err
     assert any(line.startswith("demo: evaluation done") for line in cap.err.splitlines()), cap.err
+
+
+class _Counter:
+    """What render_cpu needs of a bar, counting."""
+
+    total, n = None, 0
+
+    def update(self, k=1):
+        self.n += k
+
+    def refresh(self):
+        pass
+
+
+@pytest.mark.parametrize("mode", ["unfiltered", "naive", "filtered", "reference"])
+def test_render_cpu_ticks_per_slice_and_draws_the_same_image(mode, monkeypatch):
+    """A bar makes render_cpu work in slices (to tick): the image must not change, and the
+    bar counts every ground pixel."""
+    from micropatterns import render
+    from micropatterns.presets import load_preset
+    from micropatterns.scene import make_view
+
+    pattern = load_preset("green", 32)
+    view = make_view("grazing", 40, 30, side=pattern.field.side)
+    valid = int(view.footprints()[3].sum())
+    whole = render.render_cpu(pattern, view, mode, spp=4)
+    monkeypatch.setattr(render, "_CPU_SLICE", 97)  # several slices, the last one short
+    bar = _Counter()  # a silent tqdm does not count
+    sliced = render.render_cpu(pattern, view, mode, spp=4, progress=bar)
+    np.testing.assert_array_equal(sliced, whole)
+    assert bar.total == valid and bar.n == valid
