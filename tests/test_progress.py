@@ -206,3 +206,20 @@ def test_render_cpu_ticks_per_slice_and_draws_the_same_image(mode, monkeypatch):
     sliced = render.render_cpu(pattern, view, mode, spp=4, progress=bar)
     np.testing.assert_array_equal(sliced, whole)
     assert bar.total == valid and bar.n == valid
+
+
+def test_gpu_render_ticks_per_reference_pass():
+    """On the GPU the bar counts draw passes: spp / REFERENCE_PASS for the reference, one
+    for any other mode; the image is the one drawn without a bar."""
+    from micropatterns import gpu
+    from micropatterns.presets import load_preset
+    from micropatterns.render import render
+    from micropatterns.scene import make_view
+
+    pattern = load_preset("green", 32)
+    view = make_view("grazing", 32, 32, side=pattern.field.side)
+    for mode, spp, passes in (("reference", 4 * gpu.REFERENCE_PASS, 4), ("ours", 256, 1)):
+        bar = _Counter()
+        with_bar = render(pattern, view, mode, backend="gpu", spp=spp, progress=bar)
+        assert bar.total == passes and bar.n == passes, (mode, bar.total, bar.n)
+        np.testing.assert_array_equal(with_bar, render(pattern, view, mode, backend="gpu", spp=spp))
