@@ -63,6 +63,7 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``bake`` command to ``subparsers`` (the ``add_subparsers`` object of the
     ``micropatterns`` parser); returns its parser."""
     from .cli import _positive_int, add_pattern_arguments
+    from .progress import add_quiet_argument
 
     raw = argparse.RawDescriptionHelpFormatter
     ba = subparsers.add_parser(
@@ -78,6 +79,7 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     ba.add_argument("--dtype", choices=("float16", "float32"), default="float16",
                     help="storage of every texture and .bin file (default float16)")
     ba.add_argument("-o", "--out", default="out/bake", metavar="DIR", help="output directory (default out/bake)")
+    add_quiet_argument(ba)
     ba.set_defaults(run=cmd_bake)
     return ba
 
@@ -88,16 +90,22 @@ def cmd_bake(args) -> None:
     from .cli import _load_pattern
 
     from .field import check_probes
+    from .progress import progress
     from .render import GPU_DEFAULT
 
     # An engine renders in real time: the include defaults to the GPU renderer's setting.
     if args.probes is None:
         args.probes = GPU_DEFAULT["probes"]
-    pattern, inputs, cmap_name = _load_pattern(args)
-    pattern.probes, pattern.max_aniso = check_probes(
-        args.probes, GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso)
-    out = write_bake(pattern, args.out, dtype=args.dtype,
-                     inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
+    with progress(desc="bake", unit="step", enabled=not args.quiet) as bar:
+        # Building the pattern (Gaussianisation, moment pyramids, colour table) is most of a
+        # bake's time and has no units to count: the bar says what it waits for. A bar, not
+        # a line: it is erased if the inputs are bad, so the error stays the only line.
+        bar.set_postfix_str("building the pattern")
+        pattern, inputs, cmap_name = _load_pattern(args)
+        pattern.probes, pattern.max_aniso = check_probes(
+            args.probes, GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso)
+        out = write_bake(pattern, args.out, dtype=args.dtype, progress=bar,
+                         inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
     total = 0
     for p in sorted(q for q in Path(out).rglob("*") if q.is_file()):
         size = p.stat().st_size
