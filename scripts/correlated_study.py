@@ -13,14 +13,14 @@ from __future__ import annotations
 import sys
 
 import numpy as np
+from micropatterns.core.colormap import Colormap, linear_to_srgb
+from micropatterns.core.correlated import correlated_lookup, hermite_rule
+from micropatterns.core.field import NoiseField
+from micropatterns.core.pattern import Pattern
+from micropatterns.core.reference import supersample
+from micropatterns.experiments.evaluate import footprint_pixels
 
-from micropatterns.colormap import Colormap, linear_to_srgb
-from micropatterns.correlated import correlated_lookup, hermite_rule
-from micropatterns.evaluate import footprint_pixels
-from micropatterns.field import NoiseField
-from micropatterns.pattern import Pattern
 from micropatterns.presets import load_preset
-from micropatterns.reference import supersample
 
 A = "/work/shared/data/authors/"
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 # The flags live in the package, so `micropatterns bench --backend browser` launches the
 # same browser as the tests.
-from micropatterns.bench_browser import CHROMIUM, FLAGS  # noqa: E402,F401
+from micropatterns.bench.browser import CHROMIUM, FLAGS  # noqa: E402,F401
 
 ARTIFACTS = Path(__file__).resolve().parents[1] / "test-artifacts"
 
@@ -42,6 +42,6 @@ def canvas_pixels(page, selector: str = "#view"):
 
 def launch(playwright):
     """A Chromium ``Browser`` with the project's flags."""
-    from micropatterns.bench_browser import launch as launch_chromium
+    from micropatterns.bench.browser import launch as launch_chromium
 
     return launch_chromium(playwright)

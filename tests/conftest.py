@@ -264,8 +264,8 @@ def make_image(tmp_path: Path) -> ImageFactory:
 def ctx():
     """The default headless GL context; a missing one FAILS the test with the install hint
     (the GPU tests never skip)."""
-    from micropatterns import gpu
     from micropatterns.errors import MicropatternsError
+    from micropatterns.gl import context as gpu
 
     try:
         return gpu.default_context()

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from micropatterns import cli
+from micropatterns.cli import app as cli
 
 REPO = Path(__file__).resolve().parents[1]
 PAGES = ("index.md", "guide.md", "engine.md", "how-it-works.md", "api.md", "phasor.md", "shading.md")
@@ -42,7 +42,7 @@ def test_docs_build_without_warnings(tmp_path):
         assert (site / page.replace(".md", ".html")).is_file(), page
     api = (site / "api.html").read_text(encoding="utf-8")
     # Generated from the docstrings: signatures and parameter sections of the code.
-    for name in ("micropatterns.bake_glsl.include_source", "micropatterns.render.render", "write_bake",
+    for name in ("micropatterns.export.include.include_source", "micropatterns.render.dispatch.render", "write_bake",
                  "load_baked_pattern", "Pattern"):
         assert name in api, name
     assert "MicropatternsError" in api and "Parameters" in api
@@ -117,7 +117,7 @@ def test_readme_names_the_docs_command():
 
 
 def test_bench_help_names_every_backend():
-    from micropatterns.bench import BACKENDS
+    from micropatterns.bench.cpu import BACKENDS
 
     parser = cli.build_parser()
     sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")

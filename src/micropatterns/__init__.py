@@ -15,13 +15,13 @@ Quick start::
     mean, cov = field.moments(uv, duv_dx, duv_dy)  # (..., k), (..., k, k)
 """
 
-from .colorfilter import ColorTable
-from .colormap import Colormap, builtin as builtin_colormap, linear_to_srgb, srgb_to_linear
+from .core.colorfilter import ColorTable
+from .core.colormap import Colormap, builtin as builtin_colormap, linear_to_srgb, srgb_to_linear
+from .core.example import GaussianTransform, gabor_pair, gaussianize, spectral_noise
+from .core.field import NoiseField
+from .core.moments import MomentPyramid
+from .core.pattern import Pattern
 from .errors import MicropatternsError
-from .example import GaussianTransform, gabor_pair, gaussianize, spectral_noise
-from .field import NoiseField
-from .moments import MomentPyramid
-from .pattern import Pattern
 from .presets import PRESET_NAMES, load_preset
 
 __version__ = "0.1.0"

@@ -1,5 +1,7 @@
 """The one exception type that user-facing entry points turn into a single error line."""
 
+from __future__ import annotations
+
 
 class MicropatternsError(ValueError):
     """Bad input or an unusable environment.
@@ -8,3 +10,7 @@ class MicropatternsError(ValueError):
     ``"noise.png is 300x200: examples must be square with a power-of-two side; pass --resize"``.
     The CLI prints it as ``micropatterns: error: <message>`` and exits with status 2.
     """
+
+
+class UsageError(MicropatternsError):
+    """A bad command line, reported like any other bad input."""

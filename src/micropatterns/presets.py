@@ -1,7 +1,7 @@
 """Built-in patterns: generated examples and colour maps, no files needed.
 
 Each preset is a recipe ``(size, seed) -> (examples, colour map)``; :func:`load_preset`
-turns it into a :class:`~micropatterns.pattern.Pattern`.
+turns it into a :class:`~micropatterns.core.pattern.Pattern`.
 """
 
 from __future__ import annotations
@@ -11,9 +11,14 @@ from typing import Callable
 
 import numpy as np
 
-from .colormap import Colormap, builtin
+from .core.colormap import Colormap, builtin
+from .core.example import gabor_pair, spectral_noise
+from .core.field import NoiseField
+from .core.pattern import Pattern
 from .errors import MicropatternsError
-from .example import gabor_pair, spectral_noise
+from .procedural.gabor_pattern import GaborField, GaborPattern, preset_noise
+from .procedural.phasor import ROUTES, profile_colormap
+from .shading.lean import slope_pair
 
 
 @dataclass(frozen=True)
@@ -51,7 +56,6 @@ def _slopes(cmap: str, freq: float, angle: float, anisotropy: float):
     """Slope preset: the gradient (∂h/∂x, ∂h/∂y) of one oriented height noise, so the two
     noises are strongly correlated (shading.slope_pair; ``--shading specular``)."""
     def make(size, seed):
-        from .shading import slope_pair
 
         h = spectral_noise(size, kind="oriented", frequency=freq * size / 256, bandwidth=0.4, angle=angle,
                            anisotropy=anisotropy, seed=seed)
@@ -97,11 +101,59 @@ def load_preset(name: str, size: int = 512, seed: int = 0, **pattern_kw):
 def preset_pattern(name: str, examples, cmap, seed: int = 0, **pattern_kw):
     """The :class:`Pattern` of already generated preset inputs (:func:`preset_inputs`), for
     callers that also show the inputs themselves; ``pattern_kw`` as in :func:`load_preset`."""
-    from .field import NoiseField
-    from .pattern import Pattern
 
     field_keys = {"gaussianize_examples", "tile_scale", "form"}
     fkw = {k: v for k, v in pattern_kw.items() if k in field_keys}
     pkw = {k: v for k, v in pattern_kw.items() if k not in field_keys}
     field = NoiseField.from_arrays(examples, seed=seed, names=[f"{name}-{i + 1}" for i in range(len(examples))], **fkw)
     return Pattern(field, cmap, **pkw)
+
+
+def phasor_pattern(profile: str = "sine", route: str = "procedural", *, size: int = 1024, seed: int = 0,
+                   noises=None, colormap=None, colour_filter: str = "diagonal", **field_kw):
+    """A phasor pattern on either route.
+
+    Parameters
+    ----------
+    profile : str
+        Built-in profile or profile image (:func:`profile_colormap`).
+    route : {"procedural", "example"}
+    size : int
+        Procedural: virtual texels per period. Example: side of the generated Gabor pair
+        (as preset ``phasor-<profile>``). Both have a 32-texel wavelength.
+    noises : list of paths, optional
+        Example route: two noise images instead of the generated pair.
+    colormap : path, optional
+        A colour-map file instead of the profile's map (example route with ``noises``).
+    field_kw
+        ``gaussianize_examples``, ``form``, ``channel``, ``resize`` of the example field.
+
+    Returns
+    -------
+    pattern : Pattern or GaborPattern
+    inputs : list of str
+    cmap_name : str
+    """
+
+    if route not in ROUTES:
+        raise MicropatternsError(f"route {route!r} is unknown: use example or procedural")
+    cmap = Colormap.load(colormap) if colormap is not None else profile_colormap(profile)
+    if route == "procedural":
+
+        if noises:
+            raise MicropatternsError("the procedural route makes its own noise: drop --noise, or use --route example")
+        pattern = GaborPattern(GaborField(preset_noise(size, seed), size), cmap, colour_filter=colour_filter)
+        return pattern, [f"procedural:gabor@{size}"], cmap.name
+
+    if noises:
+        if len(noises) != 2:
+            raise MicropatternsError(f"a phasor pattern takes two noises (Re, Im), not {len(noises)}")
+        load = {k: field_kw[k] for k in ("gaussianize_examples", "form", "channel", "resize") if k in field_kw}
+        field = NoiseField.from_images(list(noises), seed=seed, **load)
+        return Pattern(field, cmap, colour_filter=colour_filter), [str(n) for n in noises], cmap.name
+    pass
+
+    examples, _ = preset_inputs("phasor-sine", size, seed)   # the Gabor pair; the map is ours
+    kw = {k: field_kw[k] for k in ("gaussianize_examples", "form") if k in field_kw}
+    pattern = preset_pattern(cmap.name, examples, cmap, seed, colour_filter=colour_filter, **kw)
+    return pattern, [f"gabor_pair@{size}:re", f"gabor_pair@{size}:im"], cmap.name

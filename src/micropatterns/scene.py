@@ -133,7 +133,7 @@ class PerspectiveView:
 class SweepView:
     """Orthographic footprint sweep: every pixel covers exactly ``footprint`` × ``footprint``
     texels of a ``side``-texel example; row j holds ``v = (j + ½)·footprint / side`` (the
-    pixel grid of :func:`micropatterns.evaluate.footprint_pixels`)."""
+    pixel grid of :func:`micropatterns.experiments.evaluate.footprint_pixels`)."""
 
     footprint: float
     width: int

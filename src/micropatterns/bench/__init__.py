@@ -1,0 +1,2 @@
+"""Benchmarks: CPU, GPU, phasor and browser."""
+

@@ -1,0 +1,238 @@
+"""The command line: its parser, the evaluate, demo and bench commands, and main."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from ..bench.cpu import format_bench, run_bench
+from ..bench.phasor import format_phasor_bench, run_phasor_bench
+from ..errors import MicropatternsError, UsageError
+from ..experiments.demo import run_demo
+from ..experiments.evaluate import DEFAULT_FOOTPRINTS, check_footprints, run_evaluate, summary_table
+from ..io.atomic import atomic_write_text
+from ..io.progress import stage
+from ..presets import PRESET_NAMES
+from .bake import add_bake_parser
+from .options import (
+    PROG,
+    _footprints,
+    _load_pattern,
+    _one_line,
+    _Parser,
+    _positive_int,
+    add_pattern_arguments,
+    add_quiet_argument,
+)
+from .phasor import add_phasor_arguments, evaluate_command as evaluate_phasor, wants_phasor
+from .render import add_render_parser
+from .shading import add_shading_arguments, evaluate_command
+from .view import add_view_parser
+
+
+def cmd_evaluate(args) -> None:
+
+    if args.shading == "specular":
+
+        return evaluate_command(args)
+
+
+    if wants_phasor(args):
+        return evaluate_phasor(args)
+    fps = check_footprints(args.size, args.footprints)  # before the slow loading
+    pattern, inputs, cmap_name = _load_pattern(args)
+    metrics = run_evaluate(pattern, size=args.size, footprints=fps, probes=args.probes, spp=args.spp,
+                           seed=args.seed, out_dir=args.out, inputs=inputs, colormap_name=cmap_name,
+                           colour_filter=args.colour_filter, progress=not args.quiet)
+    print(summary_table(metrics["rows"]))
+    print(f"colour RMSE of the sRGB values; wrote {Path(args.out) / 'index.html'}")
+
+
+def cmd_demo(args) -> None:
+
+    metrics = run_demo(args.out, quick=args.quick, progress=not args.quiet)
+    page = (Path(args.out) / "index.html").resolve()
+    print(summary_table(metrics["rows"]))
+    print(f"colour RMSE of the sRGB values; wrote {page}")
+    print(f"open {page.as_uri()} in a browser")
+
+
+def _bench_lines(args):
+    """Where the GPU benchmarks' one line per timed setting goes: stderr, unless --quiet."""
+
+    return None if args.quiet else stage
+
+
+def cmd_bench(args) -> None:
+    import json
+
+
+    if getattr(args, "phasor", False):
+
+        if args.backend != "gpu":
+            raise UsageError("bench --phasor times the GLSL procedural route: add --backend gpu")
+        result = run_phasor_bench(quick=args.quick, progress=_bench_lines(args))
+        print(format_phasor_bench(result))
+    else:
+        result = run_bench(quick=args.quick, backend=args.backend, progress=not args.quiet)
+        print(format_bench(result))
+    if args.json:
+        atomic_write_text(args.json, json.dumps(result, indent=2, allow_nan=False) + "\n")
+        print(f"wrote {args.json}")
+
+
+# ------------------------------------------------------------------------------ parser
+
+_MAIN_EXAMPLES = f"""\
+Examples:
+  {PROG} demo                                   # gallery + evaluation, no files needed
+  {PROG} evaluate --preset camo --size 512      # the seed's experiments on a preset
+  {PROG} bench --json bench.json                # timings and memory
+  {PROG} render --preset camo --camera grazing --compare -o compare.png   # GPU render
+  {PROG} bake --preset camo -o out/bake         # textures + GLSL include for engines
+
+Run '{PROG} COMMAND --help' for the options and examples of a command.
+"""
+
+_EVALUATE_EXAMPLES = f"""\
+Examples:
+  # a built-in pattern at the seed's experiment size (1024x1024 texels, footprints 1..128)
+  {PROG} evaluate --preset camo
+
+  # two noise images and a 2D colour map, a smaller region and fewer footprints
+  {PROG} evaluate --noise n1.png --noise n2.png --colormap cm.png --size 256 --footprints 1,4,16,64
+
+  # one noise through a 1D palette, 4x4 estimator probes, a fixed reference sample count
+  {PROG} evaluate --noise noise.png --colormap palette.json --probes 4 --spp 256 --out out/n
+
+  # the colour filter with the full 2x2 covariance of the two noises
+  {PROG} evaluate --noise n1.png --noise n2.png --colormap cm.png --colour-filter correlated
+
+  # phasor noise (seed Figs. 13-17): procedural Gabor kernels, or the Gabor pair images
+  {PROG} evaluate --phasor square --size 512
+  {PROG} evaluate --phasor sine --route example --noise re.png --noise im.png --colormap phasor.png
+
+  # the noises as slopes of a shiny surface: radiance RMSE of unfiltered / mean / lean-diag / lean
+  {PROG} evaluate --shading specular --preset ridges --size 256
+
+Presets: {', '.join(PRESET_NAMES)}.
+Writes fig00_overview.png .. fig07_approx_approx.png, error_vs_footprint.svg, metrics.json
+and index.html into --out (replaced as a whole, only once everything is written).
+"""
+
+_DEMO_EXAMPLES = f"""\
+Examples:
+  {PROG} demo                  # writes out/demo/index.html
+  {PROG} demo --out /tmp/demo
+
+A gallery of six built-in presets (input noises, colour map, the pattern at footprints 1, 4,
+16 and 32: unfiltered, naive MIP, filtered) and one evaluation of preset camo at 256x256
+texels (footprints 1 to 64), all linked from DIR/index.html, whose path and file:// URL it
+prints at the end. No input files; about a minute on two cores, stages and progress bars on
+stderr (--quiet: none).
+"""
+
+_BENCH_EXAMPLES = f"""\
+Examples:
+  {PROG} bench
+  {PROG} bench --json bench.json
+  {PROG} bench --quick          # seconds; small sizes, numbers not comparable
+  {PROG} bench --backend gpu    # OpenGL ms/frame (a GPU, or Mesa llvmpipe without one)
+  {PROG} bench --backend browser
+
+--backend cpu (the default) measures the precomputation (field from two 1024x1024 examples,
+colour table of a 256x256 map), the throughput of sample / naive / filtered (probes 1, 2, 4
+and automatic) at footprint 8 on 1M random points, and the memory of the colour table and
+the moment pyramid. --backend gpu times every filter mode on the oblique and grazing
+cameras at 1024x1024 and the equal-error speedup over supersampling; --backend browser
+times the WebGL2 viewer in headless Chromium.
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``micropatterns`` command."""
+    parser = _Parser(prog=PROG, description="Colour-mapped noise vector fields: generate, filter, evaluate.",
+                     epilog=_MAIN_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    raw = argparse.RawDescriptionHelpFormatter
+
+    ev = sub.add_parser("evaluate", help="estimated vs exact moments and colours per footprint (seed §6)",
+                        description="Run the seed's experiments on a pattern: per footprint, the estimated "
+                                    "moments and filtered colours against a supersampled reference.",
+                        epilog=_EVALUATE_EXAMPLES, formatter_class=raw)
+    pa = add_pattern_arguments(ev)
+    ex = ev.add_argument_group("experiment")
+    ex.add_argument("--footprints", type=_footprints, default=DEFAULT_FOOTPRINTS, metavar="LIST",
+                    help="footprints in texels, comma-separated (default 1,2,4,...,128)")
+    ex.add_argument("--size", type=_positive_int, default=1024, metavar="N",
+                    help="side of the evaluated region in texels, >= the largest footprint (default 1024)")
+    ex.add_argument("--spp", type=_positive_int, default=None, metavar="N",
+                    help="reference samples per pixel (default: 64 to 4096, growing with the footprint)")
+    pa.add_argument("--subtexel-covariance", action="store_true",
+                    help="take the estimator probes' covariance from the spread of the probe grid (sub-texel "
+                         "and cross-tile variation, with its correlation), the pyramid's variances as a floor; "
+                         "CPU only, pays most with --colour-filter correlated")
+    add_shading_arguments(ev)
+    add_phasor_arguments(ev)
+    ev.add_argument("--out", default="out/evaluate", metavar="DIR", help="output directory (default out/evaluate)")
+    add_quiet_argument(ev)
+    ev.set_defaults(run=cmd_evaluate)
+
+    de = sub.add_parser("demo", help="gallery of built-in patterns and one evaluation, no files needed",
+                        description="Render a gallery of the built-in presets and evaluate one of them.",
+                        epilog=_DEMO_EXAMPLES, formatter_class=raw)
+    de.add_argument("--out", default="out/demo", metavar="DIR", help="output directory (default out/demo)")
+    de.add_argument("--quick", action="store_true", help="tiny sizes (seconds), for tests")
+    add_quiet_argument(de)
+    de.set_defaults(run=cmd_demo)
+
+    be = sub.add_parser("bench", help="timings: the CPU path (default), the GPU renderer or the browser viewer",
+                        description="Time one backend (--backend): the numpy CPU path, the OpenGL "
+                                    "renderer or the WebGL2 viewer.",
+                        epilog=_BENCH_EXAMPLES, formatter_class=raw)
+    be.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    be.add_argument("--backend", default="cpu", metavar="NAME", help="cpu (the numpy path: precomputation, points/s, memory) or gpu (ms/frame on the "
+                         "perspective cameras, equal-error speedup) or browser (ms/frame of the WebGL2 viewer at 1024x1024 "
+                         "in headless Chromium) (default cpu)")
+    be.add_argument("--quick", action="store_true", help="small sizes and one repeat, for tests")
+    be.add_argument("--phasor", action="store_true",
+                    help="with --backend gpu: procedural phasor noise, filtered against unfiltered ms/frame")
+    add_quiet_argument(be)
+    be.set_defaults(run=cmd_bench)
+    add_bake_parser(sub)
+    add_render_parser(sub)
+    add_view_parser(sub)
+    return parser
+
+
+def _error(message: str) -> int:
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    return 2
+
+
+def main(argv=None) -> int:
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+        args.run(args)
+        return 0
+    except SystemExit as e:  # --help and --version
+        return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+    except KeyboardInterrupt:
+        return _error("interrupted")
+    except MemoryError:
+        return _error("out of memory: use a smaller --size, fewer footprints or a lower --spp")
+    except (MicropatternsError, OSError) as e:
+        return _error(_one_line(e) or type(e).__name__)
+    except Exception as e:
+        if os.environ.get("MICROPATTERNS_DEBUG", "") not in ("", "0"):
+            raise
+        print(f"{PROG}: internal error: {type(e).__name__}: {_one_line(e)} "
+              "(set MICROPATTERNS_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

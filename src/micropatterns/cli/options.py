@@ -1,0 +1,141 @@
+"""Shared command-line options: the parser, number types and the pattern arguments."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..core.colormap import Colormap
+from ..core.correlated import FILTERS
+from ..core.estimate import DEFAULT_PROBES
+from ..core.field import NoiseField
+from ..core.moments import FORMS
+from ..core.pattern import Pattern
+from ..errors import UsageError
+from ..io.images import CHANNELS
+from ..presets import PRESET_NAMES, load_preset
+from .phasor import load_pattern as load_phasor, wants_phasor
+
+PROG = "micropatterns"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line and exit status 2 like every bad input
+    (argparse's own report is two lines: the usage and the message)."""
+
+    def error(self, message):
+        raise UsageError(f"{message}; see '{self.prog} --help'")
+
+
+# ------------------------------------------------------------------------------ option types
+
+def _int_at_least(low: int, what: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if v < low:
+            raise argparse.ArgumentTypeError(f"{v} must be {what}")
+        return v
+    return parse
+
+
+_positive_int = _int_at_least(1, "at least 1")
+_count = _int_at_least(0, "0 (automatic) or more")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text} must be a positive finite number")
+    return v
+
+
+def _footprints(text: str) -> tuple[int, ...]:
+    try:
+        fps = tuple(int(t) for t in text.split(",") if t.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of integers, e.g. 1,4,16") from None
+    if not fps or min(fps) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must list positive integers, e.g. 1,4,16")
+    return fps
+
+
+def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filter: bool = True):
+    """The options that say which pattern a command works on, shared by evaluate, bake and
+    render (read back by :func:`_load_pattern`); returns the "pattern" argument group."""
+    src = parser.add_argument_group("inputs (either --preset, or --noise and --colormap)")
+    src.add_argument("--noise", action="append", metavar="FILE",
+                     help="noise example image or .npy (repeat for a second noise); square, power-of-two side")
+    src.add_argument("--colormap", metavar="FILE", help="colour map image (1 pixel high = 1D) or .json palette")
+    src.add_argument("--preset", metavar="NAME", help=f"built-in pattern: {', '.join(PRESET_NAMES)}")
+    src.add_argument("--preset-size", type=_positive_int, default=1024, metavar="N",
+                     help="side of the preset's generated examples (default 1024)")
+    src.add_argument("--channel", choices=CHANNELS, default=None,
+                     help="channel of colour noise images to use (default luma; files only)")
+    src.add_argument("--resize", action="store_true",
+                     help="resample non-square or non-power-of-two noise images (files only)")
+    pa = parser.add_argument_group("pattern")
+    pa.add_argument("--seed", type=int, default=0, help="tiling, preset and reference seed (default 0)")
+    pa.add_argument("--no-gaussianize", action="store_true",
+                    help="use the examples as they are instead of Gaussianising them")
+    pa.add_argument("--moments", choices=FORMS, default="centred", help="moment storage form (default centred)")
+    shown = "the renderer's quality setting" if probes_default is None else probes_default
+    pa.add_argument("--probes", type=_count, default=probes_default, metavar="K",
+                    help=f"estimator probes per footprint side, 0 = automatic, 1 = the seed's estimator "
+                         f"(default {shown})")
+    if colour_filter:
+        pa.add_argument("--colour-filter", choices=FILTERS, default="diagonal",
+                        help="colour filter S(mu, Sigma): diagonal uses the variances only, correlated the full "
+                             "2x2 covariance (sigma points along the correlation; 2D maps) (default diagonal)")
+    return pa
+
+
+# ------------------------------------------------------------------------------ commands
+
+def _load_pattern(args):
+    """The pattern of ``evaluate``'s inputs, its input names and its colour map's name."""
+
+
+    if wants_phasor(args):   # --phasor / --route: either route of a phasor pattern
+        return load_phasor(args)
+    gaussianize = not args.no_gaussianize
+    probes = DEFAULT_PROBES if args.probes is None else args.probes
+    # Commands that share these inputs without the filter options (bake) get the defaults.
+    colour_filter = getattr(args, "colour_filter", "diagonal")
+    subtexel = getattr(args, "subtexel_covariance", False)
+    if args.preset is not None:
+        given = [o for o, v in (("--noise", args.noise), ("--colormap", args.colormap),
+                                ("--channel", args.channel), ("--resize", args.resize)) if v]
+        if given:
+            raise UsageError(f"--preset makes its own inputs: drop {', '.join(given)} or drop --preset")
+        pattern = load_preset(args.preset, args.preset_size, args.seed, gaussianize_examples=gaussianize,
+                              form=args.moments, probes=probes, colour_filter=colour_filter,
+                              subtexel=subtexel)
+        tag = f"preset:{args.preset}@{args.preset_size}"
+        return pattern, [f"{tag}:{n}" for n in pattern.field.names], f"{tag}:{pattern.cmap.name}"
+    if not args.noise or not args.colormap:
+        raise UsageError("give --preset NAME, or --noise FILE (once or twice) and --colormap FILE")
+    if len(args.noise) > 2:
+        raise UsageError(f"{len(args.noise)} --noise files given: a pattern takes 1 or 2 noises")
+    field = NoiseField.from_images(args.noise, seed=args.seed, gaussianize_examples=gaussianize,
+                                   channel=args.channel or "luma", resize=args.resize, form=args.moments)
+    pattern = Pattern(field, Colormap.load(args.colormap), probes=probes, colour_filter=colour_filter,
+                      subtexel=subtexel)
+    return pattern, list(args.noise), args.colormap
+
+
+# ------------------------------------------------------------------------------ entry point
+
+def _one_line(text: object) -> str:
+    return " ".join(str(text).split())
+
+
+def add_quiet_argument(parser) -> None:
+    """The ``--quiet`` option of every command with progress output (read as ``args.quiet``)."""
+    parser.add_argument("--quiet", "-q", action="store_true",
+                        help="no progress bars or stage lines on stderr (bars are off anyway when stderr "
+                             "is not a terminal); results and errors are still printed")

@@ -1,0 +1,167 @@
+"""The ``micropatterns render`` command: one view of a pattern, with either backend."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..core.colormap import linear_to_srgb
+from ..core.conventions import BACKENDS, GPU_DEFAULT, MODE_NAMES
+from ..core.metrics import rmse_srgb, srgb8
+from ..errors import UsageError
+from ..experiments.report import grid
+from ..io.png import write_png
+from ..io.progress import progress
+from ..render.dispatch import render
+from ..scene import CAMERA_NAMES, make_view
+from ..shading.lean import SHADING_ONLY
+from .bake import bake_for_render
+from .options import _load_pattern, _positive_float, _positive_int, add_pattern_arguments, add_quiet_argument
+from .phasor import add_phasor_arguments
+from .shading import add_shading_arguments, load_pattern, render_command
+
+_PROG = "micropatterns"
+
+_RENDER_EXAMPLES = f"""\
+Examples:
+  # the camo preset seen at a grazing angle, filtered on the GPU
+  {_PROG} render --preset camo --camera grazing -o grazing.png
+
+  # the same view unfiltered, and with the CPU reference path
+  {_PROG} render --preset camo --camera grazing --filter unfiltered -o aliased.png
+  {_PROG} render --preset camo --camera grazing --backend cpu -o cpu.png
+
+  # your own noises and colour map, a supersampled reference at 256 spp
+  {_PROG} render --noise n1.png --noise n2.png --colormap cm.png --filter reference --spp 256 -o ref.png
+
+  # unfiltered / naive / ours / reference side by side, with their errors
+  {_PROG} render --preset camo --camera grazing --size 384x384 --compare -o compare.png
+
+  # shiny normal-mapped ridges (the noises as slopes): LEAN filtering, or all modes side by side
+  {_PROG} render --preset ridges --camera grazing --shading specular --filter lean -o lean.png
+  {_PROG} render --preset ridges --camera grazing --shading specular --compare -o shading.png
+
+  # a bake (micropatterns bake -o out/bake) rendered from its own files, on the GPU
+  {_PROG} render --bake out/bake --camera grazing -o baked.png
+
+  # procedural phasor noise: Gabor kernels per pixel, closed-form filtering, no texture
+  {_PROG} render --preset phasor-sine --route procedural --camera grazing -o phasor.png
+
+  # the orthographic footprint sweep: every pixel covers 16x16 texels
+  {_PROG} render --preset green --camera sweep --footprint 16 --size 256x256 -o sweep.png
+
+Cameras: top, oblique, grazing (reaches the horizon: footprints from ~1 to thousands of
+texels in one frame), sweep. Output: an sRGB PNG, written atomically.
+"""
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(t) for t in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not WIDTHxHEIGHT, e.g. 1024x768") from None
+    if not (1 <= w <= 8192 and 1 <= h <= 8192):
+        raise argparse.ArgumentTypeError(f"{text!r}: each side must be 1..8192 pixels")
+    return w, h
+
+
+def add_render_parser(subparsers) -> argparse.ArgumentParser:
+    """Add ``render`` to the ``micropatterns`` sub-commands; returns its parser."""
+
+    re = subparsers.add_parser(
+        "render", help="render a view of the textured plane (GPU or CPU backend)",
+        description="Render a pattern on an infinite plane under a perspective camera, or as a "
+                    "footprint sweep, with one filter mode, to an sRGB PNG.",
+        epilog=_RENDER_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_pattern_arguments(re, probes_default=None)
+    re.add_argument("--bake", metavar="DIR",
+                    help="render a directory written by 'micropatterns bake' instead of --preset / --noise "
+                         "(GPU backend only)")
+    vw = re.add_argument_group("view")
+    vw.add_argument("--camera", choices=CAMERA_NAMES, default="oblique", help="camera preset (default oblique)")
+    vw.add_argument("--scale", type=_positive_float, default=1.0,
+                    help="pattern scale: example periods per world unit (default 1)")
+    vw.add_argument("--size", type=_size, default=(1024, 1024), metavar="WxH", help="image size (default 1024x1024)")
+    vw.add_argument("--footprint", type=_positive_float, default=8.0,
+                    help="texels per pixel of the sweep camera (default 8)")
+    fl = re.add_argument_group("filtering")
+    fl.add_argument("--filter", choices=MODE_NAMES + ("ours",) + SHADING_ONLY, default=None,
+                    help="unfiltered, naive (colour map of the mean), ours (the method) or reference "
+                         "(supersampled) (default ours); with --shading specular: unfiltered, mean, "
+                         "lean-diag, lean or reference (default lean)")
+    fl.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
+                    help="cap on anisotropic probes along the long footprint edge (default: the "
+                         "renderer's quality setting, micropatterns.core.conventions.GPU_DEFAULT)")
+    fl.add_argument("--spp", type=_positive_int, default=256, metavar="N",
+                    help="samples per pixel of --filter reference (default 256, at most 1024 on the GPU)")
+    fl.add_argument("--collapse", action="store_true",
+                    help="ours (and lean, lean-diag with --shading specular): one Gaussian per footprint "
+                         "(the probes' collapsed moments) instead of "
+                         "the mixture of the probes")
+    add_shading_arguments(re)
+
+    add_phasor_arguments(re, evaluate=False)
+    re.add_argument("--compare", action="store_true",
+                    help="render unfiltered, naive, ours and the --spp reference side by side, with each "
+                         "one's sRGB RMSE against the reference (square --size recommended)")
+    re.add_argument("--backend", choices=BACKENDS, default="gpu", help="gpu (moderngl/EGL) or cpu (default gpu)")
+    re.add_argument("-o", "--out", default="out/render.png", metavar="FILE", help="output PNG (default out/render.png)")
+    add_quiet_argument(re)
+    re.set_defaults(run=cmd_render)
+    return re
+
+
+def cmd_render(args) -> None:
+    """Load the pattern, render the view, write the PNG."""
+    import time
+
+
+    if args.bake is not None:
+
+        pattern = bake_for_render(args)
+    else:
+        pattern = load_pattern(args)[0] if args.shading == "specular" else _load_pattern(args)[0]
+    w, h = args.size
+    view = make_view(args.camera, w, h, scale=args.scale, side=pattern.field.side, footprint=args.footprint)
+    # Both backends default to the GPU's quality setting, so their images are comparable.
+    probes = GPU_DEFAULT["probes"] if args.probes is None else args.probes
+    if args.aniso is None:   # resolved once: the shading path reads args.aniso too
+        args.aniso = GPU_DEFAULT["max_aniso"]
+    kw = dict(backend=args.backend, probes=probes, max_aniso=args.aniso, mixture=not args.collapse,
+              spp=args.spp, seed=args.seed)
+    t0 = time.perf_counter()
+    if args.shading == "specular":
+
+        img, what = render_command(args, pattern, view)
+    elif args.filter in SHADING_ONLY:
+        raise UsageError(f"--filter {args.filter} filters normals: add --shading specular")
+    else:
+        # One bar for the whole image (all four of --compare): ground pixels on the CPU,
+        # draw passes on the GPU (the reference draws spp / 64 of them).
+        unit = "pass" if args.backend == "gpu" else "px"
+        with progress(desc="render", unit=unit, enabled=not args.quiet, unit_scale=unit == "px") as bar:
+            kw["progress"] = bar
+            if args.compare:
+                img, what = _comparison(pattern, view, kw), "comparison"
+            else:
+                img = linear_to_srgb(render(pattern, view, args.filter or "ours", **kw))
+                what = args.filter or "ours"
+    dt = time.perf_counter() - t0
+    write_png(args.out, img)
+    # The written size, not the view's: --compare writes four tiles and their captions.
+    print(f"wrote {args.out} ({img.shape[1]}x{img.shape[0]}, {what}, {args.backend}, {dt:.2f} s)")
+
+
+def _comparison(pattern, view, kw):
+    """The four modes in one labelled row, errors against the reference in the captions."""
+
+    valid = view.footprints()[3]
+    ref = render(pattern, view, "reference", **kw)
+    images, headers = [], []
+    for mode in ("unfiltered", "naive", "ours"):
+        img = render(pattern, view, mode, **kw)
+        images.append(img)
+        headers.append(f"{mode}: sRGB RMSE {rmse_srgb(img[valid], ref[valid]):.4f}")
+    images.append(ref)
+    headers.append(f"reference, {kw['spp']} spp")
+    tiles = [srgb8(im) for im in images]
+    return grid([("", tiles)], headers, cell=max(view.width, view.height))

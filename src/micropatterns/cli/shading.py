@@ -1,0 +1,84 @@
+"""Shading options of the render and evaluate commands."""
+
+from __future__ import annotations
+
+from ..core.colormap import builtin
+from ..core.field import NoiseField
+from ..core.pattern import Pattern
+from ..errors import UsageError
+from ..experiments.evaluate import check_footprints
+from ..experiments.shading import comparison, run_shading_evaluate, summary
+from ..render.shading import render_shading
+from ..shading.cpu import check_field, display
+from ..shading.lean import DEFAULT_PROBES, MODES, Lighting
+from .options import _load_pattern, _positive_float
+
+# ----------------------------------------------------------------------------- commands
+
+def add_shading_arguments(parser):
+    """``--shading``, ``--amplitude`` and ``--roughness`` (render and evaluate)."""
+
+    d = Lighting()
+    g = parser.add_argument_group("shading (the two noises as slopes; docs/shading.md)")
+    g.add_argument("--shading", choices=("colour", "specular"), default="colour",
+                   help="colour: the colour-mapped pattern; specular: the noises are the slopes of a shiny "
+                        "surface, diffuse + Beckmann specular under a fixed light (default colour)")
+    g.add_argument("--amplitude", type=_positive_float, default=d.amplitude, metavar="A",
+                   help=f"slope scale: b = A (N - mean), the RMS slope of a Gaussianised noise (default {d.amplitude:g})")
+    g.add_argument("--roughness", type=_positive_float, default=d.roughness, metavar="ALPHA",
+                   help=f"base Beckmann roughness of a micro-facet (default {d.roughness:g})")
+    return g
+
+
+def _lighting(args) -> Lighting:
+    return Lighting().with_(amplitude=args.amplitude, roughness=args.roughness)
+
+
+def render_command(args, pattern, view):
+    """``render --shading specular``: the sRGB image and what it shows."""
+
+    if getattr(args, "bake", None) is not None:
+        raise UsageError("--shading specular reads the slopes from --preset or --noise files, not from --bake")
+    mode = args.filter or "lean"
+    if mode not in MODES:
+        raise UsageError(f"--filter {mode} is a colour filter: with --shading specular use {', '.join(MODES)}")
+    probes = DEFAULT_PROBES if args.probes is None else args.probes
+    lighting = _lighting(args)
+    if args.compare:
+        img = comparison(pattern, view, lighting, backend=args.backend, probes=probes, max_aniso=args.aniso,
+                         mixture=not args.collapse, spp=args.spp, seed=args.seed)
+        return img, "shading comparison"
+    img = render_shading(pattern, view, mode, lighting, args.backend, probes=probes, max_aniso=args.aniso,
+                         mixture=not args.collapse, spp=args.spp, seed=args.seed)
+    return display(img), f"shading {mode}"
+
+
+def load_pattern(args):
+    """The pattern of a ``--shading specular`` command and its input names: as
+    :func:`micropatterns.cli.options._load_pattern`, except that two ``--noise`` files need no
+    ``--colormap`` (shading does not read it; a built-in map stands in)."""
+
+    if args.preset is not None or args.colormap is not None:
+        pattern, inputs, _ = _load_pattern(args)
+    elif not args.noise or len(args.noise) != 2:
+        raise UsageError("--shading specular reads two slope noises: give --preset NAME or --noise A --noise B")
+    else:
+        field = NoiseField.from_images(args.noise, seed=args.seed, gaussianize_examples=not args.no_gaussianize,
+                                       channel=args.channel or "luma", resize=args.resize, form=args.moments)
+        pattern, inputs = Pattern(field, builtin("stripes")), list(args.noise)
+    check_field(pattern.field)
+    return pattern, inputs
+
+
+def evaluate_command(args) -> None:
+    """``evaluate --shading specular``: the radiance experiment, its table on stdout."""
+    from pathlib import Path
+
+
+    fps = check_footprints(args.size, args.footprints)
+    pattern, inputs = load_pattern(args)
+    metrics = run_shading_evaluate(pattern, size=args.size, footprints=fps, out_dir=args.out, inputs=inputs,
+                                   probes=args.probes, spp=args.spp, seed=args.seed, lighting=_lighting(args),
+                                   progress=not args.quiet)
+    print(summary(metrics["rows"]))
+    print(f"radiance RMSE against the supersampled reference; wrote {Path(args.out) / 'index.html'}")

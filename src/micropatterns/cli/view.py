@@ -1,0 +1,135 @@
+"""The ``micropatterns view`` command: the WebGL2 viewer on a local server.
+
+Wired into :mod:`micropatterns.cli` with two lines::
+
+    from .view_cli import add_view_parser      # with the other imports
+    add_view_parser(sub)                       # in build_parser
+
+This module imports :mod:`micropatterns.cli` only inside its functions, so ``cli`` may
+import it at the top.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import sys
+from pathlib import Path
+
+from ..errors import UsageError
+from ..export.bake import bake_arrays
+from ..viewer.cache import Cache, _bake_inputs, _pictures, default_cache_dir
+from ..viewer.server import ViewerServer
+from .options import _int_at_least, _load_pattern, add_pattern_arguments
+from .shading import _lighting, add_shading_arguments
+
+_PROG = "micropatterns"
+
+_VIEW_EXAMPLES = f"""\
+Examples:
+  # the camo preset; opens the browser on http://127.0.0.1:8765/
+  {_PROG} view
+
+  # another preset, smaller examples, no browser (open the printed URL yourself)
+  {_PROG} view --preset rings --preset-size 256 --no-browser
+
+  # your own two noises and 2D colour map (more can be dropped into the page)
+  {_PROG} view --noise n1.png --noise n2.png --colormap cm.png
+
+  # a directory written by 'micropatterns bake'
+  {_PROG} view out/bake
+
+  # the slope preset, shaded (diffuse + specular), lean filtering; the correlated colour filter
+  {_PROG} view --preset ridges --shading specular
+  {_PROG} view --preset camo --colour-filter correlated
+
+The page: drag to orbit, right-drag (or shift-drag, or two fingers) to pan, wheel or pinch
+to zoom; camera presets top / oblique / grazing; pattern scale, filter mode (unfiltered,
+naive, ours, supersampled reference), the colour filter (diagonal / correlated, 2D maps),
+shading (colour / specular: the two noises as slopes, modes unfiltered, mean, lean-diag,
+lean, reference), anisotropy K, a split-screen divider with one mode on each side, a
+preset picker, FPS and ms/frame, the inputs, the footprint under the cursor in texels, and
+"load your own" (PNG/JPEG noises and colour map, picked or dropped).
+The server listens on 127.0.0.1 only and writes only into --cache. Ctrl-C stops it.
+"""
+
+
+def add_view_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``view`` command to ``subparsers``; returns its parser."""
+
+    vp = subparsers.add_parser(
+        "view", help="real-time WebGL2 viewer in the browser (local server)",
+        description="Serve the WebGL2 viewer on 127.0.0.1: the pattern on a plane, orbit/zoom/pan, "
+                    "filter modes side by side, presets and your own images, on the package's GLSL.",
+        epilog=_VIEW_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    vp.add_argument("bake", nargs="?", metavar="DIR", help="a bake directory to show ('micropatterns bake')")
+    vp.add_argument("--bake", dest="bake_opt", metavar="DIR", help="the same as DIR")
+    # --colour-filter and --shading set the page's toggles at start.
+    add_pattern_arguments(vp, probes_default=None, colour_filter=True)
+    add_shading_arguments(vp)
+    se = vp.add_argument_group("server")
+    se.add_argument("--port", type=_int_at_least(0, "0 (any free port) or more"), default=8765, metavar="P",
+                    help="port on 127.0.0.1 (default 8765; 0 = any free port)")
+    se.add_argument("--no-browser", action="store_true", help="do not open a browser; print the URL")
+    se.add_argument("--cache", metavar="DIR", default=None,
+                    help="folder for bakes and uploads (default ~/.cache/micropatterns/view)")
+    vp.set_defaults(run=cmd_view)
+    return vp
+
+
+def initial_entry(args, cache):
+    """The cache entry the server shows first: the bake DIR, the files, or the preset."""
+
+    bake = args.bake or args.bake_opt
+    if args.bake and args.bake_opt:
+        raise UsageError("give the bake directory once: DIR or --bake DIR")
+    if bake is not None:
+        if args.noise or args.colormap or args.preset:
+            raise UsageError("a bake directory is a whole pattern: drop --preset, --noise and --colormap")
+        return cache.add_bake(bake)
+    if not args.noise and not args.colormap:
+        return cache.preset(args.preset or "camo")
+    if args.preset is None:
+        pattern, inputs, cmap_name = _load_pattern(args)
+        manifest, blobs = bake_arrays(pattern)
+        h = hashlib.sha256(repr(sorted(vars(args).items(), key=str)).encode())
+        for p in [*args.noise, args.colormap]:
+            h.update(Path(p).read_bytes())
+        pid = f"files-{h.hexdigest()[:20]}"
+        names = [Path(n).name for n in inputs] + [Path(str(cmap_name)).name]
+        return cache.store(pid, " + ".join(names), pattern, _pictures(_bake_inputs(manifest, blobs)),
+                            {"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
+    return cache.preset(args.preset)   # _load_pattern's --preset checks
+
+
+def cmd_view(args) -> None:
+    """Bake the initial pattern, serve the page until Ctrl-C."""
+
+    if args.port > 65535:
+        raise UsageError(f"--port {args.port} is out of range: use 0 (any free port) to 65535")
+    if args.preset is not None and (args.noise or args.colormap):
+        raise UsageError("--preset makes its own inputs: drop --noise/--colormap or drop --preset")
+    cache = Cache(args.cache or default_cache_dir(), preset_size=args.preset_size, seed=args.seed,
+                  gaussianize=not args.no_gaussianize, form=args.moments)
+    entry = initial_entry(args, cache)
+    wants = [opt for opt, on in (("--shading specular", args.shading == "specular"),
+                                 ("--colour-filter correlated", args.colour_filter == "correlated")) if on]
+    if wants and int(cache.manifest(entry["id"])["channels"]) != 2:
+        raise UsageError(f"{wants[0]} needs two noises and a 2D colour map; {entry['label']} has one noise")
+    defaults = {"colour_filter": args.colour_filter, "shading": args.shading}
+    if args.probes is not None:
+        defaults["probes"] = args.probes
+    server = ViewerServer(cache, entry, port=args.port, defaults=defaults, lighting=_lighting(args))
+    print(f"micropatterns view: {entry['label']} at {server.url} (cache {cache.root}); Ctrl-C stops",
+          flush=True)
+    if not args.no_browser:
+        import webbrowser
+
+        if not webbrowser.open(server.url):
+            print(f"no browser found: open {server.url}", file=sys.stderr)
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        print("stopped")
+    finally:
+        server.server_close()

@@ -1,0 +1,393 @@
+"""Colour maps C : R^k -> linear RGB, k = 1 or 2 (METHOD §1, §5.3).
+
+A colour map is a grid of linear-RGB texels over a rectangular domain, read with
+(bi)linear interpolation and clamp-to-edge outside the domain. Axis 0 of the value vector
+runs along the columns (x), axis 1 along the rows (y), row 0 = low.
+
+Colour maps arrive sRGB-encoded (images, palette keys) and are decoded here: every average
+the method takes is an average of light.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import MicropatternsError
+from ..io.images import read_colormap_image
+from .texture import bilinear_taps
+
+# ------------------------------------------------------------------------------ sRGB
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """IEC 61966-2-1 decoding, elementwise, ``[0, 1] -> [0, 1]``."""
+    c = np.asarray(c, dtype=np.float64)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def linear_to_srgb(c: np.ndarray) -> np.ndarray:
+    """IEC 61966-2-1 encoding, elementwise; input is clipped to ``[0, 1]`` first."""
+    c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
+    return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1 / 2.4) - 0.055)
+
+
+def parse_colour(c) -> np.ndarray:
+    """``"#rrggbb"`` or an sRGB triple in [0, 1] -> linear RGB ``(3,)``."""
+    if isinstance(c, str):
+        s = c.lstrip("#")
+        if len(s) != 6:
+            raise MicropatternsError(f"colour {c!r} is not #rrggbb: write it as e.g. '#4a7f3c'")
+        try:
+            rgb = [int(s[i : i + 2], 16) / 255.0 for i in (0, 2, 4)]
+        except ValueError:
+            raise MicropatternsError(f"colour {c!r} is not #rrggbb: write it as e.g. '#4a7f3c'") from None
+    else:
+        rgb = np.asarray(c, dtype=np.float64)
+        if rgb.shape != (3,) or not np.all(np.isfinite(rgb)):
+            raise MicropatternsError(f"colour {c!r} is not an sRGB triple: give three numbers in [0, 1]")
+    return srgb_to_linear(np.clip(rgb, 0.0, 1.0))
+
+
+# ------------------------------------------------------------------------------ the map
+
+@dataclass(frozen=True)
+class Colormap:
+    """A 1D or 2D colour map.
+
+    Attributes
+    ----------
+    texels : (R, 3) or (Ry, Rx, 3) float64
+        Linear RGB texels; texel centres at ``lo + (i + ½)(hi − lo)/R`` on each axis.
+    domain : tuple of (lo, hi) per axis
+        Value range the texels span, in the units of the noise they are applied to.
+    name : str
+    """
+
+    texels: np.ndarray
+    domain: tuple = ((0.0, 1.0),)
+    name: str = "colormap"
+    meta: dict = field(default_factory=dict, compare=False)
+
+    def __post_init__(self):
+        t = np.asarray(self.texels, dtype=np.float64)
+        if t.ndim not in (2, 3) or t.shape[-1] != 3 or min(t.shape[:-1]) < 1:
+            raise MicropatternsError(
+                f"colour map {self.name!r} has shape {t.shape}: expected (R, 3) or (Ry, Rx, 3)"
+            )
+        if not np.all(np.isfinite(t)):
+            raise MicropatternsError(f"colour map {self.name!r} holds NaN or inf: give finite colours")
+        object.__setattr__(self, "texels", t)
+        dom = tuple((float(a), float(b)) for a, b in self.domain)
+        if len(dom) == 1 and t.ndim == 3:
+            dom = dom * 2
+        if len(dom) != t.ndim - 1 or any(not (b > a) for a, b in dom):
+            raise MicropatternsError(f"colour map {self.name!r} has a bad domain {self.domain}: give lo < hi per axis")
+        object.__setattr__(self, "domain", dom)
+
+    @property
+    def ndim(self) -> int:
+        """Number of noise channels the map takes (1 or 2)."""
+        return self.texels.ndim - 1
+
+    @property
+    def resolution(self) -> tuple[int, ...]:
+        """Texels per axis, in value-axis order (x first)."""
+        return tuple(reversed(self.texels.shape[:-1]))
+
+    def lookup(self, x: np.ndarray) -> np.ndarray:
+        """C(x): ``(..., ndim)`` values -> ``(..., 3)`` linear RGB, (bi)linear, clamped."""
+        x = np.asarray(x, dtype=np.float64)
+        taps = []
+        for a, (lo, hi) in enumerate(self.domain):
+            n = self.resolution[a]
+            taps.append(bilinear_taps((x[..., a] - lo) / (hi - lo), n, wrap=False))
+        t = self.texels
+        if self.ndim == 1:
+            i0, i1, f = taps[0]
+            a, b = np.take(t, i0, axis=0), np.take(t, i1, axis=0)
+            return a + (b - a) * f[..., None]
+        (x0, x1, fx), (y0, y1, fy) = taps
+        flat = t.reshape(-1, 3)
+        nx = t.shape[1]
+        fx, fy = fx[..., None], fy[..., None]
+        t00, t01 = np.take(flat, y0 * nx + x0, axis=0), np.take(flat, y0 * nx + x1, axis=0)
+        t10, t11 = np.take(flat, y1 * nx + x0, axis=0), np.take(flat, y1 * nx + x1, axis=0)
+        top = t00 + (t01 - t00) * fx
+        bot = t10 + (t11 - t10) * fx
+        return top + (bot - top) * fy
+
+    def average(self) -> np.ndarray:
+        """Mean colour over the domain (uniform weight), ``(3,)``."""
+        return self.texels.reshape(-1, 3).mean(axis=0)
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_palette(cls, keys, resolution: int = 1024, name: str = "palette", smooth: bool = True):
+        """1D map from keys ``[(position in [0, 1], colour), ...]``.
+
+        Colours are sRGB (``"#rrggbb"`` or triples); they are interpolated in linear light
+        when ``smooth``, or held piecewise constant (sharp changes at each key) otherwise.
+        """
+        if len(keys) < 1:
+            raise MicropatternsError("a palette needs at least one key: give [[0, '#rrggbb'], ...]")
+        pos = np.array([float(p) for p, _ in keys])
+        if not np.all(np.isfinite(pos)) or np.any(np.diff(pos) < 0):
+            raise MicropatternsError("palette key positions must be finite and increasing")
+        cols = np.stack([parse_colour(c) for _, c in keys])
+        x = (np.arange(resolution) + 0.5) / resolution
+        if smooth:
+            tex = np.stack([np.interp(x, pos, cols[:, i]) for i in range(3)], -1)
+        else:
+            idx = np.clip(np.searchsorted(pos, x, side="right") - 1, 0, len(pos) - 1)
+            tex = cols[idx]
+        return cls(tex, ((0.0, 1.0),), name)
+
+    @classmethod
+    def from_srgb_image(cls, srgb: np.ndarray, name: str = "image", domain=((0.0, 1.0),)):
+        """From sRGB-encoded texels ``(H, W, 3)`` in [0, 1], row 0 = bottom (noise 2 low).
+
+        An image one texel high or wide is a 1D map.
+        """
+        srgb = np.asarray(srgb, dtype=np.float64)
+        lin = srgb_to_linear(srgb)
+        if lin.shape[0] == 1 or lin.shape[1] == 1:
+            lin = lin.reshape(-1, 3)
+        return cls(lin, domain, name)
+
+    @classmethod
+    def from_image(cls, path, domain=((0.0, 1.0),)) -> "Colormap":
+        """Read a colour-map image the way the authors' demo does.
+
+        Noise 1 runs along the columns (left = low), noise 2 along the rows from the
+        bottom row (low) to the top row. A 1-pixel-high (or wide) image is a 1D map.
+        """
+
+        return cls.from_srgb_image(read_colormap_image(path), Path(path).stem, domain)
+
+    @classmethod
+    def from_json(cls, path) -> "Colormap":
+        """A 1D palette ``{"keys": [[pos, "#rrggbb"], ...], "smooth": true}`` from a JSON file."""
+        try:
+            text = Path(path).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as e:
+            raise MicropatternsError(f"cannot read palette {path}: {e.__class__.__name__}; check the path") from None
+        try:
+            spec = json.loads(text)
+            keys = spec["keys"]
+        except (ValueError, KeyError, TypeError):
+            raise MicropatternsError(
+                f"{path} is not a palette: expected JSON {{\"keys\": [[0.0, \"#rrggbb\"], ...]}}"
+            ) from None
+        return cls.from_palette(keys, name=Path(path).stem, smooth=bool(spec.get("smooth", True)))
+
+    @classmethod
+    def load(cls, path) -> "Colormap":
+        """An image or a JSON palette, by extension."""
+        if str(path).lower().endswith(".json"):
+            return cls.from_json(path)
+        return cls.from_image(path)
+
+
+# ----------------------------------------------------------------------- built-in maps
+
+GREEN_KEYS = [
+    (0.0, "#0f2a12"), (0.2, "#25522a"), (0.4, "#4a7f3c"), (0.55, "#7ea653"),
+    (0.7, "#a9c46c"), (0.85, "#cfe09a"), (1.0, "#eef5d0"),
+]
+RGB_KEYS = [
+    (0.0, "#ff0000"), (0.3, "#00ff00"), (0.45, "#0000ff"), (0.55, "#ff0000"),
+    (0.7, "#00ff00"), (0.85, "#0000ff"),
+]
+
+
+def _grid2(resolution: int):
+    c = (np.arange(resolution) + 0.5) / resolution
+    return np.meshgrid(c, c, indexing="xy")  # x along columns, y along rows (row 0 = low)
+
+
+def _profile(name: str, phase: np.ndarray, duty: float = 0.5) -> np.ndarray:
+    """Periodic profile of a phase in [0, 1): values in [0, 1]."""
+    if name == "sine":
+        return 0.5 + 0.5 * np.sin(2 * np.pi * phase)
+    if name == "square":
+        return (phase < duty).astype(np.float64)
+    if name == "saw":
+        return phase
+    if name == "triangle":
+        return 1.0 - np.abs(2.0 * phase - 1.0)
+    if name == "sand":
+        # Slow rise, sharp fall: the asymmetric ripple of wind-blown sand.
+        return np.where(phase < 0.8, phase / 0.8, (1.0 - phase) / 0.2) ** 1.5
+    raise MicropatternsError(f"unknown profile {name!r}: use sine, square, saw, triangle or sand")
+
+
+PROFILES = ("sine", "square", "saw", "triangle", "sand")
+
+
+def _row_profile(row: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """A sampled profile read at ``phase``: sample i sits at phase (i + ½)/n, linear and
+    periodic between samples. ``row`` (n,) or (n, c) -> (..., ) or (..., c)."""
+    n = row.shape[0]
+    x = phase * n - 0.5
+    i0 = np.floor(x).astype(np.int64)
+    f = x - i0
+    a, b = row[i0 % n], row[(i0 + 1) % n]
+    if row.ndim == 2:
+        f = f[..., None]
+    return a + (b - a) * f
+
+
+def phasor_map(profile="sine", resolution: int = 256, dark="#10131a", light="#e8dcc0",
+               duty: float = 0.5, centre=(0.5, 0.5), name: str | None = None) -> Colormap:
+    """profile ∘ atan2 around ``centre``: the colour depends only on the phase of (N1, N2).
+
+    Parameters
+    ----------
+    profile : str, callable or array
+        A built-in profile (:data:`PROFILES`); a function ``phase (...) in [0, 1) -> (...)``
+        values in [0, 1]; or an image row, sampled at phases ``(i + ½)/n``: ``(n,)`` values
+        in [0, 1] (between ``dark`` and ``light``) or ``(n, 3)`` sRGB colours (the row's
+        own colours). Phase 0 is the +N1 axis, increasing towards +N2.
+    """
+    x, y = _grid2(resolution)
+    phase = (np.arctan2(y - centre[1], x - centre[0]) / (2 * np.pi)) % 1.0
+    a, b = parse_colour(dark), parse_colour(light)
+    if isinstance(profile, str):
+        tex = a + (b - a) * _profile(profile, phase, duty)[..., None]
+        label = profile
+    elif callable(profile):
+        v = np.asarray(profile(phase), dtype=np.float64)
+        if v.shape != phase.shape or not np.all(np.isfinite(v)):
+            raise MicropatternsError("a profile function must map a phase array to finite values of the same shape")
+        tex = a + (b - a) * np.clip(v, 0.0, 1.0)[..., None]
+        label = "custom"
+    else:
+        row = np.asarray(profile, dtype=np.float64)
+        if row.ndim not in (1, 2) or row.shape[0] < 1 or (row.ndim == 2 and row.shape[1] != 3) \
+                or not np.all(np.isfinite(row)):
+            raise MicropatternsError(
+                f"a profile row has shape {row.shape}: give (n,) values or (n, 3) sRGB colours, finite"
+            )
+        row = np.clip(row, 0.0, 1.0)
+        if row.ndim == 1:
+            tex = a + (b - a) * _row_profile(row, phase)[..., None]
+        else:
+            tex = _row_profile(srgb_to_linear(row), phase)
+        label = "row"
+    return Colormap(tex, ((0.0, 1.0),) * 2, name or f"phasor-{label}")
+
+
+def phasor_profile_row(path) -> np.ndarray:
+    """An image's bottom row (a one-pixel-high image: its only row) as sRGB ``(W, 3)``: a
+    user profile for :func:`phasor_map`, phase running left to right."""
+
+    return read_colormap_image(path)[0]
+
+
+def rings_map(resolution: int = 256, rings: float = 5.0,
+              colours=("#2b1d12", "#8a5a32", "#d9b27c")) -> Colormap:
+    """Concentric rings around the domain centre (wood, agate), sharp colour bands."""
+    x, y = _grid2(resolution)
+    r = np.hypot(x - 0.5, y - 0.5) * 2 * rings
+    cols = np.stack([parse_colour(c) for c in colours])
+    idx = np.floor(r).astype(int) % len(cols)
+    return Colormap(cols[idx], ((0.0, 1.0),) * 2, "rings")
+
+
+def cells_map(resolution: int = 256, cells: int = 12, seed: int = 3,
+              colours=("#3b4a2a", "#6b7a3a", "#8c7b52", "#4a3a26", "#2a2e22")) -> Colormap:
+    """Voronoi cells of random sites with a palette: camouflage and stone patches."""
+    rng = np.random.default_rng(seed)
+    sites = rng.random((cells, 2))
+    x, y = _grid2(resolution)
+    d = (x[..., None] - sites[:, 0]) ** 2 + (y[..., None] - sites[:, 1]) ** 2
+    cols = np.stack([parse_colour(c) for c in colours])
+    idx = np.argmin(d, axis=-1) % len(cols)
+    return Colormap(cols[idx], ((0.0, 1.0),) * 2, "cells")
+
+
+def stripes_map(resolution: int = 256, stripes: float = 6.0, angle: float = 0.6,
+                colours=("#1c2833", "#5d6d7e", "#d5d8dc")) -> Colormap:
+    """Parallel bands of a linear combination of the two noises (bark, sediment)."""
+    x, y = _grid2(resolution)
+    s = ((x - 0.5) * np.cos(angle) + (y - 0.5) * np.sin(angle)) * stripes
+    cols = np.stack([parse_colour(c) for c in colours])
+    idx = np.floor(s).astype(int) % len(cols)
+    return Colormap(cols[idx], ((0.0, 1.0),) * 2, "stripes")
+
+
+def builtin(name: str) -> Colormap:
+    """Built-in colour maps by name: ``green``, ``rgb`` (1D); ``rings``, ``cells``,
+    ``stripes``, ``phasor-<profile>`` (2D)."""
+    if name == "green":
+        return Colormap.from_palette(GREEN_KEYS, name="green")
+    if name == "rgb":
+        return Colormap.from_palette(RGB_KEYS, name="rgb", smooth=False)
+    if name == "rings":
+        return rings_map()
+    if name == "cells":
+        return cells_map()
+    if name == "stripes":
+        return stripes_map()
+    if name.startswith("phasor-"):
+        return phasor_map(name.split("-", 1)[1])
+    raise MicropatternsError(
+        f"unknown colour map {name!r}: use green, rgb, rings, cells, stripes or phasor-<sine|square|saw|triangle|sand>"
+    )
+
+
+BUILTIN_NAMES = ("green", "rgb", "rings", "cells", "stripes") + tuple(f"phasor-{p}" for p in PROFILES)
+
+
+# ------------------------------------------------------------------ domain mapping
+
+GAUSS_RANGE = 4.0
+
+
+def _resample_axis(n_in: int, lo: float, hi: float, x: np.ndarray) -> np.ndarray:
+    """Matrix ``(len(x), n_in)`` of the linear-interpolation weights of a clamped lookup at x."""
+    i0, i1, f = bilinear_taps((x - lo) / (hi - lo), n_in, wrap=False)
+    m = np.zeros((len(x), n_in))
+    np.add.at(m, (np.arange(len(x)), i0), 1.0 - f)
+    np.add.at(m, (np.arange(len(x)), i1), f)
+    return m
+
+
+def fold_transforms(cmap: Colormap, transforms, g_range: float = GAUSS_RANGE,
+                    resolution=None, supersample: int = 4) -> Colormap:
+    """The colour map in field units: C'(g) = C(T⁻¹(g)) per axis (METHOD §2.2).
+
+    Axes whose transform is None are kept as they are. A folded axis spans
+    ``[−g_range, g_range]`` Gaussian units with ``resolution`` texels (default: as many as
+    the map had, at least 256); each texel averages ``supersample`` lookups so a steep T⁻¹
+    does not alias the map.
+    """
+    if len(transforms) != cmap.ndim:
+        raise MicropatternsError(
+            f"colour map {cmap.name!r} is {cmap.ndim}D but the field has {len(transforms)} noises: "
+            f"a 1D map takes one noise, a 2D map two"
+        )
+    if all(t is None for t in transforms):
+        return cmap
+    res = list(cmap.resolution)
+    domain = list(cmap.domain)
+    mats = []
+    for a, t in enumerate(transforms):
+        if t is None:
+            mats.append(np.eye(res[a]))
+            continue
+        n_out = int(resolution or max(res[a], 256))
+        h = 2 * g_range / n_out
+        g = -g_range + (np.arange(n_out)[:, None] + (np.arange(supersample) + 0.5) / supersample) * h
+        m = _resample_axis(res[a], *domain[a], t.inverse(g.ravel()))
+        mats.append(m.reshape(n_out, supersample, res[a]).mean(axis=1))
+        domain[a] = (-g_range, g_range)
+    c = cmap.texels
+    if cmap.ndim == 1:
+        out = mats[0] @ c
+    else:
+        out = np.einsum("yj,jic,xi->yxc", mats[1], c, mats[0], optimize=True)
+    return Colormap(out, tuple(domain), cmap.name, dict(cmap.meta, folded=True))

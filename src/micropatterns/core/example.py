@@ -1,0 +1,152 @@
+"""Example stage: Gaussianisation (METHOD §2.2) and the built-in generated examples.
+
+Examples are 2D arrays, square with a power-of-two side, values in example units (grey
+levels in [0, 1] for images). Tiling and blending preserves mean and variance but not the
+histogram, so non-Gaussian examples are first sent to Gaussian space by the rank transform
+``T = Φ⁻¹ ∘ F_E``; the colour map absorbs ``T⁻¹`` (see :mod:`micropatterns.colormap`), so
+rendering costs nothing extra.
+
+The built-in examples are generated here, seeded, with no files: random-phase Gaussian
+noise with a parametric power spectrum, and pairs (Re, Im) of complex Gabor noise. All are
+periodic (made in the Fourier domain) so they tile seamlessly, and are mapped to [0, 1]
+like an 8-bit image: mean 0.5, standard deviation 1/6, clipped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import ndtri
+
+from ..errors import MicropatternsError
+
+
+@dataclass(frozen=True)
+class GaussianTransform:
+    """Rank-based transform T of one example and its inverse, as monotone piecewise-linear maps.
+
+    Attributes
+    ----------
+    values : (n,) float64
+        The example's distinct values, increasing.
+    gauss : (n,) float64
+        ``Φ⁻¹`` of their mid-rank cumulative frequency: tied texels share one Gaussian value,
+        so an 8-bit example keeps its 256 levels and T stays invertible.
+    """
+
+    values: np.ndarray
+    gauss: np.ndarray
+
+    @classmethod
+    def fit(cls, example: np.ndarray) -> "GaussianTransform":
+        x = np.asarray(example, dtype=np.float64).ravel()
+        values, counts = np.unique(x, return_counts=True)
+        if len(values) < 2:
+            raise MicropatternsError(
+                "example is constant (zero variance): a noise example needs contrast"
+            )
+        below = np.cumsum(counts) - counts
+        p = (below + 0.5 * counts) / x.size
+        return cls(values, ndtri(p))
+
+    def forward(self, x: np.ndarray) -> np.ndarray:
+        """T: example units -> Gaussian units (clamped to the example's range)."""
+        return np.interp(x, self.values, self.gauss)
+
+    def inverse(self, g: np.ndarray) -> np.ndarray:
+        """T⁻¹: Gaussian units -> example units (clamped beyond the extreme quantiles)."""
+        return np.interp(g, self.gauss, self.values)
+
+
+def gaussianize(example: np.ndarray) -> tuple[np.ndarray, GaussianTransform]:
+    """Send an example to Gaussian space: returns ``(T(E), T)``."""
+    t = GaussianTransform.fit(example)
+    return t.forward(example), t
+
+
+# --------------------------------------------------------------------------- generated
+
+def _frequencies(size: int):
+    """Frequency grid in cycles per example period, ``(size, size)`` each, FFT order."""
+    f = np.fft.fftfreq(size, d=1.0 / size)
+    return np.meshgrid(f, f, indexing="xy")
+
+
+def _to_unit_range(g: np.ndarray) -> np.ndarray:
+    g = (g - g.mean()) / g.std()
+    return np.clip(0.5 + g / 6.0, 0.0, 1.0)
+
+
+def spectral_noise(
+    size: int = 256,
+    *,
+    kind: str = "bandpass",
+    frequency: float = 16.0,
+    bandwidth: float = 0.5,
+    angle: float = 0.0,
+    anisotropy: float = 4.0,
+    beta: float = 2.0,
+    seed: int = 0,
+) -> np.ndarray:
+    """Random-phase Gaussian noise with a parametric amplitude spectrum.
+
+    Parameters
+    ----------
+    size : int
+        Side in texels (power of two).
+    kind : {"bandpass", "oriented", "power"}
+        ``bandpass``: isotropic ring at ``frequency`` (cycles per period) of relative width
+        ``bandwidth``. ``oriented``: the same ring restricted to directions near ``angle``
+        (radians), ``anisotropy`` = how much narrower in angle. ``power``: 1/f^β.
+    seed : int
+
+    Returns
+    -------
+    (size, size) float64 in [0, 1], mean ≈ 0.5, std ≈ 1/6, periodic.
+    """
+    fx, fy = _frequencies(size)
+    r = np.hypot(fx, fy)
+    if kind == "bandpass":
+        amp = np.exp(-0.5 * ((r - frequency) / (bandwidth * frequency)) ** 2)
+    elif kind == "oriented":
+        theta = np.arctan2(fy, fx) - angle
+        # cos² of the angle difference folds ±θ together: a real noise has a symmetric spectrum.
+        lobe = np.exp(-anisotropy * np.sin(theta) ** 2)
+        amp = np.exp(-0.5 * ((r - frequency) / (bandwidth * frequency)) ** 2) * lobe
+    elif kind == "power":
+        amp = np.where(r > 0, np.maximum(r, 1.0) ** (-beta / 2.0), 0.0)
+    else:
+        raise MicropatternsError(f"unknown spectrum kind {kind!r}: use bandpass, oriented or power")
+    amp[0, 0] = 0.0
+    rng = np.random.default_rng(seed)
+    phase = np.exp(2j * np.pi * rng.random((size, size)))
+    g = np.real(np.fft.ifft2(amp * phase))
+    return _to_unit_range(g)
+
+
+def gabor_pair(
+    size: int = 256,
+    *,
+    frequency: float = 16.0,
+    angle: float = 0.0,
+    bandwidth: float = 0.15,
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The real and imaginary parts of a complex Gabor noise (the dense-impulse limit).
+
+    The spectrum is ONE Gaussian lobe at ``frequency`` (cycles per period) in direction
+    ``angle``: its inverse FFT is an analytic-like complex noise whose Re and Im are in
+    quadrature, the pair behind phasor noise (Tricard et al. 2019).
+
+    Returns
+    -------
+    re, im : (size, size) float64 in [0, 1] each, same normalisation as :func:`spectral_noise`
+    """
+    fx, fy = _frequencies(size)
+    cx, cy = frequency * np.cos(angle), frequency * np.sin(angle)
+    amp = np.exp(-0.5 * ((fx - cx) ** 2 + (fy - cy) ** 2) / (bandwidth * frequency) ** 2)
+    rng = np.random.default_rng(seed)
+    phase = np.exp(2j * np.pi * rng.random((size, size)))
+    z = np.fft.ifft2(amp * phase)
+    return _to_unit_range(z.real), _to_unit_range(z.imag)

@@ -1,0 +1,196 @@
+"""A noise vector field: k examples tiled and blended with shared offsets, and their moments.
+
+This is the object the rest of the pipeline passes around: it owns the examples (in field
+units, Gaussianised by default), the per-channel transforms T, the tiling geometry, and the
+moment pyramids built from them once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field as dc_field
+
+import numpy as np
+
+from ..errors import MicropatternsError
+from ..io.examples import check_example, load_examples
+from .batch import map_points
+from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, Geometry, footprint_estimate, texel_estimate
+from .example import gaussianize
+from .moments import MomentPyramid
+from .noise import tiling_and_blending
+from .texture import MipChain
+
+
+def check_uv(name: str, a) -> np.ndarray:
+    """Coordinates for the estimators: finite floats with a last axis of 2."""
+    try:
+        a = np.asarray(a, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise MicropatternsError(f"{name} must be a float array of shape (..., 2)") from None
+    if a.ndim < 1 or a.shape[-1] != 2:
+        raise MicropatternsError(f"{name} has shape {a.shape}: expected (..., 2), one (u, v) per point")
+    if not np.all(np.isfinite(a)):
+        raise MicropatternsError(f"{name} holds NaN or inf: give finite coordinates")
+    if a.size and np.max(np.abs(a)) > 1e6:
+        raise MicropatternsError(
+            f"{name} reaches |{np.max(np.abs(a)):.3g}| periods: beyond 1e6 float precision breaks tiling; wrap uv first"
+        )
+    return a
+
+
+def footprints(uv, duv_dx, duv_dy):
+    """Validated, broadcast and flattened pixel footprints: three ``(n, 2)`` and the shape."""
+    try:
+        uv, dx, dy = np.broadcast_arrays(check_uv("uv", uv), check_uv("duv_dx", duv_dx), check_uv("duv_dy", duv_dy))
+    except ValueError:
+        raise MicropatternsError(
+            f"uv {np.shape(uv)}, duv_dx {np.shape(duv_dx)} and duv_dy {np.shape(duv_dy)} do not broadcast: "
+            "give arrays of one shape (..., 2), or (2,) for a derivative shared by all points"
+        ) from None
+    shape = uv.shape[:-1]
+    return uv.reshape(-1, 2), dx.reshape(-1, 2), dy.reshape(-1, 2), shape
+
+
+def check_probes(probes, max_aniso) -> tuple[int, int]:
+    """``probes ≥ 0`` (0 = automatic) and ``max_aniso ≥ 1`` as ints."""
+    try:
+        p, a = int(probes), int(max_aniso)
+    except (TypeError, ValueError):
+        raise MicropatternsError("probes and max_aniso must be integers") from None
+    if p < 0 or p > 64 or a < 1 or a > 64:
+        raise MicropatternsError(
+            f"probes={p}, max_aniso={a}: probes must be 0 (automatic) to 64 and max_aniso 1 to 64"
+        )
+    return p, a
+
+
+@dataclass
+class NoiseField:
+    """k-channel tiling-and-blending noise with its moment pyramids.
+
+    Attributes
+    ----------
+    examples : (k, W, W) float64
+        The examples in field units (Gaussian space when ``transforms`` are set).
+    transforms : list of GaussianTransform or None
+        Per channel, T (example units -> field units) or None when not Gaussianised.
+    seed : int
+    tile_scale : float
+    form : {"centred", "raw"}
+        Moment storage form (see :mod:`micropatterns.moments`).
+    names : list of str
+    sharpen : bool
+        Deblurred mean pyramid (see :mod:`micropatterns.moments`).
+    """
+
+    examples: np.ndarray
+    transforms: list
+    seed: int = 0
+    tile_scale: float = 1.0
+    form: str = "centred"
+    names: list = dc_field(default_factory=list)
+    sharpen: bool = True
+
+    def __post_init__(self):
+        ex = np.asarray(self.examples, dtype=np.float64)
+        self.examples = ex
+        self.pyramid = MomentPyramid.build(ex, self.form, self.sharpen)
+        self._level0 = MipChain.from_levels([self.pyramid.chain.level(0)[..., : self.k]])
+        self.geometry = Geometry(int(self.seed), float(self.tile_scale))
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_arrays(cls, arrays, *, seed: int = 0, gaussianize_examples: bool = True,
+                    tile_scale: float = 1.0, form: str = "centred", names=None, resize: bool = False,
+                    sharpen: bool = True):
+        """Field from 2D arrays (same square power-of-two size), in example units."""
+
+        if isinstance(arrays, np.ndarray) and arrays.ndim == 2:
+            arrays = [arrays]
+        arrays = list(arrays)
+        if not 1 <= len(arrays) <= 4:
+            raise MicropatternsError(f"a field takes 1 to 4 examples, not {len(arrays)}")
+        names = list(names) if names else [f"noise{i + 1}" for i in range(len(arrays))]
+        arrays = [check_example(a, n, resize=resize) for a, n in zip(arrays, names)]
+        shapes = {a.shape for a in arrays}
+        if len(shapes) > 1:
+            desc = " but ".join(f"{n} is {a.shape[1]}x{a.shape[0]}" for n, a in zip(names, arrays))
+            raise MicropatternsError(f"{desc}: the noises of one field must have the same size")
+        if not np.isfinite(tile_scale) or tile_scale <= 0:
+            raise MicropatternsError(f"tile scale {tile_scale} must be a positive number")
+        if gaussianize_examples:
+            pairs = [gaussianize(a) for a in arrays]
+            ex = np.stack([p[0] for p in pairs])
+            transforms = [p[1] for p in pairs]
+        else:
+            ex = np.stack(arrays)
+            transforms = [None] * len(arrays)
+        return cls(ex, transforms, int(seed), float(tile_scale), form, names, bool(sharpen))
+
+    @classmethod
+    def from_images(cls, paths, *, seed: int = 0, gaussianize_examples: bool = True,
+                    channel: str = "luma", resize: bool = False, tile_scale: float = 1.0,
+                    form: str = "centred", sharpen: bool = True):
+        """Field from grey example images (8/16-bit, grey/RGB/RGBA/palette PNG, JPEG)."""
+        from pathlib import Path
+
+
+        if isinstance(paths, (str, bytes)) or hasattr(paths, "__fspath__"):
+            paths = [paths]
+        arrays = load_examples(list(paths), channel=channel, resize=resize)
+        return cls.from_arrays(arrays, seed=seed, gaussianize_examples=gaussianize_examples,
+                               tile_scale=tile_scale, form=form, names=[Path(p).name for p in paths],
+                               sharpen=sharpen)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def k(self) -> int:
+        return self.examples.shape[0]
+
+    @property
+    def side(self) -> int:
+        return self.examples.shape[1]
+
+    @property
+    def gaussianized(self) -> bool:
+        return self.transforms[0] is not None
+
+    @property
+    def mean(self) -> np.ndarray:
+        return self.pyramid.mean
+
+    @property
+    def std(self) -> np.ndarray:
+        return self.pyramid.std
+
+    # ------------------------------------------------------------------ evaluation
+    def sample(self, uv) -> np.ndarray:
+        """The noise at ``uv`` (``(..., 2)`` example periods) -> ``(..., k)`` field units."""
+        uv = check_uv("uv", uv)
+        flat = uv.reshape(-1, 2)
+        out = map_points(lambda p: tiling_and_blending(self._level0, self.mean, p, self.seed, self.tile_scale), flat)
+        return out.reshape(uv.shape[:-1] + (self.k,))
+
+    def texel_moments(self, uv, lod):
+        """Eq. 51/54/58: mean ``(..., k)`` and covariance ``(..., k, k)`` over a level-lod texel."""
+        return texel_estimate(self.pyramid, self.geometry, check_uv("uv", uv), lod)
+
+    def moments(self, uv, duv_dx, duv_dy, *, probes: int = DEFAULT_PROBES,
+                max_aniso: int = DEFAULT_MAX_ANISO, subtexel: bool = False):
+        """Estimated mean ``(..., k)`` and covariance ``(..., k, k)`` of the noise over each
+        pixel footprint ``uv + s·dx + t·dy``, ``s, t ∈ [−½, ½]`` (eq. 52, 55, 56).
+        ``subtexel``: see :func:`~micropatterns.core.estimate.grid_corrected_covariance` (off by default)."""
+        uv, dx, dy, shape = footprints(uv, duv_dx, duv_dy)
+        probes, max_aniso = check_probes(probes, max_aniso)
+        mean, cov = map_points(
+            lambda a, b, c: footprint_estimate(self.pyramid, self.geometry, a, b, c,
+                                               probes=probes, max_aniso=max_aniso, subtexel=subtexel), uv, dx, dy)
+        return mean.reshape(shape + (self.k,)), cov.reshape(shape + (self.k, self.k))
+
+    def to_example_units(self, values: np.ndarray) -> np.ndarray:
+        """Apply T⁻¹ per channel (identity where not Gaussianised): ``(..., k)``."""
+        out = np.array(values, dtype=np.float64)
+        for i, t in enumerate(self.transforms):
+            if t is not None:
+                out[..., i] = t.inverse(out[..., i])
+        return out

@@ -1,0 +1,2 @@
+"""Evaluations, figures, pages and the demo."""
+

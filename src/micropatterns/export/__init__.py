@@ -1,0 +1,2 @@
+"""Exports for other renderers: bakes (KTX2 and .bin), the GLSL include and the example page."""
+

@@ -1,0 +1,256 @@
+"""The standalone GLSL include of a bake: ``micropatterns.glsl`` and ``micropatterns_es300.glsl``.
+
+One file an engine pastes into its own fragment shader, after its ``#version`` line. It is
+``shaders/library.glsl`` flattened by :func:`micropatterns.gl.glsl.assemble` (every
+``#include`` resolved, no GLSL written here), with what the host normally supplies baked in
+from the bake's manifest:
+
+* the defines (``MP_K``, ``MP_RAW_MOMENTS``, ``MP_MIXTURE``, ``MP_AUTO_*``,
+  ``MP_MAX_COPIES``, ...) as ``#define`` lines;
+* every non-sampler uniform (the field's mean, the tiling's seed word and scale, the colour
+  table's σ ladders, the estimator settings) as a ``const`` of the same name, type and
+  value that :class:`micropatterns.gl.pattern.GPUPattern` would upload, so the host only binds
+  the textures.
+
+The samplers stay uniforms: ``mp_moments`` (``moments.ktx2`` / ``moments_l*.bin``),
+``mp_table`` (``colour_table.ktx2`` / ``colour_table.bin``) and ``mp_covariance`` (declared,
+never read by these entry points). The header of the generated file documents them, the
+sampler settings and the entry points.
+"""
+
+from __future__ import annotations
+
+import re
+from types import SimpleNamespace
+
+import numpy as np
+
+from ..core.conventions import GPU_DEFAULT
+from ..errors import MicropatternsError
+from ..gl.glsl import assemble, manifest_defines
+from ..gl.uniforms import pattern_uniforms, table_uniforms
+
+__all__ = ["ENTRY", "INCLUDE_FILES", "include_defines", "include_constants", "include_source",
+           "include_files", "gpu_default_text"]
+
+#: The library file the include is flattened from.
+ENTRY = "library.glsl"
+#: File name of the include per target.
+INCLUDE_FILES = {"gl330": "micropatterns.glsl", "es300": "micropatterns_es300.glsl"}
+#: Samplers the host binds (left as uniforms), and what to bind.
+SAMPLERS = {
+    "mp_moments": "moments.ktx2 (or moments_l<l>.bin): every level, REPEAT, LINEAR_MIPMAP_LINEAR / LINEAR",
+    "mp_table": "colour_table.ktx2 (or colour_table.bin): CLAMP_TO_EDGE, LINEAR / LINEAR, no mipmaps",
+    "mp_covariance": "covariance.ktx2: declared for the library's debug paths; never read here, may stay unbound",
+}
+
+_UNIFORM = re.compile(r"^(\s*)uniform\s+(\w+)\s+(\w+)\s*(\[[^\]]*\])?\s*;(.*)$")
+_DEFINE = re.compile(r"^#define\s+(\w+)\s")
+
+
+def _float(x) -> str:
+    """A GLSL float literal that parses to the float32 the host would upload."""
+    f = float(np.float32(x))
+    if not np.isfinite(f):
+        raise MicropatternsError(f"the bake holds a non-finite table value {f}: bake again")
+    r = repr(f)
+    return r if ("." in r or "e" in r) else r + ".0"
+
+
+def _literal(gtype: str, value) -> str:
+    if gtype == "float":
+        return _float(value)
+    if gtype == "int":
+        return str(int(value))
+    if gtype == "uint":
+        return f"{int(value) & 0xFFFFFFFF}u"
+    m = re.fullmatch(r"vec([234])", gtype)
+    if m:
+        v = [_float(x) for x in np.ravel(np.asarray(value, dtype=np.float64))]
+        if len(v) != int(m.group(1)):
+            raise MicropatternsError(f"a {gtype} constant got {len(v)} values")
+        return f"{gtype}({', '.join(v)})"
+    raise MicropatternsError(f"the include generator cannot write a {gtype} constant")
+
+
+def _constant(gtype: str, value, array: bool) -> str:
+    if not array:
+        return _literal(gtype, value)
+    rows = np.asarray(value)
+    rows = rows.reshape(rows.shape[0], -1) if rows.ndim > 1 else rows
+    return f"{gtype}[](" + ", ".join(_literal(gtype, r) for r in rows) + ")"
+
+
+def _copies(manifest) -> int:
+    return max(len(ax["sigmas"]) for ax in manifest["colour_table"]["axes"])
+
+
+def _correlated(manifest) -> bool:
+    return manifest["colour_table"].get("filter") == "correlated" and int(manifest["channels"]) == 2
+
+
+def include_defines(manifest: dict) -> dict:
+    """The compile-time switches of a bake's include (``#define`` name -> value): the
+    pattern's (k, moment form, colour filter) and the estimator's constants."""
+    correlated = int(_correlated(manifest))
+    return {
+        **manifest_defines(manifest),
+        "MP_MIXTURE": 1,
+        # The full-covariance colour filter reads the covariance pyramid; the diagonal one not.
+        "MP_COVARIANCE": correlated,
+        "MP_CORRELATED": correlated,
+        "MP_MAX_COPIES": _copies(manifest),
+        "MP_AUTO_MIN_PROBES": int(manifest["estimator"]["auto_min_probes"]),
+        "MP_AUTO_CELL_TEXELS": float(manifest["estimator"]["auto_cell_texels"]),
+        "MP_MAX_PROBES_PER_PIXEL": int(manifest["estimator"]["max_probes_per_pixel"]),
+        "MP_CAPPED_PROBE_WIDTHS": float(manifest["estimator"]["capped_probe_widths"]),
+    }
+
+
+def include_constants(manifest: dict) -> dict:
+    """Every non-sampler uniform of :data:`ENTRY` and its value for the bake ``manifest``:
+    what :class:`micropatterns.gl.pattern.GPUPattern` uploads for the same pattern (float32 moments,
+    no affine storage). ``mp_probes`` and ``mp_max_aniso`` are the names of the
+    ``MP_PROBES`` / ``MP_MAX_ANISO`` defines, which a user may set before the include."""
+
+    ct = manifest["colour_table"]
+    axes = [SimpleNamespace(**ax) for ax in ct["axes"]]
+    # Arrays sized to this table (MP_MAX_COPIES of include_defines), not to the renderer's cap.
+    table = table_uniforms(axes, tuple(ct["atlas_size"]), max_copies=_copies(manifest))
+    # The uniforms GPUPattern uploads for the same pattern, from the one function that writes
+    # them; the include binds its own samplers (SAMPLERS).
+    out = {k: v for k, v in pattern_uniforms(manifest["noise"]["mean"], int(manifest["example_side"]),
+                                             float(manifest["tiling"]["tile_scale"]),
+                                             int(manifest["tiling"]["seed"])).items()
+           if k not in ("mp_moments", "mp_covariance", "mp_table")}
+    out.update({"mp_probes": "MP_PROBES", "mp_max_aniso": "MP_MAX_ANISO"})
+    out.update(table)
+    return out
+
+
+def gpu_default_text() -> str:
+    """The include header's statement of micropatterns' GPU default quality setting, as
+    ``#define`` overrides: written from :data:`micropatterns.core.conventions.GPU_DEFAULT`, so it
+    cannot drift from what ``render`` and the viewer use."""
+
+    return f"MP_PROBES {int(GPU_DEFAULT['probes'])}, MP_MAX_ANISO {int(GPU_DEFAULT['max_aniso'])}"
+
+
+def _header(manifest: dict, target: str, defines: dict) -> list[str]:
+    est = manifest["estimator"]
+    k = int(manifest["channels"])
+    version = "#version 330 core" if target == "gl330" else "#version 300 es"
+    cov_line = ("covariance.ktx2 (or covariance_l<l>.bin): BIND IT, the correlated colour filter reads it; "
+                "as mp_moments" if _correlated(manifest) else SAMPLERS["mp_covariance"])
+    lines = f"""\
+// {INCLUDE_FILES[target]} — micropatterns filtered pattern, standalone {'GLSL 3.30' if target == 'gl330' else 'GLSL ES 3.00 (WebGL2)'} include.
+// Generated by micropatterns (micropatterns.bake_glsl) from shaders/{ENTRY} for this bake; do not edit.
+//
+// Pattern: {k} noise(s) of {manifest['example_side']}x{manifest['example_side']} texels, colour map {manifest['colormap']['name']!r},
+// tiling hash {manifest['tiling']['hash']} seed {manifest['tiling']['seed']}, tile scale {manifest['tiling']['tile_scale']}, {manifest['dtype']} textures.
+//
+// USE: put your own `{version}` line first, then (optionally) the overrides below, then this
+// file, then your shader. Colours are LINEAR RGB: encode for display (mp_linear_to_srgb) unless
+// your framebuffer is sRGB.
+//
+// SAMPLERS (the only uniforms; bind each to a texture unit):
+//   uniform sampler2D mp_moments;     {SAMPLERS['mp_moments']}
+//                                     RGBA {'(E1, E2, V1, V2)' if k == 2 else '(E, V, 0, 0)'}; upload each stored level, never generate mipmaps.
+//   uniform sampler2D mp_table;       {SAMPLERS['mp_table']}
+//   uniform sampler2D mp_covariance;  {cov_line}
+// Rows are uploaded in file order (row 0 = v low), no flip.
+//
+// ENTRY POINTS (uv in example periods: [0, 1) spans one example; a pixel covers
+// uv + s*dx + t*dy, s, t in [-1/2, 1/2]):
+//   vec3 mp_filtered(vec2 uv)                          filtered, footprint from dFdx/dFdy (fragment only)
+//   vec3 mp_filtered_grad(vec2 uv, vec2 dx, vec2 dy)   filtered over an explicit footprint
+//   vec3 mp_naive(vec2 uv) / mp_naive_grad(uv, dx, dy) the naive MIP C(mean), for comparison
+//   vec3 mp_unfiltered(vec2 uv)                        one point sample C(N(uv)) (aliases)
+//   vec3 mp_linear_to_srgb(vec3 c)                     sRGB encoding of a linear colour
+//
+// OVERRIDES (#define before this file):
+//   MP_PROBES n       probes per footprint side; 0 = automatic (up to {est['max_probes_per_pixel']} per pixel), 1 = one probe
+//                     per cell (with MP_MAX_ANISO 1: the paper's estimator); default here: {est['probes']}, the bake's setting
+//   MP_MAX_ANISO n    cap on the cells along a long footprint; default here: {est['max_aniso']}, the bake's setting
+//   MP_NO_DERIVATIVES leave out the dFdx/dFdy overloads (vertex or compute stages)
+// micropatterns' GPU default (micropatterns render, the viewer): {gpu_default_text()}
+//
+// BAKED IN: {', '.join(f'{n} {v}' for n, v in defines.items())};
+// the table's sigma ladders, the field mean and the tiling as constants (names as the uniforms of
+// micropatterns.gpu, so the library's comments below apply).
+"""
+    return lines.splitlines() + [
+        "",
+        "#ifndef MP_PROBES",
+        f"#define MP_PROBES {int(est['probes'])}",
+        "#endif",
+        "#ifndef MP_MAX_ANISO",
+        f"#define MP_MAX_ANISO {int(est['max_aniso'])}",
+        "#endif",
+    ]
+
+
+def include_source(manifest: dict, target: str = "gl330") -> str:
+    """The standalone include of the bake ``manifest`` for ``target``.
+
+    Parameters
+    ----------
+    manifest : dict
+        A bake manifest (:func:`micropatterns.export.bake.bake_arrays` or ``manifest.json``).
+    target : {"gl330", "es300"}
+        Desktop GLSL 3.30 or GLSL ES 3.00 (WebGL2): the ES file also sets highp precision.
+
+    Returns
+    -------
+    str
+        The file's text: header, defines, then the library with its non-sampler uniforms as
+        constants. No ``#version`` line: the user's shader starts with its own.
+
+    Raises
+    ------
+    MicropatternsError
+        The library declares a uniform the generator has no value for, or a value has no
+        uniform (the library and this generator out of step), or ``target`` is unknown.
+    """
+
+    if target not in INCLUDE_FILES:
+        raise MicropatternsError(f"unknown shader target {target!r}: use gl330 or es300")
+    defines = include_defines(manifest)
+    text, origins = assemble(f'#include "{ENTRY}"\n', "<include>", target, defines)
+    consts = include_constants(manifest)
+    used: set[str] = set()
+    body: list[str] = []
+    define_lines: list[str] = []
+    for line, (fname, _) in zip(text.splitlines(), origins):
+        if fname == "<prelude>":
+            if not line.startswith("#version"):
+                body.append(line)   # the ES precision statements
+            continue
+        if fname == "<defines>":
+            define_lines.append(line)
+            continue
+        m = _UNIFORM.match(line)
+        if m and not m.group(2).startswith("sampler"):
+            indent, gtype, name, array, rest = m.groups()
+            if name not in consts:
+                raise MicropatternsError(
+                    f"shaders/{fname} declares uniform {name}, which a bake does not provide: "
+                    "update micropatterns.export.include.include_constants")
+            used.add(name)
+            value = consts[name]
+            lit = value if isinstance(value, str) else _constant(gtype, value, array is not None)
+            line = f"{indent}const {gtype} {name}{array or ''} = {lit};{rest}"
+        body.append(line)
+    unused = sorted(set(consts) - used)
+    if unused:
+        raise MicropatternsError(f"the library no longer declares {', '.join(unused)}: update "
+                                 "micropatterns.export.include.include_constants")
+    # Only the switches the flattened library reads (plane.frag's MP_MODE etc. are not in it).
+    joined = "\n".join(body)
+    keep = [d for d in define_lines if re.search(r"\b" + _DEFINE.match(d).group(1) + r"\b", joined)]
+    return "\n".join(_header(manifest, target, defines) + keep + body) + "\n"
+
+
+def include_files(manifest: dict) -> dict:
+    """``{file name: text}`` of both includes of a bake."""
+    return {INCLUDE_FILES[t]: include_source(manifest, t) for t in INCLUDE_FILES}

@@ -1,0 +1,239 @@
+"""Loading a bake back: the manifest, the arrays, and a pattern that renders it."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import MicropatternsError
+from .bake import FORMAT, MANIFEST, VERSION, _sha256
+from .ktx2 import _LE, DTYPES
+
+# ------------------------------------------------------------------------------ reading
+
+def _plain_name(label: str, name, what: str) -> str:
+    if not isinstance(name, str) or not name or "/" in name or "\\" in name or name.startswith(".") or "\x00" in name:
+        raise MicropatternsError(
+            f"{label}: {what} {name!r} is not a plain file name: the manifest is corrupt; bake again")
+    return name
+
+
+def _read_error(path: Path, e: OSError) -> MicropatternsError:
+    return MicropatternsError(f"cannot read {path}: {e.strerror or type(e).__name__}; check its permissions")
+
+
+def load_bake(path, *, check_ktx2: bool = True):
+    """Read a bake back: its manifest and its arrays (from the ``.bin`` files).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The bake directory.
+    check_ktx2 : bool
+        Also check that every ``.ktx2`` file the manifest lists is present and matches its
+        SHA-256 (turn off for a bake stripped down to the ``.bin`` files for WebGL).
+
+    Returns
+    -------
+    manifest : dict
+    blobs : dict of str -> float32 ndarray
+        As :func:`bake_arrays` returns them (float16 files widened to float32).
+
+    Raises
+    ------
+    MicropatternsError
+        One line naming the file and the problem: no manifest, bad JSON, another format or
+        version, a missing, truncated or altered file, a shape that does not fit the
+        manifest.
+    """
+    root = Path(os.fspath(path))
+    mpath = root / MANIFEST
+    if not root.is_dir():
+        raise MicropatternsError(f"{root} is not a directory: pass the directory 'micropatterns bake' wrote")
+    if not mpath.is_file():
+        raise MicropatternsError(f"{root} has no {MANIFEST}: it is not a bake; write one with 'micropatterns bake'")
+    try:
+        manifest = json.loads(mpath.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        reason = getattr(e, "strerror", None) or " ".join(str(e).split()) or type(e).__name__
+        raise MicropatternsError(f"{mpath} cannot be read as JSON ({reason}): bake again") from None
+    label = str(mpath)
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+        raise MicropatternsError(
+            f"{label} is not a {FORMAT} manifest: pass a directory written by 'micropatterns bake'")
+    version = manifest.get("version")
+    if version != VERSION:
+        raise MicropatternsError(
+            f"{label} is bake version {version!r}; this micropatterns reads version {VERSION}: bake again with it"
+        )
+    try:
+        k = int(manifest["channels"])
+        side = int(manifest["example_side"])
+        nlev = int(manifest["levels"])
+        files = manifest["files"]
+        if not isinstance(files, dict):
+            raise TypeError
+    except (KeyError, TypeError, ValueError):
+        raise MicropatternsError(
+            f"{label} lacks channels, example_side, levels or files: the manifest is corrupt; bake again") from None
+    if k not in (1, 2) or side < 1 or side & (side - 1) or nlev != int(math.log2(side)) + 1:
+        raise MicropatternsError(
+            f"{label} describes {k} channels, side {side} and {nlev} levels, which do not fit: bake again"
+        )
+    expected = {f"moments_l{lv}": (side >> lv, side >> lv, 4) for lv in range(nlev)}
+    if k == 2:
+        expected.update({f"covariance_l{lv}": (side >> lv, side >> lv, 1) for lv in range(nlev)})
+    missing = [n for n in expected if n not in files] + ([] if "colour_table" in files else ["colour_table"])
+    extra = [n for n in files if n not in expected and n != "colour_table"]
+    if missing or extra:
+        what = f"lacks {', '.join(missing)}" if missing else f"has unexpected entries {', '.join(extra)}"
+        raise MicropatternsError(f"{label} {what}: the manifest is corrupt; bake again")
+    blobs = {}
+    for name in [*expected, "colour_table"]:  # the order of bake_arrays
+        entry = files[name]
+        try:
+            fname = entry["bin"]
+            dtype = entry["dtype"]
+            shape = tuple(int(s) for s in entry["shape"])
+            digest = entry["sha256"]
+        except (KeyError, TypeError, ValueError):
+            raise MicropatternsError(
+                f"{label}: the entry of {name} lacks bin, dtype, shape or sha256; bake again") from None
+        fname = _plain_name(label, fname, f"file of {name}")
+        if dtype not in DTYPES:
+            raise MicropatternsError(f"{label}: {name} has dtype {dtype!r}: a bake stores float16 or float32")
+        want = expected.get(name)
+        if name == "colour_table":
+            ok = len(shape) == 3 and shape[2] == 4 and min(shape) >= 1
+        else:
+            ok = shape == want
+        if not ok:
+            raise MicropatternsError(
+                f"{label}: {name} has shape {list(shape)}, "
+                f"expected {list(want) if want else '[Ny, Nx, 4]'}; bake again"
+            )
+        fpath = root / fname
+        try:
+            data = fpath.read_bytes()
+        except FileNotFoundError:
+            raise MicropatternsError(f"{fpath} is missing: the bake is incomplete; bake again") from None
+        except OSError as e:
+            raise _read_error(fpath, e) from None
+        size = int(np.prod(shape)) * (2 if dtype == "float16" else 4)
+        if len(data) != size:
+            raise MicropatternsError(
+                f"{fpath} is {len(data)} bytes, expected {size} ({'x'.join(map(str, shape))} {dtype}): "
+                "it is truncated or from another bake; bake again"
+            )
+        if _sha256(data) != digest:
+            raise MicropatternsError(f"{fpath} does not match its sha256 in the manifest: it was altered; bake again")
+        blobs[name] = np.frombuffer(data, dtype=_LE[dtype]).reshape(shape).astype(np.float32)
+    if check_ktx2:
+        for fname, info in (manifest.get("ktx2") or {}).items():
+            fpath = root / _plain_name(label, fname, "KTX2 file")
+            try:
+                data = fpath.read_bytes()
+            except FileNotFoundError:
+                raise MicropatternsError(
+                    f"{fpath} is missing: the bake is incomplete (pass check_ktx2=False to read only the .bin files)"
+                ) from None
+            except OSError as e:
+                raise _read_error(fpath, e) from None
+            if not isinstance(info, dict) or _sha256(data) != info.get("sha256"):
+                raise MicropatternsError(
+                    f"{fpath} does not match its sha256 in the manifest: it was altered; bake again")
+    return manifest, blobs
+
+
+# ------------------------------------------------------------------------------ rendering a bake
+
+class _Chain:
+    """The levels of a baked moment pyramid, as :class:`MomentPyramid.chain` serves them."""
+
+    def __init__(self, levels):
+        self._levels = levels
+        self.levels = len(levels)
+
+    def level(self, lv: int) -> np.ndarray:
+        return self._levels[lv]
+
+
+class BakedPattern:
+    """A bake read back as the GPU backend renders it: the attributes of a
+    :class:`~micropatterns.core.pattern.Pattern` that :class:`micropatterns.gl.pattern.GPUPattern` and
+    :class:`micropatterns.gl.renderer.GPURenderer` read, filled from the manifest and the ``.bin``
+    files (no examples, no colour map: a bake holds only the GPU data).
+
+    Parameters
+    ----------
+    manifest : dict
+    blobs : dict of str -> float32 ndarray
+        As :func:`load_bake` returns them.
+
+    Attributes
+    ----------
+    field : namespace
+        ``pyramid`` (``k``, ``side``, ``mean``, ``form``, ``chain`` with level l
+        ``(W >> l, W >> l, 2k + (k == 2))``: ``(E.., V.., C12)``), ``side``, ``tile_scale``,
+        ``seed``.
+    table : namespace
+        ``atlas`` ``(Ny, Nx, 3)`` (``(Nx, 3)`` for a 1D map), ``ndim``, ``axes`` (``lo``,
+        ``hi``, ``sigmas``, ``sizes``, ``offsets``, ``ratio``).
+    probes, max_aniso : int
+        The bake's estimator settings.
+    colour_filter : str
+        ``"diagonal"`` or ``"correlated"``, as baked.
+    manifest : dict
+    """
+
+    def __init__(self, manifest: dict, blobs: dict):
+        from types import SimpleNamespace
+
+        self.colour_filter = str(manifest["colour_table"].get("filter", "diagonal"))
+        k = int(manifest["channels"])
+        levels = []
+        for lv in range(int(manifest["levels"])):
+            m = blobs[f"moments_l{lv}"][..., : 2 * k]
+            if k == 2:
+                m = np.concatenate([m, blobs[f"covariance_l{lv}"]], axis=-1)
+            levels.append(np.ascontiguousarray(m))
+        noise = manifest["noise"]
+        side = int(manifest["example_side"])
+        pyramid = SimpleNamespace(k=k, side=side, mean=np.asarray(noise["mean"], np.float64),
+                                  std=np.asarray(noise["std"], np.float64), form=noise["moment_form"],
+                                  chain=_Chain(levels))
+        tiling = manifest["tiling"]
+        self.field = SimpleNamespace(pyramid=pyramid, side=side, k=k, seed=int(tiling["seed"]),
+                                     tile_scale=float(tiling["tile_scale"]))
+        ct = manifest["colour_table"]
+        atlas = blobs["colour_table"][..., :3]
+        ndim = int(ct["ndim"])
+        axes = [SimpleNamespace(lo=float(a["lo"]), hi=float(a["hi"]), sigmas=np.asarray(a["sigmas"], np.float64),
+                                sizes=np.asarray(a["sizes"], np.int64), offsets=np.asarray(a["offsets"], np.int64),
+                                ratio=float(a["ratio"])) for a in ct["axes"]]
+        self.table = SimpleNamespace(atlas=atlas if ndim == 2 else atlas[0], ndim=ndim, axes=axes)
+        self.probes = int(manifest["estimator"]["probes"])
+        self.max_aniso = int(manifest["estimator"]["max_aniso"])
+        self.manifest = manifest
+
+    def _cpu_only(self, *_, **__):
+        raise MicropatternsError("a bake renders on the GPU backend only (it holds no examples): "
+                                 "drop --backend cpu, or render the pattern's own inputs")
+
+    sample = naive = filtered = reference = _cpu_only
+
+
+def load_baked_pattern(path) -> BakedPattern:
+    """:func:`load_bake` of ``path`` (``.bin`` files; the KTX2 files are not needed) as a
+    :class:`BakedPattern`, ready for ``micropatterns.render.dispatch.render(..., backend="gpu")``."""
+    manifest, blobs = load_bake(path, check_ktx2=False)
+    try:
+        return BakedPattern(manifest, blobs)
+    except (KeyError, TypeError, ValueError, IndexError):
+        raise MicropatternsError(
+            f"{Path(os.fspath(path)) / MANIFEST} lacks the noise, tiling, colour_table or estimator "
+            "entries a render needs: the manifest is corrupt; bake again") from None

@@ -1,0 +1,2 @@
+"""The GPU path: GLSL assembly, context, uniforms, textures and renderers (moderngl, imported lazily)."""
+

@@ -1,0 +1,228 @@
+"""The GPU renderer of a pattern: the plane, the views and the supersampled reference pass."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..core.conventions import SKY, mode_id
+from ..core.correlated import check_filter
+from ..core.field import check_probes
+from ..core.noise import seed_mix
+from ..errors import MicropatternsError
+from ..io.progress import add_work
+from .context import build_program
+from .glsl import PRELUDES
+from .pattern import GPUPattern
+from .uniforms import set_uniforms, view_uniforms
+
+#: The reference splits its strata into passes of at most this many samples per pixel.
+REFERENCE_PASS = 64
+#: At most this many samples per pixel in the GPU reference (32 × 32 strata).
+MAX_REFERENCE_SPP = 1024
+
+
+class GPURenderer:
+    """Renders views of a :class:`GPUPattern` (see :mod:`micropatterns.render` for the
+    conventions: linear RGB, rows top to bottom, sky = :data:`micropatterns.core.conventions.SKY`)."""
+
+    def __init__(self, gpu_pattern: GPUPattern, *, target: str = "gl330"):
+        if target not in PRELUDES:
+            raise MicropatternsError(f"unknown shader target {target!r}: use gl330 or es300")
+        self.gpu = gpu_pattern
+        self.ctx = gpu_pattern.ctx
+        self.target = target
+        self._programs: dict = {}
+        self._fbo = None
+        self._fbo_size = None
+
+    def release(self) -> None:
+        """Free the programs, the render target and the pattern's textures."""
+        for prog, vao in self._programs.values():
+            vao.release()
+            prog.release()
+        self._programs.clear()
+        if self._fbo is not None:
+            for t in self._fbo.color_attachments:
+                t.release()
+            self._fbo.release()
+            self._fbo = self._fbo_size = None
+        self.gpu.release()
+
+    @property
+    def renderer(self) -> str:
+        """GL_RENDERER of the context (e.g. ``llvmpipe (LLVM 15.0.6, 256 bits)``)."""
+        return str(self.ctx.info["GL_RENDERER"])
+
+    # ---------------------------------------------------------------- programs
+    def program(self, mode: int, *, mixture: bool = True, covariance: bool = False,
+                screen_derivatives: bool = False, correlated: bool = False):
+        """The (cached) program and its empty vertex array for an ``MP_MODE``
+        (``correlated``: the full-covariance colour filter, which reads the covariance)."""
+        covariance = bool(covariance or correlated)
+        key = (int(mode), bool(mixture), covariance, bool(screen_derivatives), bool(correlated))
+        if key not in self._programs:
+            defines = dict(self.gpu.defines, MP_MODE=int(mode), MP_MIXTURE=int(bool(mixture)),
+                           MP_COVARIANCE=int(covariance), MP_CORRELATED=int(bool(correlated)),
+                           MP_SCREEN_DERIVATIVES=int(bool(screen_derivatives)))
+            # Each data object names its fragment stage (GaborGPU: phasor.frag).
+            frag = self.gpu.fragment
+            prog = build_program(self.ctx, frag, "quad.vert", target=self.target, defines=defines)
+            self._programs[key] = (prog, self.ctx.vertex_array(prog, []))
+        return self._programs[key]
+
+    def _target(self, width: int, height: int):
+        if self._fbo_size != (width, height):
+            if self._fbo is not None:
+                for t in self._fbo.color_attachments:
+                    t.release()
+                self._fbo.release()
+            tex = self.ctx.texture((width, height), 4, dtype="f4")
+            self._fbo = self.ctx.framebuffer(color_attachments=[tex])
+            self._fbo_size = (width, height)
+        return self._fbo
+
+    def _settings(self, probes, max_aniso):
+        pat = self.gpu.pattern
+        return check_probes(pat.probes if probes is None else probes,
+                            pat.max_aniso if max_aniso is None else max_aniso)
+
+    def _frame(self, view, mode: int, *, probes=None, max_aniso=None, mixture=True, spp=256, seed=0,
+               covariance=False, screen_derivatives=False, colour_filter=None):
+        """Everything for one frame: returns ``draw()`` (renders into the target)."""
+        import moderngl
+
+        probes, max_aniso = self._settings(probes, max_aniso)
+        if mode not in self.gpu.modes:
+            raise MicropatternsError(
+                f"this pattern's GPU program has no {('unfiltered', 'naive', 'filtered', 'reference')[mode] if mode < 4 else mode} "
+                "mode: render it with backend='cpu'"
+            )
+        filters = self.gpu.colour_filters
+        name = check_filter(getattr(self.gpu.pattern, "colour_filter", "diagonal")
+                            if colour_filter is None else colour_filter)
+        if mode == 2 and name not in filters:
+            raise MicropatternsError(
+                f"this pattern's GPU program has no {name} colour filter: "
+                f"use {' or '.join(filters)}, or render with backend='cpu'"
+            )
+        # A 1D map has no cross term: its correlated filter is the diagonal one.
+        correlated = mode == 2 and name == "correlated" and self.gpu.k == 2
+        prog, vao = self.program(mode, mixture=mixture, covariance=covariance,
+                                 screen_derivatives=screen_derivatives, correlated=correlated)
+        width, height = int(view.width), int(view.height)
+        fbo = self._target(width, height)
+        passes = [(0, 0)]
+        n = 1
+        if mode == 3:
+            n = max(1, int(round(np.sqrt(spp))))
+            if n * n > MAX_REFERENCE_SPP:
+                raise MicropatternsError(
+                    f"spp {spp} is too many for the GPU reference: at most {MAX_REFERENCE_SPP} samples per pixel"
+                )
+            passes = [(a, min(REFERENCE_PASS, n * n - a)) for a in range(0, n * n, REFERENCE_PASS)]
+        ctx = self.ctx
+        gp = self.gpu
+
+        def draw(tick=None):
+            fbo.use()
+            ctx.viewport = (0, 0, width, height)
+            gp.bind(prog)
+            set_uniforms(prog, view_uniforms(view))
+            set_uniforms(prog, {"mp_sky": tuple(float(c) for c in SKY), "mp_probes": probes,
+                                "mp_max_aniso": max_aniso})
+            if mode != 3:
+                ctx.disable(moderngl.BLEND)
+                vao.render(moderngl.TRIANGLES, vertices=3)
+                if tick is not None:
+                    ctx.finish()
+                    tick(1)
+                return
+            fbo.clear(0.0, 0.0, 0.0, 0.0)
+            ctx.enable(moderngl.BLEND)
+            ctx.blend_func = (moderngl.ONE, moderngl.ONE)
+            ctx.blend_equation = moderngl.FUNC_ADD
+            set_uniforms(prog, {"mp_ref_n": n, "mp_ref_seed": seed_mix(seed)})
+            for first, count in passes:
+                set_uniforms(prog, {"mp_ref_first": first, "mp_ref_count": count})
+                vao.render(moderngl.TRIANGLES, vertices=3)
+                if tick is not None:
+                    ctx.finish()   # a bar ticks when the pass is drawn, not when it is queued
+                    tick(1)
+            ctx.disable(moderngl.BLEND)
+
+        draw.passes = len(passes)
+        return draw, fbo, width, height
+
+    @staticmethod
+    def _read(fbo, width: int, height: int) -> np.ndarray:
+        a = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
+        return a.reshape(height, width, 4)[::-1]      # GL rows bottom-up -> image rows top-down
+
+    # ---------------------------------------------------------------- public
+    def render(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
+               mixture: bool = True, spp: int = 256, seed: int = 0,
+               screen_derivatives: bool = False, colour_filter: str | None = None,
+               progress=None) -> np.ndarray:
+        """Render ``view`` (PerspectiveView or SweepView): ``(H, W, 3)`` float32 linear RGB.
+
+        ``mode``: unfiltered, naive, filtered (ours) or reference (or 0–3). ``probes`` and
+        ``max_aniso`` default to the pattern's; ``mixture`` picks the filtered variant;
+        ``spp`` (≤ 1024, rounded to n²) and ``seed`` drive the reference, which runs in
+        passes of ≤ 64 strata summed by additive blending. ``screen_derivatives`` uses
+        dFdx/dFdy of uv instead of the view's analytic derivatives (GPU only: what a user's
+        own scene would have; not identical to the CPU's footprints). ``colour_filter``
+        (``"diagonal"`` or ``"correlated"``) defaults to the pattern's. ``progress`` (a
+        :func:`micropatterns.io.progress.progress` bar) grows by the frame's passes and ticks
+        as each is drawn.
+        """
+
+        draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
+                                      mixture=mixture, spp=spp, seed=seed,
+                                      screen_derivatives=screen_derivatives, colour_filter=colour_filter)
+        add_work(progress, draw.passes)
+        draw(None if progress is None else progress.update)
+        return np.ascontiguousarray(self._read(fbo, w, h)[..., :3])
+
+    def moments(self, view, *, probes: int | None = None, max_aniso: int | None = None,
+                covariance: bool = False):
+        """Debug path: the estimated footprint moments per pixel (Pattern's
+        ``field.moments``): mean ``(H, W, k)``, variance ``(H, W, k)`` and, when
+        ``covariance`` (k = 2), the covariance ``(H, W)``. Sky pixels hold garbage."""
+        k = self.gpu.k
+        draw, fbo, w, h = self._frame(view, 4, probes=probes, max_aniso=max_aniso)
+        draw()
+        a = self._read(fbo, w, h)
+        mean, var = a[..., :k].copy(), a[..., 2:2 + k].copy()
+        if not covariance or k < 2:
+            return mean, var, None
+        draw, fbo, w, h = self._frame(view, 5, probes=probes, max_aniso=max_aniso, covariance=True)
+        draw()
+        return mean, var, self._read(fbo, w, h)[..., 0].copy()
+
+    def frame_timer(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
+                    mixture: bool = True, spp: int = 256, seed: int = 0,
+                    colour_filter: str | None = None):
+        """A function that draws one frame of ``view`` and returns its milliseconds (draw +
+        ``ctx.finish()`` + readback: llvmpipe may skip a draw nobody reads). Benchmarks
+        interleave the timers of the settings they compare, so that a slow spell of a
+        shared machine hits them all alike."""
+        draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
+                                      mixture=mixture, spp=spp, seed=seed, colour_filter=colour_filter)
+
+        def timed() -> float:
+            t0 = time.perf_counter()
+            draw()
+            self.ctx.finish()
+            fbo.read(components=4, dtype="f4")
+            return (time.perf_counter() - t0) * 1000.0
+        return timed
+
+    def time_frames(self, view, mode, *, frames: int = 20, warmup: int = 3, **kw) -> list[float]:
+        """Milliseconds per frame of ``frames`` frames after ``warmup`` untimed ones
+        (:meth:`frame_timer`; ``kw`` as there)."""
+        timed = self.frame_timer(view, mode, **kw)
+        for _ in range(int(warmup)):
+            timed()
+        return [timed() for _ in range(int(frames))]

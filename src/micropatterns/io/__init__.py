@@ -1,0 +1,2 @@
+"""Image loading and checks, and atomic writes. Nothing above errors."""
+

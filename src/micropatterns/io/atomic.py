@@ -1,0 +1,177 @@
+"""Atomic outputs: files and directories appear whole or not at all, and nothing the package did not write is overwritten."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+import uuid
+from collections.abc import Iterator
+from pathlib import Path
+
+from micropatterns.errors import MicropatternsError
+
+from .images import _as_path, _label, _os_error
+
+# --------------------------------------------------------------------------- writing
+
+
+def _umask() -> int:
+    """The process umask, read without changing it where the platform allows."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _make_parent(path: Path, label: str) -> None:
+    parent = path.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise _os_error(label, e, "create the directory for") from None
+    if not parent.is_dir():
+        raise MicropatternsError(f"cannot write {label}: {_label(parent)} is not a directory; choose another path")
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically.
+
+    The bytes go to a temporary file in the same directory (created with parents as
+    needed), are flushed and fsynced, and the file is then renamed over ``path`` with
+    :func:`os.replace`. On any failure the temporary file is removed, and ``path`` is
+    either untouched or complete.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination file.
+    data : bytes-like
+        Content.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    MicropatternsError
+        When an ``OSError`` prevents the write (other exceptions propagate unchanged,
+        after the clean-up).
+    """
+    p = _as_path(path, "output path")
+    label = _label(path)
+    if p.is_dir():
+        raise MicropatternsError(f"cannot write {label}: it is a directory; choose a file name")
+    _make_parent(p, label)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    except OSError as e:
+        raise _os_error(label, e, "write") from None
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+            os.fchmod(f.fileno(), 0o666 & ~_umask())
+        os.replace(tmp, p)
+    except BaseException as e:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        if isinstance(e, OSError):
+            raise _os_error(label, e, "write") from e
+        raise
+    return p
+
+
+def atomic_write_text(path: str | os.PathLike, text: str, *, encoding: str = "utf-8") -> Path:
+    """Write ``text`` to ``path`` atomically (see :func:`atomic_write_bytes`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination file.
+    text : str
+        Content, written as is (no newline translation).
+    encoding : str, optional
+        Text encoding, UTF-8 by default.
+    """
+    return atomic_write_bytes(path, text.encode(encoding))
+
+
+@contextlib.contextmanager
+def atomic_directory(path: str | os.PathLike) -> Iterator[Path]:
+    """Build a directory under a temporary name and move it into place on success.
+
+    Yields a new empty temporary directory next to ``path`` (parents are created as
+    needed). If the ``with`` body completes, ``path`` is replaced by it: an existing
+    directory at ``path`` is first renamed aside and then deleted. If the body raises,
+    the temporary directory is deleted and the exception propagates; ``path`` is left
+    as it was.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Final directory.
+
+    Yields
+    ------
+    pathlib.Path
+        The temporary directory to fill.
+
+    Raises
+    ------
+    MicropatternsError
+        If ``path`` exists and is not a directory, or the directories cannot be
+        created or renamed.
+    """
+    p = _as_path(path, "output directory")
+    label = _label(path)
+    if p.exists() and not p.is_dir():
+        raise MicropatternsError(f"{label} exists and is not a directory: remove it or choose another output path")
+    _make_parent(p, label)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent))
+    except OSError as e:
+        raise _os_error(label, e, "create") from None
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    try:
+        os.chmod(tmp, 0o777 & ~_umask())
+        old = None
+        if p.is_symlink() or p.exists():
+            if p.exists() and not p.is_dir():
+                raise MicropatternsError(
+                    f"{label} exists and is not a directory: remove it or choose another output path"
+                )
+            old = p.parent / f".{p.name}.old-{uuid.uuid4().hex}"
+            os.replace(p, old)
+        try:
+            os.replace(tmp, p)
+        except BaseException:
+            if old is not None:
+                with contextlib.suppress(OSError):
+                    os.replace(old, p)
+            raise
+        if old is not None:
+            if old.is_symlink():
+                with contextlib.suppress(OSError):
+                    old.unlink()
+            else:
+                shutil.rmtree(old, ignore_errors=True)
+    except BaseException as e:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if isinstance(e, OSError) and not isinstance(e, MicropatternsError):
+            raise _os_error(label, e, "move into place") from e
+        raise

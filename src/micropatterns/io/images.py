@@ -1,0 +1,430 @@
+"""Image input and output for the whole package.
+
+Everything that reads or writes a file goes through this module, so that every
+problem with a user's file surfaces as one :class:`~micropatterns.errors.MicropatternsError`
+whose message is a single line naming the file, the problem and the fix.
+
+Conventions
+-----------
+* Pixel arrays are ``numpy`` arrays indexed ``[row, column, channel]``; sizes in
+  messages are written ``WIDTHxHEIGHT`` (columns x rows), as image viewers do.
+* Values read from image files are float64 in ``[0, 1]``: an 8-bit value ``v``
+  becomes ``v / 255``, a 16-bit value ``v / 65535``. Values are the stored code
+  values: no ICC profile, ``gAMA`` chunk or EXIF orientation is applied (the
+  authors' WebGL demo uploads the stored bytes the same way).
+* ``.npy`` files (recognised by their magic bytes, whatever the suffix) hold raw
+  float or integer arrays whose values are used as they are, not scaled.
+* Outputs are written atomically: to a temporary sibling first, then renamed over
+  the target with :func:`os.replace`, so that a crash never leaves a partial file.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import struct
+import warnings
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from micropatterns.errors import MicropatternsError
+
+#: Largest width or height (pixels) accepted for any input image or noise example.
+MAX_SIDE = 8192
+#: Smallest side (pixels) of a noise example.
+MIN_SIDE = 4
+#: Rec. 709 luma weights (R, G, B), applied to the stored (gamma-encoded) values.
+LUMA_WEIGHTS = (0.2126, 0.7152, 0.0722)
+#: Channel names accepted by :func:`to_grey`.
+CHANNELS = ("luma", "r", "g", "b", "a")
+
+# Only these decoders are ever asked to open a file: Pillow's other plugins
+# include formats that shell out to external programs (EPS) or are rarely
+# exercised; none of them is needed for noise examples or colour maps.
+_FORMATS = ("PNG", "JPEG", "BMP", "GIF", "TIFF", "WEBP", "PPM")
+_NPY_MAGIC = b"\x93NUMPY"
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _label(path: object) -> str:
+    """Return ``path`` as text fit for a one-line message (control chars escaped)."""
+    try:
+        text = os.fspath(path)  # type: ignore[arg-type]
+    except TypeError:
+        text = str(path)
+    if isinstance(text, bytes):
+        text = text.decode("utf-8", "backslashreplace")
+    if any(ord(ch) < 32 or ord(ch) == 127 for ch in text):
+        text = text.encode("unicode_escape").decode("ascii")
+    return text
+
+
+def _one_line(text: object) -> str:
+    """Collapse any whitespace run (including newlines) in ``text`` to one space."""
+    return " ".join(str(text).split())
+
+
+def _as_path(path: object, what: str = "path") -> Path:
+    try:
+        return Path(os.fspath(path))  # type: ignore[arg-type]
+    except TypeError:
+        raise MicropatternsError(
+            f"{what} {path!r} is not a file path: pass a str or os.PathLike"
+        ) from None
+
+
+def _size(shape: tuple[int, ...]) -> str:
+    """``WIDTHxHEIGHT`` for an array shape ``(H, W, ...)``."""
+    if len(shape) >= 2:
+        return f"{shape[1]}x{shape[0]}"
+    return "x".join(str(s) for s in shape) or "a scalar"
+
+
+def _check_exists(path: Path, label: str) -> None:
+    if not path.exists():
+        raise MicropatternsError(f"{label} does not exist: check the path")
+    if path.is_dir():
+        raise MicropatternsError(f"{label} is a directory, not an image file: pass a file inside it")
+
+
+def _os_error(label: str, err: OSError, doing: str = "read") -> MicropatternsError:
+    reason = err.strerror or _one_line(err) or type(err).__name__
+    return MicropatternsError(f"cannot {doing} {label}: {reason}; check the path and its permissions")
+
+
+# --------------------------------------------------------------------------- reading
+
+
+def _read_npy(path: Path, label: str, max_side: int) -> np.ndarray:
+    """Read a ``.npy`` array as (H, W, C) float64, values unscaled."""
+    try:
+        with open(path, "rb") as f:
+            try:
+                version = np.lib.format.read_magic(f)
+                if version == (1, 0):
+                    shape, _fortran, dtype = np.lib.format.read_array_header_1_0(f)
+                else:
+                    shape, _fortran, dtype = np.lib.format.read_array_header_2_0(f)
+            except (ValueError, SyntaxError, TypeError, struct.error, EOFError) as e:
+                raise MicropatternsError(
+                    f"{label} is not a valid .npy file ({_one_line(e)}): save it with numpy.save"
+                ) from None
+            if dtype.hasobject or dtype.kind not in "biuf" or dtype.fields is not None:
+                raise MicropatternsError(
+                    f"{label} holds dtype {dtype}: a .npy example must hold real integers "
+                    "or floats; convert it with arr.astype(float)"
+                )
+            if len(shape) not in (2, 3):
+                raise MicropatternsError(
+                    f"{label} holds an array of shape {tuple(shape)}: a .npy image must be "
+                    "2D (H, W) or 3D (H, W, C); reshape it before saving"
+                )
+            if len(shape) == 3 and not 1 <= shape[2] <= 4:
+                raise MicropatternsError(
+                    f"{label} holds an array of shape {tuple(shape)}: the last axis must have "
+                    "1 to 4 channels (grey, grey+alpha, RGB, RGBA); save one channel per file"
+                )
+            h, w = int(shape[0]), int(shape[1])
+            if h == 0 or w == 0:
+                raise MicropatternsError(f"{label} holds an empty {w}x{h} array: save a non-empty image")
+            if h > max_side or w > max_side:
+                raise MicropatternsError(
+                    f"{label} is {w}x{h}: images may be at most {max_side} pixels on a side; "
+                    "downscale it first"
+                )
+            f.seek(0)
+            try:
+                arr = np.load(f, allow_pickle=False)
+            except (ValueError, EOFError, OSError) as e:
+                raise MicropatternsError(
+                    f"{label} is a truncated or corrupt .npy file ({_one_line(e)}): save it again"
+                ) from None
+    except MicropatternsError:
+        raise
+    except OSError as e:
+        raise _os_error(label, e) from None
+    with np.errstate(all="ignore"):
+        out = np.asarray(arr, dtype=np.float64)
+    if out.ndim == 2:
+        out = out[:, :, None]
+    if not np.isfinite(out).all():
+        bad = "NaN" if np.isnan(out).any() else "inf"
+        raise MicropatternsError(
+            f"{label} contains {bad} values: a .npy image must hold finite numbers; "
+            "replace them (e.g. numpy.nan_to_num) before saving"
+        )
+    return np.ascontiguousarray(out)
+
+
+def _bomb_message(label: str, err: BaseException, max_side: int) -> MicropatternsError:
+    m = re.search(r"\((\d+) pixels\)", str(err))
+    limit = Image.MAX_IMAGE_PIXELS
+    what = f"{int(m.group(1))} pixels" if m else "too many pixels"
+    return MicropatternsError(
+        f"{label} is {what}, over Pillow's decompression-bomb limit of {limit} pixels: "
+        f"images may be at most {max_side}x{max_side}; downscale it first"
+    )
+
+
+def _decode(im: Image.Image, label: str) -> np.ndarray:
+    """Decode an opened Pillow image to (H, W, C) float64 (C in 1..4)."""
+    mode = im.mode
+    rawmode = None
+    if im.tile:
+        rawmode = getattr(im.tile[0], "args", None)
+        if isinstance(rawmode, tuple):
+            rawmode = rawmode[0] if rawmode else None
+    im.load()  # raises OSError & co. for truncated data; LOAD_TRUNCATED_IMAGES is left alone
+    if mode == "1":
+        return np.asarray(im.convert("L"), dtype=np.float64)[:, :, None] / 255.0
+    if mode in ("L", "LA", "RGB", "RGBA"):
+        arr = np.asarray(im, dtype=np.float64) / 255.0
+        if arr.ndim == 2:
+            arr = arr[:, :, None]
+        if mode == "RGBA" and rawmode == "LA;16B":
+            # Pillow decodes 16-bit grey+alpha PNGs as 8-bit RGBA with R = G = B.
+            arr = arr[:, :, [0, 3]]
+        return arr
+    if mode == "La":
+        return np.asarray(im.convert("LA"), dtype=np.float64) / 255.0
+    if mode in ("P", "PA"):
+        target = "RGBA" if (mode == "PA" or "transparency" in im.info) else "RGB"
+        return np.asarray(im.convert(target), dtype=np.float64) / 255.0
+    if mode.startswith("I;16"):
+        return np.asarray(im).astype(np.float64)[:, :, None] / 65535.0
+    if mode == "I":
+        arr = np.asarray(im).astype(np.float64)
+        if arr.size and (arr.min() < 0 or arr.max() > 65535):
+            raise MicropatternsError(
+                f"{label} is a 32-bit integer image with values outside 0..65535: "
+                "only 8- and 16-bit images are supported; convert it to a 16-bit PNG"
+            )
+        return arr[:, :, None] / 65535.0
+    if mode == "F":
+        # Float images (TIFF) carry their values as they are, like .npy files.
+        return np.asarray(im).astype(np.float64)[:, :, None]
+    if mode in ("RGBX", "CMYK", "YCbCr", "HSV"):
+        return np.asarray(im.convert("RGB"), dtype=np.float64) / 255.0
+    if mode == "RGBa":
+        return np.asarray(im.convert("RGBA"), dtype=np.float64) / 255.0
+    raise MicropatternsError(
+        f"{label} has unsupported pixel mode {mode}: convert it to an 8- or 16-bit PNG"
+    )
+
+
+def read_image(path: str | os.PathLike, *, max_side: int = MAX_SIDE) -> np.ndarray:
+    """Read an image or ``.npy`` file into a float64 array.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        PNG (1-, 2-, 4-, 8- or 16-bit grey; grey+alpha; palette; 8-bit RGB/RGBA; 16-bit
+        RGB/RGBA, which Pillow reduces to 8 bits), JPEG (grey, RGB, CMYK), BMP, GIF,
+        TIFF, WebP or PPM/PGM, or a ``.npy`` file holding a 2D ``(H, W)`` or 3D
+        ``(H, W, C)`` real array. Only the first frame of animated images is read; a
+        PNG ``tRNS`` colour key on a grey or RGB image is ignored (no alpha added).
+    max_side : int, optional
+        Largest width or height accepted, in pixels. It is checked from the header,
+        before any pixel data is decoded, as is Pillow's decompression-bomb limit
+        (``PIL.Image.MAX_IMAGE_PIXELS``; exceeding it, even at the warning level, is
+        an error).
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 array of shape ``(H, W, C)``, C-contiguous, with ``C`` = 1 (grey),
+        2 (grey, alpha), 3 (RGB) or 4 (RGBA). Image values are in ``[0, 1]``
+        (code value / 255 or / 65535; palette images are expanded to RGB, or RGBA when
+        they have transparency; CMYK and other colour spaces are converted to RGB).
+        ``.npy`` and float-TIFF values are returned as stored (finite, unscaled).
+
+    Raises
+    ------
+    MicropatternsError
+        If the file is missing, a directory, unreadable, not a supported image,
+        truncated or corrupt, larger than ``max_side`` or the bomb limit, or (for
+        ``.npy``) of an unsupported shape or dtype, or holding NaN or inf.
+    """
+    p = _as_path(path, "image path")
+    label = _label(path)
+    _check_exists(p, label)
+    try:
+        with open(p, "rb") as f:
+            head = f.read(len(_NPY_MAGIC))
+    except OSError as e:
+        raise _os_error(label, e) from None
+    if head == _NPY_MAGIC:
+        return _read_npy(p, label, max_side)
+    if not head:
+        raise MicropatternsError(f"{label} is empty (0 bytes): it is not an image; save it again")
+
+    try:
+        with open(p, "rb") as f, warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            try:
+                im = Image.open(f, formats=_FORMATS)
+            except Image.UnidentifiedImageError:
+                raise MicropatternsError(
+                    f"{label} is not a readable image: expected PNG, JPEG, BMP, GIF, TIFF, "
+                    "WebP, PPM or .npy; check the file or convert it to PNG"
+                ) from None
+            except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
+                raise _bomb_message(label, e, max_side) from None
+            with im:
+                w, h = im.size
+                if w <= 0 or h <= 0:
+                    raise MicropatternsError(f"{label} is an empty {w}x{h} image: save a non-empty image")
+                if w > max_side or h > max_side:
+                    raise MicropatternsError(
+                        f"{label} is {w}x{h}: images may be at most {max_side} pixels on a side; "
+                        "downscale it first"
+                    )
+                limit = Image.MAX_IMAGE_PIXELS
+                if limit is not None and w * h > limit:
+                    raise MicropatternsError(
+                        f"{label} is {w}x{h} ({w * h} pixels), over Pillow's decompression-bomb "
+                        f"limit of {limit} pixels: downscale it first"
+                    )
+                arr = _decode(im, label)
+    except MicropatternsError:
+        raise
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
+        raise _bomb_message(label, e, max_side) from None
+    except MemoryError:
+        raise MicropatternsError(f"{label} is too large to decode in the available memory: downscale it") from None
+    except Exception as e:  # Pillow raises OSError, SyntaxError, ValueError, EOFError, zlib.error...
+        reason = _one_line(e) or type(e).__name__
+        raise MicropatternsError(
+            f"{label} is truncated or corrupt ({reason}): re-export or re-download it"
+        ) from None
+
+    if arr.ndim != 3 or arr.shape[:2] != (h, w) or not 1 <= arr.shape[2] <= 4:
+        raise MicropatternsError(
+            f"{label} decoded to an unexpected array of shape {arr.shape}: convert it to an 8-bit PNG"
+        )
+    if not np.isfinite(arr).all():
+        raise MicropatternsError(f"{label} contains NaN or inf values: replace them and save it again")
+    return np.ascontiguousarray(arr, dtype=np.float64)
+
+
+# --------------------------------------------------------------------------- channels
+
+
+def _real_array(arr: object, name: str) -> np.ndarray:
+    """``np.asarray(arr)`` restricted to bool / integer / float dtypes."""
+    try:
+        a = np.asarray(arr)
+    except Exception as e:
+        raise MicropatternsError(
+            f"{name} is not an array ({_one_line(e) or type(e).__name__}): pass a numeric numpy array"
+        ) from None
+    if a.dtype.kind not in "biuf" or a.dtype.fields is not None:
+        raise MicropatternsError(
+            f"{name} has dtype {a.dtype}: it must hold real numbers (bool, int or float); "
+            "convert it with .astype(float)"
+        )
+    return a
+
+
+def to_grey(img: np.ndarray, channel: str = "luma", *, name: str = "image") -> np.ndarray:
+    """Reduce an image to one grey channel.
+
+    Parameters
+    ----------
+    img : array_like
+        ``(H, W)`` grey image, or ``(H, W, C)`` with C = 1 (grey), 2 (grey, alpha),
+        3 (RGB) or 4 (RGBA), of a bool, integer or float dtype.
+    channel : {"luma", "r", "g", "b", "a"}
+        ``"luma"``: Rec. 709 weighted sum ``0.2126 R + 0.7152 G + 0.0722 B`` of the
+        stored values (no linearisation), clipped per pixel to the range of that pixel's
+        three values, so grey pixels come back exactly. ``"r"``, ``"g"``, ``"b"``: one
+        colour channel. ``"a"``: the alpha channel (an error if there is none). On a
+        grey or grey+alpha image, every channel but ``"a"`` is the grey value.
+    name : str, optional
+        How to call the image in error messages (usually its file name).
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 array of shape ``(H, W)`` (a new array, values in the input's units).
+
+    Raises
+    ------
+    MicropatternsError
+        Unknown channel, unsupported shape or dtype, empty image, or ``"a"`` asked of an
+        image without alpha.
+    """
+    if not isinstance(channel, str) or channel.lower() not in CHANNELS:
+        raise MicropatternsError(
+            f"unknown channel {channel!r} for {name}: choose one of {', '.join(CHANNELS)}"
+        )
+    channel = channel.lower()
+    a = _real_array(img, name)
+    if a.ndim == 2:
+        a = a[:, :, None]
+    if a.ndim != 3 or not 1 <= a.shape[2] <= 4:
+        raise MicropatternsError(
+            f"{name} has shape {a.shape}: an image must be (H, W) or (H, W, C) with C = 1 to 4; "
+            "pass one image at a time"
+        )
+    if a.shape[0] == 0 or a.shape[1] == 0:
+        raise MicropatternsError(f"{name} is empty ({_size(a.shape)}): pass a non-empty image")
+    c = a.shape[2]
+    has_alpha = c in (2, 4)
+    if channel == "a":
+        if not has_alpha:
+            kind = "grey" if c == 1 else "RGB"
+            raise MicropatternsError(
+                f"{name} is a {kind} image without alpha: choose channel luma, r, g or b"
+            )
+        return a[:, :, -1].astype(np.float64)
+    if c <= 2:
+        return a[:, :, 0].astype(np.float64)
+    if channel != "luma":
+        return a[:, :, "rgb".index(channel)].astype(np.float64)
+    with np.errstate(all="ignore"):
+        rgb = a[:, :, :3].astype(np.float64)
+        wr, wg, wb = LUMA_WEIGHTS
+        luma = wr * rgb[:, :, 0] + wg * rgb[:, :, 1] + wb * rgb[:, :, 2]
+        np.clip(luma, rgb.min(axis=2), rgb.max(axis=2), out=luma)
+    return luma
+
+
+def read_colormap_image(path: str | os.PathLike, *, max_side: int = MAX_SIDE) -> np.ndarray:
+    """Read a colour-map image as sRGB-encoded RGB, bottom row first.
+
+    The colour map is indexed by two noise values: noise 1 along columns (left =
+    low), noise 2 along rows from the image's bottom (low) to its top (high). The
+    returned array is flipped vertically so that ``out[0]`` is the image's bottom
+    row, matching the authors' WebGL upload with ``UNPACK_FLIP_Y_WEBGL``. So
+    ``out[j, i]`` is the colour for noise 1 = ``i / (W - 1)``, noise 2 = ``j / (H - 1)``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Any image :func:`read_image` accepts, of any size from 1x1 to
+        ``max_side`` x ``max_side`` (a 1-pixel-high or -wide image is a 1D map); a
+        ``.npy`` file must hold values in ``[0, 1]``.
+    max_side : int, optional
+        Largest width or height accepted, in pixels.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 ``(H, W, 3)`` sRGB-encoded values in ``[0, 1]``, C-contiguous; alpha
+        dropped, grey expanded to three equal channels.
+    """
+    label = _label(path)
+    img = read_image(path, max_side=max_side)
+    c = img.shape[2]
+    rgb = img[:, :, :3] if c >= 3 else np.repeat(img[:, :, :1], 3, axis=2)
+    if rgb.min() < 0.0 or rgb.max() > 1.0:
+        raise MicropatternsError(
+            f"{label} has colour values outside [0, 1] ({rgb.min():.6g} to {rgb.max():.6g}): "
+            "a colour map must hold sRGB values in [0, 1]; rescale it"
+        )
+    return np.ascontiguousarray(rgb[::-1], dtype=np.float64)

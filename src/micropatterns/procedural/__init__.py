@@ -1,0 +1,2 @@
+"""Procedural noises through the method: Gabor and phasor noise."""
+

@@ -1,0 +1,109 @@
+"""Render a view of the textured plane with either backend.
+
+Both backends take the same inputs and return the same thing: ``(H, W, 3)`` float32 LINEAR
+RGB, rows top to bottom (the pixel convention of :mod:`micropatterns.scene`), sky pixels set
+to :data:`SKY`. Encode with :func:`micropatterns.core.colormap.linear_to_srgb` for display.
+
+* ``backend="cpu"`` (:func:`render_cpu`): the reference path — the view's footprints
+  (``view.footprints()``) through :class:`~micropatterns.core.pattern.Pattern`.
+* ``backend="gpu"``: :class:`micropatterns.gl.renderer.GPURenderer`, the GLSL library of
+  ``shaders/`` mirroring the CPU path function for function.
+
+Modes: ``"unfiltered"`` (Pattern.sample), ``"naive"`` (Pattern.naive), ``"filtered"`` or
+``"ours"`` (Pattern.filtered), ``"reference"`` (Pattern.reference), or their numbers 0–3
+(the shader's ``MP_MODE``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.conventions import SKY, mode_id
+from ..core.reference import supersample
+from ..errors import MicropatternsError
+from ..gl.cache import renderer
+from ..gl.renderer import GPURenderer
+from ..io.progress import add_work
+
+
+def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
+               mixture: bool = True, spp: int = 256, seed: int = 0,
+               colour_filter: str | None = None, progress=None) -> np.ndarray:
+    """Render ``view`` of ``pattern`` on the CPU: ``(H, W, 3)`` float32 linear RGB.
+
+    Parameters
+    ----------
+    pattern : Pattern
+    view : PerspectiveView or SweepView
+    mode : str or int
+        See the module docstring.
+    probes, max_aniso : int, optional
+        Estimator settings of ``naive`` and ``filtered`` (default: the pattern's).
+    mixture : bool
+        ``filtered``: average S over the probes (True) or collapse them first.
+    colour_filter : {"diagonal", "correlated"}, optional
+        ``filtered``: S of the variances only or of the full covariance (default: the
+        pattern's).
+    spp, seed : int
+        ``reference``: samples per pixel (a square number n²) and jitter seed.
+    progress : progress bar, optional
+        A :func:`micropatterns.io.progress.progress` bar: its total grows by the ground
+        pixels, and it ticks as they are done.
+    """
+
+    m = mode_id(mode)
+    uv, dx, dy, valid = view.footprints()
+    out = np.empty(uv.shape[:2] + (3,), dtype=np.float64)
+    out[...] = SKY
+    u, a, b = uv[valid], dx[valid], dy[valid]
+    n = u.shape[0]
+    add_work(progress, n)
+    tick = None if progress is None else progress.update
+    if n and m == 3:
+        # The reference ticks per chunk of its own; its jitter is drawn chunk after chunk,
+        # so it must see all pixels in one call (same image as Pattern.reference).
+        out[valid] = supersample(pattern, u, a, b, spp=spp, seed=seed, progress=tick).colour
+    elif n:
+        def shade(u, a, b):
+            if m == 0:
+                return pattern.sample(u)
+            if m == 1:
+                return pattern.naive(u, a, b, probes=probes, max_aniso=max_aniso)
+            return pattern.filtered(u, a, b, probes=probes, max_aniso=max_aniso, mixture=mixture,
+                                    colour_filter=colour_filter)
+
+        # Every mode is per pixel, so slices give the same image; each slice still spans
+        # many of batch's chunks, so all cores stay busy. Without a bar: one call.
+        step = n if tick is None else max(_CPU_SLICE, -(-n // 100))
+        c = np.empty((n, 3))
+        for i in range(0, n, step):
+            c[i:i + step] = shade(u[i:i + step], a[i:i + step], b[i:i + step])
+            if tick is not None:
+                tick(min(step, n - i))
+        out[valid] = c
+    return out.astype(np.float32)
+
+
+#: Pixels per progress tick of :func:`render_cpu` (a few of batch's chunks per worker).
+_CPU_SLICE = 1 << 18
+
+
+#: Renderers of the most recently rendered patterns (a bounded cache: each holds GPU textures).
+def gpu_renderer(pattern) -> GPURenderer:
+    """The cached :class:`~micropatterns.gl.renderer.GPURenderer` of ``pattern`` on the default
+    GL context (moments f4, table f2): :func:`micropatterns.gl.cache.renderer`."""
+    return renderer(pattern, GPURenderer)
+
+
+def render(pattern, view, mode, backend: str = "gpu", **kw) -> np.ndarray:
+    """Render ``view`` of ``pattern`` with ``backend`` (``"gpu"`` or ``"cpu"``).
+
+    ``kw`` are the settings of :func:`render_cpu` / :meth:`GPURenderer.render`
+    (``probes``, ``max_aniso``, ``mixture``, ``colour_filter``, ``spp``, ``seed``, ``progress``). Returns ``(H, W, 3)``
+    float32 linear RGB, rows top to bottom.
+    """
+    if backend == "cpu":
+        return render_cpu(pattern, view, mode, **kw)
+    if backend == "gpu":
+        return gpu_renderer(pattern).render(view, mode, **kw)
+    raise MicropatternsError(f"unknown backend {backend!r}: use gpu or cpu")

@@ -1,0 +1,2 @@
+"""The local viewer: its bounded server and its page."""
+

@@ -1,0 +1,295 @@
+"""The viewer's bake cache: bounded in bytes and entries, keyed by content."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import shutil
+import threading
+import uuid
+from http import HTTPStatus
+from pathlib import Path
+
+import numpy as np
+
+from ..core.colormap import Colormap
+from ..core.field import NoiseField
+from ..core.pattern import Pattern
+from ..errors import MicropatternsError
+from ..experiments.report import colormap_image, to_display
+from ..export.bake import MANIFEST, write_bake
+from ..export.load import load_bake
+from ..io.atomic import atomic_directory
+from ..presets import PRESETS, preset_inputs, preset_pattern
+
+#: Largest request body accepted (an upload of two noises and a colour map).
+MAX_UPLOAD = 32 * 1024 * 1024
+#: Upload fields: the noises, in order, then the colour map.
+UPLOAD_FIELDS = ("noise1", "noise2", "colormap")
+#: Storage of the viewer's bakes: float16 textures are filterable in every WebGL2.
+VIEW_DTYPE = "float16"
+
+_ID = re.compile(r"^[a-z0-9][a-z0-9-]{0,95}$")
+_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,127}$")
+_PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+_JPEG_MAGIC = b"\xff\xd8\xff"
+
+
+class ViewerError(MicropatternsError):
+    """A request the server refuses: ``status`` is the HTTP status, the message one line."""
+
+    def __init__(self, message: str, status: int = 400):
+        super().__init__(message)
+        self.status = int(status)
+
+
+def default_cache_dir() -> Path:
+    """``$XDG_CACHE_HOME/micropatterns/view`` (default ``~/.cache/micropatterns/view``)."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "micropatterns" / "view"
+
+
+# ------------------------------------------------------------------------------ page data
+
+def image_kind(data: bytes) -> str | None:
+    """``"png"`` or ``"jpeg"`` from the file signature, else None."""
+    if data.startswith(_PNG_MAGIC):
+        return "png"
+    if data.startswith(_JPEG_MAGIC):
+        return "jpeg"
+    return None
+
+
+# ------------------------------------------------------------------------------ the cache
+
+def _png(img: np.ndarray) -> bytes:
+    """PNG bytes of a ``(H, W, 3)`` uint8 picture."""
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(img)).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def _pictures(items) -> list[tuple[str, str, str, bytes]]:
+    """``(role, label, uint8 picture)`` -> ``(role, label, file name, PNG bytes)``."""
+    return [(role, text, f"{role}.png", _png(img)) for role, text, img in items]
+
+
+def _preset_inputs(examples, cmap) -> list[tuple[str, str, np.ndarray]]:
+    """(role, label, uint8 picture) of each generated noise and the colour map."""
+
+    out = [(f"noise{i + 1}", f"noise {i + 1}", to_display(np.asarray(e), "grey")) for i, e in enumerate(examples)]
+    out.append(("colormap", f"colour map ({cmap.name})", colormap_image(cmap)))
+    return out
+
+
+def _bake_inputs(manifest: dict, blobs: dict) -> list[tuple[str, str, np.ndarray]]:
+    """Pictures of a bake's inputs from its data: the centred level-0 means (the noises,
+    ±3σ) and the unblurred copy of the colour table."""
+
+    k = int(manifest["channels"])
+    std = manifest["noise"]["std"]
+    e0 = blobs["moments_l0"]
+    out = [(f"noise{c + 1}", f"noise {c + 1}", to_display(e0[..., c], "mean", sigma=float(std[c])))
+           for c in range(k)]
+    axes = manifest["colour_table"]["axes"]
+    ax, ay = axes[0], axes[-1]
+    atlas = blobs["colour_table"]
+    if k == 1:
+        copy0 = atlas[:1, ax["offsets"][0]: ax["offsets"][0] + ax["sizes"][0], :3]
+    else:
+        copy0 = atlas[ay["offsets"][0]: ay["offsets"][0] + ay["sizes"][0],
+                      ax["offsets"][0]: ax["offsets"][0] + ax["sizes"][0], :3]
+    out.append(("colormap", "colour table (unblurred copy)", to_display(copy0[::-1], "rgb")))
+    return out
+
+
+class Cache:
+    """The server's folder: one directory per baked pattern, ``ID/bake`` (the bake),
+    ``ID/inputs`` (pictures of the inputs) and ``ID/entry.json``; uploads are staged in
+    ``.uploads`` and removed once baked. Nothing is written anywhere else.
+
+    Parameters
+    ----------
+    root : path
+        The cache folder (created).
+    preset_size, seed, gaussianize, form :
+        How presets and uploads are turned into patterns (the options of ``evaluate``).
+    """
+
+    def __init__(self, root, *, preset_size: int = 512, seed: int = 0, gaussianize: bool = True,
+                 form: str = "centred"):
+        self.root = Path(os.fspath(root)).resolve()
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            (self.root / ".uploads").mkdir(exist_ok=True)
+        except OSError as e:
+            raise MicropatternsError(
+                f"cannot create the viewer cache {self.root}: {e.strerror or type(e).__name__}; "
+                "pass --cache DIR") from None
+        self.settings = {"preset_size": int(preset_size), "seed": int(seed), "gaussianize": bool(gaussianize),
+                         "form": str(form)}
+        self._lock = threading.Lock()
+        self._external: dict[str, Path] = {}   # id -> a user's bake directory (read only)
+
+    # ---------------------------------------------------------------- paths
+    def bake_dir(self, pid: str) -> Path:
+        return self._external.get(pid) or self.root / pid / "bake"
+
+    def entry(self, pid: str) -> dict:
+        """The pattern description the page loads (see :func:`page_pattern`)."""
+        path = self.root / pid / "entry.json"
+        try:
+            return json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            raise ViewerError(f"pattern {pid} is not in the cache", HTTPStatus.NOT_FOUND) from None
+
+    def _key(self, kind: str, parts) -> str:
+        h = hashlib.sha256(json.dumps([kind, self.settings], sort_keys=True).encode())
+        for p in parts:
+            h.update(hashlib.sha256(p if isinstance(p, bytes) else str(p).encode()).digest())
+        return f"{kind}-{h.hexdigest()[:20]}"
+
+    # ---------------------------------------------------------------- baking
+    def store(self, pid: str, label: str, pattern, pictures, source: dict) -> dict:
+        """Write ``ID/`` atomically: the bake of ``pattern`` (None: the bake is elsewhere),
+        the input ``pictures`` ``(role, label, file name, bytes)`` and the entry."""
+
+        with atomic_directory(self.root / pid) as tmp:
+            if pattern is not None:
+                write_bake(pattern, tmp / "bake", dtype=VIEW_DTYPE, inputs=source)
+            (tmp / "inputs").mkdir()
+            for _, _, name, data in pictures:
+                (tmp / "inputs" / name).write_bytes(data)
+            entry = {"id": pid, "label": label, "source": source,
+                     "inputs": [{"role": r, "label": t, "file": n} for r, t, n, _ in pictures]}
+            (tmp / "entry.json").write_text(json.dumps(entry, sort_keys=True), encoding="utf-8")
+        return entry
+
+    def preset(self, name: str) -> dict:
+        """Bake preset ``name`` (once; later calls reuse the cache); returns its entry."""
+
+        if not isinstance(name, str) or name not in PRESETS:
+            raise ViewerError(f"unknown preset {name!r}: choose one of {', '.join(PRESETS)}")
+        s = self.settings
+        pid = self._key("preset", [name])
+        with self._lock:
+            if not (self.root / pid / "entry.json").is_file():
+                examples, cmap = preset_inputs(name, s["preset_size"], s["seed"])
+                pattern = preset_pattern(name, examples, cmap, s["seed"], gaussianize_examples=s["gaussianize"],
+                                         form=s["form"])
+                self.store(pid, f"{name} (preset, {s['preset_size']}²)", pattern,
+                            _pictures(_preset_inputs(examples, cmap)), {"preset": name, **s})
+            return self.entry(pid)
+
+    def pattern_files(self, pid: str, examples, colormap, label: str, source: dict) -> dict:
+        """Bake the pattern of image files ``examples`` + ``colormap`` under ``pid``."""
+
+        s = self.settings
+        field = NoiseField.from_images([str(p) for p in examples], seed=s["seed"],
+                                       gaussianize_examples=s["gaussianize"], form=s["form"])
+        cmap = Colormap.load(str(colormap))
+        pattern = Pattern(field, cmap)
+        # The pictures are the files as given: the browser decodes PNG and JPEG itself.
+        pictures = []
+        for role, text, p in [*[(f"noise{i + 1}", f"noise {i + 1}", p) for i, p in enumerate(examples)],
+                              ("colormap", "colour map", colormap)]:
+            data = Path(p).read_bytes()
+            pictures.append((role, f"{text} ({Path(p).name})", f"{role}.{image_kind(data) or 'png'}", data))
+        return self.store(pid, label, pattern, pictures, source)
+
+    def upload(self, files: dict) -> dict:
+        """Validate and bake an upload: ``files`` maps a field of :data:`UPLOAD_FIELDS` to
+        ``(file name, bytes)``. Returns the entry; bad files raise :class:`ViewerError`
+        (one line naming the file)."""
+        unknown = [f for f in files if f not in UPLOAD_FIELDS]
+        if unknown:
+            raise ViewerError(f"unknown upload field {unknown[0]!r}: send {', '.join(UPLOAD_FIELDS)}")
+        if "noise1" not in files or "colormap" not in files:
+            raise ViewerError("an upload needs noise1 and colormap (and optionally noise2)")
+        roles = [r for r in UPLOAD_FIELDS if r in files]
+        for role in roles:
+            fname, data = files[role]
+            if not data:
+                raise ViewerError(f"{fname} ({role}) is empty: pick a PNG or JPEG image")
+            if image_kind(data) is None:
+                raise ViewerError(f"{fname} ({role}) is not a PNG or JPEG image: convert it to PNG")
+        pid = self._key("upload", [r.encode() + b"\0" + files[r][1] for r in roles])
+        names = {r: _safe_name(files[r][0], r) for r in roles}
+        label = " + ".join(names[r] for r in roles)
+        with self._lock:
+            if (self.root / pid / "entry.json").is_file():
+                return self.entry(pid)
+            stage = self.root / ".uploads" / uuid.uuid4().hex
+            stage.mkdir(parents=True)
+            try:
+                paths = {}
+                for r in roles:
+                    # The suffix the loaders go by is the content's, whatever the name says.
+                    ext = {"png": ".png", "jpeg": ".jpg"}[image_kind(files[r][1])]
+                    paths[r] = stage / r / (Path(names[r]).stem + ext)
+                    paths[r].parent.mkdir()
+                    paths[r].write_bytes(files[r][1])
+                noises = [paths[r] for r in ("noise1", "noise2") if r in paths]
+                try:
+                    return self.pattern_files(pid, noises, paths["colormap"], label,
+                                              {"upload": [names[r] for r in roles], **self.settings})
+                except MicropatternsError as e:
+                    # Name the user's file, not the staging path.
+                    msg = str(e)
+                    for r in roles:
+                        msg = msg.replace(str(paths[r]), names[r])
+                    raise ViewerError(" ".join(msg.split())) from None
+            finally:
+                shutil.rmtree(stage, ignore_errors=True)
+
+    def add_bake(self, path) -> dict:
+        """Serve a bake directory written by ``micropatterns bake`` (read, never written);
+        its input pictures are drawn from its data into the cache."""
+
+        src = Path(os.fspath(path)).resolve()
+        manifest, blobs = load_bake(src, check_ktx2=False)
+        digest = hashlib.sha256((src / MANIFEST).read_bytes()).hexdigest()[:20]
+        pid = f"bake-{digest}"
+        with self._lock:
+            entry = self.store(pid, f"bake {src.name}", None, _pictures(_bake_inputs(manifest, blobs)),
+                                {"bake": str(src)})
+            self._external[pid] = src
+        return entry
+
+    # ---------------------------------------------------------------- reading
+    def manifest(self, pid: str) -> dict:
+
+        try:
+            return json.loads((self.bake_dir(pid) / MANIFEST).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            raise ViewerError(f"the bake of pattern {pid} cannot be read", HTTPStatus.NOT_FOUND) from None
+
+    def file(self, pid: str, sub: str, name: str) -> Path:
+        """The path of a servable file, or :class:`ViewerError` (404): bake files named in
+        the manifest, input pictures named in the entry."""
+        if not _ID.match(pid) or not _NAME.match(name) or sub not in ("bake", "inputs"):
+            raise ViewerError("not found", HTTPStatus.NOT_FOUND)
+        if sub == "bake":
+
+            root = self.bake_dir(pid)
+            allowed = {MANIFEST} | {f["bin"] for f in self.manifest(pid).get("files", {}).values()}
+        else:
+            root = self.root / pid / "inputs"
+            allowed = {p["file"] for p in self.entry(pid)["inputs"]}
+        path = (root / name).resolve()
+        if name not in allowed or path.parent != root.resolve() or not path.is_file():
+            raise ViewerError("not found", HTTPStatus.NOT_FOUND)
+        return path
+
+
+def _safe_name(name: str, role: str) -> str:
+    """A plain file name for an uploaded file (for messages and the staging folder)."""
+    base = re.sub(r"[^A-Za-z0-9_.-]", "_", os.path.basename(str(name or "").replace("\\", "/")))[:100]
+    base = base.lstrip(".") or role
+    return base if _NAME.match(base) else role

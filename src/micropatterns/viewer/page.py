@@ -1,0 +1,126 @@
+"""What the viewer's page gets: shader sources, defines, uniforms and config."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from ..core.conventions import GPU_DEFAULT, MODE_NAMES, SKY
+from ..core.correlated import FILTERS
+from ..core.noise import seed_mix
+from ..gl.glsl import manifest_defines, shader_source
+from ..gl.renderer import REFERENCE_PASS
+from ..gl.shading import shading_defines
+from ..gl.uniforms import pattern_uniforms as gpu_pattern_uniforms, table_uniforms
+from ..presets import PRESETS
+from ..scene import CAMERAS, PerspectiveView
+from ..shading.lean import MODES, MODES as SHADING_MODES, Lighting
+from .cache import MAX_UPLOAD, UPLOAD_FIELDS, Cache
+
+#: The plane.frag modes the page compiles (unfiltered, naive, ours, reference).
+PAGE_MODES = (0, 1, 2, 3)
+#: The modes the colour filter changes (ours), as in :meth:`gpu.GPURenderer.render`.
+CORRELATED_MODES = (2,)
+
+
+def plane_defines(manifest: dict, mode: int, correlated: bool = False) -> dict:
+    """The defines of ``plane.frag`` for a bake and a mode, as :class:`gl.renderer.GPURenderer`
+    builds them for a float moment pyramid (mixture on); ``correlated``: the full-covariance
+    colour filter (two noises only), which reads the covariance pyramid."""
+    return {
+        **manifest_defines(manifest),
+        "MP_MODE": int(mode),
+        "MP_MIXTURE": 1,
+        "MP_COVARIANCE": int(bool(correlated)),
+        "MP_CORRELATED": int(bool(correlated)),
+        "MP_SCREEN_DERIVATIVES": 0,
+    }
+
+
+def pattern_uniforms(manifest: dict) -> dict:
+    """The pattern uniforms of the shader library for a bake (what :class:`gl.pattern.GPUPattern`
+    sets for float textures), from its manifest; arrays as lists, ready for JSON.
+
+    They come from :func:`micropatterns.gl.uniforms.pattern_uniforms` and
+    :func:`micropatterns.gl.uniforms.table_uniforms`, the functions GPUPattern uses, fed with the
+    manifest's field, tiling and σ ladders.
+    """
+
+    table = manifest["colour_table"]
+    tiling = manifest["tiling"]
+    u = gpu_pattern_uniforms(manifest["noise"]["mean"], manifest["example_side"], tiling["tile_scale"],
+                             tiling["seed"])
+    u.update(table_uniforms([SimpleNamespace(**ax) for ax in table["axes"]], tuple(table["atlas_size"])))
+    return {name: (np.asarray(v).ravel().tolist() if isinstance(v, np.ndarray) else v) for name, v in u.items()}
+
+
+def page_shaders(manifest: dict) -> dict:
+    """Every GLSL ES 3.00 source the page compiles for a bake: the vertex stage, plane.frag
+    per mode, the present pass and the footprint probe; for two noises also ``correlated``
+    (plane.frag's ``ours`` with the correlated colour filter, :data:`CORRELATED_MODES`) and
+    ``shading`` (shading.frag per mode of :data:`micropatterns.shading.lean.MODES`, the two
+    noises as slopes). The page compiles each program when it is first drawn."""
+
+    base = plane_defines(manifest, 2)
+    two = int(manifest["channels"]) == 2
+    return {
+        "vertex": shader_source("quad.vert", "es300", base),
+        "plane": {str(m): shader_source("plane.frag", "es300", plane_defines(manifest, m)) for m in PAGE_MODES},
+        "correlated": {str(m): shader_source("plane.frag", "es300", plane_defines(manifest, m, correlated=True))
+                       for m in (CORRELATED_MODES if two else ())},
+        "shading": {m: shader_source("shading.frag", "es300", shading_defines(manifest_defines(manifest), m))
+                    for m in (MODES if two else ())},
+        "present": shader_source("view_present.frag", "es300"),
+        "footprint": shader_source("view_footprint.frag", "es300"),
+    }
+
+
+def config(initial: dict | None = None, lighting=None) -> dict:
+    """What the page needs before any pattern: presets, cameras, modes, colour filters,
+    shading modes and the ``mp_shading_*`` uniforms of ``lighting`` (a
+    :class:`micropatterns.shading.lean.Lighting`; default ``Lighting()``), sky, defaults."""
+
+    return {
+        "presets": [{"name": p.name, "description": p.description} for p in PRESETS.values()],
+        "cameras": {name: {"eye": [float(x) for x in c.eye], "pitch": float(c.pitch), "yaw": float(c.yaw),
+                           "fov_y": float(c.fov_y)} for name, c in CAMERAS.items()},
+        "modes": {name: i for i, name in enumerate(MODE_NAMES)},
+        "colour_filters": list(FILTERS),
+        # Shading (two noises as slopes): its modes and the fixed light of shading.Lighting.
+        "shading_modes": list(SHADING_MODES),
+        "lighting": {name: (list(v) if isinstance(v, tuple) else v)
+                     for name, v in (lighting or Lighting()).uniforms().items()},
+        "sky": [float(x) for x in SKY],
+        "far": float(PerspectiveView.far),
+        "defaults": {"probes": int(GPU_DEFAULT["probes"]), "max_aniso": int(GPU_DEFAULT["max_aniso"]),
+                     "camera": "oblique", "mode": "filtered", "scale": 1.0, "spp": 64,
+                     "colour_filter": "diagonal", "shading": "colour", "shading_left": "lean",
+                     "shading_right": "mean"},
+        "ref_seed_mix": seed_mix(0),
+        "reference_pass": int(REFERENCE_PASS),
+        "max_upload": MAX_UPLOAD,
+        "upload_fields": list(UPLOAD_FIELDS),
+        "initial": initial,
+    }
+
+
+def page_pattern(cache: Cache, entry: dict) -> dict:
+    """The JSON the page loads for a cached pattern: where its bake and pictures are, the
+    pattern uniforms and the assembled shaders."""
+    pid = entry["id"]
+    manifest = cache.manifest(pid)
+    est = manifest.get("estimator", {})
+    return {
+        "id": pid,
+        "label": entry["label"],
+        "channels": int(manifest["channels"]),
+        "side": int(manifest["example_side"]),
+        "base": f"/cache/{pid}/bake/",
+        "manifest": f"/cache/{pid}/bake/manifest.json",
+        "inputs": [{"role": p["role"], "label": p["label"], "url": f"/cache/{pid}/inputs/{p['file']}"}
+                   for p in entry["inputs"]],
+        "uniforms": pattern_uniforms(manifest),
+        "shaders": page_shaders(manifest),
+        "estimator": {"probes": int(est.get("probes", 0)), "max_aniso": int(est.get("max_aniso", 16))},
+    }

@@ -1,0 +1,263 @@
+"""The local server of ``micropatterns view``: bakes patterns and serves the WebGL2 viewer.
+
+The page (``viewer/``: ``index.html``, ``viewer.js``, ``viewer.css``) renders a bake — the
+``.bin`` files and ``manifest.json`` of :func:`micropatterns.export.bake.write_bake` — with the
+package's own GLSL (``shaders/plane.frag`` and friends assembled for GLSL ES 3.00 by
+:func:`micropatterns.gl.glsl.shader_source`). Python does every precomputation (moment
+pyramids, colour table, the table's uniforms); the page only uploads textures, sets
+uniforms and handles interaction.
+
+Routes (all JSON unless noted):
+
+* ``GET /``, ``GET /viewer.js`` ... — the viewer's static files (only those).
+* ``GET /api/config`` — presets, camera presets (:data:`micropatterns.scene.CAMERAS`),
+  modes, colour filters, shading modes and their lighting (:class:`micropatterns.shading.
+  Lighting`), sky colour, defaults and the initial pattern.
+* ``POST /api/preset`` ``{"name": NAME}`` — bake a preset (cached); returns its pattern.
+* ``POST /api/upload`` (multipart/form-data: ``noise1``, optional ``noise2``,
+  ``colormap``) — validate and bake uploaded PNG/JPEG files; returns the pattern.
+* ``GET /cache/ID/bake/FILE``, ``GET /cache/ID/inputs/FILE`` — a bake's files and the
+  pictures of its inputs.
+
+Safety (it is a local tool that any web page in another tab could call): it binds to
+127.0.0.1 only; a request whose ``Host`` is not ``127.0.0.1:PORT`` / ``localhost:PORT``, or
+whose ``Origin`` (when sent) is not this server, is refused (DNS rebinding, cross-site
+requests); uploads are capped at :data:`MAX_UPLOAD` bytes and must be decodable PNG or
+JPEG; only the static files and the cache are served (``..``, absolute and encoded
+traversal are refused); nothing is written outside the cache folder, and every bake goes
+into it atomically (:func:`micropatterns.io.atomic.atomic_directory`).
+"""
+
+from __future__ import annotations
+
+import json
+import mimetypes
+import threading
+from email.parser import BytesParser
+from email.policy import HTTP as _HTTP_POLICY
+from http import HTTPStatus
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
+from urllib.parse import unquote, urlsplit
+
+from ..errors import MicropatternsError
+from .cache import MAX_UPLOAD, Cache, ViewerError
+from .page import config, page_pattern
+
+VIEWER_DIR = Path(__file__).with_name("static")
+HOST = "127.0.0.1"
+
+
+# ------------------------------------------------------------------------------ HTTP
+
+def parse_multipart(content_type: str, body: bytes) -> dict:
+    """``{field: (file name, bytes)}`` of a multipart/form-data body (file parts only)."""
+    if not content_type.lower().startswith("multipart/form-data") or "boundary=" not in content_type:
+        raise ViewerError("an upload must be multipart/form-data", HTTPStatus.UNSUPPORTED_MEDIA_TYPE)
+    msg = BytesParser(policy=_HTTP_POLICY).parsebytes(
+        b"Content-Type: " + content_type.encode("latin-1") + b"\r\nMIME-Version: 1.0\r\n\r\n" + body)
+    if not msg.is_multipart():
+        raise ViewerError("the upload is not a readable multipart/form-data body")
+    out = {}
+    for part in msg.iter_parts():
+        field = part.get_param("name", header="content-disposition")
+        if not field:
+            continue
+        if field in out:
+            raise ViewerError(f"upload field {field!r} is given twice")
+        data = part.get_payload(decode=True) or b""
+        out[field] = (part.get_filename() or field, data)
+    return out
+
+
+class _Handler(BaseHTTPRequestHandler):
+    server_version = "micropatterns-view"
+    protocol_version = "HTTP/1.1"
+
+    # ---------------------------------------------------------------- plumbing
+    def log_message(self, format, *args):  # noqa: A002 - the stdlib's name
+        if self.server.verbose:
+            super().log_message(format, *args)
+
+    def _send(self, status: int, body: bytes, ctype: str, *, cache: bool = False):
+        self.send_response(status)
+        self.send_header("Content-Type", ctype)
+        self.send_header("Content-Length", str(len(body)))
+        self.send_header("X-Content-Type-Options", "nosniff")
+        self.send_header("Cross-Origin-Resource-Policy", "same-origin")
+        self.send_header("Cache-Control", "max-age=3600" if cache else "no-store")
+        if ctype.startswith("text/html"):
+            self.send_header("Content-Security-Policy",
+                             "default-src 'self'; img-src 'self' blob: data:; frame-ancestors 'none'")
+        self.end_headers()
+        if self.command != "HEAD":
+            self.wfile.write(body)
+
+    def _json(self, status: int, obj):
+        self._send(status, json.dumps(obj, allow_nan=False).encode("utf-8"), "application/json")
+
+    def _error(self, e: ViewerError):
+        # The body of a refused request may be unread: never reuse the connection after it.
+        self.close_connection = True
+        self._json(e.status, {"error": " ".join(str(e).split())})
+
+    def _check_origin(self):
+        """Host and Origin must name this server (DNS rebinding, other sites' pages)."""
+        port = self.server.server_address[1]
+        own = {f"127.0.0.1:{port}", f"localhost:{port}"}
+        host = self.headers.get("Host")
+        if host not in own:
+            raise ViewerError(f"refused: Host {host!r} is not this server (127.0.0.1:{port})", HTTPStatus.FORBIDDEN)
+        origin = self.headers.get("Origin")
+        if origin is not None and origin not in {f"http://{h}" for h in own}:
+            raise ViewerError(f"refused: Origin {origin!r} is not this server", HTTPStatus.FORBIDDEN)
+        if self.headers.get("Sec-Fetch-Site", "same-origin") not in ("same-origin", "none"):
+            raise ViewerError("refused: a cross-site request", HTTPStatus.FORBIDDEN)
+
+    def _path(self) -> list[str]:
+        """The request path's segments; refuses absolute URLs, ``..``, backslashes, NUL
+        and encoded separators."""
+        target = self.path
+        if not target.startswith("/") or target.startswith("//"):
+            raise ViewerError("refused: absolute request target", HTTPStatus.BAD_REQUEST)
+        raw = urlsplit(target).path
+        decoded = unquote(raw)
+        if decoded != unquote(decoded) or "%2f" in raw.lower() or "%5c" in raw.lower():
+            raise ViewerError("refused: encoded path separators", HTTPStatus.BAD_REQUEST)
+        segs = decoded.split("/")[1:]
+        if any(s in (".", "..") or "\\" in s or "\x00" in s or ":" in s for s in segs) or "//" in decoded:
+            raise ViewerError("refused: the path leaves the served folders", HTTPStatus.BAD_REQUEST)
+        return segs
+
+    # ---------------------------------------------------------------- methods
+    def do_GET(self):
+        try:
+            self._check_origin()
+            segs = self._path()
+            if segs == [""]:
+                segs = ["index.html"]
+            if len(segs) == 1 and segs[0] in self.server.static:
+                path = VIEWER_DIR / segs[0]
+                ctype = mimetypes.guess_type(path.name)[0] or "application/octet-stream"
+                if ctype.startswith("text/") or ctype.endswith("javascript"):
+                    ctype += "; charset=utf-8"
+                return self._send(200, path.read_bytes(), ctype)
+            if segs == ["api", "config"]:
+                return self._json(200, self.server.config())
+            if len(segs) == 4 and segs[0] == "cache":
+                path = self.server.cache.file(segs[1], segs[2], segs[3])
+                ctype = {".json": "application/json", ".png": "image/png", ".jpeg": "image/jpeg",
+                         ".jpg": "image/jpeg"}.get(path.suffix, "application/octet-stream")
+                return self._send(200, path.read_bytes(), ctype, cache=True)
+            raise ViewerError("not found", HTTPStatus.NOT_FOUND)
+        except ViewerError as e:
+            self._error(e)
+
+    do_HEAD = do_GET
+
+    def _body(self, limit: int) -> bytes:
+        try:
+            n = int(self.headers.get("Content-Length", ""))
+        except ValueError:
+            raise ViewerError("a POST needs a Content-Length", HTTPStatus.LENGTH_REQUIRED) from None
+        if n < 0:
+            raise ViewerError("bad Content-Length")
+        if n > limit:
+            raise ViewerError(f"the upload is {n:,} bytes: at most {limit // (1024 * 1024)} MB is accepted",
+                              HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
+        return self.rfile.read(n)
+
+    def do_POST(self):
+        try:
+            self._check_origin()
+            segs = self._path()
+            if segs == ["api", "preset"]:
+                body = self._body(4096)
+                try:
+                    name = json.loads(body or b"{}").get("name")
+                except (ValueError, AttributeError):
+                    raise ViewerError('send {"name": PRESET} as JSON') from None
+                entry = self.server.cache.preset(name)
+            elif segs == ["api", "upload"]:
+                body = self._body(MAX_UPLOAD)
+                files = parse_multipart(self.headers.get("Content-Type", ""), body)
+                entry = self.server.cache.upload(files)
+            else:
+                raise ViewerError("not found", HTTPStatus.NOT_FOUND)
+            self._json(200, page_pattern(self.server.cache, entry))
+        except ViewerError as e:
+            self._error(e)
+        except MicropatternsError as e:
+            self._error(ViewerError(str(e)))
+
+    def do_PUT(self):
+        self._error(ViewerError("method not allowed", HTTPStatus.METHOD_NOT_ALLOWED))
+
+    do_DELETE = do_PATCH = do_OPTIONS = do_PUT
+
+
+class ViewerServer(ThreadingHTTPServer):
+    """The viewer's HTTP server on 127.0.0.1.
+
+    Parameters
+    ----------
+    cache : Cache
+    initial : dict
+        The cache entry shown first (:meth:`Cache.preset`, :meth:`Cache.upload`,
+        :meth:`Cache.add_bake`).
+    port : int
+        0 picks a free port (see :attr:`url`).
+    verbose : bool
+        Log every request on stderr.
+    defaults : dict, optional
+        Overrides of the page's initial settings (``probes``, ``max_aniso``, ``camera``,
+        ``mode``, ``scale``, ``spp``, ``colour_filter``, ``shading`` (``colour`` or
+        ``specular``), ``shading_left``/``shading_right``; see :func:`config`).
+    lighting : micropatterns.shading.lean.Lighting, optional
+        The light, material and slope scale of the shading modes (default ``Lighting()``).
+
+    Use ``serve_forever()`` (blocking) or :meth:`start` (a daemon thread) and
+    :meth:`close`.
+    """
+
+    daemon_threads = True
+    allow_reuse_address = True
+
+    def __init__(self, cache: Cache, initial: dict, *, port: int = 0, verbose: bool = False,
+                 defaults: dict | None = None, lighting=None):
+        if not 0 <= int(port) <= 65535:
+            raise MicropatternsError(f"port {port} is out of range: use 0 (any free port) to 65535")
+        self.cache = cache
+        self.initial = initial
+        self.verbose = verbose
+        self.defaults = dict(defaults or {})
+        self.lighting = lighting
+        self.static = {p.name for p in VIEWER_DIR.iterdir() if p.is_file() and not p.name.startswith(".")}
+        self._thread = None
+        try:
+            super().__init__((HOST, int(port)), _Handler)
+        except OSError as e:
+            raise MicropatternsError(
+                f"cannot listen on {HOST}:{port}: {e.strerror or type(e).__name__}; choose another --port"
+            ) from None
+
+    @property
+    def url(self) -> str:
+        return f"http://{HOST}:{self.server_address[1]}/"
+
+    def config(self) -> dict:
+        cfg = config(page_pattern(self.cache, self.initial), self.lighting)
+        cfg["defaults"].update(self.defaults)
+        return cfg
+
+    def start(self) -> "ViewerServer":
+        self._thread = threading.Thread(target=self.serve_forever, name="micropatterns-view", daemon=True)
+        self._thread.start()
+        return self
+
+    def close(self) -> None:
+        if self._thread is not None:
+            self.shutdown()
+            self._thread.join(timeout=10)
+            self._thread = None
+        self.server_close()

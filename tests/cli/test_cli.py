@@ -1,0 +1,263 @@
+"""The ``micropatterns`` command: evaluate's outputs and metrics.json, help texts, bench, demo."""
+
+from __future__ import annotations
+
+import contextlib
+import html
+import io
+import json
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+from micropatterns.cli import app as cli
+from micropatterns.experiments.evaluate import VARIANT_LABELS, VARIANT_LEGEND, VARIANTS
+
+FIGURES = (
+    "fig00_overview.png", "fig01_mean.png", "fig02_variance.png", "fig03_std.png",
+    "fig04_exact_exact.png", "fig05_approx_exact.png", "fig06_exact_approx.png", "fig07_approx_approx.png",
+)
+OUTPUTS = set(FIGURES) | {"error_vs_footprint.svg", "metrics.json", "index.html"}
+ROW_KEYS = {"footprint", "pixels", "spp", "mean_rmse", "std_rmse", "var_rmse",
+            "color_rmse", "color_rmse_srgb", "color_delta_e"}
+SIZE, FOOTPRINTS = 64, (1, 4, 16)
+
+
+@pytest.fixture(scope="module")
+def camo_run(tmp_path_factory):
+    """One small evaluate run shared by the output checks: (out dir, stdout)."""
+    out = tmp_path_factory.mktemp("evaluate") / "out"
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):  # capsys is function-scoped
+        rc = cli.main(["evaluate", "--preset", "camo", "--preset-size", "64", "--size", str(SIZE),
+                       "--footprints", ",".join(map(str, FOOTPRINTS)), "--out", str(out)])
+    assert rc == 0
+    return out, buf.getvalue()
+
+
+def assert_finite_non_negative(x):
+    assert isinstance(x, float) and math.isfinite(x) and x >= 0.0, x
+
+
+def check_metrics(m: dict, *, size: int, channels: int, footprints, inputs: int):
+    """metrics.json has exactly the documented shape."""
+    assert set(m) - {"settings"} == {"size", "channels", "colormap", "inputs", "rows"}
+    assert m["size"] == size and isinstance(m["size"], int)
+    assert m["channels"] == channels and isinstance(m["channels"], int)
+    assert isinstance(m["colormap"], str) and m["colormap"]
+    assert isinstance(m["inputs"], list) and len(m["inputs"]) == inputs
+    assert all(isinstance(i, str) and i for i in m["inputs"])
+    assert isinstance(m["rows"], list) and len(m["rows"]) == len(footprints)
+    for row, f in zip(m["rows"], footprints):
+        assert set(row) == ROW_KEYS
+        assert row["footprint"] == f and isinstance(row["footprint"], int)
+        assert row["pixels"] == (size // f) ** 2 and isinstance(row["pixels"], int)
+        assert isinstance(row["spp"], int) and row["spp"] >= 1
+        for key in ("mean_rmse", "std_rmse", "var_rmse"):
+            assert isinstance(row[key], list) and len(row[key]) == channels
+            for x in row[key]:
+                assert_finite_non_negative(x)
+        for key in ("color_rmse", "color_rmse_srgb", "color_delta_e"):
+            assert isinstance(row[key], dict) and set(row[key]) == set(VARIANTS)
+            for x in row[key].values():
+                assert_finite_non_negative(x)
+    if "settings" in m:
+        s = m["settings"]
+        assert isinstance(s, dict)
+        assert {"probes", "seed", "gaussianized", "moments"} <= set(s)
+        assert isinstance(s["gaussianized"], bool) and s["moments"] in ("centred", "raw")
+
+
+# --------------------------------------------------------------------------- evaluate
+
+
+def test_evaluate_writes_all_files(camo_run):
+    out, _ = camo_run
+    assert {p.name for p in out.iterdir()} == OUTPUTS
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]  # no temporary left
+
+
+def test_evaluate_metrics_json_shape(camo_run):
+    out, _ = camo_run
+    m = json.loads((out / "metrics.json").read_text())
+    check_metrics(m, size=SIZE, channels=2, footprints=FOOTPRINTS, inputs=2)
+    assert m["settings"]["gaussianized"] is True and m["settings"]["seed"] == 0
+
+
+def test_evaluate_figures_are_images(camo_run):
+    out, _ = camo_run
+    # Rows: 4 in the overview, 3 per noise channel in the moment figures, 3 in the colour ones.
+    rows = dict.fromkeys(FIGURES, 3) | {"fig00_overview.png": 4} | dict.fromkeys(FIGURES[1:4], 6)
+    for name in FIGURES:
+        with Image.open(out / name) as im:
+            assert im.format == "PNG" and im.mode == "RGB"
+            w, h = im.size
+            assert 3 * 128 < w < 3 * 128 + 300  # three footprint columns of 128-pixel tiles + labels
+            assert rows[name] * 128 < h < rows[name] * 128 + 100
+
+
+def test_evaluate_svg_and_page(camo_run):
+    out, _ = camo_run
+    svg = ET.parse(out / "error_vs_footprint.svg").getroot()
+    lines = svg.findall("{http://www.w3.org/2000/svg}polyline")
+    assert len(lines) == len(VARIANTS)
+    assert all(len(p.get("points").split()) == len(FOOTPRINTS) for p in lines)
+    page = (out / "index.html").read_text()
+    for name in OUTPUTS - {"index.html"}:
+        assert f'"{name}"' in page
+    assert "<table>" in page
+
+
+def test_evaluate_prints_summary(camo_run):
+    _, stdout = camo_run
+    header = stdout.splitlines()[0].split()
+    assert header == ["footprint", "naive", "approx_approx", "exact_exact", "naive/approx"]
+    assert len([ln for ln in stdout.splitlines() if ln.split() and ln.split()[0].isdigit()]) == len(FOOTPRINTS)
+
+
+def test_evaluate_replaces_existing_output(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "stale.txt").write_text("old")
+    args = ["evaluate", "--preset", "green", "--preset-size", "16", "--size", "16", "--footprints", "1,4",
+            "--spp", "4", "--probes", "1", "--moments", "raw", "--no-gaussianize", "--out", str(out)]
+    assert cli.main(args) == 0
+    assert {p.name for p in out.iterdir()} == OUTPUTS
+    m = json.loads((out / "metrics.json").read_text())
+    check_metrics(m, size=16, channels=1, footprints=(1, 4), inputs=1)
+    assert all(r["spp"] == 4 for r in m["rows"])
+    assert m["settings"]["probes"] == 1 and m["settings"]["moments"] == "raw"
+    assert m["settings"]["gaussianized"] is False
+
+
+# --------------------------------------------------------------------------- help
+
+
+@pytest.mark.parametrize("command", [[], ["evaluate"], ["demo"], ["bench"]])
+def test_help_has_examples(command, capsys):
+    assert cli.main([*command, "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "Examples" in out and "micropatterns" in out
+
+
+# --------------------------------------------------------------------------- bench
+
+
+def test_bench_quick_writes_json(tmp_path, capsys):
+    path = tmp_path / "sub" / "bench.json"
+    assert cli.main(["bench", "--quick", "--json", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "points/s" in out and "colour table" in out
+    r = json.loads(path.read_text())
+    assert set(r) == {"backend", "quick", "precompute", "throughput", "memory", "machine"}
+    assert r["backend"] == "cpu" and r["quick"] is True
+    for key in ("field_s", "table_s", "total_s"):
+        assert r["precompute"][key] > 0
+    modes = [(t["mode"], t["probes"]) for t in r["throughput"]]
+    assert ("sample", None) in modes and ("filtered", 1) in modes and ("filtered", 2) in modes
+    assert ("filtered", 4) in modes and any(m == "naive" for m, _ in modes)
+    assert all(t["points_per_s"] > 0 and t["footprint"] == 8 for t in r["throughput"])
+    mem = r["memory"]
+    assert mem["color_table_bytes"] > 0 and mem["moment_pyramid_bytes"] > 0 and mem["color_table_texels"] > 0
+    assert r["machine"]["cpu_count"] >= 1 and r["machine"]["numpy"]
+    assert not [p for p in path.parent.iterdir() if p.name != "bench.json"]
+
+
+def test_bench_unknown_backend_is_one_line_error(capsys):
+    assert cli.main(["bench", "--backend", "vulkan"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("micropatterns: error: ") and "vulkan" in err[0]
+
+
+# --------------------------------------------------------------------------- demo
+
+
+def test_demo_quick(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert cli.main(["demo", "--quick", "--out", str(out)]) == 0
+    assert "naive/approx" in capsys.readouterr().out
+    page = (out / "index.html").read_text()
+    gallery = sorted(p.name for p in (out / "gallery").iterdir())
+    assert gallery == ["camo.png", "green.png"]
+    for name in gallery:
+        assert f"gallery/{name}" in page
+    assert "evaluate/index.html" in page
+    # The curves' words and legend are on the demo page itself, not only on evaluate/.
+    assert html.escape(VARIANT_LEGEND) in page
+    for v in ("naive", "exact_exact", "approx_approx"):
+        assert html.escape(f"{v}: {VARIANT_LABELS[v]}") in page, v
+    svg = (out / "evaluate" / "error_vs_footprint.svg").read_text()
+    assert html.escape(f"exact_exact: {VARIANT_LABELS['exact_exact']}") in svg
+    assert {p.name for p in (out / "evaluate").iterdir()} == OUTPUTS
+    m = json.loads((out / "evaluate" / "metrics.json").read_text())
+    check_metrics(m, size=32, channels=2, footprints=(1, 4, 16), inputs=2)
+
+
+# --------------------------------------------------------------------------- failures
+
+
+def test_internal_error_is_one_line_exit_3(monkeypatch, capsys):
+    def boom(args):
+        raise RuntimeError("something\nbroke")
+
+    monkeypatch.setattr(cli, "cmd_bench", boom)
+    monkeypatch.delenv("MICROPATTERNS_DEBUG", raising=False)
+    assert cli.main(["bench"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["micropatterns: internal error: RuntimeError: something broke "
+                   "(set MICROPATTERNS_DEBUG=1 for the traceback)"]
+    monkeypatch.setenv("MICROPATTERNS_DEBUG", "1")
+    with pytest.raises(RuntimeError):
+        cli.main(["bench"])
+
+
+def test_interrupt_is_exit_2(monkeypatch, capsys):
+    def stop(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "cmd_bench", stop)
+    assert cli.main(["bench"]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == ["micropatterns: error: interrupted"]
+
+
+def test_failure_mid_run_leaves_no_output(tmp_path, monkeypatch, capsys):
+    """A failure after some footprints are done leaves neither the output nor a temporary."""
+    import micropatterns.experiments.evaluate as ev
+
+    real = ev.evaluate_footprint
+    calls = []
+
+    def flaky(*a, **kw):
+        calls.append(1)
+        if len(calls) == 2:
+            raise MemoryError
+        return real(*a, **kw)
+
+    monkeypatch.setattr(ev, "evaluate_footprint", flaky)
+    out = tmp_path / "out"
+    args = ["evaluate", "--preset", "green", "--preset-size", "16", "--size", "16", "--footprints", "1,4",
+            "--out", str(out)]
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "out of memory" in err[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- the authors' data
+
+
+@pytest.mark.authors
+def test_evaluate_authors_inputs(authors_dir: Path, tmp_path, capsys):
+    out = tmp_path / "authors"
+    noises = [authors_dir / "noise_256_2.png", authors_dir / "noise_256_4.png"]
+    cmap = authors_dir / "colormap" / "cm1.png"
+    args = ["evaluate", "--noise", str(noises[0]), "--noise", str(noises[1]), "--colormap", str(cmap),
+            "--size", "256", "--spp", "16", "--out", str(out)]
+    assert cli.main(args) == 0
+    assert {p.name for p in out.iterdir()} == OUTPUTS
+    m = json.loads((out / "metrics.json").read_text())
+    check_metrics(m, size=256, channels=2, footprints=(1, 2, 4, 8, 16, 32, 64, 128), inputs=2)
+    assert m["inputs"] == [str(p) for p in noises] and m["colormap"] == str(cmap)

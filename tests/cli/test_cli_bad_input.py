@@ -1,0 +1,196 @@
+"""Bad inputs through the command line: exit status 2, ONE stderr line naming the problem,
+no output directory (nor temporary) left behind; and the odd-but-valid image kinds work."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from micropatterns.cli import app as cli
+
+SMALL = ["--size", "16", "--footprints", "1,4", "--spp", "4"]
+
+
+@pytest.fixture
+def palette1d(tmp_path) -> Path:
+    """A 1D colour map (JSON palette)."""
+    p = tmp_path / "palette.json"
+    p.write_text(json.dumps({"keys": [[0.0, "#10131a"], [0.5, "#7ea653"], [1.0, "#e8dcc0"]]}))
+    return p
+
+
+@pytest.fixture
+def map2d(tmp_path) -> Path:
+    """A 2D colour map (8x8 RGB PNG)."""
+    p = tmp_path / "map2d.png"
+    y, x = (np.mgrid[0:8, 0:8] * 32).astype(np.uint8)
+    Image.fromarray(np.stack([x, y, 255 - x], -1)).save(p)
+    return p
+
+
+def evaluate(tmp_path: Path, *args: str) -> tuple[int, Path]:
+    out = tmp_path / "out"
+    return cli.main(["evaluate", *args, "--out", str(out)]), out
+
+
+def one_error_line(capsys, rc: int, out: Path, *needles: str) -> str:
+    """Exit 2, exactly one ``micropatterns: error:`` line containing every needle, and
+    nothing written where the output would go."""
+    err = capsys.readouterr().err
+    lines = err.splitlines()
+    assert rc == 2, err
+    assert len(lines) == 1, err
+    assert lines[0].startswith("micropatterns: error: "), lines[0]
+    assert "Traceback" not in err
+    for n in needles:
+        assert n in lines[0], (n, lines[0])
+    assert not out.exists()
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(f".{out.name}.")]
+    return lines[0]
+
+
+# --------------------------------------------------------------------------- bad noise files
+
+
+@pytest.mark.parametrize("kind, needles", [
+    ("non_square", ["non_square.png", "16x8", "square", "--resize"]),
+    ("non_pow2", ["non_pow2.png", "12x12", "power-of-two", "--resize"]),
+    ("constant", ["constant.png", "constant"]),
+    ("npy_nan", ["npy_nan.npy", "NaN"]),
+    ("npy_inf", ["npy_inf.npy", "inf"]),
+    ("garbage", ["garbage.png", "not a readable image"]),
+    ("text", ["text.txt", "not a readable image"]),
+    ("empty", ["empty.png", "empty"]),
+    ("truncated_png", ["truncated_png.png", "truncated or corrupt"]),
+    ("truncated_jpeg", ["truncated_jpeg.jpg", "truncated or corrupt"]),
+    ("oversized", ["oversized.png", "9000x9000"]),
+    ("bomb", ["bomb.png", "decompression-bomb"]),
+    ("npy_complex", ["npy_complex.npy", "complex"]),
+])
+def test_bad_noise_file(kind, needles, make_image, palette1d, tmp_path, capsys):
+    rc, out = evaluate(tmp_path, "--noise", str(make_image(kind)), "--colormap", str(palette1d), *SMALL)
+    one_error_line(capsys, rc, out, *needles)
+
+
+@pytest.mark.parametrize("kind", ["non_square", "non_pow2"])
+def test_resize_fixes_the_shape(kind, make_image, palette1d, tmp_path, capsys):
+    rc, out = evaluate(tmp_path, "--noise", str(make_image(kind)), "--colormap", str(palette1d),
+                       "--resize", *SMALL)
+    assert rc == 0, capsys.readouterr().err
+    assert (out / "metrics.json").is_file()
+
+
+def test_missing_file(palette1d, tmp_path, capsys):
+    rc, out = evaluate(tmp_path, "--noise", str(tmp_path / "nope.png"), "--colormap", str(palette1d), *SMALL)
+    one_error_line(capsys, rc, out, "nope.png", "does not exist")
+
+
+def test_mismatched_pair(make_image, map2d, tmp_path, capsys):
+    a = make_image("grey8", "a.png", size=8)
+    b = make_image("grey8", "b.png", size=16)
+    rc, out = evaluate(tmp_path, "--noise", str(a), "--noise", str(b), "--colormap", str(map2d), *SMALL)
+    one_error_line(capsys, rc, out, "a.png", "b.png", "same size")
+
+
+def test_1d_colormap_with_two_noises(make_image, palette1d, tmp_path, capsys):
+    a = make_image("grey8", "a.png", size=8)
+    b = make_image("grey16", "b.png", size=8)
+    rc, out = evaluate(tmp_path, "--noise", str(a), "--noise", str(b), "--colormap", str(palette1d), *SMALL)
+    one_error_line(capsys, rc, out, "palette", "1D", "2")
+
+
+def test_2d_colormap_with_one_noise(make_image, map2d, tmp_path, capsys):
+    rc, out = evaluate(tmp_path, "--noise", str(make_image("grey8")), "--colormap", str(map2d), *SMALL)
+    one_error_line(capsys, rc, out, "map2d", "2D")
+
+
+@pytest.mark.parametrize("kind", ["garbage", "truncated_png"])
+def test_bad_colormap_file(kind, make_image, tmp_path, capsys):
+    cmap = make_image(kind, f"cm_{kind}.png")
+    rc, out = evaluate(tmp_path, "--noise", str(make_image("grey8")), "--colormap", str(cmap), *SMALL)
+    one_error_line(capsys, rc, out, f"cm_{kind}.png")
+
+
+def test_bad_palette_json(make_image, tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    rc, out = evaluate(tmp_path, "--noise", str(make_image("grey8")), "--colormap", str(bad), *SMALL)
+    one_error_line(capsys, rc, out, "bad.json", "palette")
+
+
+# --------------------------------------------------------------------------- bad options
+
+
+@pytest.mark.parametrize("args, needles", [
+    (["--preset", "nope"], ["unknown preset 'nope'", "camo"]),
+    (["--preset", "camo", "--preset-size", "24"], ["preset size 24", "power of two"]),
+    (["--preset", "camo", "--preset-size", "16", "--size", "8", "--footprints", "1,16"],
+     ["size 8", "largest footprint 16"]),
+    (["--preset", "camo", "--preset-size", "16", "--size", "16", "--footprints", "1,3"],
+     ["footprint 3"]),
+    (["--preset", "camo", "--footprints", "1,x"], ["--footprints", "1,x"]),
+    (["--preset", "camo", "--size", "0"], ["--size", "at least 1"]),
+    (["--preset", "camo", "--probes", "-1"], ["--probes"]),
+    (["--preset", "camo", "--moments", "median"], ["--moments", "median"]),
+    (["--preset", "camo", "--channel", "r"], ["--preset", "--channel"]),
+    (["--noise", "a.png"], ["--colormap"]),
+    ([], ["--preset", "--noise"]),
+    (["--preset", "camo", "--bogus"], ["unrecognized arguments: --bogus"]),
+])
+def test_bad_options(args, needles, tmp_path, capsys):
+    rc, out = evaluate(tmp_path, *args)
+    one_error_line(capsys, rc, out, *needles)
+
+
+def test_three_noises(make_image, palette1d, tmp_path, capsys):
+    n = str(make_image("grey8"))
+    rc, out = evaluate(tmp_path, "--noise", n, "--noise", n, "--noise", n, "--colormap", str(palette1d), *SMALL)
+    one_error_line(capsys, rc, out, "3 --noise", "1 or 2")
+
+
+def test_no_command(capsys):
+    assert cli.main([]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("micropatterns: error: ") and "COMMAND" in lines[0]
+
+
+@pytest.mark.parametrize("kind, needle", [("missing", "does not exist"), ("npy_nan", "NaN")])
+def test_console_process(kind, needle, make_image, palette1d, tmp_path):
+    """The real process: status 2, one line, no traceback."""
+    noise = tmp_path / "missing.png" if kind == "missing" else make_image(kind)
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, "-m", "micropatterns.cli", "evaluate", "--noise", str(noise), "--colormap",
+         str(palette1d), *SMALL, "--out", str(out)],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("micropatterns: error: ") and needle in lines[0], proc.stderr
+    assert not out.exists()
+
+
+# --------------------------------------------------------------------------- odd but valid
+
+
+@pytest.mark.parametrize("kind", ["grey8", "grey16", "rgba", "palette", "jpeg", "jpeg_grey", "la", "rgb16", "npy2d"])
+def test_image_kinds_work(kind, make_image, palette1d, tmp_path, capsys):
+    rc, out = evaluate(tmp_path, "--noise", str(make_image(kind, size=16)), "--colormap", str(palette1d), *SMALL)
+    assert rc == 0, capsys.readouterr().err
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["channels"] == 1 and len(m["rows"]) == 2
+
+
+def test_pair_of_kinds_with_2d_map_and_channel(make_image, map2d, tmp_path, capsys):
+    a, b = make_image("grey16", size=16), make_image("rgba", size=16)
+    rc, out = evaluate(tmp_path, "--noise", str(a), "--noise", str(b), "--colormap", str(map2d),
+                       "--channel", "g", *SMALL)
+    assert rc == 0, capsys.readouterr().err
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["channels"] == 2 and m["inputs"] == [str(a), str(b)]
