@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from enum import IntEnum
+
 import numpy as np
 
 from ..errors import MicropatternsError
@@ -22,15 +24,32 @@ SKY = parse_colour(SKY_SRGB)
 #: probes 2 aniso 16 0.0019 / 0.0016 at 10–20×. `--probes`/`--aniso` trade cost for error.
 GPU_DEFAULT = {"probes": 1, "max_aniso": 4, "mixture": True}
 
-MODES = {"unfiltered": 0, "sample": 0, "naive": 1, "filtered": 2, "ours": 2, "reference": 3}
-MODE_NAMES = ("unfiltered", "naive", "filtered", "reference")
+
+
+class RenderMode(IntEnum):
+    """What a frame of the plane draws: the shader's ``MP_MODE`` (``plane.frag``,
+    ``phasor.frag``), named once for both backends, the viewer and the benches."""
+
+    UNFILTERED = 0   #: one sample at the pixel centre (Pattern.sample)
+    NAIVE = 1        #: the colour of the estimated mean (Pattern.naive)
+    FILTERED = 2     #: the method (Pattern.filtered)
+    REFERENCE = 3    #: the supersampled reference (Pattern.reference)
+    MOMENTS = 4      #: debug, GPU: the footprint's estimated mean and variance
+    COVARIANCE = 5   #: debug, GPU: the footprint's estimated covariance (k = 2)
+
+
+#: The user modes by name, with their synonyms ("sample", "ours").
+MODES = {"unfiltered": RenderMode.UNFILTERED, "sample": RenderMode.UNFILTERED, "naive": RenderMode.NAIVE,
+         "filtered": RenderMode.FILTERED, "ours": RenderMode.FILTERED, "reference": RenderMode.REFERENCE}
+#: The user modes' names, in MP_MODE order.
+MODE_NAMES = tuple(m.name.lower() for m in RenderMode if m <= RenderMode.REFERENCE)
 BACKENDS = ("gpu", "cpu")
 
 
-def mode_id(mode) -> int:
-    """The shader's ``MP_MODE`` (0 unfiltered, 1 naive, 2 filtered, 3 reference) of a mode."""
+def mode_id(mode) -> RenderMode:
+    """The :class:`RenderMode` of a user mode: its name (:data:`MODES`) or its number 0–3."""
     if isinstance(mode, (int, np.integer)) and not isinstance(mode, bool) and 0 <= int(mode) <= 3:
-        return int(mode)
+        return RenderMode(int(mode))
     if isinstance(mode, str) and mode in MODES:
         return MODES[mode]
     raise MicropatternsError(

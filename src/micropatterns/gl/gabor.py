@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.conventions import RenderMode
 from ..core.correlated import DEFAULT_NODES, node_rule
 from ..core.noise import seed_mix
 from ..procedural.gabor_pattern import GaborPattern
@@ -22,7 +23,7 @@ class GaborGPU:
     """
 
     fragment = "phasor.frag"
-    modes = (0, 1, 2, 4, 5)
+    modes = tuple(m for m in RenderMode if m != RenderMode.REFERENCE)  # no in-shader reference
     colour_filters = ("diagonal", "correlated")
     k = 2
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.conventions import RenderMode
 from ..errors import MicropatternsError
 from .context import default_context
 from .glsl import pattern_defines
@@ -46,7 +47,7 @@ class GPUPattern:
     colour_filters = ("diagonal", "correlated")
     #: Its fragment stage, and the MP_MODEs that stage implements (4, 5: moments, debug).
     fragment = "plane.frag"
-    modes = (0, 1, 2, 3, 4, 5)
+    modes = tuple(RenderMode)
 
     def __init__(self, pattern, ctx=None, *, moment_dtype: str = "f4", table_dtype: str = "f2"):
 

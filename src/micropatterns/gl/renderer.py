@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from ..core.conventions import SKY, mode_id
+from ..core.conventions import SKY, RenderMode, mode_id
 from ..core.correlated import check_filter
 from ..core.field import check_probes
 from ..core.noise import seed_mix
@@ -96,26 +96,26 @@ class GPURenderer:
         probes, max_aniso = self._settings(probes, max_aniso)
         if mode not in self.gpu.modes:
             raise MicropatternsError(
-                f"this pattern's GPU program has no {('unfiltered', 'naive', 'filtered', 'reference')[mode] if mode < 4 else mode} "
+                f"this pattern's GPU program has no {RenderMode(mode).name.lower()} "
                 "mode: render it with backend='cpu'"
             )
         filters = self.gpu.colour_filters
         name = check_filter(getattr(self.gpu.pattern, "colour_filter", "diagonal")
                             if colour_filter is None else colour_filter)
-        if mode == 2 and name not in filters:
+        if mode == RenderMode.FILTERED and name not in filters:
             raise MicropatternsError(
                 f"this pattern's GPU program has no {name} colour filter: "
                 f"use {' or '.join(filters)}, or render with backend='cpu'"
             )
         # A 1D map has no cross term: its correlated filter is the diagonal one.
-        correlated = mode == 2 and name == "correlated" and self.gpu.k == 2
+        correlated = mode == RenderMode.FILTERED and name == "correlated" and self.gpu.k == 2
         prog, vao = self.program(mode, mixture=mixture, covariance=covariance,
                                  screen_derivatives=screen_derivatives, correlated=correlated)
         width, height = int(view.width), int(view.height)
         fbo = self._target(width, height)
         passes = [(0, 0)]
         n = 1
-        if mode == 3:
+        if mode == RenderMode.REFERENCE:
             n = max(1, int(round(np.sqrt(spp))))
             if n * n > MAX_REFERENCE_SPP:
                 raise MicropatternsError(
@@ -132,7 +132,7 @@ class GPURenderer:
             set_uniforms(prog, view_uniforms(view))
             set_uniforms(prog, {"mp_sky": tuple(float(c) for c in SKY), "mp_probes": probes,
                                 "mp_max_aniso": max_aniso})
-            if mode != 3:
+            if mode != RenderMode.REFERENCE:
                 ctx.disable(moderngl.BLEND)
                 vao.render(moderngl.TRIANGLES, vertices=3)
                 if tick is not None:
@@ -191,13 +191,13 @@ class GPURenderer:
         ``field.moments``): mean ``(H, W, k)``, variance ``(H, W, k)`` and, when
         ``covariance`` (k = 2), the covariance ``(H, W)``. Sky pixels hold garbage."""
         k = self.gpu.k
-        draw, fbo, w, h = self._frame(view, 4, probes=probes, max_aniso=max_aniso)
+        draw, fbo, w, h = self._frame(view, RenderMode.MOMENTS, probes=probes, max_aniso=max_aniso)
         draw()
         a = self._read(fbo, w, h)
         mean, var = a[..., :k].copy(), a[..., 2:2 + k].copy()
         if not covariance or k < 2:
             return mean, var, None
-        draw, fbo, w, h = self._frame(view, 5, probes=probes, max_aniso=max_aniso, covariance=True)
+        draw, fbo, w, h = self._frame(view, RenderMode.COVARIANCE, probes=probes, max_aniso=max_aniso, covariance=True)
         draw()
         return mean, var, self._read(fbo, w, h)[..., 0].copy()
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.conventions import SKY, mode_id
+from ..core.conventions import SKY, RenderMode, mode_id
 from ..core.reference import supersample
 from ..errors import MicropatternsError
 from ..gl.cache import renderer
@@ -59,15 +59,15 @@ def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int
     n = u.shape[0]
     add_work(progress, n)
     tick = None if progress is None else progress.update
-    if n and m == 3:
+    if n and m == RenderMode.REFERENCE:
         # The reference ticks per chunk of its own; its jitter is drawn chunk after chunk,
         # so it must see all pixels in one call (same image as Pattern.reference).
         out[valid] = supersample(pattern, u, a, b, spp=spp, seed=seed, progress=tick).colour
     elif n:
         def shade(u, a, b):
-            if m == 0:
+            if m == RenderMode.UNFILTERED:
                 return pattern.sample(u)
-            if m == 1:
+            if m == RenderMode.NAIVE:
                 return pattern.naive(u, a, b, probes=probes, max_aniso=max_aniso)
             return pattern.filtered(u, a, b, probes=probes, max_aniso=max_aniso, mixture=mixture,
                                     colour_filter=colour_filter)

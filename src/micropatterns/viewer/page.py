@@ -6,7 +6,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ..core.conventions import GPU_DEFAULT, MODE_NAMES, SKY
+from ..core.conventions import GPU_DEFAULT, MODE_NAMES, SKY, RenderMode
 from ..core.correlated import FILTERS
 from ..core.noise import seed_mix
 from ..gl.glsl import manifest_defines, shader_source
@@ -19,9 +19,9 @@ from ..shading.lean import MODES, MODES as SHADING_MODES, Lighting
 from .cache import MAX_UPLOAD, UPLOAD_FIELDS, Cache
 
 #: The plane.frag modes the page compiles (unfiltered, naive, ours, reference).
-PAGE_MODES = (0, 1, 2, 3)
+PAGE_MODES = tuple(m for m in RenderMode if m <= RenderMode.REFERENCE)
 #: The modes the colour filter changes (ours), as in :meth:`gpu.GPURenderer.render`.
-CORRELATED_MODES = (2,)
+CORRELATED_MODES = (RenderMode.FILTERED,)
 
 
 def plane_defines(manifest: dict, mode: int, correlated: bool = False) -> dict:
@@ -66,8 +66,8 @@ def page_shaders(manifest: dict) -> dict:
     two = int(manifest["channels"]) == 2
     return {
         "vertex": shader_source("quad.vert", "es300", base),
-        "plane": {str(m): shader_source("plane.frag", "es300", plane_defines(manifest, m)) for m in PAGE_MODES},
-        "correlated": {str(m): shader_source("plane.frag", "es300", plane_defines(manifest, m, correlated=True))
+        "plane": {str(int(m)): shader_source("plane.frag", "es300", plane_defines(manifest, m)) for m in PAGE_MODES},
+        "correlated": {str(int(m)): shader_source("plane.frag", "es300", plane_defines(manifest, m, correlated=True))
                        for m in (CORRELATED_MODES if two else ())},
         "shading": {m: shader_source("shading.frag", "es300", shading_defines(manifest_defines(manifest), m))
                     for m in (MODES if two else ())},
