@@ -174,8 +174,3 @@ def make_view(camera: str, width: int, height: int, *, scale: float = 1.0, side:
     if camera not in CAMERAS:
         raise MicropatternsError(f"unknown camera {camera!r}: use {', '.join(CAMERA_NAMES)}")
     return PerspectiveView(CAMERAS[camera], int(width), int(height), float(scale))
-
-
-def footprint_texels(dx: np.ndarray, dy: np.ndarray, side: int) -> np.ndarray:
-    """Footprint size in level-0 texels, ``sqrt(max(|dx|, |dy|) · side² · ...)``: the long edge."""
-    return np.maximum(np.hypot(dx[..., 0], dx[..., 1]), np.hypot(dy[..., 0], dy[..., 1])) * side

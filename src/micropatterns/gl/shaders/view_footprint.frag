@@ -1,7 +1,7 @@
 // view_footprint.frag — the viewer's footprint probe: what scene.glsl computes for one pixel,
 // written out so the page reads it back instead of re-deriving the camera maths in JS.
 // Output: (uv.x, uv.y, |duv_dx|, |duv_dy|) in example periods; (0, 0, -1, -1) for sky.
-// Multiply the lengths by the example side for texels (scene.footprint_texels).
+// Multiply the lengths by the example side for texels.
 
 #include "scene.glsl"
 
