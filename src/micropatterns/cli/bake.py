@@ -17,7 +17,6 @@ import argparse
 from pathlib import Path
 
 from ..core.conventions import GPU_DEFAULT
-from ..core.field import check_probes
 from ..errors import UsageError
 from ..export.bake import write_bake
 from ..export.load import load_baked_pattern
@@ -103,8 +102,8 @@ def cmd_bake(args) -> None:
         # a line: it is erased if the inputs are bad, so the error stays the only line.
         bar.set_postfix_str("building the pattern")
         pattern, inputs, cmap_name = _load_pattern(args)
-        pattern.probes, pattern.max_aniso = check_probes(
-            args.probes, GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso)
+        pattern.estimator = pattern.estimator.with_(
+            probes=args.probes, max_aniso=GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso)
         out = write_bake(pattern, args.out, dtype=args.dtype, progress=bar,
                          inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
     total = 0

@@ -18,6 +18,7 @@ from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, Geometry, footprint_est
 from .example import gaussianize
 from .moments import MomentPyramid
 from .noise import tiling_and_blending
+from .settings import check_probes
 from .texture import MipChain
 
 
@@ -49,19 +50,6 @@ def footprints(uv, duv_dx, duv_dy):
         ) from None
     shape = uv.shape[:-1]
     return uv.reshape(-1, 2), dx.reshape(-1, 2), dy.reshape(-1, 2), shape
-
-
-def check_probes(probes, max_aniso) -> tuple[int, int]:
-    """``probes ≥ 0`` (0 = automatic) and ``max_aniso ≥ 1`` as ints."""
-    try:
-        p, a = int(probes), int(max_aniso)
-    except (TypeError, ValueError):
-        raise MicropatternsError("probes and max_aniso must be integers") from None
-    if p < 0 or p > 64 or a < 1 or a > 64:
-        raise MicropatternsError(
-            f"probes={p}, max_aniso={a}: probes must be 0 (automatic) to 64 and max_aniso 1 to 64"
-        )
-    return p, a
 
 
 @dataclass

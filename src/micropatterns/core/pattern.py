@@ -24,11 +24,12 @@ from .colorfilter import DEFAULT_KEEP, DEFAULT_RATIO, ColorTable
 from .colormap import Colormap, fold_transforms
 from .correlated import check_filter, colour_filter as apply_colour_filter
 from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, over_footprints
-from .field import NoiseField, check_probes, footprints
+from .field import NoiseField, footprints
+from .settings import EstimatorSettings, HasEstimator
 from .reference import supersample
 
 
-class Pattern:
+class Pattern(HasEstimator):
     """A field plus a colour map.
 
     Parameters
@@ -70,9 +71,8 @@ class Pattern:
             )
         self.field = field
         self.cmap = cmap
-        self.probes, self.max_aniso = check_probes(probes, max_aniso)
-        self.colour_filter = check_filter(colour_filter)
-        self.subtexel = bool(subtexel)
+        self.estimator = EstimatorSettings(probes=probes, max_aniso=max_aniso, colour_filter=colour_filter,
+                                           subtexel=subtexel)
         self.field_cmap = fold_transforms(cmap, field.transforms)
         self.table = ColorTable.build(self.field_cmap, 2.0 * field.std, ratio, keep)
 
@@ -100,14 +100,10 @@ class Pattern:
         """Unfiltered colour at ``uv`` (``(..., 2)`` example periods)."""
         return self.colour(self.field.sample(uv))
 
-    def _settings(self, probes, max_aniso):
-        return check_probes(self.probes if probes is None else probes,
-                            self.max_aniso if max_aniso is None else max_aniso)
-
     def naive(self, uv, duv_dx, duv_dy, *, probes: int | None = None, max_aniso: int | None = None):
         """C(μ̂): the colour map of the estimated footprint mean."""
-        probes, max_aniso = self._settings(probes, max_aniso)
-        mean, _ = self.field.moments(uv, duv_dx, duv_dy, probes=probes, max_aniso=max_aniso)
+        s = self.estimator.with_(probes=probes, max_aniso=max_aniso)
+        mean, _ = self.field.moments(uv, duv_dx, duv_dy, probes=s.probes, max_aniso=s.max_aniso)
         return self.colour(mean)
 
     def filtered(self, uv, duv_dx, duv_dy, *, probes: int | None = None,
@@ -133,11 +129,12 @@ class Pattern:
         -------
         (..., 3) float64 linear RGB
         """
-        probes, max_aniso = self._settings(probes, max_aniso)
-        name = self.colour_filter if colour_filter is None else check_filter(colour_filter)
-        sub = self.subtexel if subtexel is None else bool(subtexel)
-        if not mixture:
-            mean, cov = self.field.moments(uv, duv_dx, duv_dy, probes=probes, max_aniso=max_aniso, subtexel=sub)
+        s = self.estimator.with_(probes=probes, max_aniso=max_aniso, mixture=mixture,
+                                 colour_filter=colour_filter, subtexel=subtexel)
+        name = s.colour_filter
+        if not s.mixture:
+            mean, cov = self.field.moments(uv, duv_dx, duv_dy, probes=s.probes, max_aniso=s.max_aniso,
+                                           subtexel=s.subtexel)
             return self.colour_of_moments(mean, cov, name)
         uv, dx, dy, shape = footprints(uv, duv_dx, duv_dy)
         pyr, geom = self.field.pyramid, self.field.geometry
@@ -145,8 +142,8 @@ class Pattern:
         def per_probe(means, covs):
             return self.colour_of_moments(means, covs, name).mean(axis=-2)
 
-        out = map_points(lambda a, b, c: over_footprints(pyr, geom, a, b, c, per_probe, probes=probes,
-                                                         max_aniso=max_aniso, subtexel=sub), uv, dx, dy)
+        out = map_points(lambda a, b, c: over_footprints(pyr, geom, a, b, c, per_probe, probes=s.probes,
+                                                         max_aniso=s.max_aniso, subtexel=s.subtexel), uv, dx, dy)
         return out.reshape(shape + (3,))
 
     def reference(self, uv, duv_dx, duv_dy, spp: int | None = None, *, seed: int = 0):

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.settings import EstimatorSettings, HasEstimator
 from ..errors import MicropatternsError
 from .bake import FORMAT, MANIFEST, VERSION, _sha256
 from .ktx2 import _LE, DTYPES
@@ -162,7 +163,7 @@ class _Chain:
         return self._levels[lv]
 
 
-class BakedPattern:
+class BakedPattern(HasEstimator):
     """A bake read back as the GPU backend renders it: the attributes of a
     :class:`~micropatterns.core.pattern.Pattern` that :class:`micropatterns.gl.pattern.GPUPattern` and
     :class:`micropatterns.gl.renderer.GPURenderer` read, filled from the manifest and the ``.bin``
@@ -193,7 +194,6 @@ class BakedPattern:
     def __init__(self, manifest: dict, blobs: dict):
         from types import SimpleNamespace
 
-        self.colour_filter = str(manifest["colour_table"].get("filter", "diagonal"))
         k = int(manifest["channels"])
         levels = []
         for lv in range(int(manifest["levels"])):
@@ -216,8 +216,11 @@ class BakedPattern:
                                 sizes=np.asarray(a["sizes"], np.int64), offsets=np.asarray(a["offsets"], np.int64),
                                 ratio=float(a["ratio"])) for a in ct["axes"]]
         self.table = SimpleNamespace(atlas=atlas if ndim == 2 else atlas[0], ndim=ndim, axes=axes)
-        self.probes = int(manifest["estimator"]["probes"])
-        self.max_aniso = int(manifest["estimator"]["max_aniso"])
+        # The bake's estimator settings, validated like any pattern's (an altered manifest
+        # fails here, not in the shader).
+        self.estimator = EstimatorSettings(probes=manifest["estimator"]["probes"],
+                                           max_aniso=manifest["estimator"]["max_aniso"],
+                                           colour_filter=str(ct.get("filter", "diagonal")))
         self.manifest = manifest
 
     def _cpu_only(self, *_, **__):

@@ -15,8 +15,8 @@ class GPUData(Protocol):
     Attributes
     ----------
     pattern : object
-        The CPU pattern it was uploaded from (its estimator settings: ``probes``,
-        ``max_aniso``, ``colour_filter``).
+        The CPU pattern it was uploaded from; the renderer reads its ``estimator``
+        (:class:`~micropatterns.core.settings.EstimatorSettings`).
     ctx : moderngl.Context
     k : int
         Noise channels, 1 or 2.

@@ -7,8 +7,6 @@ import time
 import numpy as np
 
 from ..core.conventions import SKY, RenderMode, mode_id
-from ..core.correlated import check_filter
-from ..core.field import check_probes
 from ..core.noise import seed_mix
 from ..errors import MicropatternsError
 from ..io.progress import add_work
@@ -83,25 +81,21 @@ class GPURenderer:
             self._fbo_size = (width, height)
         return self._fbo
 
-    def _settings(self, probes, max_aniso):
-        pat = self.gpu.pattern
-        return check_probes(pat.probes if probes is None else probes,
-                            pat.max_aniso if max_aniso is None else max_aniso)
-
     def _frame(self, view, mode: int, *, probes=None, max_aniso=None, mixture=True, spp=256, seed=0,
                covariance=False, screen_derivatives=False, colour_filter=None):
         """Everything for one frame: returns ``draw()`` (renders into the target)."""
         import moderngl
 
-        probes, max_aniso = self._settings(probes, max_aniso)
+        # The pattern's estimator with this frame's overrides, validated once here.
+        s = self.gpu.pattern.estimator.with_(probes=probes, max_aniso=max_aniso, mixture=mixture,
+                                             colour_filter=colour_filter)
         if mode not in self.gpu.modes:
             raise MicropatternsError(
                 f"this pattern's GPU program has no {RenderMode(mode).name.lower()} "
                 "mode: render it with backend='cpu'"
             )
         filters = self.gpu.colour_filters
-        name = check_filter(getattr(self.gpu.pattern, "colour_filter", "diagonal")
-                            if colour_filter is None else colour_filter)
+        name = s.colour_filter
         if mode == RenderMode.FILTERED and name not in filters:
             raise MicropatternsError(
                 f"this pattern's GPU program has no {name} colour filter: "
@@ -109,7 +103,7 @@ class GPURenderer:
             )
         # A 1D map has no cross term: its correlated filter is the diagonal one.
         correlated = mode == RenderMode.FILTERED and name == "correlated" and self.gpu.k == 2
-        prog, vao = self.program(mode, mixture=mixture, covariance=covariance,
+        prog, vao = self.program(mode, mixture=s.mixture, covariance=covariance,
                                  screen_derivatives=screen_derivatives, correlated=correlated)
         width, height = int(view.width), int(view.height)
         fbo = self._target(width, height)
@@ -130,8 +124,7 @@ class GPURenderer:
             ctx.viewport = (0, 0, width, height)
             gp.bind(prog)
             set_uniforms(prog, view_uniforms(view))
-            set_uniforms(prog, {"mp_sky": tuple(float(c) for c in SKY), "mp_probes": probes,
-                                "mp_max_aniso": max_aniso})
+            set_uniforms(prog, {"mp_sky": tuple(float(c) for c in SKY), **s.uniforms()})
             if mode != RenderMode.REFERENCE:
                 ctx.disable(moderngl.BLEND)
                 vao.render(moderngl.TRIANGLES, vertices=3)

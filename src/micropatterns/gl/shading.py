@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.conventions import SKY
-from ..core.field import check_probes
+from ..core.settings import check_probes
 from ..core.noise import seed_mix
 from ..errors import MicropatternsError
 from ..shading.cpu import check_field

@@ -7,7 +7,7 @@ import numpy as np
 from ..core.batch import map_points
 from ..core.conventions import SKY
 from ..core.estimate import over_footprints
-from ..core.field import check_probes
+from ..core.settings import check_probes
 from ..core.metrics import srgb8
 from ..core.reference import footprint_samples
 from ..errors import MicropatternsError

@@ -1,0 +1,100 @@
+"""The estimator's settings: one frozen object, validated once when it is made (as
+:class:`micropatterns.shading.lean.Lighting`), instead of loose ``probes`` / ``max_aniso`` /
+``colour_filter`` arguments checked again at every layer they pass through.
+
+A :class:`~micropatterns.core.pattern.Pattern` (and a bake read back,
+:class:`~micropatterns.export.load.BakedPattern`) holds its settings as ``estimator``; a call
+that overrides some of them gets a new validated object from :meth:`EstimatorSettings.with_`,
+which every path below it (the CPU pattern, the GPU renderer) reads as it is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from ..errors import MicropatternsError
+from .correlated import check_filter
+from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES
+
+
+def check_probes(probes, max_aniso) -> tuple[int, int]:
+    """``probes ≥ 0`` (0 = automatic) and ``max_aniso ≥ 1`` as ints."""
+    try:
+        p, a = int(probes), int(max_aniso)
+    except (TypeError, ValueError):
+        raise MicropatternsError("probes and max_aniso must be integers") from None
+    if p < 0 or p > 64 or a < 1 or a > 64:
+        raise MicropatternsError(
+            f"probes={p}, max_aniso={a}: probes must be 0 (automatic) to 64 and max_aniso 1 to 64"
+        )
+    return p, a
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """How a pixel footprint is estimated and colour-filtered.
+
+    Parameters
+    ----------
+    probes : int
+        Probes per side of the footprint: 0 = automatic (the default), 1 = the paper's method.
+    max_aniso : int
+        Cap on the probes along the footprint's long edge, 1 to 64.
+    mixture : bool
+        Average the colour filter S over the probes (True) or apply it once to their
+        collapsed moments.
+    colour_filter : {"diagonal", "correlated"}
+        S of the variances only, or of the full 2×2 covariance.
+    subtexel : bool
+        The probes' covariance from the spread of the probe grid (CPU only).
+    """
+
+    probes: int = DEFAULT_PROBES
+    max_aniso: int = DEFAULT_MAX_ANISO
+    mixture: bool = True
+    colour_filter: str = "diagonal"
+    subtexel: bool = False
+
+    def __post_init__(self):
+        p, a = check_probes(self.probes, self.max_aniso)
+        object.__setattr__(self, "probes", p)
+        object.__setattr__(self, "max_aniso", a)
+        object.__setattr__(self, "colour_filter", check_filter(self.colour_filter))
+        for name in ("mixture", "subtexel"):
+            v = getattr(self, name)
+            if not isinstance(v, (bool, int)) or isinstance(v, int) and v not in (0, 1):
+                raise MicropatternsError(f"{name}={v!r}: must be True or False")
+            object.__setattr__(self, name, bool(v))
+
+    def with_(self, **overrides) -> EstimatorSettings:
+        """These settings with the overrides that are not None (validated): what a call's
+        optional ``probes=None, ...`` arguments mean."""
+        given = {k: v for k, v in overrides.items() if v is not None}
+        return replace(self, **given) if given else self
+
+    def uniforms(self) -> dict:
+        """The estimator's uniforms of the GLSL library (``mp_probes``, ``mp_max_aniso``)."""
+        return {"mp_probes": self.probes, "mp_max_aniso": self.max_aniso}
+
+
+class HasEstimator:
+    """The settings of an object with an ``estimator`` (:class:`EstimatorSettings`), read as
+    attributes: ``probes``, ``max_aniso``, ``colour_filter``, ``subtexel``."""
+
+    estimator: EstimatorSettings
+
+    @property
+    def probes(self) -> int:
+        return self.estimator.probes
+
+    @property
+    def max_aniso(self) -> int:
+        return self.estimator.max_aniso
+
+    @property
+    def colour_filter(self) -> str:
+        return self.estimator.colour_filter
+
+    @property
+    def subtexel(self) -> bool:
+        return self.estimator.subtexel
