@@ -96,6 +96,13 @@ class SigmaAxis:
     offsets: np.ndarray
     ratio: float
 
+    @classmethod
+    def from_dict(cls, d: dict) -> SigmaAxis:
+        """The axis as a bake's manifest writes it (``colour_table.axes[i]``)."""
+        return cls(lo=float(d["lo"]), hi=float(d["hi"]), sigmas=np.asarray(d["sigmas"], np.float64),
+                   sizes=np.asarray(d["sizes"], np.int64), offsets=np.asarray(d["offsets"], np.int64),
+                   ratio=float(d["ratio"]))
+
     @property
     def total(self) -> int:
         return int(self.sizes.sum())

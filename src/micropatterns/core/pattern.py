@@ -25,8 +25,8 @@ from .colormap import Colormap, fold_transforms
 from .correlated import check_filter, colour_filter as apply_colour_filter
 from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, over_footprints
 from .field import NoiseField, footprints
-from .settings import EstimatorSettings, HasEstimator
 from .reference import supersample
+from .settings import EstimatorSettings, HasEstimator
 
 
 class Pattern(HasEstimator):

@@ -21,10 +21,10 @@ sampler settings and the entry points.
 from __future__ import annotations
 
 import re
-from types import SimpleNamespace
 
 import numpy as np
 
+from ..core.colorfilter import SigmaAxis
 from ..core.conventions import GPU_DEFAULT
 from ..errors import MicropatternsError
 from ..gl.glsl import assemble, manifest_defines
@@ -114,7 +114,7 @@ def include_constants(manifest: dict) -> dict:
     ``MP_PROBES`` / ``MP_MAX_ANISO`` defines, which a user may set before the include."""
 
     ct = manifest["colour_table"]
-    axes = [SimpleNamespace(**ax) for ax in ct["axes"]]
+    axes = [SigmaAxis.from_dict(ax) for ax in ct["axes"]]
     # Arrays sized to this table (MP_MAX_COPIES of include_defines), not to the renderer's cap.
     table = table_uniforms(axes, tuple(ct["atlas_size"]), max_copies=_copies(manifest))
     # The uniforms GPUPattern uploads for the same pattern, from the one function that writes

@@ -5,10 +5,12 @@ from __future__ import annotations
 import json
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..core.colorfilter import SigmaAxis
 from ..core.settings import EstimatorSettings, HasEstimator
 from ..errors import MicropatternsError
 from .bake import FORMAT, MANIFEST, VERSION, _sha256
@@ -163,6 +165,38 @@ class _Chain:
         return self._levels[lv]
 
 
+@dataclass(frozen=True)
+class BakedPyramid:
+    """What the GPU upload reads of a moment pyramid (:class:`~micropatterns.core.moments.MomentPyramid`)."""
+
+    k: int
+    side: int
+    mean: np.ndarray
+    std: np.ndarray
+    form: str
+    chain: _Chain
+
+
+@dataclass(frozen=True)
+class BakedField:
+    """What the GPU upload reads of a field (:class:`~micropatterns.core.field.NoiseField`)."""
+
+    pyramid: BakedPyramid
+    side: int
+    k: int
+    seed: int
+    tile_scale: float
+
+
+@dataclass(frozen=True)
+class BakedTable:
+    """What the GPU upload reads of a colour table (:class:`~micropatterns.core.colorfilter.ColorTable`)."""
+
+    atlas: np.ndarray
+    ndim: int
+    axes: list
+
+
 class BakedPattern(HasEstimator):
     """A bake read back as the GPU backend renders it: the attributes of a
     :class:`~micropatterns.core.pattern.Pattern` that :class:`micropatterns.gl.pattern.GPUPattern` and
@@ -177,23 +211,19 @@ class BakedPattern(HasEstimator):
 
     Attributes
     ----------
-    field : namespace
+    field : BakedField
         ``pyramid`` (``k``, ``side``, ``mean``, ``form``, ``chain`` with level l
         ``(W >> l, W >> l, 2k + (k == 2))``: ``(E.., V.., C12)``), ``side``, ``tile_scale``,
         ``seed``.
-    table : namespace
-        ``atlas`` ``(Ny, Nx, 3)`` (``(Nx, 3)`` for a 1D map), ``ndim``, ``axes`` (``lo``,
-        ``hi``, ``sigmas``, ``sizes``, ``offsets``, ``ratio``).
-    probes, max_aniso : int
-        The bake's estimator settings.
-    colour_filter : str
-        ``"diagonal"`` or ``"correlated"``, as baked.
+    table : BakedTable
+        ``atlas`` ``(Ny, Nx, 3)`` (``(Nx, 3)`` for a 1D map), ``ndim``, ``axes``
+        (:class:`~micropatterns.core.colorfilter.SigmaAxis`).
+    estimator : EstimatorSettings
+        The bake's estimator settings (``probes``, ``max_aniso``, ``colour_filter`` as baked).
     manifest : dict
     """
 
     def __init__(self, manifest: dict, blobs: dict):
-        from types import SimpleNamespace
-
         k = int(manifest["channels"])
         levels = []
         for lv in range(int(manifest["levels"])):
@@ -203,19 +233,17 @@ class BakedPattern(HasEstimator):
             levels.append(np.ascontiguousarray(m))
         noise = manifest["noise"]
         side = int(manifest["example_side"])
-        pyramid = SimpleNamespace(k=k, side=side, mean=np.asarray(noise["mean"], np.float64),
-                                  std=np.asarray(noise["std"], np.float64), form=noise["moment_form"],
-                                  chain=_Chain(levels))
+        pyramid = BakedPyramid(k=k, side=side, mean=np.asarray(noise["mean"], np.float64),
+                               std=np.asarray(noise["std"], np.float64), form=noise["moment_form"],
+                               chain=_Chain(levels))
         tiling = manifest["tiling"]
-        self.field = SimpleNamespace(pyramid=pyramid, side=side, k=k, seed=int(tiling["seed"]),
-                                     tile_scale=float(tiling["tile_scale"]))
+        self.field = BakedField(pyramid=pyramid, side=side, k=k, seed=int(tiling["seed"]),
+                                tile_scale=float(tiling["tile_scale"]))
         ct = manifest["colour_table"]
         atlas = blobs["colour_table"][..., :3]
         ndim = int(ct["ndim"])
-        axes = [SimpleNamespace(lo=float(a["lo"]), hi=float(a["hi"]), sigmas=np.asarray(a["sigmas"], np.float64),
-                                sizes=np.asarray(a["sizes"], np.int64), offsets=np.asarray(a["offsets"], np.int64),
-                                ratio=float(a["ratio"])) for a in ct["axes"]]
-        self.table = SimpleNamespace(atlas=atlas if ndim == 2 else atlas[0], ndim=ndim, axes=axes)
+        axes = [SigmaAxis.from_dict(a) for a in ct["axes"]]
+        self.table = BakedTable(atlas=atlas if ndim == 2 else atlas[0], ndim=ndim, axes=axes)
         # The bake's estimator settings, validated like any pattern's (an altered manifest
         # fails here, not in the shader).
         self.estimator = EstimatorSettings(probes=manifest["estimator"]["probes"],

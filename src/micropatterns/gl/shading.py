@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.conventions import SKY
-from ..core.settings import check_probes
 from ..core.noise import seed_mix
+from ..core.settings import check_probes
 from ..errors import MicropatternsError
 from ..shading.cpu import check_field
 from ..shading.lean import DEFAULT_MAX_ANISO, DEFAULT_PROBES, MODE_IDS, Lighting, check_mode

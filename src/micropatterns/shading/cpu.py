@@ -7,9 +7,9 @@ import numpy as np
 from ..core.batch import map_points
 from ..core.conventions import SKY
 from ..core.estimate import over_footprints
-from ..core.settings import check_probes
 from ..core.metrics import srgb8
 from ..core.reference import footprint_samples
+from ..core.settings import check_probes
 from ..errors import MicropatternsError
 from ..scene import PerspectiveView
 from .lean import DEFAULT_MAX_ANISO, DEFAULT_PROBES, Lighting, check_mode, shade_moments, shade_values

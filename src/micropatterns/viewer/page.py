@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 
+from ..core.colorfilter import SigmaAxis
 from ..core.conventions import GPU_DEFAULT, MODE_NAMES, SKY, RenderMode
 from ..core.correlated import FILTERS
 from ..core.noise import seed_mix
@@ -51,7 +50,7 @@ def pattern_uniforms(manifest: dict) -> dict:
     tiling = manifest["tiling"]
     u = gpu_pattern_uniforms(manifest["noise"]["mean"], manifest["example_side"], tiling["tile_scale"],
                              tiling["seed"])
-    u.update(table_uniforms([SimpleNamespace(**ax) for ax in table["axes"]], tuple(table["atlas_size"])))
+    u.update(table_uniforms([SigmaAxis.from_dict(ax) for ax in table["axes"]], tuple(table["atlas_size"])))
     return {name: (np.asarray(v).ravel().tolist() if isinstance(v, np.ndarray) else v) for name, v in u.items()}
 
 
