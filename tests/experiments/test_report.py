@@ -17,7 +17,7 @@ from micropatterns.experiments.evaluate import (
     VARIANT_LABELS,
     VARIANT_LEGEND,
     VARIANTS,
-    _evaluate_page,
+    evaluate_page,
     figure_captions,
 )
 
@@ -67,7 +67,7 @@ def test_plot_legend_and_tables_carry_the_words():
 def test_evaluate_page_explains_the_curves():
     metrics = {"rows": _rows(), "channels": 2, "inputs": ["a", "b"], "colormap": "m", "size": 16,
                "settings": {"probes": 0}}
-    page = _evaluate_page(metrics)
+    page = evaluate_page(metrics)
     import html
 
     assert html.escape(VARIANT_LEGEND) in page

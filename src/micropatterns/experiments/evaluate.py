@@ -255,7 +255,7 @@ def _setting_text(key: str, value) -> str:
     return str(value)
 
 
-def _evaluate_page(metrics: dict, extra_figures=()) -> str:
+def evaluate_page(metrics: dict, extra_figures=()) -> str:
 
     rows = metrics["rows"]
     settings = metrics.get("settings", {})
@@ -370,7 +370,7 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
             rows, VARIANTS, "color_rmse_srgb", title="Colour error against footprint",
             ylabel="colour RMSE (sRGB)", labels=VARIANT_LABELS))
         atomic_write_text(tmp / "metrics.json", json.dumps(metrics, indent=2, allow_nan=False) + "\n")
-        atomic_write_text(tmp / "index.html", _evaluate_page(metrics, extra_figures))
+        atomic_write_text(tmp / "index.html", evaluate_page(metrics, extra_figures))
     return metrics
 
 
