@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 from pathlib import Path
@@ -66,7 +67,6 @@ def _bench_lines(args):
 
 
 def cmd_bench(args) -> None:
-    import json
 
 
     if getattr(args, "phasor", False):

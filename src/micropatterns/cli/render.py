@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import time
 
 from ..core.colormap import linear_to_srgb
 from ..core.conventions import BACKENDS, GPU_DEFAULT, MODE_NAMES
@@ -112,7 +113,6 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
 
 def cmd_render(args) -> None:
     """Load the pattern, render the view, write the PNG."""
-    import time
 
 
     if args.bake is not None:

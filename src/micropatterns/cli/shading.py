@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from ..core.colormap import builtin
 from ..core.field import NoiseField
 from ..core.pattern import Pattern
@@ -72,7 +74,6 @@ def load_pattern(args):
 
 def evaluate_command(args) -> None:
     """``evaluate --shading specular``: the radiance experiment, its table on stdout."""
-    from pathlib import Path
 
 
     fps = check_footprints(args.size, args.footprints)

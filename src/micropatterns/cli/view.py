@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import sys
+import webbrowser
 from pathlib import Path
 
 from ..errors import UsageError
@@ -123,7 +124,6 @@ def cmd_view(args) -> None:
     print(f"micropatterns view: {entry['label']} at {server.url} (cache {cache.root}); Ctrl-C stops",
           flush=True)
     if not args.no_browser:
-        import webbrowser
 
         if not webbrowser.open(server.url):
             print(f"no browser found: open {server.url}", file=sys.stderr)

@@ -104,6 +104,8 @@ def strata_rule(n: int) -> tuple[np.ndarray, np.ndarray]:
     w : (n,) float64
         All 1/n.
     """
+    # Lazy: scipy.stats takes about 1.8 s to import here (python -X importtime), and only
+    # this rule needs it.
     from scipy.stats import norm
 
     n = _check_nodes(n)

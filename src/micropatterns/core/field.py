@@ -8,6 +8,7 @@ moment pyramids built from them once.
 from __future__ import annotations
 
 from dataclasses import dataclass, field as dc_field
+from pathlib import Path
 
 import numpy as np
 
@@ -120,7 +121,6 @@ class NoiseField:
                     channel: str = "luma", resize: bool = False, tile_scale: float = 1.0,
                     form: str = "centred", sharpen: bool = True):
         """Field from grey example images (8/16-bit, grey/RGB/RGBA/palette PNG, JPEG)."""
-        from pathlib import Path
 
 
         if isinstance(paths, (str, bytes)) or hasattr(paths, "__fspath__"):

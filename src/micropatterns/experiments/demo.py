@@ -16,6 +16,7 @@ evaluate`` keeps the seed's full sizes.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,7 +127,6 @@ def run_demo(out_dir, *, quick: bool = False, progress: bool = True) -> dict:
     dict
         The evaluation's metrics.
     """
-    import time
 
 
     s = QUICK if quick else FULL

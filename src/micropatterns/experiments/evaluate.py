@@ -23,7 +23,9 @@ the chosen S to every probe of :meth:`Pattern.filtered`.
 
 from __future__ import annotations
 
+import json
 import textwrap
+from collections import defaultdict
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -317,8 +319,6 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
         The content of ``metrics.json``: ``size``, ``channels``, ``colormap``, ``inputs``,
         ``rows`` (one :attr:`FootprintResult.row` per footprint) and ``settings``.
     """
-    import json
-    from collections import defaultdict
 
 
     fps = check_footprints(size, footprints)

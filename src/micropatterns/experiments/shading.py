@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 
 from ..core.reference import default_spp
@@ -93,7 +95,6 @@ def run_shading_evaluate(pattern, *, size: int, footprints, out_dir, inputs, pro
     ``{"unfiltered", "mean", "lean-diag", "lean"}`` and ``mean_radiance``), ``lighting``,
     ``settings``.
     """
-    import json
 
 
     field = pattern.field

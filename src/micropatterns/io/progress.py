@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import sys
 
+from tqdm import tqdm
+
 
 def _stream(file):
     # Read sys.stderr at call time: pytest's capture and redirect_stderr replace it.
@@ -41,7 +43,6 @@ def progress(iterable=None, *, total=None, desc: str | None = None, unit: str = 
     ``leave`` is False by default: a finished bar is erased, so a terminal keeps the stage
     lines and the results, not a column of 100 % bars.
     """
-    from tqdm import tqdm
 
     out = _stream(file)
     return tqdm(iterable, total=total, desc=desc, unit=unit, file=out, leave=leave,
@@ -53,7 +54,6 @@ def stage(message: str, *, enabled: bool = True, file=None) -> None:
     is False). Written through tqdm so that it does not tear a bar being drawn."""
     if not enabled:
         return
-    from tqdm import tqdm
 
     tqdm.write(message, file=_stream(file))
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 import re
@@ -13,6 +14,7 @@ from http import HTTPStatus
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
 from ..core.colormap import Colormap
 from ..core.field import NoiseField
@@ -66,9 +68,7 @@ def image_kind(data: bytes) -> str | None:
 
 def _png(img: np.ndarray) -> bytes:
     """PNG bytes of a ``(H, W, 3)`` uint8 picture."""
-    import io
 
-    from PIL import Image
 
     buf = io.BytesIO()
     Image.fromarray(np.ascontiguousarray(img)).save(buf, format="PNG")
