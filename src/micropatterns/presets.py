@@ -56,7 +56,6 @@ def _slopes(cmap: str, freq: float, angle: float, anisotropy: float):
     """Slope preset: the gradient (∂h/∂x, ∂h/∂y) of one oriented height noise, so the two
     noises are strongly correlated (shading.slope_pair; ``--shading specular``)."""
     def make(size, seed):
-
         h = spectral_noise(size, kind="oriented", frequency=freq * size / 256, bandwidth=0.4, angle=angle,
                            anisotropy=anisotropy, seed=seed)
         return slope_pair(h), builtin(cmap)
@@ -139,7 +138,6 @@ def phasor_pattern(profile: str = "sine", route: str = "procedural", *, size: in
         raise MicropatternsError(f"route {route!r} is unknown: use example or procedural")
     cmap = Colormap.load(colormap) if colormap is not None else profile_colormap(profile)
     if route == "procedural":
-
         if noises:
             raise MicropatternsError("the procedural route makes its own noise: drop --noise, or use --route example")
         pattern = GaborPattern(GaborField(preset_noise(size, seed), size), cmap, colour_filter=colour_filter)
@@ -151,7 +149,6 @@ def phasor_pattern(profile: str = "sine", route: str = "procedural", *, size: in
         load = {k: field_kw[k] for k in ("gaussianize_examples", "form", "channel", "resize") if k in field_kw}
         field = NoiseField.from_images(list(noises), seed=seed, **load)
         return Pattern(field, cmap, colour_filter=colour_filter), [str(n) for n in noises], cmap.name
-    pass
 
     examples, _ = preset_inputs("phasor-sine", size, seed)   # the Gabor pair; the map is ours
     kw = {k: field_kw[k] for k in ("gaussianize_examples", "form") if k in field_kw}

@@ -107,10 +107,8 @@ def run_bench(*, quick: bool = False, backend: str = "cpu", progress: bool = Tru
     if backend not in BACKENDS:
         raise MicropatternsError(f"backend {backend!r} is unknown: use {' or '.join(BACKENDS)}")
     if backend == "browser":
-
         return run_browser_bench(quick=quick, progress=progress)
     if backend == "gpu":
-
         return run_gpu_bench(quick=quick, progress=stage if progress else None)
 
     sizes = _sizes(quick)
@@ -151,10 +149,8 @@ def format_bench(result: dict) -> str:
     """The result as a terminal report."""
 
     if result["backend"] == "browser":
-
         return format_browser_bench(result)
     if result["backend"] == "gpu":
-
         return format_gpu_bench(result)
     pre, mem, mach = result["precompute"], result["memory"], result["machine"]
     n = pre["example_size"]

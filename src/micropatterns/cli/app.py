@@ -34,9 +34,7 @@ from .view import add_view_parser
 
 
 def cmd_evaluate(args) -> None:
-
     if args.shading == "specular":
-
         return evaluate_command(args)
 
 
@@ -52,7 +50,6 @@ def cmd_evaluate(args) -> None:
 
 
 def cmd_demo(args) -> None:
-
     metrics = run_demo(args.out, quick=args.quick, progress=not args.quiet)
     page = (Path(args.out) / "index.html").resolve()
     print(summary_table(metrics["rows"]))
@@ -70,7 +67,6 @@ def cmd_bench(args) -> None:
 
 
     if getattr(args, "phasor", False):
-
         if args.backend != "gpu":
             raise UsageError("bench --phasor times the GLSL procedural route: add --backend gpu")
         result = run_phasor_bench(quick=args.quick, progress=_bench_lines(args))

@@ -92,7 +92,6 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
 def cmd_bake(args) -> None:
     """Load the pattern of ``args``, write the bake, print one line per file."""
 
-
     # An engine renders in real time: the include defaults to the GPU renderer's setting.
     if args.probes is None:
         args.probes = GPU_DEFAULT["probes"]

@@ -99,7 +99,6 @@ def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filte
 def _load_pattern(args):
     """The pattern of ``evaluate``'s inputs, its input names and its colour map's name."""
 
-
     if wants_phasor(args):   # --phasor / --route: either route of a phasor pattern
         return load_phasor(args)
     gaussianize = not args.no_gaussianize

@@ -114,9 +114,7 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
 def cmd_render(args) -> None:
     """Load the pattern, render the view, write the PNG."""
 
-
     if args.bake is not None:
-
         pattern = bake_for_render(args)
     else:
         pattern = load_pattern(args)[0] if args.shading == "specular" else _load_pattern(args)[0]
@@ -130,7 +128,6 @@ def cmd_render(args) -> None:
               spp=args.spp, seed=args.seed)
     t0 = time.perf_counter()
     if args.shading == "specular":
-
         img, what = render_command(args, pattern, view)
     elif args.filter in SHADING_ONLY:
         raise UsageError(f"--filter {args.filter} filters normals: add --shading specular")

@@ -75,7 +75,6 @@ def load_pattern(args):
 def evaluate_command(args) -> None:
     """``evaluate --shading specular``: the radiance experiment, its table on stdout."""
 
-
     fps = check_footprints(args.size, args.footprints)
     pattern, inputs = load_pattern(args)
     metrics = run_shading_evaluate(pattern, size=args.size, footprints=fps, out_dir=args.out, inputs=inputs,

@@ -124,7 +124,6 @@ def cmd_view(args) -> None:
     print(f"micropatterns view: {entry['label']} at {server.url} (cache {cache.root}); Ctrl-C stops",
           flush=True)
     if not args.no_browser:
-
         if not webbrowser.open(server.url):
             print(f"no browser found: open {server.url}", file=sys.stderr)
     try:

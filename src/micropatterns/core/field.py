@@ -122,7 +122,6 @@ class NoiseField:
                     form: str = "centred", sharpen: bool = True):
         """Field from grey example images (8/16-bit, grey/RGB/RGBA/palette PNG, JPEG)."""
 
-
         if isinstance(paths, (str, bytes)) or hasattr(paths, "__fspath__"):
             paths = [paths]
         arrays = load_examples(list(paths), channel=channel, resize=resize)

@@ -128,7 +128,6 @@ def run_demo(out_dir, *, quick: bool = False, progress: bool = True) -> dict:
         The evaluation's metrics.
     """
 
-
     s = QUICK if quick else FULL
     figures = []
     patterns = {}

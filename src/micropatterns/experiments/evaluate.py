@@ -258,7 +258,6 @@ def _setting_text(key: str, value) -> str:
 
 
 def evaluate_page(metrics: dict, extra_figures=()) -> str:
-
     rows = metrics["rows"]
     settings = metrics.get("settings", {})
     what = (f"{metrics['channels']} noise(s) {', '.join(metrics['inputs'])} through colour map "
@@ -320,7 +319,6 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
         ``rows`` (one :attr:`FootprintResult.row` per footprint) and ``settings``.
     """
 
-
     fps = check_footprints(size, footprints)
     size = int(size)
     field = pattern.field
@@ -378,7 +376,6 @@ def summary_table(rows: Sequence[dict], key: str = "color_rmse_srgb") -> str:
     """The terminal summary of an evaluation: per footprint, the colour error of the naive
     MIP, of the method and of the exact-moment filter, and how many times the method beats
     the naive MIP; then what the columns are."""
-    pass
 
     shown = ("naive", "approx_approx", "exact_exact")
 

@@ -96,7 +96,6 @@ def run_shading_evaluate(pattern, *, size: int, footprints, out_dir, inputs, pro
     ``settings``.
     """
 
-
     field = pattern.field
     check_field(field)
     fps = check_footprints(size, footprints)

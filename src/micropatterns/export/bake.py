@@ -229,7 +229,6 @@ def _bake(pattern, dtype: str, bar=None):
     encoded: dict[str, bytes] = {}
     files = {}
     if bar is not None:
-
         add_work(bar, len(blobs))
     for name, a in blobs.items():
         if bar is not None:

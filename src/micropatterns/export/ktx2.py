@@ -54,7 +54,6 @@ def _encode(name: str, a: np.ndarray, dtype: str) -> bytes:
 
 
 def _version() -> str:
-
     return str(__version__)
 
 

@@ -28,7 +28,6 @@ class GaborGPU:
     k = 2
 
     def __init__(self, pattern: "GaborPattern", ctx=None, *, table_dtype: str = "f2"):
-
         self.pattern = pattern
         self.ctx = ctx if ctx is not None else default_context()
         nz = pattern.field.noise

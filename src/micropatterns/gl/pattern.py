@@ -50,7 +50,6 @@ class GPUPattern:
     modes = tuple(RenderMode)
 
     def __init__(self, pattern, ctx=None, *, moment_dtype: str = "f4", table_dtype: str = "f2"):
-
         if moment_dtype not in MOMENT_DTYPES:
             raise MicropatternsError(f"moment_dtype {moment_dtype!r} is unknown: use f4, f2 or u1")
         if table_dtype not in TABLE_DTYPES:

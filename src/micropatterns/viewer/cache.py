@@ -69,7 +69,6 @@ def image_kind(data: bytes) -> str | None:
 def _png(img: np.ndarray) -> bytes:
     """PNG bytes of a ``(H, W, 3)`` uint8 picture."""
 
-
     buf = io.BytesIO()
     Image.fromarray(np.ascontiguousarray(img)).save(buf, format="PNG")
     return buf.getvalue()
@@ -264,7 +263,6 @@ class Cache:
 
     # ---------------------------------------------------------------- reading
     def manifest(self, pid: str) -> dict:
-
         try:
             return json.loads((self.bake_dir(pid) / MANIFEST).read_text(encoding="utf-8"))
         except (OSError, ValueError):
@@ -276,7 +274,6 @@ class Cache:
         if not _ID.match(pid) or not _NAME.match(name) or sub not in ("bake", "inputs"):
             raise ViewerError("not found", HTTPStatus.NOT_FOUND)
         if sub == "bake":
-
             root = self.bake_dir(pid)
             allowed = {MANIFEST} | {f["bin"] for f in self.manifest(pid).get("files", {}).values()}
         else:
