@@ -22,7 +22,7 @@ FIGURES = (
 )
 OUTPUTS = set(FIGURES) | {"error_vs_footprint.svg", "metrics.json", "index.html"}
 ROW_KEYS = {"footprint", "pixels", "spp", "mean_rmse", "std_rmse", "var_rmse",
-            "color_rmse", "color_rmse_srgb", "color_delta_e"}
+            "color_rmse", "color_rmse_srgb", "color_delta_e", "cost"}
 SIZE, FOOTPRINTS = 64, (1, 4, 16)
 
 
@@ -56,6 +56,9 @@ def check_metrics(m: dict, *, size: int, channels: int, footprints, inputs: int)
         assert row["footprint"] == f and isinstance(row["footprint"], int)
         assert row["pixels"] == (size // f) ** 2 and isinstance(row["pixels"], int)
         assert isinstance(row["spp"], int) and row["spp"] >= 1
+        cost = row["cost"]
+        assert set(cost) == {"probes_per_pixel", "fetches_per_pixel", "max_fetches_per_pixel"}
+        assert cost["probes_per_pixel"] >= 1 and cost["fetches_per_pixel"] >= 5 * cost["probes_per_pixel"]
         for key in ("mean_rmse", "std_rmse", "var_rmse"):
             assert isinstance(row[key], list) and len(row[key]) == channels
             for x in row[key]:
@@ -114,7 +117,7 @@ def test_evaluate_svg_and_page(camo_run):
 def test_evaluate_prints_summary(camo_run):
     _, stdout = camo_run
     header = stdout.splitlines()[0].split()
-    assert header == ["footprint", "naive", "approx_approx", "exact_exact", "naive/approx"]
+    assert header == ["footprint", "naive", "approx_approx", "exact_exact", "naive/approx", "fetches/px"]
     assert len([ln for ln in stdout.splitlines() if ln.split() and ln.split()[0].isdigit()]) == len(FOOTPRINTS)
 
 
@@ -261,3 +264,36 @@ def test_evaluate_authors_inputs(authors_dir: Path, tmp_path, capsys):
     m = json.loads((out / "metrics.json").read_text())
     check_metrics(m, size=256, channels=2, footprints=(1, 2, 4, 8, 16, 32, 64, 128), inputs=2)
     assert m["inputs"] == [str(p) for p in noises] and m["colormap"] == str(cmap)
+
+
+def test_evaluate_realtime_is_the_gpu_default(tmp_path, capsys):
+    """--realtime evaluates GPU_DEFAULT on the CPU path and records it and its cost."""
+    from micropatterns.render import GPU_DEFAULT
+
+    out = tmp_path / "rt"
+    assert cli.main(["evaluate", "--preset", "camo", "--preset-size", "64", "--size", "32",
+                     "--footprints", "4,16", "--realtime", "--quiet", "--out", str(out)]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    s = m["settings"]
+    assert s["estimator"].startswith("realtime")
+    assert (s["probes"], s["max_aniso"], s["mixture"]) == (GPU_DEFAULT["probes"], GPU_DEFAULT["max_aniso"],
+                                                           GPU_DEFAULT["mixture"])
+    # square footprints: one probe, 3 moment + 4 colour-table fetches
+    assert [r["cost"]["fetches_per_pixel"] for r in m["rows"]] == [7.0, 7.0]
+    assert "fetches/px" in capsys.readouterr().out
+    default = tmp_path / "auto"
+    assert cli.main(["evaluate", "--preset", "camo", "--preset-size", "64", "--size", "32",
+                     "--footprints", "16", "--quiet", "--out", str(default)]) == 0
+    auto = json.loads((default / "metrics.json").read_text())
+    assert auto["settings"]["estimator"] == "custom" and auto["rows"][0]["cost"]["probes_per_pixel"] > 1
+
+
+@pytest.mark.parametrize("extra, named", [(["--probes", "2"], "--probes"),
+                                          (["--subtexel-covariance"], "--subtexel-covariance"),
+                                          (["--shading", "specular"], "--shading specular")])
+def test_evaluate_realtime_refuses_other_settings(tmp_path, capsys, extra, named):
+    out = tmp_path / "x"
+    assert cli.main(["evaluate", "--preset", "camo", "--realtime", *extra, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--realtime" in err[0] and named in err[0], err
+    assert not out.exists()

@@ -80,7 +80,7 @@ def test_evaluate_page_explains_the_curves():
 
 def test_summary_table_names_its_columns():
     text = experiments_evaluate.summary_table(_rows())
-    assert text.splitlines()[0].split() == ["footprint", "naive", "approx_approx", "exact_exact", "naive/approx"]
+    assert text.splitlines()[0].split() == ["footprint", "naive", "approx_approx", "exact_exact", "naive/approx", "fetches/px"]
     for v in ("naive", "approx_approx", "exact_exact"):
         assert f"{v}: {VARIANT_LABELS[v]}" in text
 

@@ -10,6 +10,8 @@ from pathlib import Path
 
 from ..bench.cpu import format_bench, run_bench
 from ..bench.phasor import format_phasor_bench, run_phasor_bench
+from ..core.conventions import GPU_DEFAULT
+from ..core.estimate import DEFAULT_PROBES
 from ..errors import MicropatternsError, UsageError
 from ..experiments.demo import run_demo
 from ..experiments.evaluate import DEFAULT_FOOTPRINTS, check_footprints, run_evaluate, summary_table
@@ -34,15 +36,23 @@ from .view import add_view_parser
 
 
 def cmd_evaluate(args) -> None:
+    if args.realtime:
+        clash = [o for o, given in (("--probes", args.probes is not None),
+                                    ("--subtexel-covariance", args.subtexel_covariance),
+                                    ("--shading specular", args.shading == "specular"),
+                                    ("--phasor/--route", wants_phasor(args))) if given]
+        if clash:
+            raise UsageError(f"--realtime is the GPU default's own setting: drop {', '.join(clash)}")
     if args.shading == "specular":
         return evaluate_command(args)
-
-
     if wants_phasor(args):
         return evaluate_phasor(args)
     fps = check_footprints(args.size, args.footprints)  # before the slow loading
     pattern, inputs, cmap_name = _load_pattern(args)
+    if args.realtime:
+        pattern.estimator = pattern.estimator.with_(**GPU_DEFAULT)
     metrics = run_evaluate(pattern, size=args.size, footprints=fps, probes=args.probes, spp=args.spp,
+                           estimator_label="realtime (the GPU default)" if args.realtime else None,
                            seed=args.seed, out_dir=args.out, inputs=inputs, colormap_name=cmap_name,
                            colour_filter=args.colour_filter, progress=not args.quiet)
     print(summary_table(metrics["rows"]))
@@ -158,7 +168,8 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Run the seed's experiments on a pattern: per footprint, the estimated "
                                     "moments and filtered colours against a supersampled reference.",
                         epilog=_EVALUATE_EXAMPLES, formatter_class=raw)
-    pa = add_pattern_arguments(ev)
+    # None = not given (--realtime refuses it); the pattern's default is 0, automatic.
+    pa = add_pattern_arguments(ev, probes_default=None, probes_shown=f"{DEFAULT_PROBES}, automatic")
     ex = ev.add_argument_group("experiment")
     ex.add_argument("--footprints", type=_footprints, default=DEFAULT_FOOTPRINTS, metavar="LIST",
                     help="footprints in texels, comma-separated (default 1,2,4,...,128)")
@@ -166,6 +177,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="side of the evaluated region in texels, >= the largest footprint (default 1024)")
     ex.add_argument("--spp", type=_positive_int, default=None, metavar="N",
                     help="reference samples per pixel (default: 64 to 4096, growing with the footprint)")
+    pa.add_argument("--realtime", action="store_true",
+                    help="evaluate exactly the GPU default estimator on the CPU path (micropatterns.render."
+                         f"GPU_DEFAULT: probes {GPU_DEFAULT['probes']}, aniso {GPU_DEFAULT['max_aniso']}, "
+                         "probe mixture); metrics.json records the setting and its texture fetches per pixel")
     pa.add_argument("--subtexel-covariance", action="store_true",
                     help="take the estimator probes' covariance from the spread of the probe grid (sub-texel "
                          "and cross-tile variation, with its correlation), the pyramid's variances as a floor; "

@@ -64,7 +64,8 @@ def _footprints(text: str) -> tuple[int, ...]:
     return fps
 
 
-def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filter: bool = True):
+def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filter: bool = True,
+                          probes_shown: str | None = None):
     """The options that say which pattern a command works on, shared by evaluate, bake and
     render (read back by :func:`_load_pattern`); returns the "pattern" argument group."""
     src = parser.add_argument_group("inputs (either --preset, or --noise and --colormap)")
@@ -83,7 +84,7 @@ def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filte
     pa.add_argument("--no-gaussianize", action="store_true",
                     help="use the examples as they are instead of Gaussianising them")
     pa.add_argument("--moments", choices=FORMS, default="centred", help="moment storage form (default centred)")
-    shown = "the renderer's quality setting" if probes_default is None else probes_default
+    shown = probes_shown or ("the renderer's quality setting" if probes_default is None else probes_default)
     pa.add_argument("--probes", type=_count, default=probes_default, metavar="K",
                     help=f"estimator probes per footprint side, 0 = automatic, 1 = the seed's estimator "
                          f"(default {shown})")

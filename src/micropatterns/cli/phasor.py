@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..core.colormap import PROFILES, phasor_map
+from ..core.estimate import DEFAULT_PROBES
 from ..errors import MicropatternsError
 from ..experiments.evaluate import check_footprints, run_evaluate, summary_table
 from ..experiments.phasor import profiles_figure
@@ -67,7 +68,8 @@ def evaluate_command(args) -> None:
     pattern, inputs, cmap_name = load_pattern(args)
     procedural = isinstance(pattern, GaborPattern)
     # The example route's automatic probes use 1-texel cells (EXAMPLE_CELL_TEXELS).
-    probes = args.probes if procedural or args.probes != 0 else probe_rule()
+    given = DEFAULT_PROBES if args.probes is None else args.probes
+    probes = given if procedural or given != 0 else probe_rule()
     maps = [phasor_map(p) for p in PROFILES]
     if pattern.cmap.name not in [m.name for m in maps]:
         maps.append(pattern.cmap)

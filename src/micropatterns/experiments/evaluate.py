@@ -36,6 +36,7 @@ from ..core.correlated import check_filter
 from ..core.metrics import mean_delta_e, moment_rmse, rmse, rmse_srgb
 from ..core.reference import supersample
 from ..errors import MicropatternsError
+from ..gl.cost import filtered_cost
 from ..io.atomic import atomic_directory, atomic_write_text
 from ..io.png import write_png
 from ..io.progress import progress as progress_bar
@@ -279,6 +280,7 @@ def evaluate_page(metrics: dict, extra_figures=()) -> str:
 
 
 def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, spp: int | None = None,
+                 estimator_label: str | None = None,
                  seed: int = 0, out_dir, inputs, colormap_name: str, progress: bool = True,
                  colour_filter: str | None = None, extra_figures=()) -> dict:
     """Run the experiment at every footprint and write its figures, plot, metrics and page.
@@ -297,6 +299,10 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
         Reference samples per pixel (default: :func:`~micropatterns.core.reference.default_spp`).
     seed : int
         Reference jitter seed.
+    estimator_label : str, optional
+        What the estimator setting is (e.g. ``"realtime"``: the GPU default), recorded as
+        ``settings.estimator``. Every row records what ours costs on the GPU
+        (``cost``: probes and texture fetches per pixel, :func:`micropatterns.gl.cost.filtered_cost`).
     out_dir : path
         Output directory, replaced as a whole once everything is written (nothing is left
         behind on failure): ``fig00_overview.png`` … ``fig07_approx_approx.png``,
@@ -338,6 +344,9 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
                                          colour_filter=colour_filter)
                 if rule:
                     res.row["probes"] = p
+                _, dx, dy = footprint_pixels(size, f, field.side)
+                res.row["cost"] = filtered_cost(dx, dy, field.side, field.k, pattern.estimator.with_(
+                    probes=p, colour_filter=colour_filter))
                 rows.append(res.row)
                 for fig, label, tile in _figure_tiles(res, field):
                     tiles[fig][label].append(tile)
@@ -349,8 +358,10 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
             "inputs": [str(i) for i in inputs],
             "rows": rows,
             "settings": {
+                "estimator": estimator_label or "custom",
                 "probes": getattr(rule, "description", "per footprint") if rule else probes,
                 "max_aniso": int(pattern.max_aniso),
+                "mixture": bool(pattern.estimator.mixture),
                 "colour_filter": colour_filter,
                 "subtexel_covariance": bool(pattern.subtexel),
                 "seed": int(seed),
@@ -383,9 +394,13 @@ def summary_table(rows: Sequence[dict], key: str = "color_rmse_srgb") -> str:
         a = r[key]["approx_approx"]
         return r[key]["naive"] / a if a > 0 else float("inf")
 
+    def fetches(r):
+        return r["cost"]["fetches_per_pixel"] if "cost" in r else "-"
+
     table = text_table(Table(
-        ["footprint", *shown, "naive/approx"],
-        [[r["footprint"], *(r[key][v] for v in shown), ratio(r)] for r in rows],
+        ["footprint", *shown, "naive/approx", "fetches/px"],
+        [[r["footprint"], *(r[key][v] for v in shown), ratio(r), fetches(r)] for r in rows],
     ))
     return "\n".join([table, "", *(f"  {v}: {VARIANT_LABELS[v]}" for v in shown),
+                      "  fetches/px: texture fetches per pixel of ours on the GPU (gl.cost)",
                       textwrap.fill(VARIANT_LEGEND, 100)])
