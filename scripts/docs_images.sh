@@ -27,7 +27,7 @@ $PY - "$TMP/bake" "$IMG/example_page.png" <<'PYEOF'
 import functools, sys, threading
 from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
 from playwright.sync_api import sync_playwright
-from micropatterns.bench_browser import launch
+from micropatterns.bench.browser import launch
 
 class Quiet(SimpleHTTPRequestHandler):
     def log_message(self, *args):
