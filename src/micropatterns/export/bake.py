@@ -17,7 +17,7 @@ can draw the filtered pattern without this package:
   hash, the table's σ ladders, the estimator's settings and, per file, its shape, dtype
   and SHA-256.
 * ``micropatterns.glsl``, ``micropatterns_es300.glsl`` — the standalone GLSL include
-  (:mod:`micropatterns.bake_glsl`): the shader library flattened, this bake's values baked
+  (:mod:`micropatterns.export.include`): the shader library flattened, this bake's values baked
   in; only the samplers are left to bind.
 * ``example/index.html`` — a WebGL2 page that loads the ``.bin`` files and the ES include
   and renders the plane (package data ``example_page/index.html``).

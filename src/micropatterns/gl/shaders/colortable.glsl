@@ -11,7 +11,7 @@
 // Defines: MP_K (1 or 2 axes), MP_MAX_COPIES (size of the per-axis uniform arrays).
 
 #ifndef MP_MAX_COPIES
-#error "MP_MAX_COPIES must be defined by the host (micropatterns.gpu)"
+#error "MP_MAX_COPIES must be defined by the host (micropatterns.gl)"
 #endif
 
 uniform sampler2D mp_table;

@@ -11,7 +11,7 @@
 #include "colortable.glsl"
 
 #ifndef MP_CORR_NODES
-#error "MP_CORR_NODES must be defined by the host (micropatterns.gpu)"
+#error "MP_CORR_NODES must be defined by the host (micropatterns.gl)"
 #endif
 
 uniform vec2 mp_corr_node[MP_CORR_NODES];   // (z_i, w_i) of the rule

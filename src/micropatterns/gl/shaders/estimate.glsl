@@ -1,7 +1,7 @@
 // estimate.glsl — statistics of the noise over texels and pixel footprints (METHOD §4).
 // Mirrors micropatterns/estimate.py function for function.
 //
-// Defines (from micropatterns.gpu, whose values come from estimate.py — one source of truth):
+// Defines (from micropatterns.gl.glsl, whose values come from core/estimate.py — one source of truth):
 //   MP_AUTO_MIN_PROBES, MP_AUTO_CELL_TEXELS, MP_MAX_PROBES_PER_PIXEL (automatic probes = 0),
 //   MP_CAPPED_PROBE_WIDTHS (widest probe of a capped footprint, in footprint widths),
 //   MP_COVARIANCE (1: also estimate the covariance of the two noises; reads mp_covariance).

@@ -1,7 +1,7 @@
 // library.glsl — the entry points for a user's own shader: the pattern at a uv, filtered over
 // the pixel's footprint, with the footprint from screen derivatives or given explicitly.
 // The standalone include of a bake (micropatterns.glsl) is this file with every #include
-// flattened (micropatterns.bake_glsl).
+// flattened (micropatterns.export.include).
 //
 // uv is in example periods ([0, 1) = one example); a pixel covers uv + s·dx + t·dy,
 // s, t ∈ [−½, ½]. The sign of dx or dy does not matter (the parallelogram is symmetric).

@@ -5,7 +5,7 @@
 //          MP_MOMENT_AFFINE (1: values are stored scaled/biased, e.g. RGBA8; undo after filtering).
 
 #ifndef MP_K
-#error "MP_K (1 or 2) must be defined by the host (micropatterns.gpu)"
+#error "MP_K (1 or 2) must be defined by the host (micropatterns.gl)"
 #endif
 
 // The pyramid of the CENTRED examples (E0 − ē), uploaded level by level from the CPU chain:

@@ -13,7 +13,7 @@
 #include "strata.glsl"
 
 #ifndef MP_MIXTURE
-#error "MP_MIXTURE must be defined by the host (micropatterns.gpu)"
+#error "MP_MIXTURE must be defined by the host (micropatterns.gl)"
 #endif
 #ifndef MP_CORRELATED
 #define MP_CORRELATED 0

@@ -8,7 +8,7 @@
 #include "pattern.glsl"
 
 #ifndef MP_MODE
-#error "MP_MODE must be defined by the host (micropatterns.gpu)"
+#error "MP_MODE must be defined by the host (micropatterns.gl)"
 #endif
 
 uniform vec3 mp_sky;          // linear RGB of sky pixels (micropatterns.render.SKY)

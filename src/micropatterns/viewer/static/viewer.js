@@ -358,7 +358,7 @@
       return;
     }
     // The reference: n² strata in passes of at most 64, summed by additive blending (as
-    // micropatterns.gpu.GPURenderer does).
+    // micropatterns.gl.renderer.GPURenderer does).
     const n = refStrata();
     gl.clearColor(0, 0, 0, 0);
     gl.clear(gl.COLOR_BUFFER_BIT);
