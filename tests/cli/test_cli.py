@@ -14,6 +14,7 @@ import pytest
 from PIL import Image
 
 from micropatterns.cli import app as cli
+from micropatterns.io.atomic import MARKER
 from micropatterns.experiments.evaluate import VARIANT_LABELS, VARIANT_LEGEND, VARIANTS
 
 FIGURES = (
@@ -21,6 +22,8 @@ FIGURES = (
     "fig04_exact_exact.png", "fig05_approx_exact.png", "fig06_exact_approx.png", "fig07_approx_approx.png",
 )
 OUTPUTS = set(FIGURES) | {"error_vs_footprint.svg", "metrics.json", "index.html"}
+#: What an evaluate folder holds: its outputs and the marker saying micropatterns wrote them.
+WRITTEN = OUTPUTS | {MARKER}
 ROW_KEYS = {"footprint", "pixels", "spp", "mean_rmse", "std_rmse", "var_rmse",
             "color_rmse", "color_rmse_srgb", "color_delta_e", "cost"}
 SIZE, FOOTPRINTS = 64, (1, 4, 16)
@@ -79,7 +82,7 @@ def check_metrics(m: dict, *, size: int, channels: int, footprints, inputs: int)
 
 def test_evaluate_writes_all_files(camo_run):
     out, _ = camo_run
-    assert {p.name for p in out.iterdir()} == OUTPUTS
+    assert {p.name for p in out.iterdir()} == WRITTEN
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]  # no temporary left
 
 
@@ -121,19 +124,33 @@ def test_evaluate_prints_summary(camo_run):
     assert len([ln for ln in stdout.splitlines() if ln.split() and ln.split()[0].isdigit()]) == len(FOOTPRINTS)
 
 
-def test_evaluate_replaces_existing_output(tmp_path, capsys):
+def test_evaluate_replaces_its_own_output_only(tmp_path, capsys):
+    """A folder micropatterns did not write is refused and kept; --force replaces it; an
+    earlier evaluate output is replaced; a file added to it makes the folder refused again."""
     out = tmp_path / "out"
     out.mkdir()
-    (out / "stale.txt").write_text("old")
+    (out / "thesis.txt").write_text("precious")
     args = ["evaluate", "--preset", "green", "--preset-size", "16", "--size", "16", "--footprints", "1,4",
-            "--spp", "4", "--probes", "1", "--moments", "raw", "--no-gaussianize", "--out", str(out)]
-    assert cli.main(args) == 0
-    assert {p.name for p in out.iterdir()} == OUTPUTS
+            "--spp", "4", "--probes", "1", "--moments", "raw", "--no-gaussianize", "--quiet", "--out", str(out)]
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "was not written by micropatterns" in err[0] and "--force" in err[0], err
+    assert sorted(p.name for p in out.iterdir()) == ["thesis.txt"]
+    assert (out / "thesis.txt").read_text() == "precious"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left
+    assert cli.main([*args, "--force"]) == 0
+    assert {p.name for p in out.iterdir()} == WRITTEN
     m = json.loads((out / "metrics.json").read_text())
     check_metrics(m, size=16, channels=1, footprints=(1, 4), inputs=1)
     assert all(r["spp"] == 4 for r in m["rows"])
     assert m["settings"]["probes"] == 1 and m["settings"]["moments"] == "raw"
     assert m["settings"]["gaussianized"] is False
+    assert cli.main(args) == 0  # its own earlier output: replaced
+    (out / "notes.txt").write_text("mine")
+    assert cli.main(args) == 2
+    assert "'notes.txt'" in capsys.readouterr().err and (out / "notes.txt").read_text() == "mine"
+    assert cli.main(["bake", "--preset", "green", "--preset-size", "16", "--quiet", "-o", str(out)]) == 2
+    assert (out / "notes.txt").exists() and (out / "metrics.json").exists()
 
 
 # --------------------------------------------------------------------------- help
@@ -194,7 +211,7 @@ def test_demo_quick(tmp_path, capsys):
         assert html.escape(f"{v}: {VARIANT_LABELS[v]}") in page, v
     svg = (out / "evaluate" / "error_vs_footprint.svg").read_text()
     assert html.escape(f"exact_exact: {VARIANT_LABELS['exact_exact']}") in svg
-    assert {p.name for p in (out / "evaluate").iterdir()} == OUTPUTS
+    assert {p.name for p in (out / "evaluate").iterdir()} == WRITTEN
     m = json.loads((out / "evaluate" / "metrics.json").read_text())
     check_metrics(m, size=32, channels=2, footprints=(1, 4, 16), inputs=2)
 
@@ -260,7 +277,7 @@ def test_evaluate_authors_inputs(authors_dir: Path, tmp_path, capsys):
     args = ["evaluate", "--noise", str(noises[0]), "--noise", str(noises[1]), "--colormap", str(cmap),
             "--size", "256", "--spp", "16", "--out", str(out)]
     assert cli.main(args) == 0
-    assert {p.name for p in out.iterdir()} == OUTPUTS
+    assert {p.name for p in out.iterdir()} == WRITTEN
     m = json.loads((out / "metrics.json").read_text())
     check_metrics(m, size=256, channels=2, footprints=(1, 2, 4, 8, 16, 32, 64, 128), inputs=2)
     assert m["inputs"] == [str(p) for p in noises] and m["colormap"] == str(cmap)

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from micropatterns.io.atomic import MARKER
 from micropatterns.errors import MicropatternsError
 from micropatterns.export import bake
 from micropatterns.export.bake import bake_arrays, write_bake
@@ -119,7 +120,7 @@ def test_round_trip_float32_is_exact(pattern, tmp_path):
     rest = {k: v for k, v in lm.items() if k not in ("ktx2", "inputs")}
     assert rest == json.loads(json.dumps(m))
     expected = ({e["bin"] for e in m["files"].values()} | set(lm["ktx2"]) | {"manifest.json", "example"}
-                | {m["shaders"]["gl330"], m["shaders"]["es300"]})
+                | {m["shaders"]["gl330"], m["shaders"]["es300"], MARKER})
     assert set(p.name for p in out.iterdir()) == expected
 
 
@@ -167,8 +168,9 @@ def test_bakes_are_byte_identical(camo, tmp_path, dtype):
     again = load_preset("camo", 64)
     b = write_bake(again, tmp_path / "two" / "nested", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"})
     fa, fb = _files(a), _files(b)
-    # .bin per level (moments, covariance) + table, 3 KTX2, manifest, 2 GLSL includes, example page
-    assert fa == fb and len(fa) == 2 * 7 + 1 + 3 + 1 + 2 + 1
+    # .bin per level (moments, covariance) + table, 3 KTX2, manifest, 2 GLSL includes, example page,
+    # the output marker (its listing has no date: identical too)
+    assert fa == fb and len(fa) == 2 * 7 + 1 + 3 + 1 + 2 + 1 + 1
 
 
 def test_other_seed_other_bake(tmp_path):

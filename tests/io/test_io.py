@@ -704,7 +704,7 @@ def test_atomic_directory_success_and_replace(tmp_path):
     assert (target / "one.txt").read_text() == "1"
     with io_atomic.atomic_directory(target) as d:
         (d / "two.txt").write_text("2")
-    assert sorted(p.name for p in target.iterdir()) == ["two.txt"]
+    assert sorted(p.name for p in target.iterdir()) == [io_atomic.MARKER, "two.txt"]
     assert sorted(p.name for p in target.parent.iterdir()) == ["out"]
     umask = os.umask(0o022)
     os.umask(umask)
@@ -716,12 +716,51 @@ def test_atomic_directory_failure_cleans_up(tmp_path):
     target.mkdir()
     (target / "keep.txt").write_text("keep")
     with pytest.raises(RuntimeError, match="boom"):
-        with io_atomic.atomic_directory(target) as d:
+        with io_atomic.atomic_directory(target, force=True) as d:
             (d / "partial.txt").write_text("x")
             (d / "nested").mkdir()
             raise RuntimeError("boom")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
     assert sorted(p.name for p in target.iterdir()) == ["keep.txt"]
+
+
+def test_atomic_directory_never_replaces_what_it_did_not_write(tmp_path):
+    """Refused, and kept as it was: a foreign folder, another command's output, an output with a
+    file added, a link, a forged or corrupt marker; replaced: an empty folder, its own output."""
+    def write(target, kind="bake", **kw):
+        with io_atomic.atomic_directory(target, kind=kind, **kw) as d:
+            (d / "new.txt").write_text("new")
+
+    def refused(target, *words, kind="bake"):
+        before = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*"))
+        with pytest.raises(MicropatternsError) as excinfo:
+            write(target, kind)
+        assert_one_line_error(excinfo, target, *words)
+        assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == before
+
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    write(empty)
+    assert (empty / "new.txt").exists()
+    write(empty)                          # its own output, same command: replaced
+    refused(empty, "evaluate", "bake", "--force", kind="evaluate")
+    (empty / "sub").mkdir()
+    refused(empty, "'sub'", "did not write")
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "thesis.txt").write_text("precious")
+    refused(foreign, "was not written by micropatterns", "--force")
+    (foreign / io_atomic.MARKER).write_text('{"kind": "bake", "paths": [')   # corrupt
+    refused(foreign, "was not written by micropatterns")
+    (foreign / io_atomic.MARKER).write_text("[" * 100000 + "]" * 100000)   # too deep for json
+    refused(foreign, "was not written by micropatterns")
+    (foreign / io_atomic.MARKER).write_text('{"kind": "bake", "paths": ["thesis.txt"]}')  # forged
+    write(foreign)   # a marker is a promise: what it lists may go
+    link = tmp_path / "link"
+    link.symlink_to(foreign, target_is_directory=True)
+    refused(link, "symbolic link", "--force")
+    write(foreign, force=True)
+    assert sorted(p.name for p in foreign.iterdir()) == [io_atomic.MARKER, "new.txt"]
 
 
 def test_atomic_directory_refuses_file(tmp_path):

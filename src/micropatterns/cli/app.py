@@ -15,7 +15,7 @@ from ..core.estimate import DEFAULT_PROBES
 from ..errors import MicropatternsError, UsageError
 from ..experiments.demo import run_demo
 from ..experiments.evaluate import DEFAULT_FOOTPRINTS, check_footprints, run_evaluate, summary_table
-from ..io.atomic import atomic_write_text
+from ..io.atomic import atomic_write_text, check_output_directory
 from ..io.progress import stage
 from ..presets import PRESET_NAMES
 from .bake import add_bake_parser
@@ -26,6 +26,7 @@ from .options import (
     _one_line,
     _Parser,
     _positive_int,
+    add_force_argument,
     add_pattern_arguments,
     add_quiet_argument,
 )
@@ -43,6 +44,8 @@ def cmd_evaluate(args) -> None:
                                     ("--phasor/--route", wants_phasor(args))) if given]
         if clash:
             raise UsageError(f"--realtime is the GPU default's own setting: drop {', '.join(clash)}")
+    # Before the slow work: refuse a folder micropatterns did not write (issue 16).
+    check_output_directory(args.out, "evaluate", force=args.force)
     if args.shading == "specular":
         return evaluate_command(args)
     if wants_phasor(args):
@@ -54,13 +57,14 @@ def cmd_evaluate(args) -> None:
     metrics = run_evaluate(pattern, size=args.size, footprints=fps, probes=args.probes, spp=args.spp,
                            estimator_label="realtime (the GPU default)" if args.realtime else None,
                            seed=args.seed, out_dir=args.out, inputs=inputs, colormap_name=cmap_name,
-                           colour_filter=args.colour_filter, progress=not args.quiet)
+                           colour_filter=args.colour_filter, progress=not args.quiet, force=args.force)
     print(summary_table(metrics["rows"]))
     print(f"colour RMSE of the sRGB values; wrote {Path(args.out) / 'index.html'}")
 
 
 def cmd_demo(args) -> None:
-    metrics = run_demo(args.out, quick=args.quick, progress=not args.quiet)
+    check_output_directory(args.out, "demo", force=args.force)
+    metrics = run_demo(args.out, quick=args.quick, progress=not args.quiet, force=args.force)
     page = (Path(args.out) / "index.html").resolve()
     print(summary_table(metrics["rows"]))
     print(f"colour RMSE of the sRGB values; wrote {page}")
@@ -189,6 +193,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_phasor_arguments(ev)
     ev.add_argument("--out", default="out/evaluate", metavar="DIR", help="output directory (default out/evaluate)")
     add_quiet_argument(ev)
+    add_force_argument(ev)
     ev.set_defaults(run=cmd_evaluate)
 
     de = sub.add_parser("demo", help="gallery of built-in patterns and one evaluation, no files needed",
@@ -197,6 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--out", default="out/demo", metavar="DIR", help="output directory (default out/demo)")
     de.add_argument("--quick", action="store_true", help="tiny sizes (seconds), for tests")
     add_quiet_argument(de)
+    add_force_argument(de)
     de.set_defaults(run=cmd_demo)
 
     be = sub.add_parser("bench", help="timings: the CPU path (default), the GPU renderer or the browser viewer",

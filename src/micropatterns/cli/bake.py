@@ -20,8 +20,15 @@ from ..core.conventions import GPU_DEFAULT
 from ..errors import UsageError
 from ..export.bake import write_bake
 from ..export.load import load_baked_pattern
+from ..io.atomic import check_output_directory
 from ..io.progress import progress
-from .options import _load_pattern, _positive_int, add_pattern_arguments, add_quiet_argument
+from .options import (
+    _load_pattern,
+    _positive_int,
+    add_force_argument,
+    add_pattern_arguments,
+    add_quiet_argument,
+)
 
 _PROG = "micropatterns"
 
@@ -85,6 +92,7 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
                     help="storage of every texture and .bin file (default float16)")
     ba.add_argument("-o", "--out", default="out/bake", metavar="DIR", help="output directory (default out/bake)")
     add_quiet_argument(ba)
+    add_force_argument(ba)
     ba.set_defaults(run=cmd_bake)
     return ba
 
@@ -92,6 +100,8 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
 def cmd_bake(args) -> None:
     """Load the pattern of ``args``, write the bake, print one line per file."""
 
+    # Before the slow pattern build: refuse a folder micropatterns did not write (issue 16).
+    check_output_directory(args.out, "bake", force=args.force)
     # An engine renders in real time: the include defaults to the GPU renderer's setting.
     if args.probes is None:
         args.probes = GPU_DEFAULT["probes"]
@@ -103,7 +113,7 @@ def cmd_bake(args) -> None:
         pattern, inputs, cmap_name = _load_pattern(args)
         pattern.estimator = pattern.estimator.with_(
             probes=args.probes, max_aniso=GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso)
-        out = write_bake(pattern, args.out, dtype=args.dtype, progress=bar,
+        out = write_bake(pattern, args.out, dtype=args.dtype, progress=bar, force=args.force,
                          inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
     total = 0
     for p in sorted(q for q in Path(out).rglob("*") if q.is_file()):

@@ -139,3 +139,10 @@ def add_quiet_argument(parser) -> None:
     parser.add_argument("--quiet", "-q", action="store_true",
                         help="no progress bars or stage lines on stderr (bars are off anyway when stderr "
                              "is not a terminal); results and errors are still printed")
+
+
+def add_force_argument(parser) -> None:
+    """The ``--force`` option of every command that writes a folder (read as ``args.force``)."""
+    parser.add_argument("--force", action="store_true",
+                        help="replace the output folder even if micropatterns did not write it or it "
+                             "holds other files (without it such a folder is refused, never deleted)")

@@ -78,7 +78,8 @@ def evaluate_command(args) -> None:
               "colour maps profile ∘ atan2.")
     metrics = run_evaluate(pattern, size=args.size, footprints=fps, probes=probes, spp=args.spp, seed=args.seed,
                            out_dir=args.out, inputs=inputs, colormap_name=cmap_name,
-                           colour_filter=args.colour_filter, extra_figures=[figure], progress=not args.quiet)
+                           colour_filter=args.colour_filter, extra_figures=[figure], progress=not args.quiet,
+                           force=args.force)
     print(summary_table(metrics["rows"]))
     route = "procedural" if procedural else "example"
     print(f"phasor {cmap_name}, {route} route; colour RMSE of the sRGB values; wrote {Path(args.out) / 'index.html'}")

@@ -79,6 +79,6 @@ def evaluate_command(args) -> None:
     pattern, inputs = load_pattern(args)
     metrics = run_shading_evaluate(pattern, size=args.size, footprints=fps, out_dir=args.out, inputs=inputs,
                                    probes=args.probes, spp=args.spp, seed=args.seed, lighting=_lighting(args),
-                                   progress=not args.quiet)
+                                   progress=not args.quiet, force=args.force)
     print(summary(metrics["rows"]))
     print(f"radiance RMSE against the supersampled reference; wrote {Path(args.out) / 'index.html'}")

@@ -109,7 +109,7 @@ def gallery_figure(name: str, settings: DemoSettings = FULL, *, tick=None, patte
     return stack([top, strip(rows, settings.distances, cell)])
 
 
-def run_demo(out_dir, *, quick: bool = False, progress: bool = True) -> dict:
+def run_demo(out_dir, *, quick: bool = False, progress: bool = True, force: bool = False) -> dict:
     """Write the gallery and the evaluation under ``out_dir`` with an ``index.html``.
 
     Parameters
@@ -132,7 +132,7 @@ def run_demo(out_dir, *, quick: bool = False, progress: bool = True) -> dict:
     figures = []
     patterns = {}
     t0 = time.perf_counter()
-    with atomic_directory(out_dir) as tmp:
+    with atomic_directory(out_dir, kind="demo", force=force) as tmp:
         stage(f"demo: gallery of {len(s.presets)} presets, footprints {', '.join(map(str, s.distances))} "
               f"on {s.tile}x{s.tile} tiles", enabled=progress)
         with progress_bar(total=len(s.presets) * len(s.distances), desc="demo: gallery", unit="tile",

@@ -282,7 +282,7 @@ def evaluate_page(metrics: dict, extra_figures=()) -> str:
 def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, spp: int | None = None,
                  estimator_label: str | None = None,
                  seed: int = 0, out_dir, inputs, colormap_name: str, progress: bool = True,
-                 colour_filter: str | None = None, extra_figures=()) -> dict:
+                 colour_filter: str | None = None, extra_figures=(), force: bool = False) -> dict:
     """Run the experiment at every footprint and write its figures, plot, metrics and page.
 
     Parameters
@@ -335,7 +335,7 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
     total = sum((size // f) ** 2 for f in fps)
     tiles = defaultdict(lambda: defaultdict(list))  # file -> row label -> one tile per footprint
     rows = []
-    with atomic_directory(out_dir) as tmp:
+    with atomic_directory(out_dir, kind="evaluate", force=force) as tmp:
         with progress_bar(total=total, unit="px", desc="evaluate: reference", enabled=progress) as bar:
             for f in fps:
                 bar.set_postfix_str(f"footprint {f}")

@@ -85,7 +85,7 @@ def evaluate_shading_footprint(field, size: int, footprint: int, lighting: Light
 
 def run_shading_evaluate(pattern, *, size: int, footprints, out_dir, inputs, probes: int | None = None,
                          spp: int | None = None, seed: int = 0, lighting: Lighting = Lighting(),
-                         progress: bool = True) -> dict:
+                         progress: bool = True, force: bool = False) -> dict:
     """``evaluate --shading specular``: radiance RMSE of every filter against the reference
     over the footprint sweep; writes ``metrics.json``, ``shading.png`` (the modes per
     footprint), ``error_vs_footprint.svg`` and ``index.html`` into ``out_dir`` atomically.
@@ -101,7 +101,7 @@ def run_shading_evaluate(pattern, *, size: int, footprints, out_dir, inputs, pro
     fps = check_footprints(size, footprints)
     probes = int(pattern.probes if probes is None else probes)
     rows, tiles = [], {m: [] for m in MODES}
-    with atomic_directory(out_dir) as tmp:
+    with atomic_directory(out_dir, kind="evaluate", force=force) as tmp:
         for f in progress_bar(fps, desc="evaluate: footprints", unit="footprint", enabled=progress):
             row, images = evaluate_shading_footprint(field, int(size), f, lighting, probes=probes,
                                                      max_aniso=pattern.max_aniso, spp=spp, seed=seed)

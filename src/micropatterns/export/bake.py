@@ -289,7 +289,8 @@ def _manifest_text(manifest: dict) -> str:
     return json.dumps(manifest, sort_keys=True, indent=2, allow_nan=False) + "\n"
 
 
-def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progress=None) -> Path:
+def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progress=None,
+               force: bool = False) -> Path:
     """Write the bake of ``pattern`` into ``out_dir``, atomically.
 
     Parameters
@@ -357,7 +358,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
         _write_file(path, data)
         bar.update()
 
-    with atomic_directory(out) as tmp:
+    with atomic_directory(out, kind="bake", force=force) as tmp:
         try:
             for fname, data in ktx.items():
                 write(tmp / fname, data)

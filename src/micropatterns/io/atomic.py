@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import shutil
 import tempfile
@@ -107,20 +108,98 @@ def atomic_write_text(path: str | os.PathLike, text: str, *, encoding: str = "ut
     return atomic_write_bytes(path, text.encode(encoding))
 
 
+#: The file every output directory of the package carries: which command wrote it and every
+#: path it wrote, so that a later run replaces it only when nothing else is inside.
+MARKER = ".micropatterns-output.json"
+#: A marker larger than this is not one of ours (a listing of a large bake is a few KB).
+_MARKER_MAX_BYTES = 1 << 20
+
+
+def _read_marker(directory: Path) -> dict | None:
+    """The marker of ``directory``, or None when it has none or an unreadable one."""
+    try:
+        with open(directory / MARKER, "rb") as f:
+            data = f.read(_MARKER_MAX_BYTES + 1)
+        if len(data) > _MARKER_MAX_BYTES:
+            return None
+        marker = json.loads(data.decode("utf-8"))
+    except (OSError, UnicodeError, ValueError, RecursionError):
+        return None
+    ok = (isinstance(marker, dict) and isinstance(marker.get("kind"), str)
+          and isinstance(marker.get("paths"), list) and all(isinstance(x, str) for x in marker["paths"]))
+    return marker if ok else None
+
+
+def _listing(directory: Path) -> list[str]:
+    """Every path below ``directory`` (files and folders, links not followed), POSIX, sorted."""
+    return sorted(q.relative_to(directory).as_posix() for q in directory.rglob("*"))
+
+
+def check_output_directory(path: str | os.PathLike, kind: str, *, force: bool = False) -> None:
+    """Refuse to replace what the package did not write.
+
+    ``path`` may be absent, an empty directory, or an earlier output of the same command
+    (``kind``) that holds only the paths its :data:`MARKER` lists. Anything else (another
+    command's output, a directory with other files in it, a symbolic link) is refused with
+    one line naming the fix, unless ``force``.
+
+    Raises
+    ------
+    MicropatternsError
+        When ``path`` is a file, or is a directory or link that may hold someone else's files.
+    """
+    p = _as_path(path, "output directory")
+    label = _label(path)
+    again = "choose another output path, or pass --force to replace it"
+    if p.is_symlink():
+        if not force:
+            raise MicropatternsError(f"{label} is a symbolic link: {again}")
+        return
+    if not p.exists():
+        return
+    if not p.is_dir():
+        raise MicropatternsError(f"{label} exists and is not a directory: remove it or choose another output path")
+    if force:
+        return
+    try:
+        present = _listing(p)
+    except OSError as e:
+        raise _os_error(label, e, "read") from None
+    if not present:
+        return
+    marker = _read_marker(p)
+    if marker is None:
+        raise MicropatternsError(f"{label} is not empty and was not written by micropatterns: {again}")
+    if marker["kind"] != kind:
+        raise MicropatternsError(f"{label} holds the output of 'micropatterns {marker['kind']}', not of "
+                                 f"'micropatterns {kind}': {again}")
+    foreign = sorted(set(present) - set(marker["paths"]) - {MARKER})
+    if foreign:
+        more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
+        raise MicropatternsError(f"{label} holds {foreign[0]!r}{more}, which micropatterns did not write: "
+                                 f"move it out, or {again}")
+
+
 @contextlib.contextmanager
-def atomic_directory(path: str | os.PathLike) -> Iterator[Path]:
+def atomic_directory(path: str | os.PathLike, *, kind: str = "output", force: bool = False) -> Iterator[Path]:
     """Build a directory under a temporary name and move it into place on success.
 
     Yields a new empty temporary directory next to ``path`` (parents are created as
-    needed). If the ``with`` body completes, ``path`` is replaced by it: an existing
-    directory at ``path`` is first renamed aside and then deleted. If the body raises,
-    the temporary directory is deleted and the exception propagates; ``path`` is left
-    as it was.
+    needed). If the ``with`` body completes, the :data:`MARKER` listing what it holds is
+    written into it and ``path`` is replaced by it: an existing directory at ``path`` is
+    first renamed aside and then deleted, but only if :func:`check_output_directory` allows
+    it, checked before the body and again before the replacement. If the body raises, the
+    temporary directory is deleted and the exception propagates; ``path`` is left as it was.
 
     Parameters
     ----------
     path : str or os.PathLike
         Final directory.
+    kind : str
+        The command writing it (``"bake"``, ``"evaluate"``, ``"demo"``), recorded in the marker:
+        a later run of the same command may replace it.
+    force : bool
+        Replace whatever directory is at ``path`` (``--force``).
 
     Yields
     ------
@@ -135,8 +214,7 @@ def atomic_directory(path: str | os.PathLike) -> Iterator[Path]:
     """
     p = _as_path(path, "output directory")
     label = _label(path)
-    if p.exists() and not p.is_dir():
-        raise MicropatternsError(f"{label} exists and is not a directory: remove it or choose another output path")
+    check_output_directory(p, kind, force=force)
     _make_parent(p, label)
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent))
@@ -148,6 +226,10 @@ def atomic_directory(path: str | os.PathLike) -> Iterator[Path]:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     try:
+        # Deterministic (sorted paths, no dates): a bake stays byte-identical.
+        marker = {"kind": kind, "paths": _listing(tmp)}
+        (tmp / MARKER).write_text(json.dumps(marker, indent=1) + "\n", encoding="utf-8")
+        check_output_directory(p, kind, force=force)  # the body may have run for minutes
         os.chmod(tmp, 0o777 & ~_umask())
         old = None
         if p.is_symlink() or p.exists():

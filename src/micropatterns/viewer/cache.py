@@ -159,7 +159,8 @@ class Cache:
         """Write ``ID/`` atomically: the bake of ``pattern`` (None: the bake is elsewhere),
         the input ``pictures`` ``(role, label, file name, bytes)`` and the entry."""
 
-        with atomic_directory(self.root / pid) as tmp:
+        # The cache owns its hashed entries (ID = kind + content hash): a rewrite replaces its own.
+        with atomic_directory(self.root / pid, kind="view", force=True) as tmp:
             if pattern is not None:
                 write_bake(pattern, tmp / "bake", dtype=VIEW_DTYPE, inputs=source)
             (tmp / "inputs").mkdir()
