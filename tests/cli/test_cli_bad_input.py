@@ -194,3 +194,14 @@ def test_pair_of_kinds_with_2d_map_and_channel(make_image, map2d, tmp_path, caps
     assert rc == 0, capsys.readouterr().err
     m = json.loads((out / "metrics.json").read_text())
     assert m["channels"] == 2 and m["inputs"] == [str(a), str(b)]
+
+
+@pytest.mark.parametrize("seed", ["-1", "4294967296", "1.5"])
+def test_bad_seed_is_a_usage_error(seed, tmp_path, capsys):
+    """--seed outside 0..2^32-1 is one line and exit 2, not an internal error (issue 16)."""
+    out = tmp_path / "x"
+    rc = cli.main(["evaluate", "--preset", "green", "--preset-size", "16", "--size", "16", "--footprints", "1",
+                   "--seed", seed, "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--seed" in err[0] and "internal error" not in err[0], err
+    assert not out.exists()

@@ -19,6 +19,7 @@ from micropatterns.core.colormap import (
 from micropatterns.core.example import spectral_noise
 from micropatterns.core.field import NoiseField
 from micropatterns.core.pattern import Pattern
+from micropatterns.errors import MicropatternsError
 
 
 def centres(n: int, lo: float, hi: float) -> np.ndarray:
@@ -418,3 +419,50 @@ def test_srgb_round_trip_and_reference_values():
     assert abs(float(linear_to_srgb(0.0031308 + eps) - linear_to_srgb(0.0031308 - eps))) < 1e-6
     np.testing.assert_allclose(parse_colour("#ffffff"), 1.0)
     np.testing.assert_allclose(parse_colour("#808080"), srgb_to_linear(128 / 255))
+
+
+@pytest.mark.parametrize("bad", ["##000000", "#+1+2+3", "# 1 2 3", "#12345", "#1234567", "123456", "#gg0000",
+                                 [2, -1, 0.5], [0.5, 0.5], [0.1, 0.2, float("nan")], ["0", "0", "0"],
+                                 [True, False, True], {"r": 0}, 0.5])
+def test_parse_colour_is_strict(bad):
+    """Malformed colours are one-line errors, never read loosely or clipped (issue 16)."""
+    with pytest.raises(MicropatternsError) as e:
+        parse_colour(bad)
+    assert "\n" not in str(e.value) and ("#rrggbb" in str(e.value) or "[0, 1]" in str(e.value))
+
+
+def test_parse_colour_takes_hex_of_either_case_and_triples():
+    np.testing.assert_allclose(parse_colour("#FFffFF"), 1.0)
+    np.testing.assert_allclose(parse_colour([0, 1, 0.5]), srgb_to_linear(np.array([0.0, 1.0, 0.5])))
+    np.testing.assert_allclose(parse_colour(np.array([0.25, 0.5, 1.0])), srgb_to_linear(np.array([0.25, 0.5, 1.0])))
+
+
+_DEEP = "[" * 50000 + "]" * 50000
+
+
+@pytest.mark.parametrize("text, words", [
+    ('{"keys": "abc"}', "list of at least one key"), ('{"keys": {"a": 1}}', "list of at least one key"),
+    ('{"keys": []}', "list of at least one key"), ('{"keys": [[0]]}', "not [position, colour]"),
+    ('{"keys": [[0, "#000000", 1]]}', "not [position, colour]"), ('{"keys": [["0", "#000000"]]}', "not [position"),
+    ('{"keys": [[true, "#000000"]]}', "not [position"), ('{"keys": [[1' + "0" * 400 + ', "#000000"]]}', "numbers"),
+    ('{"keys": [[0, [1, 2, 3]]]}', "sRGB triple"), ('{"keys": [[0, 5]]}', "sRGB triple"),
+    ('{"keys": [[0, "##000000"]]}', "#rrggbb"), ('{"keys": [[0, "#000000"]], "smooth": "false"}', "smooth"),
+    ('[1]', "not a palette"), (_DEEP, "not a palette"), ('{"keys": ' + _DEEP + "}", "not a palette"),
+])
+def test_bad_json_palettes_are_one_line_errors(tmp_path, text, words):
+    """The palettes of issue 16 that ended in an internal error: each is one clear line."""
+    path = tmp_path / "p.json"
+    path.write_text(text)
+    with pytest.raises(MicropatternsError) as e:
+        Colormap.from_json(path)
+    assert "\n" not in str(e.value) and words in str(e.value), str(e.value)
+
+
+def test_json_palette_smooth_is_a_boolean(tmp_path):
+    path = tmp_path / "p.json"
+    path.write_text('{"keys": [[0, "#000000"], [0.5, "#ffffff"], [1, "#ffffff"]], "smooth": false}')
+    sharp = Colormap.from_json(path)
+    path.write_text('{"keys": [[0, "#000000"], [0.5, "#ffffff"], [1, "#ffffff"]]}')
+    smooth = Colormap.from_json(path)
+    assert len(np.unique(sharp.texels.reshape(-1, 3), axis=0)) == 2
+    assert len(np.unique(smooth.texels.reshape(-1, 3), axis=0)) > 2

@@ -41,6 +41,15 @@ def _int_at_least(low: int, what: str):
 
 
 _positive_int = _int_at_least(1, "at least 1")
+# The tiling hash keeps 32 bits of a seed, and numpy's generators take no negative one.
+_SEED_MAX = 2**32 - 1
+
+
+def _seed(text: str) -> int:
+    v = _int_at_least(0, f"a seed from 0 to {_SEED_MAX}")(text)
+    if v > _SEED_MAX:
+        raise argparse.ArgumentTypeError(f"{v} must be a seed from 0 to {_SEED_MAX}")
+    return v
 _count = _int_at_least(0, "0 (automatic) or more")
 
 
@@ -80,7 +89,7 @@ def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filte
     src.add_argument("--resize", action="store_true",
                      help="resample non-square or non-power-of-two noise images (files only)")
     pa = parser.add_argument_group("pattern")
-    pa.add_argument("--seed", type=int, default=0, help="tiling, preset and reference seed (default 0)")
+    pa.add_argument("--seed", type=_seed, default=0, help="tiling, preset and reference seed (default 0)")
     pa.add_argument("--no-gaussianize", action="store_true",
                     help="use the examples as they are instead of Gaussianising them")
     pa.add_argument("--moments", choices=FORMS, default="centred", help="moment storage form (default centred)")

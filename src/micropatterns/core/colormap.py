@@ -11,6 +11,7 @@ the method takes is an average of light.
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,21 +35,26 @@ def linear_to_srgb(c: np.ndarray) -> np.ndarray:
     return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1 / 2.4) - 0.055)
 
 
+_HEX_COLOUR = re.compile(r"#[0-9A-Fa-f]{6}")
+
+
 def parse_colour(c) -> np.ndarray:
-    """``"#rrggbb"`` or an sRGB triple in [0, 1] -> linear RGB ``(3,)``."""
+    """``"#rrggbb"`` or an sRGB triple in [0, 1] -> linear RGB ``(3,)``.
+
+    Strict: one ``#`` and six hex digits (``int(…, 16)`` alone would take ``"##000000"``,
+    ``"#+1+2+3"`` or ``"# 1 2 3"``), and a triple of three real numbers inside [0, 1] (a value
+    outside is an error, not clipped)."""
     if isinstance(c, str):
-        s = c.lstrip("#")
-        if len(s) != 6:
+        if not _HEX_COLOUR.fullmatch(c):
             raise MicropatternsError(f"colour {c!r} is not #rrggbb: write it as e.g. '#4a7f3c'")
-        try:
-            rgb = [int(s[i : i + 2], 16) / 255.0 for i in (0, 2, 4)]
-        except ValueError:
-            raise MicropatternsError(f"colour {c!r} is not #rrggbb: write it as e.g. '#4a7f3c'") from None
+        rgb = np.array([int(c[i : i + 2], 16) / 255.0 for i in (1, 3, 5)])
     else:
-        rgb = np.asarray(c, dtype=np.float64)
-        if rgb.shape != (3,) or not np.all(np.isfinite(rgb)):
+        ok = isinstance(c, (list, tuple, np.ndarray)) and len(c) == 3 and all(
+            isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool) for x in c)
+        rgb = np.asarray(c, dtype=np.float64) if ok else None
+        if rgb is None or not np.all(np.isfinite(rgb)) or np.any(rgb < 0.0) or np.any(rgb > 1.0):
             raise MicropatternsError(f"colour {c!r} is not an sRGB triple: give three numbers in [0, 1]")
-    return srgb_to_linear(np.clip(rgb, 0.0, 1.0))
+    return srgb_to_linear(rgb)
 
 
 # ------------------------------------------------------------------------------ the map
@@ -131,9 +137,18 @@ class Colormap:
         Colours are sRGB (``"#rrggbb"`` or triples); they are interpolated in linear light
         when ``smooth``, or held piecewise constant (sharp changes at each key) otherwise.
         """
-        if len(keys) < 1:
-            raise MicropatternsError("a palette needs at least one key: give [[0, '#rrggbb'], ...]")
-        pos = np.array([float(p) for p, _ in keys])
+        example = "give [[0, '#rrggbb'], [1, '#rrggbb'], ...]"
+        if not isinstance(keys, (list, tuple)) or len(keys) < 1:
+            raise MicropatternsError(f"a palette needs a list of at least one key: {example}")
+        for k in keys:
+            # Each key exactly [position, colour]; the position a real number, not a string or a bool.
+            if (not isinstance(k, (list, tuple)) or len(k) != 2 or isinstance(k[0], bool)
+                    or not isinstance(k[0], (int, float, np.integer, np.floating))):
+                raise MicropatternsError(f"palette key {k!r} is not [position, colour]: {example}")
+        try:
+            pos = np.array([float(p) for p, _ in keys])
+        except OverflowError:  # a 400-digit integer
+            raise MicropatternsError("palette key positions must be numbers in [0, 1]") from None
         if not np.all(np.isfinite(pos)) or np.any(np.diff(pos) < 0):
             raise MicropatternsError("palette key positions must be finite and increasing")
         cols = np.stack([parse_colour(c) for _, c in keys])
@@ -177,11 +192,14 @@ class Colormap:
         try:
             spec = json.loads(text)
             keys = spec["keys"]
-        except (ValueError, KeyError, TypeError):
+        except (ValueError, KeyError, TypeError, RecursionError):  # RecursionError: nesting too deep
             raise MicropatternsError(
                 f"{path} is not a palette: expected JSON {{\"keys\": [[0.0, \"#rrggbb\"], ...]}}"
             ) from None
-        return cls.from_palette(keys, name=Path(path).stem, smooth=bool(spec.get("smooth", True)))
+        smooth = spec.get("smooth", True)
+        if not isinstance(smooth, bool):  # "false" would otherwise mean true
+            raise MicropatternsError(f"{path}: \"smooth\" must be true or false (JSON booleans), not {smooth!r}")
+        return cls.from_palette(keys, name=Path(path).stem, smooth=smooth)
 
     @classmethod
     def load(cls, path) -> "Colormap":
