@@ -437,3 +437,17 @@ def test_cli_bake_files_and_usage(tmp_path, capsys):
     assert "Examples:" in text and "--dtype" in text and "KTX2" in text
     with pytest.raises(UsageError):
         parser.parse_args(["bake", "--dtype", "float64"])
+
+
+@pytest.mark.parametrize("dtype, fix", [("float16", "--dtype float32"), ("float32", "drop --no-gaussianize")])
+def test_overflow_names_a_fix_not_already_in_use(dtype, fix):
+    """float16 overflow suggests float32; float32 overflow does not suggest float32 again."""
+    from micropatterns.export.ktx2 import _encode
+
+    a = np.array([1.0, 1e300 if dtype == "float32" else 1e6])
+    with pytest.raises(MicropatternsError) as e:
+        _encode("moments_l0", a, dtype)
+    msg = str(e.value)
+    assert fix in msg and dtype in msg and "\n" not in msg
+    if dtype == "float32":
+        assert "--dtype float32" not in msg

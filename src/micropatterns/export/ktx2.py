@@ -46,10 +46,12 @@ def _encode(name: str, a: np.ndarray, dtype: str) -> bytes:
     with np.errstate(over="ignore", invalid="ignore"):
         e = np.ascontiguousarray(a, dtype=_LE[dtype])
     if not np.all(np.isfinite(e)):
-        raise MicropatternsError(
-            f"{name} holds values beyond the {dtype} range (|x| up to {float(np.max(np.abs(a))):.6g}): "
-            "bake with --dtype float32"
-        )
+        # The fix depends on the storage already in use: float32 is the widest a bake has.
+        fix = ("bake with --dtype float32" if dtype == "float16" else
+               "rescale the noise examples to a smaller range, or let them be Gaussianised (drop --no-gaussianize)")
+        with np.errstate(invalid="ignore"):
+            top = float(np.nanmax(np.abs(a))) if np.any(~np.isnan(a)) else float("nan")
+        raise MicropatternsError(f"{name} holds values beyond the {dtype} range (|x| up to {top:.6g}): {fix}")
     return e.tobytes()
 
 
