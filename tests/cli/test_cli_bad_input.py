@@ -205,3 +205,27 @@ def test_bad_seed_is_a_usage_error(seed, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "--seed" in err[0] and "internal error" not in err[0], err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("scale, rc", [(1e300, 2), (1e17, 0)])
+def test_no_gaussianize_huge_values(tmp_path, capsys, scale, rc):
+    """Huge example values without Gaussianisation: past the float32 moment chains' range one
+    clear line (exit 2), within it a run with no RuntimeWarning (issue 16)."""
+    import warnings
+
+    noise = tmp_path / "big.npy"
+    np.save(noise, np.random.default_rng(0).random((16, 16)) * scale)
+    cmap = tmp_path / "map.png"
+    Image.new("RGB", (8, 8), (40, 120, 60)).save(cmap)
+    out = tmp_path / "out"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)   # a warning would end as an internal error
+        got = cli.main(["evaluate", "--noise", str(noise), "--noise", str(noise), "--colormap", str(cmap),
+                        "--no-gaussianize", "--size", "16", "--footprints", "1,4", "--spp", "4", "--quiet",
+                        "--out", str(out)])
+    err = capsys.readouterr().err
+    assert got == rc, err
+    if rc == 2:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and "--no-gaussianize" in lines[0] and "big.npy" in lines[0], lines
+        assert not out.exists()

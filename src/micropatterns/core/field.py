@@ -20,6 +20,11 @@ from .example import gaussianize
 from .moments import MomentPyramid
 from .noise import tiling_and_blending
 from .settings import check_probes
+
+#: The largest |value| of an example used as it is (``gaussianize_examples=False``): the moment
+#: chains are stored in float32, as on the GPU, so squares and products must stay below float32's
+#: 3.4e38 (1e36 here).
+MAX_RAW_VALUE = 1e18
 from .texture import MipChain
 
 
@@ -112,6 +117,15 @@ class NoiseField:
             ex = np.stack([p[0] for p in pairs])
             transforms = [p[1] for p in pairs]
         else:
+            for a, n in zip(arrays, names):
+                # In example units the moments square the values (and their products): past this
+                # they overflow the float32 chains into inf and warnings.
+                top = float(np.max(np.abs(a)))
+                if top > MAX_RAW_VALUE:
+                    raise MicropatternsError(
+                        f"{n} holds values up to {top:.3g}: without Gaussianisation the moment pyramids "
+                        f"square them and overflow; rescale it to |x| <= {MAX_RAW_VALUE:.0e}, or drop "
+                        "--no-gaussianize")
             ex = np.stack(arrays)
             transforms = [None] * len(arrays)
         return cls(ex, transforms, int(seed), float(tile_scale), form, names, bool(sharpen))
