@@ -786,3 +786,46 @@ def test_authors_inputs_load(authors_dir):
         img = io_images.read_colormap_image(cm)
         assert img.shape == (256, 256, 3)
         assert 0 <= img.min() and img.max() <= 1
+
+
+def _lying_png(path, w, h, rows, colour_type=0, fill=None):
+    """A PNG whose header says ``w × h`` but whose (valid) zlib stream holds ``rows`` rows."""
+    import struct
+    import zlib
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    c = {0: 1, 2: 3, 6: 4}[colour_type]
+    px = (np.random.default_rng(1).integers(0, 256, (rows, w * c)) if fill is None
+          else np.full((rows, w * c), fill)).astype(np.uint8)
+    raw = np.concatenate([np.zeros((rows, 1), np.uint8), px], 1).tobytes()
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, colour_type, 0, 0, 0))
+                     + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+    return path
+
+
+@pytest.mark.parametrize("colour_type, fill", [(0, None), (2, None), (6, None), (0, 0)])
+def test_png_with_fewer_rows_than_its_header_is_truncated(tmp_path, colour_type, fill):
+    """Pillow fills the missing rows with zeros silently; we report the file as truncated (and
+    an image of zero rows is truncated, not 'constant') (issue 16)."""
+    path = _lying_png(tmp_path / "lying.png", 64, 64, 16, colour_type, fill)
+    with pytest.raises(MicropatternsError) as excinfo:
+        io_images.read_image(path)
+    assert_one_line_error(excinfo, path, "truncated", "16 of the 64 rows")
+    with pytest.raises(MicropatternsError, match="truncated"):
+        io_examples.load_example(path)
+
+
+def test_png_with_all_its_rows_loads(tmp_path):
+    path = _lying_png(tmp_path / "honest.png", 32, 32, 32)
+    assert io_images.read_image(path).shape == (32, 32, 1)
+
+
+def test_png_data_size_of_interlaced_images():
+    from micropatterns.io.pngdata import expected_bytes
+
+    assert expected_bytes(8, 8, 8, 0, 0) == 8 * (1 + 8)
+    # Adam7 passes of 8×8: 1×1, 1×1, 2×1, 2×2, 4×2, 4×4, 8×4 pixels, a filter byte per row
+    assert expected_bytes(8, 8, 8, 0, 1) == 2 + 2 + 3 + 6 + 10 + 20 + 36
+    assert expected_bytes(3, 1, 1, 0, 0) == 1 + 1   # 3 one-bit pixels fit one byte

@@ -31,6 +31,8 @@ from PIL import Image
 
 from micropatterns.errors import MicropatternsError
 
+from .pngdata import data_rows
+
 #: Largest width or height (pixels) accepted for any input image or noise example.
 MAX_SIDE = 8192
 #: Smallest side (pixels) of a noise example.
@@ -290,6 +292,12 @@ def read_image(path: str | os.PathLike, *, max_side: int = MAX_SIDE) -> np.ndarr
                         f"limit of {limit} pixels: downscale it first"
                     )
                 arr = _decode(im, label)
+                if im.format == "PNG":
+                    rows = data_rows(f)
+                    if rows is not None and rows[0] < rows[1]:
+                        raise MicropatternsError(
+                            f"{label} is truncated: its image data holds {rows[0]} of the {rows[1]} rows "
+                            "its header declares; re-export or re-download it")
     except MicropatternsError:
         raise
     except (Image.DecompressionBombError, Image.DecompressionBombWarning) as e:
