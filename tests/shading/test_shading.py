@@ -225,3 +225,24 @@ def test_evaluate_two_noise_files_without_colormap(tmp_path, capsys):
                  "--footprints", "8", "--out", str(tmp_path / "ev1")]) == 2
     assert "two slope noises" in capsys.readouterr().err
     assert not (tmp_path / "ev1").exists()
+
+
+@pytest.mark.parametrize("name, value", [("amplitude", 1e308), ("amplitude", 1e5), ("roughness", 1e308),
+                                         ("irradiance", 1e300), ("f0", float("inf")), ("amplitude", 0.0)])
+def test_lighting_refuses_values_that_overflow(name, value):
+    """Past its bound a setting is one line, not a black image and RuntimeWarnings (issue 16)."""
+    with pytest.raises(MicropatternsError, match=f"shading {name}") as e:
+        shading_lean.Lighting(**{name: value})
+    assert "\n" not in str(e.value)
+
+
+def test_shading_at_the_bounds_raises_no_warning():
+    import warnings
+
+    pattern = mp.load_preset("ridges", 32)
+    view = make_view("oblique", 16, 16)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        for kw in ({"amplitude": 1e4}, {"roughness": 1e4}):
+            img = shading_cpu.render_shading_cpu(pattern.field, view, "lean", shading_lean.Lighting(**kw))
+            assert np.all(np.isfinite(img))

@@ -74,6 +74,13 @@ def direction(azimuth_deg: float, elevation_deg: float) -> tuple:
     return (float(np.cos(el) * np.sin(az)), float(np.cos(el) * np.cos(az)), float(np.sin(el)))
 
 
+#: Upper bounds of the positive settings: past them the slopes (an RMS slope of 1e4 is a wall
+#: at 89.99°) or the radiance overflow float64 into inf and RuntimeWarnings (measured:
+#: --amplitude 1e154 and --roughness 1e308 did, 1e8 and 1e4 did not); irradiance and f0 scale
+#: the radiance linearly and are bounded far below that.
+_LIGHTING_MAX = {"irradiance": 1e12, "f0": 1e6, "roughness": 1e4, "amplitude": 1e4}
+
+
 @dataclass(frozen=True)
 class Lighting:
     """The fixed light, material and slope scale of the shading experiments.
@@ -111,8 +118,9 @@ class Lighting:
     def __post_init__(self):
         for name in ("irradiance", "f0", "roughness", "amplitude"):
             v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise MicropatternsError(f"shading {name} {v!r} must be a positive number")
+            if not (np.isfinite(v) and 0 < v <= _LIGHTING_MAX[name]):
+                raise MicropatternsError(
+                    f"shading {name} {v!r} must be a positive number up to {_LIGHTING_MAX[name]:g}")
         if not (0.0 <= self.albedo <= 1.0):
             raise MicropatternsError(f"albedo {self.albedo!r} must be in [0, 1]")
         for name in ("light", "sweep_view"):
