@@ -115,8 +115,8 @@ def supersample(pattern, uv, dx, dy, spp: int | None = None, *, seed: int = 0,
     colour = np.empty((npix, 3))
     mean = np.empty((npix, k))
     cov = np.empty((npix, k, k))
-    count = strata(dx, dy, field.side, spp) ** 2
-    for a, b, v in footprint_samples(field, uv, dx, dy, spp, seed=seed, chunk_samples=chunk_samples):
+    count = strata(dx, dy, field.side, spp) ** 2  # passed on: the default spp is computed once
+    for a, b, v in footprint_samples(field, uv, dx, dy, count, seed=seed, chunk_samples=chunk_samples):
         colour[a:b] = pattern.colour(v).mean(axis=1)
         mu = v.mean(axis=1)
         d = v - mu[:, None, :]

@@ -134,6 +134,8 @@ def evaluate_footprint(pattern, size: int, footprint: int, *, probes: int | None
         "color_rmse": {v: rmse(images[v], ref.colour) for v in VARIANTS},
         "color_rmse_srgb": {v: rmse_srgb(images[v], ref.colour) for v in VARIANTS},
         "color_delta_e": {v: mean_delta_e(images[v], ref.colour) for v in VARIANTS},
+        # What approx_approx (ours) costs on the GPU with the same estimator settings.
+        "cost": filtered_cost(dx, dy, field.side, field.k, pattern.estimator.with_(probes=probes, colour_filter=name)),
     }
     return FootprintResult(int(footprint), images, row)
 
@@ -344,9 +346,6 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
                                          colour_filter=colour_filter)
                 if rule:
                     res.row["probes"] = p
-                _, dx, dy = footprint_pixels(size, f, field.side)
-                res.row["cost"] = filtered_cost(dx, dy, field.side, field.k, pattern.estimator.with_(
-                    probes=p, colour_filter=colour_filter))
                 rows.append(res.row)
                 for fig, label, tile in _figure_tiles(res, field):
                     tiles[fig][label].append(tile)

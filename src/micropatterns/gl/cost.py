@@ -47,8 +47,8 @@ def filtered_cost(dx: np.ndarray, dy: np.ndarray, side: int, k: int, settings: E
     dy = np.broadcast_to(np.asarray(dy, np.float64), dx.shape)
     ns, nt, _ = probe_layout(dx, dy, int(side), settings.probes, settings.max_aniso)
     n = (ns * nt).astype(np.float64)
-    per_moment, per_table = fetches_per_probe(k, settings.colour_filter, settings.mixture)
-    collapsed = 0 if settings.mixture else fetches_per_probe(k, settings.colour_filter, True)[1]
-    fetches = n * (per_moment + per_table) + collapsed
+    moments, lookup = fetches_per_probe(k, settings.colour_filter, True)
+    # With the mixture every probe is looked up; collapsed, one lookup per pixel.
+    fetches = n * moments + (n * lookup if settings.mixture else lookup)
     return {"probes_per_pixel": float(n.mean()), "fetches_per_pixel": float(fetches.mean()),
             "max_fetches_per_pixel": int(fetches.max())}

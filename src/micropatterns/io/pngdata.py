@@ -39,9 +39,8 @@ def data_rows(f) -> tuple[int, int] | None:
     f.seek(0)
     if f.read(8) != _SIGNATURE:
         return None
-    ihdr = None
     z = zlib.decompressobj()
-    got, need = 0, None
+    got, need, h = 0, None, 0
     while True:
         head = f.read(8)
         if len(head) < 8:
@@ -74,7 +73,6 @@ def data_rows(f) -> tuple[int, int] | None:
         if kind == b"IEND":
             break
         f.seek(length + 4, 1)
-    if need is None or ihdr is None:
+    if need is None:
         return None
-    h = struct.unpack(">I", ihdr[4:8])[0]
     return min(h, (got * h) // need if need else h), h
