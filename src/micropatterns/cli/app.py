@@ -13,8 +13,10 @@ from ..bench.phasor import format_phasor_bench, run_phasor_bench
 from ..core.conventions import GPU_DEFAULT
 from ..core.estimate import DEFAULT_PROBES
 from ..errors import MicropatternsError, UsageError
+from ..experiments.authors import AuthorsBaseline, summary_text as authors_summary
 from ..experiments.demo import run_demo
 from ..experiments.evaluate import DEFAULT_FOOTPRINTS, check_footprints, run_evaluate, summary_table
+from ..gl.authors_source import DEMO_ENV, demo_dir
 from ..io.atomic import atomic_write_text, check_output_directory
 from ..io.progress import stage
 from ..presets import PRESET_NAMES
@@ -44,6 +46,13 @@ def cmd_evaluate(args) -> None:
                                     ("--phasor/--route", wants_phasor(args))) if given]
         if clash:
             raise UsageError(f"--realtime is the GPU default's own setting: drop {', '.join(clash)}")
+    if args.baseline:
+        clash = [o for o, given in (("--preset", args.preset is not None), ("--shading specular", args.shading == "specular"),
+                                    ("--phasor/--route", wants_phasor(args))) if given]
+        if clash:
+            raise UsageError(f"--baseline authors runs their shader on --noise A --noise B --colormap CM: "
+                             f"drop {', '.join(clash)}")
+        demo_dir(args.authors_demo)     # a missing demo is one line before any slow work
     # Before the slow work: refuse a folder micropatterns did not write (issue 16).
     check_output_directory(args.out, "evaluate", force=args.force)
     if args.shading == "specular":
@@ -54,11 +63,15 @@ def cmd_evaluate(args) -> None:
     pattern, inputs, cmap_name = _load_pattern(args)
     if args.realtime:
         pattern.estimator = pattern.estimator.with_(**GPU_DEFAULT)
+    baseline = AuthorsBaseline(args.noise, args.colormap, demo=args.authors_demo) if args.baseline else None
     metrics = run_evaluate(pattern, size=args.size, footprints=fps, probes=args.probes, spp=args.spp,
                            estimator_label="realtime (the GPU default)" if args.realtime else None,
                            seed=args.seed, out_dir=args.out, inputs=inputs, colormap_name=cmap_name,
-                           colour_filter=args.colour_filter, progress=not args.quiet, force=args.force)
+                           colour_filter=args.colour_filter, progress=not args.quiet, force=args.force,
+                           baseline=baseline)
     print(summary_table(metrics["rows"]))
+    if baseline is not None:
+        print(authors_summary(metrics))
     print(f"colour RMSE of the sRGB values; wrote {Path(args.out) / 'index.html'}")
 
 
@@ -123,6 +136,9 @@ Examples:
   # phasor noise (seed Figs. 13-17): procedural Gabor kernels, or the Gabor pair images
   {PROG} evaluate --phasor square --size 512
   {PROG} evaluate --phasor sine --route example --noise re.png --noise im.png --colormap phasor.png
+
+  # the authors' demo shader on the same grid, against its own truth (needs their demo folder)
+  {PROG} evaluate --noise n1.png --noise n2.png --colormap cm.png --size 512 --footprints 4,16,64 --baseline authors
 
   # the noises as slopes of a shiny surface: radiance RMSE of unfiltered / mean / lean-diag / lean
   {PROG} evaluate --shading specular --preset ridges --size 256
@@ -189,6 +205,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="take the estimator probes' covariance from the spread of the probe grid (sub-texel "
                          "and cross-tile variation, with its correlation), the pyramid's variances as a floor; "
                          "CPU only, pays most with --colour-filter correlated")
+    ex.add_argument("--baseline", choices=["authors"], default=None,
+                    help="also run the authors' WebGL2 demo shader (Grenier et al. 2022) on the same grid, "
+                         "each scheme against its own truth: rows authors and authors_naive, and the guard "
+                         "(their naive within 15%% of ours); needs --noise twice and a 2D --colormap")
+    ex.add_argument("--authors-demo", metavar="DIR", default=None,
+                    help=f"folder of the authors' demo shaders (default ${DEMO_ENV}, else "
+                         "../shared/reference/authors-demo beside the repository)")
     add_shading_arguments(ev)
     add_phasor_arguments(ev)
     ev.add_argument("--out", default="out/evaluate", metavar="DIR", help="output directory (default out/evaluate)")

@@ -260,7 +260,16 @@ def _setting_text(key: str, value) -> str:
     return str(value)
 
 
-def evaluate_page(metrics: dict, extra_figures=()) -> str:
+def _plot_rows(rows, baseline):
+    """The plot's rows and curves: ours, plus a baseline's variants (each against its own truth)."""
+    if baseline is None:
+        return rows, VARIANTS
+    merged = [{**r, "color_rmse_srgb": {**r["color_rmse_srgb"], **r[baseline.name]["color_rmse_srgb"]}}
+              for r in rows]
+    return merged, VARIANTS + tuple(baseline.variants)
+
+
+def evaluate_page(metrics: dict, extra_figures=(), baseline=None) -> str:
     rows = metrics["rows"]
     settings = metrics.get("settings", {})
     what = (f"{metrics['channels']} noise(s) {', '.join(metrics['inputs'])} through colour map "
@@ -273,6 +282,7 @@ def evaluate_page(metrics: dict, extra_figures=()) -> str:
         Section("Error against footprint", VARIANT_LEGEND, figures=[Figure(
             "error_vs_footprint.svg", "RMSE of the sRGB-encoded colours against the reference, per variant.")],
             table=metrics_table(rows, VARIANTS, "color_rmse_srgb", VARIANT_LABELS)),
+        *([baseline.page_section(metrics)] if baseline is not None else []),
         Section("Figures", figures=[Figure(f, c) for f, _, c in extra_figures]
                 + [Figure(f, c) for f, c in figure_captions().items()]),
         Section("Colour RMSE (linear RGB)", table=metrics_table(rows, VARIANTS, "color_rmse", VARIANT_LABELS)),
@@ -284,7 +294,8 @@ def evaluate_page(metrics: dict, extra_figures=()) -> str:
 def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, spp: int | None = None,
                  estimator_label: str | None = None,
                  seed: int = 0, out_dir, inputs, colormap_name: str, progress: bool = True,
-                 colour_filter: str | None = None, extra_figures=(), force: bool = False) -> dict:
+                 colour_filter: str | None = None, extra_figures=(), force: bool = False,
+                 baseline=None) -> dict:
     """Run the experiment at every footprint and write its figures, plot, metrics and page.
 
     Parameters
@@ -319,6 +330,11 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
         S of the four S variants (default: the pattern's), recorded in ``settings``.
     extra_figures : sequence of (file, (H, W, 3) uint8, caption)
         More figures to write and show first (e.g. the phasor profiles).
+    baseline : optional
+        Another scheme measured on the same grid
+        (:class:`micropatterns.experiments.authors.AuthorsBaseline`): ``start(size, fps)``,
+        then ``evaluate(f)`` per footprint into ``row[baseline.name]``, ``summary(rows)``
+        into the top level; its ``variants`` join the plot.
 
     Returns
     -------
@@ -338,6 +354,8 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
     tiles = defaultdict(lambda: defaultdict(list))  # file -> row label -> one tile per footprint
     rows = []
     with atomic_directory(out_dir, kind="evaluate", force=force) as tmp:
+        if baseline is not None:
+            baseline.start(size, fps)
         with progress_bar(total=total, unit="px", desc="evaluate: reference", enabled=progress) as bar:
             for f in fps:
                 bar.set_postfix_str(f"footprint {f}")
@@ -346,6 +364,8 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
                                          colour_filter=colour_filter)
                 if rule:
                     res.row["probes"] = p
+                if baseline is not None:
+                    res.row[baseline.name] = baseline.evaluate(f)
                 rows.append(res.row)
                 for fig, label, tile in _figure_tiles(res, field):
                     tiles[fig][label].append(tile)
@@ -370,15 +390,17 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
                 "example_side": int(field.side),
             },
         }
+        if baseline is not None:
+            metrics.update(baseline.summary(rows))
         for fig, image, _ in extra_figures:
             write_png(tmp / fig, image)
         for fig in figure_captions():
             write_png(tmp / fig, strip(list(tiles[fig].items()), fps, FIGURE_CELL))
         atomic_write_text(tmp / "error_vs_footprint.svg", svg_error_plot(
-            rows, VARIANTS, "color_rmse_srgb", title="Colour error against footprint",
-            ylabel="colour RMSE (sRGB)", labels=VARIANT_LABELS))
+            *_plot_rows(rows, baseline), "color_rmse_srgb", title="Colour error against footprint",
+            ylabel="colour RMSE (sRGB)", labels={**VARIANT_LABELS, **getattr(baseline, "labels", {})}))
         atomic_write_text(tmp / "metrics.json", json.dumps(metrics, indent=2, allow_nan=False) + "\n")
-        atomic_write_text(tmp / "index.html", evaluate_page(metrics, extra_figures))
+        atomic_write_text(tmp / "index.html", evaluate_page(metrics, extra_figures, baseline))
     return metrics
 
 

@@ -1,0 +1,257 @@
+"""``evaluate --baseline authors``: the authors' own demo shader measured in our harness.
+
+Per footprint of :func:`micropatterns.experiments.evaluate.run_evaluate`, on the same pixel
+grid (``(size / f)²`` pixels of ``f × f`` texels from the origin), :class:`AuthorsBaseline`
+renders with their shader (:class:`micropatterns.gl.authors.AuthorsScheme`):
+
+* ``authors``: their filtered pattern (``Tile_n_blend_NoAniso`` + the nearest blurred
+  colour-map layer, their defaults);
+* ``authors_naive``: the colour of their estimated mean (colour-map layer 0);
+
+both against **their own** ground truth: their tiling point-sampled at level 0 (the
+patched point-sample mode) on a regular grid of ``d × d`` samples per texel, box-averaged
+per pixel (``spp = (f·d)²``). Their hash and tiling are not ours, so each scheme is judged
+against its own truth.
+
+Colour spaces: their shader outputs sRGB-encoded values (their colour map is never
+decoded). Every sample is decoded to linear RGB before the pixel average, as our reference
+averages light, so the truth is a linear-RGB image and ``color_rmse_srgb`` /
+``color_rmse`` mean what they mean for our rows (:func:`micropatterns.core.metrics.rmse_srgb`
+of linear images). ``color_rmse_srgb_value_mean`` is also recorded: against the average of
+the sRGB *values*, the quantity their sRGB-space blur approximates.
+
+The guard (:func:`guard`): their naive and ours measure the same thing (the colour of
+the mean) on the same inputs and footprints, so their sRGB errors should agree; a ratio
+outside ``1 ± GUARD_TOLERANCE`` at any footprint means the harnesses differ somewhere.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..core.colormap import srgb_to_linear
+from ..core.metrics import rmse, rmse_srgb
+from ..errors import MicropatternsError
+from ..gl.authors import MAX_TILE, AuthorsScheme, fetches_per_pixel
+from ..gl.authors_source import demo_dir
+from ..gl.context import default_context
+from ..io.images import read_image
+from .pages import Section, Table, text_table
+
+NAME = "authors"
+VARIANTS = ("authors", "authors_naive")
+LABELS = {
+    "authors": "the authors' demo shader (their preprocessing, their truth)",
+    "authors_naive": "the authors' naive C(mean), layer 0 of their map (their truth)",
+}
+#: Their naive and ours must agree within this fraction at every footprint.
+GUARD_TOLERANCE = 0.15
+
+
+def samples_per_texel(min_footprint: int) -> int:
+    """Ground-truth samples per texel side: a power of two, 2 to 16, so that the smallest
+    footprint gets at least 32 × 32 samples per pixel where it can."""
+    want = 32.0 / max(1, int(min_footprint))
+    return int(min(16, max(2, 2 ** math.ceil(math.log2(want)))))
+
+
+def _block_sum(a: np.ndarray, b: int) -> np.ndarray:
+    h, w = a.shape[0] // b, a.shape[1] // b
+    return a.reshape(h, b, w, b, -1).sum(axis=(1, 3))
+
+
+def ground_truth(scheme: AuthorsScheme, size: int, footprints, d: int | None = None) -> dict:
+    """Their point-sampled pattern averaged per pixel at every footprint.
+
+    Returns ``{f: (linear mean, sRGB-value mean, linear mean of every other sample per
+    axis)}`` of ``(n, n, 3)`` float64 arrays in GL row order, and ``"d"``, the samples per
+    texel side. The third image (a (d/2)² grid) bounds the truth's own error.
+    """
+    fps = sorted(int(f) for f in footprints)
+    d = samples_per_texel(fps[0]) if d is None else int(d)
+    block = fps[0] * d
+    full = size * d
+    tile = min(full, max(block, (MAX_TILE // block) * block))
+    nf = size // fps[0]
+    sums = [np.zeros((nf, nf, 3)) for _ in range(3)]
+    w = scheme.side
+    for ty in range(0, full, tile):
+        for tx in range(0, full, tile):
+            th, tw = min(tile, full - ty), min(tile, full - tx)
+            img = scheme.draw(tw, th, (tx / d / w, ty / d / w), (tw / d / w, th / d / w), "point")
+            img = np.clip(img.astype(np.float64), 0.0, 1.0)
+            lin = srgb_to_linear(img)
+            at = (slice(ty // block, (ty + th) // block), slice(tx // block, (tx + tw) // block))
+            sums[0][at] = _block_sum(lin, block)
+            sums[1][at] = _block_sum(img, block)
+            sums[2][at] = _block_sum(lin[::2, ::2], block // 2)
+    out = {"d": d}
+    for f in fps:
+        m = f // fps[0]
+        n = size // f
+        out[f] = tuple(_block_sum(s, m).reshape(n, n, 3) / k
+                       for s, k in zip(sums, ((f * d) ** 2, (f * d) ** 2, (f * d // 2) ** 2)))
+    return out
+
+
+def _noise_codes(path) -> np.ndarray:
+    a = read_image(path)
+    return np.rint(np.clip(a[..., 0], 0.0, 1.0) * 255.0).astype(np.uint8)   # their gl.R8: the red channel
+
+
+def _colormap_values(path) -> np.ndarray:
+    a = read_image(path)
+    if a.shape[2] < 3:                 # grey (+ alpha): R = G = B
+        a = np.repeat(a[..., :1], 3, axis=2)
+    return np.clip(a[..., :3], 0.0, 1.0)
+
+
+class AuthorsBaseline:
+    """The baseline rows of ``run_evaluate`` (its ``baseline`` hook).
+
+    Parameters
+    ----------
+    noises : two paths
+        The noise images (the same files as our pattern's).
+    colormap : path
+        The 2D colour map image.
+    demo : path, optional
+        The authors' demo folder (:func:`micropatterns.gl.authors_source.demo_dir`).
+    """
+
+    name = NAME
+    variants = VARIANTS
+    labels = LABELS
+
+    def __init__(self, noises, colormap, *, demo=None, ctx=None):
+        if len(noises) != 2:
+            raise MicropatternsError(
+                f"--baseline authors takes two noises and a 2D colour map (their shader is a 2D vector "
+                f"field), not {len(noises)} noise(s)")
+        self.demo = demo_dir(demo)
+        self.noises, self.colormap = list(noises), colormap
+        self.ctx = ctx
+        self.scheme = None
+        self.truth = None
+        self.prepare_s = 0.0
+
+    def start(self, size: int, footprints) -> None:
+        """Preprocess (their textures) and render the ground truth of every footprint."""
+        t0 = time.perf_counter()
+        if self.scheme is None:
+            codes = [_noise_codes(p) for p in self.noises]
+            self.scheme = AuthorsScheme(self.ctx or default_context(), codes, _colormap_values(self.colormap),
+                                        demo=self.demo)
+        t1 = time.perf_counter()
+        self.truth = ground_truth(self.scheme, int(size), footprints)
+        self.prepare_s = t1 - t0
+        self.truth_s = time.perf_counter() - t1
+        self.size = int(size)
+
+    def evaluate(self, footprint: int) -> dict:
+        """The ``authors`` entry of one footprint's row of ``metrics.json``."""
+        t0 = time.perf_counter()
+        lin, value_mean, half = self.truth[int(footprint)]
+        ims = {"authors": self.scheme.sweep(self.size, footprint, "filtered"),
+               "authors_naive": self.scheme.sweep(self.size, footprint, "naive")}
+        ims = {k: np.clip(v.astype(np.float64), 0.0, 1.0) for k, v in ims.items()}
+        linear = {k: srgb_to_linear(v) for k, v in ims.items()}
+        d = self.truth["d"]
+        cost = {"probes_per_pixel": 1.0, "fetches_per_pixel": float(fetches_per_pixel(1)),
+                "max_fetches_per_pixel": fetches_per_pixel(1)}
+        return {
+            "reference": f"their tiling point-sampled at level 0, {d}x{d} samples per texel, "
+                         "averaged in linear RGB",
+            "spp": int((footprint * d) ** 2),
+            "color_rmse_srgb": {k: rmse_srgb(v, lin) for k, v in linear.items()},
+            "color_rmse": {k: rmse(v, lin) for k, v in linear.items()},
+            "color_rmse_srgb_value_mean": {k: rmse(v, value_mean) for k, v in ims.items()},
+            # RMSE between the truth and its own (d/2)² subgrid: above the truth's own error.
+            "truth_error_bound_srgb": rmse_srgb(half, lin),
+            "cost": {"authors": cost, "authors_naive": dict(cost)},
+            "wall_s": time.perf_counter() - t0,
+        }
+
+    def summary(self, rows) -> dict:
+        """The top-level ``metrics.json`` entries: the guard and the baseline's setting."""
+        return {
+            "authors_guard": guard(rows),
+            "authors_settings": {
+                "demo": str(self.demo), "aniso_level": self.scheme.aniso, "nb_cm": 7,
+                "samples_per_texel": int(self.truth["d"]),
+                "preprocess_s": round(self.prepare_s, 3), "truth_s": round(self.truth_s, 3),
+            },
+        }
+
+    def page_section(self, metrics: dict) -> Section:
+        return page_section(metrics)
+
+    def release(self) -> None:
+        if self.scheme is not None:
+            self.scheme.release()
+            self.scheme = None
+
+
+def guard(rows, tolerance: float = GUARD_TOLERANCE) -> dict:
+    """Their naive sRGB RMSE over ours, per footprint, and whether all are within
+    ``1 ± tolerance``."""
+    per = []
+    for r in rows:
+        ours = r["color_rmse_srgb"]["naive"]
+        theirs = r[NAME]["color_rmse_srgb"]["authors_naive"]
+        ratio = theirs / ours if ours > 0 else float("inf")
+        per.append({"footprint": r["footprint"], "ours_naive": ours, "authors_naive": theirs,
+                    "ratio": ratio, "pass": bool(abs(ratio - 1.0) <= tolerance)})
+    return {"tolerance": tolerance, "pass": all(p["pass"] for p in per), "footprints": per}
+
+
+def guard_warnings(metrics: dict) -> list[str]:
+    """One warning line per failing footprint of ``metrics['authors_guard']``."""
+    g = metrics.get("authors_guard")
+    if not g or g["pass"]:
+        return []
+    return [f"warning: authors guard: at footprint {p['footprint']} their naive RMSE {p['authors_naive']:.4f} is "
+            f"{p['ratio']:.2f}x ours ({p['ours_naive']:.4f}), outside 1 +- {g['tolerance']:g}"
+            for p in g["footprints"] if not p["pass"]]
+
+
+def baseline_table(metrics: dict) -> Table:
+    """Per footprint: our naive, their naive and their filtered sRGB RMSE (each against its
+    own truth), the guard ratio, their truth's samples per pixel and fetches per pixel."""
+    g = {p["footprint"]: p for p in metrics.get("authors_guard", {}).get("footprints", [])}
+    rows = []
+    for r in metrics["rows"]:
+        a = r[NAME]
+        rows.append([r["footprint"], r["color_rmse_srgb"]["naive"], a["color_rmse_srgb"]["authors_naive"],
+                     a["color_rmse_srgb"]["authors"], g.get(r["footprint"], {}).get("ratio", float("nan")),
+                     a["truth_error_bound_srgb"], a["spp"], a["cost"]["authors"]["fetches_per_pixel"]])
+    return Table(["footprint", "ours naive", "authors_naive", "authors", "guard ratio", "truth bound",
+                  "truth spp", "fetches/px"], rows)
+
+
+def summary_text(metrics: dict) -> str:
+    """The terminal lines of the baseline: its table, what the columns are, the guard."""
+    g = metrics["authors_guard"]
+    verdict = "pass" if g["pass"] else "FAIL"
+    return "\n".join([
+        "the authors' demo shader, each scheme against its own ground truth (sRGB RMSE):",
+        text_table(baseline_table(metrics)),
+        "  guard ratio: authors_naive / ours naive; truth bound: RMSE between their truth and its "
+        "(d/2)^2 subgrid (above the truth's own error)",
+        f"authors guard ({verdict}): their naive within 1 +- {g['tolerance']:g} of ours at every footprint",
+        *guard_warnings(metrics)])
+
+
+def page_section(metrics: dict) -> Section:
+    """The evaluate page's section on the baseline."""
+    g = metrics["authors_guard"]
+    return Section(
+        "Baseline: the authors' demo shader",
+        "Their micro_patterns.frag and preprocessing (mipmap_compact, gauss_blur), run in moderngl with "
+        "the patches listed in docs/authors-baseline.md, on the same pixel grid; each scheme against its "
+        f"own ground truth (theirs: their tiling point-sampled at level 0). Guard "
+        f"({'pass' if g['pass'] else 'FAIL'}): their naive sRGB RMSE within 1 ± {g['tolerance']:g} of ours.",
+        table=baseline_table(metrics))
