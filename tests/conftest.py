@@ -23,6 +23,19 @@ def authors_dir() -> Path:
     return AUTHORS_DIR
 
 
+@pytest.fixture(scope="session")
+def authors_demo() -> Path:
+    """The authors' demo shaders (``../shared/reference/authors-demo`` or
+    ``$MICROPATTERNS_AUTHORS_DEMO``); skips when absent."""
+    from micropatterns.errors import MicropatternsError
+    from micropatterns.gl.authors_source import demo_dir
+
+    try:
+        return demo_dir()
+    except MicropatternsError as e:
+        pytest.skip(str(e))
+
+
 # --------------------------------------------------------------------------- PNG bits
 
 

@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from ..core.colormap import srgb_to_linear
+from ..core.colormap import linear_to_srgb, srgb_to_linear
 from ..core.metrics import rmse, rmse_srgb
 from ..errors import MicropatternsError
 from ..gl.authors import MAX_TILE, AuthorsScheme, fetches_per_pixel
@@ -95,6 +95,17 @@ def ground_truth(scheme: AuthorsScheme, size: int, footprints, d: int | None = N
         out[f] = tuple(_block_sum(s, m).reshape(n, n, 3) / k
                        for s, k in zip(sums, ((f * d) ** 2, (f * d) ** 2, (f * d // 2) ** 2)))
     return out
+
+
+def rmse_standard_error(est: np.ndarray, truth: np.ndarray) -> float:
+    """Standard error of the sRGB RMSE from its pixels' spread (delta method:
+    ``std(e²) / (2 · RMSE · √N)``): how much the RMSE of another equally sized draw of tiles
+    could differ. Large footprints have few pixels (16 at f = 128 on 512²), so their RMSE is
+    a noisy number."""
+    d = linear_to_srgb(est) - linear_to_srgb(truth)
+    e2 = np.sum(d * d, axis=-1).ravel()
+    r = float(np.sqrt(e2.mean()))
+    return float(e2.std() / (2.0 * r * np.sqrt(e2.size))) if r > 0 else 0.0
 
 
 def _noise_codes(path) -> np.ndarray:
@@ -168,6 +179,7 @@ class AuthorsBaseline:
             "spp": int((footprint * d) ** 2),
             "color_rmse_srgb": {k: rmse_srgb(v, lin) for k, v in linear.items()},
             "color_rmse": {k: rmse(v, lin) for k, v in linear.items()},
+            "color_rmse_srgb_se": {k: rmse_standard_error(v, lin) for k, v in linear.items()},
             "color_rmse_srgb_value_mean": {k: rmse(v, value_mean) for k, v in ims.items()},
             # RMSE between the truth and its own (d/2)² subgrid: above the truth's own error.
             "truth_error_bound_srgb": rmse_srgb(half, lin),
@@ -182,6 +194,7 @@ class AuthorsBaseline:
             "authors_settings": {
                 "demo": str(self.demo), "aniso_level": self.scheme.aniso, "nb_cm": 7,
                 "samples_per_texel": int(self.truth["d"]),
+                "colormap_side": int(self.scheme.layers.shape[1]),
                 "preprocess_s": round(self.prepare_s, 3), "truth_s": round(self.truth_s, 3),
             },
         }
@@ -203,8 +216,13 @@ def guard(rows, tolerance: float = GUARD_TOLERANCE) -> dict:
         ours = r["color_rmse_srgb"]["naive"]
         theirs = r[NAME]["color_rmse_srgb"]["authors_naive"]
         ratio = theirs / ours if ours > 0 else float("inf")
+        # Both RMSEs are over the same few pixels with independent tilings: the ratio's own
+        # standard error, taking ours as noisy as theirs (same pixels, same kind of error).
+        rel = r[NAME]["color_rmse_srgb_se"]["authors_naive"] / theirs if theirs > 0 else 0.0
+        se = ratio * rel * np.sqrt(2.0)
         per.append({"footprint": r["footprint"], "ours_naive": ours, "authors_naive": theirs,
-                    "ratio": ratio, "pass": bool(abs(ratio - 1.0) <= tolerance)})
+                    "ratio": ratio, "ratio_se": float(se), "pass": bool(abs(ratio - 1.0) <= tolerance),
+                    "within_2se": bool(abs(ratio - 1.0) <= 2.0 * se)})
     return {"tolerance": tolerance, "pass": all(p["pass"] for p in per), "footprints": per}
 
 
@@ -214,7 +232,8 @@ def guard_warnings(metrics: dict) -> list[str]:
     if not g or g["pass"]:
         return []
     return [f"warning: authors guard: at footprint {p['footprint']} their naive RMSE {p['authors_naive']:.4f} is "
-            f"{p['ratio']:.2f}x ours ({p['ours_naive']:.4f}), outside 1 +- {g['tolerance']:g}"
+            f"{p['ratio']:.2f}x ours ({p['ours_naive']:.4f}), outside 1 +- {g['tolerance']:g} "
+            f"(the ratio's standard error over these pixels: {p['ratio_se']:.2f})"
             for p in g["footprints"] if not p["pass"]]
 
 
@@ -227,8 +246,9 @@ def baseline_table(metrics: dict) -> Table:
         a = r[NAME]
         rows.append([r["footprint"], r["color_rmse_srgb"]["naive"], a["color_rmse_srgb"]["authors_naive"],
                      a["color_rmse_srgb"]["authors"], g.get(r["footprint"], {}).get("ratio", float("nan")),
+                     g.get(r["footprint"], {}).get("ratio_se", float("nan")),
                      a["truth_error_bound_srgb"], a["spp"], a["cost"]["authors"]["fetches_per_pixel"]])
-    return Table(["footprint", "ours naive", "authors_naive", "authors", "guard ratio", "truth bound",
+    return Table(["footprint", "ours naive", "authors_naive", "authors", "guard ratio", "ratio se", "truth bound",
                   "truth spp", "fetches/px"], rows)
 
 
@@ -239,10 +259,14 @@ def summary_text(metrics: dict) -> str:
     return "\n".join([
         "the authors' demo shader, each scheme against its own ground truth (sRGB RMSE):",
         text_table(baseline_table(metrics)),
-        "  guard ratio: authors_naive / ours naive; truth bound: RMSE between their truth and its "
+        "  guard ratio: authors_naive / ours naive (ratio se: its standard error from the pixels' spread); "
+        "truth bound: RMSE between their truth and its "
         "(d/2)^2 subgrid (above the truth's own error)",
         f"authors guard ({verdict}): their naive within 1 +- {g['tolerance']:g} of ours at every footprint",
-        *guard_warnings(metrics)])
+        *guard_warnings(metrics),
+        *([f"warning: their shader's sigma * 256 assumes a 256-texel colour map; this one is "
+           f"{side} texels: their filtered rows blur it {256 / side:g}x too much or too little"]
+          if (side := metrics["authors_settings"]["colormap_side"]) != 256 else [])])
 
 
 def page_section(metrics: dict) -> Section:

@@ -1,0 +1,180 @@
+"""The authors' demo shader as a baseline: their files patched at run time (every patch
+checked), their preprocessing reproduced (moments, blurred colour-map layers) and their
+shader's modes consistent; evaluate --baseline authors writes its rows; a missing demo
+folder is one error line (that test never skips)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from micropatterns.cli import app as cli
+from micropatterns.errors import MicropatternsError
+from micropatterns.gl.authors import NB_CM, AuthorsScheme, box_mipmap
+from micropatterns.gl.authors_source import PATCHES, Patch, apply_patches
+
+SIDE = 64
+CM = 16
+
+
+def _noises():
+    rng = np.random.default_rng(3)
+    out = []
+    for _ in range(2):
+        a = rng.normal(size=(SIDE, SIDE))
+        f = np.fft.fft2(a) * np.exp(-np.add.outer(np.fft.fftfreq(SIDE) ** 2, np.fft.fftfreq(SIDE) ** 2) * 200)
+        b = np.real(np.fft.ifft2(f))
+        out.append(np.clip(np.rint(128 + 40 * b / b.std()), 0, 255).astype(np.uint8))
+    return out
+
+
+def _colormap():
+    y, x = np.mgrid[0:CM, 0:CM] / (CM - 1)
+    return np.stack([x, y, 0.5 + 0.5 * np.sin(6 * x * y)], -1)
+
+
+@pytest.fixture(scope="module")
+def scheme(authors_demo, ctx):
+    s = AuthorsScheme(ctx, _noises(), _colormap(), demo=authors_demo)
+    yield s
+    s.release()
+
+
+def test_a_patch_whose_text_is_missing_fails_loudly():
+    p = Patch("x", "a.frag", "not there", "new", "why")
+    with pytest.raises(MicropatternsError, match="patch 'x'.*0 time"):
+        apply_patches("a.frag", "#version 300 es\nvoid main() {}\n", (p,))
+    # CRLF is normalised first; a patch for another file does not apply.
+    assert apply_patches("b.frag", "a\r\nb", (p,)) == "a\nb"
+    assert all(p.why for p in PATCHES)
+
+
+@pytest.mark.authors
+def test_every_patch_applies_to_their_files(authors_demo):
+    from micropatterns.gl.authors_source import load_sources
+
+    src = load_sources(authors_demo, plane=True)
+    assert all(s.startswith("#version 330") for s in src.values())
+    assert "mp_point_sample" in src["micro_patterns.frag"] and "case 3:" in src["micro_patterns.frag"]
+
+
+@pytest.mark.authors
+def test_moments_texture_is_mipmap_compact_of_the_box_mipmap(scheme):
+    # The uploaded R8 chains are the box mipmaps (GL row order: image bottom row first).
+    for i, n in enumerate(_noises()):
+        for got, want in zip(scheme.noise_levels(i), box_mipmap(n[::-1])):
+            assert np.array_equal(got, want)
+    chains = [box_mipmap(n[::-1]) for n in _noises()]
+    v0 = [c[0].astype(np.float64) / 255 for c in chains]
+    for lv, got in enumerate(scheme.moment_levels):
+        b = 2 ** lv
+        w = SIDE // b
+        want = np.zeros((w, w, 4))
+        for c in range(2):
+            e = chains[c][lv].astype(np.float64) / 255
+            d = (v0[c] - np.kron(e, np.ones((b, b)))) ** 2
+            want[..., c] = e
+            want[..., 2 + c] = d.reshape(w, b, w, b).sum(axis=(1, 3)) / (b * b / 16.0)
+        codes = np.rint(np.clip(want, 0, 1) * 255)
+        assert got.shape == (w, w, 4)
+        assert np.abs(got.astype(np.float64) - codes).max() <= 1, lv
+    assert np.all(scheme.moment_levels[0][..., 2:] == 0)     # level 0: no variance
+
+
+def _blur(a, axis, passes):
+    k = np.array([1, 4, 6, 4, 1]) / 16.0
+    n = a.shape[axis]
+    for _ in range(passes):
+        idx = [np.clip(np.arange(n) + o, 0, n - 1) for o in range(-2, 3)]
+        a = sum(w * np.take(a, i, axis=axis) for w, i in zip(k, idx))
+    return a
+
+
+@pytest.mark.authors
+def test_colour_layers_are_repeated_binomial_blurs(scheme):
+    cm = _colormap()[::-1].astype(np.float32).astype(np.float64)   # GL row order
+    assert scheme.layers.shape == (NB_CM * NB_CM, CM, CM, 4)
+    for j in range(NB_CM):
+        col = _blur(cm, 0, 4 ** j)                                 # y: sigma 2^j texels
+        for i in range(NB_CM):
+            want = np.rint(np.clip(_blur(col, 1, 4 ** i), 0, 1) * 255)
+            got = scheme.layers[NB_CM * j + i][..., :3].astype(np.float64)
+            assert np.abs(got - want).max() <= 1, (j, i)
+
+
+@pytest.mark.authors
+def test_point_mode_is_their_shader_under_magnification(scheme):
+    # At 1/8 texel per pixel their filtered shader reads level 0 bilinearly, variance 0,
+    # layer 0: exactly what the patched point-sample mode does at any footprint.
+    ext = 8 / (8 * SIDE)
+    point = scheme.draw(64, 64, (0.1, 0.2), (ext * 8, ext * 8), "point")
+    filt = scheme.draw(64, 64, (0.1, 0.2), (ext * 8, ext * 8), "filtered")
+    assert np.abs(point - filt).max() < 1e-5
+
+
+@pytest.mark.authors
+def test_filtered_converges_to_their_truth_as_the_footprint_shrinks(scheme):
+    from micropatterns.core.colormap import srgb_to_linear
+    from micropatterns.core.metrics import rmse_srgb
+    from micropatterns.experiments.authors import ground_truth
+
+    # (Beyond a few texels their filter needs a 256-wide map, the 256 of their shader: this
+    # one is 16 wide, so only the small footprints are compared.)
+    truth = ground_truth(scheme, SIDE, (1, 4))
+    err = [rmse_srgb(srgb_to_linear(np.clip(scheme.sweep(SIDE, f), 0, 1)), truth[f][0]) for f in (1, 4)]
+    assert err[0] < 0.03 and err[0] < err[1] / 4, err
+    assert truth["d"] == 16
+
+
+def _write_inputs(tmp_path):
+    paths = []
+    for i, n in enumerate(_noises()):
+        paths.append(tmp_path / f"n{i}.png")
+        Image.fromarray(n).save(paths[-1])
+    cm = tmp_path / "cm.png"
+    Image.fromarray(np.rint(_colormap() * 255).astype(np.uint8)).save(cm)
+    return paths, cm
+
+
+@pytest.mark.authors
+def test_evaluate_baseline_authors_writes_rows_guard_and_plot(authors_demo, tmp_path, capsys):
+    (n1, n2), cm = _write_inputs(tmp_path)
+    out = tmp_path / "ev"
+    code = cli.main(["evaluate", "--noise", str(n1), "--noise", str(n2), "--colormap", str(cm), "--size", "32",
+                     "--footprints", "4,8", "--spp", "16", "--baseline", "authors", "--authors-demo",
+                     str(authors_demo), "--out", str(out), "--quiet"])
+    assert code == 0
+    m = json.loads((out / "metrics.json").read_text())
+    for r in m["rows"]:
+        a = r["authors"]
+        assert set(a["color_rmse_srgb"]) == {"authors", "authors_naive"} == set(a["color_rmse"])
+        assert a["cost"]["authors"]["fetches_per_pixel"] == 5
+        assert a["truth_error_bound_srgb"] < a["color_rmse_srgb"]["authors_naive"]
+    g = m["authors_guard"]
+    assert [p["footprint"] for p in g["footprints"]] == [4, 8] and isinstance(g["pass"], bool)
+    svg = (out / "error_vs_footprint.svg").read_text()
+    assert "authors_naive" in svg
+    text = capsys.readouterr().out
+    assert "authors guard" in text and "authors_naive" in text
+
+
+def test_missing_demo_folder_is_one_error_line(tmp_path, capsys):
+    missing = tmp_path / "no-demo-here"
+    code = cli.main(["evaluate", "--noise", "a.png", "--noise", "b.png", "--colormap", "c.png",
+                     "--baseline", "authors", "--authors-demo", str(missing), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and err.startswith("micropatterns: error: ")
+    assert str(missing) in err and "--authors-demo" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_evaluate_without_baseline_writes_no_authors_rows(tmp_path):
+    out = tmp_path / "ev"
+    assert cli.main(["evaluate", "--preset", "camo", "--preset-size", "64", "--size", "16", "--footprints", "4",
+                     "--spp", "16", "--out", str(out), "--quiet"]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert "authors_guard" not in m and "authors" not in m["rows"][0]
