@@ -52,6 +52,16 @@ def test_a_patch_whose_text_is_missing_fails_loudly():
     assert all(p.why for p in PATCHES)
 
 
+def test_the_docs_list_every_patch():
+    from pathlib import Path
+
+    from micropatterns.gl.authors_source import PLANE_PATCHES
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "authors-baseline.md").read_text(encoding="utf-8")
+    for p in PATCHES + PLANE_PATCHES:
+        assert f"`{p.name}`" in text, p.name
+
+
 @pytest.mark.authors
 def test_every_patch_applies_to_their_files(authors_demo):
     from micropatterns.gl.authors_source import load_sources
