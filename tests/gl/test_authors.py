@@ -55,10 +55,8 @@ def test_a_patch_whose_text_is_missing_fails_loudly():
 def test_the_docs_list_every_patch():
     from pathlib import Path
 
-    from micropatterns.gl.authors_source import PLANE_PATCHES
-
     text = (Path(__file__).resolve().parents[2] / "docs" / "authors-baseline.md").read_text(encoding="utf-8")
-    for p in PATCHES + PLANE_PATCHES:
+    for p in PATCHES:
         assert f"`{p.name}`" in text, p.name
 
 
@@ -66,7 +64,7 @@ def test_the_docs_list_every_patch():
 def test_every_patch_applies_to_their_files(authors_demo):
     from micropatterns.gl.authors_source import load_sources
 
-    src = load_sources(authors_demo, plane=True)
+    src = load_sources(authors_demo)
     assert all(s.startswith("#version 330") for s in src.values())
     assert "mp_point_sample" in src["micro_patterns.frag"] and "case 3:" in src["micro_patterns.frag"]
 

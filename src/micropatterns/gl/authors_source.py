@@ -68,18 +68,6 @@ PATCHES = (
           "render_out 3: the naive MIP of their scheme, colour-map layer 0 at the estimated mean"),
 )
 
-#: Extra patches of the benchmark program: ``tc`` from our camera instead of their mesh.
-PLANE_PATCHES = (
-    Patch("tc_from_camera", "micro_patterns.frag", "in vec2 tc;\n", "vec2 tc; // patch: set in main\n",
-          "bench only: tc is computed per pixel from our camera (mp_plane_tc, prepended) instead of their "
-          "vertex stage's mesh coordinates"),
-    Patch("tc_main", "micro_patterns.frag", "\tvec3 texel = proceduralNoise((tc+tr)*sc);\n",
-          "\ttc = mp_plane_tc();\n\tif (mp_plane_sky()) { frag_out = vec4(0.0, 0.0, 0.0, 1.0); return; }\n"
-          "\tvec3 texel = proceduralNoise((tc+tr)*sc);\n",
-          "bench only: the plane's uv of our perspective cameras, and sky where the ray misses the plane"),
-)
-
-
 def demo_dir(explicit=None) -> Path:
     """The demo folder: ``explicit``, else ``$MICROPATTERNS_AUTHORS_DEMO``, else
     :data:`DEFAULT_DEMO_DIR`.
@@ -128,15 +116,14 @@ def apply_patches(name: str, text: str, patches=PATCHES) -> str:
     return text
 
 
-def load_sources(directory=None, *, plane: bool = False) -> dict[str, str]:
-    """The patched text of every :data:`DEMO_FILES` entry (``plane``: with :data:`PLANE_PATCHES`)."""
+def load_sources(directory=None) -> dict[str, str]:
+    """The patched text of every :data:`DEMO_FILES` entry."""
     d = demo_dir(directory)
-    patches = PATCHES + (PLANE_PATCHES if plane else ())
     out = {}
     for f in DEMO_FILES:
         try:
             raw = (d / f).read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as e:
             raise MicropatternsError(f"cannot read the authors' {d / f}: {e}") from None
-        out[f] = apply_patches(f, raw, patches)
+        out[f] = apply_patches(f, raw)
     return out
