@@ -293,10 +293,10 @@ def test_evaluate_realtime_is_the_gpu_default(tmp_path, capsys):
     m = json.loads((out / "metrics.json").read_text())
     s = m["settings"]
     assert s["estimator"].startswith("realtime")
-    assert (s["probes"], s["max_aniso"], s["mixture"]) == (GPU_DEFAULT["probes"], GPU_DEFAULT["max_aniso"],
-                                                           GPU_DEFAULT["mixture"])
-    # square footprints: one probe, 3 moment + 4 colour-table fetches
-    assert [r["cost"]["fetches_per_pixel"] for r in m["rows"]] == [7.0, 7.0]
+    assert {k: s[k] for k in GPU_DEFAULT} == GPU_DEFAULT
+    # square footprints over 2 texels: split into 2 x 2 probes, each 3 moment + 4 colour-table
+    # fetches (the gradient floor fetches nothing)
+    assert [r["cost"]["fetches_per_pixel"] for r in m["rows"]] == [28.0, 28.0]
     assert "fetches/px" in capsys.readouterr().out
     default = tmp_path / "auto"
     assert cli.main(["evaluate", "--preset", "camo", "--preset-size", "64", "--size", "32",

@@ -20,7 +20,7 @@ def test_defaults_and_frozen():
 def test_values_are_normalised():
     s = EstimatorSettings(probes="2", max_aniso=4.0, mixture=0, colour_filter="correlated", subtexel=1)
     assert (s.probes, s.max_aniso, s.mixture, s.subtexel) == (2, 4, False, True)
-    assert s.uniforms() == {"mp_probes": 2, "mp_max_aniso": 4}
+    assert s.uniforms() == {"mp_probes": 2, "mp_max_aniso": 4, "mp_split": 1}
 
 
 @pytest.mark.parametrize("kw, words", [({"probes": -1}, "probes must be 0"), ({"max_aniso": 0}, "max_aniso 1 to 64"),

@@ -52,6 +52,10 @@ def rmse(a, b) -> float:
 
 # ----------------------------------------------------------------------------- (a)
 
+#: The real-time estimator (conventions.GPU_DEFAULT's kind of setting, spelled out so that a
+#: change of the default does not change what these tests cover).
+REALTIME = {"probes": 1, "max_aniso": 4, "split": 2, "gradient": True}
+
 SWEEP = (0.5, 1.0, 3.0, 8.0, 24.0)
 
 
@@ -76,12 +80,34 @@ def test_functions_match_on_sweep(exact, patterns, name):
              lambda: pat.filtered(uv, dx, dy, probes=2, colour_filter="correlated")),
             ("filtered", {"probes": 1, "mixture": False, "colour_filter": "correlated"},
              lambda: pat.filtered(uv, dx, dy, probes=1, mixture=False, colour_filter="correlated")),
+            # the real-time estimator: finer probes of wide cells, the gradient floor with the
+            # derivatives the GPU takes on this pixel grid (core/gradient.py)
+            ("naive", {"probes": 1, "split": 2}, lambda: pat.naive(uv, dx, dy, probes=1, split=2)),
+            ("filtered", REALTIME, lambda: pat.filtered(uv, dx, dy, **REALTIME, derivatives="image")),
+            ("filtered", dict(REALTIME, colour_filter="correlated"),
+             lambda: pat.filtered(uv, dx, dy, **REALTIME, colour_filter="correlated", derivatives="image")),
         ]
         for mode, kw, cpu in cases:
             g = r.render(view, mode, **kw)
             assert g.shape == (10, 12, 3) and g.dtype == np.float32
             err = np.abs(g - cpu()).max()
             assert err < 2e-4, f"{name} footprint {f} {mode} {kw}: max |GPU − CPU| = {err:.2e}"
+
+
+@pytest.mark.parametrize("size", [(40, 24), (37, 23)])
+@pytest.mark.parametrize("camera", ["oblique", "grazing"])
+def test_gradient_floor_matches_on_perspective_views(exact, patterns, camera, size):
+    """The gradient floor's quad derivatives on the GPU ≡ gradient.quad_derivatives on the CPU,
+    with sky pixels, grid changes between neighbours and odd sizes (helper pixels past the
+    edge): the same image to float32 rounding, and not the image without the floor."""
+    pat, r = patterns["camo"], exact["camo"]
+    view = make_view(camera, *size, side=pat.field.side)
+    valid = view.footprints()[3]
+    g = r.render(view, "filtered", **REALTIME)
+    c = render_cpu(pat, view, "filtered", **REALTIME)
+    assert np.abs(g - c).max() < 2e-4
+    plain = render_cpu(pat, view, "filtered", probes=1, max_aniso=4, split=2)
+    assert np.abs(c[valid] - plain[valid]).max() > 1e-3
 
 
 @pytest.mark.parametrize("name", ["camo", "green"])
@@ -119,7 +145,8 @@ def test_raw_form_matches(ctx):
 END_TO_END = [("unfiltered", {}), ("naive", {"probes": 1}), ("filtered", {"probes": 1}),
               ("filtered", {"probes": 2}), ("filtered", {"probes": 0}),
               ("filtered", {"probes": 2, "mixture": False}),
-              ("filtered", {"probes": 2, "colour_filter": "correlated"})]
+              ("filtered", {"probes": 2, "colour_filter": "correlated"}),
+              ("filtered", REALTIME)]
 
 
 @pytest.mark.parametrize("name", ["camo", "green"])

@@ -24,6 +24,7 @@ import pytest
 from PIL import Image
 
 from micropatterns.core.colormap import linear_to_srgb
+from micropatterns.core.conventions import GPU_DEFAULT
 from micropatterns.export.bake import write_bake
 from micropatterns.gl import (
     context as gl_context,
@@ -170,7 +171,8 @@ def test_pattern_uniforms_are_gpupatterns(ctx, tmp_path):
         shaders = viewer_page.page_shaders(manifest)
         # (GPURenderer.program's defines for render(..., "ours", colour_filter="correlated").)
         assert shaders["correlated"] == {"2": gl_glsl.shader_source("plane.frag", "es300", dict(
-            gp.defines, MP_MODE=2, MP_MIXTURE=1, MP_COVARIANCE=1, MP_CORRELATED=1, MP_SCREEN_DERIVATIVES=0))}
+            gp.defines, MP_MODE=2, MP_MIXTURE=1, MP_COVARIANCE=1, MP_CORRELATED=1, MP_SCREEN_DERIVATIVES=0,
+            MP_GRADIENT=int(GPU_DEFAULT["gradient"])))}
         assert list(shaders["shading"]) == list(SHADING_MODES)
         for mode, src in shaders["shading"].items():
             assert src == gl_glsl.shader_source("shading.frag", "es300", shading_defines(gp.defines, mode)), mode

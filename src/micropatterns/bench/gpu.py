@@ -45,7 +45,8 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
     """Measure (see the module docstring); returns the JSON-ready result.
 
     ``cameras`` and ``frame_table`` (False: time only unfiltered and the default) narrow the
-    run. ``default`` is the default quality setting ``{"probes": K, "max_aniso": A, "mixture": bool}``
+    run. ``default`` is the default quality setting (renderer keywords ``probes``, ``max_aniso``,
+    ``mixture``, ``split``, ``gradient``)
     (:data:`micropatterns.core.conventions.GPU_DEFAULT` when None). ``quick``: a 128² image, a
     64² preset and few frames — for tests, the numbers are not comparable.
     """
@@ -77,9 +78,8 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
         view = make_view(camera, width, height, side=pattern.field.side)
         valid = view.footprints()[3]
         truth = r.render(view, "reference", spp=ref_spp, seed=1)
-        ours_kw = {"probes": default["probes"], "max_aniso": default["max_aniso"],
-                   "mixture": default["mixture"]}
-        rows = [("unfiltered", {}), ("naive", {"probes": default["probes"], "max_aniso": default["max_aniso"]})]
+        ours_kw = dict(default)
+        rows = [("unfiltered", {}), ("naive", {k: default[k] for k in ("probes", "max_aniso", "split") if k in default})]
         for k in PROBES if frame_table else ():
             # The aniso sweep for the cheap settings only: probes 4 and automatic cost
             # seconds per frame on a software rasteriser.
@@ -90,6 +90,10 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
             rows = rows[:1]
         if ("ours", ours_kw) not in rows:
             rows.append(("ours", ours_kw))
+        if frame_table:
+            # The real-time estimator with a higher aniso cap: what the grazing camera's long
+            # footprints gain for their cost.
+            rows += [("ours", dict(ours_kw, max_aniso=a)) for a in (8, 16) if a != ours_kw.get("max_aniso")]
         # The full-covariance colour filter at the default setting: its cost over the diagonal.
         rows.append(("ours", dict(ours_kw, colour_filter="correlated")))
         for (mode, kw), ms in zip(rows, interleaved(view, rows, frames, warmup)):
@@ -97,13 +101,15 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
             row = {"camera": camera, "filter": mode, "probes": kw.get("probes"),
                    "aniso": kw.get("max_aniso", 16), "mixture": kw.get("mixture", True),
                    "colour_filter": kw.get("colour_filter", "diagonal"),
+                   "split": kw.get("split", 1), "gradient": bool(kw.get("gradient", False)),
                    "default": bool(is_default), "ms": ms,
                    # cost against error: every timed setting's colour RMSE against the truth
                    "rmse": _rmse(r.render(view, mode, **kw), truth, valid)}
             out["frames"].append(row)
             if progress:
                 progress(f"  {camera:8s} {mode:10s} probes={row['probes']} aniso={row['aniso']} "
-                         f"mixture={row['mixture']} {row['colour_filter']}: {ms:8.2f} ms, RMSE {row['rmse']:.5f}")
+                         f"mixture={row['mixture']} split={row['split']} gradient={row['gradient']} "
+                         f"{row['colour_filter']}: {ms:8.2f} ms, RMSE {row['rmse']:.5f}")
 
         # The errors of the default, unfiltered and naive were measured with their frames.
         here = [f for f in out["frames"] if f["camera"] == camera]
@@ -165,9 +171,11 @@ def format_gpu_bench(result: dict) -> str:
     w, h = result["size"]
     lines = [f"GPU: {result['renderer']}, {w}x{h}, preset {result['preset']}", ""]
     lines.append(text_table(Table(
-        ["camera", "filter", "probes", "aniso", "mixture", "S", "default", "ms/frame", "x unfiltered", "RMSE"],
+        ["camera", "filter", "probes", "aniso", "mixture", "split", "gradient", "S", "default", "ms/frame",
+         "x unfiltered", "RMSE"],
         [[f["camera"], f["filter"], "" if f["probes"] is None else ("auto" if f["probes"] == 0 else f["probes"]),
-          f["aniso"], f["mixture"], f["colour_filter"], "*" if f["default"] else "", f"{f['ms']:.2f}",
+          f["aniso"], f["mixture"], f["split"], f["gradient"], f["colour_filter"], "*" if f["default"] else "",
+          f"{f['ms']:.2f}",
           f"{f['ratio_to_unfiltered']:.2f}", f"{f['rmse']:.5f}"] for f in result["frames"]])))
     lines.append("")
     lines.append(text_table(Table(

@@ -200,7 +200,9 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--realtime", action="store_true",
                     help="evaluate exactly the GPU default estimator on the CPU path (micropatterns.render."
                          f"GPU_DEFAULT: probes {GPU_DEFAULT['probes']}, aniso {GPU_DEFAULT['max_aniso']}, "
-                         "probe mixture); metrics.json records the setting and its texture fetches per pixel")
+                         f"probe mixture, split {GPU_DEFAULT['split']}, gradient floor with the derivatives "
+                         "a GPU takes on this pixel grid); metrics.json records the setting and its texture "
+                         "fetches per pixel")
     pa.add_argument("--subtexel-covariance", action="store_true",
                     help="take the estimator probes' covariance from the spread of the probe grid (sub-texel "
                          "and cross-tile variation, with its correlation), the pyramid's variances as a floor; "

@@ -112,7 +112,8 @@ def cmd_bake(args) -> None:
         bar.set_postfix_str("building the pattern")
         pattern, inputs, cmap_name = _load_pattern(args)
         pattern.estimator = pattern.estimator.with_(
-            probes=args.probes, max_aniso=GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso)
+            probes=args.probes, max_aniso=GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso,
+            split=GPU_DEFAULT["split"], gradient=GPU_DEFAULT["gradient"])
         out = write_bake(pattern, args.out, dtype=args.dtype, progress=bar, force=args.force,
                          inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
     total = 0

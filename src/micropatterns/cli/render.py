@@ -124,7 +124,9 @@ def cmd_render(args) -> None:
     probes = GPU_DEFAULT["probes"] if args.probes is None else args.probes
     if args.aniso is None:   # resolved once: the shading path reads args.aniso too
         args.aniso = GPU_DEFAULT["max_aniso"]
+    # The real-time estimator's split and gradient floor too; the floor needs the mixture.
     kw = dict(backend=args.backend, probes=probes, max_aniso=args.aniso, mixture=not args.collapse,
+              split=GPU_DEFAULT["split"], gradient=GPU_DEFAULT["gradient"] and not args.collapse,
               spp=args.spp, seed=args.seed)
     t0 = time.perf_counter()
     if args.shading == "specular":

@@ -14,15 +14,16 @@ SKY_SRGB = "#c9d8e6"
 #: Linear RGB ``(3,)`` of sky pixels (rays that miss the plane or meet it beyond ``far``).
 SKY = parse_colour(SKY_SRGB)
 
-#: The GPU's default quality setting: one probe per cell, at most 4 cells along the long
-#: edge of a footprint, mixture of the probes — the most accurate setting measured within
-#: 3.5× the frame time of unfiltered tiling and blending on llvmpipe (camo preset with
-#: 1024² examples, 1024² frames, `micropatterns bench --backend gpu`, frames interleaved).
-#: Colour RMSE against a 1024-spp reference, oblique / grazing, and cost × unfiltered:
-#: probes 1 aniso 1 0.0099 / 0.0235 (1.6×), aniso 2 0.0061 / 0.0121 (2.8× / 2.3×),
-#: aniso 4 0.0054 / 0.0070 (3.4× / 3.3×), aniso 16 0.0054 / 0.0042 (3.4× / 5.4×);
-#: probes 2 aniso 16 0.0019 / 0.0016 at 10–20×. `--probes`/`--aniso` trade cost for error.
-GPU_DEFAULT = {"probes": 1, "max_aniso": 4, "mixture": True}
+#: The GPU's default quality setting, the real-time estimator (docs/realtime.md): one probe
+#: per cell, at most 4 cells along the long edge of a footprint, mixture of the probes, every
+#: probe's covariance floored by the gradient of the noise between neighbouring pixels
+#: (core/gradient.py, no fetch), and 2 × 2 probes instead of one on near-square footprints of
+#: more than 2 texels (``split``). Measured on llvmpipe (camo preset with 1024² examples,
+#: 1024² frames, `micropatterns bench --backend gpu`, frames interleaved), colour RMSE against
+#: a 1024-spp reference, oblique / grazing: 0.0031 / 0.0064 at about 3.5× unfiltered, where
+#: the previous default (no floor, no split) was 0.0054 / 0.0070 at 3.3–3.5×. Aniso 8 takes
+#: the grazing camera to 0.0041 at about 4.5×. `--probes`/`--aniso` trade cost for error.
+GPU_DEFAULT = {"probes": 1, "max_aniso": 4, "mixture": True, "split": 2, "gradient": True}
 
 
 

@@ -35,6 +35,11 @@ MAX_PROBES_PER_PIXEL = 256
 #: A footprint whose anisotropy exceeds ``max_aniso`` gets probes at most this many times
 #: as wide as the footprint itself (see :func:`probe_layout`).
 CAPPED_PROBE_WIDTHS = 2.0
+#: ``split``: a cell wider than this many texels per probe is cut into ``split × split``
+#: finer probes, when the pixel's probes stay within :data:`SPLIT_MAX_PROBES` (see
+#: :func:`probe_layout`).
+SPLIT_CELL_TEXELS = 2.0
+SPLIT_MAX_PROBES = 4
 
 
 @dataclass(frozen=True)
@@ -81,7 +86,8 @@ def texel_estimate(pyr: MomentPyramid, geom: Geometry, uv: np.ndarray, lod):
     return mean, cov
 
 
-def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_aniso: int):
+def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_aniso: int,
+                 split: int = 1):
     """How many probes a footprint gets along ``dx`` and ``dy``, and at which level.
 
     The parallelogram's width across its long edge ``h = |det J| / max(|dx|, |dy|)`` sets
@@ -100,6 +106,15 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_ani
     because one Gaussian per probe stops describing the noise beyond that (measured in
     ``docs/architecture.md``); the total stays within ``MAX_PROBES_PER_PIXEL``.
 
+    ``split > 1`` (fixed ``probes`` only; the real-time default has ``split = 2``): a cell
+    wider than ``SPLIT_CELL_TEXELS · K`` texels gets ``K · split`` probes per side instead,
+    as long as the pixel's ``aniso · (K · split)²`` probes stay within
+    ``SPLIT_MAX_PROBES``. A near-square footprint of a few texels or more is then a mixture
+    of 2 × 2 Gaussians instead of one, which one probe cannot be (measured on the camouflage
+    pair, 512² regions: 0.30–0.42× the sRGB error of one probe at footprints 4–32), while the
+    sub-texel and the elongated footprints of a perspective view — nearly all its pixels —
+    keep one probe per cell and their cost.
+
     Parameters
     ----------
     dx, dy : (..., 2) float
@@ -107,6 +122,8 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_ani
     side : int
         Example side W in texels.
     probes, max_aniso : int
+    split : int
+        1 (no split) to 4.
 
     Returns
     -------
@@ -131,6 +148,9 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_ani
         k = np.maximum(AUTO_MIN_PROBES, np.ceil(cell / AUTO_CELL_TEXELS - 1e-6)).astype(np.int64)
         k = np.minimum(k, np.floor(np.sqrt(MAX_PROBES_PER_PIXEL / aniso)).astype(np.int64))
         k = np.maximum(k, 1)
+    if split > 1 and probes >= 1:
+        finer = int(probes) * int(split)
+        k = np.where((cell > SPLIT_CELL_TEXELS * probes) & (aniso * finer * finer <= SPLIT_MAX_PROBES), finer, k)
     width = np.where(h > 0, np.minimum(cell, CAPPED_PROBE_WIDTHS * h), cell)
     with np.errstate(divide="ignore"):
         lod = np.log2(np.maximum(width / k, 1e-30))
@@ -247,7 +267,8 @@ def probe_estimates(pyr, geom, uv, dx, dy, ns: int, nt: int, lod):
 
 
 def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROBES,
-                    max_aniso: int = DEFAULT_MAX_ANISO, subtexel: bool = False, extra: tuple = ()):
+                    max_aniso: int = DEFAULT_MAX_ANISO, subtexel: bool = False, extra: tuple = (),
+                    split: int = 1):
     """Run ``reduce(means, covs, *extra)`` on the probe estimates of every footprint.
 
     ``uv, dx, dy`` are ``(n, 2)``. Points are grouped by probe grid so that each group is one
@@ -264,9 +285,9 @@ def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROB
         # Run on one dummy footprint to learn the output shapes, then keep none of it.
         res = over_footprints(pyr, geom, np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)),
                               reduce, probes=probes, max_aniso=max_aniso, subtexel=subtexel,
-                              extra=tuple(np.zeros((1,) + np.shape(e)[1:]) for e in extra))
+                              extra=tuple(np.zeros((1,) + np.shape(e)[1:]) for e in extra), split=split)
         return tuple(r[:0] for r in res) if isinstance(res, tuple) else res[:0]
-    ns, nt, lod = probe_layout(dx, dy, pyr.side, int(probes), int(max_aniso))
+    ns, nt, lod = probe_layout(dx, dy, pyr.side, int(probes), int(max_aniso), int(split))
     # nt < 2^16 always (probes ≤ 64, aniso ≤ 64), so the key is collision-free; a batch of
     # one grid (the common case) skips the sort.
     keys = ns * 65536 + nt
@@ -298,6 +319,7 @@ def footprint_estimate(
     probes: int = DEFAULT_PROBES,
     max_aniso: int = DEFAULT_MAX_ANISO,
     subtexel: bool = False,
+    split: int = 1,
 ):
     """Estimated mean and covariance of the noise over each pixel footprint.
 
@@ -313,6 +335,8 @@ def footprint_estimate(
         Cap on the probe count ratio along the long edge.
     subtexel : bool
         Probe covariances from the probe grid (:func:`grid_corrected_covariance`).
+    split : int
+        Finer probes for wide cells (:func:`probe_layout`).
 
     Returns
     -------
@@ -325,6 +349,6 @@ def footprint_estimate(
     shape = uv.shape[:-1]
     uv, dx, dy = (a.reshape(-1, 2) for a in (uv, dx, dy))
     mean, cov = over_footprints(pyr, geom, uv, dx, dy, collapse, probes=probes, max_aniso=max_aniso,
-                                subtexel=subtexel)
+                                subtexel=subtexel, split=split)
     k = pyr.k
     return mean.reshape(shape + (k,)), cov.reshape(shape + (k, k))

@@ -23,8 +23,9 @@ from .batch import map_points
 from .colorfilter import DEFAULT_KEEP, DEFAULT_RATIO, ColorTable
 from .colormap import Colormap, fold_transforms
 from .correlated import check_filter, colour_filter as apply_colour_filter
-from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, over_footprints
+from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, over_footprints, probe_layout, texel_estimate
 from .field import NoiseField, footprints
+from .gradient import cell_covariance, floor_covariance, point_derivatives, quad_derivatives
 from .reference import supersample
 from .settings import EstimatorSettings, HasEstimator
 
@@ -51,6 +52,9 @@ class Pattern(HasEstimator):
         linear variation of the blended field over each cell with the pyramid's variances
         as a floor (:func:`~micropatterns.core.estimate.grid_corrected_covariance`). Off by
         default: the GPU path has no probe grid to take it from.
+    split, gradient
+        Defaults of :meth:`filtered`: finer probes for wide cells, and the gradient floor
+        (:class:`~micropatterns.core.settings.EstimatorSettings`; the GPU default has both).
 
     Attributes
     ----------
@@ -63,7 +67,8 @@ class Pattern(HasEstimator):
 
     def __init__(self, field: NoiseField, cmap: Colormap, *, probes: int = DEFAULT_PROBES,
                  max_aniso: int = DEFAULT_MAX_ANISO, ratio: float = DEFAULT_RATIO,
-                 keep: float = DEFAULT_KEEP, colour_filter: str = "diagonal", subtexel: bool = False):
+                 keep: float = DEFAULT_KEEP, colour_filter: str = "diagonal", subtexel: bool = False,
+                 split: int = 1, gradient: bool = False):
         if cmap.ndim != field.k:
             raise MicropatternsError(
                 f"colour map {cmap.name!r} is {cmap.ndim}D but the field has {field.k} noise(s): "
@@ -72,7 +77,7 @@ class Pattern(HasEstimator):
         self.field = field
         self.cmap = cmap
         self.estimator = EstimatorSettings(probes=probes, max_aniso=max_aniso, colour_filter=colour_filter,
-                                           subtexel=subtexel)
+                                           subtexel=subtexel, split=split, gradient=gradient)
         self.field_cmap = fold_transforms(cmap, field.transforms)
         self.table = ColorTable.build(self.field_cmap, 2.0 * field.std, ratio, keep)
 
@@ -100,15 +105,17 @@ class Pattern(HasEstimator):
         """Unfiltered colour at ``uv`` (``(..., 2)`` example periods)."""
         return self.colour(self.field.sample(uv))
 
-    def naive(self, uv, duv_dx, duv_dy, *, probes: int | None = None, max_aniso: int | None = None):
+    def naive(self, uv, duv_dx, duv_dy, *, probes: int | None = None, max_aniso: int | None = None,
+              split: int | None = None):
         """C(μ̂): the colour map of the estimated footprint mean."""
-        s = self.estimator.with_(probes=probes, max_aniso=max_aniso)
-        mean, _ = self.field.moments(uv, duv_dx, duv_dy, probes=s.probes, max_aniso=s.max_aniso)
+        s = self.estimator.with_(probes=probes, max_aniso=max_aniso, split=split)
+        mean, _ = self.field.moments(uv, duv_dx, duv_dy, probes=s.probes, max_aniso=s.max_aniso, split=s.split)
         return self.colour(mean)
 
     def filtered(self, uv, duv_dx, duv_dy, *, probes: int | None = None,
                  max_aniso: int | None = None, mixture: bool = True, colour_filter: str | None = None,
-                 subtexel: bool | None = None):
+                 subtexel: bool | None = None, split: int | None = None, gradient: bool | None = None,
+                 derivatives="points"):
         """The filtered colour of each pixel footprint ``uv + s·dx + t·dy``, s, t ∈ [−½, ½].
 
         Parameters
@@ -124,27 +131,104 @@ class Pattern(HasEstimator):
             S of every probe (mixture) or of the collapsed moments; default: the pattern's.
         subtexel : bool, optional
             Sub-texel probe covariance (see the class); default: the pattern's.
+        split, gradient : optional
+            Finer probes for wide cells; the gradient floor (default: the pattern's).
+        derivatives : "points", "image" or (gx, gy)
+            Where the gradient floor takes the change of the noise between neighbouring
+            pixels (:mod:`micropatterns.core.gradient`): ``"points"``, forward differences
+            with the footprints one pixel right (uv + dx) and down (uv + dy);
+            ``"image"``, uv is an ``(H, W, 2)`` image of pixels (rows top to bottom) paired
+            as a GPU's 2 × 2 quads pair them — what the GPU renders on that grid; or the
+            arrays ``(gx, gy)``, ``(..., k)`` each (e.g. :func:`quad_derivatives` of a render
+            with sky pixels). Unused without ``gradient``.
 
         Returns
         -------
         (..., 3) float64 linear RGB
         """
         s = self.estimator.with_(probes=probes, max_aniso=max_aniso, mixture=mixture,
-                                 colour_filter=colour_filter, subtexel=subtexel)
+                                 colour_filter=colour_filter, subtexel=subtexel, split=split, gradient=gradient)
         name = s.colour_filter
         if not s.mixture:
             mean, cov = self.field.moments(uv, duv_dx, duv_dy, probes=s.probes, max_aniso=s.max_aniso,
-                                           subtexel=s.subtexel)
+                                           subtexel=s.subtexel, split=s.split)
             return self.colour_of_moments(mean, cov, name)
         uv, dx, dy, shape = footprints(uv, duv_dx, duv_dy)
         pyr, geom = self.field.pyramid, self.field.geometry
+        extra = ()
+        if s.gradient:
+            ns, nt, _ = probe_layout(dx, dy, self.field.side, s.probes, s.max_aniso, s.split)
+            extra = self._derivatives(uv, dx, dy, shape, s, derivatives) + (ns, nt)
 
-        def per_probe(means, covs):
+        def per_probe(means, covs, *grad):
+            if grad:
+                covs = floor_covariance(covs, cell_covariance(*grad))
             return self.colour_of_moments(means, covs, name).mean(axis=-2)
 
-        out = map_points(lambda a, b, c: over_footprints(pyr, geom, a, b, c, per_probe, probes=s.probes,
-                                                         max_aniso=s.max_aniso, subtexel=s.subtexel), uv, dx, dy)
+        out = map_points(lambda a, b, c, *e: over_footprints(pyr, geom, a, b, c, per_probe, probes=s.probes,
+                                                             max_aniso=s.max_aniso, subtexel=s.subtexel,
+                                                             split=s.split, extra=e), uv, dx, dy, *extra)
         return out.reshape(shape + (3,))
+
+    def _first_probe(self, uv, dx, dy, s):
+        """The mean ``(n, k)`` of each footprint's first probe (probe (0, 0) of its grid, what
+        the gradient floor differences) and a key of its grid, ``(n,)`` int64."""
+        ns, nt, lod = probe_layout(dx, dy, self.field.side, s.probes, s.max_aniso, s.split)
+        first = uv + (0.5 / ns - 0.5)[:, None] * dx + (0.5 / nt - 0.5)[:, None] * dy
+        mean, _ = map_points(lambda p, q: texel_estimate(self.field.pyramid, self.field.geometry, p, q),
+                             first, lod)
+        return mean, ns * 65536 + nt
+
+    def image_derivatives(self, uv, duv_dx, duv_dy, valid=None, **settings):
+        """The gradient floor's derivatives on an image of pixels, as a GPU takes them.
+
+        Parameters
+        ----------
+        uv, duv_dx, duv_dy : (H, W, 2) float
+            Pixel centres and footprint edges, rows top to bottom.
+        valid : (H, W) bool, optional
+            Pixels with a footprint (the others, e.g. sky, have no mean); default all.
+        **settings
+            Estimator overrides (``probes``, ``max_aniso``, ``split``), default the pattern's.
+
+        Returns
+        -------
+        gx, gy : (H, W, k) float64
+            :func:`~micropatterns.core.gradient.quad_derivatives` of the first probes' means.
+        """
+        s = self.estimator.with_(**settings)
+        uv, dx, dy = np.broadcast_arrays(*(np.asarray(a, np.float64) for a in (uv, duv_dx, duv_dy)))
+        h, w = uv.shape[:2]
+        valid = np.ones((h, w), bool) if valid is None else np.asarray(valid, bool)
+        mean = np.zeros((h, w, self.field.k))
+        grid = np.full((h, w), -1, np.int64)
+        if valid.any():
+            mean[valid], grid[valid] = self._first_probe(uv[valid], dx[valid], dy[valid], s)
+        return quad_derivatives(mean, grid)
+
+    def _derivatives(self, uv, dx, dy, shape, s, derivatives):
+        """``(gx, gy)``, ``(n, k)`` each, for :meth:`filtered`'s gradient floor."""
+        k = self.field.k
+        if isinstance(derivatives, str) and derivatives == "image":
+            if len(shape) != 2:
+                raise MicropatternsError(
+                    f"derivatives='image' needs uv of shape (H, W, 2), not {shape + (2,)}: "
+                    "pass derivatives='points' for other shapes")
+            img = [a.reshape(shape + (2,)) for a in (uv, dx, dy)]
+            gx, gy = self.image_derivatives(*img, probes=s.probes, max_aniso=s.max_aniso, split=s.split)
+            return gx.reshape(-1, k), gy.reshape(-1, k)
+        if isinstance(derivatives, str) and derivatives == "points":
+            (m, g), (mr, gr), (md, gd) = (self._first_probe(p, dx, dy, s) for p in (uv, uv + dx, uv + dy))
+            return point_derivatives(m, mr, md, g, gr, gd)
+        try:
+            gx, gy = (np.asarray(g, np.float64).reshape(-1, k) for g in derivatives)
+        except (TypeError, ValueError):
+            raise MicropatternsError(
+                "derivatives must be 'points', 'image' or two arrays (..., k) like uv") from None
+        if gx.shape[0] != uv.shape[0] or gy.shape[0] != uv.shape[0]:
+            raise MicropatternsError(
+                f"derivatives hold {gx.shape[0]} and {gy.shape[0]} points for {uv.shape[0]} footprints")
+        return gx, gy
 
     def reference(self, uv, duv_dx, duv_dy, spp: int | None = None, *, seed: int = 0):
         """Supersampled average colour over each footprint (linear RGB)."""

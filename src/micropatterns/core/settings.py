@@ -17,6 +17,17 @@ from .correlated import check_filter
 from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES
 
 
+def check_split(split) -> int:
+    """``split`` (:func:`micropatterns.core.estimate.probe_layout`) as an int, 1 to 4."""
+    try:
+        v = int(split)
+    except (TypeError, ValueError):
+        raise MicropatternsError(f"split={split!r}: must be an integer") from None
+    if isinstance(split, bool) or v != split or not 1 <= v <= 4:
+        raise MicropatternsError(f"split={split!r}: must be 1 (no split) to 4")
+    return v
+
+
 def check_probes(probes, max_aniso) -> tuple[int, int]:
     """``probes ≥ 0`` (0 = automatic) and ``max_aniso ≥ 1`` as ints."""
     try:
@@ -47,6 +58,12 @@ class EstimatorSettings:
         S of the variances only, or of the full 2×2 covariance.
     subtexel : bool
         The probes' covariance from the spread of the probe grid (CPU only).
+    split : int
+        Cells wider than a few texels get ``split × split`` finer probes, within a budget
+        (:func:`micropatterns.core.estimate.probe_layout`; fixed ``probes`` only). 1 = off.
+    gradient : bool
+        Floor each probe's covariance by the linear change of the footprint mean between
+        neighbouring pixels (:mod:`micropatterns.core.gradient`; needs the mixture).
     """
 
     probes: int = DEFAULT_PROBES
@@ -54,17 +71,22 @@ class EstimatorSettings:
     mixture: bool = True
     colour_filter: str = "diagonal"
     subtexel: bool = False
+    split: int = 1
+    gradient: bool = False
 
     def __post_init__(self):
         p, a = check_probes(self.probes, self.max_aniso)
         object.__setattr__(self, "probes", p)
         object.__setattr__(self, "max_aniso", a)
         object.__setattr__(self, "colour_filter", check_filter(self.colour_filter))
-        for name in ("mixture", "subtexel"):
+        object.__setattr__(self, "split", check_split(self.split))
+        for name in ("mixture", "subtexel", "gradient"):
             v = getattr(self, name)
             if not isinstance(v, (bool, int)) or isinstance(v, int) and v not in (0, 1):
                 raise MicropatternsError(f"{name}={v!r}: must be True or False")
             object.__setattr__(self, name, bool(v))
+        if self.gradient and not self.mixture:
+            raise MicropatternsError("gradient=True needs mixture=True: the floor is applied to each probe")
 
     def with_(self, **overrides) -> EstimatorSettings:
         """These settings with the overrides that are not None (validated): what a call's
@@ -73,13 +95,18 @@ class EstimatorSettings:
         return replace(self, **given) if given else self
 
     def uniforms(self) -> dict:
-        """The estimator's uniforms of the GLSL library (``mp_probes``, ``mp_max_aniso``)."""
-        return {"mp_probes": self.probes, "mp_max_aniso": self.max_aniso}
+        """The estimator's uniforms of the GLSL library (``mp_probes``, ``mp_max_aniso``,
+        ``mp_split``); ``gradient`` is the compile-time ``MP_GRADIENT`` (:meth:`defines`)."""
+        return {"mp_probes": self.probes, "mp_max_aniso": self.max_aniso, "mp_split": self.split}
+
+    def defines(self) -> dict:
+        """The estimator's compile-time switches: ``MP_GRADIENT``."""
+        return {"MP_GRADIENT": int(self.gradient)}
 
 
 class HasEstimator:
     """The settings of an object with an ``estimator`` (:class:`EstimatorSettings`), read as
-    attributes: ``probes``, ``max_aniso``, ``colour_filter``, ``subtexel``."""
+    attributes: ``probes``, ``max_aniso``, ``colour_filter``, ``subtexel``, ``split``, ``gradient``."""
 
     estimator: EstimatorSettings
 
@@ -98,3 +125,11 @@ class HasEstimator:
     @property
     def subtexel(self) -> bool:
         return self.estimator.subtexel
+
+    @property
+    def split(self) -> int:
+        return self.estimator.split
+
+    @property
+    def gradient(self) -> bool:
+        return self.estimator.gradient

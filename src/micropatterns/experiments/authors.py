@@ -210,10 +210,13 @@ class AuthorsBaseline:
 
 def guard(rows, tolerance: float = GUARD_TOLERANCE) -> dict:
     """Their naive sRGB RMSE over ours, per footprint, and whether all are within
-    ``1 ± tolerance``."""
+    ``1 ± tolerance``. Ours is the one-probe naive (``naive_one_probe_srgb``: one trilinear
+    fetch per tile, as theirs), not the naive of the evaluated estimator: a split or automatic
+    layout's mean is more accurate than either (measured: 1.16× at footprint 16 against the
+    automatic one on the camouflage pair)."""
     per = []
     for r in rows:
-        ours = r["color_rmse_srgb"]["naive"]
+        ours = r.get("naive_one_probe_srgb", r["color_rmse_srgb"]["naive"])
         theirs = r[NAME]["color_rmse_srgb"]["authors_naive"]
         ratio = theirs / ours if ours > 0 else float("inf")
         # Both RMSEs are over the same few pixels with independent tilings: the ratio's own
@@ -238,17 +241,18 @@ def guard_warnings(metrics: dict) -> list[str]:
 
 
 def baseline_table(metrics: dict) -> Table:
-    """Per footprint: our naive, their naive and their filtered sRGB RMSE (each against its
-    own truth), the guard ratio, their truth's samples per pixel and fetches per pixel."""
+    """Per footprint: our one-probe naive, their naive and their filtered sRGB RMSE (each
+    against its own truth), the guard ratio, their truth's samples per pixel and fetches per pixel."""
     g = {p["footprint"]: p for p in metrics.get("authors_guard", {}).get("footprints", [])}
     rows = []
     for r in metrics["rows"]:
         a = r[NAME]
-        rows.append([r["footprint"], r["color_rmse_srgb"]["naive"], a["color_rmse_srgb"]["authors_naive"],
+        rows.append([r["footprint"], r.get("naive_one_probe_srgb", r["color_rmse_srgb"]["naive"]),
+                     a["color_rmse_srgb"]["authors_naive"],
                      a["color_rmse_srgb"]["authors"], g.get(r["footprint"], {}).get("ratio", float("nan")),
                      g.get(r["footprint"], {}).get("ratio_se", float("nan")),
                      a["truth_error_bound_srgb"], a["spp"], a["cost"]["authors"]["fetches_per_pixel"]])
-    return Table(["footprint", "ours naive", "authors_naive", "authors", "guard ratio", "ratio se", "truth bound",
+    return Table(["footprint", "ours naive (1 probe)", "authors_naive", "authors", "guard ratio", "ratio se", "truth bound",
                   "truth spp", "fetches/px"], rows)
 
 

@@ -101,7 +101,7 @@ def evaluate_footprint(pattern, size: int, footprint: int, *, probes: int | None
     uv, dx, dy = footprint_pixels(size, footprint, field.side)
     ref = supersample(pattern, uv, dx, dy, spp=spp, seed=seed, progress=progress)
     mean, cov = field.moments(uv, dx, dy, probes=pattern.probes if probes is None else probes,
-                              max_aniso=pattern.max_aniso, subtexel=pattern.subtexel)
+                              max_aniso=pattern.max_aniso, subtexel=pattern.subtexel, split=pattern.split)
     var = np.diagonal(cov, axis1=-2, axis2=-1)
     var_exact = np.diagonal(ref.cov, axis1=-2, axis2=-1)
     sd, sd_exact = np.sqrt(var), np.sqrt(var_exact)
@@ -118,7 +118,8 @@ def evaluate_footprint(pattern, size: int, footprint: int, *, probes: int | None
         "exact_exact": s(ref.mean, ref.cov),
         "approx_exact": s(mean, ref.cov),
         "exact_approx": s(ref.mean, cov),
-        "approx_approx": pattern.filtered(uv, dx, dy, probes=probes, colour_filter=name),
+        # The pixels are an image: the gradient floor (realtime) pairs them as a GPU's quads do.
+        "approx_approx": pattern.filtered(uv, dx, dy, probes=probes, colour_filter=name, derivatives="image"),
         "mean": mean, "mean_exact": ref.mean,
         "var": var, "var_exact": var_exact,
         "std": sd, "std_exact": sd_exact,
@@ -365,6 +366,11 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
                 if rule:
                     res.row["probes"] = p
                 if baseline is not None:
+                    # The guard compares like with like: their naive is one mip fetch per tile,
+                    # as is our one-probe naive (not the split or automatic probes' mean).
+                    uv, dx, dy = footprint_pixels(size, f, field.side)
+                    one = pattern.naive(uv, dx, dy, probes=1, max_aniso=1, split=1)
+                    res.row["naive_one_probe_srgb"] = rmse_srgb(one, res.images["reference"])
                     res.row[baseline.name] = baseline.evaluate(f)
                 rows.append(res.row)
                 for fig, label, tile in _figure_tiles(res, field):
@@ -381,6 +387,8 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
                 "probes": getattr(rule, "description", "per footprint") if rule else probes,
                 "max_aniso": int(pattern.max_aniso),
                 "mixture": bool(pattern.estimator.mixture),
+                "split": int(pattern.split),
+                "gradient": bool(pattern.gradient),
                 "colour_filter": colour_filter,
                 "subtexel_covariance": bool(pattern.subtexel),
                 "seed": int(seed),

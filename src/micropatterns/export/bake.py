@@ -41,7 +41,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.estimate import AUTO_CELL_TEXELS, AUTO_MIN_PROBES, CAPPED_PROBE_WIDTHS, MAX_PROBES_PER_PIXEL
+from ..core.estimate import (
+    AUTO_CELL_TEXELS,
+    AUTO_MIN_PROBES,
+    CAPPED_PROBE_WIDTHS,
+    MAX_PROBES_PER_PIXEL,
+    SPLIT_CELL_TEXELS,
+    SPLIT_MAX_PROBES,
+)
 from ..core.noise import seed_mix
 from ..errors import MicropatternsError
 from ..io.atomic import atomic_directory
@@ -51,7 +58,8 @@ from .ktx2 import VK_FORMATS, _check_dtype, _encode, encode_ktx2
 
 FORMAT = "micropatterns-bake"
 #: 2: the estimator block records capped_probe_widths (capped footprints changed then).
-VERSION = 2
+#: 3: it records split and gradient, the real-time estimator's (and the split's constants).
+VERSION = 3
 MANIFEST = "manifest.json"
 
 _TEXTURES = ("moments", "covariance", "colour_table")
@@ -216,6 +224,10 @@ def _arrays(pattern):
             "auto_cell_texels": float(AUTO_CELL_TEXELS),
             "max_probes_per_pixel": int(MAX_PROBES_PER_PIXEL),
             "capped_probe_widths": float(CAPPED_PROBE_WIDTHS),
+            "split": int(pattern.estimator.split),
+            "gradient": bool(pattern.estimator.gradient),
+            "split_cell_texels": float(SPLIT_CELL_TEXELS),
+            "split_max_probes": int(SPLIT_MAX_PROBES),
         },
     }
     return manifest, blobs, where

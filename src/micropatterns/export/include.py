@@ -104,14 +104,16 @@ def include_defines(manifest: dict) -> dict:
         "MP_AUTO_CELL_TEXELS": float(manifest["estimator"]["auto_cell_texels"]),
         "MP_MAX_PROBES_PER_PIXEL": int(manifest["estimator"]["max_probes_per_pixel"]),
         "MP_CAPPED_PROBE_WIDTHS": float(manifest["estimator"]["capped_probe_widths"]),
+        "MP_SPLIT_CELL_TEXELS": float(manifest["estimator"]["split_cell_texels"]),
+        "MP_SPLIT_MAX_PROBES": int(manifest["estimator"]["split_max_probes"]),
     }
 
 
 def include_constants(manifest: dict) -> dict:
     """Every non-sampler uniform of :data:`ENTRY` and its value for the bake ``manifest``:
     what :class:`micropatterns.gl.pattern.GPUPattern` uploads for the same pattern (float32 moments,
-    no affine storage). ``mp_probes`` and ``mp_max_aniso`` are the names of the
-    ``MP_PROBES`` / ``MP_MAX_ANISO`` defines, which a user may set before the include."""
+    no affine storage). ``mp_probes``, ``mp_max_aniso`` and ``mp_split`` are the names of the
+    ``MP_PROBES`` / ``MP_MAX_ANISO`` / ``MP_SPLIT`` defines, which a user may set before the include."""
 
     ct = manifest["colour_table"]
     axes = [SigmaAxis.from_dict(ax) for ax in ct["axes"]]
@@ -123,7 +125,7 @@ def include_constants(manifest: dict) -> dict:
                                              float(manifest["tiling"]["tile_scale"]),
                                              int(manifest["tiling"]["seed"])).items()
            if k not in ("mp_moments", "mp_covariance", "mp_table")}
-    out.update({"mp_probes": "MP_PROBES", "mp_max_aniso": "MP_MAX_ANISO"})
+    out.update({"mp_probes": "MP_PROBES", "mp_max_aniso": "MP_MAX_ANISO", "mp_split": "MP_SPLIT"})
     out.update(table)
     return out
 
@@ -133,7 +135,8 @@ def gpu_default_text() -> str:
     ``#define`` overrides: written from :data:`micropatterns.core.conventions.GPU_DEFAULT`, so it
     cannot drift from what ``render`` and the viewer use."""
 
-    return f"MP_PROBES {int(GPU_DEFAULT['probes'])}, MP_MAX_ANISO {int(GPU_DEFAULT['max_aniso'])}"
+    return (f"MP_PROBES {int(GPU_DEFAULT['probes'])}, MP_MAX_ANISO {int(GPU_DEFAULT['max_aniso'])}, "
+            f"MP_SPLIT {int(GPU_DEFAULT['split'])}, MP_GRADIENT {int(GPU_DEFAULT['gradient'])}")
 
 
 def _header(manifest: dict, target: str, defines: dict) -> list[str]:
@@ -172,7 +175,11 @@ def _header(manifest: dict, target: str, defines: dict) -> list[str]:
 //   MP_PROBES n       probes per footprint side; 0 = automatic (up to {est['max_probes_per_pixel']} per pixel), 1 = one probe
 //                     per cell (with MP_MAX_ANISO 1: the paper's estimator); default here: {est['probes']}, the bake's setting
 //   MP_MAX_ANISO n    cap on the cells along a long footprint; default here: {est['max_aniso']}, the bake's setting
-//   MP_NO_DERIVATIVES leave out the dFdx/dFdy overloads (vertex or compute stages)
+//   MP_SPLIT n        2 x 2 probes for near-square cells over {est['split_cell_texels']:g} texels (within {est['split_max_probes']} probes per pixel) when 2;
+//                     1 = off; default here: {est['split']}, the bake's setting
+//   MP_GRADIENT 0|1   floor each probe's covariance by the noise's change between neighbouring pixels (dFdx/dFdy:
+//                     call mp_filtered in uniform control flow, for every pixel); default here: {int(est['gradient'])}
+//   MP_NO_DERIVATIVES leave out the dFdx/dFdy overloads and the gradient floor (vertex or compute stages)
 // micropatterns' GPU default (micropatterns render, the viewer): {gpu_default_text()}
 //
 // BAKED IN: {', '.join(f'{n} {v}' for n, v in defines.items())};
@@ -186,6 +193,16 @@ def _header(manifest: dict, target: str, defines: dict) -> list[str]:
         "#endif",
         "#ifndef MP_MAX_ANISO",
         f"#define MP_MAX_ANISO {int(est['max_aniso'])}",
+        "#endif",
+        "#ifndef MP_SPLIT",
+        f"#define MP_SPLIT {int(est['split'])}",
+        "#endif",
+        "#ifndef MP_GRADIENT",
+        "#ifdef MP_NO_DERIVATIVES",
+        "#define MP_GRADIENT 0",
+        "#else",
+        f"#define MP_GRADIENT {int(bool(est['gradient']))}",
+        "#endif",
         "#endif",
     ]
 

@@ -246,9 +246,10 @@ class BakedPattern(HasEstimator):
         self.table = BakedTable(atlas=atlas if ndim == 2 else atlas[0], ndim=ndim, axes=axes)
         # The bake's estimator settings, validated like any pattern's (an altered manifest
         # fails here, not in the shader).
-        self.estimator = EstimatorSettings(probes=manifest["estimator"]["probes"],
-                                           max_aniso=manifest["estimator"]["max_aniso"],
-                                           colour_filter=str(ct.get("filter", "diagonal")))
+        est = manifest["estimator"]
+        self.estimator = EstimatorSettings(probes=est["probes"], max_aniso=est["max_aniso"],
+                                           colour_filter=str(ct.get("filter", "diagonal")),
+                                           split=est["split"], gradient=est["gradient"])
         self.manifest = manifest
 
     def _cpu_only(self, *_, **__):

@@ -11,7 +11,9 @@ are trilinear, the colour-table fetches bilinear at level 0):
   ``mp_color_table_full`` (correlated.glsl): that lookup once per node of the correlated
   rule (``MP_CORR_NODES``);
 * with the probe mixture (``MP_MIXTURE``) the colour filter runs once per probe, otherwise once
-  on the collapsed moments.
+  on the collapsed moments;
+* the gradient floor (``MP_GRADIENT``) differences the first probe's mean across the pixel
+  quad (``dFdx``/``dFdy``): no fetch.
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ def filtered_cost(dx: np.ndarray, dy: np.ndarray, side: int, k: int, settings: E
     """
     dx = np.broadcast_to(np.asarray(dx, np.float64), np.broadcast_shapes(np.shape(dx), np.shape(dy)))
     dy = np.broadcast_to(np.asarray(dy, np.float64), dx.shape)
-    ns, nt, _ = probe_layout(dx, dy, int(side), settings.probes, settings.max_aniso)
+    ns, nt, _ = probe_layout(dx, dy, int(side), settings.probes, settings.max_aniso, settings.split)
     n = (ns * nt).astype(np.float64)
     moments, lookup = fetches_per_probe(k, settings.colour_filter, True)
     # With the mixture every probe is looked up; collapsed, one lookup per pixel.

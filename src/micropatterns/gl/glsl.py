@@ -8,7 +8,14 @@ from pathlib import Path
 import numpy as np
 
 from ..core.correlated import DEFAULT_NODES as CORR_NODES
-from ..core.estimate import AUTO_CELL_TEXELS, AUTO_MIN_PROBES, CAPPED_PROBE_WIDTHS, MAX_PROBES_PER_PIXEL
+from ..core.estimate import (
+    AUTO_CELL_TEXELS,
+    AUTO_MIN_PROBES,
+    CAPPED_PROBE_WIDTHS,
+    MAX_PROBES_PER_PIXEL,
+    SPLIT_CELL_TEXELS,
+    SPLIT_MAX_PROBES,
+)
 from ..errors import MicropatternsError
 
 SHADER_DIR = Path(__file__).with_name("shaders")
@@ -27,6 +34,8 @@ LIBRARY_DEFINES = {
     "MP_AUTO_CELL_TEXELS": float(AUTO_CELL_TEXELS),
     "MP_MAX_PROBES_PER_PIXEL": int(MAX_PROBES_PER_PIXEL),
     "MP_CAPPED_PROBE_WIDTHS": float(CAPPED_PROBE_WIDTHS),
+    "MP_SPLIT_CELL_TEXELS": float(SPLIT_CELL_TEXELS),
+    "MP_SPLIT_MAX_PROBES": int(SPLIT_MAX_PROBES),
     "MP_CORR_NODES": int(CORR_NODES),
     "MP_MAX_COPIES": MAX_COPIES,
 }
@@ -39,6 +48,7 @@ DEFAULT_DEFINES = {
     "MP_MOMENT_AFFINE": 0,
     "MP_COVARIANCE": 0,
     "MP_CORRELATED": 0,
+    "MP_GRADIENT": 0,
     "MP_SCREEN_DERIVATIVES": 0,
 }
 

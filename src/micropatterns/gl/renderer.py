@@ -55,15 +55,17 @@ class GPURenderer:
 
     # ---------------------------------------------------------------- programs
     def program(self, mode: int, *, mixture: bool = True, covariance: bool = False,
-                screen_derivatives: bool = False, correlated: bool = False):
+                screen_derivatives: bool = False, correlated: bool = False, gradient: bool = False):
         """The (cached) program and its empty vertex array for an ``MP_MODE``
-        (``correlated``: the full-covariance colour filter, which reads the covariance)."""
+        (``correlated``: the full-covariance colour filter, which reads the covariance;
+        ``gradient``: the gradient floor, ``MP_GRADIENT``)."""
         covariance = bool(covariance or correlated)
-        key = (int(mode), bool(mixture), covariance, bool(screen_derivatives), bool(correlated))
+        gradient = bool(gradient) and int(mode) == RenderMode.FILTERED
+        key = (int(mode), bool(mixture), covariance, bool(screen_derivatives), bool(correlated), gradient)
         if key not in self._programs:
             defines = dict(self.gpu.defines, MP_MODE=int(mode), MP_MIXTURE=int(bool(mixture)),
                            MP_COVARIANCE=int(covariance), MP_CORRELATED=int(bool(correlated)),
-                           MP_SCREEN_DERIVATIVES=int(bool(screen_derivatives)))
+                           MP_SCREEN_DERIVATIVES=int(bool(screen_derivatives)), MP_GRADIENT=int(gradient))
             # Each data object names its fragment stage (GaborGPU: phasor.frag).
             frag = self.gpu.fragment
             prog = build_program(self.ctx, frag, "quad.vert", target=self.target, defines=defines)
@@ -82,13 +84,13 @@ class GPURenderer:
         return self._fbo
 
     def _frame(self, view, mode: int, *, probes=None, max_aniso=None, mixture=True, spp=256, seed=0,
-               covariance=False, screen_derivatives=False, colour_filter=None):
+               covariance=False, screen_derivatives=False, colour_filter=None, split=None, gradient=None):
         """Everything for one frame: returns ``draw()`` (renders into the target)."""
         import moderngl
 
         # The pattern's estimator with this frame's overrides, validated once here.
         s = self.gpu.pattern.estimator.with_(probes=probes, max_aniso=max_aniso, mixture=mixture,
-                                             colour_filter=colour_filter)
+                                             colour_filter=colour_filter, split=split, gradient=gradient)
         if mode not in self.gpu.modes:
             raise MicropatternsError(
                 f"this pattern's GPU program has no {RenderMode(mode).name.lower()} "
@@ -104,7 +106,7 @@ class GPURenderer:
         # A 1D map has no cross term: its correlated filter is the diagonal one.
         correlated = mode == RenderMode.FILTERED and name == "correlated" and self.gpu.k == 2
         prog, vao = self.program(mode, mixture=s.mixture, covariance=covariance,
-                                 screen_derivatives=screen_derivatives, correlated=correlated)
+                                 screen_derivatives=screen_derivatives, correlated=correlated, gradient=s.gradient)
         width, height = int(view.width), int(view.height)
         fbo = self._target(width, height)
         passes = [(0, 0)]
@@ -157,7 +159,7 @@ class GPURenderer:
     def render(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
                mixture: bool = True, spp: int = 256, seed: int = 0,
                screen_derivatives: bool = False, colour_filter: str | None = None,
-               progress=None) -> np.ndarray:
+               split: int | None = None, gradient: bool | None = None, progress=None) -> np.ndarray:
         """Render ``view`` (PerspectiveView or SweepView): ``(H, W, 3)`` float32 linear RGB.
 
         ``mode``: unfiltered, naive, filtered (ours) or reference (or 0–3). ``probes`` and
@@ -166,13 +168,14 @@ class GPURenderer:
         passes of ≤ 64 strata summed by additive blending. ``screen_derivatives`` uses
         dFdx/dFdy of uv instead of the view's analytic derivatives (GPU only: what a user's
         own scene would have; not identical to the CPU's footprints). ``colour_filter``
-        (``"diagonal"`` or ``"correlated"``) defaults to the pattern's. ``progress`` (a
+        (``"diagonal"`` or ``"correlated"``), ``split`` and ``gradient`` default to the
+        pattern's. ``progress`` (a
         :func:`micropatterns.io.progress.progress` bar) grows by the frame's passes and ticks
         as each is drawn.
         """
 
         draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
-                                      mixture=mixture, spp=spp, seed=seed,
+                                      mixture=mixture, spp=spp, seed=seed, split=split, gradient=gradient,
                                       screen_derivatives=screen_derivatives, colour_filter=colour_filter)
         add_work(progress, draw.passes)
         draw(None if progress is None else progress.update)
@@ -196,13 +199,14 @@ class GPURenderer:
 
     def frame_timer(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
                     mixture: bool = True, spp: int = 256, seed: int = 0,
-                    colour_filter: str | None = None):
+                    colour_filter: str | None = None, split: int | None = None, gradient: bool | None = None):
         """A function that draws one frame of ``view`` and returns its milliseconds (draw +
         ``ctx.finish()`` + readback: llvmpipe may skip a draw nobody reads). Benchmarks
         interleave the timers of the settings they compare, so that a slow spell of a
         shared machine hits them all alike."""
         draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
-                                      mixture=mixture, spp=spp, seed=seed, colour_filter=colour_filter)
+                                      mixture=mixture, spp=spp, seed=seed, colour_filter=colour_filter,
+                                      split=split, gradient=gradient)
 
         def timed() -> float:
             t0 = time.perf_counter()

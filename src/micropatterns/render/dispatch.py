@@ -28,7 +28,8 @@ from ..io.progress import add_work
 
 def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
                mixture: bool = True, spp: int = 256, seed: int = 0,
-               colour_filter: str | None = None, progress=None) -> np.ndarray:
+               colour_filter: str | None = None, split: int | None = None, gradient: bool | None = None,
+               progress=None) -> np.ndarray:
     """Render ``view`` of ``pattern`` on the CPU: ``(H, W, 3)`` float32 linear RGB.
 
     Parameters
@@ -44,6 +45,9 @@ def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int
     colour_filter : {"diagonal", "correlated"}, optional
         ``filtered``: S of the variances only or of the full covariance (default: the
         pattern's).
+    split, gradient : optional
+        ``naive`` / ``filtered``: finer probes for wide cells; ``filtered``: the gradient
+        floor, its derivatives paired as the GPU's quads pair them (default: the pattern's).
     spp, seed : int
         ``reference``: samples per pixel (a square number n²) and jitter seed.
     progress : progress bar, optional
@@ -64,20 +68,29 @@ def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int
         # so it must see all pixels in one call (same image as Pattern.reference).
         out[valid] = supersample(pattern, u, a, b, spp=spp, seed=seed, progress=tick).colour
     elif n:
-        def shade(u, a, b):
+        s = pattern.estimator.with_(probes=probes, max_aniso=max_aniso, mixture=mixture,
+                                    colour_filter=colour_filter, split=split, gradient=gradient)
+        grads = ()
+        if m == RenderMode.FILTERED and s.gradient:
+            gx, gy = pattern.image_derivatives(uv, dx, dy, valid, probes=s.probes, max_aniso=s.max_aniso,
+                                               split=s.split)
+            grads = (gx[valid], gy[valid])
+
+        def shade(u, a, b, *g):
             if m == RenderMode.UNFILTERED:
                 return pattern.sample(u)
             if m == RenderMode.NAIVE:
-                return pattern.naive(u, a, b, probes=probes, max_aniso=max_aniso)
-            return pattern.filtered(u, a, b, probes=probes, max_aniso=max_aniso, mixture=mixture,
-                                    colour_filter=colour_filter)
+                return pattern.naive(u, a, b, probes=s.probes, max_aniso=s.max_aniso, split=s.split)
+            return pattern.filtered(u, a, b, probes=s.probes, max_aniso=s.max_aniso, mixture=s.mixture,
+                                    colour_filter=s.colour_filter, split=s.split, gradient=s.gradient,
+                                    derivatives=g if g else "points")
 
         # Every mode is per pixel, so slices give the same image; each slice still spans
         # many of batch's chunks, so all cores stay busy. Without a bar: one call.
         step = n if tick is None else max(_CPU_SLICE, -(-n // 100))
         c = np.empty((n, 3))
         for i in range(0, n, step):
-            c[i:i + step] = shade(u[i:i + step], a[i:i + step], b[i:i + step])
+            c[i:i + step] = shade(u[i:i + step], a[i:i + step], b[i:i + step], *(g[i:i + step] for g in grads))
             if tick is not None:
                 tick(min(step, n - i))
         out[valid] = c
@@ -99,7 +112,8 @@ def render(pattern, view, mode, backend: str = "gpu", **kw) -> np.ndarray:
     """Render ``view`` of ``pattern`` with ``backend`` (``"gpu"`` or ``"cpu"``).
 
     ``kw`` are the settings of :func:`render_cpu` / :meth:`GPURenderer.render`
-    (``probes``, ``max_aniso``, ``mixture``, ``colour_filter``, ``spp``, ``seed``, ``progress``). Returns ``(H, W, 3)``
+    (``probes``, ``max_aniso``, ``mixture``, ``colour_filter``, ``split``, ``gradient``, ``spp``, ``seed``,
+    ``progress``). Returns ``(H, W, 3)``
     float32 linear RGB, rows top to bottom.
     """
     if backend == "cpu":

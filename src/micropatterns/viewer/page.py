@@ -34,6 +34,8 @@ def plane_defines(manifest: dict, mode: int, correlated: bool = False) -> dict:
         "MP_COVARIANCE": int(bool(correlated)),
         "MP_CORRELATED": int(bool(correlated)),
         "MP_SCREEN_DERIVATIVES": 0,
+        # The real-time estimator's gradient floor (GPU_DEFAULT), in the filtered mode.
+        "MP_GRADIENT": int(bool(GPU_DEFAULT["gradient"]) and int(mode) == RenderMode.FILTERED),
     }
 
 
@@ -93,6 +95,7 @@ def config(initial: dict | None = None, lighting=None) -> dict:
         "sky": [float(x) for x in SKY],
         "far": float(PerspectiveView.far),
         "defaults": {"probes": int(GPU_DEFAULT["probes"]), "max_aniso": int(GPU_DEFAULT["max_aniso"]),
+                     "split": int(GPU_DEFAULT["split"]),
                      "camera": "oblique", "mode": "filtered", "scale": 1.0, "spp": 64,
                      "colour_filter": "diagonal", "shading": "colour", "shading_left": "lean",
                      "shading_right": "mean"},

@@ -4,12 +4,16 @@
 // Defines (from micropatterns.gl.glsl, whose values come from core/estimate.py — one source of truth):
 //   MP_AUTO_MIN_PROBES, MP_AUTO_CELL_TEXELS, MP_MAX_PROBES_PER_PIXEL (automatic probes = 0),
 //   MP_CAPPED_PROBE_WIDTHS (widest probe of a capped footprint, in footprint widths),
+//   MP_SPLIT_CELL_TEXELS, MP_SPLIT_MAX_PROBES (the finer probes of wide cells, split > 1),
 //   MP_COVARIANCE (1: also estimate the covariance of the two noises; reads mp_covariance).
 
 #include "tiling.glsl"
 
 #if !defined(MP_AUTO_MIN_PROBES) || !defined(MP_AUTO_CELL_TEXELS) || !defined(MP_MAX_PROBES_PER_PIXEL) || !defined(MP_CAPPED_PROBE_WIDTHS)
 #error "MP_AUTO_MIN_PROBES, MP_AUTO_CELL_TEXELS, MP_MAX_PROBES_PER_PIXEL and MP_CAPPED_PROBE_WIDTHS must come from the host"
+#endif
+#if !defined(MP_SPLIT_CELL_TEXELS) || !defined(MP_SPLIT_MAX_PROBES)
+#error "MP_SPLIT_CELL_TEXELS and MP_SPLIT_MAX_PROBES must come from the host"
 #endif
 
 uniform float mp_side;         // example side W in texels
@@ -66,7 +70,9 @@ int mp_floor_sqrt_ratio(int num, int den)
 //   side      : example side W, texels.
 //   probes    : probes per side of a cell (≥ 1), or 0 = automatic.
 //   max_aniso : cap on the number of cells along the long edge.
-MpProbes mp_probe_layout(vec2 dx, vec2 dy, float side, int probes, int max_aniso)
+//   split     : 1, or finer probes (K · split per side) for cells wider than
+//               MP_SPLIT_CELL_TEXELS · K texels, within MP_SPLIT_MAX_PROBES per pixel.
+MpProbes mp_probe_layout(vec2 dx, vec2 dy, float side, int probes, int max_aniso, int split)
 {
     float ex = length(dx) * side;
     float ey = length(dy) * side;
@@ -81,6 +87,10 @@ MpProbes mp_probe_layout(vec2 dx, vec2 dy, float side, int probes, int max_aniso
         k = max(MP_AUTO_MIN_PROBES, int(ceil(cell / MP_AUTO_CELL_TEXELS - 1e-6)));
         k = min(k, mp_floor_sqrt_ratio(MP_MAX_PROBES_PER_PIXEL, aniso));
         k = max(k, 1);
+    }
+    if (split > 1 && probes >= 1) {
+        int finer = probes * split;
+        if (cell > MP_SPLIT_CELL_TEXELS * float(probes) && aniso * finer * finer <= MP_SPLIT_MAX_PROBES) k = finer;
     }
     MpProbes P;
     // A capped footprint's probes stay at most MP_CAPPED_PROBE_WIDTHS · h wide.
@@ -121,6 +131,12 @@ MpProbeGrid mp_probe_grid(vec2 uv, vec2 dx, vec2 dy, MpProbes P)
 vec2 mp_probe_at(MpProbeGrid G, int is, int it)
 {
     return G.origin + float(is) * G.step_s + float(it) * G.step_t;
+}
+
+// mp_grid_probe — the texel estimate of probe i of the grid (row by row: is = i mod ns).
+MpGauss mp_grid_probe(MpProbeGrid G, int i)
+{
+    return mp_texel_estimate(mp_probe_at(G, i % G.ns, i / G.ns), G.lod);
 }
 
 // mp_probe_next — step (is, it) to the next probe (row by row); false after the last one.
@@ -181,9 +197,9 @@ MpGauss mp_collapse_end(MpCollapse c)
 
 // mp_footprint_estimate — mirrors estimate.footprint_estimate: the collapsed moments of the
 // noise over the pixel footprint uv + s·dx + t·dy, s, t ∈ [−½, ½].
-MpGauss mp_footprint_estimate(vec2 uv, vec2 dx, vec2 dy, int probes, int max_aniso)
+MpGauss mp_footprint_estimate(vec2 uv, vec2 dx, vec2 dy, int probes, int max_aniso, int split)
 {
-    MpProbeGrid G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, probes, max_aniso));
+    MpProbeGrid G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, probes, max_aniso, split));
     MpCollapse c = mp_collapse_begin();
     int is = 0, it = 0;
     do {

@@ -7,7 +7,7 @@
 // s, t ∈ [−½, ½]. The sign of dx or dy does not matter (the parallelogram is symmetric).
 //
 // Define MP_NO_DERIVATIVES to leave out the dFdx/dFdy overloads (shader stages other than
-// fragment, where those built-ins do not exist).
+// fragment, where those built-ins do not exist); MP_GRADIENT must then be 0.
 
 #include "pattern.glsl"
 // mp_linear_to_srgb, for framebuffers that do not encode sRGB (WebGL2's default one):

@@ -5,9 +5,12 @@
 // Defines: MP_MIXTURE (1: average S over the probes, Pattern.filtered(mixture=True);
 //          0: collapse the probes first, mixture=False),
 //          MP_CORRELATED (1: S with the full covariance, Pattern colour_filter="correlated";
-//          needs MP_COVARIANCE; 0: the diagonal table).
+//          needs MP_COVARIANCE; 0: the diagonal table),
+//          MP_GRADIENT (1: the gradient floor, Pattern.filtered(gradient=True); needs
+//          MP_MIXTURE, and mp_filtered must then be reached in uniform control flow).
 
 #include "estimate.glsl"
+#include "gradient.glsl"
 #include "colortable.glsl"
 #include "correlated.glsl"
 #include "strata.glsl"
@@ -18,12 +21,22 @@
 #ifndef MP_CORRELATED
 #define MP_CORRELATED 0
 #endif
+#ifndef MP_GRADIENT
+#define MP_GRADIENT 0
+#endif
+#if MP_GRADIENT && !MP_MIXTURE
+#error "MP_GRADIENT needs MP_MIXTURE"
+#endif
+#if MP_GRADIENT && defined(MP_NO_DERIVATIVES)
+#error "MP_GRADIENT takes dFdx/dFdy: define MP_GRADIENT 0 with MP_NO_DERIVATIVES"
+#endif
 #if MP_CORRELATED && !(MP_COVARIANCE && MP_K == 2)
 #error "MP_CORRELATED needs MP_COVARIANCE and two noises"
 #endif
 
 uniform int mp_probes;        // probes per side, 0 = automatic (Pattern.filtered probes)
 uniform int mp_max_aniso;     // Pattern.filtered max_aniso
+uniform int mp_split;         // Pattern.filtered split (1 = none)
 
 // mp_unfiltered — mirrors Pattern.sample: C(N(uv)), one point.
 vec3 mp_unfiltered(vec2 uv)
@@ -34,7 +47,7 @@ vec3 mp_unfiltered(vec2 uv)
 // mp_naive — mirrors Pattern.naive: C(μ̂), the colour map of the estimated footprint mean.
 vec3 mp_naive(vec2 uv, vec2 dx, vec2 dy)
 {
-    return mp_color_map(mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso).mean);
+    return mp_color_map(mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso, mp_split).mean);
 }
 
 // mp_colour_of_moments — mirrors Pattern.colour_of_moments: S of one Gaussian by the
@@ -48,12 +61,41 @@ vec3 mp_colour_of_moments(MpGauss g)
 #endif
 }
 
-// mp_filtered — mirrors Pattern.filtered: S(μ̂_p, Σ̂_p) averaged over the probes (mixture) or
-// S of the collapsed moments (MP_MIXTURE == 0).
-vec3 mp_filtered(vec2 uv, vec2 dx, vec2 dy)
+// mp_filtered_masked — mirrors Pattern.filtered: S(μ̂_p, Σ̂_p) averaged over the probes
+// (mixture), or S of the collapsed moments (MP_MIXTURE == 0). `on` false (a sky pixel, a
+// helper pixel outside the viewport) skips the probes and returns black; with MP_GRADIENT
+// such a pixel still takes part in its quad's derivatives, so call this in uniform control
+// flow, for every pixel.
+vec3 mp_filtered_masked(bool on, vec2 uv, vec2 dx, vec2 dy)
 {
-#if MP_MIXTURE
-    MpProbeGrid G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, mp_probes, mp_max_aniso));
+#if MP_GRADIENT
+    // The first probe before the loop, so that its mean's derivatives (the floor's G) are
+    // taken in uniform control flow; then the mixture with every probe floored by G.
+    MpProbeGrid G;
+    MpGauss first;
+    first.mean = vec2(0.0);
+    vec2 grid = vec2(-1.0);
+    if (on) {
+        G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, mp_probes, mp_max_aniso, mp_split));
+        first = mp_grid_probe(G, 0);
+        grid = vec2(G.ns, G.nt);
+    }
+    vec2 gx, gy;
+    mp_quad_derivatives(first.mean, grid, gx, gy);
+    if (!on) return vec3(0.0);
+    MpGauss cell = mp_cell_covariance(gx, gy, G.ns, G.nt);
+    vec3 sum = mp_colour_of_moments(mp_floor_gauss(first, cell));
+    int n = G.ns * G.nt;
+    if (n > 1) {
+        int i = 1;
+        do {   // do-while: no extra masked iteration (see mp_probe_next)
+            sum += mp_colour_of_moments(mp_floor_gauss(mp_grid_probe(G, i), cell));
+        } while (++i < n);
+    }
+    return sum / float(n);
+#elif MP_MIXTURE
+    if (!on) return vec3(0.0);
+    MpProbeGrid G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, mp_probes, mp_max_aniso, mp_split));
     vec3 sum = vec3(0.0);
     int is = 0, it = 0;
     do {
@@ -61,8 +103,15 @@ vec3 mp_filtered(vec2 uv, vec2 dx, vec2 dy)
     } while (mp_probe_next(G, is, it));
     return sum / float(G.ns * G.nt);
 #else
-    return mp_colour_of_moments(mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso));
+    if (!on) return vec3(0.0);
+    return mp_colour_of_moments(mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso, mp_split));
 #endif
+}
+
+// mp_filtered — mirrors Pattern.filtered over one pixel's footprint (see mp_filtered_masked).
+vec3 mp_filtered(vec2 uv, vec2 dx, vec2 dy)
+{
+    return mp_filtered_masked(true, uv, dx, dy);
 }
 
 // mp_reference_strata — part of reference.supersample: the SUM of mp_unfiltered over strata

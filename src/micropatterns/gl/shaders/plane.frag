@@ -22,7 +22,14 @@ out vec4 mp_frag;
 void main()
 {
     vec2 uv, dx, dy;
-    if (!mp_view_footprint(gl_FragCoord.xy, uv, dx, dy)) {
+    bool on_plane = mp_view_footprint(gl_FragCoord.xy, uv, dx, dy);
+#if MP_MODE == 2
+    // Every pixel runs mp_filtered_masked (its gradient floor takes quad derivatives); a
+    // helper pixel past the viewport's edge has no mean, as gradient.quad_derivatives says.
+    bool inside = all(lessThan(gl_FragCoord.xy, mp_view_size));
+    vec3 filtered = mp_filtered_masked(on_plane && inside, uv, dx, dy);
+#endif
+    if (!on_plane) {
 #if MP_MODE == 3
         // Passes are summed by additive blending: the sky goes in once, scaled like a pass.
         mp_frag = vec4(mp_sky * (float(mp_ref_count) / float(mp_ref_n * mp_ref_n)), 1.0);
@@ -36,16 +43,16 @@ void main()
 #elif MP_MODE == 1
     mp_frag = vec4(mp_naive(uv, dx, dy), 1.0);
 #elif MP_MODE == 2
-    mp_frag = vec4(mp_filtered(uv, dx, dy), 1.0);
+    mp_frag = vec4(filtered, 1.0);
 #elif MP_MODE == 3
     vec3 sum = mp_reference_strata(uv, dx, dy, uvec2(gl_FragCoord.xy), mp_ref_n, mp_ref_first,
                                    mp_ref_count, mp_ref_seed);
     mp_frag = vec4(sum / float(mp_ref_n * mp_ref_n), 1.0);
 #elif MP_MODE == 4
-    MpGauss g = mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso);
+    MpGauss g = mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso, mp_split);
     mp_frag = vec4(g.mean, g.var);
 #elif MP_MODE == 5
-    MpGauss g = mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso);
+    MpGauss g = mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso, mp_split);
     mp_frag = vec4(g.cov, 0.0, 0.0, 0.0);
 #else
 #error "MP_MODE must be 0..5"

@@ -38,7 +38,7 @@ void main()
 #elif MP_SHADING_MODE >= 2 && MP_SHADING_MODE <= 3 && MP_MIXTURE
     float r = mp_shade_probes(uv, dx, dy, v, MP_SHADING_MODE, mp_probes, mp_max_aniso);
 #elif MP_SHADING_MODE >= 1 && MP_SHADING_MODE <= 3
-    float r = mp_shade_moments(mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso), v, MP_SHADING_MODE);
+    float r = mp_shade_moments(mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso, 1), v, MP_SHADING_MODE);
 #else
 #error "MP_SHADING_MODE must be 0..4"
 #endif

@@ -110,7 +110,7 @@ float mp_shade_moments(MpGauss g, vec3 v, int mode)
 // mp_shade_moments of each probe's own estimate (a mixture of slope Gaussians).
 float mp_shade_probes(vec2 uv, vec2 dx, vec2 dy, vec3 v, int mode, int probes, int max_aniso)
 {
-    MpProbeGrid G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, probes, max_aniso));
+    MpProbeGrid G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, probes, max_aniso, 1));
     float sum = 0.0;
     int is = 0, it = 0;
     do {

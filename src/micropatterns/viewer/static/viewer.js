@@ -17,7 +17,7 @@
     colourFilter: "diagonal",             // ours: "diagonal" or "correlated" (2D maps only)
     shading: "colour",                    // "colour" or "specular" (two noises as slopes)
     shadeL: "lean", shadeR: "mean",       // shading modes (micropatterns.shading.MODES)
-    probes: 1, aniso: 4, spp: 64, res: 1,   // replaced by /api/config defaults
+    probes: 1, aniso: 4, probeSplit: 2, spp: 64, res: 1,   // replaced by /api/config defaults
     cursor: null,         // canvas pixel under the mouse, or null
     frameMs: [],
     dirty: true,
@@ -350,7 +350,8 @@
     bindTextures();
     setUniforms(prog, S.pattern.uniforms);
     setUniforms(prog, view);
-    setUniforms(prog, { mp_sky: S.config.sky, mp_probes: S.probes, mp_max_aniso: S.aniso });
+    setUniforms(prog, { mp_sky: S.config.sky, mp_probes: S.probes, mp_max_aniso: S.aniso,
+                        mp_split: S.probeSplit });
     gl.scissor(x0, 0, w, h);
     if (mode !== 3) {
       gl.disable(gl.BLEND);
@@ -816,6 +817,7 @@
       S.modeL = S.config.modes[d.mode];
       S.probes = d.probes;
       S.aniso = d.max_aniso;
+      S.probeSplit = d.split;
       S.spp = d.spp;
       S.scale = d.scale;
       S.colourFilter = d.colour_filter;
