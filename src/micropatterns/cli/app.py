@@ -9,6 +9,8 @@ import sys
 from pathlib import Path
 
 from ..bench.cpu import format_bench, run_bench
+from ..bench.frontier_plot import write_frontier_svg
+from ..bench.gpu import format_gpu_bench, run_gpu_bench
 from ..bench.phasor import format_phasor_bench, run_phasor_bench
 from ..core.conventions import GPU_DEFAULT
 from ..core.estimate import DEFAULT_PROBES
@@ -91,13 +93,24 @@ def _bench_lines(args):
 
 
 def cmd_bench(args) -> None:
-
-
+    if (args.frontier or args.frontier_out) and (args.backend != "gpu" or args.phasor):
+        raise UsageError("--frontier plots the GPU filter settings: use it with --backend gpu, without --phasor")
+    if args.frontier_out and not args.frontier:
+        raise UsageError("--frontier-out names the file of --frontier: add --frontier")
+    if args.frontier_out is None:
+        args.frontier_out = FRONTIER_OUT
     if getattr(args, "phasor", False):
         if args.backend != "gpu":
             raise UsageError("bench --phasor times the GLSL procedural route: add --backend gpu")
         result = run_phasor_bench(quick=args.quick, progress=_bench_lines(args))
         print(format_phasor_bench(result))
+    elif args.backend == "gpu":
+        result = run_gpu_bench(quick=args.quick, progress=_bench_lines(args), authors_demo=args.authors_demo,
+                               frontier=args.frontier)
+        print(format_gpu_bench(result))
+        if args.frontier:
+            write_frontier_svg(result, args.frontier_out)
+            print(f"wrote {args.frontier_out}")
     else:
         result = run_bench(quick=args.quick, backend=args.backend, progress=not args.quiet)
         print(format_bench(result))
@@ -107,6 +120,9 @@ def cmd_bench(args) -> None:
 
 
 # ------------------------------------------------------------------------------ parser
+
+#: Where ``bench --frontier`` writes its plot when --frontier-out is not given.
+FRONTIER_OUT = "out/bench/frontier.svg"
 
 _MAIN_EXAMPLES = f"""\
 Examples:
@@ -166,13 +182,15 @@ Examples:
   {PROG} bench --json bench.json
   {PROG} bench --quick          # seconds; small sizes, numbers not comparable
   {PROG} bench --backend gpu    # OpenGL ms/frame (a GPU, or Mesa llvmpipe without one)
+  {PROG} bench --backend gpu --frontier --frontier-out frontier.svg   # + the cost-error plot
   {PROG} bench --backend browser
 
 --backend cpu (the default) measures the precomputation (field from two 1024x1024 examples,
 colour table of a 256x256 map), the throughput of sample / naive / filtered (probes 1, 2, 4
 and automatic) at footprint 8 on 1M random points, and the memory of the colour table and
 the moment pyramid. --backend gpu times every filter mode on the oblique and grazing
-cameras at 1024x1024 and the equal-error speedup over supersampling; --backend browser
+cameras at 1024x1024 and the equal-error speedup over supersampling, and the authors' demo
+shader on the same cameras when their demo folder is found; --backend browser
 times the WebGL2 viewer in headless Chromium.
 """
 
@@ -239,6 +257,15 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--quick", action="store_true", help="small sizes and one repeat, for tests")
     be.add_argument("--phasor", action="store_true",
                     help="with --backend gpu: procedural phasor noise, filtered against unfiltered ms/frame")
+    be.add_argument("--frontier", action="store_true",
+                    help="with --backend gpu: also a top-down sweep of footprints 4-128 and the cost-error plot "
+                         "(RMSE against ms/frame, log-log, one point per setting, the authors' shader included) "
+                         "as SVG")
+    be.add_argument("--frontier-out", metavar="FILE.svg", default=None,
+                    help=f"where --frontier writes its plot (default {FRONTIER_OUT})")
+    be.add_argument("--authors-demo", metavar="DIR", default=None,
+                    help=f"with --backend gpu: folder of the authors' demo shaders, timed next to ours (default "
+                         f"${DEMO_ENV}, else ../shared/reference/authors-demo; absent: their rows are skipped)")
     add_quiet_argument(be)
     be.set_defaults(run=cmd_bench)
     add_bake_parser(sub)

@@ -68,6 +68,21 @@ PATCHES = (
           "render_out 3: the naive MIP of their scheme, colour-map layer 0 at the estimated mean"),
 )
 
+#: The patches of their fragment stage on our perspective cameras (``bench --backend gpu``,
+#: :mod:`micropatterns.gl.authors_camera`), applied after :data:`PATCHES`: ``tc`` becomes a
+#: global that a wrapper ``main`` sets per pixel from our camera (``scene.glsl``), then calls
+#: theirs, renamed.
+CAMERA_PATCHES = (
+    Patch("camera_tc", "micro_patterns.frag", "in vec2 tc;\n",
+          "vec2 tc; // patch camera_tc: set per pixel from our camera by the wrapper main\n",
+          "tc is no longer interpolated from a vertex stage: the wrapper main appended after their text "
+          "sets it to the plane's uv (example periods) of our camera's ray through the pixel (scene.glsl)"),
+    Patch("camera_main", "micro_patterns.frag", "void main()\n{\n\tvec3 texel",
+          "void mp_authors_main()\n{\n\tvec3 texel",
+          "their main, renamed, is called by the wrapper main once tc is set; its body is unchanged, so "
+          "their dFdx/dFdy(uv) are the screen derivatives of our camera's uv"),
+)
+
 def demo_dir(explicit=None) -> Path:
     """The demo folder: ``explicit``, else ``$MICROPATTERNS_AUTHORS_DEMO``, else
     :data:`DEFAULT_DEMO_DIR`.
@@ -116,8 +131,8 @@ def apply_patches(name: str, text: str, patches=PATCHES) -> str:
     return text
 
 
-def load_sources(directory=None) -> dict[str, str]:
-    """The patched text of every :data:`DEMO_FILES` entry."""
+def load_sources(directory=None, patches=PATCHES) -> dict[str, str]:
+    """The text of every :data:`DEMO_FILES` entry with ``patches`` applied."""
     d = demo_dir(directory)
     out = {}
     for f in DEMO_FILES:
@@ -125,5 +140,5 @@ def load_sources(directory=None) -> dict[str, str]:
             raw = (d / f).read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as e:
             raise MicropatternsError(f"cannot read the authors' {d / f}: {e}") from None
-        out[f] = apply_patches(f, raw)
+        out[f] = apply_patches(f, raw, patches)
     return out
