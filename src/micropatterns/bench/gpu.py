@@ -220,14 +220,15 @@ def format_gpu_bench(result: dict) -> str:
     lines.append("  RMSE: linear RGB over ground pixels, ours against our reference, authors against their own "
                  "point-sampled truth" if result["authors"]["frames"] else
                  f"  the authors' rows are skipped: {result['authors']['reason']}")
-    lines.append("")
-    lines.append(text_table(Table(
-        ["camera", "ours RMSE", "naive RMSE", "unfiltered RMSE", "equal-error spp", "ref ms", "ours ms", "speedup"],
-        [[e["camera"], f"{e['ours_rmse']:.4f}", f"{e['naive_rmse']:.4f}", f"{e['unfiltered_rmse']:.4f}",
-          e["spp"] if e["spp"] else f"> {e['reference_spp_truth'] - 1}", f"{e['reference_ms']:.1f}",
-          f"{e['ours_ms']:.2f}",
-          (">= " if e.get("speedup_is_lower_bound") else "") + f"{e['speedup']:.1f}"]
-         for e in result["equal_error"]])))
+    if result["equal_error"]:
+            lines.append("")
+            lines.append(text_table(Table(
+            ["camera", "ours RMSE", "naive RMSE", "unfiltered RMSE", "equal-error spp", "ref ms", "ours ms", "speedup"],
+            [[e["camera"], f"{e['ours_rmse']:.4f}", f"{e['naive_rmse']:.4f}", f"{e['unfiltered_rmse']:.4f}",
+              e["spp"] if e["spp"] else f"> {e['reference_spp_truth'] - 1}", f"{e['reference_ms']:.1f}",
+              f"{e['ours_ms']:.2f}",
+              (">= " if e.get("speedup_is_lower_bound") else "") + f"{e['speedup']:.1f}"]
+             for e in result["equal_error"]])))
     if result.get("sweep"):
         sw = result["sweep"]
         lines += ["", f"top-down sweep, {sw['size'][0]}x{sw['size'][1]} frames, footprints "
