@@ -14,6 +14,7 @@ nav:
   - Engine integration: engine.md
   - How it works: how-it-works.md
   - Architecture and measurements: architecture.md
+  - The real-time estimator: realtime.md
   - The authors' demo as a baseline: authors-baseline.md
   - Correlated colour filter: correlated.md
   - Phasor noise: phasor.md

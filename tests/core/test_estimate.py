@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import re
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 from hypothesis.extra import numpy as hnp
 
+import micropatterns as mp
 from micropatterns.core import estimate
 from micropatterns.core.colormap import Colormap
 from micropatterns.core.estimate import (
@@ -399,3 +403,43 @@ def test_largest_allowed_probe_grid_along_dy(small_pattern):
     check_moments(small_pattern.field, mean_x, cov_x, (1,))
     np.testing.assert_allclose(mean, mean_x, atol=1e-9)
     np.testing.assert_allclose(cov, cov_x, atol=1e-9)
+
+
+@pytest.mark.parametrize("bad, words", [
+    (None, "uv is None"), (np.array([[1 + 1j, 0.5]]), "dtype complex"), ([[np.nan, 0.5]], "NaN or inf"),
+    ([[1.0, 2.0, 3.0]], "expected (..., 2)"), ([[1e7, 0.0]], "beyond 1e6"), ([[1, 2], [3]], "float array"),
+    ("a", "dtype <U1")])
+def test_bad_coordinates_name_the_argument_and_the_problem(small_pattern, bad, words):
+    """Issue 16: each argument's own message, not 'do not broadcast' for everything."""
+    ok = np.zeros((1, 2))
+    d = np.array([0.01, 0.0])
+    calls = [lambda u, a, b: small_pattern.filtered(u, a, b), lambda u, a, b: small_pattern.naive(u, a, b),
+             lambda u, a, b: small_pattern.field.moments(u, a, b),
+             lambda u, a, b: small_pattern.reference(u, a, b, spp=4)]
+    for call in calls:
+        with pytest.raises(MicropatternsError, match=re.escape(words)) as e:
+            call(bad, d, d)
+        assert str(e.value).startswith("uv ")
+        with pytest.raises(MicropatternsError, match=re.escape(words.replace("uv is", "duv_dx is"))) as e:
+            call(ok, bad, d)
+        assert str(e.value).startswith("duv_dx ")
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda p, uv, d: p.cmap.lookup(np.array([[np.nan, 0.5]])), "NaN or inf"),
+    (lambda p, uv, d: p.colour_of_moments(np.zeros((1, 2)), np.full((1, 2, 2), np.nan)), "NaN or inf"),
+    (lambda p, uv, d: p.reference(uv, d, d, spp=-5), "spp=-5"),
+    (lambda p, uv, d: p.reference(uv, d, d, spp=4, seed=-1), "seed=-1"),
+    (lambda p, uv, d: mp.NoiseField.from_images(["x.png"], seed="a"), "seed='a'"),
+    (lambda p, uv, d: mp.NoiseField.from_images(None), "paths=None"),
+    (lambda p, uv, d: mp.Colormap.from_palette([[0, "#000000"], [1, "#ffffff"]], resolution=10**10), "resolution"),
+    (lambda p, uv, d: p.filtered(uv, d, d, probes=1.5), "probes=1.5"),
+    (lambda p, uv, d: p.filtered(uv, d, d, probes="2"), "probes='2'"),
+])
+def test_public_functions_name_the_bad_argument(small_pattern, call, words):
+    """Issue 16: MicropatternsError naming the argument, not IndexError, ValueError, MemoryError
+    or a RuntimeWarning (warnings are errors here)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(MicropatternsError, match=re.escape(words)):
+            call(small_pattern, np.zeros((2, 2)), np.array([0.01, 0.0]))

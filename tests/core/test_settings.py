@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from micropatterns.core.settings import EstimatorSettings
@@ -18,13 +19,15 @@ def test_defaults_and_frozen():
 
 
 def test_values_are_normalised():
-    s = EstimatorSettings(probes="2", max_aniso=4.0, mixture=0, colour_filter="correlated", subtexel=1)
+    s = EstimatorSettings(probes=np.int64(2), max_aniso=4.0, mixture=0, colour_filter="correlated", subtexel=1)
     assert (s.probes, s.max_aniso, s.mixture, s.subtexel) == (2, 4, False, True)
     assert s.uniforms() == {"mp_probes": 2, "mp_max_aniso": 4, "mp_split": 1}
 
 
 @pytest.mark.parametrize("kw, words", [({"probes": -1}, "probes must be 0"), ({"max_aniso": 0}, "max_aniso 1 to 64"),
-                                       ({"probes": "many"}, "must be integers"),
+                                       ({"probes": "many"}, "must be an integer"),
+                                       ({"probes": "2"}, "must be an integer"), ({"probes": 1.5}, "must be an integer"),
+                                       ({"max_aniso": True}, "must be an integer"),
                                        ({"colour_filter": "blur"}, "blur"), ({"mixture": "yes"}, "mixture"),
                                        ({"subtexel": 2}, "subtexel")])
 def test_bad_settings_are_one_line_errors(kw, words):

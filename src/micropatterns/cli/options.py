@@ -9,6 +9,7 @@ from ..core.correlated import FILTERS
 from ..core.estimate import DEFAULT_PROBES
 from ..core.field import NoiseField
 from ..core.moments import FORMS
+from ..core.noise import SEED_MAX
 from ..core.pattern import Pattern
 from ..errors import UsageError
 from ..io.images import CHANNELS
@@ -41,8 +42,7 @@ def _int_at_least(low: int, what: str):
 
 
 _positive_int = _int_at_least(1, "at least 1")
-# The tiling hash keeps 32 bits of a seed, and numpy's generators take no negative one.
-_SEED_MAX = 2**32 - 1
+_SEED_MAX = SEED_MAX    # core.noise: the tiling hash keeps 32 bits, numpy takes no negative seed
 
 
 def _seed(text: str) -> int:

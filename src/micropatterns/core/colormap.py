@@ -23,6 +23,10 @@ from .texture import bilinear_taps
 
 # ------------------------------------------------------------------------------ sRGB
 
+#: Texels of a palette's map at most: far past what a σ ladder resolves, and bounded memory.
+MAX_PALETTE_RESOLUTION = 65536
+
+
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
     """IEC 61966-2-1 decoding, elementwise, ``[0, 1] -> [0, 1]``."""
     c = np.asarray(c, dtype=np.float64)
@@ -106,6 +110,11 @@ class Colormap:
     def lookup(self, x: np.ndarray) -> np.ndarray:
         """C(x): ``(..., ndim)`` values -> ``(..., 3)`` linear RGB, (bi)linear, clamped."""
         x = np.asarray(x, dtype=np.float64)
+        if x.ndim < 1 or x.shape[-1] != self.ndim:
+            raise MicropatternsError(
+                f"colour map {self.name!r} takes values of shape (..., {self.ndim}), not {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise MicropatternsError(f"values for colour map {self.name!r} hold NaN or inf: give finite values")
         taps = []
         for a, (lo, hi) in enumerate(self.domain):
             n = self.resolution[a]
@@ -138,6 +147,10 @@ class Colormap:
         when ``smooth``, or held piecewise constant (sharp changes at each key) otherwise.
         """
         example = "give [[0, '#rrggbb'], [1, '#rrggbb'], ...]"
+        if (isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer))
+                or not 2 <= resolution <= MAX_PALETTE_RESOLUTION):
+            raise MicropatternsError(
+                f"palette resolution={resolution!r}: give an integer from 2 to {MAX_PALETTE_RESOLUTION}")
         if not isinstance(keys, (list, tuple)) or len(keys) < 1:
             raise MicropatternsError(f"a palette needs a list of at least one key: {example}")
         for k in keys:

@@ -25,15 +25,22 @@ from .settings import check_probes, check_split
 #: chains are stored in float32, as on the GPU, so squares and products must stay below float32's
 #: 3.4e38 (1e36 here).
 MAX_RAW_VALUE = 1e18
+from .noise import check_seed
 from .texture import MipChain
 
 
 def check_uv(name: str, a) -> np.ndarray:
     """Coordinates for the estimators: finite floats with a last axis of 2."""
     try:
-        a = np.asarray(a, dtype=np.float64)
-    except (TypeError, ValueError):
+        raw = np.asarray(a) if a is not None else None
+    except (TypeError, ValueError):     # ragged nested lists
         raise MicropatternsError(f"{name} must be a float array of shape (..., 2)") from None
+    # None would become NaN and complex values lose their imaginary part with a warning:
+    # both are the wrong kind of argument, not bad numbers.
+    if raw is None or raw.dtype.kind not in "biuf":
+        kind = "None" if raw is None else f"of dtype {raw.dtype}"
+        raise MicropatternsError(f"{name} is {kind}: give a real float array of shape (..., 2)")
+    a = raw.astype(np.float64)
     if a.ndim < 1 or a.shape[-1] != 2:
         raise MicropatternsError(f"{name} has shape {a.shape}: expected (..., 2), one (u, v) per point")
     if not np.all(np.isfinite(a)):
@@ -47,8 +54,11 @@ def check_uv(name: str, a) -> np.ndarray:
 
 def footprints(uv, duv_dx, duv_dy):
     """Validated, broadcast and flattened pixel footprints: three ``(n, 2)`` and the shape."""
+    # Each argument's own check first: MicropatternsError is a ValueError, and the broadcast
+    # below must not swallow its message.
+    checked = [check_uv("uv", uv), check_uv("duv_dx", duv_dx), check_uv("duv_dy", duv_dy)]
     try:
-        uv, dx, dy = np.broadcast_arrays(check_uv("uv", uv), check_uv("duv_dx", duv_dx), check_uv("duv_dy", duv_dy))
+        uv, dx, dy = np.broadcast_arrays(*checked)
     except ValueError:
         raise MicropatternsError(
             f"uv {np.shape(uv)}, duv_dx {np.shape(duv_dx)} and duv_dy {np.shape(duv_dy)} do not broadcast: "
@@ -128,7 +138,7 @@ class NoiseField:
                         "--no-gaussianize")
             ex = np.stack(arrays)
             transforms = [None] * len(arrays)
-        return cls(ex, transforms, int(seed), float(tile_scale), form, names, bool(sharpen))
+        return cls(ex, transforms, check_seed(seed), float(tile_scale), form, names, bool(sharpen))
 
     @classmethod
     def from_images(cls, paths, *, seed: int = 0, gaussianize_examples: bool = True,
@@ -138,6 +148,10 @@ class NoiseField:
 
         if isinstance(paths, (str, bytes)) or hasattr(paths, "__fspath__"):
             paths = [paths]
+        if not isinstance(paths, (list, tuple)) or not all(
+                isinstance(p, (str, bytes)) or hasattr(p, "__fspath__") for p in paths):
+            raise MicropatternsError(f"paths={paths!r}: give an image path or a list of 1 to 4 of them")
+        check_seed(seed)   # before the slow loading
         arrays = load_examples(list(paths), channel=channel, resize=resize)
         return cls.from_arrays(arrays, seed=seed, gaussianize_examples=gaussianize_examples,
                                tile_scale=tile_scale, form=form, names=[Path(p).name for p in paths],

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import MicropatternsError
 from .texture import MipChain, fetch_bilinear
 
 SQRT3 = float(np.sqrt(3.0))
@@ -31,6 +32,18 @@ _PCG_MUL = np.uint32(1664525)
 _PCG_ADD = np.uint32(1013904223)
 # Mixes the seed into vertex ids; an odd constant so distinct seeds never collide.
 _SEED_MUL = np.uint32(0x9E3779B9)
+
+
+#: Seeds are 0 to 2³² − 1: the tiling hash keeps 32 bits, and numpy's generators take no
+#: negative one.
+SEED_MAX = 2**32 - 1
+
+
+def check_seed(seed, name: str = "seed") -> int:
+    """``seed`` as an int in ``[0, SEED_MAX]``, or a :class:`MicropatternsError` naming it."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) <= SEED_MAX:
+        raise MicropatternsError(f"{name}={seed!r}: give an integer from 0 to {SEED_MAX}")
+    return int(seed)
 
 
 def seed_mix(seed: int) -> int:

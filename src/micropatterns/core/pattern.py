@@ -95,6 +95,9 @@ class Pattern(HasEstimator):
         only) or ``"correlated"`` (the full 2×2 Σ; the same as diagonal for a 1D map).
         """
         name = self.colour_filter if colour_filter is None else check_filter(colour_filter)
+        mean, cov = np.asarray(mean, np.float64), np.asarray(cov, np.float64)
+        if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))):
+            raise MicropatternsError("colour_of_moments: mean or cov holds NaN or inf: give finite moments")
         # Not chunked through map_points: it may run inside the pool already (the mixture
         # path), and the correlated filter loops over its nodes, so its peak memory is
         # that of one diagonal lookup.

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import MicropatternsError
 from .field import footprints
+from .noise import check_seed
 
 
 @dataclass(frozen=True)
@@ -51,6 +52,8 @@ def strata(dx: np.ndarray, dy: np.ndarray, side: int, spp: int | None = None) ->
     :func:`default_spp`); at most 256."""
     if spp is None:
         spp = default_spp(dx, dy, side)
+    if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)) or spp < 1:
+        raise MicropatternsError(f"spp={spp!r}: give a positive integer number of samples per pixel")
     n = max(1, int(round(np.sqrt(spp))))
     if n > 256:
         raise MicropatternsError(f"spp {spp} is too many: at most 65536 samples per pixel")
@@ -82,7 +85,7 @@ def footprint_samples(field, uv, dx, dy, spp: int | None = None, *, seed: int = 
         The field's values at the chunk's samples.
     """
     n = strata(dx, dy, field.side, spp)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     step = max(1, chunk_samples // (n * n))
     for a in range(0, uv.shape[0], step):
         b = min(uv.shape[0], a + step)

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from ..errors import MicropatternsError
 from .correlated import check_filter
 from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES
@@ -30,10 +32,12 @@ def check_split(split) -> int:
 
 def check_probes(probes, max_aniso) -> tuple[int, int]:
     """``probes ≥ 0`` (0 = automatic) and ``max_aniso ≥ 1`` as ints."""
-    try:
-        p, a = int(probes), int(max_aniso)
-    except (TypeError, ValueError):
-        raise MicropatternsError("probes and max_aniso must be integers") from None
+    for name, v in (("probes", probes), ("max_aniso", max_aniso)):
+        # An integer, or a float that is one (4.0); not "2", 1.5 or True.
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(v) or v != int(v):
+            raise MicropatternsError(f"{name}={v!r}: must be an integer")
+    p, a = int(probes), int(max_aniso)
     if p < 0 or p > 64 or a < 1 or a > 64:
         raise MicropatternsError(
             f"probes={p}, max_aniso={a}: probes must be 0 (automatic) to 64 and max_aniso 1 to 64"
