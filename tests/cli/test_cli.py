@@ -14,8 +14,8 @@ import pytest
 from PIL import Image
 
 from micropatterns.cli import app as cli
-from micropatterns.io.atomic import MARKER
 from micropatterns.experiments.evaluate import VARIANT_LABELS, VARIANT_LEGEND, VARIANTS
+from micropatterns.io.atomic import MARKER
 
 FIGURES = (
     "fig00_overview.png", "fig01_mean.png", "fig02_variance.png", "fig03_std.png",

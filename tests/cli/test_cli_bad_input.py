@@ -4,8 +4,11 @@ no output directory (nor temporary) left behind; and the odd-but-valid image kin
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +16,7 @@ import pytest
 from PIL import Image
 
 from micropatterns.cli import app as cli
+from micropatterns.io.atomic import MARKER, PARTIAL, atomic_directory
 
 SMALL = ["--size", "16", "--footprints", "1,4", "--spp", "4"]
 
@@ -229,3 +233,49 @@ def test_no_gaussianize_huge_values(tmp_path, capsys, scale, rc):
         lines = err.strip().splitlines()
         assert len(lines) == 1 and "--no-gaussianize" in lines[0] and "big.npy" in lines[0], lines
         assert not out.exists()
+
+
+def test_sigterm_leaves_no_partial_output(tmp_path):
+    """Issue 16: SIGTERM unwinds like Ctrl-C, so the temporary output directory is deleted."""
+    out = tmp_path / "ev"
+    cmd = [sys.executable, "-m", "micropatterns.cli", "evaluate", "--preset", "camo", "--preset-size", "256",
+           "--size", "256", "--footprints", "1,2,4", "--quiet", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    # Wait until the temporary directory exists: the run is inside atomic_directory.
+    deadline = time.monotonic() + 60
+    while not list(tmp_path.glob(".ev.*.tmp")) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert proc.poll() is None, "evaluate finished before it could be terminated"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2 and err.strip().splitlines()[-1] == "micropatterns: error: interrupted", err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_stale_temporaries_of_a_killed_run_are_cleaned(tmp_path):
+    """A SIGKILLed run leaves its temporary (with the partial marker of a dead pid) and,
+    mid-swap, the previous output renamed aside: the next run deletes the first and puts the
+    second back, and never touches a look-alike it did not write."""
+    out = tmp_path / "b"
+    stale = tmp_path / ".b.abc123.tmp"
+    stale.mkdir()
+    (stale / PARTIAL).write_text(json.dumps({"pid": 2**22 + 12345}))   # no such process
+    foreign = tmp_path / ".b.user.tmp"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    aside = tmp_path / ".b.old-0123"
+    aside.mkdir()
+    (aside / MARKER).write_text(json.dumps({"kind": "bake", "paths": ["x.bin"]}))
+    (aside / "x.bin").write_text("previous output")
+    with atomic_directory(out, kind="bake") as tmp:
+        (tmp / "y.bin").write_text("new")
+    assert not stale.exists() and (foreign / "notes.txt").read_text() == "mine"
+    assert not aside.exists() and (out / "y.bin").read_text() == "new"
+
+
+def test_a_fifo_is_not_an_image(tmp_path, capsys):
+    fifo = tmp_path / "n.png"
+    os.mkfifo(fifo)
+    assert cli.main(["evaluate", "--noise", str(fifo), "--colormap", str(fifo), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a regular file" in err[0]

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from ..bench.cpu import format_bench, run_bench
@@ -281,8 +284,31 @@ def _error(message: str) -> int:
     return 2
 
 
+def _terminate(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _terminate_as_interrupt():
+    """SIGTERM unwinds like Ctrl-C (issue 16): the atomic writers delete their temporaries on
+    the way out instead of leaving a partial output behind. Only from the main thread, where
+    Python delivers signals. Returns the previous handler (None: not installed)."""
+    if threading.current_thread() is threading.main_thread():
+        with contextlib.suppress(ValueError, OSError):
+            return signal.signal(signal.SIGTERM, _terminate)
+    return None
+
+
 def main(argv=None) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    previous = _terminate_as_interrupt()
+    try:
+        return _main(argv)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv) -> int:
     try:
         args = build_parser().parse_args(argv)
         args.run(args)

@@ -9,6 +9,7 @@ import shutil
 import tempfile
 import uuid
 from collections.abc import Iterator
+from glob import escape as glob_escape
 from pathlib import Path
 
 from micropatterns.errors import MicropatternsError
@@ -180,6 +181,47 @@ def check_output_directory(path: str | os.PathLike, kind: str, *, force: bool = 
                                  f"move it out, or {again}")
 
 
+
+#: The file in a temporary output directory while it is built (its builder's pid).
+PARTIAL = ".micropatterns-partial.json"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
+
+
+def clean_stale(path: Path) -> None:
+    """What an earlier run killed mid-way (SIGKILL, power loss) left next to ``path``, and
+    only what micropatterns wrote: ``.<name>.*.tmp`` directories holding :data:`PARTIAL`
+    whose process is gone are deleted; a ``.<name>.old-*`` directory (an earlier output
+    renamed aside for the swap) is put back when ``path`` is missing, else deleted if it
+    holds the output :data:`MARKER`."""
+    parent = path.parent
+    if not parent.is_dir():
+        return
+    for q in parent.glob(f".{glob_escape(path.name)}.*.tmp"):
+        info = q / PARTIAL
+        if q.is_dir() and not q.is_symlink() and info.is_file():
+            with contextlib.suppress(OSError, ValueError, TypeError, AttributeError):
+                pid = int(json.loads(info.read_text(encoding="utf-8"))["pid"])
+                if not _alive(pid):
+                    shutil.rmtree(q, ignore_errors=True)
+    for q in parent.glob(f".{glob_escape(path.name)}.old-*"):
+        if not q.is_dir() or q.is_symlink():
+            continue
+        with contextlib.suppress(OSError):
+            if not path.exists() and not path.is_symlink():
+                os.replace(q, path)
+            elif _read_marker(q) is not None:
+                shutil.rmtree(q, ignore_errors=True)
+
+
 @contextlib.contextmanager
 def atomic_directory(path: str | os.PathLike, *, kind: str = "output", force: bool = False) -> Iterator[Path]:
     """Build a directory under a temporary name and move it into place on success.
@@ -216,8 +258,11 @@ def atomic_directory(path: str | os.PathLike, *, kind: str = "output", force: bo
     label = _label(path)
     check_output_directory(p, kind, force=force)
     _make_parent(p, label)
+    clean_stale(p)
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent))
+        # Ours while it is built: a later run may delete it once this process is gone.
+        (tmp / PARTIAL).write_text(json.dumps({"pid": os.getpid()}) + "\n", encoding="utf-8")
     except OSError as e:
         raise _os_error(label, e, "create") from None
     try:
@@ -226,6 +271,7 @@ def atomic_directory(path: str | os.PathLike, *, kind: str = "output", force: bo
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     try:
+        (tmp / PARTIAL).unlink(missing_ok=True)
         # Deterministic (sorted paths, no dates): a bake stays byte-identical.
         marker = {"kind": kind, "paths": _listing(tmp)}
         (tmp / MARKER).write_text(json.dumps(marker, indent=1) + "\n", encoding="utf-8")

@@ -34,7 +34,9 @@ def _resample_square(a: np.ndarray, side: int) -> np.ndarray:
     scaled = np.ascontiguousarray(np.ldexp(a, -exp), dtype=np.float32)
     im = Image.fromarray(scaled)  # mode 'F'
     out = np.asarray(im.resize((side, side), Image.Resampling.LANCZOS), dtype=np.float64)
-    out = np.ldexp(out, exp)
+    # Ringing past ±1 times 2^exp can pass float64's largest value: inf, clipped just below.
+    with np.errstate(over="ignore"):
+        out = np.ldexp(out, exp)
     return np.clip(out, lo, hi)
 
 

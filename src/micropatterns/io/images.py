@@ -91,6 +91,9 @@ def _check_exists(path: Path, label: str) -> None:
         raise MicropatternsError(f"{label} does not exist: check the path")
     if path.is_dir():
         raise MicropatternsError(f"{label} is a directory, not an image file: pass a file inside it")
+    if not path.is_file():
+        # A FIFO or a device would block the read (or never end): only regular files.
+        raise MicropatternsError(f"{label} is not a regular file (a FIFO, socket or device?): give an image file")
 
 
 def _os_error(label: str, err: OSError, doing: str = "read") -> MicropatternsError:
