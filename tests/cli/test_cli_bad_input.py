@@ -279,3 +279,15 @@ def test_a_fifo_is_not_an_image(tmp_path, capsys):
     assert cli.main(["evaluate", "--noise", str(fifo), "--colormap", str(fifo), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a regular file" in err[0]
+
+
+@pytest.mark.parametrize("out, words", [("", "is empty"), ("a" * 300, "300 bytes")])
+def test_empty_or_too_long_output_names(tmp_path, capsys, monkeypatch, out, words):
+    monkeypatch.chdir(tmp_path)
+    for argv in (["evaluate", "--preset", "green", "--preset-size", "64", "--size", "16", "--footprints", "1",
+                  "--quiet", "--out", out],
+                 ["render", "--preset", "green", "--preset-size", "64", "--size", "16x16", "--quiet", "-o", out]):
+        assert cli.main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0], err
+    assert list(tmp_path.iterdir()) == []

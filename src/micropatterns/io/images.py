@@ -70,13 +70,28 @@ def _one_line(text: object) -> str:
     return " ".join(str(text).split())
 
 
+#: Longest file name (one path component) in bytes: the usual file systems' NAME_MAX.
+NAME_MAX = 255
+
+
 def _as_path(path: object, what: str = "path") -> Path:
     try:
-        return Path(os.fspath(path))  # type: ignore[arg-type]
+        raw = os.fspath(path)  # type: ignore[arg-type]
     except TypeError:
         raise MicropatternsError(
             f"{what} {path!r} is not a file path: pass a str or os.PathLike"
         ) from None
+    if isinstance(raw, bytes):
+        raw = os.fsdecode(raw)
+    if raw == "":
+        raise MicropatternsError(f"{what} is empty: give a file or directory name")
+    for part in Path(raw).parts:
+        n = len(os.fsencode(part))
+        if n > NAME_MAX:
+            raise MicropatternsError(
+                f"{what} has a name of {n} bytes ({part[:24]}...): file systems allow {NAME_MAX}; "
+                "choose a shorter name")
+    return Path(raw)
 
 
 def _size(shape: tuple[int, ...]) -> str:
