@@ -19,7 +19,7 @@ from pathlib import Path
 
 from ..errors import UsageError
 from ..export.bake import bake_arrays
-from ..viewer.cache import Cache, _bake_inputs, _pictures, default_cache_dir
+from ..viewer.cache import DEFAULT_CACHE_BYTES, Cache, _bake_inputs, _pictures, default_cache_dir
 from ..viewer.server import ViewerServer
 from .options import _int_at_least, _load_pattern, add_pattern_arguments
 from .shading import _lighting, add_shading_arguments
@@ -74,6 +74,10 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
     se.add_argument("--no-browser", action="store_true", help="do not open a browser; print the URL")
     se.add_argument("--cache", metavar="DIR", default=None,
                     help="folder for bakes and uploads (default ~/.cache/micropatterns/view)")
+    se.add_argument("--cache-size", type=_int_at_least(16, "at least 16 (MB)"),
+                    default=DEFAULT_CACHE_BYTES >> 20, metavar="MB",
+                    help=f"bound of the cache folder, least recently used patterns evicted first "
+                         f"(default {DEFAULT_CACHE_BYTES >> 20})"),
     vp.set_defaults(run=cmd_view)
     return vp
 
@@ -111,8 +115,9 @@ def cmd_view(args) -> None:
     if args.preset is not None and (args.noise or args.colormap):
         raise UsageError("--preset makes its own inputs: drop --noise/--colormap or drop --preset")
     cache = Cache(args.cache or default_cache_dir(), preset_size=args.preset_size, seed=args.seed,
-                  gaussianize=not args.no_gaussianize, form=args.moments)
+                  gaussianize=not args.no_gaussianize, form=args.moments, max_bytes=args.cache_size << 20)
     entry = initial_entry(args, cache)
+    cache.pin(entry["id"])     # the page's first pattern stays, whatever is uploaded after it
     wants = [opt for opt, on in (("--shading specular", args.shading == "specular"),
                                  ("--colour-filter correlated", args.colour_filter == "correlated")) if on]
     if wants and int(cache.manifest(entry["id"])["channels"]) != 2:

@@ -1,7 +1,9 @@
-"""The viewer's bake cache: bounded in bytes and entries, keyed by content."""
+"""The viewer's bake cache: keyed by content, bounded in bytes (least recently used out),
+one bake at a time with a short queue, uploads capped in pixels before they are decoded."""
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
 import json
@@ -10,6 +12,7 @@ import re
 import shutil
 import threading
 import uuid
+import warnings
 from http import HTTPStatus
 from pathlib import Path
 
@@ -28,6 +31,13 @@ from ..presets import PRESETS, preset_inputs, preset_pattern
 
 #: Largest request body accepted (an upload of two noises and a colour map).
 MAX_UPLOAD = 32 * 1024 * 1024
+#: Most pixels of one uploaded image, read from its header before it is decoded: a bake of a
+#: 2048² pair holds ~40 MB; an 84 KB PNG of 8192² would take 1.4 GB of cache and 7.8 GB to bake.
+MAX_UPLOAD_PIXELS = 2048 * 2048
+#: Default bound of the cache folder (``view --cache-size``), least recently used entries first out.
+DEFAULT_CACHE_BYTES = 1 << 30
+#: Requests that may wait behind the bake in progress; more are answered 503 (busy).
+MAX_WAITING_BAKES = 2
 #: Upload fields: the noises, in order, then the colour map.
 UPLOAD_FIELDS = ("noise1", "noise2", "colormap")
 #: Storage of the viewer's bakes: float16 textures are filterable in every WebGL2.
@@ -119,10 +129,13 @@ class Cache:
         The cache folder (created).
     preset_size, seed, gaussianize, form :
         How presets and uploads are turned into patterns (the options of ``evaluate``).
+    max_bytes : int
+        Bound of the folder's entries: after a bake, the least recently used entries go until
+        the rest fit (never the one just baked, nor a pinned one: :meth:`pin`).
     """
 
     def __init__(self, root, *, preset_size: int = 512, seed: int = 0, gaussianize: bool = True,
-                 form: str = "centred"):
+                 form: str = "centred", max_bytes: int = DEFAULT_CACHE_BYTES):
         self.root = Path(os.fspath(root)).resolve()
         try:
             self.root.mkdir(parents=True, exist_ok=True)
@@ -133,8 +146,57 @@ class Cache:
                 "pass --cache DIR") from None
         self.settings = {"preset_size": int(preset_size), "seed": int(seed), "gaussianize": bool(gaussianize),
                          "form": str(form)}
-        self._lock = threading.Lock()
+        if isinstance(max_bytes, bool) or not isinstance(max_bytes, int) or max_bytes < 1:
+            raise MicropatternsError(f"cache size {max_bytes!r}: give a positive number of bytes")
+        self.max_bytes = int(max_bytes)
+        self._lock = threading.Lock()          # one bake at a time
+        self._count_lock = threading.Lock()    # guards _waiting
+        self._waiting = 0
+        self._pinned: set[str] = set()
         self._external: dict[str, Path] = {}   # id -> a user's bake directory (read only)
+
+    # ---------------------------------------------------------------- bounds
+    def pin(self, pid: str) -> None:
+        """Never evict ``pid`` (the page's initial pattern)."""
+        self._pinned.add(pid)
+
+    def _cached(self, pid: str) -> dict | None:
+        """The entry of ``pid`` if it is baked, marked as just used (LRU); else None."""
+        path = self.root / pid / "entry.json"
+        if not path.is_file():
+            return None
+        with contextlib.suppress(OSError):
+            os.utime(path)
+        return self.entry(pid)
+
+    def _baking(self):
+        """The bake lock, with at most :data:`MAX_WAITING_BAKES` requests waiting for it."""
+        with self._count_lock:
+            if self._waiting >= MAX_WAITING_BAKES:
+                raise ViewerError("the viewer is busy baking other patterns: try again in a moment",
+                                  HTTPStatus.SERVICE_UNAVAILABLE)
+            self._waiting += 1
+        self._lock.acquire()
+        with self._count_lock:
+            self._waiting -= 1
+        return _Held(self._lock)
+
+    def _evict(self, keep: str) -> None:
+        """Delete least recently used entries until the folder's entries fit ``max_bytes``."""
+        entries = []
+        for d in self.root.iterdir():
+            if d.name.startswith(".") or not d.is_dir() or not (d / "entry.json").is_file():
+                continue
+            size = sum(f.stat().st_size for f in d.rglob("*") if f.is_file())
+            entries.append(((d / "entry.json").stat().st_mtime, d.name, size))
+        total = sum(e[2] for e in entries)
+        for _, name, size in sorted(entries):
+            if total <= self.max_bytes:
+                break
+            if name == keep or name in self._pinned or name in self._external:
+                continue
+            shutil.rmtree(self.root / name, ignore_errors=True)
+            total -= size
 
     # ---------------------------------------------------------------- paths
     def bake_dir(self, pid: str) -> Path:
@@ -169,6 +231,7 @@ class Cache:
             entry = {"id": pid, "label": label, "source": source,
                      "inputs": [{"role": r, "label": t, "file": n} for r, t, n, _ in pictures]}
             (tmp / "entry.json").write_text(json.dumps(entry, sort_keys=True), encoding="utf-8")
+        self._evict(keep=pid)
         return entry
 
     def preset(self, name: str) -> dict:
@@ -178,7 +241,11 @@ class Cache:
             raise ViewerError(f"unknown preset {name!r}: choose one of {', '.join(PRESETS)}")
         s = self.settings
         pid = self._key("preset", [name])
-        with self._lock:
+        # Cached: served without the bake lock (another request may be baking for minutes).
+        cached = self._cached(pid)
+        if cached is not None:
+            return cached
+        with self._baking():
             if not (self.root / pid / "entry.json").is_file():
                 examples, cmap = preset_inputs(name, s["preset_size"], s["seed"])
                 pattern = preset_pattern(name, examples, cmap, s["seed"], gaussianize_examples=s["gaussianize"],
@@ -222,7 +289,12 @@ class Cache:
         pid = self._key("upload", [r.encode() + b"\0" + files[r][1] for r in roles])
         names = {r: _safe_name(files[r][0], r) for r in roles}
         label = " + ".join(names[r] for r in roles)
-        with self._lock:
+        cached = self._cached(pid)
+        if cached is not None:
+            return cached
+        for r in roles:
+            _check_pixels(files[r][1], names[r], r)
+        with self._baking():
             if (self.root / pid / "entry.json").is_file():
                 return self.entry(pid)
             stage = self.root / ".uploads" / uuid.uuid4().hex
@@ -284,6 +356,35 @@ class Cache:
         if name not in allowed or path.parent != root.resolve() or not path.is_file():
             raise ViewerError("not found", HTTPStatus.NOT_FOUND)
         return path
+
+
+class _Held:
+    """Releases a lock acquired already, as a ``with`` block ends."""
+
+    def __init__(self, lock):
+        self.lock = lock
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.lock.release()
+
+
+def _check_pixels(data: bytes, name: str, role: str) -> None:
+    """Refuse an image of more than :data:`MAX_UPLOAD_PIXELS` from its header, undecoded."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")     # a bomb warning: the size below says it
+            with Image.open(io.BytesIO(data)) as im:
+                w, h = im.size
+    except Exception:   # not decodable: the loader says why, in its own words
+        return
+    if w * h > MAX_UPLOAD_PIXELS:
+        side = int(MAX_UPLOAD_PIXELS ** 0.5)
+        raise ViewerError(f"{name} ({role}) is {w}x{h}: the viewer takes images of at most {side}x{side} "
+                          "pixels; resize it, or bake it with micropatterns bake and view the bake",
+                          HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
 
 
 def _safe_name(name: str, role: str) -> str:

@@ -23,16 +23,23 @@ Safety (it is a local tool that any web page in another tab could call): it bind
 127.0.0.1 only; a request whose ``Host`` is not ``127.0.0.1:PORT`` / ``localhost:PORT``, or
 whose ``Origin`` (when sent) is not this server, is refused (DNS rebinding, cross-site
 requests); uploads are capped at :data:`MAX_UPLOAD` bytes and must be decodable PNG or
-JPEG; only the static files and the cache are served (``..``, absolute and encoded
+JPEG of at most ``cache.MAX_UPLOAD_PIXELS``; connections (:data:`MAX_CONNECTIONS`), their
+silence (:data:`SOCKET_TIMEOUT`), a body's time (:data:`BODY_TIMEOUT`), multipart parts
+(:data:`MAX_PARTS`) and nesting are bounded, and the framing is parsed strictly (see
+:meth:`_Handler.parse_request`); only the static files and the cache are served (``..``, absolute and encoded
 traversal are refused); nothing is written outside the cache folder, and every bake goes
 into it atomically (:func:`micropatterns.io.atomic.atomic_directory`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import mimetypes
+import re
+import sys
 import threading
+import time
 from email.parser import BytesParser
 from email.policy import HTTP as _HTTP_POLICY
 from http import HTTPStatus
@@ -46,20 +53,47 @@ from .page import config, page_pattern
 
 VIEWER_DIR = Path(__file__).with_name("static")
 HOST = "127.0.0.1"
+#: Seconds a connection may stay silent (each socket read or write), and a request body may
+#: take in all, before the server drops it.
+SOCKET_TIMEOUT = 10.0
+BODY_TIMEOUT = 60.0
+#: Connections served at once; more are answered 503 and closed (each holds a thread).
+MAX_CONNECTIONS = 32
+#: Parts of an upload's multipart body at most (the form has three), counted before parsing.
+MAX_PARTS = 8
+#: Headers sent once at most: a second copy is a 400, never "the first one wins".
+SINGLE_HEADERS = ("content-length", "host", "content-type", "transfer-encoding", "origin")
+_DIGITS = re.compile(r"^[0-9]{1,12}$")
 
 
 # ------------------------------------------------------------------------------ HTTP
 
 def parse_multipart(content_type: str, body: bytes) -> dict:
-    """``{field: (file name, bytes)}`` of a multipart/form-data body (file parts only)."""
+    """``{field: (file name, bytes)}`` of a multipart/form-data body (file parts only).
+
+    The parts are counted before the body is parsed (at most :data:`MAX_PARTS`: parsing costs
+    ~0.5 ms a part), and a nested or too deep body is a 400, not a dropped connection."""
     if not content_type.lower().startswith("multipart/form-data") or "boundary=" not in content_type:
         raise ViewerError("an upload must be multipart/form-data", HTTPStatus.UNSUPPORTED_MEDIA_TYPE)
-    msg = BytesParser(policy=_HTTP_POLICY).parsebytes(
-        b"Content-Type: " + content_type.encode("latin-1") + b"\r\nMIME-Version: 1.0\r\n\r\n" + body)
-    if not msg.is_multipart():
+    boundary = content_type.split("boundary=", 1)[1].split(";", 1)[0].strip().strip('"')
+    if not boundary:
+        raise ViewerError("the upload's multipart boundary is empty")
+    parts = body.count(b"--" + boundary.encode("latin-1", "replace")) - 1
+    if parts > MAX_PARTS:
+        raise ViewerError(f"the upload has {parts} parts: at most {MAX_PARTS} (the form sends noise1, "
+                          "noise2 and colormap)")
+    try:
+        msg = BytesParser(policy=_HTTP_POLICY).parsebytes(
+            b"Content-Type: " + content_type.encode("latin-1") + b"\r\nMIME-Version: 1.0\r\n\r\n" + body)
+        subparts = list(msg.iter_parts()) if msg.is_multipart() else None
+    except RecursionError:
+        raise ViewerError("the upload's multipart body is nested too deeply") from None
+    if subparts is None:
         raise ViewerError("the upload is not a readable multipart/form-data body")
     out = {}
-    for part in msg.iter_parts():
+    for part in subparts:
+        if part.is_multipart():
+            raise ViewerError("an upload part is itself multipart: send one file per field")
         field = part.get_param("name", header="content-disposition")
         if not field:
             continue
@@ -73,6 +107,32 @@ def parse_multipart(content_type: str, body: bytes) -> dict:
 class _Handler(BaseHTTPRequestHandler):
     server_version = "micropatterns-view"
     protocol_version = "HTTP/1.1"
+    # StreamRequestHandler puts it on the socket: a half-sent request cannot hold a thread.
+    timeout = SOCKET_TIMEOUT
+
+    def parse_request(self) -> bool:
+        """The stdlib's parsing, then what a strict HTTP/1.1 server refuses with 400: HTTP/0.9,
+        a repeated Host, Content-Length (and the other single headers), Transfer-Encoding (no
+        chunked bodies here) and a Content-Length that is not plain digits (``+13``, ``1_3``)."""
+        if not super().parse_request():
+            return False
+        problem = None
+        if self.request_version == "HTTP/0.9":
+            problem = "HTTP/0.9 requests are not served"
+        else:
+            for name in SINGLE_HEADERS:
+                if len(self.headers.get_all(name) or []) > 1:
+                    problem = f"the {name} header is sent twice"
+            if problem is None and self.headers.get("Transfer-Encoding") is not None:
+                problem = "Transfer-Encoding is not accepted: send the body with a Content-Length"
+            length = self.headers.get("Content-Length")
+            if problem is None and length is not None and not _DIGITS.match(length):
+                problem = f"Content-Length {length!r} is not a number of bytes"
+        if problem is not None:
+            self.close_connection = True
+            self._json(HTTPStatus.BAD_REQUEST, {"error": problem})
+            return False
+        return True
 
     # ---------------------------------------------------------------- plumbing
     def log_message(self, format, *args):  # noqa: A002 - the stdlib's name
@@ -156,16 +216,28 @@ class _Handler(BaseHTTPRequestHandler):
     do_HEAD = do_GET
 
     def _body(self, limit: int) -> bytes:
-        try:
-            n = int(self.headers.get("Content-Length", ""))
-        except ValueError:
-            raise ViewerError("a POST needs a Content-Length", HTTPStatus.LENGTH_REQUIRED) from None
-        if n < 0:
-            raise ViewerError("bad Content-Length")
+        length = self.headers.get("Content-Length")
+        if length is None:
+            raise ViewerError("a POST needs a Content-Length", HTTPStatus.LENGTH_REQUIRED)
+        n = int(length)    # plain digits: parse_request checked
         if n > limit:
             raise ViewerError(f"the upload is {n:,} bytes: at most {limit // (1024 * 1024)} MB is accepted",
                               HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
-        return self.rfile.read(n)
+        # In pieces, against one deadline for the whole body (the socket timeout bounds each read).
+        deadline = time.monotonic() + BODY_TIMEOUT
+        chunks, got = [], 0
+        try:
+            while got < n:
+                if time.monotonic() > deadline:
+                    raise TimeoutError
+                piece = self.rfile.read(min(1 << 16, n - got))
+                if not piece:
+                    raise ViewerError(f"the body ended after {got:,} of its {n:,} bytes")
+                chunks.append(piece)
+                got += len(piece)
+        except (TimeoutError, OSError):
+            raise ViewerError("the request body did not arrive in time", HTTPStatus.REQUEST_TIMEOUT) from None
+        return b"".join(chunks)
 
     def do_POST(self):
         try:
@@ -175,7 +247,7 @@ class _Handler(BaseHTTPRequestHandler):
                 body = self._body(4096)
                 try:
                     name = json.loads(body or b"{}").get("name")
-                except (ValueError, AttributeError):
+                except (ValueError, AttributeError, RecursionError):
                     raise ViewerError('send {"name": PRESET} as JSON') from None
                 entry = self.server.cache.preset(name)
             elif segs == ["api", "upload"]:
@@ -223,6 +295,32 @@ class ViewerServer(ThreadingHTTPServer):
     daemon_threads = True
     allow_reuse_address = True
 
+    def process_request(self, request, client_address):
+        """A thread per connection, at most :data:`MAX_CONNECTIONS`: beyond, a 503 and close."""
+        if not self._slots.acquire(blocking=False):
+            with contextlib.suppress(OSError):
+                request.sendall(b"HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\n"
+                                b"Connection: close\r\n\r\n")
+            self.shutdown_request(request)
+            return
+        super().process_request(request, client_address)
+
+    def process_request_thread(self, request, client_address):
+        try:
+            super().process_request_thread(request, client_address)
+        finally:
+            self._slots.release()
+
+    def handle_error(self, request, client_address):
+        """A client that went away (reset, broken pipe, timeout) is one log line, not a
+        traceback; anything else keeps the stdlib's report."""
+        err = sys.exc_info()[1]
+        if isinstance(err, (ConnectionError, TimeoutError)):
+            if self.verbose:
+                print(f"micropatterns view: {client_address[0]} dropped: {type(err).__name__}", file=sys.stderr)
+            return
+        super().handle_error(request, client_address)
+
     def __init__(self, cache: Cache, initial: dict, *, port: int = 0, verbose: bool = False,
                  defaults: dict | None = None, lighting=None):
         if not 0 <= int(port) <= 65535:
@@ -234,6 +332,7 @@ class ViewerServer(ThreadingHTTPServer):
         self.lighting = lighting
         self.static = {p.name for p in VIEWER_DIR.iterdir() if p.is_file() and not p.name.startswith(".")}
         self._thread = None
+        self._slots = threading.BoundedSemaphore(MAX_CONNECTIONS)
         try:
             super().__init__((HOST, int(port)), _Handler)
         except OSError as e:

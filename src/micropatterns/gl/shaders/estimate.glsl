@@ -133,12 +133,6 @@ vec2 mp_probe_at(MpProbeGrid G, int is, int it)
     return G.origin + float(is) * G.step_s + float(it) * G.step_t;
 }
 
-// mp_grid_probe — the texel estimate of probe i of the grid (row by row: is = i mod ns).
-MpGauss mp_grid_probe(MpProbeGrid G, int i)
-{
-    return mp_texel_estimate(mp_probe_at(G, i % G.ns, i / G.ns), G.lod);
-}
-
 // mp_probe_next — step (is, it) to the next probe (row by row); false after the last one.
 // Walk a grid with  `int is = 0, it = 0; do { ... } while (mp_probe_next(G, is, it));`:
 // every grid has at least one probe, and a do-while loop costs no extra masked iteration

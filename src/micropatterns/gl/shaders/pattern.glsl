@@ -77,7 +77,7 @@ vec3 mp_filtered_masked(bool on, vec2 uv, vec2 dx, vec2 dy)
     vec2 grid = vec2(-1.0);
     if (on) {
         G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, mp_probes, mp_max_aniso, mp_split));
-        first = mp_grid_probe(G, 0);
+        first = mp_texel_estimate(mp_probe_at(G, 0, 0), G.lod);
         grid = vec2(G.ns, G.nt);
     }
     vec2 gx, gy;
@@ -85,14 +85,14 @@ vec3 mp_filtered_masked(bool on, vec2 uv, vec2 dx, vec2 dy)
     if (!on) return vec3(0.0);
     MpGauss cell = mp_cell_covariance(gx, gy, G.ns, G.nt);
     vec3 sum = mp_colour_of_moments(mp_floor_gauss(first, cell));
-    int n = G.ns * G.nt;
-    if (n > 1) {
-        int i = 1;
+    int is = 0, it = 0;
+    if (mp_probe_next(G, is, it)) {
+        // Stepped, not indexed: an integer division per probe is scalar code on SIMD CPUs.
         do {   // do-while: no extra masked iteration (see mp_probe_next)
-            sum += mp_colour_of_moments(mp_floor_gauss(mp_grid_probe(G, i), cell));
-        } while (++i < n);
+            sum += mp_colour_of_moments(mp_floor_gauss(mp_texel_estimate(mp_probe_at(G, is, it), G.lod), cell));
+        } while (mp_probe_next(G, is, it));
     }
-    return sum / float(n);
+    return sum / float(G.ns * G.nt);
 #elif MP_MIXTURE
     if (!on) return vec3(0.0);
     MpProbeGrid G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, mp_probes, mp_max_aniso, mp_split));

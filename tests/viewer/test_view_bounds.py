@@ -1,0 +1,207 @@
+"""The viewer server bounds what a local page or program can push on it (issue 16): pixels,
+cache bytes, bakes waiting, multipart parts, connections, time, and strict HTTP parsing."""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+import numpy as np
+import pytest
+from test_view_server import PRESET_SIZE, Client, cmap_png, error_of, noise_png, png_bytes
+
+from micropatterns.viewer import cache as viewer_cache, server as viewer_server
+
+
+@pytest.fixture()
+def fast(tmp_path, monkeypatch):
+    """A server with short timeouts and few connections, so the limits show in seconds."""
+    monkeypatch.setattr(viewer_server._Handler, "timeout", 0.5)
+    monkeypatch.setattr(viewer_server, "BODY_TIMEOUT", 1.0)
+    monkeypatch.setattr(viewer_server, "MAX_CONNECTIONS", 4)
+    cache = viewer_cache.Cache(tmp_path / "cache", preset_size=PRESET_SIZE)
+    server = viewer_server.ViewerServer(cache, cache.preset("green"), port=0).start()
+    try:
+        yield server, Client(server)
+    finally:
+        server.close()
+
+
+def raw(port: int, data: bytes, timeout: float = 10.0) -> bytes:
+    """Send ``data`` on a fresh socket and read the answer until the server closes."""
+    with socket.create_connection(("127.0.0.1", port), timeout=timeout) as s:
+        s.sendall(data)
+        out = b""
+        while True:
+            try:
+                piece = s.recv(65536)
+            except socket.timeout:
+                break
+            if not piece:
+                break
+            out += piece
+    return out
+
+
+def _post(host: str, headers: str, body: bytes = b"") -> bytes:
+    return (f"POST /api/preset HTTP/1.1\r\nHost: {host}\r\n{headers}\r\n").encode() + body
+
+
+@pytest.mark.parametrize("headers", [
+    "Content-Length: 13\r\nTransfer-Encoding: chunked\r\n",        # smuggling: TE with CL
+    "Transfer-Encoding: chunked\r\n",
+    "Content-Length: +13\r\n", "Content-Length: 1_3\r\n", "Content-Length: -1\r\n",
+    "Content-Length: 13\r\nContent-Length: 14\r\n",
+])
+def test_strict_http_framing_is_400(fast, headers):
+    server, client = fast
+    body = b'{"name":"x"}\r\n'
+    answer = raw(client.port, _post(client.host, headers, body))
+    assert answer.startswith(b"HTTP/1.1 400"), answer[:80]
+    # One answer: the rest of the body never runs as a second request.
+    assert answer.count(b"HTTP/1.1 ") == 1
+
+
+def test_a_second_host_header_is_400(fast):
+    _, client = fast
+    answer = raw(client.port, f"GET /api/config HTTP/1.1\r\nHost: {client.host}\r\nHost: evil.example\r\n\r\n"
+                 .encode())
+    assert answer.startswith(b"HTTP/1.1 400")
+
+
+def test_http09_and_half_sent_requests_do_not_hold_a_thread(fast):
+    """A request line without a version, a header block never finished and a body shorter
+    than its Content-Length all end within the socket timeout."""
+    _, client = fast
+    t0 = time.monotonic()
+    raw(client.port, b"GET /\r\n")
+    raw(client.port, f"GET / HTTP/1.1\r\nHost: {client.host}\r\n".encode())
+    short = raw(client.port, _post(client.host, "Content-Length: 100\r\nContent-Type: application/json\r\n",
+                                   b'{"na'))
+    assert time.monotonic() - t0 < 8.0
+    assert short.startswith(b"HTTP/1.1 408") or short == b""
+    status, _, _ = client.request("GET", "/api/config")
+    assert status == 200
+
+
+def test_connections_beyond_the_bound_get_503(fast):
+    server, client = fast
+    idle = [socket.create_connection(("127.0.0.1", client.port)) for _ in range(viewer_server.MAX_CONNECTIONS)]
+    try:
+        time.sleep(0.2)
+        answer = raw(client.port, f"GET /api/config HTTP/1.1\r\nHost: {client.host}\r\n\r\n".encode())
+        assert answer.startswith(b"HTTP/1.1 503")
+    finally:
+        for s in idle:
+            s.close()
+    time.sleep(1.0)    # the idle ones time out and free their slots
+    assert client.request("GET", "/api/config")[0] == 200
+
+
+def test_multipart_parts_are_counted_before_parsing(fast):
+    _, client = fast
+    boundary = "b0"
+    body = b"".join(f"--{boundary}\r\nContent-Disposition: form-data; name=\"f{i}\"\r\n\r\nx\r\n".encode()
+                    for i in range(5000)) + f"--{boundary}--\r\n".encode()
+    t0 = time.monotonic()
+    status, _, answer = client.request("POST", "/api/upload", body, {
+        "Content-Type": f"multipart/form-data; boundary={boundary}", "Origin": f"http://{client.host}"})
+    assert status == 400 and "parts" in error_of(answer)
+    assert time.monotonic() - t0 < 2.0
+
+
+def test_nested_json_and_nested_multipart_are_400(fast):
+    _, client = fast
+    deep = b"[" * 2000 + b"]" * 2000     # 4 KB, past the parser's recursion limit
+    status, _, answer = client.request("POST", "/api/preset", deep, {"Content-Type": "application/json"})
+    assert status == 400 and "JSON" in error_of(answer)
+    inner = "multipart/mixed; boundary=in"
+    body = ('--out\r\nContent-Disposition: form-data; name="noise1"; filename="a.png"\r\n'
+            f"Content-Type: {inner}\r\n\r\n--in\r\nContent-Type: text/plain\r\n\r\nx\r\n--in--\r\n"
+            "--out--\r\n").encode()
+    status, _, answer = client.request("POST", "/api/upload", body, {
+        "Content-Type": "multipart/form-data; boundary=out", "Origin": f"http://{client.host}"})
+    assert status == 400
+
+
+def test_an_image_past_the_pixel_cap_is_refused_from_its_header(fast, tmp_path):
+    """A repeating 4096² PNG is a few KB: refused before it is decoded or baked."""
+    _, client = fast
+    big = png_bytes(np.zeros((4096, 4096), np.uint8))
+    assert len(big) < 200_000
+    t0 = time.monotonic()
+    status, _, answer = client.upload({"noise1": ("big.png", big), "colormap": ("c.png", cmap_png())})
+    assert status == 413 and "4096x4096" in error_of(answer) and "2048x2048" in error_of(answer)
+    assert time.monotonic() - t0 < 5.0
+
+
+def test_cache_is_bounded_least_recently_used_first(tmp_path):
+    """Entries beyond max_bytes go, oldest use first; the one just baked and a pinned one stay."""
+    cache = viewer_cache.Cache(tmp_path / "c", preset_size=PRESET_SIZE, max_bytes=1)
+    first = cache.preset("green")
+    cache.pin(first["id"])
+    entries = [cache.upload(_files(seed)) for seed in range(3)]
+    kept = {p.name for p in (tmp_path / "c").iterdir() if not p.name.startswith(".")}
+    assert kept == {first["id"], entries[-1]["id"]}
+    with pytest.raises(viewer_cache.MicropatternsError):
+        viewer_cache.Cache(tmp_path / "d", max_bytes=0)
+
+
+def test_a_cached_preset_is_served_while_a_bake_runs(tmp_path, monkeypatch):
+    """The bake lock is for bakes: a preset already in the cache does not wait behind one; and
+    at most MAX_WAITING_BAKES requests wait for the lock, the next is told the viewer is busy."""
+    cache = viewer_cache.Cache(tmp_path / "c", preset_size=PRESET_SIZE)
+    cache.preset("green")
+    release = threading.Event()
+    started = threading.Event()
+    real = cache.pattern_files
+
+    def slow(*a, **kw):
+        started.set()
+        release.wait(30)
+        return real(*a, **kw)
+
+    monkeypatch.setattr(cache, "pattern_files", slow)
+    t = threading.Thread(target=cache.upload, args=(_files(7),))
+    t.start()
+    try:
+        assert started.wait(30)
+        t0 = time.monotonic()
+        assert cache.preset("green")["id"]
+        assert time.monotonic() - t0 < 1.0
+        waiting = [threading.Thread(target=lambda s=s: _ignore(cache.upload, _files(100 + s)))
+                   for s in range(viewer_cache.MAX_WAITING_BAKES)]
+        for w in waiting:
+            w.start()
+        time.sleep(0.3)
+        with pytest.raises(viewer_cache.ViewerError) as e:
+            cache.upload(_files(999))
+        assert e.value.status == 503
+    finally:
+        release.set()
+        t.join(60)
+        for w in locals().get("waiting", []):
+            w.join(60)
+
+
+def _files(seed: int) -> dict:
+    """An upload of two noises and a 2D colour map, distinct per seed."""
+    return {"noise1": ("a.png", noise_png(32, seed)), "noise2": ("b.png", noise_png(32, seed + 1)),
+            "colormap": ("c.png", cmap_png())}
+
+
+def _ignore(fn, *a):
+    try:
+        fn(*a)
+    except Exception:
+        pass
+
+
+def test_view_has_a_cache_size_option(capsys):
+    from micropatterns import cli
+    from micropatterns.cli.app import build_parser
+
+    assert build_parser().parse_args(["view", "--cache-size", "64"]).cache_size == 64
+    assert cli.main(["view", "--cache-size", "0"]) == 2
+    assert "at least 16" in capsys.readouterr().err
