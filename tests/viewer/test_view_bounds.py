@@ -3,6 +3,7 @@ cache bytes, bakes waiting, multipart parts, connections, time, and strict HTTP 
 
 from __future__ import annotations
 
+import os
 import socket
 import threading
 import time
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 from test_view_server import PRESET_SIZE, Client, cmap_png, error_of, noise_png, png_bytes
 
+from micropatterns.io.atomic import PARTIAL
 from micropatterns.viewer import cache as viewer_cache, server as viewer_server
 
 
@@ -205,3 +207,20 @@ def test_view_has_a_cache_size_option(capsys):
     assert build_parser().parse_args(["view", "--cache-size", "64"]).cache_size == 64
     assert cli.main(["view", "--cache-size", "0"]) == 2
     assert "at least 16" in capsys.readouterr().err
+
+
+def test_a_new_cache_sweeps_what_a_killed_server_left(tmp_path):
+    """Staged uploads and temporaries of a dead process go; those of a live one, and files
+    that are not ours, stay."""
+    root = tmp_path / "c"
+    viewer_cache.Cache(root, preset_size=PRESET_SIZE)
+    dead, live = 2**22 + 4321, os.getpid()
+    (root / ".uploads" / f"{dead}-abc").mkdir()
+    (root / ".uploads" / f"{live}-def").mkdir()
+    tmp = root / ".x.123.tmp"
+    tmp.mkdir()
+    (tmp / PARTIAL).write_text(f'{{"pid": {dead}}}')
+    (root / ".mine.tmp").mkdir()
+    viewer_cache.Cache(root, preset_size=PRESET_SIZE)
+    assert sorted(p.name for p in (root / ".uploads").iterdir()) == [f"{live}-def"]
+    assert not tmp.exists() and (root / ".mine.tmp").exists()

@@ -196,6 +196,18 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def remove_if_orphaned(q: Path) -> bool:
+    """Delete ``q`` if it is a temporary directory of :func:`atomic_directory` (it holds
+    :data:`PARTIAL`) whose process is gone; returns whether it did."""
+    info = q / PARTIAL
+    if q.is_dir() and not q.is_symlink() and info.is_file():
+        with contextlib.suppress(OSError, ValueError, TypeError, AttributeError):
+            if not _alive(int(json.loads(info.read_text(encoding="utf-8"))["pid"])):
+                shutil.rmtree(q, ignore_errors=True)
+                return True
+    return False
+
+
 def clean_stale(path: Path) -> None:
     """What an earlier run killed mid-way (SIGKILL, power loss) left next to ``path``, and
     only what micropatterns wrote: ``.<name>.*.tmp`` directories holding :data:`PARTIAL`
@@ -206,12 +218,7 @@ def clean_stale(path: Path) -> None:
     if not parent.is_dir():
         return
     for q in parent.glob(f".{glob_escape(path.name)}.*.tmp"):
-        info = q / PARTIAL
-        if q.is_dir() and not q.is_symlink() and info.is_file():
-            with contextlib.suppress(OSError, ValueError, TypeError, AttributeError):
-                pid = int(json.loads(info.read_text(encoding="utf-8"))["pid"])
-                if not _alive(pid):
-                    shutil.rmtree(q, ignore_errors=True)
+        remove_if_orphaned(q)
     for q in parent.glob(f".{glob_escape(path.name)}.old-*"):
         if not q.is_dir() or q.is_symlink():
             continue

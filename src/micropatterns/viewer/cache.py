@@ -26,7 +26,7 @@ from ..errors import MicropatternsError
 from ..experiments.report import colormap_image, to_display
 from ..export.bake import MANIFEST, write_bake
 from ..export.load import load_bake
-from ..io.atomic import atomic_directory
+from ..io.atomic import _alive, atomic_directory, remove_if_orphaned
 from ..presets import PRESETS, preset_inputs, preset_pattern
 
 #: Largest request body accepted (an upload of two noises and a colour map).
@@ -154,6 +154,17 @@ class Cache:
         self._waiting = 0
         self._pinned: set[str] = set()
         self._external: dict[str, Path] = {}   # id -> a user's bake directory (read only)
+        self._sweep()
+
+    def _sweep(self) -> None:
+        """What a server killed mid-bake left in its folder (it is ours): orphaned temporaries
+        of :func:`atomic_directory` and staged uploads of a process that is gone."""
+        for q in self.root.glob(".*.tmp"):
+            remove_if_orphaned(q)
+        for q in (self.root / ".uploads").iterdir():
+            owner = q.name.split("-", 1)[0]
+            if q.is_dir() and not q.is_symlink() and owner.isdigit() and not _alive(int(owner)):
+                shutil.rmtree(q, ignore_errors=True)
 
     # ---------------------------------------------------------------- bounds
     def pin(self, pid: str) -> None:
@@ -297,7 +308,8 @@ class Cache:
         with self._baking():
             if (self.root / pid / "entry.json").is_file():
                 return self.entry(pid)
-            stage = self.root / ".uploads" / uuid.uuid4().hex
+            # Named with our pid: a later server deletes it if we die before the finally.
+            stage = self.root / ".uploads" / f"{os.getpid()}-{uuid.uuid4().hex}"
             stage.mkdir(parents=True)
             try:
                 paths = {}
