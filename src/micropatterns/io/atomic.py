@@ -186,7 +186,8 @@ def check_output_directory(path: str | os.PathLike, kind: str, *, force: bool = 
 PARTIAL = ".micropatterns-partial.json"
 
 
-def _alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` exists (signal 0; a process of another user counts as alive)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -202,7 +203,7 @@ def remove_if_orphaned(q: Path) -> bool:
     info = q / PARTIAL
     if q.is_dir() and not q.is_symlink() and info.is_file():
         with contextlib.suppress(OSError, ValueError, TypeError, AttributeError):
-            if not _alive(int(json.loads(info.read_text(encoding="utf-8"))["pid"])):
+            if not pid_alive(int(json.loads(info.read_text(encoding="utf-8"))["pid"])):
                 shutil.rmtree(q, ignore_errors=True)
                 return True
     return False

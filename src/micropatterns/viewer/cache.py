@@ -26,7 +26,7 @@ from ..errors import MicropatternsError
 from ..experiments.report import colormap_image, to_display
 from ..export.bake import MANIFEST, write_bake
 from ..export.load import load_bake
-from ..io.atomic import _alive, atomic_directory, remove_if_orphaned
+from ..io.atomic import atomic_directory, pid_alive, remove_if_orphaned
 from ..presets import PRESETS, preset_inputs, preset_pattern
 
 #: Largest request body accepted (an upload of two noises and a colour map).
@@ -163,7 +163,7 @@ class Cache:
             remove_if_orphaned(q)
         for q in (self.root / ".uploads").iterdir():
             owner = q.name.split("-", 1)[0]
-            if q.is_dir() and not q.is_symlink() and owner.isdigit() and not _alive(int(owner)):
+            if q.is_dir() and not q.is_symlink() and owner.isdigit() and not pid_alive(int(owner)):
                 shutil.rmtree(q, ignore_errors=True)
 
     # ---------------------------------------------------------------- bounds
