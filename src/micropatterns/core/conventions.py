@@ -20,9 +20,9 @@ SKY = parse_colour(SKY_SRGB)
 #: (core/gradient.py, no fetch), and 2 × 2 probes instead of one on near-square footprints of
 #: more than 2 texels (``split``). Measured on llvmpipe (camo preset with 1024² examples,
 #: 1024² frames, `micropatterns bench --backend gpu`, frames interleaved), colour RMSE against
-#: a 1024-spp reference, oblique / grazing: 0.0031 / 0.0064 at about 3.5× unfiltered, where
-#: the previous default (no floor, no split) was 0.0054 / 0.0070 at 3.3–3.5×. Aniso 8 takes
-#: the grazing camera to 0.0041 at about 4.5×. `--probes`/`--aniso` trade cost for error.
+#: a 1024-spp reference, oblique / grazing: 0.0031 / 0.0064 at 3.44× / 3.45× unfiltered, where
+#: the previous default (no floor, no split) was 0.0054 / 0.0070 at 3.41× / 3.03×. Aniso 8
+#: takes the grazing camera to 0.0041 at 4.6×. `--probes`/`--aniso` trade cost for error.
 GPU_DEFAULT = {"probes": 1, "max_aniso": 4, "mixture": True, "split": 2, "gradient": True}
 
 

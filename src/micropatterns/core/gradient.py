@@ -27,8 +27,8 @@ use forward differences instead: :func:`point_derivatives`.
 Measured (``micropatterns bench --backend gpu`` cameras, camo preset, 1024² frames, colour
 RMSE against 1024 spp, one probe per cell at aniso 4): see ``docs/realtime.md``. Keeping all
 the probes for a second pass after the derivatives of their collapsed mean (the first design)
-cost +1.2–2.3× unfiltered on llvmpipe, an extra centre probe +0.5×; the first probe costs
-nothing.
+cost +1.2–2.3× unfiltered on llvmpipe, an extra centre probe +0.5×; the first probe's mean
+costs +0.04×.
 """
 
 from __future__ import annotations
