@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
 from test_view_server import PRESET_SIZE, Client, cmap_png, error_of, noise_png, png_bytes
 
 from micropatterns.io.atomic import PARTIAL
@@ -224,3 +225,33 @@ def test_a_new_cache_sweeps_what_a_killed_server_left(tmp_path):
     viewer_cache.Cache(root, preset_size=PRESET_SIZE)
     assert sorted(p.name for p in (root / ".uploads").iterdir()) == [f"{live}-def"]
     assert not tmp.exists() and (root / ".mine.tmp").exists()
+
+
+_TOKENS = st.sampled_from(["Content-Length", "Transfer-Encoding", "Host", "Origin", "Content-Type",
+                           "Connection", "X-Junk"])
+_VALUES = st.one_of(st.integers(-5, 10**6).map(str), st.sampled_from(
+    ["+13", "1_3", "0x10", " 7", "chunked", "identity", "", "127.0.0.1", "evil.example", "\u00e9",
+     "multipart/form-data; boundary=b", "application/json", "close", "keep-alive"]),
+    st.text(st.characters(min_codepoint=32, max_codepoint=126), max_size=20))
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(method=st.sampled_from(["GET", "POST", "HEAD", "PUT", "BREW", "G\u00c9T"]),
+       path=st.sampled_from(["/", "/api/preset", "/api/upload", "/api/config", "/cache/x/bake/y", "*", "//x"]),
+       version=st.sampled_from(["HTTP/1.1", "HTTP/1.0", "HTTP/0.9", "HTTP/2.0", "", "HTTP/1.1 extra"]),
+       headers=st.lists(st.tuples(_TOKENS, _VALUES), max_size=6),
+       body=st.binary(max_size=64))
+def test_any_request_gets_one_answer_or_a_close_and_the_server_lives(fast, method, path, version, headers, body):
+    """Fuzzed request lines, headers and bodies: the server answers with a status line (or
+    closes), within its timeouts, and serves the next request."""
+    _, client = fast
+    lines = [f"{method} {path} {version}".rstrip(), f"Host: {client.host}"]
+    lines += [f"{k}: {v}" for k, v in headers]
+    data = ("\r\n".join(lines) + "\r\n\r\n").encode("utf-8", "replace") + body
+    t0 = time.monotonic()
+    answer = raw(client.port, data, timeout=5.0)
+    assert time.monotonic() - t0 < 5.0
+    # A status line; for an HTTP/0.9 request line the stdlib sends the body alone (JSON, or
+    # its own HTML error page).
+    assert answer == b"" or answer.startswith((b"HTTP/1.", b"<", b'{"error"')), answer[:60]
+    assert client.request("GET", "/api/config")[0] == 200
