@@ -291,3 +291,26 @@ def test_empty_or_too_long_output_names(tmp_path, capsys, monkeypatch, out, word
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0], err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_nested_manifest_and_vanishing_std_are_one_line(tmp_path, capsys):
+    """Issue 16: a deeply nested manifest.json (render --bake) and an example whose variance
+    underflows float32 (--no-gaussianize) end in one line naming the fix, not exit 3 or a
+    constant-looking bake."""
+    bake = tmp_path / "b"
+    assert cli.main(["bake", "--preset", "green", "--preset-size", "32", "-o", str(bake), "--quiet"]) == 0
+    text = (bake / "manifest.json").read_text()
+    (bake / "manifest.json").write_text(text.rstrip()[:-1] + ', "deep": ' + "[" * 100000 + "]" * 100000 + "}")
+    capsys.readouterr()
+    assert cli.main(["render", "--bake", str(bake), "--size", "16x16", "-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "nested too deeply" in err[0]
+    a = np.full((64, 64), 1e-310)
+    a[3, 3] = 2e-310
+    np.save(tmp_path / "tiny.npy", a)
+    (tmp_path / "cm.json").write_text('{"keys": [[0.0, "#000000"], [1.0, "#ffffff"]]}')
+    assert cli.main(["bake", "--no-gaussianize", "--noise", str(tmp_path / "tiny.npy"), "--colormap",
+                     str(tmp_path / "cm.json"), "-o", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "standard deviation" in err[0] and "--no-gaussianize" in err[0]
+    assert not (tmp_path / "o").exists() and not (tmp_path / "x.png").exists()

@@ -25,6 +25,9 @@ from .settings import check_probes, check_split
 #: chains are stored in float32, as on the GPU, so squares and products must stay below float32's
 #: 3.4e38 (1e36 here).
 MAX_RAW_VALUE = 1e18
+#: The smallest standard deviation of such an example: below it the variance (1e-36) underflows
+#: float32's normal range and the bake looks constant.
+MIN_RAW_STD = 1e-18
 from .noise import check_seed
 from .texture import MipChain
 
@@ -136,6 +139,13 @@ class NoiseField:
                         f"{n} holds values up to {top:.3g}: without Gaussianisation the moment pyramids "
                         f"square them and overflow; rescale it to |x| <= {MAX_RAW_VALUE:.0e}, or drop "
                         "--no-gaussianize")
+                # ... and below this their variance underflows float32 (a constant-looking bake).
+                sd = float(np.std(a))
+                if sd < MIN_RAW_STD:
+                    raise MicropatternsError(
+                        f"{n} has a standard deviation of {sd:.3g}: without Gaussianisation the moment "
+                        f"pyramids lose a variance that small; rescale it to a std of at least "
+                        f"{MIN_RAW_STD:.0e}, or drop --no-gaussianize")
             ex = np.stack(arrays)
             transforms = [None] * len(arrays)
         return cls(ex, transforms, check_seed(seed), float(tile_scale), form, names, bool(sharpen))

@@ -64,6 +64,8 @@ def load_bake(path, *, check_ktx2: bool = True):
     except (OSError, UnicodeDecodeError, ValueError) as e:
         reason = getattr(e, "strerror", None) or " ".join(str(e).split()) or type(e).__name__
         raise MicropatternsError(f"{mpath} cannot be read as JSON ({reason}): bake again") from None
+    except RecursionError:
+        raise MicropatternsError(f"{mpath} is nested too deeply to be a bake manifest: bake again") from None
     label = str(mpath)
     if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
         raise MicropatternsError(

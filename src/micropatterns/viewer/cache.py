@@ -218,7 +218,7 @@ class Cache:
         path = self.root / pid / "entry.json"
         try:
             return json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+        except (OSError, ValueError, RecursionError):
             raise ViewerError(f"pattern {pid} is not in the cache", HTTPStatus.NOT_FOUND) from None
 
     def _key(self, kind: str, parts) -> str:
@@ -350,7 +350,7 @@ class Cache:
     def manifest(self, pid: str) -> dict:
         try:
             return json.loads((self.bake_dir(pid) / MANIFEST).read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+        except (OSError, ValueError, RecursionError):
             raise ViewerError(f"the bake of pattern {pid} cannot be read", HTTPStatus.NOT_FOUND) from None
 
     def file(self, pid: str, sub: str, name: str) -> Path:
