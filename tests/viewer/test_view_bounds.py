@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
-from test_view_server import PRESET_SIZE, Client, cmap_png, error_of, noise_png, png_bytes
+from test_view_server import PRESET_SIZE, Client, cmap_png, error_of, multipart, noise_png, png_bytes
 
 from micropatterns.io.atomic import PARTIAL
 from micropatterns.viewer import cache as viewer_cache, server as viewer_server
@@ -255,3 +255,24 @@ def test_any_request_gets_one_answer_or_a_close_and_the_server_lives(fast, metho
     # its own HTML error page).
     assert answer == b"" or answer.startswith((b"HTTP/1.", b"<", b'{"error"')), answer[:60]
     assert client.request("GET", "/api/config")[0] == 200
+
+
+def test_uploads_beyond_the_bound_get_503(fast):
+    """While MAX_UPLOADS bodies are being received, another upload is refused at once."""
+    server, client = fast
+    ctype, body = multipart(_files(5))
+    holders = []
+    for _ in range(viewer_server.MAX_UPLOADS):
+        s = socket.create_connection(("127.0.0.1", client.port))
+        s.sendall((f"POST /api/upload HTTP/1.1\r\nHost: {client.host}\r\nContent-Type: {ctype}\r\n"
+                   f"Content-Length: {len(body)}\r\n\r\n").encode() + body[:10])
+        holders.append(s)
+    try:
+        time.sleep(0.2)
+        status, _, answer = client.upload(_files(6))
+        assert status == 503 and "busy" in error_of(answer)
+    finally:
+        for s in holders:
+            s.close()
+    time.sleep(1.5)     # the held bodies time out and free their slots
+    assert client.upload(_files(6))[0] == 200

@@ -59,6 +59,8 @@ SOCKET_TIMEOUT = 10.0
 BODY_TIMEOUT = 60.0
 #: Connections served at once; more are answered 503 and closed (each holds a thread).
 MAX_CONNECTIONS = 32
+#: Upload bodies read at once (each up to MAX_UPLOAD bytes in memory); more are answered 503.
+MAX_UPLOADS = 2
 #: Parts of an upload's multipart body at most (the form has three), counted before parsing.
 MAX_PARTS = 8
 #: Headers sent once at most: a second copy is a 400, never "the first one wins".
@@ -251,9 +253,17 @@ class _Handler(BaseHTTPRequestHandler):
                     raise ViewerError('send {"name": PRESET} as JSON') from None
                 entry = self.server.cache.preset(name)
             elif segs == ["api", "upload"]:
-                body = self._body(MAX_UPLOAD)
-                files = parse_multipart(self.headers.get("Content-Type", ""), body)
-                entry = self.server.cache.upload(files)
+                # At most MAX_UPLOADS bodies in memory at once: ten 30 MB uploads were 3 GB.
+                if not self.server._uploads.acquire(blocking=False):
+                    raise ViewerError("the viewer is busy with other uploads: try again in a moment",
+                                      HTTPStatus.SERVICE_UNAVAILABLE)
+                try:
+                    body = self._body(MAX_UPLOAD)
+                    files = parse_multipart(self.headers.get("Content-Type", ""), body)
+                    del body
+                    entry = self.server.cache.upload(files)
+                finally:
+                    self.server._uploads.release()
             else:
                 raise ViewerError("not found", HTTPStatus.NOT_FOUND)
             self._json(200, page_pattern(self.server.cache, entry))
@@ -333,6 +343,7 @@ class ViewerServer(ThreadingHTTPServer):
         self.static = {p.name for p in VIEWER_DIR.iterdir() if p.is_file() and not p.name.startswith(".")}
         self._thread = None
         self._slots = threading.BoundedSemaphore(MAX_CONNECTIONS)
+        self._uploads = threading.BoundedSemaphore(MAX_UPLOADS)
         try:
             super().__init__((HOST, int(port)), _Handler)
         except OSError as e:
