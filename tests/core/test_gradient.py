@@ -134,3 +134,18 @@ def test_gradient_floor_recovers_the_subtexel_variance_of_a_smooth_field():
     assert s.gradient and np.all(pyramid < 0.05 * exact)       # the pyramid sees almost none
     ratio = floor / exact
     assert np.median(np.abs(ratio - 1)) < 0.2 and 0.8 < np.median(ratio) < 1.25
+
+
+def test_a_footprint_of_one_whole_period_has_the_field_mean():
+    """Known answer: over a whole example period every tile averages to the field mean; the
+    split's 2 x 2 probes at the level below the top read each texel of that level once
+    (weights nearly constant: tiles far larger than the footprint)."""
+    side = 64
+    rng = np.random.default_rng(2)
+    field = mp.NoiseField.from_arrays([rng.random((side, side)), rng.random((side, side))], tile_scale=1e-3)
+    uv = rng.random((20, 2))
+    d = np.array([1.0, 0.0])
+    ns, nt, _ = probe_layout(d[None], d[None, ::-1], side, 1, 4, split=2)
+    assert (ns[0], nt[0]) == (2, 2)
+    mean, _ = field.moments(uv, d, d[::-1], probes=1, max_aniso=4, split=2)
+    assert np.abs(mean - field.mean).max() < 1e-4 * field.std.max()

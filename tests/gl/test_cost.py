@@ -7,7 +7,7 @@ import pytest
 
 from micropatterns.core.estimate import probe_layout
 from micropatterns.core.settings import EstimatorSettings
-from micropatterns.gl.cost import filtered_cost, fetches_per_probe
+from micropatterns.gl.cost import fetches_per_probe, filtered_cost
 
 SIDE = 256
 

@@ -280,3 +280,19 @@ def test_triangle_grid_matches(ctx):
     assert same.mean() > 0.99                       # float32 vs float64 only at triangle edges
     assert np.abs(out[..., :2][same] - w[..., :2][same]).max() < 1e-4
 
+
+def test_a_constant_field_is_its_colour_on_both_paths(ctx):
+    """Known answer: a constant field has no gradient and no variance, so the real-time
+    estimator returns C(constant) exactly (to the float32 table) on the CPU and the GPU."""
+    side = 64
+    field = mp.NoiseField(np.full((2, side, side), 0.3), [None, None])
+    cmap = mp.Colormap(np.random.default_rng(0).random((16, 16, 3)), ((0.0, 1.0), (0.0, 1.0)), "random")
+    pat = mp.Pattern(field, cmap)
+    want = cmap.lookup(np.array([0.3, 0.3]))
+    view = SweepView(6.0, 10, 8, side)
+    uv, dx, dy, _ = view.footprints()
+    rt = {"probes": 1, "max_aniso": 4, "split": 2, "gradient": True}
+    cpu = pat.filtered(uv, dx, dy, **rt, derivatives="image")
+    assert np.abs(cpu - want).max() < 1e-6
+    r = gl_renderer.GPURenderer(gl_pattern.GPUPattern(pat, ctx, moment_dtype="f4", table_dtype="f4"))
+    assert np.abs(r.render(view, "filtered", **rt) - want).max() < 1e-5
