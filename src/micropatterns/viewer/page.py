@@ -6,6 +6,7 @@ import numpy as np
 
 from ..core.colorfilter import SigmaAxis
 from ..core.conventions import GPU_DEFAULT, MODE_NAMES, SKY, RenderMode
+from ..core.settings import EstimatorSettings
 from ..core.correlated import FILTERS
 from ..core.noise import seed_mix
 from ..gl.glsl import manifest_defines, shader_source
@@ -34,8 +35,8 @@ def plane_defines(manifest: dict, mode: int, correlated: bool = False) -> dict:
         "MP_COVARIANCE": int(bool(correlated)),
         "MP_CORRELATED": int(bool(correlated)),
         "MP_SCREEN_DERIVATIVES": 0,
-        # The real-time estimator's gradient floor (GPU_DEFAULT), in the filtered mode.
-        "MP_GRADIENT": int(bool(GPU_DEFAULT["gradient"]) and int(mode) == RenderMode.FILTERED),
+        # The real-time estimator's compile-time switches (its gradient floor) in the filtered mode.
+        **(EstimatorSettings(**GPU_DEFAULT).defines() if int(mode) == RenderMode.FILTERED else {"MP_GRADIENT": 0}),
     }
 
 
