@@ -111,3 +111,15 @@ def test_shader_that_does_not_compile_is_one_line(tmp_path, monkeypatch, capsys)
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("micropatterns: error: ") and "pattern.glsl" in err[0], err
     assert not out.exists()
+
+
+def test_procedural_phasor_renders_on_both_backends(tmp_path):
+    """The real-time settings (split, gradient floor) that render passes do not apply to the
+    closed-form procedural route: both backends render it, and agree."""
+    paths = {}
+    for backend in ("gpu", "cpu"):
+        paths[backend] = tmp_path / f"{backend}.png"
+        assert cli.main(["render", "--preset", "phasor-sine", "--route", "procedural", "--backend", backend,
+                         "--size", "48x32", "--quiet", "-o", str(paths[backend])]) == 0
+    a, b = (np.asarray(Image.open(p), dtype=np.float64) for p in paths.values())
+    assert psnr(a, b) >= 40.0

@@ -79,6 +79,12 @@ class GaborPattern(Pattern):
         mean, _ = self.field.moments(uv, duv_dx, duv_dy)
         return self.colour(mean)
 
+    def image_derivatives(self, uv, duv_dx, duv_dy, valid=None, **_estimator_settings):
+        """Zeros ``(H, W, 2)`` each: the real-time estimator's gradient floor belongs to the
+        probes of image fields; the closed-form moments need none (phasor.frag has none)."""
+        z = np.zeros(np.shape(uv)[:2] + (2,))
+        return z, z.copy()
+
     def filtered(self, uv, duv_dx, duv_dy, *, mixture: bool = True, colour_filter: str | None = None,
                  **_estimator_settings):
         """The filtered colour, ``(..., 3)`` linear RGB: the average of S over the four
