@@ -70,10 +70,21 @@ def _validate(tmp_path, text: str, name: str):
     assert r.returncode == 0, f"{name}:\n{r.stdout}{r.stderr}"
 
 
-@pytest.mark.parametrize("which", ["camo", "green", "camo_raw"])
+def _realtime(pattern):
+    """``pattern`` with the real-time estimator, as ``micropatterns bake`` writes it (split and
+    the gradient floor on: the include's header defines MP_SPLIT and MP_GRADIENT itself)."""
+    import copy
+
+    p = copy.copy(pattern)
+    p.estimator = pattern.estimator.with_(probes=1, max_aniso=4, split=2, gradient=True)
+    return p
+
+
+@pytest.mark.parametrize("which", ["camo", "green", "camo_raw", "camo_realtime"])
 @pytest.mark.parametrize("target", ["gl330", "es300"])
 def test_include_validates(tmp_path, which, target, camo, green):
-    pattern = {"camo": camo, "green": green}.get(which) or load_preset("camo", 16, form="raw")
+    pattern = ({"camo": camo, "green": green}.get(which) or (_realtime(camo) if which == "camo_realtime" else None)
+               or load_preset("camo", 16, form="raw"))
     manifest, _ = bake_arrays(pattern)
     inc = bake_glsl.include_source(manifest, target)
     lines = inc.splitlines()
@@ -139,9 +150,10 @@ void main()
         gp.release()
 
 
-@pytest.mark.parametrize("which", ["camo", "green", "camo_correlated"])
+@pytest.mark.parametrize("which", ["camo", "green", "camo_correlated", "camo_realtime"])
 def test_include_renders_like_the_library(ctx, which, camo, green):
-    pattern = {"camo": camo, "green": green}.get(which) or load_preset("camo", 32, colour_filter="correlated")
+    pattern = ({"camo": camo, "green": green}.get(which) or (_realtime(camo) if which == "camo_realtime" else None)
+               or load_preset("camo", 32, colour_filter="correlated"))
     manifest, _ = bake_arrays(pattern)
     inc = bake_glsl.include_source(manifest, "gl330")
     # A correlated bake's include reads the covariance pyramid; a diagonal one does not.
