@@ -157,6 +157,8 @@ class Pattern(HasEstimator):
                                            subtexel=s.subtexel, split=s.split)
             return self.colour_of_moments(mean, cov, name)
         uv, dx, dy, shape = footprints(uv, duv_dx, duv_dy)
+        if uv.shape[0] == 0:
+            return np.zeros(shape + (3,))
         pyr, geom = self.field.pyramid, self.field.geometry
         extra = ()
         if s.gradient:

@@ -6,9 +6,9 @@ import numpy as np
 
 from ..core.colorfilter import SigmaAxis
 from ..core.conventions import GPU_DEFAULT, MODE_NAMES, SKY, RenderMode
-from ..core.settings import EstimatorSettings
 from ..core.correlated import FILTERS
 from ..core.noise import seed_mix
+from ..core.settings import EstimatorSettings
 from ..gl.glsl import manifest_defines, shader_source
 from ..gl.renderer import REFERENCE_PASS
 from ..gl.shading import shading_defines
