@@ -180,6 +180,7 @@ class Cache:
             os.utime(path)
         return self.entry(pid)
 
+    @contextlib.contextmanager
     def _baking(self):
         """The bake lock, with at most :data:`MAX_WAITING_BAKES` requests waiting for it."""
         with self._count_lock:
@@ -187,10 +188,15 @@ class Cache:
                 raise ViewerError("the viewer is busy baking other patterns: try again in a moment",
                                   HTTPStatus.SERVICE_UNAVAILABLE)
             self._waiting += 1
-        self._lock.acquire()
-        with self._count_lock:
-            self._waiting -= 1
-        return _Held(self._lock)
+        try:
+            self._lock.acquire()
+        finally:
+            with self._count_lock:
+                self._waiting -= 1
+        try:
+            yield
+        finally:
+            self._lock.release()
 
     def _evict(self, keep: str) -> None:
         """Delete least recently used entries until the folder's entries fit ``max_bytes``."""
@@ -368,19 +374,6 @@ class Cache:
         if name not in allowed or path.parent != root.resolve() or not path.is_file():
             raise ViewerError("not found", HTTPStatus.NOT_FOUND)
         return path
-
-
-class _Held:
-    """Releases a lock acquired already, as a ``with`` block ends."""
-
-    def __init__(self, lock):
-        self.lock = lock
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.lock.release()
 
 
 def _check_pixels(data: bytes, name: str, role: str) -> None:
