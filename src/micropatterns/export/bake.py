@@ -41,16 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.estimate import (
-    AUTO_CELL_TEXELS,
-    AUTO_MIN_PROBES,
-    CAPPED_PROBE_WIDTHS,
-    MAX_PROBES_PER_PIXEL,
-    SPLIT_CELL_TEXELS,
-    SPLIT_MAX_PROBES,
-)
 from ..core.noise import seed_mix
 from ..errors import MicropatternsError
+from ..gl.glsl import ESTIMATOR_CONSTANTS
 from ..io.atomic import atomic_directory
 from ..io.progress import add_work, progress as progress_bar
 from .include import INCLUDE_FILES, include_files
@@ -220,14 +213,9 @@ def _arrays(pattern):
         "estimator": {
             "probes": int(pattern.probes),
             "max_aniso": int(pattern.max_aniso),
-            "auto_min_probes": int(AUTO_MIN_PROBES),
-            "auto_cell_texels": float(AUTO_CELL_TEXELS),
-            "max_probes_per_pixel": int(MAX_PROBES_PER_PIXEL),
-            "capped_probe_widths": float(CAPPED_PROBE_WIDTHS),
             "split": int(pattern.estimator.split),
             "gradient": bool(pattern.estimator.gradient),
-            "split_cell_texels": float(SPLIT_CELL_TEXELS),
-            "split_max_probes": int(SPLIT_MAX_PROBES),
+            **{key: value for key, (_, value) in ESTIMATOR_CONSTANTS.items()},
         },
     }
     return manifest, blobs, where

@@ -27,7 +27,7 @@ import numpy as np
 from ..core.colorfilter import SigmaAxis
 from ..core.conventions import GPU_DEFAULT
 from ..errors import MicropatternsError
-from ..gl.glsl import assemble, manifest_defines
+from ..gl.glsl import ESTIMATOR_CONSTANTS, assemble, manifest_defines
 from ..gl.uniforms import pattern_uniforms, table_uniforms
 
 __all__ = ["ENTRY", "INCLUDE_FILES", "include_defines", "include_constants", "include_source",
@@ -100,12 +100,9 @@ def include_defines(manifest: dict) -> dict:
         "MP_COVARIANCE": correlated,
         "MP_CORRELATED": correlated,
         "MP_MAX_COPIES": _copies(manifest),
-        "MP_AUTO_MIN_PROBES": int(manifest["estimator"]["auto_min_probes"]),
-        "MP_AUTO_CELL_TEXELS": float(manifest["estimator"]["auto_cell_texels"]),
-        "MP_MAX_PROBES_PER_PIXEL": int(manifest["estimator"]["max_probes_per_pixel"]),
-        "MP_CAPPED_PROBE_WIDTHS": float(manifest["estimator"]["capped_probe_widths"]),
-        "MP_SPLIT_CELL_TEXELS": float(manifest["estimator"]["split_cell_texels"]),
-        "MP_SPLIT_MAX_PROBES": int(manifest["estimator"]["split_max_probes"]),
+        # The bake's values (not this micropatterns'), typed as the library's.
+        **{define: type(value)(manifest["estimator"][key])
+           for key, (define, value) in ESTIMATOR_CONSTANTS.items()},
     }
 
 

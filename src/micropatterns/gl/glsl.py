@@ -27,15 +27,22 @@ PRELUDES = {
     "es300": "#version 300 es\nprecision highp float;\nprecision highp int;\nprecision highp sampler2D;\n",
 }
 
+#: The estimator's constants (estimate.py): a bake manifest's ``estimator`` key -> the define
+#: and its value. The one table the library's defines, a bake's manifest and its include
+#: (which reads them back from the manifest) are written from.
+ESTIMATOR_CONSTANTS = {
+    "auto_min_probes": ("MP_AUTO_MIN_PROBES", int(AUTO_MIN_PROBES)),
+    "auto_cell_texels": ("MP_AUTO_CELL_TEXELS", float(AUTO_CELL_TEXELS)),
+    "max_probes_per_pixel": ("MP_MAX_PROBES_PER_PIXEL", int(MAX_PROBES_PER_PIXEL)),
+    "capped_probe_widths": ("MP_CAPPED_PROBE_WIDTHS", float(CAPPED_PROBE_WIDTHS)),
+    "split_cell_texels": ("MP_SPLIT_CELL_TEXELS", float(SPLIT_CELL_TEXELS)),
+    "split_max_probes": ("MP_SPLIT_MAX_PROBES", int(SPLIT_MAX_PROBES)),
+}
+
 #: Defines every shader is assembled with; the estimator constants come from estimate.py,
 #: so Python and GLSL share one source of truth.
 LIBRARY_DEFINES = {
-    "MP_AUTO_MIN_PROBES": int(AUTO_MIN_PROBES),
-    "MP_AUTO_CELL_TEXELS": float(AUTO_CELL_TEXELS),
-    "MP_MAX_PROBES_PER_PIXEL": int(MAX_PROBES_PER_PIXEL),
-    "MP_CAPPED_PROBE_WIDTHS": float(CAPPED_PROBE_WIDTHS),
-    "MP_SPLIT_CELL_TEXELS": float(SPLIT_CELL_TEXELS),
-    "MP_SPLIT_MAX_PROBES": int(SPLIT_MAX_PROBES),
+    **dict(ESTIMATOR_CONSTANTS.values()),
     "MP_CORR_NODES": int(CORR_NODES),
     "MP_MAX_COPIES": MAX_COPIES,
 }
