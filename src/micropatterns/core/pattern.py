@@ -162,8 +162,8 @@ class Pattern(HasEstimator):
         pyr, geom = self.field.pyramid, self.field.geometry
         extra = ()
         if s.gradient:
-            ns, nt, _ = probe_layout(dx, dy, self.field.side, s.probes, s.max_aniso, s.split)
-            extra = self._derivatives(uv, dx, dy, shape, s, derivatives) + (ns, nt)
+            layout = probe_layout(dx, dy, self.field.side, s.probes, s.max_aniso, s.split)
+            extra = self._derivatives(uv, dx, dy, shape, s, derivatives, layout) + layout[:2]
 
         def per_probe(means, covs, *grad):
             if grad:
@@ -175,10 +175,11 @@ class Pattern(HasEstimator):
                                                              split=s.split, extra=e), uv, dx, dy, *extra)
         return out.reshape(shape + (3,))
 
-    def _first_probe(self, uv, dx, dy, s):
+    def _first_probe(self, uv, dx, dy, layout):
         """The mean ``(n, k)`` of each footprint's first probe (probe (0, 0) of its grid, what
-        the gradient floor differences) and a key of its grid, ``(n,)`` int64."""
-        ns, nt, lod = probe_layout(dx, dy, self.field.side, s.probes, s.max_aniso, s.split)
+        the gradient floor differences) and a key of its grid, ``(n,)`` int64; ``layout`` is
+        :func:`probe_layout` of ``dx, dy``."""
+        ns, nt, lod = layout
         first = uv + (0.5 / ns - 0.5)[:, None] * dx + (0.5 / nt - 0.5)[:, None] * dy
         mean, _ = map_points(lambda p, q: texel_estimate(self.field.pyramid, self.field.geometry, p, q),
                              first, lod)
@@ -208,11 +209,14 @@ class Pattern(HasEstimator):
         mean = np.zeros((h, w, self.field.k))
         grid = np.full((h, w), -1, np.int64)
         if valid.any():
-            mean[valid], grid[valid] = self._first_probe(uv[valid], dx[valid], dy[valid], s)
+            a, b = dx[valid], dy[valid]
+            layout = probe_layout(a, b, self.field.side, s.probes, s.max_aniso, s.split)
+            mean[valid], grid[valid] = self._first_probe(uv[valid], a, b, layout)
         return quad_derivatives(mean, grid)
 
-    def _derivatives(self, uv, dx, dy, shape, s, derivatives):
-        """``(gx, gy)``, ``(n, k)`` each, for :meth:`filtered`'s gradient floor."""
+    def _derivatives(self, uv, dx, dy, shape, s, derivatives, layout):
+        """``(gx, gy)``, ``(n, k)`` each, for :meth:`filtered`'s gradient floor (``layout``:
+        :func:`probe_layout` of the footprints, shared by their neighbours one pixel over)."""
         k = self.field.k
         if isinstance(derivatives, str) and derivatives == "image":
             if len(shape) != 2:
@@ -223,7 +227,7 @@ class Pattern(HasEstimator):
             gx, gy = self.image_derivatives(*img, probes=s.probes, max_aniso=s.max_aniso, split=s.split)
             return gx.reshape(-1, k), gy.reshape(-1, k)
         if isinstance(derivatives, str) and derivatives == "points":
-            (m, g), (mr, gr), (md, gd) = (self._first_probe(p, dx, dy, s) for p in (uv, uv + dx, uv + dy))
+            (m, g), (mr, gr), (md, gd) = (self._first_probe(p, dx, dy, layout) for p in (uv, uv + dx, uv + dy))
             return point_derivatives(m, mr, md, g, gr, gd)
         try:
             gx, gy = (np.asarray(g, np.float64).reshape(-1, k) for g in derivatives)
