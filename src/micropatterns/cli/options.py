@@ -42,13 +42,13 @@ def _int_at_least(low: int, what: str):
 
 
 _positive_int = _int_at_least(1, "at least 1")
-_SEED_MAX = SEED_MAX    # core.noise: the tiling hash keeps 32 bits, numpy takes no negative seed
 
 
 def _seed(text: str) -> int:
-    v = _int_at_least(0, f"a seed from 0 to {_SEED_MAX}")(text)
-    if v > _SEED_MAX:
-        raise argparse.ArgumentTypeError(f"{v} must be a seed from 0 to {_SEED_MAX}")
+    """A seed in core.noise's range (the tiling hash keeps 32 bits, numpy takes no negative one)."""
+    v = _int_at_least(0, f"a seed from 0 to {SEED_MAX}")(text)
+    if v > SEED_MAX:
+        raise argparse.ArgumentTypeError(f"{v} must be a seed from 0 to {SEED_MAX}")
     return v
 _count = _int_at_least(0, "0 (automatic) or more")
 
