@@ -127,10 +127,6 @@ def include_constants(manifest: dict) -> dict:
     return out
 
 
-#: The defines the include's header sets with ``#ifndef`` (a user may set them first).
-HEADER_DEFINES = ("MP_PROBES", "MP_MAX_ANISO", "MP_SPLIT", "MP_GRADIENT")
-
-
 def gpu_default_text() -> str:
     """The include header's statement of micropatterns' GPU default quality setting, as
     ``#define`` overrides: written from :data:`micropatterns.core.conventions.GPU_DEFAULT`, so it
@@ -245,10 +241,6 @@ def include_source(manifest: dict, target: str = "gl330") -> str:
                 body.append(line)   # the ES precision statements
             continue
         if fname == "<defines>":
-            # The header's overridable defines (#ifndef MP_GRADIENT ...) are its own: a second,
-            # unconditional #define of one would redefine the user's or the bake's value.
-            if line.split()[1:2] and line.split()[1] in HEADER_DEFINES:
-                continue
             define_lines.append(line)
             continue
         m = _UNIFORM.match(line)

@@ -55,7 +55,8 @@ DEFAULT_DEFINES = {
     "MP_MOMENT_AFFINE": 0,
     "MP_COVARIANCE": 0,
     "MP_CORRELATED": 0,
-    "MP_GRADIENT": 0,
+    # MP_GRADIENT is not here: pattern.glsl defaults it to 0, and a bake's include lets its
+    # header (or the user) set it; a default here would redefine it.
     "MP_SCREEN_DERIVATIVES": 0,
 }
 
