@@ -54,10 +54,14 @@ def block_means(x: np.ndarray, levels: int) -> list[np.ndarray]:
     """Box-filtered pyramid of ``x`` (``(W, W, c)``): level l is the mean over 2^l blocks."""
     out = [x]
     for _ in range(levels - 1):
-        p = out[-1]
-        s = p.shape[0] // 2
-        out.append(p.reshape(s, 2, s, 2, -1).mean(axis=(1, 3)))
+        out.append(half(out[-1]))
     return out
+
+
+def half(x: np.ndarray) -> np.ndarray:
+    """The next level of :func:`block_means`: the mean over 2×2 blocks of ``(W, W, c)``."""
+    s = x.shape[0] // 2
+    return x.reshape(s, 2, s, 2, -1).mean(axis=(1, 3))
 
 
 def laplacian(x: np.ndarray) -> np.ndarray:
@@ -114,25 +118,39 @@ class MomentPyramid:
         k, w, _ = ex.shape
         mean = ex.reshape(k, -1).mean(axis=1)
         std = ex.reshape(k, -1).std(axis=1)
-        c = np.moveaxis(ex - mean[:, None, None], 0, -1)  # (W, W, k) centred
         pairs = channel_pairs(k)
-        products = [c * c] + ([np.stack([c[..., a] * c[..., b] for a, b in pairs], -1)] if pairs else [])
-        raw = np.concatenate([c] + products, axis=-1)
+        # Peak memory (a viewer upload bakes in the server's process; a 2048² pair's five
+        # float64 channels are 160 MB a level): the channels are written into one array, the
+        # levels of block_means made one at a time, and each kept as the float32 the chain
+        # stores (the chain's own cast, so the values are those of the plain expressions).
+        raw = np.empty((w, w, 2 * k + len(pairs)))
+        c = raw[..., :k]
+        c[...] = np.moveaxis(ex, 0, -1)
+        c -= mean                                           # (W, W, k) centred
+        np.multiply(c, c, out=raw[..., k:2 * k])
+        for j, (a, b) in enumerate(pairs):
+            np.multiply(c[..., a], c[..., b], out=raw[..., 2 * k + j])
+        del c
         nlev = int(np.log2(w)) + 1
         levels = []
-        for m in block_means(raw, nlev):
-            e = m[..., :k]
+        m = raw
+        del raw
+        for lev in range(nlev):
+            # The next level's raw moments first; then this level becomes its stored moments
+            # in place (the same arithmetic as new arrays, and no second level-sized array).
+            nxt = half(m) if lev + 1 < nlev else None
             if form == "centred":
-                sq = m[..., k : 2 * k] - e * e
-                cross = [m[..., 2 * k + j] - e[..., a] * e[..., b] for j, (a, b) in enumerate(pairs)]
-                second = np.concatenate([np.maximum(sq, 0.0)] + [x[..., None] for x in cross], -1)
-            else:
-                second = m[..., k:]
-            lv = np.concatenate([e, second], axis=-1)
-            if sharpen and len(levels) > 0:
-                n = k if form == "centred" else lv.shape[-1]
-                lv[..., :n] -= laplacian(lv[..., :n]) / 12.0
-            levels.append(lv)
+                e = m[..., :k]
+                m[..., k:2 * k] -= e * e
+                np.maximum(m[..., k:2 * k], 0.0, out=m[..., k:2 * k])
+                for j, (a, b) in enumerate(pairs):
+                    m[..., 2 * k + j] -= e[..., a] * e[..., b]
+                del e
+            if sharpen and lev > 0:
+                n = k if form == "centred" else m.shape[-1]
+                m[..., :n] -= laplacian(m[..., :n]) / 12.0
+            levels.append(m.astype(np.float32))
+            m = nxt
         return cls(MipChain.from_levels(levels), mean, std, k, form, bool(sharpen))
 
     def split(self, texels: np.ndarray):

@@ -55,8 +55,11 @@ class MipChain:
         sides = np.array([lv.shape[0] for lv in levels], dtype=np.int64)
         sizes = sides * sides
         offset = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-        data = np.concatenate([lv.reshape(-1, lv.shape[-1]) for lv in levels]).astype(np.float32)
-        return cls(np.ascontiguousarray(data), offset, sides)
+        # Filled level by level: a concatenation then a cast held the levels three times.
+        data = np.empty((int(sizes.sum()), levels[0].shape[-1]), np.float32)
+        for lv, o, n in zip(levels, offset, sizes):
+            data[o:o + n] = lv.reshape(-1, lv.shape[-1])
+        return cls(data, offset, sides)
 
 
 def bilinear_taps(coord: np.ndarray, side, wrap: bool):
