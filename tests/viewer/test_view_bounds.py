@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from test_view_server import PRESET_SIZE, Client, cmap_png, error_of, multipart, noise_png, png_bytes
 
 from micropatterns.io.atomic import PARTIAL
-from micropatterns.viewer import cache as viewer_cache, server as viewer_server
+from micropatterns.viewer import cache as viewer_cache, gate as viewer_gate, server as viewer_server
 
 
 @pytest.fixture()
@@ -23,6 +23,8 @@ def fast(tmp_path, monkeypatch):
     monkeypatch.setattr(viewer_server._Handler, "timeout", 0.5)
     monkeypatch.setattr(viewer_server, "BODY_TIMEOUT", 1.0)
     monkeypatch.setattr(viewer_server, "MAX_CONNECTIONS", 4)
+    monkeypatch.setattr(viewer_gate, "HEADER_TIMEOUT", 0.5)
+    monkeypatch.setattr(viewer_gate, "MAX_PENDING", 8)
     cache = viewer_cache.Cache(tmp_path / "cache", preset_size=PRESET_SIZE)
     server = viewer_server.ViewerServer(cache, cache.preset("green"), port=0).start()
     try:
@@ -88,18 +90,79 @@ def test_http09_and_half_sent_requests_do_not_hold_a_thread(fast):
     assert status == 200
 
 
-def test_connections_beyond_the_bound_get_503(fast):
-    server, client = fast
-    idle = [socket.create_connection(("127.0.0.1", client.port)) for _ in range(viewer_server.MAX_CONNECTIONS)]
+def test_idle_connections_hold_no_worker_and_the_longest_waiting_is_dropped(fast):
+    """Silent sockets wait in the gate, not on workers: with 8 times the workers idle, the
+    page is served at once; one past MAX_PENDING drops the one that has waited longest."""
+    _, client = fast
+    idle = [socket.create_connection(("127.0.0.1", client.port)) for _ in range(viewer_gate.MAX_PENDING)]
+    try:
+        time.sleep(0.1)
+        t0 = time.monotonic()
+        assert client.request("GET", "/api/config")[0] == 200
+        assert time.monotonic() - t0 < 0.3
+        late = socket.create_connection(("127.0.0.1", client.port))
+        idle[0].settimeout(2.0)
+        assert idle[0].recv(1) == b""        # closed by the server, not timed out
+        late.close()
+    finally:
+        for s in idle:
+            s.close()
+
+
+def test_requests_beyond_the_workers_get_503(fast):
+    """Bodies that never arrive hold workers (until the socket timeout); one request more
+    than MAX_CONNECTIONS is answered 503, and the workers free themselves."""
+    _, client = fast
+    head = _post(client.host, "Content-Length: 100\r\nContent-Type: application/json\r\n", b'{"na')
+    held = []
+    for _ in range(viewer_server.MAX_CONNECTIONS):
+        s = socket.create_connection(("127.0.0.1", client.port))
+        s.sendall(head)
+        held.append(s)
     try:
         time.sleep(0.2)
         answer = raw(client.port, f"GET /api/config HTTP/1.1\r\nHost: {client.host}\r\n\r\n".encode())
         assert answer.startswith(b"HTTP/1.1 503")
     finally:
-        for s in idle:
+        for s in held:
             s.close()
-    time.sleep(1.0)    # the idle ones time out and free their slots
+    time.sleep(1.0)
     assert client.request("GET", "/api/config")[0] == 200
+
+
+def _responses(sock: socket.socket, n: int) -> list[int]:
+    """The status codes of the next ``n`` responses on ``sock`` (bodies by Content-Length)."""
+    buf, codes = b"", []
+    while len(codes) < n:
+        while b"\r\n\r\n" not in buf:
+            piece = sock.recv(65536)
+            assert piece, buf[:200]
+            buf += piece
+        head, _, buf = buf.partition(b"\r\n\r\n")
+        lines = head.decode("latin-1").split("\r\n")
+        length = next(int(v) for k, _, v in (h.partition(": ") for h in lines[1:]) if k.lower() == "content-length")
+        while len(buf) < length:
+            buf += sock.recv(65536)
+        buf = buf[length:]
+        codes.append(int(lines[0].split()[1]))
+    return codes
+
+
+def test_keep_alive_and_pipelined_requests_are_answered_in_order(fast):
+    """A kept-alive connection goes back to the gate with what it read past its request."""
+    _, client = fast
+    one = f"GET /api/config HTTP/1.1\r\nHost: {client.host}\r\n\r\n".encode()
+    with socket.create_connection(("127.0.0.1", client.port), timeout=5) as s:
+        s.sendall(one + one)
+        assert _responses(s, 2) == [200, 200]
+        s.sendall(one)      # and again after the pipelined pair, on the same socket
+        assert _responses(s, 1) == [200]
+
+
+def test_a_header_block_past_the_limit_is_431(fast):
+    _, client = fast
+    answer = raw(client.port, b"GET / HTTP/1.1\r\nX: " + b"a" * (viewer_gate.MAX_HEADER_BYTES + 10))
+    assert answer.startswith(b"HTTP/1.1 431")
 
 
 def test_multipart_parts_are_counted_before_parsing(fast):

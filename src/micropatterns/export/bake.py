@@ -290,7 +290,7 @@ def _manifest_text(manifest: dict) -> str:
 
 
 def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progress=None,
-               force: bool = False) -> Path:
+               force: bool = False, reserve=None) -> Path:
     """Write the bake of ``pattern`` into ``out_dir``, atomically.
 
     Parameters
@@ -307,6 +307,11 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
         A :func:`micropatterns.io.progress.progress` bar (``micropatterns bake``'s): its total
         grows by the steps of the bake, and it ticks per level encoded, per KTX2 texture
         and per file written.
+    force : bool
+        Replace ``out_dir`` even if micropatterns did not write it.
+    reserve : callable, optional
+        Called with the bake's size in bytes before any file is written (the viewer's cache
+        makes room for it first, so the folder never holds more than its bound).
 
     Returns
     -------
@@ -358,6 +363,9 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
         _write_file(path, data)
         bar.update()
 
+    if reserve is not None:
+        reserve(sum(map(len, ktx.values())) + sum(len(t.encode("utf-8")) for t in shaders.values())
+                + len(page) + sum(map(len, encoded.values())) + len(text.encode("utf-8")))
     with atomic_directory(out, kind="bake", force=force) as tmp:
         try:
             for fname, data in ktx.items():

@@ -198,15 +198,16 @@ class Cache:
         finally:
             self._lock.release()
 
-    def _evict(self, keep: str) -> None:
-        """Delete least recently used entries until the folder's entries fit ``max_bytes``."""
+    def _evict(self, keep: str, incoming: int = 0) -> None:
+        """Delete least recently used entries until the folder's entries, and ``incoming``
+        bytes about to be written, fit ``max_bytes``."""
         entries = []
         for d in self.root.iterdir():
             if d.name.startswith(".") or not d.is_dir() or not (d / "entry.json").is_file():
                 continue
             size = sum(f.stat().st_size for f in d.rglob("*") if f.is_file())
             entries.append(((d / "entry.json").stat().st_mtime, d.name, size))
-        total = sum(e[2] for e in entries)
+        total = sum(e[2] for e in entries) + int(incoming)
         for _, name, size in sorted(entries):
             if total <= self.max_bytes:
                 break
@@ -241,7 +242,8 @@ class Cache:
         # The cache owns its hashed entries (ID = kind + content hash): a rewrite replaces its own.
         with atomic_directory(self.root / pid, kind="view", force=True) as tmp:
             if pattern is not None:
-                write_bake(pattern, tmp / "bake", dtype=VIEW_DTYPE, inputs=source)
+                write_bake(pattern, tmp / "bake", dtype=VIEW_DTYPE, inputs=source,
+                           reserve=lambda n: self._evict(keep=pid, incoming=n))
             (tmp / "inputs").mkdir()
             for _, _, name, data in pictures:
                 (tmp / "inputs" / name).write_bytes(data)

@@ -23,8 +23,10 @@ Safety (it is a local tool that any web page in another tab could call): it bind
 127.0.0.1 only; a request whose ``Host`` is not ``127.0.0.1:PORT`` / ``localhost:PORT``, or
 whose ``Origin`` (when sent) is not this server, is refused (DNS rebinding, cross-site
 requests); uploads are capped at :data:`MAX_UPLOAD` bytes and must be decodable PNG or
-JPEG of at most ``cache.MAX_UPLOAD_PIXELS``; connections (:data:`MAX_CONNECTIONS`), their
-silence (:data:`SOCKET_TIMEOUT`), a body's time (:data:`BODY_TIMEOUT`), multipart parts
+JPEG of at most ``cache.MAX_UPLOAD_PIXELS``; connections waiting for their headers
+(:mod:`micropatterns.viewer.gate`: one thread holds them, with a deadline and a byte cap),
+requests served at once (:data:`MAX_CONNECTIONS`), their silence (:data:`SOCKET_TIMEOUT`), a
+body's time (:data:`BODY_TIMEOUT`), multipart parts
 (:data:`MAX_PARTS`) and nesting are bounded, and the framing is parsed strictly (see
 :meth:`_Handler.parse_request`); only the static files and the cache are served (``..``, absolute and encoded
 traversal are refused); nothing is written outside the cache folder, and every bake goes
@@ -36,6 +38,7 @@ from __future__ import annotations
 import contextlib
 import json
 import mimetypes
+import os
 import re
 import sys
 import threading
@@ -48,6 +51,7 @@ from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 from ..errors import MicropatternsError
+from . import gate
 from .cache import MAX_UPLOAD, Cache, ViewerError
 from .page import config, page_pattern
 
@@ -57,7 +61,9 @@ HOST = "127.0.0.1"
 #: take in all, before the server drops it.
 SOCKET_TIMEOUT = 10.0
 BODY_TIMEOUT = 60.0
-#: Connections served at once; more are answered 503 and closed (each holds a thread).
+#: Requests served at once, each on a worker thread once its header block is in (until then a
+#: connection waits in :class:`micropatterns.viewer.gate.Gate`, without a thread); more are
+#: answered 503 and closed.
 MAX_CONNECTIONS = 32
 #: Upload bodies read at once (each up to MAX_UPLOAD bytes in memory); more are answered 503.
 MAX_UPLOADS = 2
@@ -106,11 +112,36 @@ def parse_multipart(content_type: str, body: bytes) -> dict:
     return out
 
 
+class _Conn:
+    """What a worker gets from the gate: the socket, the bytes read so far; and what it gives
+    back: whether the connection is kept alive, with the bytes read past its request."""
+
+    def __init__(self, sock, data: bytes):
+        self.sock, self.data = sock, data
+        self.keep, self.leftover = False, b""
+
+
 class _Handler(BaseHTTPRequestHandler):
     server_version = "micropatterns-view"
     protocol_version = "HTTP/1.1"
-    # StreamRequestHandler puts it on the socket: a half-sent request cannot hold a thread.
+    # StreamRequestHandler puts it on the socket: a half-sent body cannot hold a thread.
     timeout = SOCKET_TIMEOUT
+
+    def setup(self):
+        self._conn, self.request = self.request, self.request.sock
+        super().setup()
+        self.rfile.close()     # the stdlib's reader: the gate has read the head already
+        self.rfile = gate.Prefixed(self.connection, self._conn.data)
+
+    def handle(self):
+        """One request; a kept-alive connection goes back to the gate (no thread while idle)."""
+        self.close_connection = True
+        self.handle_one_request()
+
+    def finish(self):
+        super().finish()
+        self._conn.keep = not self.close_connection
+        self._conn.leftover = self.rfile.leftover()
 
     def parse_request(self) -> bool:
         """The stdlib's parsing, then what a strict HTTP/1.1 server refuses with 400: HTTP/0.9,
@@ -244,6 +275,11 @@ class _Handler(BaseHTTPRequestHandler):
     def do_POST(self):
         try:
             self._check_origin()
+            # A bake may take seconds of both cores: its worker yields the CPU to the threads
+            # serving pages and cached patterns (Linux threads have their own nice value; this
+            # worker ends with its request, and raising it back would need privileges).
+            with contextlib.suppress(AttributeError, OSError):
+                os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 10)
             segs = self._path()
             if segs == ["api", "preset"]:
                 body = self._body(4096)
@@ -306,20 +342,30 @@ class ViewerServer(ThreadingHTTPServer):
     allow_reuse_address = True
 
     def process_request(self, request, client_address):
-        """A thread per connection, at most :data:`MAX_CONNECTIONS`: beyond, a 503 and close."""
-        if not self._slots.acquire(blocking=False):
-            with contextlib.suppress(OSError):
-                request.sendall(b"HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\n"
-                                b"Connection: close\r\n\r\n")
-            self.shutdown_request(request)
-            return
-        super().process_request(request, client_address)
+        """A new connection waits in the gate until its header block is in."""
+        self.gate.admit(request, client_address)
 
-    def process_request_thread(self, request, client_address):
+    def _dispatch(self, sock, client_address, data: bytes):
+        """A whole request head (on the gate's thread): a worker thread, at most
+        :data:`MAX_CONNECTIONS` at once; beyond, a 503 and close."""
+        if not self._slots.acquire(blocking=False):
+            return gate.drop(sock, b"HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\n"
+                                   b"Connection: close\r\n\r\n")
+        threading.Thread(target=self._work, args=(sock, client_address, data), daemon=True).start()
+
+    def _work(self, sock, client_address, data: bytes):
+        conn = _Conn(sock, data)
         try:
-            super().process_request_thread(request, client_address)
+            self.finish_request(conn, client_address)
+        except Exception:
+            conn.keep = False
+            self.handle_error(sock, client_address)
         finally:
             self._slots.release()
+        if conn.keep and not self._closing:
+            self.gate.admit(sock, client_address, conn.leftover)
+        else:
+            self.shutdown_request(sock)
 
     def handle_error(self, request, client_address):
         """A client that went away (reset, broken pipe, timeout) is one log line, not a
@@ -344,9 +390,12 @@ class ViewerServer(ThreadingHTTPServer):
         self._thread = None
         self._slots = threading.BoundedSemaphore(MAX_CONNECTIONS)
         self._uploads = threading.BoundedSemaphore(MAX_UPLOADS)
+        self._closing = False
+        self.gate = gate.Gate(self._dispatch)
         try:
             super().__init__((HOST, int(port)), _Handler)
         except OSError as e:
+            self.gate.close()
             raise MicropatternsError(
                 f"cannot listen on {HOST}:{port}: {e.strerror or type(e).__name__}; choose another --port"
             ) from None
@@ -366,8 +415,14 @@ class ViewerServer(ThreadingHTTPServer):
         return self
 
     def close(self) -> None:
+        self._closing = True
         if self._thread is not None:
             self.shutdown()
             self._thread.join(timeout=10)
             self._thread = None
         self.server_close()
+
+    def server_close(self) -> None:
+        self._closing = True
+        self.gate.close()
+        super().server_close()
