@@ -37,14 +37,14 @@ vec4 mp_table_copy_of(int axis, int k)
 // mp_sigma_level_var — mirrors SigmaAxis.sigma_level, from the variance σ² (no square root:
 // the level is log_ratio(σ / σ₁) = ½ log2(σ² / σ₁²) / log2(ratio), the blend is linear in σ²).
 //   axis : 0 (x, noise 1) or 1 (y, noise 2).
-//   var  : σ² along the axis (≥ 0), domain units².
+//   variance : σ² along the axis (≥ 0), domain units².
 //   t    : blend weight towards the copy above σ.
 //   returns the packed entry of the copy below σ (k = 0 .. n − 2) and the next one.
-vec4 mp_sigma_level_var(int axis, float var, out float t)
+vec4 mp_sigma_level_var(int axis, float variance, out float t)
 {
     vec4 ax = mp_table_axis[axis];
     vec2 ladder = mp_table_ladder[axis];
-    var = max(var, 0.0);
+    float var = max(variance, 0.0);   // a local, not the parameter: see mp_pcg2d (hash.glsl)
     int k = 0;
     if (var >= ax.z) k = int(floor(log2(var / ax.z) * ax.w + 1e-6)) + 1;
     k = clamp(k, 0, int(ladder.y));

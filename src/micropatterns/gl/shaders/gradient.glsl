@@ -23,8 +23,9 @@ MpGauss mp_cell_covariance(vec2 gx, vec2 gy, int ns, int nt)
 }
 
 // mp_floor_gauss — mirrors gradient.floor_covariance for one probe.
-MpGauss mp_floor_gauss(MpGauss p, MpGauss g)
+MpGauss mp_floor_gauss(MpGauss probe, MpGauss g)
 {
+    MpGauss p = probe;   // a local, not the parameter: see mp_pcg2d (hash.glsl)
     p.var = max(p.var, g.var);
     float bound = sqrt(p.var.x * p.var.y);
     p.cov = clamp(p.cov + g.cov, -bound, bound);

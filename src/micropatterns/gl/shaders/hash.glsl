@@ -5,11 +5,13 @@
 
 // mp_pcg2d — mirrors noise.pcg2d.
 // PCG2D of Jarzynski & Olano 2020 ("Hash functions for GPU rendering", JCGT 9(3)).
-//   v : two 32-bit words (any values).
+//   key : two 32-bit words (any values).
 //   returns two 32-bit hash words.
-uvec2 mp_pcg2d(uvec2 v)
+uvec2 mp_pcg2d(uvec2 key)
 {
-    v = v * 1664525u + 1013904223u;
+    // A local, not the parameter: a written parameter becomes `inout` in SPIR-V -> HLSL
+    // (export.targets), which an rvalue argument cannot bind to.
+    uvec2 v = key * 1664525u + 1013904223u;
     v.x += v.y * 1664525u;
     v.y += v.x * 1664525u;
     v ^= v >> 16u;
