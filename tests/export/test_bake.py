@@ -17,12 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from micropatterns.io.atomic import MARKER
 from micropatterns.errors import MicropatternsError
 from micropatterns.export import bake
 from micropatterns.export.bake import bake_arrays, write_bake
 from micropatterns.export.ktx2 import VK_FORMATS, encode_ktx2
 from micropatterns.export.load import load_bake
+from micropatterns.io.atomic import MARKER
 from micropatterns.presets import load_preset
 
 JS_DIR = Path(__file__).resolve().parents[1] / "js"
@@ -121,7 +121,7 @@ def test_round_trip_float32_is_exact(pattern, tmp_path):
     rest = {k: v for k, v in lm.items() if k not in ("ktx2", "inputs")}
     assert rest == json.loads(json.dumps(m))
     expected = ({e["bin"] for e in m["files"].values()} | set(lm["ktx2"]) | {"manifest.json", "example"}
-                | {m["shaders"]["gl330"], m["shaders"]["es300"], MARKER})
+                | {m["shaders"][t] for t in m["shaders"]["targets"]} | {MARKER})
     assert set(p.name for p in out.iterdir()) == expected
 
 

@@ -22,7 +22,7 @@ from micropatterns.gl import glsl as gl_glsl, pattern as gl_pattern, renderer as
 from micropatterns.presets import load_preset
 from micropatterns.scene import SweepView
 
-VERSIONS = {"gl330": "#version 330 core\n", "es300": "#version 300 es\n"}
+VERSIONS = {"glsl": "#version 330 core\n", "es300": "#version 300 es\n"}
 
 # Every entry point, so the validator type-checks each.
 FRAGMENT_MAIN = """
@@ -81,7 +81,7 @@ def _realtime(pattern):
 
 
 @pytest.mark.parametrize("which", ["camo", "green", "camo_raw", "camo_realtime"])
-@pytest.mark.parametrize("target", ["gl330", "es300"])
+@pytest.mark.parametrize("target", ["glsl", "es300"])
 def test_include_validates(tmp_path, which, target, camo, green):
     pattern = ({"camo": camo, "green": green}.get(which) or (_realtime(camo) if which == "camo_realtime" else None)
                or load_preset("camo", 16, form="raw"))
@@ -155,7 +155,7 @@ def test_include_renders_like_the_library(ctx, which, camo, green):
     pattern = ({"camo": camo, "green": green}.get(which) or (_realtime(camo) if which == "camo_realtime" else None)
                or load_preset("camo", 32, colour_filter="correlated"))
     manifest, _ = bake_arrays(pattern)
-    inc = bake_glsl.include_source(manifest, "gl330")
+    inc = bake_glsl.include_source(manifest, "glsl")
     # A correlated bake's include reads the covariance pyramid; a diagonal one does not.
     assert f"#define MP_CORRELATED {int(which == 'camo_correlated')}" in inc
     assert f"#define MP_COVARIANCE {int(which == 'camo_correlated')}" in inc
@@ -185,22 +185,26 @@ def test_include_renders_like_the_library(ctx, which, camo, green):
 def test_bake_dir_holds_both_includes(camo, tmp_path):
     out = write_bake(camo, tmp_path / "b")
     manifest, _ = load_bake(out)
-    assert manifest["shaders"]["gl330"] == "micropatterns.glsl"
-    for target, name in bake_glsl.INCLUDE_FILES.items():
+    assert manifest["shaders"]["glsl"] == "micropatterns.glsl"
+    assert manifest["shaders"]["targets"] == ["glsl", "es300"]
+    for target in bake_glsl.DEFAULT_TARGETS:
+        name = bake_glsl.INCLUDE_FILES[target]
         assert manifest["shaders"][target] == name
         assert (out / name).read_text(encoding="utf-8") == bake_glsl.include_source(manifest, target)
+    # The translated targets are written only when asked for (they need external tools).
+    assert not {"wgsl", "hlsl"} & set(manifest["shaders"])
     assert (out / manifest["shaders"]["example"]).is_file()
 
 
 def test_include_values_come_from_the_manifest(camo):
     manifest, _ = bake_arrays(camo)
-    inc = bake_glsl.include_source(manifest, "gl330")
+    inc = bake_glsl.include_source(manifest, "glsl")
     assert f"const uint mp_seed_mix = {manifest['tiling']['seed_mix']}u;" in inc
     assert f"const float mp_side = {float(manifest['example_side'])!r};" in inc
     n = max(len(ax["sigmas"]) for ax in manifest["colour_table"]["axes"])
     assert f"#define MP_MAX_COPIES {n}" in inc
     other = load_preset("camo", 32, seed=5)
-    assert bake_glsl.include_source(bake_arrays(other)[0], "gl330") != inc
+    assert bake_glsl.include_source(bake_arrays(other)[0], "glsl") != inc
 
 
 def test_library_and_generator_in_step(camo, monkeypatch):
@@ -219,5 +223,5 @@ def test_library_and_generator_in_step(camo, monkeypatch):
     monkeypatch.setattr(bake_glsl, "include_constants", lambda m: dict(real(m), mp_gone=1.0))
     with pytest.raises(MicropatternsError, match="mp_gone"):
         bake_glsl.include_source(manifest)
-    with pytest.raises(MicropatternsError, match="gl330 or es300"):
+    with pytest.raises(MicropatternsError, match="glsl or es300"):
         bake_glsl.include_source(manifest, "gl450")

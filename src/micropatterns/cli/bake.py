@@ -19,7 +19,9 @@ from pathlib import Path
 from ..core.conventions import GPU_DEFAULT
 from ..errors import UsageError
 from ..export.bake import write_bake
+from ..export.include import DEFAULT_TARGETS, INCLUDE_FILES
 from ..export.load import load_baked_pattern
+from ..export.targets import check_targets, parse_targets
 from ..io.atomic import check_output_directory
 from ..io.progress import progress
 from .options import (
@@ -46,6 +48,9 @@ Examples:
   # one noise through a 1D palette
   {_PROG} bake --noise noise.png --colormap palette.json -o out/palette
 
+  # every shader target: GLSL, GLSL ES, WGSL (WebGPU) and HLSL (Unity, Unreal, D3D)
+  {_PROG} bake --preset camo --targets {','.join(INCLUDE_FILES)}
+
 Writes into DIR (replaced as a whole, only once everything is written):
   moments.ktx2        every level of the moment pyramid, RGBA SFLOAT: (E1, E2, V1, V2)
                       for two noises, (E, V, 0, 0) for one; upload each level, never
@@ -62,6 +67,10 @@ Writes into DIR (replaced as a whole, only once everything is written):
                       mp_unfiltered(uv); everything else baked in (see its header)
   micropatterns_es300.glsl
                       the same for GLSL ES 3.00 / WebGL2
+  micropatterns.wgsl, micropatterns.hlsl
+                      with --targets ...,wgsl,hlsl: the same library translated to WGSL
+                      (WebGPU; needs glslangValidator and naga) and HLSL shader model 5.0
+                      (D3D11, Unity, Unreal; needs glslangValidator and spirv-cross)
   example/index.html  a WebGL2 page (no build step) that loads the .bin files and the ES
                       include and renders the plane: serve DIR over HTTP, open example/
                       (from file:// browsers refuse its fetches); drag orbits, wheel zooms
@@ -90,6 +99,10 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
                          "include (default: the renderer's quality setting, micropatterns.core.conventions.GPU_DEFAULT)")
     ba.add_argument("--dtype", choices=("float16", "float32"), default="float16",
                     help="storage of every texture and .bin file (default float16)")
+    ba.add_argument("--targets", default=",".join(DEFAULT_TARGETS), metavar="LIST",
+                    help=f"shader includes to write, comma separated, of {', '.join(INCLUDE_FILES)} "
+                         f"(default {','.join(DEFAULT_TARGETS)}: no external tool; wgsl and hlsl are translated "
+                         "by glslangValidator with naga / spirv-cross)")
     ba.add_argument("-o", "--out", default="out/bake", metavar="DIR", help="output directory (default out/bake)")
     add_quiet_argument(ba)
     add_force_argument(ba)
@@ -100,7 +113,9 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
 def cmd_bake(args) -> None:
     """Load the pattern of ``args``, write the bake, print one line per file."""
 
-    # Before the slow pattern build: refuse a folder micropatterns did not write (issue 16).
+    # Before the slow pattern build: an unknown target or a missing translator, and a folder
+    # micropatterns did not write (issue 16), are refused at once.
+    targets = check_targets(parse_targets(args.targets))
     check_output_directory(args.out, "bake", force=args.force)
     # An engine renders in real time: the include defaults to the GPU renderer's setting.
     if args.probes is None:
@@ -114,7 +129,7 @@ def cmd_bake(args) -> None:
         pattern.estimator = pattern.estimator.with_(
             probes=args.probes, max_aniso=GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso,
             split=GPU_DEFAULT["split"], gradient=GPU_DEFAULT["gradient"])
-        out = write_bake(pattern, args.out, dtype=args.dtype, progress=bar, force=args.force,
+        out = write_bake(pattern, args.out, dtype=args.dtype, progress=bar, force=args.force, targets=targets,
                          inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
     total = 0
     for p in sorted(q for q in Path(out).rglob("*") if q.is_file()):

@@ -18,7 +18,9 @@ can draw the filtered pattern without this package:
   and SHA-256.
 * ``micropatterns.glsl``, ``micropatterns_es300.glsl`` — the standalone GLSL include
   (:mod:`micropatterns.export.include`): the shader library flattened, this bake's values baked
-  in; only the samplers are left to bind.
+  in; only the samplers are left to bind. With ``targets`` also ``micropatterns.wgsl``
+  (WebGPU) and ``micropatterns.hlsl`` (shader model 5.0), translated from it
+  (:mod:`micropatterns.export.targets`); the manifest's ``shaders`` lists what was written.
 * ``example/index.html`` — a WebGL2 page that loads the ``.bin`` files and the ES include
   and renders the plane (package data ``example_page/index.html``).
 
@@ -46,13 +48,16 @@ from ..errors import MicropatternsError
 from ..gl.glsl import ESTIMATOR_CONSTANTS
 from ..io.atomic import atomic_directory
 from ..io.progress import add_work, progress as progress_bar
-from .include import INCLUDE_FILES, include_files
+from .include import DEFAULT_TARGETS, INCLUDE_FILES
 from .ktx2 import VK_FORMATS, _check_dtype, _encode, encode_ktx2
+from .targets import check_targets, parse_targets, target_files
 
 FORMAT = "micropatterns-bake"
 #: 2: the estimator block records capped_probe_widths (capped footprints changed then).
 #: 3: it records split and gradient, the real-time estimator's (and the split's constants).
-VERSION = 3
+#: 4: ``shaders`` names the include of each target written (glsl, es300, wgsl, hlsl) and lists
+#: them in ``targets``; the desktop GLSL one's key is ``glsl`` (was ``gl330``).
+VERSION = 4
 MANIFEST = "manifest.json"
 
 _TEXTURES = ("moments", "covariance", "colour_table")
@@ -82,7 +87,19 @@ def _moment_channels(k: int, form: str) -> tuple[list[str], list[str]]:
 
 # ------------------------------------------------------------------------------ arrays
 
-def _arrays(pattern):
+def _shaders(targets) -> dict:
+    """The manifest's ``shaders`` block for the include ``targets`` (keys of INCLUDE_FILES)."""
+    return {
+        "targets": list(targets),
+        **{t: INCLUDE_FILES[t] for t in targets},
+        "example": "example/index.html",
+        "about": "standalone shader includes, one per target (samplers mp_moments, mp_table; entry points "
+                 "mp_filtered, mp_filtered_grad, mp_unfiltered; see each file's header) and a WebGL2 page "
+                 "that renders the bake",
+    }
+
+
+def _arrays(pattern, targets=DEFAULT_TARGETS):
     """The blobs (float32), their textures and levels, and the dtype-free manifest."""
     try:
         field, table = pattern.field, pattern.table
@@ -203,13 +220,7 @@ def _arrays(pattern):
             "folded": fcm is not pattern.cmap,
             "resolution": [int(r) for r in fcm.resolution],
         },
-        "shaders": {
-            "gl330": "micropatterns.glsl",
-            "es300": "micropatterns_es300.glsl",
-            "example": "example/index.html",
-            "about": "standalone GLSL include (samplers mp_moments, mp_table; entry points mp_filtered, "
-                     "mp_filtered_grad, mp_unfiltered; see its header) and a WebGL2 page that renders the bake",
-        },
+        "shaders": _shaders(targets),
         "estimator": {
             "probes": int(pattern.probes),
             "max_aniso": int(pattern.max_aniso),
@@ -221,11 +232,11 @@ def _arrays(pattern):
     return manifest, blobs, where
 
 
-def _bake(pattern, dtype: str, bar=None):
+def _bake(pattern, dtype: str, bar=None, targets=DEFAULT_TARGETS):
     """Manifest (with ``files``), float32 blobs and their encoded bytes; ``bar`` (a
     :func:`micropatterns.io.progress.progress` bar) ticks once per encoded level."""
     _check_dtype(dtype)
-    manifest, blobs, where = _arrays(pattern)
+    manifest, blobs, where = _arrays(pattern, parse_targets(",".join(targets)))
     encoded: dict[str, bytes] = {}
     files = {}
     if bar is not None:
@@ -250,7 +261,7 @@ def _bake(pattern, dtype: str, bar=None):
     return manifest, blobs, encoded
 
 
-def bake_arrays(pattern, *, dtype: str = "float32"):
+def bake_arrays(pattern, *, dtype: str = "float32", targets=DEFAULT_TARGETS):
     """The GPU data of ``pattern`` exactly as the renderer uploads it.
 
     Parameters
@@ -260,6 +271,9 @@ def bake_arrays(pattern, *, dtype: str = "float32"):
     dtype : {"float32", "float16"}
         Storage the manifest's ``files`` entries describe (dtype and SHA-256 of the encoded
         bytes); the returned arrays are float32 whatever it is.
+    targets : sequence of str
+        The shader targets the manifest's ``shaders`` block names (keys of
+        :data:`micropatterns.export.include.INCLUDE_FILES`; default ``glsl``, ``es300``).
 
     Returns
     -------
@@ -271,7 +285,7 @@ def bake_arrays(pattern, *, dtype: str = "float32"):
         ``(W >> l, W >> l, 1)`` when k = 2; ``colour_table`` ``(Ny, Nx, 4)`` (``(1, Nx, 4)``
         for a 1D map).
     """
-    manifest, blobs, _ = _bake(pattern, dtype)
+    manifest, blobs, _ = _bake(pattern, dtype, targets=targets)
     return manifest, blobs
 
 
@@ -290,7 +304,7 @@ def _manifest_text(manifest: dict) -> str:
 
 
 def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progress=None,
-               force: bool = False) -> Path:
+               force: bool = False, targets=DEFAULT_TARGETS) -> Path:
     """Write the bake of ``pattern`` into ``out_dir``, atomically.
 
     Parameters
@@ -307,6 +321,15 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
         A :func:`micropatterns.io.progress.progress` bar (``micropatterns bake``'s): its total
         grows by the steps of the bake, and it ticks per level encoded, per KTX2 texture
         and per file written.
+    force : bool
+        Replace ``out_dir`` even if micropatterns did not write it.
+    targets : sequence of str
+        The shader includes to write (keys of
+        :data:`micropatterns.export.include.INCLUDE_FILES`): ``glsl`` (``micropatterns.glsl``)
+        and ``es300`` (``micropatterns_es300.glsl``) by default; ``wgsl``
+        (``micropatterns.wgsl``) and ``hlsl`` (``micropatterns.hlsl``) are translated from
+        the GLSL one by external tools (:mod:`micropatterns.export.targets`), checked for
+        before any work.
 
     Returns
     -------
@@ -314,8 +337,10 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
         ``out_dir``.
     """
 
+    # Before the encoding: an unknown target or a missing tool is the only line, at once.
+    targets = check_targets(targets)
     bar = progress_bar(enabled=False) if progress is None else progress  # a silent one: no checks below
-    manifest, blobs, encoded = _bake(pattern, dtype, bar)
+    manifest, blobs, encoded = _bake(pattern, dtype, bar, targets)
     manifest["inputs"] = inputs if inputs is not None else []
     k = manifest["channels"]
     main, cov = _moment_channels(k, manifest["noise"]["moment_form"])
@@ -330,7 +355,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
     ktx_info = {}
     # The rest of the steps: the KTX2 textures, then each file written (textures, includes,
     # example page, .bin files, manifest).
-    add_work(bar, len(blobs) + 2 * len(textures) + len(INCLUDE_FILES) + 2)
+    add_work(bar, len(blobs) + 2 * len(textures) + len(targets) + 2)
     for fname in sorted(textures):
         bar.set_postfix_str(f"KTX2 {fname}")
         bar.update()
@@ -349,7 +374,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
         }
     manifest["ktx2"] = ktx_info
     text = _manifest_text(manifest)
-    shaders = include_files(manifest)
+    shaders = target_files(manifest, targets)
     page = example_page()
     out = Path(os.fspath(out_dir))
     bar.set_postfix_str("write files")
