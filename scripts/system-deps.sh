@@ -1,14 +1,17 @@
 #!/usr/bin/env bash
 # Make sure the Debian packages needed for headless OpenGL (EGL/Mesa), shader
-# validation (glslang), the browser check (chromium) and the font of the figures'
-# labels (fonts-dejavu-core: DejaVu Sans has the captions' § and Greek) are installed.
+# validation (glslang), a bake's HLSL target (spirv-cross), the browser check
+# (chromium) and the font of the figures' labels (fonts-dejavu-core: DejaVu Sans
+# has the captions' § and Greek) are installed. A bake's WGSL target also needs
+# naga (not a Debian package: cargo install naga-cli --version 30.0.1 --locked) and
+# its test Chromium's tint (https://dawn.googlesource.com/dawn, the tint command).
 #
 # Quiet and fast when everything is present. Otherwise installs the missing
 # packages with apt-get (as root, or through passwordless sudo); when neither is
 # possible it prints the command to run on stderr and exits 1.
 set -euo pipefail
 
-PACKAGES=(libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 glslang-tools chromium nodejs fonts-dejavu-core)
+PACKAGES=(libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libgles2 glslang-tools spirv-cross chromium nodejs fonts-dejavu-core)
 
 missing_packages() {
     local pkg status
