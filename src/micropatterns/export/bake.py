@@ -89,10 +89,12 @@ def _moment_channels(k: int, form: str) -> tuple[list[str], list[str]]:
 
 def _shaders(targets) -> dict:
     """The manifest's ``shaders`` block for the include ``targets`` (keys of INCLUDE_FILES)."""
+    # The example page draws with the ES include: no es300, no page.
+    page = {"example": "example/index.html"} if "es300" in targets else {}
     return {
         "targets": list(targets),
         **{t: INCLUDE_FILES[t] for t in targets},
-        "example": "example/index.html",
+        **page,
         "about": "standalone shader includes, one per target (samplers mp_moments, mp_table; entry points "
                  "mp_filtered, mp_filtered_grad, mp_unfiltered; see each file's header) and a WebGL2 page "
                  "that renders the bake",
@@ -329,7 +331,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
         and ``es300`` (``micropatterns_es300.glsl``) by default; ``wgsl``
         (``micropatterns.wgsl``) and ``hlsl`` (``micropatterns.hlsl``) are translated from
         the GLSL one by external tools (:mod:`micropatterns.export.targets`), checked for
-        before any work.
+        before any work. The example page is written with ``es300`` only (it draws with it).
 
     Returns
     -------
@@ -355,7 +357,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
     ktx_info = {}
     # The rest of the steps: the KTX2 textures, then each file written (textures, includes,
     # example page, .bin files, manifest).
-    add_work(bar, len(blobs) + 2 * len(textures) + len(targets) + 2)
+    add_work(bar, len(blobs) + 2 * len(textures) + len(targets) + 1 + ("es300" in targets))
     for fname in sorted(textures):
         bar.set_postfix_str(f"KTX2 {fname}")
         bar.update()
@@ -375,7 +377,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
     manifest["ktx2"] = ktx_info
     text = _manifest_text(manifest)
     shaders = target_files(manifest, targets)
-    page = example_page()
+    page = example_page() if "example" in manifest["shaders"] else None
     out = Path(os.fspath(out_dir))
     bar.set_postfix_str("write files")
 
@@ -389,8 +391,9 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
                 write(tmp / fname, data)
             for fname, src in shaders.items():
                 write(tmp / fname, src.encode("utf-8"))
-            (tmp / "example").mkdir()
-            write(tmp / manifest["shaders"]["example"], page)
+            if page is not None:
+                (tmp / "example").mkdir()
+                write(tmp / manifest["shaders"]["example"], page)
             for name, entry in manifest["files"].items():
                 write(tmp / entry["bin"], encoded[name])
             write(tmp / MANIFEST, text.encode("utf-8"))
