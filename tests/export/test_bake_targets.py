@@ -99,8 +99,9 @@ def _constants(vec: str, fmt: str) -> str:
 
 
 # The ray through pixel centre ij (column, row from the top) meets the plane z = 0 at uv (as
-# PerspectiveView.footprints): returns (uv, 1) or (uv, 0) for sky. The same in each language.
-GLSL_VIEW = _constants("vec{n}", "const {type} {name} = {value};") + """
+# PerspectiveView.footprints): returns (uv, 1) or (uv, 0) for sky. The same in each language
+# (HLSL's is this one with its vector types).
+VIEW_UV = """
 vec3 view_uv(vec2 ij)
 {
     float a = (2.0 * ij.x / VIEW_SIZE.x - 1.0) * VIEW_TAN_HALF * (VIEW_SIZE.x / VIEW_SIZE.y);
@@ -111,6 +112,8 @@ vec3 view_uv(vec2 ij)
     vec3 p = VIEW_EYE + (valid ? t : 0.0) * d;
     return vec3(VIEW_SCALE * p.xy, valid ? 1.0 : 0.0);
 }
+"""
+GLSL_VIEW = _constants("vec{n}", "const {type} {name} = {value};") + VIEW_UV + """
 out vec4 frag_out;
 void main()
 {
@@ -140,17 +143,8 @@ fn view_uv(ij: vec2<f32>) -> vec3<f32> {
     return vec4<f32>(select(vec3<f32>(0.0), c, v.z > 0.5), 1.0);
 }}
 """ for e in ENTRIES)
-HLSL_VIEW = _constants("float{n}", "static const {type} {name} = {value};") + """
-float3 view_uv(float2 ij)
-{
-    float a = (2.0 * ij.x / VIEW_SIZE.x - 1.0) * VIEW_TAN_HALF * (VIEW_SIZE.x / VIEW_SIZE.y);
-    float b = (1.0 - 2.0 * ij.y / VIEW_SIZE.y) * VIEW_TAN_HALF;
-    float3 d = VIEW_FWD + a * VIEW_RIGHT + b * VIEW_UP;
-    float t = -VIEW_EYE.z / d.z;
-    bool valid = d.z < 0.0 && t * length(d) < VIEW_FAR;
-    float3 p = VIEW_EYE + (valid ? t : 0.0) * d;
-    return float3(VIEW_SCALE * p.xy, valid ? 1.0 : 0.0);
-}
+HLSL_VIEW = _constants("float{n}", "static const {type} {name} = {value};") + re.sub(
+    r"\bvec([234])\b", r"float\1", VIEW_UV) + """
 float4 main(float4 pos : SV_Position) : SV_Target
 {
     float3 v = view_uv(pos.xy);   // SV_Position: rows from the top

@@ -65,25 +65,20 @@ void main()
 }}
 """
 
-#: The entry points each translation must yield: name -> (parameter types, return type).
-ENTRY_POINTS = {
-    "wgsl": {
-        "mp_filtered": (("vec2<f32>",), "vec3<f32>"),
-        "mp_filtered_grad": (("vec2<f32>",) * 3, "vec3<f32>"),
-        "mp_naive": (("vec2<f32>",), "vec3<f32>"),
-        "mp_naive_grad": (("vec2<f32>",) * 3, "vec3<f32>"),
-        "mp_unfiltered": (("vec2<f32>",), "vec3<f32>"),
-        "mp_linear_to_srgb": (("vec3<f32>",), "vec3<f32>"),
-    },
-    "hlsl": {
-        "mp_filtered": (("float2",), "float3"),
-        "mp_filtered_grad": (("float2",) * 3, "float3"),
-        "mp_naive": (("float2",), "float3"),
-        "mp_naive_grad": (("float2",) * 3, "float3"),
-        "mp_unfiltered": (("float2",), "float3"),
-        "mp_linear_to_srgb": (("float3",), "float3"),
-    },
+#: The documented entry points (GLSL types): name -> (parameter types, return type).
+_GLSL_ENTRY_POINTS = {
+    "mp_filtered": (("vec2",), "vec3"),
+    "mp_filtered_grad": (("vec2",) * 3, "vec3"),
+    "mp_naive": (("vec2",), "vec3"),
+    "mp_naive_grad": (("vec2",) * 3, "vec3"),
+    "mp_unfiltered": (("vec2",), "vec3"),
+    "mp_linear_to_srgb": (("vec3",), "vec3"),
 }
+_TYPES = {"wgsl": lambda t: f"{t}<f32>", "hlsl": lambda t: "float" + t[-1]}
+#: The entry points each translation must yield: target -> name -> (parameter types, return type).
+ENTRY_POINTS = {target: {name: (tuple(map(ty, params)), ty(ret))
+                         for name, (params, ret) in _GLSL_ENTRY_POINTS.items()}
+                for target, ty in _TYPES.items()}
 #: The GLSL overloads WGSL cannot have: the explicit-footprint one is renamed to this suffix
 #: (``mp_filtered_grad`` wraps it, as in GLSL), the derivative one keeps the name.
 OVERLOAD_SUFFIX = "_footprint"
