@@ -17,12 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from micropatterns.io.atomic import MARKER
 from micropatterns.errors import MicropatternsError
 from micropatterns.export import bake
 from micropatterns.export.bake import bake_arrays, write_bake
 from micropatterns.export.ktx2 import VK_FORMATS, encode_ktx2
 from micropatterns.export.load import load_bake
+from micropatterns.io.atomic import MARKER
 from micropatterns.presets import load_preset
 
 JS_DIR = Path(__file__).resolve().parents[1] / "js"
@@ -120,7 +120,7 @@ def test_round_trip_float32_is_exact(pattern, tmp_path):
                                else {"moments.ktx2", "colour_table.ktx2"})
     rest = {k: v for k, v in lm.items() if k not in ("ktx2", "inputs")}
     assert rest == json.loads(json.dumps(m))
-    expected = ({e["bin"] for e in m["files"].values()} | set(lm["ktx2"]) | {"manifest.json", "example"}
+    expected = ({e["bin"] for e in m["files"].values()} | set(lm["ktx2"]) | {"manifest.json", "example", "three"}
                 | {m["shaders"]["gl330"], m["shaders"]["es300"], MARKER})
     assert set(p.name for p in out.iterdir()) == expected
 
@@ -170,8 +170,8 @@ def test_bakes_are_byte_identical(camo, tmp_path, dtype):
     b = write_bake(again, tmp_path / "two" / "nested", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"})
     fa, fb = _files(a), _files(b)
     # .bin per level (moments, covariance) + table, 3 KTX2, manifest, 2 GLSL includes, example page,
-    # the output marker (its listing has no date: identical too)
-    assert fa == fb and len(fa) == 2 * 7 + 1 + 3 + 1 + 2 + 1 + 1
+    # three.js module, the output marker (its listing has no date: identical too)
+    assert fa == fb and len(fa) == 2 * 7 + 1 + 3 + 1 + 2 + 1 + 1 + 1
 
 
 def test_other_seed_other_bake(tmp_path):

@@ -65,6 +65,9 @@ Writes into DIR (replaced as a whole, only once everything is written):
   example/index.html  a WebGL2 page (no build step) that loads the .bin files and the ES
                       include and renders the plane: serve DIR over HTTP, open example/
                       (from file:// browsers refuse its fetches); drag orbits, wheel zooms
+  three/micropatterns-three.js
+                      an ES module for three.js: await loadMicroPattern(url, renderer)
+                      gives the textures and a ready material (docs/engine.md)
 Row 0 of every texture is v low: upload rows in file order, without flipping.
 
   # look at it in a browser, then render it again from its files

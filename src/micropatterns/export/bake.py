@@ -21,6 +21,8 @@ can draw the filtered pattern without this package:
   in; only the samplers are left to bind.
 * ``example/index.html`` — a WebGL2 page that loads the ``.bin`` files and the ES include
   and renders the plane (package data ``example_page/index.html``).
+* ``three/micropatterns-three.js`` — an ES module for three.js that loads the same files
+  into textures and a ready material (:mod:`micropatterns.export.three`).
 
 :class:`BakedPattern` (:func:`load_baked_pattern`) renders a bake on the GPU backend, as
 ``micropatterns render --bake DIR`` does.
@@ -48,6 +50,7 @@ from ..io.atomic import atomic_directory
 from ..io.progress import add_work, progress as progress_bar
 from .include import INCLUDE_FILES, include_files
 from .ktx2 import VK_FORMATS, _check_dtype, _encode, encode_ktx2
+from .three import THREE_FILE, three_module
 
 FORMAT = "micropatterns-bake"
 #: 2: the estimator block records capped_probe_widths (capped footprints changed then).
@@ -207,8 +210,10 @@ def _arrays(pattern):
             "gl330": "micropatterns.glsl",
             "es300": "micropatterns_es300.glsl",
             "example": "example/index.html",
+            "three": THREE_FILE,
             "about": "standalone GLSL include (samplers mp_moments, mp_table; entry points mp_filtered, "
-                     "mp_filtered_grad, mp_unfiltered; see its header) and a WebGL2 page that renders the bake",
+                     "mp_filtered_grad, mp_unfiltered; see its header), a WebGL2 page that renders the bake "
+                     "and a three.js ES module (loadMicroPattern: textures and a material)",
         },
         "estimator": {
             "probes": int(pattern.probes),
@@ -329,8 +334,8 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
     ktx = {}
     ktx_info = {}
     # The rest of the steps: the KTX2 textures, then each file written (textures, includes,
-    # example page, .bin files, manifest).
-    add_work(bar, len(blobs) + 2 * len(textures) + len(INCLUDE_FILES) + 2)
+    # example page, three.js module, .bin files, manifest).
+    add_work(bar, len(blobs) + 2 * len(textures) + len(INCLUDE_FILES) + 3)
     for fname in sorted(textures):
         bar.set_postfix_str(f"KTX2 {fname}")
         bar.update()
@@ -366,6 +371,8 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
                 write(tmp / fname, src.encode("utf-8"))
             (tmp / "example").mkdir()
             write(tmp / manifest["shaders"]["example"], page)
+            (tmp / THREE_FILE).parent.mkdir()
+            write(tmp / THREE_FILE, three_module(FORMAT, VERSION, MANIFEST))
             for name, entry in manifest["files"].items():
                 write(tmp / entry["bin"], encoded[name])
             write(tmp / MANIFEST, text.encode("utf-8"))

@@ -1,0 +1,226 @@
+// micropatterns-three.js — a micropatterns bake in three.js (WebGLRenderer, WebGL2), one ES module.
+// Written by `micropatterns bake` (micropatterns.export.three) into DIR/three/; do not edit.
+// No build step: it imports `three` as a bare specifier, which your import map (or bundler) resolves.
+//
+//   import { loadMicroPattern } from './bake/three/micropatterns-three.js';
+//   const mp = await loadMicroPattern('./bake/', renderer);   // null: the bake this file is in
+//   ground.material = mp.material;                            // uv = (x, -z) of the world position
+//
+// What it holds is read at load time from the bake, never copied here: manifest.json (shapes,
+// dtype, which textures to bind) and the GLSL ES 3.00 include (the shader, this bake's values
+// baked in). What it does for you, and why (the traps of doing it by hand):
+// * the textures come from the .bin files as DataTextures with the samplers the include needs:
+//   every stored level of the moment pyramid as mipmaps (never generated: they are not plain
+//   averages), trilinear, repeat, no anisotropy, no colour space (data); the colour table
+//   clamped, bilinear, one level. three's KTX2Loader gives uncompressed float KTX2 files
+//   nearest filtering and clamped wrapping (the ground shows streaks, or is silently worse), and
+//   throws unless detectSupport(renderer) ran: it is not used. setSamplers() fixes a texture
+//   loaded elsewhere.
+// * the material is a ShaderMaterial with glslVersion GLSL3 (three writes the #version line; one
+//   of your own is a compile error) and its own `out vec4`.
+// * a ShaderMaterial does not encode for renderer.outputColorSpace: the material encodes to sRGB
+//   (mp_linear_to_srgb) or writes linear RGB (post-processing), as options.outputColorSpace or,
+//   by default, renderer.outputColorSpace says.
+// * three is y-up and the include's plane is z-up: uv = scale * (x, -z) of the world position
+//   by default (the z-up world (x, y, z) is three's (x, z, -y)); options.axes picks another plane.
+
+import * as THREE from 'three';
+
+// The bake format this module reads, from micropatterns.export.bake (filled in by the bake).
+const FORMAT = "@FORMAT@";
+const VERSION = @VERSION@;
+const MANIFEST = "@MANIFEST@";
+// The bake directory this module was written into (DIR/three/..).
+const HERE = new URL('../', import.meta.url);
+// Estimator overrides a user may set (the include's OVERRIDES; see its header).
+const OVERRIDES = ['MP_PROBES', 'MP_MAX_ANISO', 'MP_SPLIT', 'MP_GRADIENT', 'MP_NO_DERIVATIVES'];
+const ENTRIES = { filtered: 'mp_filtered', naive: 'mp_naive', unfiltered: 'mp_unfiltered' };
+
+/**
+ * The uv expression (GLSL, of a vec3 `p`) for `axes`: two world axes, each optionally negated.
+ * @param {string} axes - e.g. 'x,-z' (three's y-up ground plane, the default), 'x,y' (z-up).
+ */
+export function uvExpression(axes = 'x,-z') {
+  const parts = String(axes).split(',').map((s) => s.trim());
+  if (parts.length !== 2 || !parts.every((s) => /^-?[xyz]$/.test(s)) || parts[0].slice(-1) === parts[1].slice(-1))
+    throw new Error(`micropatterns: axes ${JSON.stringify(axes)}: give two different world axes, e.g. 'x,-z' or 'x,y'`);
+  return `vec2(${parts.map((s) => (s[0] === '-' ? `-p.${s[1]}` : `p.${s}`)).join(', ')})`;
+}
+
+/**
+ * Give `texture` the sampler settings the include needs (also for a texture you loaded yourself,
+ * e.g. with KTX2Loader, which gives float textures nearest filtering and clamped wrapping).
+ * @param {THREE.Texture} texture
+ * @param {'moments'|'covariance'|'table'} kind - the pyramids: trilinear and repeat; the table: clamped, bilinear.
+ */
+export function setSamplers(texture, kind) {
+  const pyramid = kind === 'moments' || kind === 'covariance';
+  if (!pyramid && kind !== 'table') throw new Error(`micropatterns: setSamplers kind ${kind}: use moments, covariance or table`);
+  texture.wrapS = texture.wrapT = pyramid ? THREE.RepeatWrapping : THREE.ClampToEdgeWrapping;
+  texture.minFilter = pyramid ? THREE.LinearMipmapLinearFilter : THREE.LinearFilter;
+  texture.magFilter = THREE.LinearFilter;
+  texture.generateMipmaps = false;     // the stored levels, never the GPU's box filter
+  texture.anisotropy = 1;              // the include places its own anisotropic probes
+  texture.colorSpace = THREE.NoColorSpace;   // data: no sRGB decode, not even for the table
+  texture.flipY = false;               // row 0 is v low: upload rows in file order
+  texture.premultiplyAlpha = false;
+  texture.needsUpdate = true;
+  return texture;
+}
+
+async function get(url, kind) {
+  let r;
+  try {
+    r = await fetch(url);
+  } catch (e) {
+    throw new Error(`micropatterns: ${url}: ${e.message}: serve the bake over HTTP (browsers refuse file://)`);
+  }
+  if (!r.ok) throw new Error(`micropatterns: ${url}: HTTP ${r.status}`);
+  return r[kind]();
+}
+
+function bakeURL(url) {
+  if (url === undefined || url === null) return HERE;
+  const base = globalThis.document?.baseURI ?? globalThis.location?.href ?? import.meta.url;
+  const u = new URL(String(url), base);
+  if (!u.pathname.endsWith('/')) u.pathname += '/';
+  return u;
+}
+
+// One texture from the .bin files `names` (level 0 first).
+async function binTexture(base, manifest, names, kind) {
+  const half = manifest.dtype === 'float16';
+  const levels = await Promise.all(names.map(async (name) => {
+    const file = manifest.files[name];
+    const bytes = await get(new URL(file.bin, base), 'arrayBuffer');
+    return { data: half ? new Uint16Array(bytes) : new Float32Array(bytes), width: file.shape[1], height: file.shape[0] };
+  }));
+  const one = manifest.files[names[0]].shape[2] === 1;
+  const tex = new THREE.DataTexture(levels[0].data, levels[0].width, levels[0].height,
+                                    one ? THREE.RedFormat : THREE.RGBAFormat, half ? THREE.HalfFloatType : THREE.FloatType);
+  if (kind !== 'table') tex.mipmaps = levels;   // every stored level, as the mip chain
+  tex.unpackAlignment = 1;                      // 1x1 and 1-channel levels have rows of 2 bytes
+  tex.name = `micropatterns ${kind}`;
+  return setSamplers(tex, kind);
+}
+
+const VERTEX = /* glsl */ `
+out vec3 mp_world;
+void main() {
+#ifdef USE_INSTANCING
+  vec4 w = modelMatrix * instanceMatrix * vec4(position, 1.0);
+#else
+  vec4 w = modelMatrix * vec4(position, 1.0);
+#endif
+  mp_world = w.xyz;
+  gl_Position = projectionMatrix * viewMatrix * w;
+}`;
+
+const FRAGMENT = /* glsl */ `
+in vec3 mp_world;
+out vec4 mp_frag_colour;
+void main() {
+  vec3 c = mp_three(mp_world);   // every pixel, in uniform control flow: the include takes dFdx/dFdy
+#if MP_THREE_SRGB
+  c = mp_linear_to_srgb(c);
+#endif
+  mp_frag_colour = vec4(c, 1.0);
+}`;
+
+/**
+ * Load a bake for three.js: its textures, a ready material and the GLSL to add it to your shaders.
+ *
+ * @param {string|URL|null} url - The bake directory (relative to the page); null: the one this module is in.
+ * @param {THREE.WebGLRenderer} [renderer] - Its outputColorSpace is the default output; a float32 bake
+ *   checks it can filter float textures.
+ * @param {object} [options]
+ * @param {string} [options.outputColorSpace] - THREE.SRGBColorSpace (encode, for the canvas) or
+ *   THREE.LinearSRGBColorSpace (linear RGB, for post-processing); default renderer.outputColorSpace.
+ * @param {number} [options.scale=1] - Example periods per world unit (also mp.uniforms.mp_scale.value later).
+ * @param {string} [options.axes='x,-z'] - The world plane that maps to uv (see uvExpression).
+ * @param {object} [options.defines] - Estimator overrides, e.g. { MP_PROBES: 2, MP_MAX_ANISO: 8 }.
+ * @param {string} [options.filter='filtered'] - 'filtered', 'naive' (the naive MIP) or 'unfiltered'.
+ * @returns {Promise<object>} { manifest, include, textures: { moments, table, covariance? }, uniforms,
+ *   defines, material, chunk, addTo(material), dispose() }
+ */
+export async function loadMicroPattern(url, renderer, options = {}) {
+  const base = bakeURL(url);
+  const manifest = await get(new URL(MANIFEST, base), 'json');
+  if (manifest.format !== FORMAT || manifest.version !== VERSION)
+    throw new Error(`micropatterns: ${new URL(MANIFEST, base)} is ${manifest.format} version ${manifest.version}; `
+                    + `this module reads ${FORMAT} version ${VERSION}: use the module written with the bake`);
+  if (manifest.dtype !== 'float16' && renderer?.extensions && !renderer.extensions.has('OES_texture_float_linear'))
+    throw new Error('micropatterns: a float32 bake needs OES_texture_float_linear, which this renderer lacks: '
+                    + 'bake with --dtype float16');
+  const { scale = 1, axes = 'x,-z', defines: overrides = {}, filter = 'filtered' } = options;
+  const entry = ENTRIES[filter];
+  if (!entry) throw new Error(`micropatterns: filter ${filter}: use filtered, naive or unfiltered`);
+  for (const name of Object.keys(overrides))
+    if (!OVERRIDES.includes(name)) throw new Error(`micropatterns: unknown define ${name}: use ${OVERRIDES.join(', ')}`);
+  const space = options.outputColorSpace ?? renderer?.outputColorSpace ?? THREE.SRGBColorSpace;
+  const srgb = THREE.ColorManagement.getTransfer(space) === THREE.SRGBTransfer;
+
+  const levels = (name) => Array.from({ length: manifest.levels }, (_, l) => `${name}_l${l}`);
+  const correlated = manifest.colour_table.filter === 'correlated' && manifest.channels === 2;
+  const [include, moments, table, covariance] = await Promise.all([
+    get(new URL(manifest.shaders.es300, base), 'text'),
+    binTexture(base, manifest, levels('moments'), 'moments'),
+    binTexture(base, manifest, ['colour_table'], 'table'),
+    correlated ? binTexture(base, manifest, levels('covariance'), 'covariance') : null,   // read by that filter only
+  ]);
+  const textures = covariance ? { moments, table, covariance } : { moments, table };
+  const uniforms = {
+    mp_moments: { value: moments },
+    mp_table: { value: table },
+    mp_covariance: { value: covariance ?? moments },   // declared by the include; read only when correlated
+    mp_scale: { value: scale },
+  };
+  const defines = { ...overrides };
+  // Global-scope GLSL for your own shader (after three's prefix, before main): the include, then
+  // mp_three_uv(world) and mp_three(world), the pattern's linear colour at a world position.
+  const chunk = `${include}
+uniform float mp_scale;
+vec2 mp_three_uv(vec3 p) { return mp_scale * ${uvExpression(axes)}; }
+vec3 mp_three(vec3 world) { return ${entry}(mp_three_uv(world)); }
+`;
+  const material = new THREE.ShaderMaterial({
+    name: 'micropatterns',
+    glslVersion: THREE.GLSL3,
+    uniforms,
+    defines: { ...defines, MP_THREE_SRGB: srgb ? 1 : 0 },
+    vertexShader: VERTEX,
+    fragmentShader: chunk + FRAGMENT,
+  });
+  const key = `micropatterns:${base}:${axes}:${entry}:${JSON.stringify(defines)}`;
+  return {
+    manifest, include, textures, uniforms, defines, material, chunk,
+    /** Add the pattern to a built-in material (MeshStandardMaterial, MeshBasicMaterial, ...): it multiplies
+     * the diffuse colour, whose colour management and lighting stay three's. */
+    addTo(target) {
+      const before = target.onBeforeCompile;
+      target.onBeforeCompile = (shader, r) => {
+        before?.call(target, shader, r);
+        Object.assign(shader.uniforms, uniforms);
+        shader.defines = { ...shader.defines, ...defines };
+        shader.vertexShader = shader.vertexShader
+          .replace('void main() {', 'varying vec3 mp_world;\nvoid main() {')
+          .replace('#include <project_vertex>', `#include <project_vertex>
+#ifdef USE_INSTANCING
+  mp_world = (modelMatrix * instanceMatrix * vec4(transformed, 1.0)).xyz;
+#else
+  mp_world = (modelMatrix * vec4(transformed, 1.0)).xyz;
+#endif`);
+        shader.fragmentShader = shader.fragmentShader
+          .replace('void main() {', `varying vec3 mp_world;\n${chunk}\nvoid main() {\n  vec3 mp_colour = mp_three(mp_world);`)
+          .replace('#include <map_fragment>', '#include <map_fragment>\n  diffuseColor.rgb *= mp_colour;');
+      };
+      target.customProgramCacheKey = () => key;   // not the program of the same material without the pattern
+      target.needsUpdate = true;
+      return target;
+    },
+    dispose() {
+      material.dispose();
+      for (const t of Object.values(textures)) t.dispose();
+    },
+  };
+}
