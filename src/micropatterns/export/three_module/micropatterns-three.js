@@ -34,7 +34,9 @@ const MANIFEST = "@MANIFEST@";
 const HERE = new URL('../', import.meta.url);
 // Estimator overrides a user may set (the include's OVERRIDES; see its header).
 const OVERRIDES = ['MP_PROBES', 'MP_MAX_ANISO', 'MP_SPLIT', 'MP_GRADIENT', 'MP_NO_DERIVATIVES'];
-const ENTRIES = { filtered: 'mp_filtered', naive: 'mp_naive', unfiltered: 'mp_unfiltered' };
+// The include's entry points, over the footprint of mp_three_footprint (unfiltered needs none).
+const ENTRIES = { filtered: 'mp_filtered_grad(uv, dx, dy)', naive: 'mp_naive_grad(uv, dx, dy)',
+                  unfiltered: 'mp_unfiltered(uv)' };
 
 /**
  * The uv expression (GLSL, of a vec3 `p`) for `axes`: two world axes, each optionally negated.
@@ -102,6 +104,29 @@ async function binTexture(base, manifest, names, kind) {
   tex.unpackAlignment = 1;                      // 1x1 and 1-channel levels have rows of 2 bytes
   tex.name = `micropatterns ${kind}`;
   return setSamplers(tex, kind);
+}
+
+// mp_three_uv(p): uv of a world position (and, being linear, of a world vector);
+// mp_three_footprint: the uv change per pixel right (dx) and up (dy), exact for the plane of the
+// pixel's triangle: the derivative of the ray-plane intersection P = eye + t D (as
+// micropatterns.scene computes it for the renderer), not dFdx(uv), whose differences over the
+// 2 x 2 pixel quads are far off near the horizon, where P is far from affine in the pixel. D,
+// the ray scaled to depth 1, is affine in the pixel, so its dFdx/dFdy are exact. Orthographic
+// cameras (where uv is affine in the pixel) and a plane seen edge-on take dFdx(uv).
+function footprintChunk(axes) {
+  return /* glsl */ `uniform float mp_scale;
+vec2 mp_three_uv(vec3 p) { return mp_scale * ${uvExpression(axes)}; }
+void mp_three_footprint(vec3 world, out vec2 dx, out vec2 dy) {
+  vec3 px = dFdx(world), py = dFdy(world), n = cross(px, py);   // the triangle's normal
+  vec3 fwd = -vec3(viewMatrix[0][2], viewMatrix[1][2], viewMatrix[2][2]), c = world - cameraPosition;
+  float t = dot(c, fwd);
+  vec3 d = c / t, ddx = dFdx(d), ddy = dFdy(d);
+  float nd = dot(n, d);
+  bool exact = !isOrthographic && abs(nd) > 1e-4 * length(n) * length(d);
+  nd = exact ? nd : 1.0;
+  dx = mp_three_uv(exact ? t * (ddx - dot(n, ddx) / nd * d) : px);
+  dy = mp_three_uv(exact ? t * (ddy - dot(n, ddy) / nd * d) : py);
+}`;
 }
 
 const VERTEX = /* glsl */ `
@@ -179,9 +204,12 @@ export async function loadMicroPattern(url, renderer, options = {}) {
   // Global-scope GLSL for your own shader (after three's prefix, before main): the include, then
   // mp_three_uv(world) and mp_three(world), the pattern's linear colour at a world position.
   const chunk = `${include}
-uniform float mp_scale;
-vec2 mp_three_uv(vec3 p) { return mp_scale * ${uvExpression(axes)}; }
-vec3 mp_three(vec3 world) { return ${entry}(mp_three_uv(world)); }
+${footprintChunk(axes)}
+vec3 mp_three(vec3 world) {
+  vec2 uv = mp_three_uv(world), dx, dy;
+  mp_three_footprint(world, dx, dy);
+  return ${entry};
+}
 `;
   const material = new THREE.ShaderMaterial({
     name: 'micropatterns',
