@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import struct
+import threading
 import zlib
+from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
 import numpy as np
@@ -315,3 +318,26 @@ def browser():
             yield b
         finally:
             b.close()
+
+
+class _QuietHandler(SimpleHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+@pytest.fixture
+def serve():
+    """``serve(dir) -> base URL``: a throwaway HTTP server of ``dir`` on 127.0.0.1 for the test
+    (the browser tests: browsers refuse fetch() from file:// pages)."""
+    servers = []
+
+    def start(root):
+        srv = ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(_QuietHandler, directory=str(root)))
+        threading.Thread(target=srv.serve_forever, daemon=True).start()
+        servers.append(srv)
+        return f"http://127.0.0.1:{srv.server_port}"
+
+    yield start
+    for srv in servers:
+        srv.shutdown()
+        srv.server_close()

@@ -8,10 +8,7 @@ PSNR >= 35 dB. Fails, never skips, without Chromium or Playwright (fixture ``bro
 
 from __future__ import annotations
 
-import functools
 import shutil
-import threading
-from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
 
 import numpy as np
 import pytest
@@ -23,28 +20,6 @@ from micropatterns.export.bake import write_bake
 from micropatterns.presets import load_preset
 from micropatterns.render.dispatch import render
 from micropatterns.scene import make_view
-
-
-class _Quiet(SimpleHTTPRequestHandler):
-    def log_message(self, *args):
-        pass
-
-
-@pytest.fixture
-def serve():
-    """``serve(dir) -> base URL``: a throwaway HTTP server on 127.0.0.1 for the test."""
-    servers = []
-
-    def start(root):
-        srv = ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(_Quiet, directory=str(root)))
-        threading.Thread(target=srv.serve_forever, daemon=True).start()
-        servers.append(srv)
-        return f"http://127.0.0.1:{srv.server_port}"
-
-    yield start
-    for srv in servers:
-        srv.shutdown()
-        srv.server_close()
 
 
 def _query(view, probes: int) -> str:
