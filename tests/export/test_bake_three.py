@@ -1,0 +1,220 @@
+"""The bake's three.js module (DIR/three/micropatterns-three.js) in headless Chromium.
+
+A page imports ``three`` (the npm package pinned in tests/js, ``npm ci`` on first use)
+through an import map, as a user's page would, loads a real bake with
+``loadMicroPattern`` and renders its material on a ground plane seen by the grazing camera
+of :mod:`micropatterns.scene`, mapped to a ``THREE.PerspectiveCamera`` with the module's
+axis convention (the z-up world (x, y, z) is three's (x, z, -y)). The image must match
+``micropatterns render --bake`` (moderngl) of the same view at PSNR >= 50 dB. Fails, never
+skips, without Node.js/npm, Chromium or Playwright.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from browser import ARTIFACTS
+
+from micropatterns.cli import app as cli
+from micropatterns.core.conventions import SKY_SRGB
+from micropatterns.core.metrics import psnr, srgb8
+from micropatterns.export.load import load_baked_pattern
+from micropatterns.export.three import THREE_FILE
+from micropatterns.render.dispatch import render
+from micropatterns.scene import make_view
+
+JS_DIR = Path(__file__).resolve().parents[1] / "js"
+THREE_VERSION = json.loads((JS_DIR / "package.json").read_text())["dependencies"]["three"]
+SIZE = 256
+# WebGL enums: what the texture's GL state must hold (not only three's Texture fields).
+GL = {"LINEAR": 0x2601, "LINEAR_MIPMAP_LINEAR": 0x2703, "REPEAT": 0x2901, "CLAMP_TO_EDGE": 0x812F}
+
+PAGE = """<!doctype html>
+<meta charset="utf-8">
+<script type="importmap">{"imports": {"three": "/three/build/three.module.js"}}</script>
+<script type="module">
+import * as THREE from 'three';
+import { loadMicroPattern, uvExpression } from '/bake/three/micropatterns-three.js';
+const gl_state = (renderer, tex) => {   // the sampler state WebGL holds, after three uploaded it
+  const gl = renderer.getContext();
+  gl.bindTexture(gl.TEXTURE_2D, renderer.properties.get(tex).__webglTexture);
+  const p = (n) => gl.getTexParameter(gl.TEXTURE_2D, n);
+  const s = { min: p(gl.TEXTURE_MIN_FILTER), mag: p(gl.TEXTURE_MAG_FILTER), wrapS: p(gl.TEXTURE_WRAP_S),
+              wrapT: p(gl.TEXTURE_WRAP_T), levels: p(gl.TEXTURE_IMMUTABLE_LEVELS) };
+  gl.bindTexture(gl.TEXTURE_2D, null);
+  return s;
+};
+const fields = (t) => ({ min: t.minFilter, mag: t.magFilter, wrapS: t.wrapS, wrapT: t.wrapT, type: t.type,
+  generateMipmaps: t.generateMipmaps, anisotropy: t.anisotropy, colorSpace: t.colorSpace, flipY: t.flipY,
+  mipmaps: t.mipmaps.map((m) => [m.width, m.height]) });
+// One frame: cfg holds the camera of micropatterns.scene (z-up) and the module's options.
+window.mpRender = async (cfg) => {
+  const canvas = document.createElement('canvas');
+  const renderer = new THREE.WebGLRenderer({ canvas, antialias: false, preserveDrawingBuffer: true });
+  renderer.setPixelRatio(1);
+  renderer.setSize(cfg.width, cfg.height, false);
+  if (cfg.rendererLinear) renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
+  const options = { ...cfg.options };
+  if (cfg.linear) options.outputColorSpace = THREE.LinearSRGBColorSpace;
+  const mp = await loadMicroPattern('/bake/', renderer, options);
+  const y_up = ([x, y, z]) => new THREE.Vector3(x, z, -y);
+  const camera = new THREE.PerspectiveCamera(cfg.fovDeg, cfg.width / cfg.height, 1e-3, 2 * cfg.far);
+  camera.position.copy(y_up(cfg.eye));
+  camera.up.copy(y_up(cfg.up));
+  camera.lookAt(y_up(cfg.eye).add(y_up(cfg.forward)));
+  const scene = new THREE.Scene();
+  scene.background = new THREE.Color(cfg.sky);
+  const material = cfg.builtIn ? mp.addTo(new THREE.MeshBasicMaterial()) : mp.material;
+  // The ground within `far` of the eye, as the renderer's view (rays beyond it are sky).
+  const ground = new THREE.Mesh(new THREE.CircleGeometry(cfg.far, 512), material);
+  ground.rotation.x = -Math.PI / 2;
+  ground.position.set(camera.position.x, 0, camera.position.z);
+  scene.add(ground);
+  renderer.render(scene, camera);
+  const gl = renderer.getContext(), pixels = new Uint8Array(cfg.width * cfg.height * 4);   // rows bottom-up
+  gl.readPixels(0, 0, cfg.width, cfg.height, gl.RGBA, gl.UNSIGNED_BYTE, pixels);
+  const out = { pixels: Array.from(pixels), glslVersion: mp.material.glslVersion, srgbDefine: mp.material.defines.MP_THREE_SRGB,
+                moments: { ...fields(mp.textures.moments), gl: gl_state(renderer, mp.textures.moments) },
+                table: { ...fields(mp.textures.table), gl: gl_state(renderer, mp.textures.table) },
+                constants: { HalfFloatType: THREE.HalfFloatType, NoColorSpace: THREE.NoColorSpace, GLSL3: THREE.GLSL3,
+                             LinearMipmapLinearFilter: THREE.LinearMipmapLinearFilter, LinearFilter: THREE.LinearFilter,
+                             RepeatWrapping: THREE.RepeatWrapping, ClampToEdgeWrapping: THREE.ClampToEdgeWrapping },
+                revision: THREE.REVISION, uv: uvExpression() };
+  try { uvExpression('x,x'); } catch (e) { out.badAxes = e.message; }
+  mp.dispose();
+  renderer.dispose();
+  return out;
+};
+document.title = 'ready';
+</script>
+"""
+
+
+@pytest.fixture(scope="session")
+def three_js() -> Path:
+    """``tests/js/node_modules/three`` at the pinned version (``npm ci`` on first use)."""
+    npm = shutil.which("npm")
+    if npm is None or shutil.which("node") is None:
+        pytest.fail(f"{'npm' if npm is None else 'node'} not found: the three.js test needs Node.js and npm "
+                    f"(Debian packages nodejs and npm: apt-get install -y nodejs npm) to install three@{THREE_VERSION}")
+    root = JS_DIR / "node_modules" / "three"
+    if not (root / "package.json").is_file() or json.loads((root / "package.json").read_text())["version"] != THREE_VERSION:
+        r = subprocess.run([npm, "ci", "--no-audit", "--no-fund", "--ignore-scripts"], cwd=JS_DIR,
+                           capture_output=True, text=True, timeout=600)
+        if r.returncode != 0 or not (root / "build" / "three.module.js").is_file():
+            tail = " ".join((r.stdout + r.stderr).split())[-600:]
+            pytest.fail(f"npm ci in {JS_DIR} could not install the npm package three@{THREE_VERSION}: {tail}")
+    return root
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory, three_js):
+    """A served root: ``bake/`` (camo, 128² examples, float16, as ``micropatterns bake``
+    writes it), ``three/`` (the npm package) and the test page."""
+    root = tmp_path_factory.mktemp("three_site")
+    bake = root / "bake"
+    assert cli.main(["bake", "--preset", "camo", "--preset-size", "128", "--quiet", "-o", str(bake)]) == 0
+    (root / "three").symlink_to(three_js, target_is_directory=True)
+    (root / "index.html").write_text(PAGE)
+    return root
+
+
+@pytest.fixture(scope="module")
+def reference(site):
+    """The grazing view at SIZE² and ``render --bake``'s image of it (moderngl, linear RGB)."""
+    baked = load_baked_pattern(site / "bake")
+    view = make_view("grazing", SIZE, SIZE, side=baked.field.side)
+    return view, render(baked, view, "filtered")
+
+
+def _frame(browser, url: str, view, **cfg) -> dict:
+    c = view.camera
+    forward, _, up = c.basis()
+    cfg = dict(width=view.width, height=view.height, eye=[float(x) for x in c.eye], forward=forward.tolist(),
+               up=up.tolist(), fovDeg=float(np.degrees(c.fov_y)), far=float(view.far), sky=SKY_SRGB, **cfg)
+    page = browser.new_page()
+    try:
+        page.goto(url)
+        page.wait_for_function("document.title === 'ready'", timeout=60_000)
+        res = page.evaluate("(cfg) => mpRender(cfg)", cfg)
+    finally:
+        page.close()
+    res["image"] = np.asarray(res.pop("pixels"), np.uint8).reshape(view.height, view.width, 4)[::-1, :, :3]
+    return res
+
+
+def _save(name, got, want):
+    from PIL import Image
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    Image.fromarray(np.concatenate([got, want], axis=1)).save(ARTIFACTS / f"three_{name}.png")
+
+
+def test_three_material_matches_render_bake(browser, serve, site, reference):
+    """The module's material, as loaded, against ``micropatterns render --bake`` of the same
+    view; and the samplers it gave the textures, in three's fields and in WebGL's state."""
+    view, want = reference
+    res = _frame(browser, f"{serve(site)}/index.html", view)
+    got, ref = res["image"], srgb8(want)
+    p = psnr(got, ref)
+    print(f"three r{res['revision']} material, camo 128 float16, grazing {SIZE}x{SIZE}: PSNR {p:.2f} dB")
+    if p < 50.0:
+        _save("material", got, ref)
+    assert p >= 50.0, f"three.js material against render --bake: PSNR {p:.1f} dB (see {ARTIFACTS})"
+    assert got.reshape(-1, 3).std(axis=0).max() > 5   # the ground is there, with a pattern on it
+    assert res["revision"] == THREE_VERSION.split(".")[1]
+    k = res["constants"]
+    assert res["glslVersion"] == k["GLSL3"] and res["srgbDefine"] == 1   # renderer.outputColorSpace: sRGB
+    manifest = json.loads((site / "bake" / "manifest.json").read_text())
+    assert manifest["shaders"]["three"] == THREE_FILE and (site / "bake" / THREE_FILE).is_file()
+    side, nlev = manifest["example_side"], manifest["levels"]
+    m, t = res["moments"], res["table"]
+    assert (m["min"], m["mag"], m["wrapS"], m["wrapT"]) == (k["LinearMipmapLinearFilter"], k["LinearFilter"],
+                                                          k["RepeatWrapping"], k["RepeatWrapping"])
+    assert m["mipmaps"] == [[side >> lv, side >> lv] for lv in range(nlev)]   # every stored level
+    assert m["generateMipmaps"] is False and m["anisotropy"] == 1 and m["flipY"] is False
+    assert m["colorSpace"] == k["NoColorSpace"] and m["type"] == k["HalfFloatType"]
+    assert m["gl"] == {"min": GL["LINEAR_MIPMAP_LINEAR"], "mag": GL["LINEAR"], "wrapS": GL["REPEAT"],
+                       "wrapT": GL["REPEAT"], "levels": nlev}
+    assert (t["min"], t["mag"], t["wrapS"], t["wrapT"]) == (k["LinearFilter"], k["LinearFilter"],
+                                                          k["ClampToEdgeWrapping"], k["ClampToEdgeWrapping"])
+    assert t["mipmaps"] == [] and t["generateMipmaps"] is False and t["colorSpace"] == k["NoColorSpace"]
+    assert t["gl"] == {"min": GL["LINEAR"], "mag": GL["LINEAR"], "wrapS": GL["CLAMP_TO_EDGE"],
+                       "wrapT": GL["CLAMP_TO_EDGE"], "levels": 1}
+    assert res["uv"] == "vec2(p.x, -p.z)" and "two different world axes" in res["badAxes"]
+
+
+def test_three_linear_output(browser, serve, site, reference):
+    """outputColorSpace LinearSRGBColorSpace writes linear RGB (for post-processing); with no
+    option the material follows renderer.outputColorSpace. Ground pixels only: the sky is
+    three's clear colour, encoded as the renderer's output, not the material."""
+    view, want = reference
+    ground = view.footprints()[3]
+    url = f"{serve(site)}/index.html"
+    linear = _frame(browser, url, view, linear=True)
+    ref = np.rint(np.clip(want, 0.0, 1.0) * 255.0).astype(np.uint8)
+    p = psnr(linear["image"][ground], ref[ground])
+    print(f"linear output: PSNR {p:.2f} dB (ground pixels)")
+    if p < 50.0:
+        _save("linear", linear["image"], ref)
+    assert linear["srgbDefine"] == 0 and p >= 50.0, f"linear output: PSNR {p:.1f} dB"
+    follows = _frame(browser, url, view, rendererLinear=True)
+    assert follows["srgbDefine"] == 0
+    np.testing.assert_array_equal(follows["image"][ground], linear["image"][ground])
+
+
+def test_three_add_to_a_built_in_material(browser, serve, site, reference):
+    """addTo(MeshBasicMaterial): the pattern as the diffuse colour of three's own material,
+    whose output encoding is three's."""
+    view, want = reference
+    res = _frame(browser, f"{serve(site)}/index.html", view, builtIn=True)
+    p = psnr(res["image"], srgb8(want))
+    print(f"addTo(MeshBasicMaterial): PSNR {p:.2f} dB")
+    if p < 50.0:
+        _save("built_in", res["image"], srgb8(want))
+    assert p >= 50.0, f"addTo(MeshBasicMaterial): PSNR {p:.1f} dB"
