@@ -62,6 +62,13 @@ window.mpRender = async (cfg) => {
   const options = { ...cfg.options };
   if (cfg.linear) options.outputColorSpace = THREE.LinearSRGBColorSpace;
   const mp = await loadMicroPattern('/bake/', renderer, options);
+  if (cfg.ktx2Samplers) {   // what KTX2Loader gives a float texture: nearest, clamped (cfg.ktx2Samplers 'wrap': repeat)
+    const t = mp.textures.moments;
+    t.minFilter = THREE.NearestMipmapNearestFilter;
+    t.magFilter = THREE.NearestFilter;
+    t.wrapS = t.wrapT = cfg.ktx2Samplers === 'wrap' ? THREE.RepeatWrapping : THREE.ClampToEdgeWrapping;
+    t.needsUpdate = true;
+  }
   const y_up = ([x, y, z]) => new THREE.Vector3(x, z, -y);
   const camera = new THREE.PerspectiveCamera(cfg.fovDeg, cfg.width / cfg.height, 1e-3, 2 * cfg.far);
   camera.position.copy(y_up(cfg.eye));
@@ -187,6 +194,12 @@ def test_three_material_matches_render_bake(browser, serve, site, reference):
     assert t["gl"] == {"min": GL["LINEAR"], "mag": GL["LINEAR"], "wrapS": GL["CLAMP_TO_EDGE"],
                        "wrapT": GL["CLAMP_TO_EDGE"], "levels": 1}
     assert res["uv"] == "vec2(p.x, -p.z)" and "two different world axes" in res["badAxes"]
+    # The same frame with the samplers three's KTX2Loader gives: the test sees them.
+    url = f"{serve(site)}/index.html"
+    for how in ("nearest, clamped", "wrap"):
+        bad = psnr(_frame(browser, url, view, ktx2Samplers=how)["image"], ref)
+        print(f"  with KTX2Loader's samplers ({how}): PSNR {bad:.2f} dB")
+        assert bad < p - 10.0, (how, bad, p)
 
 
 def test_three_linear_output(browser, serve, site, reference):
