@@ -46,7 +46,7 @@ const gl_state = (renderer, tex) => {   // the sampler state WebGL holds, after 
   const p = (n) => gl.getTexParameter(gl.TEXTURE_2D, n);
   const s = { min: p(gl.TEXTURE_MIN_FILTER), mag: p(gl.TEXTURE_MAG_FILTER), wrapS: p(gl.TEXTURE_WRAP_S),
               wrapT: p(gl.TEXTURE_WRAP_T), levels: p(gl.TEXTURE_IMMUTABLE_LEVELS) };
-  gl.bindTexture(gl.TEXTURE_2D, null);
+  renderer.resetState();   // three's cache of the bindings no longer holds: let it bind again
   return s;
 };
 const fields = (t) => ({ min: t.minFilter, mag: t.magFilter, wrapS: t.wrapS, wrapT: t.wrapT, type: t.type,
@@ -61,14 +61,7 @@ window.mpRender = async (cfg) => {
   if (cfg.rendererLinear) renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
   const options = { ...cfg.options };
   if (cfg.linear) options.outputColorSpace = THREE.LinearSRGBColorSpace;
-  const mp = await loadMicroPattern('/bake/', renderer, options);
-  if (cfg.ktx2Samplers) {   // what KTX2Loader gives a float texture: nearest, clamped (cfg.ktx2Samplers 'wrap': repeat)
-    const t = mp.textures.moments;
-    t.minFilter = THREE.NearestMipmapNearestFilter;
-    t.magFilter = THREE.NearestFilter;
-    t.wrapS = t.wrapT = cfg.ktx2Samplers === 'wrap' ? THREE.RepeatWrapping : THREE.ClampToEdgeWrapping;
-    t.needsUpdate = true;
-  }
+  const mp = await loadMicroPattern(cfg.url === undefined ? '/bake/' : cfg.url, renderer, options);   // null: the module's bake
   const y_up = ([x, y, z]) => new THREE.Vector3(x, z, -y);
   const camera = new THREE.PerspectiveCamera(cfg.fovDeg, cfg.width / cfg.height, 1e-3, 2 * cfg.far);
   camera.position.copy(y_up(cfg.eye));
@@ -85,9 +78,24 @@ window.mpRender = async (cfg) => {
   renderer.render(scene, camera);
   const gl = renderer.getContext(), pixels = new Uint8Array(cfg.width * cfg.height * 4);   // rows bottom-up
   gl.readPixels(0, 0, cfg.width, cfg.height, gl.RGBA, gl.UNSIGNED_BYTE, pixels);
-  const out = { pixels: Array.from(pixels), glslVersion: mp.material.glslVersion, srgbDefine: mp.material.defines.MP_THREE_SRGB,
-                moments: { ...fields(mp.textures.moments), gl: gl_state(renderer, mp.textures.moments) },
-                table: { ...fields(mp.textures.table), gl: gl_state(renderer, mp.textures.table) },
+  const moments = { ...fields(mp.textures.moments), gl: gl_state(renderer, mp.textures.moments) };
+  const table = { ...fields(mp.textures.table), gl: gl_state(renderer, mp.textures.table) };
+  // Then the same scene (same program) with the samplers KTX2Loader gives a float texture:
+  // nearest, clamped ('clamp'), or with only the wrapping fixed ('wrap').
+  const variants = {};
+  for (const how of cfg.ktx2Samplers ?? []) {
+    const t = mp.textures.moments;
+    t.minFilter = THREE.NearestMipmapNearestFilter;
+    t.magFilter = THREE.NearestFilter;
+    t.wrapS = t.wrapT = how === 'wrap' ? THREE.RepeatWrapping : THREE.ClampToEdgeWrapping;
+    t.needsUpdate = true;
+    renderer.render(scene, camera);
+    const v = new Uint8Array(cfg.width * cfg.height * 4);
+    gl.readPixels(0, 0, cfg.width, cfg.height, gl.RGBA, gl.UNSIGNED_BYTE, v);
+    variants[how] = Array.from(v);
+  }
+  const out = { pixels: Array.from(pixels), variants, glslVersion: mp.material.glslVersion, srgbDefine: mp.material.defines.MP_THREE_SRGB,
+                moments, table,
                 constants: { HalfFloatType: THREE.HalfFloatType, NoColorSpace: THREE.NoColorSpace, GLSL3: THREE.GLSL3,
                              LinearMipmapLinearFilter: THREE.LinearMipmapLinearFilter, LinearFilter: THREE.LinearFilter,
                              RepeatWrapping: THREE.RepeatWrapping, ClampToEdgeWrapping: THREE.ClampToEdgeWrapping },
@@ -139,19 +147,21 @@ def reference(site):
     return view, render(baked, view, "filtered")
 
 
-def _frame(browser, url: str, view, **cfg) -> dict:
+def _frame(browser, page_url: str, view, **cfg) -> dict:
     c = view.camera
     forward, _, up = c.basis()
     cfg = dict(width=view.width, height=view.height, eye=[float(x) for x in c.eye], forward=forward.tolist(),
                up=up.tolist(), fovDeg=float(np.degrees(c.fov_y)), far=float(view.far), sky=SKY_SRGB, **cfg)
     page = browser.new_page()
     try:
-        page.goto(url)
+        page.goto(page_url)
         page.wait_for_function("document.title === 'ready'", timeout=60_000)
         res = page.evaluate("(cfg) => mpRender(cfg)", cfg)
     finally:
         page.close()
-    res["image"] = np.asarray(res.pop("pixels"), np.uint8).reshape(view.height, view.width, 4)[::-1, :, :3]
+    shape = (view.height, view.width, 4)
+    res["image"] = np.asarray(res.pop("pixels"), np.uint8).reshape(shape)[::-1, :, :3]
+    res["variants"] = {k: np.asarray(v, np.uint8).reshape(shape)[::-1, :, :3] for k, v in res["variants"].items()}
     return res
 
 
@@ -162,11 +172,23 @@ def _save(name, got, want):
     Image.fromarray(np.concatenate([got, want], axis=1)).save(ARTIFACTS / f"three_{name}.png")
 
 
+def test_three_module_is_the_template_with_the_bake_format(site):
+    """The module holds the format and version it reads and no shader text or value of the
+    bake: the same file for every bake of this micropatterns."""
+    from micropatterns.export.bake import FORMAT, MANIFEST, VERSION
+    from micropatterns.export.three import three_module
+
+    text = (site / "bake" / THREE_FILE).read_text()
+    assert text.encode() == three_module(FORMAT, VERSION, MANIFEST)
+    assert f'const FORMAT = "{FORMAT}";' in text and f"const VERSION = {VERSION};" in text and "@" + "VERSION@" not in text
+    assert "import * as THREE from 'three';" in text and "mp_moments" in text and "#define MP_K" not in text
+
+
 def test_three_material_matches_render_bake(browser, serve, site, reference):
     """The module's material, as loaded, against ``micropatterns render --bake`` of the same
     view; and the samplers it gave the textures, in three's fields and in WebGL's state."""
     view, want = reference
-    res = _frame(browser, f"{serve(site)}/index.html", view)
+    res = _frame(browser, f"{serve(site)}/index.html", view, ktx2Samplers=["clamp", "wrap"])
     got, ref = res["image"], srgb8(want)
     p = psnr(got, ref)
     print(f"three r{res['revision']} material, camo 128 float16, grazing {SIZE}x{SIZE}: PSNR {p:.2f} dB")
@@ -195,10 +217,10 @@ def test_three_material_matches_render_bake(browser, serve, site, reference):
                        "wrapT": GL["CLAMP_TO_EDGE"], "levels": 1}
     assert res["uv"] == "vec2(p.x, -p.z)" and "two different world axes" in res["badAxes"]
     # The same frame with the samplers three's KTX2Loader gives: the test sees them.
-    url = f"{serve(site)}/index.html"
-    for how in ("nearest, clamped", "wrap"):
-        bad = psnr(_frame(browser, url, view, ktx2Samplers=how)["image"], ref)
-        print(f"  with KTX2Loader's samplers ({how}): PSNR {bad:.2f} dB")
+    for how, image in res["variants"].items():
+        bad = psnr(image, ref)
+        print(f"  with KTX2Loader's samplers ({'nearest, clamped' if how == 'clamp' else 'nearest, repeat'}): "
+              f"PSNR {bad:.2f} dB")
         assert bad < p - 10.0, (how, bad, p)
 
 
@@ -216,7 +238,7 @@ def test_three_linear_output(browser, serve, site, reference):
     if p < 50.0:
         _save("linear", linear["image"], ref)
     assert linear["srgbDefine"] == 0 and p >= 50.0, f"linear output: PSNR {p:.1f} dB"
-    follows = _frame(browser, url, view, rendererLinear=True)
+    follows = _frame(browser, url, view, rendererLinear=True, url=None)   # and the bake the module is in
     assert follows["srgbDefine"] == 0
     np.testing.assert_array_equal(follows["image"][ground], linear["image"][ground])
 
