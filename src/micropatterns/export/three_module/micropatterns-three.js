@@ -23,6 +23,8 @@
 //   by default, renderer.outputColorSpace says.
 // * three is y-up and the include's plane is z-up: uv = scale * (x, -z) of the world position
 //   by default (the z-up world (x, y, z) is three's (x, z, -y)); options.axes picks another plane.
+// * the footprint is not dFdx(uv), whose differences over 2 x 2 pixel quads are far off near the
+//   horizon, but the exact derivative of the pixel's ray meeting its triangle's plane (below).
 
 import * as THREE from 'three';
 
@@ -32,8 +34,9 @@ const VERSION = @VERSION@;
 const MANIFEST = "@MANIFEST@";
 // The bake directory this module was written into (DIR/three/..).
 const HERE = new URL('../', import.meta.url);
-// Estimator overrides a user may set (the include's OVERRIDES; see its header).
-const OVERRIDES = ['MP_PROBES', 'MP_MAX_ANISO', 'MP_SPLIT', 'MP_GRADIENT', 'MP_NO_DERIVATIVES'];
+// Estimator overrides a user may set (the include's OVERRIDES; see its header). Not
+// MP_NO_DERIVATIVES: the material and the chunk are fragment code and take dFdx themselves.
+const OVERRIDES = ['MP_PROBES', 'MP_MAX_ANISO', 'MP_SPLIT', 'MP_GRADIENT'];
 // The include's entry points, over the footprint of mp_three_footprint (unfiltered needs none).
 const ENTRIES = { filtered: 'mp_filtered_grad(uv, dx, dy)', naive: 'mp_naive_grad(uv, dx, dy)',
                   unfiltered: 'mp_unfiltered(uv)' };
