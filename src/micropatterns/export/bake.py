@@ -23,6 +23,8 @@ can draw the filtered pattern without this package:
   (:mod:`micropatterns.export.targets`); the manifest's ``shaders`` lists what was written.
 * ``example/index.html`` — a WebGL2 page that loads the ``.bin`` files and the ES include
   and renders the plane (package data ``example_page/index.html``).
+* ``three/micropatterns-three.js`` — an ES module for three.js that loads the same files
+  into textures and a ready material (:mod:`micropatterns.export.three`).
 
 :class:`BakedPattern` (:func:`load_baked_pattern`) renders a bake on the GPU backend, as
 ``micropatterns render --bake DIR`` does.
@@ -51,6 +53,7 @@ from ..io.progress import add_work, progress as progress_bar
 from .include import DEFAULT_TARGETS, INCLUDE_FILES
 from .ktx2 import VK_FORMATS, _check_dtype, _encode, encode_ktx2
 from .targets import check_targets, parse_targets, target_files
+from .three import THREE_FILE, three_module
 
 FORMAT = "micropatterns-bake"
 #: 2: the estimator block records capped_probe_widths (capped footprints changed then).
@@ -89,15 +92,15 @@ def _moment_channels(k: int, form: str) -> tuple[list[str], list[str]]:
 
 def _shaders(targets) -> dict:
     """The manifest's ``shaders`` block for the include ``targets`` (keys of INCLUDE_FILES)."""
-    # The example page draws with the ES include: no es300, no page.
-    page = {"example": "example/index.html"} if "es300" in targets else {}
+    # The example page and the three.js module draw with the ES include: no es300, neither.
+    page = {"example": "example/index.html", "three": THREE_FILE} if "es300" in targets else {}
     return {
         "targets": list(targets),
         **{t: INCLUDE_FILES[t] for t in targets},
         **page,
         "about": "standalone shader includes, one per target (samplers mp_moments, mp_table; entry points "
-                 "mp_filtered, mp_filtered_grad, mp_unfiltered; see each file's header) and a WebGL2 page "
-                 "that renders the bake",
+                 "mp_filtered, mp_filtered_grad, mp_unfiltered; see each file's header), a WebGL2 page "
+                 "that renders the bake and a three.js ES module (loadMicroPattern: textures and a material)",
     }
 
 
@@ -359,8 +362,8 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
     ktx = {}
     ktx_info = {}
     # The rest of the steps: the KTX2 textures, then each file written (textures, includes,
-    # example page, .bin files, manifest).
-    add_work(bar, len(blobs) + 2 * len(textures) + len(targets) + 1 + ("es300" in targets))
+    # example page and three.js module (with es300), .bin files, manifest).
+    add_work(bar, len(blobs) + 2 * len(textures) + len(targets) + 1 + 2 * ("es300" in targets))
     for fname in sorted(textures):
         bar.set_postfix_str(f"KTX2 {fname}")
         bar.update()
@@ -381,6 +384,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
     text = _manifest_text(manifest)
     shaders = target_files(manifest, targets)
     page = example_page() if "example" in manifest["shaders"] else None
+    three = three_module(FORMAT, VERSION, MANIFEST).encode("utf-8") if page is not None else b""
     out = Path(os.fspath(out_dir))
     bar.set_postfix_str("write files")
 
@@ -390,7 +394,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
 
     if reserve is not None:
         reserve(sum(map(len, ktx.values())) + sum(len(t.encode("utf-8")) for t in shaders.values())
-                + len(page or b"") + sum(map(len, encoded.values())) + len(text.encode("utf-8")))
+                + len(page or b"") + len(three) + sum(map(len, encoded.values())) + len(text.encode("utf-8")))
     with atomic_directory(out, kind="bake", force=force) as tmp:
         try:
             for fname, data in ktx.items():
@@ -400,6 +404,8 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
             if page is not None:
                 (tmp / "example").mkdir()
                 write(tmp / manifest["shaders"]["example"], page)
+                (tmp / THREE_FILE).parent.mkdir()
+                write(tmp / THREE_FILE, three)
             for name, entry in manifest["files"].items():
                 write(tmp / entry["bin"], encoded[name])
             write(tmp / MANIFEST, text.encode("utf-8"))
