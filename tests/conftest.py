@@ -302,9 +302,10 @@ _hyp_settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 
 @pytest.fixture(scope="session")
-def browser():
-    """Headless Debian Chromium through Playwright (WebGL2 on llvmpipe). Fails, never skips,
-    when Chromium or Playwright is missing: CI must run the browser tests."""
+def playwright_session():
+    """One Playwright for the whole run (a second sync_playwright() in the same thread fails
+    with "Sync API inside the asyncio loop"). Fails, never skips, when Chromium or Playwright
+    is missing: CI must run the browser tests."""
     import browser as chromium
 
     why = chromium.missing()
@@ -313,11 +314,19 @@ def browser():
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        b = chromium.launch(p)
-        try:
-            yield b
-        finally:
-            b.close()
+        yield p
+
+
+@pytest.fixture(scope="session")
+def browser(playwright_session):
+    """Headless Debian Chromium through Playwright (WebGL2 on llvmpipe)."""
+    import browser as chromium
+
+    b = chromium.launch(playwright_session)
+    try:
+        yield b
+    finally:
+        b.close()
 
 
 class _QuietHandler(SimpleHTTPRequestHandler):

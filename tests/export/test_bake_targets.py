@@ -266,27 +266,21 @@ class _Quiet(http.server.SimpleHTTPRequestHandler):
         pass
 
 
-def _webgpu_render(root) -> dict:
+def _webgpu_render(root, playwright) -> dict:
     """``{entry: (H, W, 3) linear}`` drawn by Chromium's WebGPU from ``root``/bake."""
-    why = browser.missing()
-    if why:
-        pytest.fail(why)
-    from playwright.sync_api import sync_playwright
-
     (root / "test.wgsl").write_text(WGSL_VIEW, encoding="utf-8")
     (root / "index.html").write_text(PAGE % {"size": SIZE, "entries": list(ENTRIES)}, encoding="utf-8")
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(_Quiet, directory=str(root)))
     threading.Thread(target=server.serve_forever, daemon=True).start()
     try:
-        with sync_playwright() as p:
-            chrome = p.chromium.launch(executable_path=browser.CHROMIUM, args=WEBGPU_FLAGS, headless=True)
-            try:
-                page = chrome.new_page()
-                page.goto(f"http://127.0.0.1:{server.server_address[1]}/index.html")
-                page.wait_for_function("() => window.result !== undefined")
-                res = page.evaluate("() => window.result")
-            finally:
-                chrome.close()
+        chrome = playwright.chromium.launch(executable_path=browser.CHROMIUM, args=WEBGPU_FLAGS, headless=True)
+        try:
+            page = chrome.new_page()
+            page.goto(f"http://127.0.0.1:{server.server_address[1]}/index.html")
+            page.wait_for_function("() => window.result !== undefined")
+            res = page.evaluate("() => window.result")
+        finally:
+            chrome.close()
     finally:
         server.shutdown()
         server.server_close()
@@ -295,8 +289,8 @@ def _webgpu_render(root) -> dict:
             for e, b in res["ok"].items()}
 
 
-def test_wgsl_renders_like_the_glsl_include(ctx, bake):
-    got = _webgpu_render(bake.parent)
+def test_wgsl_renders_like_the_glsl_include(ctx, bake, playwright_session):
+    got = _webgpu_render(bake.parent, playwright_session)
     wants = {entry: _glsl_render(ctx, bake, entry) for entry in ENTRIES}
     # The bar tells the entry points apart: filtered and unfiltered differ by far more.
     assert _psnr(wants["mp_filtered"], wants["mp_unfiltered"]) < 30.0

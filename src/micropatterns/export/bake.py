@@ -384,7 +384,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
     text = _manifest_text(manifest)
     shaders = target_files(manifest, targets)
     page = example_page() if "example" in manifest["shaders"] else None
-    three = three_module(FORMAT, VERSION, MANIFEST).encode("utf-8") if page is not None else b""
+    three = three_module(FORMAT, VERSION, MANIFEST) if page is not None else b""
     out = Path(os.fspath(out_dir))
     bar.set_postfix_str("write files")
 
