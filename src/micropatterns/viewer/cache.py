@@ -74,6 +74,30 @@ def image_kind(data: bytes) -> str | None:
     return None
 
 
+def _head(data, n: int = 16) -> bytes:
+    """The first ``n`` bytes of an upload part: bytes, or a file the server streamed it to."""
+    if isinstance(data, Path):
+        with open(data, "rb") as f:
+            return f.read(n)
+    return bytes(data[:n])
+
+
+def _size(data) -> int:
+    return data.stat().st_size if isinstance(data, Path) else len(data)
+
+
+def _digest(prefix: bytes, data) -> bytes:
+    """SHA-256 of ``prefix`` + the part's content, read in pieces from a file."""
+    h = hashlib.sha256(prefix)
+    if isinstance(data, Path):
+        with open(data, "rb") as f:
+            for piece in iter(lambda: f.read(1 << 20), b""):
+                h.update(piece)
+    else:
+        h.update(data)
+    return h.digest()
+
+
 # ------------------------------------------------------------------------------ the cache
 
 def _png(img: np.ndarray) -> bytes:
@@ -229,15 +253,26 @@ class Cache:
             raise ViewerError(f"pattern {pid} is not in the cache", HTTPStatus.NOT_FOUND) from None
 
     def _key(self, kind: str, parts) -> str:
+        return self._key_of_digests(kind, [hashlib.sha256(p if isinstance(p, bytes) else str(p).encode()).digest()
+                                           for p in parts])
+
+    def _key_of_digests(self, kind: str, digests) -> str:
         h = hashlib.sha256(json.dumps([kind, self.settings], sort_keys=True).encode())
-        for p in parts:
-            h.update(hashlib.sha256(p if isinstance(p, bytes) else str(p).encode()).digest())
+        for d in digests:
+            h.update(d)
         return f"{kind}-{h.hexdigest()[:20]}"
+
+    def new_stage(self) -> Path:
+        """An empty staging folder for an upload, named with this process's id: a later
+        server removes it if this one dies before removing it itself."""
+        stage = self.root / ".uploads" / f"{os.getpid()}-{uuid.uuid4().hex}"
+        stage.mkdir(parents=True)
+        return stage
 
     # ---------------------------------------------------------------- baking
     def store(self, pid: str, label: str, pattern, pictures, source: dict) -> dict:
         """Write ``ID/`` atomically: the bake of ``pattern`` (None: the bake is elsewhere),
-        the input ``pictures`` ``(role, label, file name, bytes)`` and the entry."""
+        the input ``pictures`` ``(role, label, file name, bytes or a path to copy)`` and the entry."""
 
         # The cache owns its hashed entries (ID = kind + content hash): a rewrite replaces its own.
         with atomic_directory(self.root / pid, kind="view", force=True) as tmp:
@@ -246,7 +281,10 @@ class Cache:
                            reserve=lambda n: self._evict(keep=pid, incoming=n))
             (tmp / "inputs").mkdir()
             for _, _, name, data in pictures:
-                (tmp / "inputs" / name).write_bytes(data)
+                if isinstance(data, Path):
+                    shutil.copyfile(data, tmp / "inputs" / name)
+                else:
+                    (tmp / "inputs" / name).write_bytes(data)
             entry = {"id": pid, "label": label, "source": source,
                      "inputs": [{"role": r, "label": t, "file": n} for r, t, n, _ in pictures]}
             (tmp / "entry.json").write_text(json.dumps(entry, sort_keys=True), encoding="utf-8")
@@ -285,14 +323,15 @@ class Cache:
         pictures = []
         for role, text, p in [*[(f"noise{i + 1}", f"noise {i + 1}", p) for i, p in enumerate(examples)],
                               ("colormap", "colour map", colormap)]:
-            data = Path(p).read_bytes()
-            pictures.append((role, f"{text} ({Path(p).name})", f"{role}.{image_kind(data) or 'png'}", data))
+            p = Path(p)
+            pictures.append((role, f"{text} ({p.name})", f"{role}.{image_kind(_head(p)) or 'png'}", p))
         return self.store(pid, label, pattern, pictures, source)
 
     def upload(self, files: dict) -> dict:
         """Validate and bake an upload: ``files`` maps a field of :data:`UPLOAD_FIELDS` to
-        ``(file name, bytes)``. Returns the entry; bad files raise :class:`ViewerError`
-        (one line naming the file)."""
+        ``(file name, bytes)`` or ``(file name, path)`` (a part the server streamed to a file
+        of :meth:`new_stage`: it is moved, not copied). Returns the entry; bad files raise
+        :class:`ViewerError` (one line naming the file)."""
         unknown = [f for f in files if f not in UPLOAD_FIELDS]
         if unknown:
             raise ViewerError(f"unknown upload field {unknown[0]!r}: send {', '.join(UPLOAD_FIELDS)}")
@@ -301,11 +340,11 @@ class Cache:
         roles = [r for r in UPLOAD_FIELDS if r in files]
         for role in roles:
             fname, data = files[role]
-            if not data:
+            if not _size(data):
                 raise ViewerError(f"{fname} ({role}) is empty: pick a PNG or JPEG image")
-            if image_kind(data) is None:
+            if image_kind(_head(data)) is None:
                 raise ViewerError(f"{fname} ({role}) is not a PNG or JPEG image: convert it to PNG")
-        pid = self._key("upload", [r.encode() + b"\0" + files[r][1] for r in roles])
+        pid = self._key_of_digests("upload", [_digest(r.encode() + b"\0", files[r][1]) for r in roles])
         names = {r: _safe_name(files[r][0], r) for r in roles}
         label = " + ".join(names[r] for r in roles)
         cached = self._cached(pid)
@@ -316,17 +355,19 @@ class Cache:
         with self._baking():
             if (self.root / pid / "entry.json").is_file():
                 return self.entry(pid)
-            # Named with our pid: a later server deletes it if we die before the finally.
-            stage = self.root / ".uploads" / f"{os.getpid()}-{uuid.uuid4().hex}"
-            stage.mkdir(parents=True)
+            stage = self.new_stage()
             try:
                 paths = {}
                 for r in roles:
                     # The suffix the loaders go by is the content's, whatever the name says.
-                    ext = {"png": ".png", "jpeg": ".jpg"}[image_kind(files[r][1])]
+                    data = files[r][1]
+                    ext = {"png": ".png", "jpeg": ".jpg"}[image_kind(_head(data))]
                     paths[r] = stage / r / (Path(names[r]).stem + ext)
                     paths[r].parent.mkdir()
-                    paths[r].write_bytes(files[r][1])
+                    if isinstance(data, Path):
+                        os.replace(data, paths[r])
+                    else:
+                        paths[r].write_bytes(data)
                 noises = [paths[r] for r in ("noise1", "noise2") if r in paths]
                 try:
                     return self.pattern_files(pid, noises, paths["colormap"], label,
@@ -378,12 +419,12 @@ class Cache:
         return path
 
 
-def _check_pixels(data: bytes, name: str, role: str) -> None:
+def _check_pixels(data, name: str, role: str) -> None:
     """Refuse an image of more than :data:`MAX_UPLOAD_PIXELS` from its header, undecoded."""
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")     # a bomb warning: the size below says it
-            with Image.open(io.BytesIO(data)) as im:
+            with Image.open(data if isinstance(data, Path) else io.BytesIO(data)) as im:
                 w, h = im.size
     except Exception:   # not decodable: the loader says why, in its own words
         return

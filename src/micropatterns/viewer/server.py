@@ -40,11 +40,10 @@ import json
 import mimetypes
 import os
 import re
+import shutil
 import sys
 import threading
 import time
-from email.parser import BytesParser
-from email.policy import HTTP as _HTTP_POLICY
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
@@ -53,6 +52,7 @@ from urllib.parse import unquote, urlsplit
 from ..errors import MicropatternsError
 from . import gate
 from .cache import MAX_UPLOAD, Cache, ViewerError
+from .multipart import boundary_of, receive
 from .page import config, page_pattern
 
 VIEWER_DIR = Path(__file__).with_name("static")
@@ -75,42 +75,6 @@ _DIGITS = re.compile(r"^[0-9]{1,12}$")
 
 
 # ------------------------------------------------------------------------------ HTTP
-
-def parse_multipart(content_type: str, body: bytes) -> dict:
-    """``{field: (file name, bytes)}`` of a multipart/form-data body (file parts only).
-
-    The parts are counted before the body is parsed (at most :data:`MAX_PARTS`: parsing costs
-    ~0.5 ms a part), and a nested or too deep body is a 400, not a dropped connection."""
-    if not content_type.lower().startswith("multipart/form-data") or "boundary=" not in content_type:
-        raise ViewerError("an upload must be multipart/form-data", HTTPStatus.UNSUPPORTED_MEDIA_TYPE)
-    boundary = content_type.split("boundary=", 1)[1].split(";", 1)[0].strip().strip('"')
-    if not boundary:
-        raise ViewerError("the upload's multipart boundary is empty")
-    parts = body.count(b"--" + boundary.encode("latin-1", "replace")) - 1
-    if parts > MAX_PARTS:
-        raise ViewerError(f"the upload has {parts} parts: at most {MAX_PARTS} (the form sends noise1, "
-                          "noise2 and colormap)")
-    try:
-        msg = BytesParser(policy=_HTTP_POLICY).parsebytes(
-            b"Content-Type: " + content_type.encode("latin-1") + b"\r\nMIME-Version: 1.0\r\n\r\n" + body)
-        subparts = list(msg.iter_parts()) if msg.is_multipart() else None
-    except RecursionError:
-        raise ViewerError("the upload's multipart body is nested too deeply") from None
-    if subparts is None:
-        raise ViewerError("the upload is not a readable multipart/form-data body")
-    out = {}
-    for part in subparts:
-        if part.is_multipart():
-            raise ViewerError("an upload part is itself multipart: send one file per field")
-        field = part.get_param("name", header="content-disposition")
-        if not field:
-            continue
-        if field in out:
-            raise ViewerError(f"upload field {field!r} is given twice")
-        data = part.get_payload(decode=True) or b""
-        out[field] = (part.get_filename() or field, data)
-    return out
-
 
 class _Conn:
     """What a worker gets from the gate: the socket, the bytes read so far; and what it gives
@@ -248,7 +212,7 @@ class _Handler(BaseHTTPRequestHandler):
 
     do_HEAD = do_GET
 
-    def _body(self, limit: int) -> bytes:
+    def _length(self, limit: int) -> int:
         length = self.headers.get("Content-Length")
         if length is None:
             raise ViewerError("a POST needs a Content-Length", HTTPStatus.LENGTH_REQUIRED)
@@ -256,6 +220,10 @@ class _Handler(BaseHTTPRequestHandler):
         if n > limit:
             raise ViewerError(f"the upload is {n:,} bytes: at most {limit // (1024 * 1024)} MB is accepted",
                               HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
+        return n
+
+    def _body(self, limit: int) -> bytes:
+        n = self._length(limit)
         # In pieces, against one deadline for the whole body (the socket timeout bounds each read).
         deadline = time.monotonic() + BODY_TIMEOUT
         chunks, got = [], 0
@@ -289,16 +257,26 @@ class _Handler(BaseHTTPRequestHandler):
                     raise ViewerError('send {"name": PRESET} as JSON') from None
                 entry = self.server.cache.preset(name)
             elif segs == ["api", "upload"]:
-                # At most MAX_UPLOADS bodies in memory at once: ten 30 MB uploads were 3 GB.
+                # At most MAX_UPLOADS bodies arriving at once (each streamed to files of a
+                # staging folder: ten 30 MB uploads held in memory were 3 GB).
                 if not self.server._uploads.acquire(blocking=False):
                     raise ViewerError("the viewer is busy with other uploads: try again in a moment",
                                       HTTPStatus.SERVICE_UNAVAILABLE)
+                stage = None
                 try:
-                    body = self._body(MAX_UPLOAD)
-                    files = parse_multipart(self.headers.get("Content-Type", ""), body)
-                    del body
+                    n = self._length(MAX_UPLOAD)
+                    boundary_of(self.headers.get("Content-Type", ""))    # 415 before a byte is read
+                    stage = self.server.cache.new_stage()
+                    try:
+                        files = receive(self.rfile, self.headers.get("Content-Type", ""), n, stage,
+                                        deadline=time.monotonic() + BODY_TIMEOUT, max_parts=MAX_PARTS)
+                    except (TimeoutError, OSError):
+                        raise ViewerError("the request body did not arrive in time",
+                                          HTTPStatus.REQUEST_TIMEOUT) from None
                     entry = self.server.cache.upload(files)
                 finally:
+                    if stage is not None:
+                        shutil.rmtree(stage, ignore_errors=True)
                     self.server._uploads.release()
             else:
                 raise ViewerError("not found", HTTPStatus.NOT_FOUND)
