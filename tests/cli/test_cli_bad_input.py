@@ -74,7 +74,7 @@ def one_error_line(capsys, rc: int, out: Path, *needles: str) -> str:
     ("truncated_png", ["truncated_png.png", "truncated or corrupt"]),
     ("truncated_jpeg", ["truncated_jpeg.jpg", "truncated or corrupt"]),
     ("oversized", ["oversized.png", "9000x9000"]),
-    ("bomb", ["bomb.png", "decompression-bomb"]),
+    ("bomb", ["bomb.png", "20000x20000", "--max-pixels"]),    # priced from its header first
     ("npy_complex", ["npy_complex.npy", "complex"]),
 ])
 def test_bad_noise_file(kind, needles, make_image, palette1d, tmp_path, capsys):
@@ -314,3 +314,37 @@ def test_nested_manifest_and_vanishing_std_are_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "standard deviation" in err[0] and "--no-gaussianize" in err[0]
     assert not (tmp_path / "o").exists() and not (tmp_path / "x.png").exists()
+
+
+@pytest.mark.parametrize("command", ["bake", "render", "evaluate"])
+def test_max_pixels_refuses_big_inputs_from_their_header(command, make_image, palette1d, tmp_path, capsys):
+    """--max-pixels (issue 16): past it, one line with the estimate, before any decoding."""
+    noise = make_image("grey16", size=64)
+    out = tmp_path / "x"
+    tail = {"bake": ["-o", str(out)], "render": ["-o", str(out / "a.png"), "--size", "16x16"],
+            "evaluate": ["--out", str(out), "--size", "16", "--footprints", "1"]}[command]
+    rc = cli.main([command, "--noise", str(noise), "--colormap", str(palette1d), "--max-pixels", "1000", *tail])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "4,096 pixels" in err[0] and "--max-pixels 1,000" in err[0], err
+    assert "GB" in err[0] and not out.exists()
+    rc = cli.main([command, "--preset", "green", "--preset-size", "64", "--max-pixels", "1000", *tail])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--preset-size 64" in err[0], err
+
+
+def test_the_memory_estimate_reads_headers_only(tmp_path):
+    """A PNG whose header claims 60000² is priced from the header, never decoded."""
+    import struct
+    import zlib
+
+    from micropatterns.errors import MicropatternsError
+    from micropatterns.io.budget import DEFAULT_MAX_PIXELS, check_inputs, header_size
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 60000, 60000, 8, 0, 0, 0, 0)) + chunk(b"IEND", b"")
+    p = tmp_path / "liar.png"
+    p.write_bytes(png)
+    assert header_size(p) == (60000, 60000)
+    with pytest.raises(MicropatternsError, match="3,600,000,000 pixels"):
+        check_inputs([p], None, DEFAULT_MAX_PIXELS)

@@ -12,6 +12,7 @@ from ..core.moments import FORMS
 from ..core.noise import SEED_MAX
 from ..core.pattern import Pattern
 from ..errors import UsageError
+from ..io.budget import BASE_BYTES, BYTES_PER_TEXEL, DEFAULT_MAX_PIXELS, check_inputs, check_preset_side
 from ..io.images import CHANNELS
 from ..presets import PRESET_NAMES, load_preset
 from .phasor import load_pattern as load_phasor, wants_phasor
@@ -88,6 +89,11 @@ def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filte
                      help="channel of colour noise images to use (default luma; files only)")
     src.add_argument("--resize", action="store_true",
                      help="resample non-square or non-power-of-two noise images (files only)")
+    src.add_argument("--max-pixels", type=_positive_int, default=DEFAULT_MAX_PIXELS, metavar="N",
+                     help=f"refuse an input image (or --preset-size squared) of more than N pixels, read from "
+                          f"its header before decoding (default {DEFAULT_MAX_PIXELS:,} = 4096²); building a "
+                          f"pattern needs about {BASE_BYTES / 1e9:.1f} GB + {BYTES_PER_TEXEL} bytes per noise "
+                          "texel (0.74 GB for a pair of 2048² noises)")
     pa = parser.add_argument_group("pattern")
     pa.add_argument("--seed", type=_seed, default=0, help="tiling, preset and reference seed (default 0)")
     pa.add_argument("--no-gaussianize", action="store_true",
@@ -121,6 +127,7 @@ def _load_pattern(args):
                                 ("--channel", args.channel), ("--resize", args.resize)) if v]
         if given:
             raise UsageError(f"--preset makes its own inputs: drop {', '.join(given)} or drop --preset")
+        check_preset_side(args.preset_size, getattr(args, "max_pixels", DEFAULT_MAX_PIXELS))
         pattern = load_preset(args.preset, args.preset_size, args.seed, gaussianize_examples=gaussianize,
                               form=args.moments, probes=probes, colour_filter=colour_filter,
                               subtexel=subtexel)
@@ -130,6 +137,7 @@ def _load_pattern(args):
         raise UsageError("give --preset NAME, or --noise FILE (once or twice) and --colormap FILE")
     if len(args.noise) > 2:
         raise UsageError(f"{len(args.noise)} --noise files given: a pattern takes 1 or 2 noises")
+    check_inputs(args.noise, args.colormap, getattr(args, "max_pixels", DEFAULT_MAX_PIXELS))
     field = NoiseField.from_images(args.noise, seed=args.seed, gaussianize_examples=gaussianize,
                                    channel=args.channel or "luma", resize=args.resize, form=args.moments)
     pattern = Pattern(field, Colormap.load(args.colormap), probes=probes, colour_filter=colour_filter,

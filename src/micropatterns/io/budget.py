@@ -1,0 +1,96 @@
+"""What a pattern's inputs will cost in memory, read from their headers before any decoding.
+
+An 84 KB PNG of a repeating 8192² image decoded into 7.8 GB: the size in bytes says nothing.
+The CLI refuses inputs past ``--max-pixels`` (:data:`DEFAULT_MAX_PIXELS` per image) with
+the estimate of :func:`estimated_peak_bytes`, measured on this project's bake (the step of
+every command that builds a pattern: moments, pyramid, colour table):
+
+======================  ========  =========  =========
+noises (16-bit PNGs)     512²      1024²      2048²
+======================  ========  =========  =========
+peak RSS, ``bake``       0.24 GB   0.33 GB    0.74 GB
+estimate                 0.23 GB   0.34 GB    0.75 GB
+======================  ========  =========  =========
+
+(two noises, 2-core Debian container, numpy 2; ``render`` and ``evaluate`` add their frames.)
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+import warnings
+
+import numpy as np
+from PIL import Image
+
+from ..errors import MicropatternsError
+
+#: Peak bytes per texel of each noise example while a pattern is built (measured: module table).
+BYTES_PER_TEXEL = 65
+#: The rest of the peak: the interpreter, numpy and scipy, the colour table.
+BASE_BYTES = 200_000_000
+#: Pixels of one input image accepted by default (``--max-pixels``): 4096², about 2.4 GB for a pair.
+DEFAULT_MAX_PIXELS = 4096 * 4096
+
+
+def estimated_peak_bytes(texels: list[int]) -> int:
+    """Peak memory of building a pattern whose noise examples have ``texels`` texels each."""
+    return BASE_BYTES + BYTES_PER_TEXEL * int(sum(texels))
+
+
+def header_size(path) -> tuple[int, int] | None:
+    """(width, height) from the file's header (PNG, JPEG, ... or ``.npy``), nothing decoded;
+    None when the header cannot be read (the loader then says why, in its own words)."""
+    try:
+        if not stat.S_ISREG(os.stat(os.fspath(path)).st_mode):
+            return None     # a FIFO would block the open; the loader refuses it in one line
+        with open(os.fspath(path), "rb") as f:
+            if f.read(6) == b"\x93NUMPY":
+                f.seek(0)
+                version = np.lib.format.read_magic(f)
+                read = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                        else np.lib.format.read_array_header_2_0)
+                shape = read(f)[0]
+                return (int(shape[1]), int(shape[0])) if len(shape) >= 2 else None
+            f.seek(0)
+            head = f.read(24)
+            if head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR":
+                # Read here, not by Pillow: past its bomb limit it refuses to say the size.
+                return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+            f.seek(0)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")     # a bomb warning: the limit below says it
+                with Image.open(f) as im:
+                    w, h = im.size
+                    return int(w), int(h)
+    except Exception:   # any unreadable header: not this check's to report
+        return None
+
+
+def check_inputs(noises, colormap, max_pixels: int, *, option: str = "--max-pixels") -> None:
+    """Refuse an input image of more than ``max_pixels`` pixels, before it is decoded.
+
+    Raises
+    ------
+    MicropatternsError
+        One line: the file, its size, the estimated peak memory and the option to raise.
+    """
+    sizes = [header_size(p) for p in noises]
+    files = [*zip(noises, sizes), (colormap, header_size(colormap) if colormap else None)]
+    for path, wh in files:
+        if wh is not None and wh[0] * wh[1] > max_pixels:
+            peak = estimated_peak_bytes([s[0] * s[1] if s else 0 for s in sizes])
+            raise MicropatternsError(
+                f"{os.fspath(path)} is {wh[0]}x{wh[1]} ({wh[0] * wh[1]:,} pixels), more than {option} "
+                f"{max_pixels:,}; building its pattern needs about {peak / 1e9:.1f} GB: downscale it, or "
+                f"raise {option} if the machine has the memory")
+
+
+def check_preset_side(side: int, max_pixels: int, *, option: str = "--max-pixels") -> None:
+    """The same bound for a preset's generated examples (two of ``side``² texels at most)."""
+    if side * side > max_pixels:
+        peak = estimated_peak_bytes([side * side] * 2)
+        raise MicropatternsError(
+            f"--preset-size {side} makes {side * side:,}-pixel examples, more than {option} {max_pixels:,}; "
+            f"building them needs about {peak / 1e9:.1f} GB: use a smaller --preset-size, or raise {option}")
