@@ -395,3 +395,60 @@ def test_a_bake_without_es300_has_no_example_page(tmp_path):
     assert manifest["shaders"]["targets"] == ["hlsl"] and "example" not in manifest["shaders"]
     assert (out / INCLUDE_FILES["hlsl"]).is_file() and not (out / "example").exists()
     assert not (out / INCLUDE_FILES["glsl"]).exists()
+
+
+# ------------------------------------------------------------------------------ engine files
+
+UNITY_MAIN = """
+#include "MicropatternNode.hlsl"
+float4 main(float4 pos : SV_Position) : SV_Target
+{
+    float3 a, b;
+    half3 h, hg;
+    Micropattern_float(pos.xy / 64.0, a);
+    Micropattern_grad_float(pos.xy / 64.0, float2(0.01, 0.0), float2(0.0, 0.01), b);
+    Micropattern_half((half2)(pos.xy / 64.0), h);
+    Micropattern_grad_half((half2)(pos.xy / 64.0), half2(0.01, 0.0), half2(0.0, 0.01), hg);
+    return float4(a + b + (float3)h + (float3)hg, 1.0);
+}
+"""
+
+
+def test_engine_files_are_listed_and_derived(bake):
+    from micropatterns.export.engine_files import ENGINE_FILES, unity_node
+    from micropatterns.export.wgsl_params import wgsl_params
+
+    manifest, _ = load_bake(bake)
+    for key, (_, fname) in ENGINE_FILES.items():
+        assert manifest["shaders"][key] == fname and (bake / fname).is_file(), key
+    wgsl = INCLUDE_FILES["wgsl"]
+    assert (bake / manifest["shaders"]["wgsl_params"]).read_text() == wgsl_params((bake / wgsl).read_text(), wgsl)
+    assert (bake / manifest["shaders"]["unity"]).read_text() == unity_node()
+
+
+def test_unity_node_compiles_with_an_hlsl_front_end(bake, tmp_path):
+    """The Custom Function node file as Shader Graph includes it (its ../micropatterns.hlsl
+    beside the unity/ folder), each of its functions called from a pixel shader, through
+    glslang's HLSL front end; the sampler names are Unity's (sampler<texture>)."""
+    node = bake / "unity" / "MicropatternNode.hlsl"
+    text = node.read_text(encoding="utf-8")
+    assert "#define mp_moments_s samplermp_moments_t" in text and '#include "../micropatterns.hlsl"' in text
+    for fn in ("Micropattern_float(float2 UV, out float3 Color)",
+               "Micropattern_grad_float(float2 UV, float2 DX, float2 DY, out float3 Color)"):
+        assert f"void {fn}" in text, fn
+    (tmp_path / "unity").mkdir()
+    shutil.copy(node, tmp_path / "unity")
+    shutil.copy(bake / INCLUDE_FILES["hlsl"], tmp_path)
+    src = tmp_path / "unity" / "test_main.hlsl"
+    src.write_text(UNITY_MAIN, encoding="utf-8")
+    _run([_tool("glslangValidator"), "-D", "-V", "-S", "frag", "-e", "main", str(src), "-o", str(tmp_path / "u.spv")],
+         "glslangValidator -D on the Unity node")
+    refl = _run([_tool("spirv-cross"), str(tmp_path / "u.spv"), "--reflect"], "spirv-cross --reflect")
+    assert "samplermp_moments_t" in refl and "samplermp_table_t" in refl and "mp_moments_s" not in refl
+
+
+def test_params_wgsl_refuses_other_resources():
+    from micropatterns.export.wgsl_params import wgsl_params
+
+    with pytest.raises(MicropatternsError, match="declares mp_extra_t, not mp_moments_t"):
+        wgsl_params("@group(0) @binding(0)\nvar mp_extra_t: texture_2d<f32>;\n", "x.wgsl")

@@ -50,6 +50,7 @@ from ..errors import MicropatternsError
 from ..gl.glsl import ESTIMATOR_CONSTANTS
 from ..io.atomic import atomic_directory
 from ..io.progress import add_work, progress as progress_bar
+from .engine_files import engine_shaders
 from .include import DEFAULT_TARGETS, INCLUDE_FILES
 from .ktx2 import VK_FORMATS, _check_dtype, _encode, encode_ktx2
 from .targets import check_targets, parse_targets, target_files
@@ -97,6 +98,7 @@ def _shaders(targets) -> dict:
     return {
         "targets": list(targets),
         **{t: INCLUDE_FILES[t] for t in targets},
+        **engine_shaders(targets),
         **page,
         "about": "standalone shader includes, one per target (samplers mp_moments, mp_table; entry points "
                  "mp_filtered, mp_filtered_grad, mp_unfiltered; see each file's header), a WebGL2 page "
@@ -363,7 +365,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
     ktx_info = {}
     # The rest of the steps: the KTX2 textures, then each file written (textures, includes,
     # example page and three.js module (with es300), .bin files, manifest).
-    add_work(bar, len(blobs) + 2 * len(textures) + len(targets) + 1 + 2 * ("es300" in targets))
+    add_work(bar, len(blobs) + 2 * len(textures) + len(targets) + len(engine_shaders(targets)) + 1 + 2 * ("es300" in targets))
     for fname in sorted(textures):
         bar.set_postfix_str(f"KTX2 {fname}")
         bar.update()
@@ -400,6 +402,7 @@ def write_bake(pattern, out_dir, *, dtype: str = "float16", inputs=None, progres
             for fname, data in ktx.items():
                 write(tmp / fname, data)
             for fname, src in shaders.items():
+                (tmp / fname).parent.mkdir(exist_ok=True)   # unity/ (engine_files)
                 write(tmp / fname, src.encode("utf-8"))
             if page is not None:
                 (tmp / "example").mkdir()

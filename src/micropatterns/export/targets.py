@@ -33,6 +33,7 @@ import tempfile
 from pathlib import Path
 
 from ..errors import MicropatternsError
+from .engine_files import engine_files
 from .include import DEFAULT_TARGETS, INCLUDE_FILES, SAMPLERS, include_constants, include_source
 from .target_text import Item, header_lines, items, join_items, split_params
 
@@ -349,5 +350,7 @@ def target_source(manifest: dict, target: str) -> str:
 
 
 def target_files(manifest: dict, targets=DEFAULT_TARGETS) -> dict:
-    """``{file name: text}`` of the includes of ``targets`` (keys of :data:`INCLUDE_FILES`)."""
-    return {INCLUDE_FILES[t]: target_source(manifest, t) for t in targets}
+    """``{file name: text}`` of the includes of ``targets`` (keys of :data:`INCLUDE_FILES`) and
+    the engine files derived from them (:mod:`micropatterns.export.engine_files`)."""
+    files = {INCLUDE_FILES[t]: target_source(manifest, t) for t in targets}
+    return {**files, **engine_files(files)}

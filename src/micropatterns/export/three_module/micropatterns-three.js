@@ -1,4 +1,4 @@
-// micropatterns-three.js — a micropatterns bake in three.js (WebGLRenderer, WebGL2), one ES module.
+// micropatterns-three.js — a micropatterns bake in three.js (WebGLRenderer, WebGL2; WebGPURenderer: TSL, at the end), one ES module.
 // Written by `micropatterns bake` (micropatterns.export.three) into DIR/three/; do not edit.
 // No build step: it imports `three` as a bare specifier, which your import map (or bundler) resolves.
 //
@@ -172,6 +172,7 @@ void main() {
  *   defines, material, chunk, addTo(material), dispose() }
  */
 export async function loadMicroPattern(url, renderer, options = {}) {
+  if (renderer?.isWebGPURenderer) return loadMicroPatternNode(url, renderer, options);   // TSL, below
   const base = bakeURL(url);
   const manifest = await get(new URL(MANIFEST, base), 'json');
   if (manifest.format !== FORMAT || manifest.version !== VERSION)
@@ -249,6 +250,127 @@ vec3 mp_three(vec3 world) {
       target.needsUpdate = true;
       return target;
     },
+    dispose() {
+      material.dispose();
+      for (const t of Object.values(textures)) t.dispose();
+    },
+  };
+}
+
+// ------------------------------------------------------------------------------ WebGPURenderer (TSL)
+//
+// The same pattern for three's WebGPURenderer, as a TSL node. Why not the WGSL include itself:
+// micropatterns.wgsl declares its textures at module scope (@group(0) @binding(i)), and three
+// numbers its own bindings, so a snippet's bindings collide with three's or are missing from its
+// pipeline layout. TSL's wgslFn does take texture_2d<f32> and sampler parameters (fed with
+// texture(t) and sampler(t)): the bake writes micropatterns_params.wgsl (with --targets ...,wgsl),
+// the same code with every resource a leading function parameter, and this module calls its
+// mp_filtered_grad from a small wgslFn that takes the footprint as the WebGL path does (below).
+// Import map: 'three' -> three/build/three.webgpu.js (its TSL namespace is used; no 'three/tsl').
+
+// mp_three_node: the footprint of footprintChunk, the exact derivative of the pixel's ray meeting
+// its triangle's plane, but with the ray D (scaled to depth 1) made from the fragment's position
+// and the camera's matrices instead of from the interpolated world position: D is affine in the
+// pixel, so D one pixel right (down: WebGPU's rows) minus D is its exact derivative. The world
+// position is a varying, and SwiftShader's differences of it are ~1 % off per pixel (measured:
+// 47.5 dB against render --bake at the horizon, where the footprint is most sensitive); it
+// gives only the plane (normal and distance). Orthographic cameras and a plane seen edge-on take
+// dpdx(uv). `resources` is the leading parameter list of the params include's entry points.
+function nodeWGSL(resources, call) {
+  return /* wgsl */ `fn mp_three_node(world: vec3<f32>, eye: vec3<f32>, coord: vec2<f32>, size: vec2<f32>, proj_inv: mat4x4<f32>, cam_world: mat4x4<f32>, ortho: f32, scale: f32, ${resources}) -> vec3<f32> {
+  let px = dpdx(world);
+  let py = dpdy(world);
+  let n = cross(px, py);
+  let d = mp_three_ray(coord, size, proj_inv, cam_world);
+  let ddx = mp_three_ray(coord + vec2<f32>(1.0, 0.0), size, proj_inv, cam_world) - d;
+  let ddy = mp_three_ray(coord + vec2<f32>(0.0, 1.0), size, proj_inv, cam_world) - d;
+  let exact = ortho < 0.5 && abs(dot(n, d)) > 1e-4 * length(n) * length(d);
+  let nd = select(1.0, dot(n, d), exact);
+  let t = dot(n, world - eye) / nd;
+  let uv = mp_three_uv(select(world, eye + t * d, exact), scale);
+  let dx = mp_three_uv(select(px, t * (ddx - dot(n, ddx) / nd * d), exact), scale);
+  let dy = mp_three_uv(select(py, t * (ddy - dot(n, ddy) / nd * d), exact), scale);
+  return ${call};
+}`;
+}
+
+// The view ray through viewport pixel position `coord` (rows down), in world space, scaled to
+// view depth 1: any point of it (NDC depth 0.5) seen from the eye.
+const RAY_WGSL = /* wgsl */ `fn mp_three_ray(coord: vec2<f32>, size: vec2<f32>, proj_inv: mat4x4<f32>, cam_world: mat4x4<f32>) -> vec3<f32> {
+  let ndc = vec2<f32>(2.0 * coord.x / size.x - 1.0, 1.0 - 2.0 * coord.y / size.y);
+  let v = proj_inv * vec4<f32>(ndc, 0.5, 1.0);
+  let dv = v.xyz / v.w;
+  return (cam_world * vec4<f32>(dv / -dv.z, 0.0)).xyz;
+}`;
+
+/**
+ * Load a bake for three's WebGPURenderer: its textures and a TSL colour node (linear RGB; three
+ * encodes it for renderer.outputColorSpace) with a ready MeshBasicNodeMaterial.
+ * loadMicroPattern(url, renderer) comes here when renderer.isWebGPURenderer.
+ *
+ * @param {string|URL|null} url - The bake directory; null: the one this module is in.
+ * @param {object} renderer - A WebGPURenderer (from 'three', mapped to three.webgpu.js).
+ * @param {object} [options] - scale, axes and filter as loadMicroPattern; no defines (the WGSL
+ *   holds the bake's estimator: bake again to change it).
+ * @returns {Promise<object>} { manifest, include, textures, uniforms: { mp_scale }, colorNode,
+ *   material, dispose() }
+ */
+export async function loadMicroPatternNode(url, renderer, options = {}) {
+  const TSL = THREE.TSL;
+  if (!TSL || !THREE.MeshBasicNodeMaterial)
+    throw new Error("micropatterns: WebGPURenderer needs 'three' mapped to three/build/three.webgpu.js "
+                    + '(the import map or bundler alias): this three has no TSL');
+  const base = bakeURL(url);
+  const manifest = await get(new URL(MANIFEST, base), 'json');
+  if (manifest.format !== FORMAT || manifest.version !== VERSION)
+    throw new Error(`micropatterns: ${new URL(MANIFEST, base)} is ${manifest.format} version ${manifest.version}; `
+                    + `this module reads ${FORMAT} version ${VERSION}: use the module written with the bake`);
+  const file = manifest.shaders.wgsl_params;
+  if (!file)
+    throw new Error(`micropatterns: ${base} has no WGSL include: bake it with --targets glsl,es300,wgsl `
+                    + '(needs naga and glslangValidator) for WebGPURenderer');
+  if (manifest.dtype !== 'float16' && !renderer?.hasFeature?.('float32-filterable'))
+    throw new Error("micropatterns: a float32 bake needs the WebGPU feature 'float32-filterable': bake with --dtype float16");
+  const { scale = 1, axes = 'x,-z', filter = 'filtered' } = options;
+  const entry = ENTRIES[filter];
+  if (!entry) throw new Error(`micropatterns: filter ${filter}: use filtered, naive or unfiltered`);
+  if (options.defines && Object.keys(options.defines).length)
+    throw new Error('micropatterns: WebGPURenderer takes no defines (the WGSL holds the bake\'s estimator): '
+                    + 'bake again with the values');
+  const levels = (name) => Array.from({ length: manifest.levels }, (_, l) => `${name}_l${l}`);
+  const correlated = manifest.colour_table.filter === 'correlated' && manifest.channels === 2;
+  const [include, moments, table, covariance] = await Promise.all([
+    get(new URL(file, base), 'text'),
+    binTexture(base, manifest, levels('moments'), 'moments'),
+    binTexture(base, manifest, ['colour_table'], 'table'),
+    correlated ? binTexture(base, manifest, levels('covariance'), 'covariance') : null,
+  ]);
+  const textures = covariance ? { moments, table, covariance } : { moments, table };
+  // The resource parameters, as the include declares them (mp_<name>_t, mp_<name>_s, ...).
+  const sig = include.match(/^fn mp_filtered_grad\((.*)\) ->/m);
+  const resources = sig && sig[1].split(',').map((s) => s.trim()).filter((s) => /:\s*(texture_2d<f32>|sampler)$/.test(s));
+  if (!resources?.length) throw new Error(`micropatterns: ${new URL(file, base)} has no mp_filtered_grad with texture parameters`);
+  const nodes = { mp_moments: TSL.texture(moments), mp_table: TSL.texture(table) };
+  nodes.mp_covariance = covariance ? TSL.texture(covariance) : nodes.mp_moments;   // read only when correlated
+  const args = {};
+  for (const p of resources) {
+    const name = p.split(':')[0].trim(), m = name.match(/^(\w+)_([ts])$/);
+    if (!m || !nodes[m[1]]) throw new Error(`micropatterns: ${file} takes ${name}, which this module does not know`);
+    args[name] = m[2] === 't' ? nodes[m[1]] : TSL.sampler(nodes[m[1]]);
+  }
+  const names = resources.map((p) => p.split(':')[0].trim()).join(', ');
+  const call = entry.replace('(uv', `(${names}, uv`);
+  const uvFn = TSL.wgsl(`fn mp_three_uv(p: vec3<f32>, mp_scale: f32) -> vec2<f32> { return mp_scale * ${uvExpression(axes)}; }`);
+  const fn = TSL.wgslFn(nodeWGSL(resources.join(', '), call), [TSL.wgsl(include), uvFn, TSL.wgsl(RAY_WGSL)]);
+  const mpScale = TSL.uniform(scale);
+  const ortho = TSL.uniform(0).onRenderUpdate(({ camera }) => (camera?.isOrthographicCamera ? 1 : 0));
+  const colorNode = fn({ world: TSL.positionWorld, eye: TSL.cameraPosition, coord: TSL.viewportCoordinate,
+                         size: TSL.viewportSize, proj_inv: TSL.cameraProjectionMatrixInverse,
+                         cam_world: TSL.cameraWorldMatrix, ortho, scale: mpScale, ...args });
+  const material = new THREE.MeshBasicNodeMaterial({ name: 'micropatterns' });
+  material.colorNode = colorNode;
+  return {
+    manifest, include, textures, uniforms: { mp_scale: mpScale }, colorNode, material,
     dispose() {
       material.dispose();
       for (const t of Object.values(textures)) t.dispose();
