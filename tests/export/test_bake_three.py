@@ -34,13 +34,33 @@ SIZE = 256
 # WebGL enums: what the texture's GL state must hold (not only three's Texture fields).
 GL = {"LINEAR": 0x2601, "LINEAR_MIPMAP_LINEAR": 0x2703, "REPEAT": 0x2901, "CLAMP_TO_EDGE": 0x812F}
 
+# The scene of both three.js pages (WebGL here, WebGPU in test_bake_three_webgpu.py): cfg holds
+# the camera of micropatterns.scene (z-up), mapped to three (y-up) with the module's convention.
+SCENE_JS = """
+function groundScene(THREE, cfg, material) {
+  const y_up = ([x, y, z]) => new THREE.Vector3(x, z, -y);
+  const camera = new THREE.PerspectiveCamera(cfg.fovDeg, cfg.width / cfg.height, 1e-3, 2 * cfg.far);
+  camera.position.copy(y_up(cfg.eye));
+  camera.up.copy(y_up(cfg.up));
+  camera.lookAt(y_up(cfg.eye).add(y_up(cfg.forward)));
+  const scene = new THREE.Scene();
+  scene.background = new THREE.Color(cfg.sky);
+  // The ground within `far` of the eye, as the renderer's view (rays beyond it are sky).
+  const ground = new THREE.Mesh(new THREE.CircleGeometry(cfg.far, 512), material);
+  ground.rotation.x = -Math.PI / 2;
+  ground.position.set(camera.position.x, 0, camera.position.z);
+  scene.add(ground);
+  return { camera, scene, ground };
+}
+"""
+
 PAGE = """<!doctype html>
 <meta charset="utf-8">
 <script type="importmap">{"imports": {"three": "/three/build/three.module.js"}}</script>
 <script type="module">
 import * as THREE from 'three';
 import { loadMicroPattern, uvExpression } from '/bake/three/micropatterns-three.js';
-const gl_state = (renderer, tex) => {   // the sampler state WebGL holds, after three uploaded it
+""" + SCENE_JS + """const gl_state = (renderer, tex) => {   // the sampler state WebGL holds, after three uploaded it
   const gl = renderer.getContext();
   gl.bindTexture(gl.TEXTURE_2D, renderer.properties.get(tex).__webglTexture);
   const p = (n) => gl.getTexParameter(gl.TEXTURE_2D, n);
@@ -62,19 +82,8 @@ window.mpRender = async (cfg) => {
   const options = { ...cfg.options };
   if (cfg.linear) options.outputColorSpace = THREE.LinearSRGBColorSpace;
   const mp = await loadMicroPattern(cfg.url === undefined ? '/bake/' : cfg.url, renderer, options);   // null: the module's bake
-  const y_up = ([x, y, z]) => new THREE.Vector3(x, z, -y);
-  const camera = new THREE.PerspectiveCamera(cfg.fovDeg, cfg.width / cfg.height, 1e-3, 2 * cfg.far);
-  camera.position.copy(y_up(cfg.eye));
-  camera.up.copy(y_up(cfg.up));
-  camera.lookAt(y_up(cfg.eye).add(y_up(cfg.forward)));
-  const scene = new THREE.Scene();
-  scene.background = new THREE.Color(cfg.sky);
   const material = cfg.builtIn ? mp.addTo(new THREE.MeshBasicMaterial()) : mp.material;
-  // The ground within `far` of the eye, as the renderer's view (rays beyond it are sky).
-  const ground = new THREE.Mesh(new THREE.CircleGeometry(cfg.far, 512), material);
-  ground.rotation.x = -Math.PI / 2;
-  ground.position.set(camera.position.x, 0, camera.position.z);
-  scene.add(ground);
+  const { camera, scene } = groundScene(THREE, cfg, material);
   renderer.render(scene, camera);
   const gl = renderer.getContext(), pixels = new Uint8Array(cfg.width * cfg.height * 4);   // rows bottom-up
   gl.readPixels(0, 0, cfg.width, cfg.height, gl.RGBA, gl.UNSIGNED_BYTE, pixels);

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 from browser import ARTIFACTS
 from test_bake_targets import WEBGPU_FLAGS, _tool
-from test_bake_three import SIZE, THREE_VERSION, three_js  # noqa: F401 (three_js: a fixture)
+from test_bake_three import SCENE_JS, SIZE, THREE_VERSION, three_js  # noqa: F401 (three_js: a fixture)
 
 from micropatterns.cli import app as cli
 from micropatterns.core.conventions import SKY_SRGB
@@ -39,7 +39,7 @@ PAGE = """<!doctype html>
 <script type="module">
 import * as THREE from 'three';
 import { loadMicroPattern } from '/bake/three/micropatterns-three.js';
-const b64 = (bytes) => {
+""" + SCENE_JS + """const b64 = (bytes) => {
   let s = '';
   for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode.apply(null, bytes.subarray(i, i + 0x8000));
   return btoa(s);
@@ -53,17 +53,7 @@ async function run(cfg) {
   const out = { backend: renderer.backend.isWebGPUBackend === true, revision: THREE.REVISION };
   try { await loadMicroPattern('/nowgsl/', renderer); } catch (e) { out.noWgsl = e.message; }
   const mp = await loadMicroPattern('/bake/', renderer);
-  const y_up = ([x, y, z]) => new THREE.Vector3(x, z, -y);
-  const camera = new THREE.PerspectiveCamera(cfg.fovDeg, cfg.width / cfg.height, 1e-3, 2 * cfg.far);
-  camera.position.copy(y_up(cfg.eye));
-  camera.up.copy(y_up(cfg.up));
-  camera.lookAt(y_up(cfg.eye).add(y_up(cfg.forward)));
-  const scene = new THREE.Scene();
-  scene.background = new THREE.Color(cfg.sky);
-  const ground = new THREE.Mesh(new THREE.CircleGeometry(cfg.far, 512), mp.material);
-  ground.rotation.x = -Math.PI / 2;
-  ground.position.set(camera.position.x, 0, camera.position.z);
-  scene.add(ground);
+  const { camera, scene, ground } = groundScene(THREE, cfg, mp.material);
   // Linear RGB, float: the node's own values.
   const rt = new THREE.RenderTarget(cfg.width, cfg.height, { type: THREE.FloatType, depthBuffer: true });
   const frame = async () => {
