@@ -303,22 +303,30 @@ def test_wgsl_renders_like_the_glsl_include(ctx, bake, playwright_session):
 
 # ------------------------------------------------------------------------------ HLSL
 
+def _hlsl_draw(ctx, bake, src) -> np.ndarray:
+    """The pixel shader ``src`` (an HLSL file whose main reads textures named as the GLSL
+    include's samplers, or Unreal's Moments / Table) drawn: glslang's HLSL front end (the file
+    as a D3D compiler reads it) to SPIR-V, spirv-cross to GLSL 3.30, moderngl."""
+    spv = src.with_suffix(".spv")
+    _run([_tool("glslangValidator"), "-D", "-V", "-S", "frag", "-e", "main", str(src), "-o", str(spv)],
+         f"glslangValidator -D on {src.name}")
+    glsl = _run([_tool("spirv-cross"), str(spv), "--version", "330", "--no-es"], "spirv-cross to GLSL")
+    # spirv-cross names each texture + sampler pair it combines: give them the GLSL names.
+    glsl = re.sub(r"SPIRV_Cross_Combined(mp_\w+?)_t\1_s", r"\1", glsl)
+    glsl = glsl.replace("SPIRV_Cross_CombinedMomentsMomentsSampler", "mp_moments").replace(
+        "SPIRV_Cross_CombinedTableTableSampler", "mp_table")
+    # SV_Position counts rows from the top; spirv-cross's GLSL 3.30 reads gl_FragCoord as it
+    # is (from the bottom): redeclare it with D3D's origin, as a D3D rasteriser would give.
+    glsl = re.sub(r"^(?!#)", "layout(origin_upper_left) in vec4 gl_FragCoord;\n", glsl, count=1, flags=re.M)
+    return _gl_render(ctx, bake, glsl)
+
+
 def test_hlsl_round_trip_renders_like_the_glsl_include(ctx, bake, tmp_path):
     inc = (bake / INCLUDE_FILES["hlsl"]).read_text(encoding="utf-8")
     for entry in ENTRIES:
         src = tmp_path / f"{entry}.hlsl"
         src.write_text(inc + HLSL_VIEW.replace("MP_ENTRY", entry), encoding="utf-8")
-        spv = tmp_path / f"{entry}.spv"
-        # glslang's HLSL front end: the HLSL file as a D3D compiler reads it.
-        _run([_tool("glslangValidator"), "-D", "-V", "-S", "frag", "-e", "main", str(src), "-o", str(spv)],
-             f"glslangValidator -D on {src.name}")
-        glsl = _run([_tool("spirv-cross"), str(spv), "--version", "330", "--no-es"], "spirv-cross to GLSL")
-        # spirv-cross names each texture + sampler pair it combines: give them the GLSL names.
-        glsl = re.sub(r"SPIRV_Cross_Combined(mp_\w+?)_t\1_s", r"\1", glsl)
-        # SV_Position counts rows from the top; spirv-cross's GLSL 3.30 reads gl_FragCoord as it
-        # is (from the bottom): redeclare it with D3D's origin, as a D3D rasteriser would give.
-        glsl = re.sub(r"^(?!#)", "layout(origin_upper_left) in vec4 gl_FragCoord;\n", glsl, count=1, flags=re.M)
-        got = _gl_render(ctx, bake, glsl)
+        got = _hlsl_draw(ctx, bake, src)
         want = _glsl_render(ctx, bake, entry)
         p = _psnr(got, want)
         print(f"HLSL -> SPIR-V -> GLSL vs GLSL (moderngl), {entry}, grazing {SIZE}x{SIZE}: {p:.2f} dB")
@@ -415,15 +423,17 @@ float4 main(float4 pos : SV_Position) : SV_Target
 
 
 def test_engine_files_are_listed_and_derived(bake):
-    from micropatterns.export.engine_files import ENGINE_FILES, unity_node
-    from micropatterns.export.wgsl_params import wgsl_params
+    from micropatterns.export.engine_files import ENGINE_FILES, unity_node, unreal_file
+    from micropatterns.export.resource_params import params_include
 
     manifest, _ = load_bake(bake)
     for key, (_, fname) in ENGINE_FILES.items():
         assert manifest["shaders"][key] == fname and (bake / fname).is_file(), key
     wgsl = INCLUDE_FILES["wgsl"]
-    assert (bake / manifest["shaders"]["wgsl_params"]).read_text() == wgsl_params((bake / wgsl).read_text(), wgsl)
+    assert (bake / manifest["shaders"]["wgsl_params"]).read_text() == params_include((bake / wgsl).read_text(), wgsl, "wgsl")
     assert (bake / manifest["shaders"]["unity"]).read_text() == unity_node()
+    hlsl = (bake / INCLUDE_FILES["hlsl"]).read_text()
+    assert (bake / manifest["shaders"]["unreal"]).read_text() == unreal_file(hlsl)
 
 
 def test_unity_node_compiles_with_an_hlsl_front_end(bake, tmp_path):
@@ -448,7 +458,55 @@ def test_unity_node_compiles_with_an_hlsl_front_end(bake, tmp_path):
 
 
 def test_params_wgsl_refuses_other_resources():
-    from micropatterns.export.wgsl_params import wgsl_params
+    from micropatterns.export.resource_params import params_include
 
     with pytest.raises(MicropatternsError, match="declares mp_extra_t, not mp_moments_t"):
-        wgsl_params("@group(0) @binding(0)\nvar mp_extra_t: texture_2d<f32>;\n", "x.wgsl")
+        params_include("@group(0) @binding(0)\nvar mp_extra_t: texture_2d<f32>;\n", "x.wgsl", "wgsl")
+    with pytest.raises(MicropatternsError, match="x.hlsl declares no resources"):
+        params_include("float3 f(float2 uv)\n{\n    return 0;\n}\n", "x.hlsl", "hlsl")
+
+
+UNREAL_MAIN = """
+#include "Micropattern.ush"
+Texture2D<float4> Moments : register(t0);
+SamplerState MomentsSampler : register(s0);
+Texture2D<float4> Table : register(t1);
+SamplerState TableSampler : register(s1);
+float4 main(float4 pos : SV_Position) : SV_Target
+{
+    float2 uv = pos.xy / 64.0;
+    float3 a = MicropatternFiltered(Moments, MomentsSampler, Table, TableSampler, uv);
+    float3 b = MicropatternFilteredGrad(Moments, MomentsSampler, Table, TableSampler, uv, ddx(uv), ddy(uv));
+    return float4(a + b, 1.0);
+}
+"""
+
+
+def test_unreal_file_threads_the_textures_and_compiles(bake, tmp_path):
+    """The Unreal file declares no resource of its own: the functions take the textures a
+    Custom node passes; the test's main binds them under Unreal's names (<Name>Sampler) and
+    glslang's HLSL front end compiles it; the SPIR-V reads exactly the main's resources."""
+    from micropatterns.export.resource_params import PARAMS
+
+    text = (bake / "unreal" / "Micropattern.ush").read_text(encoding="utf-8")
+    assert "register(" not in text and "float3 mp_filtered_grad(" + ", ".join(PARAMS["hlsl"]) + ", float2 " in text
+    (tmp_path / "Micropattern.ush").write_text(text, encoding="utf-8")
+    src = tmp_path / "main.hlsl"
+    src.write_text(UNREAL_MAIN, encoding="utf-8")
+    _run([_tool("glslangValidator"), "-D", "-V", "-S", "frag", "-e", "main", str(src), "-o", str(tmp_path / "u.spv")],
+         "glslangValidator -D on the Unreal file")
+    refl = _run([_tool("spirv-cross"), str(tmp_path / "u.spv"), "--reflect"], "spirv-cross --reflect")
+    names = set(re.findall(r'"name" : "(\w+)"', refl))
+    assert {"Moments", "MomentsSampler", "Table", "TableSampler"} <= names and not any(n.startswith("mp_") for n in names)
+
+
+def test_unreal_file_renders_like_the_glsl_include(ctx, bake, tmp_path):
+    """The Unreal file's MicropatternFiltered, its textures passed as a Custom node passes them,
+    drawn back as the HLSL include is (SPIR-V, GLSL, moderngl)."""
+    shutil.copy(bake / "unreal" / "Micropattern.ush", tmp_path)
+    call = "MicropatternFiltered(Moments, MomentsSampler, Table, TableSampler, v.xy)"
+    src = tmp_path / "unreal_view.hlsl"
+    src.write_text(UNREAL_MAIN.split("float4 main")[0] + HLSL_VIEW.replace("MP_ENTRY(v.xy)", call), encoding="utf-8")
+    p = _psnr(_hlsl_draw(ctx, bake, src), _glsl_render(ctx, bake, "mp_filtered"))
+    print(f"Unreal file -> SPIR-V -> GLSL vs GLSL (moderngl), MicropatternFiltered, grazing {SIZE}x{SIZE}: {p:.2f} dB")
+    assert p >= 60.0, p

@@ -28,7 +28,7 @@ from micropatterns.cli import app as cli
 from micropatterns.core.conventions import SKY_SRGB
 from micropatterns.core.metrics import psnr_srgb8, srgb8
 from micropatterns.export.load import load_baked_pattern
-from micropatterns.export.wgsl_params import PARAMS, PARAMS_FILE
+from micropatterns.export.resource_params import PARAMS, PARAMS_FILES
 from micropatterns.render.dispatch import render
 from micropatterns.scene import make_view
 
@@ -148,9 +148,9 @@ def test_three_webgpu_node_matches_render_bake(site, serve, playwright_session):
 def test_params_include_threads_every_resource(site):
     """Every function that reads a texture takes them all; no module-scope binding is left; tint
     validates it."""
-    text = (site / "bake" / PARAMS_FILE).read_text(encoding="utf-8")
+    text = (site / "bake" / PARAMS_FILES["wgsl"]).read_text(encoding="utf-8")
     assert "@group" not in text and "@binding" not in text
-    lead = ", ".join(PARAMS)
+    lead = ", ".join(PARAMS["wgsl"])
     for entry in ("mp_filtered_grad", "mp_filtered", "mp_unfiltered", "mp_naive_grad", "mp_fetch_moments"):
         assert f"fn {entry}({lead}, " in text, entry
     assert "fn mp_linear_to_srgb(colour: vec3<f32>)" in text   # reads no texture: unchanged

@@ -5,7 +5,7 @@ imports to draw a bake with ``WebGLRenderer``: ``await loadMicroPattern(url, ren
 returns the textures (from the ``.bin`` files, with the samplers the include needs), a ready
 ``ShaderMaterial`` and the GLSL to add the pattern to the user's own shaders. It reads
 ``manifest.json`` and the GLSL ES include of the bake at load time (for ``WebGPURenderer``:
-``micropatterns_params.wgsl``, a TSL node; :mod:`micropatterns.export.wgsl_params`), so it holds no shader text
+``micropatterns_params.wgsl``, a TSL node; :mod:`micropatterns.export.resource_params`), so it holds no shader text
 and no value of the bake: the only facts written into it are the bake format and version it
 reads (:data:`micropatterns.export.bake.FORMAT`, ``VERSION``), so a module and a bake of
 different versions refuse each other in one line.
