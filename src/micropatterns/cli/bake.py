@@ -71,12 +71,18 @@ Writes into DIR (replaced as a whole, only once everything is written):
                       with --targets ...,wgsl,hlsl: the same library translated to WGSL
                       (WebGPU; needs glslangValidator and naga) and HLSL shader model 5.0
                       (D3D11, Unity, Unreal; needs glslangValidator and spirv-cross)
+  micropatterns_params.wgsl
+                      with wgsl: the WGSL with its textures as function parameters (TSL)
+  unity/MicropatternNode.hlsl, unreal/Micropattern.ush
+                      with hlsl: a Unity Shader Graph Custom Function node file and the
+                      functions an Unreal material Custom node calls (docs/engine.md)
   example/index.html  a WebGL2 page (no build step) that loads the .bin files and the ES
                       include and renders the plane: serve DIR over HTTP, open example/
                       (from file:// browsers refuse its fetches); drag orbits, wheel zooms
   three/micropatterns-three.js
                       an ES module for three.js: await loadMicroPattern(url, renderer)
-                      gives the textures and a ready material (docs/engine.md)
+                      gives the textures and a ready material (docs/engine.md); with wgsl
+                      and a WebGPURenderer, a TSL node material
 Row 0 of every texture is v low: upload rows in file order, without flipping.
 
   # look at it in a browser, then render it again from its files
