@@ -48,6 +48,9 @@ Examples:
   # one noise through a 1D palette
   {_PROG} bake --noise noise.png --colormap palette.json -o out/palette
 
+  # a design made in the viewer (its 'download design'): the same bytes as its 'download bake'
+  {_PROG} bake --design design.json -o out/design
+
   # every shader target: GLSL, GLSL ES, WGSL (WebGPU) and HLSL (Unity, Unreal, D3D)
   {_PROG} bake --preset camo --targets {','.join(INCLUDE_FILES)}
 
@@ -129,9 +132,7 @@ def cmd_bake(args) -> None:
         # a line: it is erased if the inputs are bad, so the error stays the only line.
         bar.set_postfix_str("building the pattern")
         pattern, inputs, cmap_name = _load_pattern(args)
-        pattern.estimator = pattern.estimator.with_(
-            probes=args.probes, max_aniso=GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso,
-            split=GPU_DEFAULT["split"], gradient=GPU_DEFAULT["gradient"])
+        pattern.estimator = pattern.estimator.realtime(args.probes, args.aniso)
         out = write_bake(pattern, args.out, dtype=args.dtype, progress=bar, force=args.force, targets=targets,
                          inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
     total = 0
@@ -143,7 +144,7 @@ def cmd_bake(args) -> None:
 
 
 #: Options that choose a pattern's inputs: a bake already holds its pattern.
-_INPUT_OPTIONS = (("--preset", "preset"), ("--noise", "noise"), ("--colormap", "colormap"),
+_INPUT_OPTIONS = (("--preset", "preset"), ("--design", "design"), ("--noise", "noise"), ("--colormap", "colormap"),
                   ("--channel", "channel"), ("--resize", "resize"), ("--no-gaussianize", "no_gaussianize"))
 
 

@@ -11,6 +11,8 @@ from ..core.field import NoiseField
 from ..core.moments import FORMS
 from ..core.noise import SEED_MAX
 from ..core.pattern import Pattern
+from ..design.build import design_pattern, input_names
+from ..design.spec import load_design
 from ..errors import UsageError
 from ..io.images import CHANNELS
 from ..presets import PRESET_NAMES, load_preset
@@ -77,11 +79,14 @@ def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filte
                           probes_shown: str | None = None):
     """The options that say which pattern a command works on, shared by evaluate, bake and
     render (read back by :func:`_load_pattern`); returns the "pattern" argument group."""
-    src = parser.add_argument_group("inputs (either --preset, or --noise and --colormap)")
+    src = parser.add_argument_group("inputs (either --preset, --design, or --noise and --colormap)")
     src.add_argument("--noise", action="append", metavar="FILE",
                      help="noise example image or .npy (repeat for a second noise); square, power-of-two side")
     src.add_argument("--colormap", metavar="FILE", help="colour map image (1 pixel high = 1D) or .json palette")
     src.add_argument("--preset", metavar="NAME", help=f"built-in pattern: {', '.join(PRESET_NAMES)}")
+    src.add_argument("--design", metavar="FILE",
+                     help="a design JSON (the viewer's 'download design'; format in docs/guide.md): its noises, "
+                          "colour map and seed")
     src.add_argument("--preset-size", type=_positive_int, default=1024, metavar="N",
                      help="side of the preset's generated examples (default 1024)")
     src.add_argument("--channel", choices=CHANNELS, default=None,
@@ -109,13 +114,15 @@ def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filte
 def _load_pattern(args):
     """The pattern of ``evaluate``'s inputs, its input names and its colour map's name."""
 
-    if wants_phasor(args):   # --phasor / --route: either route of a phasor pattern
-        return load_phasor(args)
     gaussianize = not args.no_gaussianize
     probes = DEFAULT_PROBES if args.probes is None else args.probes
     # Commands that share these inputs without the filter options (bake) get the defaults.
     colour_filter = getattr(args, "colour_filter", "diagonal")
     subtexel = getattr(args, "subtexel_covariance", False)
+    if getattr(args, "design", None) is not None:
+        return _design_pattern(args, probes=probes, colour_filter=colour_filter, subtexel=subtexel)
+    if wants_phasor(args):   # --phasor / --route: either route of a phasor pattern
+        return load_phasor(args)
     if args.preset is not None:
         given = [o for o, v in (("--noise", args.noise), ("--colormap", args.colormap),
                                 ("--channel", args.channel), ("--resize", args.resize)) if v]
@@ -135,6 +142,27 @@ def _load_pattern(args):
     pattern = Pattern(field, Colormap.load(args.colormap), probes=probes, colour_filter=colour_filter,
                       subtexel=subtexel)
     return pattern, list(args.noise), args.colormap
+
+
+def _design_pattern(args, **pattern_kw):
+    """``--design FILE``: the design's pattern (:func:`micropatterns.design.build.design_pattern`,
+    the viewer's too), its input names and its colour map's name; the design's seed becomes
+    ``args.seed`` (the tiling and the reference)."""
+
+    given = [o for o, v in (("--preset", args.preset), ("--noise", args.noise), ("--colormap", args.colormap),
+                            ("--channel", args.channel), ("--resize", args.resize),
+                            ("--phasor", getattr(args, "phasor", None)), ("--route", getattr(args, "route", None)))
+             if v]
+    if given:
+        raise UsageError(f"--design makes its own inputs: drop {', '.join(given)} or drop --design")
+    design = load_design(args.design)
+    if args.seed not in (0, design.seed):
+        raise UsageError(f"{args.design} holds its seed ({design.seed}): drop --seed {args.seed} or change the "
+                         "design's \"seed\"")
+    args.seed = design.seed
+    pattern = design_pattern(design, form=args.moments, **pattern_kw)
+    noises, cmap_name = input_names(design)
+    return pattern, noises, cmap_name
 
 
 # ------------------------------------------------------------------------------ entry point

@@ -73,7 +73,9 @@ def _frequencies(size: int):
     return np.meshgrid(f, f, indexing="xy")
 
 
-def _to_unit_range(g: np.ndarray) -> np.ndarray:
+def to_unit_range(g: np.ndarray) -> np.ndarray:
+    """A Gaussian field ``(H, W)`` as an 8-bit-like image: standardised, then mean 0.5 and
+    standard deviation 1/6, clipped to [0, 1] (±3σ)."""
     g = (g - g.mean()) / g.std()
     return np.clip(0.5 + g / 6.0, 0.0, 1.0)
 
@@ -105,6 +107,15 @@ def spectral_noise(
     -------
     (size, size) float64 in [0, 1], mean ≈ 0.5, std ≈ 1/6, periodic.
     """
+    return to_unit_range(spectral_gaussian(size, kind=kind, frequency=frequency, bandwidth=bandwidth, angle=angle,
+                                           anisotropy=anisotropy, beta=beta, seed=seed))
+
+
+def spectral_gaussian(size: int = 256, *, kind: str = "bandpass", frequency: float = 16.0, bandwidth: float = 0.5,
+                      angle: float = 0.0, anisotropy: float = 4.0, beta: float = 2.0, seed: int = 0) -> np.ndarray:
+    """The Gaussian field behind :func:`spectral_noise` (same parameters), before
+    :func:`to_unit_range`: ``(size, size)`` float64, mean 0, unnormalised variance; for
+    callers that combine fields in Gaussian units (a design's correlated noises)."""
     fx, fy = _frequencies(size)
     r = np.hypot(fx, fy)
     if kind == "bandpass":
@@ -121,8 +132,7 @@ def spectral_noise(
     amp[0, 0] = 0.0
     rng = np.random.default_rng(seed)
     phase = np.exp(2j * np.pi * rng.random((size, size)))
-    g = np.real(np.fft.ifft2(amp * phase))
-    return _to_unit_range(g)
+    return np.real(np.fft.ifft2(amp * phase))
 
 
 def gabor_pair(
@@ -149,4 +159,4 @@ def gabor_pair(
     rng = np.random.default_rng(seed)
     phase = np.exp(2j * np.pi * rng.random((size, size)))
     z = np.fft.ifft2(amp * phase)
-    return _to_unit_range(z.real), _to_unit_range(z.imag)
+    return to_unit_range(z.real), to_unit_range(z.imag)

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import MicropatternsError
+from .conventions import GPU_DEFAULT
 from .correlated import check_filter
 from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES
 
@@ -97,6 +98,14 @@ class EstimatorSettings:
         optional ``probes=None, ...`` arguments mean."""
         given = {k: v for k, v in overrides.items() if v is not None}
         return replace(self, **given) if given else self
+
+    def realtime(self, probes: int | None = None, max_aniso: int | None = None) -> EstimatorSettings:
+        """These settings at the GPU renderer's real-time setting (:data:`GPU_DEFAULT`: probes,
+        anisotropy cap, split, gradient floor), ``probes`` / ``max_aniso`` when given: what a
+        bake records (``micropatterns bake``, the viewer's designs)."""
+        return self.with_(probes=GPU_DEFAULT["probes"] if probes is None else probes,
+                          max_aniso=GPU_DEFAULT["max_aniso"] if max_aniso is None else max_aniso,
+                          split=GPU_DEFAULT["split"], gradient=GPU_DEFAULT["gradient"])
 
     def uniforms(self) -> dict:
         """The estimator's uniforms of the GLSL library (``mp_probes``, ``mp_max_aniso``,

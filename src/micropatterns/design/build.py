@@ -1,0 +1,108 @@
+"""A design's examples, colour map and pattern (the CPU path every command and the viewer use).
+
+Noise ``i`` (0, 1) of a spectral design is seeded ``seed + 7919 i`` (as the two-noise
+presets). The correlation ρ mixes the two standardised Gaussian fields before they become
+images: ``g2' = ρ g1 + sqrt(1 − ρ²) g2``, so noise 2 keeps unit variance and its
+correlation with noise 1 is ρ (the fields are independent draws); noise 2's spectrum is
+then the mix ``ρ² P1 + (1 − ρ²) P2`` of both. Each field is then mapped to [0, 1] like an
+8-bit image (:func:`micropatterns.core.example.to_unit_range`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..core.colormap import Colormap, parse_colour, phasor_map
+from ..core.example import gabor_pair, spectral_gaussian, to_unit_range
+from ..core.field import NoiseField
+from ..core.pattern import Pattern
+from .spec import KEYS_RESOLUTION, Design, Keys, Phasor, SpectralNoise, Stops
+
+#: Seed offset of the second noise (the presets' too).
+SECOND_SEED = 7919
+
+
+def _spectral(spec: SpectralNoise, size: int, seed: int) -> np.ndarray:
+    if spec.spectrum == "power":
+        return spectral_gaussian(size, kind="power", beta=spec.beta, seed=seed)
+    # The band's frequency direction is across the features: orientation + 90°. Anisotropy 0
+    # is the isotropic band (the oriented lobe is exp(0) = 1 everywhere).
+    return spectral_gaussian(size, kind="oriented", frequency=size / spec.scale, bandwidth=spec.bandwidth,
+                             angle=math.radians(spec.orientation + 90.0), anisotropy=spec.anisotropy, seed=seed)
+
+
+def design_examples(design: Design) -> list[np.ndarray]:
+    """The design's noises, ``[(size, size), ...]`` float64 in [0, 1] (one or two)."""
+    n, seed = design.size, design.seed
+    if design.generator == "gabor":
+        g = design.noises[0]
+        re, im = gabor_pair(n, frequency=n / g.scale, angle=math.radians(g.orientation + 90.0), bandwidth=g.spread,
+                            seed=seed)
+        return [re, im]
+    fields = [_spectral(s, n, seed + SECOND_SEED * i) for i, s in enumerate(design.noises)]
+    if len(fields) == 2 and design.correlation != 0.0:
+        g1, g2 = ((f - f.mean()) / f.std() for f in fields)
+        rho = design.correlation
+        fields = [g1, rho * g1 + math.sqrt(1.0 - rho * rho) * g2]
+    return [to_unit_range(f) for f in fields]
+
+
+def keys_texels(keys: Keys) -> np.ndarray:
+    """A key grid's map, ``(R, R, 3)`` linear RGB: the keys (at the grid's corners and
+    evenly between) interpolated bilinearly in linear light, then each paint dab blended
+    over it in order: weight 1 inside ``0.7 r``, falling linearly to 0 at ``r``."""
+    grid = np.array([[parse_colour(c) for c in row] for row in keys.keys])     # (ky, kx, 3)
+    res = keys.resolution
+    t = (np.arange(res) + 0.5) / res
+    ky, kx = grid.shape[:2]
+
+    def taps(n):
+        x = t * (n - 1)
+        i0 = np.minimum(np.floor(x).astype(int), n - 2)
+        return i0, (x - i0)[:, None]
+
+    (y0, fy), (x0, fx) = taps(ky), taps(kx)
+    along_x = grid[:, x0] * (1 - fx) + grid[:, x0 + 1] * fx                # (ky, R, 3)
+    tex = along_x[y0] * (1 - fy[..., None]) + along_x[y0 + 1] * fy[..., None]
+    if keys.paint:
+        yy, xx = np.meshgrid(t, t, indexing="ij")
+        for x, y, r, c in keys.paint:
+            d = np.hypot(xx - x, yy - y)
+            w = np.clip((r - d) / (0.3 * r), 0.0, 1.0)[..., None]
+            tex = tex * (1 - w) + parse_colour(c) * w
+    return tex
+
+
+def design_colormap(design: Design) -> Colormap:
+    """The design's colour map (domain [0, 1] per axis, like an image map)."""
+    cm = design.colormap
+    if isinstance(cm, Stops):
+        return Colormap.from_palette([list(s) for s in cm.stops], name="design", smooth=cm.smooth)
+    if isinstance(cm, Phasor):
+        return phasor_map(cm.profile, resolution=KEYS_RESOLUTION, name=f"phasor-{cm.profile}")
+    return Colormap(keys_texels(cm), ((0.0, 1.0),) * 2, "design")
+
+
+def input_names(design: Design) -> tuple[list[str], str]:
+    """The names a bake records for a design's inputs: ``(noise names, colour map name)``,
+    tagged with the design's digest (``micropatterns bake --design`` and the viewer)."""
+    tag = f"design:{design.digest()}"
+    return [f"{tag}:noise{i + 1}" for i in range(design.channels)], f"{tag}:colormap"
+
+
+def design_pattern(design: Design, examples=None, *, gaussianize_examples: bool = False, form: str = "centred",
+                   **pattern_kw) -> Pattern:
+    """The :class:`Pattern` of a design (``examples``: already generated ones, see
+    :func:`design_examples`); ``pattern_kw`` go to :class:`Pattern` (probes, colour filter).
+
+    The noises are Gaussian by construction (an affine image of a Gaussian field, clipped at
+    ±3σ), so they are not Gaussianised by default: the rank transform would be the identity
+    up to that clipping, and folding it into the map would resample the map to 256² texels
+    and triple the colour table's cost (0.26 s instead of 1.4 s at 512², the viewer's re-bake).
+    """
+    examples = design_examples(design) if examples is None else examples
+    field = NoiseField.from_arrays(examples, seed=design.seed, names=[f"noise{i + 1}" for i in range(len(examples))],
+                                   gaussianize_examples=gaussianize_examples, form=form)
+    return Pattern(field, design_colormap(design), **pattern_kw)
