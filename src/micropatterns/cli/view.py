@@ -17,9 +17,11 @@ import sys
 import webbrowser
 from pathlib import Path
 
+from ..design.spec import load_design
 from ..errors import UsageError
 from ..export.bake import bake_arrays
 from ..viewer.cache import DEFAULT_CACHE_BYTES, Cache, _bake_inputs, _pictures, default_cache_dir
+from ..viewer.designs import bake_design
 from ..viewer.server import ViewerServer
 from .options import _int_at_least, _load_pattern, add_pattern_arguments
 from .shading import _lighting, add_shading_arguments
@@ -92,6 +94,10 @@ def initial_entry(args, cache):
         if args.noise or args.colormap or args.preset:
             raise UsageError("a bake directory is a whole pattern: drop --preset, --noise and --colormap")
         return cache.add_bake(bake)
+    if args.design is not None:
+        if args.noise or args.colormap or args.preset:
+            raise UsageError("--design makes its own inputs: drop --preset, --noise and --colormap")
+        return bake_design(cache, load_design(args.design).canonical())
     if not args.noise and not args.colormap:
         return cache.preset(args.preset or "camo")
     if args.preset is None:

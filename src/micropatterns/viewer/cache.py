@@ -235,14 +235,15 @@ class Cache:
         return f"{kind}-{h.hexdigest()[:20]}"
 
     # ---------------------------------------------------------------- baking
-    def store(self, pid: str, label: str, pattern, pictures, source: dict) -> dict:
+    def store(self, pid: str, label: str, pattern, pictures, source: dict, inputs=None) -> dict:
         """Write ``ID/`` atomically: the bake of ``pattern`` (None: the bake is elsewhere),
-        the input ``pictures`` ``(role, label, file name, bytes)`` and the entry."""
+        the input ``pictures`` ``(role, label, file name, bytes)`` and the entry; the bake's
+        manifest records ``inputs`` (default ``source``)."""
 
         # The cache owns its hashed entries (ID = kind + content hash): a rewrite replaces its own.
         with atomic_directory(self.root / pid, kind="view", force=True) as tmp:
             if pattern is not None:
-                write_bake(pattern, tmp / "bake", dtype=VIEW_DTYPE, inputs=source,
+                write_bake(pattern, tmp / "bake", dtype=VIEW_DTYPE, inputs=source if inputs is None else inputs,
                            reserve=lambda n: self._evict(keep=pid, incoming=n))
             (tmp / "inputs").mkdir()
             for _, _, name, data in pictures:

@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.colorfilter import SigmaAxis
+from ..core.colormap import PROFILES
 from ..core.conventions import GPU_DEFAULT, MODE_NAMES, SKY, RenderMode
 from ..core.correlated import FILTERS
 from ..core.noise import seed_mix
 from ..core.settings import EstimatorSettings
+from ..design import spec
 from ..gl.glsl import manifest_defines, shader_source
 from ..gl.renderer import REFERENCE_PASS
 from ..gl.shading import shading_defines
@@ -78,13 +80,22 @@ def page_shaders(manifest: dict) -> dict:
     }
 
 
+def design_limits() -> dict:
+    """The design validator's bounds, for the page's controls (one source: design.spec)."""
+    return {"sizes": list(spec.SIZES), "max_correlation": spec.MAX_CORRELATION, "max_stops": spec.MAX_STOPS,
+            "max_keys_side": spec.MAX_KEYS_SIDE, "max_dabs": spec.MAX_DABS, "max_bytes": spec.MAX_DESIGN_BYTES,
+            "profiles": list(PROFILES), "format": spec.FORMAT, "version": spec.VERSION}
+
+
 def config(initial: dict | None = None, lighting=None) -> dict:
     """What the page needs before any pattern: presets, cameras, modes, colour filters,
     shading modes and the ``mp_shading_*`` uniforms of ``lighting`` (a
     :class:`micropatterns.shading.lean.Lighting`; default ``Lighting()``), sky, defaults."""
 
     return {
-        "presets": [{"name": p.name, "description": p.description} for p in PRESETS.values()],
+        "presets": [{"name": p.name, "description": p.description, "thumbnail": f"/api/thumbnail/{p.name}"}
+                    for p in PRESETS.values()],
+        "design_limits": design_limits(),
         "cameras": {name: {"eye": [float(x) for x in c.eye], "pitch": float(c.pitch), "yaw": float(c.yaw),
                            "fov_y": float(c.fov_y)} for name, c in CAMERAS.items()},
         "modes": {name: i for i, name in enumerate(MODE_NAMES)},
@@ -126,4 +137,14 @@ def page_pattern(cache: Cache, entry: dict) -> dict:
         "uniforms": pattern_uniforms(manifest),
         "shaders": page_shaders(manifest),
         "estimator": {"probes": int(est.get("probes", 0)), "max_aniso": int(est.get("max_aniso", 16))},
+        **design_fields(entry),
     }
+
+
+def design_fields(entry: dict) -> dict:
+    """What the design panel reads of a pattern: its design (None for presets, uploads and
+    bakes), the command line that bakes it, and where its bake zip is."""
+    source = entry.get("source", {})
+    own = "bake" not in source      # a user's bake directory is not zipped
+    return {"design": source.get("design"), "command": source.get("command"),
+            "download": f"/cache/{entry['id']}/download/bake.zip" if own else None}

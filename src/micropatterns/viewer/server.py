@@ -16,6 +16,14 @@ Routes (all JSON unless noted):
 * ``POST /api/preset`` ``{"name": NAME}`` — bake a preset (cached); returns its pattern.
 * ``POST /api/upload`` (multipart/form-data: ``noise1``, optional ``noise2``,
   ``colormap``) — validate and bake uploaded PNG/JPEG files; returns the pattern.
+* ``POST /api/design`` (a design document, ``application/json``, at most
+  :data:`micropatterns.design.spec.MAX_DESIGN_BYTES`) — validate and bake a design
+  (:mod:`micropatterns.viewer.designs`); returns the pattern, with its design and command line.
+* ``POST /api/palette`` (multipart/form-data: ``image``, ``kind`` stops/keys, ``colours``)
+  — k-means of an image's colours into stops or keys; bakes and writes nothing.
+* ``GET /api/thumbnail/NAME`` — a preset's gallery thumbnail (PNG, made in memory).
+* ``GET /cache/ID/download/bake.zip`` — a cached bake as a zip (made in memory; the same
+  bytes per file as ``micropatterns bake --design`` of the pattern's design).
 * ``GET /cache/ID/bake/FILE``, ``GET /cache/ID/inputs/FILE`` — a bake's files and the
   pictures of its inputs.
 
@@ -50,9 +58,10 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
+from ..design.spec import MAX_DESIGN_BYTES
 from ..errors import MicropatternsError
-from . import gate
-from .cache import MAX_UPLOAD, Cache, ViewerError
+from . import designs, gate
+from .cache import _ID, MAX_UPLOAD, Cache, ViewerError
 from .page import config, page_pattern
 
 VIEWER_DIR = Path(__file__).with_name("static")
@@ -172,9 +181,11 @@ class _Handler(BaseHTTPRequestHandler):
         if self.server.verbose:
             super().log_message(format, *args)
 
-    def _send(self, status: int, body: bytes, ctype: str, *, cache: bool = False):
+    def _send(self, status: int, body: bytes, ctype: str, *, cache: bool = False, attachment: str | None = None):
         self.send_response(status)
         self.send_header("Content-Type", ctype)
+        if attachment is not None:     # a name of ours ([a-z0-9-] and .zip): no quoting needed
+            self.send_header("Content-Disposition", f'attachment; filename="{attachment}"')
         self.send_header("Content-Length", str(len(body)))
         self.send_header("X-Content-Type-Options", "nosniff")
         self.send_header("Cross-Origin-Resource-Policy", "same-origin")
@@ -237,6 +248,14 @@ class _Handler(BaseHTTPRequestHandler):
                 return self._send(200, path.read_bytes(), ctype)
             if segs == ["api", "config"]:
                 return self._json(200, self.server.config())
+            if len(segs) == 3 and segs[:2] == ["api", "thumbnail"]:
+                return self._send(200, designs.thumbnail(segs[2], self.server.cache.settings["seed"]), "image/png",
+                                  cache=True)
+            if segs[:1] == ["cache"] and segs[2:] == ["download", "bake.zip"] and len(segs) == 4:
+                if not _ID.match(segs[1]):
+                    raise ViewerError("not found", HTTPStatus.NOT_FOUND)
+                name, data = designs.bake_zip(self.server.cache, segs[1])
+                return self._send(200, data, "application/zip", attachment=name)
             if len(segs) == 4 and segs[0] == "cache":
                 path = self.server.cache.file(segs[1], segs[2], segs[3])
                 ctype = {".json": "application/json", ".png": "image/png", ".jpeg": "image/jpeg",
@@ -288,7 +307,11 @@ class _Handler(BaseHTTPRequestHandler):
                 except (ValueError, AttributeError, RecursionError):
                     raise ViewerError('send {"name": PRESET} as JSON') from None
                 entry = self.server.cache.preset(name)
-            elif segs == ["api", "upload"]:
+            elif segs == ["api", "design"]:
+                if not self.headers.get("Content-Type", "").lower().startswith("application/json"):
+                    raise ViewerError("send the design as application/json", HTTPStatus.UNSUPPORTED_MEDIA_TYPE)
+                entry = designs.bake_design(self.server.cache, self._body(MAX_DESIGN_BYTES))
+            elif segs in (["api", "upload"], ["api", "palette"]):
                 # At most MAX_UPLOADS bodies in memory at once: ten 30 MB uploads were 3 GB.
                 if not self.server._uploads.acquire(blocking=False):
                     raise ViewerError("the viewer is busy with other uploads: try again in a moment",
@@ -297,6 +320,8 @@ class _Handler(BaseHTTPRequestHandler):
                     body = self._body(MAX_UPLOAD)
                     files = parse_multipart(self.headers.get("Content-Type", ""), body)
                     del body
+                    if segs[1] == "palette":     # k-means of an image's colours: nothing is baked or written
+                        return self._json(200, designs.palette_import(files))
                     entry = self.server.cache.upload(files)
                 finally:
                     self.server._uploads.release()

@@ -1,0 +1,137 @@
+"""The viewer's design side: bake a design into the cache, zip a bake for download, the
+preset gallery's thumbnails and palette import from an image. Every bake goes through the
+:class:`~micropatterns.viewer.cache.Cache` (its lock, queue bound and LRU bound); nothing
+here writes outside it (zips and thumbnails are made in memory)."""
+
+from __future__ import annotations
+
+import functools
+import io
+import zipfile
+from http import HTTPStatus
+
+import numpy as np
+from PIL import Image
+
+from ..core.colormap import linear_to_srgb
+from ..design.build import design_colormap, design_examples, design_pattern, input_names
+from ..design.palette import palette_keys, palette_stops
+from ..design.spec import Design, parse_design
+from ..errors import MicropatternsError
+from ..experiments.report import colormap_image, to_display
+from ..presets import PRESETS, preset_inputs
+from .cache import Cache, ViewerError, _check_pixels, _pictures, image_kind
+
+#: Side of a design's noise pictures at most (the inputs panel).
+PICTURE_SIDE = 256
+#: Side of the gallery's thumbnails (the examples they are made of, and the picture).
+THUMBNAIL_SIDE = 96
+#: Colours a palette import may ask for (stops), and key grid sides (keys).
+PALETTE_COLOURS = range(2, 17)
+PALETTE_SIDES = range(2, 5)
+
+
+def command_line(settings: dict) -> str:
+    """The command that bakes the same bytes as the page's 'download bake' of a design saved
+    as ``design.json`` (the cache's moment form, when it is not the default)."""
+    form = "" if settings["form"] == "centred" else f" --moments {settings['form']}"
+    return f"micropatterns bake --design design.json{form} -o out/design"
+
+
+def bake_design(cache: Cache, text) -> dict:
+    """Validate and bake a design document (``bytes`` or ``str``) into ``cache``; returns its
+    entry. A bad design raises :class:`ViewerError` with the validator's one line."""
+    try:
+        design = parse_design(text, "the design")
+    except MicropatternsError as e:
+        raise ViewerError(str(e)) from None
+    s = cache.settings
+    pid = cache._key("design", [design.canonical()])
+    cached = cache._cached(pid)
+    if cached is not None:
+        return cached
+    with cache._baking():
+        if not (cache.root / pid / "entry.json").is_file():
+            _store(cache, pid, design, s)
+        return cache.entry(pid)
+
+
+def _store(cache: Cache, pid: str, design: Design, settings: dict) -> None:
+    examples = design_examples(design)
+    pattern = design_pattern(design, examples, form=settings["form"])
+    # What `micropatterns bake` records: the real-time estimator and the inputs' names.
+    pattern.estimator = pattern.estimator.realtime()
+    noises, cmap_name = input_names(design)
+    # The panel shows 84 px pictures and their histograms: 256² at most is plenty, and a
+    # 512² PNG each would be a fifth of the re-bake.
+    step = max(1, design.size // PICTURE_SIDE)
+    pictures = [(f"noise{i + 1}", f"noise {i + 1}", to_display(e[::step, ::step], "grey")) for i, e in enumerate(examples)]
+    pictures.append(("colormap", "colour map", colormap_image(design_colormap(design))))
+    source = {"design": design.to_dict(), "command": command_line(settings)}
+    label = f"design {design.digest()[:8]} ({design.size}², {design.channels} noise{'s' * (design.channels > 1)})"
+    cache.store(pid, label, pattern, _pictures(pictures), source, inputs={"noise": noises, "colormap": cmap_name})
+
+
+def bake_zip(cache: Cache, pid: str) -> tuple[str, bytes]:
+    """``(file name, zip bytes)`` of a cached bake: every file of its folder, sorted, stored
+    uncompressed (float texels barely compress) with a fixed date, so the same bake zips to
+    the same bytes. Bakes the cache only points at (``view DIR``) are not offered."""
+    cache.entry(pid)    # a 404 when it is not in the cache
+    if pid in cache._external:
+        raise ViewerError("this bake is a folder of yours: it is already on disk", HTTPStatus.NOT_FOUND)
+    root = cache.bake_dir(pid)
+    folder = pid
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_STORED) as z:
+        for path in sorted(p for p in root.rglob("*") if p.is_file()):
+            info = zipfile.ZipInfo(f"{folder}/{path.relative_to(root).as_posix()}", date_time=(1980, 1, 1, 0, 0, 0))
+            info.external_attr = 0o644 << 16
+            z.writestr(info, path.read_bytes())
+    return f"{folder}.zip", buf.getvalue()
+
+
+@functools.lru_cache(maxsize=len(PRESETS) * 2)
+def thumbnail(name: str, seed: int = 0) -> bytes:
+    """PNG of a preset's look: its generated examples (:data:`THUMBNAIL_SIDE`²) through its
+    colour map, unfiltered (a flat top view)."""
+    if name not in PRESETS:
+        raise ViewerError(f"unknown preset {name!r}", HTTPStatus.NOT_FOUND)
+    examples, cmap = preset_inputs(name, 128, seed)
+    values = np.stack([e[:THUMBNAIL_SIDE, :THUMBNAIL_SIDE] for e in examples], axis=-1)
+    lo, hi = np.array([d[0] for d in cmap.domain]), np.array([d[1] for d in cmap.domain])
+    rgb = cmap.lookup(lo + values * (hi - lo))
+    img = np.round(linear_to_srgb(rgb) * 255).astype(np.uint8)
+    buf = io.BytesIO()
+    Image.fromarray(img).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def palette_import(files: dict) -> dict:
+    """k-means of an uploaded image's colours (:mod:`micropatterns.design.palette`): fields
+    ``image`` (PNG/JPEG), ``kind`` (``stops`` or ``keys``) and ``colours`` (stops: 2-16;
+    keys: the grid's side, 2-4). Returns ``{"stops": ...}`` or ``{"keys": ...}``."""
+    unknown = sorted(set(files) - {"image", "kind", "colours"})
+    if unknown:
+        raise ViewerError(f"unknown palette field {unknown[0]!r}: send image, kind and colours")
+    if "image" not in files or not files["image"][1]:
+        raise ViewerError("a palette import needs an image: pick a PNG or JPEG")
+    name, data = files["image"]
+    kind = files.get("kind", ("", b"stops"))[1].decode("ascii", "replace").strip()
+    if kind not in ("stops", "keys"):
+        raise ViewerError(f"palette kind {kind!r}: use stops or keys")
+    count_text = files.get("colours", ("", b"6" if kind == "stops" else b"3"))[1].decode("ascii", "replace").strip()
+    allowed = PALETTE_COLOURS if kind == "stops" else PALETTE_SIDES
+    if not count_text.isdigit() or int(count_text) not in allowed:
+        raise ViewerError(f"colours {count_text!r}: give {allowed.start} to {allowed.stop - 1} for {kind}")
+    if image_kind(data) is None:
+        raise ViewerError(f"{name} is not a PNG or JPEG image: convert it to PNG")
+    _check_pixels(data, name, "palette")
+    try:
+        with Image.open(io.BytesIO(data)) as im:
+            im = im.convert("RGB")
+            im.thumbnail((128, 128), Image.Resampling.BOX)
+            srgb = np.asarray(im, dtype=np.float64) / 255.0
+    except Exception:
+        raise ViewerError(f"{name} cannot be decoded: save it again as PNG") from None
+    n = int(count_text)
+    return {"stops": palette_stops(srgb, n)} if kind == "stops" else {"keys": palette_keys(srgb, n)}

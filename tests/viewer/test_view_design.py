@@ -1,0 +1,152 @@
+"""The viewer's design endpoints under the server's rules: POST /api/design (JSON only, size
+cap, depth, one-line errors, cached by content, 503 when the bake queue is full), the bake
+zip (the same bytes as ``micropatterns bake --design``), the gallery thumbnails and the
+palette import (k-means, nothing written), each refused for another Host or Origin; nothing
+is written outside the cache."""
+
+from __future__ import annotations
+
+import io
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from test_view_server import Client, error_of, multipart, png_bytes
+
+from micropatterns.cli import main
+from micropatterns.design.spec import FORMAT, MAX_DESIGN_BYTES
+from micropatterns.viewer import cache as viewer_cache, server as viewer_server
+
+DESIGN = {"format": FORMAT, "size": 64, "seed": 2,
+          "noise": {"noise1": {"scale": 8, "anisotropy": 3, "orientation": 20}, "noise2": {"scale": 4},
+                    "correlation": 0.3},
+          "colormap": {"keys": [["#303030", "#a0a0a0"], ["#7a3b1c", "#e0c0a0"]], "resolution": 32,
+                       "paint": [[0.3, 0.7, 0.1, "#b7410e"]]}}
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory):
+    root = tmp_path_factory.mktemp("view-design")
+    cache = viewer_cache.Cache(root / "cache", preset_size=32)
+    server = viewer_server.ViewerServer(cache, cache.preset("green"), port=0).start()
+    try:
+        yield server, Client(server), root
+    finally:
+        server.close()
+
+
+def post_design(client, body, ctype="application/json", **headers):
+    h = {"Content-Type": ctype, "Origin": f"http://{client.host}", **headers}
+    return client.request("POST", "/api/design", body if isinstance(body, bytes) else json.dumps(body).encode(), h)
+
+
+def test_design_bakes_once_and_says_how_to_reproduce_it(served):
+    server, client, _ = served
+    status, _, body = post_design(client, DESIGN)
+    assert status == 200, body
+    info = json.loads(body)
+    assert info["id"].startswith("design-") and info["channels"] == 2 and info["side"] == 64
+    assert info["design"]["noise"]["correlation"] == 0.3 and info["design"]["colormap"]["resolution"] == 32
+    assert info["command"] == "micropatterns bake --design design.json -o out/design"
+    assert info["download"] == f"/cache/{info['id']}/download/bake.zip"
+    assert [i["role"] for i in info["inputs"]] == ["noise1", "noise2", "colormap"]
+    # The same design (spelled differently) is the same cached pattern.
+    same = json.loads(json.dumps(DESIGN))
+    same["colormap"]["keys"][0][0] = [48 / 255, 48 / 255, 48 / 255]
+    status, _, body2 = post_design(client, same)
+    assert status == 200 and json.loads(body2)["id"] == info["id"]
+
+
+def test_bake_zip_is_the_cli_bake(served, tmp_path, capsys):
+    server, client, root = served
+    info = json.loads(post_design(client, DESIGN)[2])
+    status, headers, data = client.request("GET", info["download"])
+    assert status == 200 and headers["Content-Type"] == "application/zip"
+    assert headers["Content-Disposition"] == f'attachment; filename="{info["id"]}.zip"'
+    assert client.request("GET", info["download"])[2] == data          # the same bytes each time
+    z = zipfile.ZipFile(io.BytesIO(data))
+    got = {n.split("/", 1)[1]: z.read(n) for n in z.namelist()}
+    (tmp_path / "design.json").write_text(json.dumps(DESIGN), encoding="utf-8")
+    assert main(["bake", "--design", str(tmp_path / "design.json"), "-o", str(tmp_path / "bake"), "-q"]) == 0
+    want = {p.relative_to(tmp_path / "bake").as_posix(): p.read_bytes()
+            for p in (tmp_path / "bake").rglob("*") if p.is_file()}
+    assert sorted(got) == sorted(want) and got == want
+    for bad in ("/cache/nope/download/bake.zip", "/cache/design-0/download/bake.zip", "/cache/../download/bake.zip"):
+        assert client.request("GET", bad)[0] in (400, 404)
+
+
+@pytest.mark.parametrize("body, ctype, status, words", [
+    ({**DESIGN, "seed": -1}, "application/json", 400, "seed: -1"),
+    ({**DESIGN, "size": 48}, "application/json", 400, "size: 48"),
+    (b"{" * 10, "application/json", 400, "not a JSON design"),
+    (json.dumps({"a": [[[[[[[[1]]]]]]]]}).encode(), "application/json", 400, "nested"),
+    (DESIGN, "text/plain", 415, "application/json"),
+    (b" " * (MAX_DESIGN_BYTES + 1), "application/json", 413, "at most"),
+])
+def test_bad_designs_are_refused_with_one_line(served, body, ctype, status, words):
+    _, client, _ = served
+    got, _, reply = post_design(client, body, ctype)
+    assert got == status and words in error_of(reply), reply
+
+
+def test_other_hosts_and_origins_are_refused(served):
+    _, client, _ = served
+    assert post_design(client, DESIGN, Origin="http://evil.example")[0] == 403
+    assert client.request("GET", "/api/thumbnail/camo", headers={"Host": "evil.example"})[0] == 403
+    assert client.request("GET", "/cache/x/download/bake.zip", headers={"Origin": "http://evil.example"})[0] == 403
+    ctype, body = multipart({"image": ("a.png", png_bytes(np.zeros((4, 4, 3), np.uint8)))})
+    assert client.request("POST", "/api/palette", body, {"Content-Type": ctype, "Origin": "http://evil.example"})[0] == 403
+
+
+def test_busy_queue_answers_503(served):
+    server, client, _ = served
+    cache = server.cache
+    with cache._count_lock:
+        cache._waiting = viewer_cache.MAX_WAITING_BAKES
+    try:
+        status, _, body = post_design(client, {**DESIGN, "seed": 77})
+    finally:
+        with cache._count_lock:
+            cache._waiting = 0
+    assert status == 503 and "busy" in error_of(body)
+
+
+def test_gallery_thumbnails(served):
+    _, client, _ = served
+    status, headers, body = client.request("GET", "/api/thumbnail/camo")
+    assert status == 200 and headers["Content-Type"] == "image/png"
+    assert Image.open(io.BytesIO(body)).size == (96, 96)
+    assert client.request("GET", "/api/thumbnail/nope")[0] == 404
+    cfg = json.loads(client.request("GET", "/api/config")[2])
+    assert all(p["thumbnail"] == f"/api/thumbnail/{p['name']}" for p in cfg["presets"])
+    assert cfg["design_limits"]["max_bytes"] == MAX_DESIGN_BYTES
+
+
+def _palette(client, files):
+    ctype, body = multipart(files)
+    return client.request("POST", "/api/palette", body, {"Content-Type": ctype, "Origin": f"http://{client.host}"})
+
+
+def test_palette_import_writes_nothing(served):
+    _, client, root = served
+    before = {p for p in (root / "cache").rglob("*")}
+    img = np.zeros((20, 20, 3), np.uint8)
+    img[:, 10:] = (200, 60, 20)
+    status, _, body = _palette(client, {"image": ("p.png", png_bytes(img)), "kind": ("kind", b"stops"),
+                                        "colours": ("colours", b"2")})
+    assert status == 200, body
+    assert json.loads(body) == {"stops": [[0.0, "#000000"], [1.0, "#c83c14"]]}
+    status, _, body = _palette(client, {"image": ("p.png", png_bytes(img)), "kind": ("kind", b"keys")})
+    assert status == 200 and len(json.loads(body)["keys"]) == 3
+    for files, words in [({"image": ("p.txt", b"hello")}, "not a PNG"),
+                         ({"image": ("p.png", png_bytes(img)), "kind": ("kind", b"swatches")}, "stops or keys"),
+                         ({"image": ("p.png", png_bytes(img)), "colours": ("colours", b"40")}, "2 to 16"),
+                         ({"kind": ("kind", b"stops")}, "needs an image"),
+                         ({"image": ("p.png", png_bytes(img)), "x": ("x", b"1")}, "unknown palette field")]:
+        status, _, body = _palette(client, files)
+        assert status == 400 and words in error_of(body), body
+    assert {p for p in (root / "cache").rglob("*")} == before
+    assert not any(Path(root).glob("*.zip"))
