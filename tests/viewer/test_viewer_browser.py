@@ -1,7 +1,7 @@
 """The WebGL2 viewer in headless Debian Chromium (Playwright; WebGL2 on llvmpipe; flags in
 DEVELOPERS.md): it loads without console errors, its canvas matches the moderngl render of
 the same view (PSNR ≥ 35 dB, ours and unfiltered, the correlated colour filter, the lean
-shading of the ridges preset), modes, split screen, camera, footprint readout, preset picker,
+shading of the ridges preset), modes, split screen, camera, footprint readout, preset gallery,
 the toggles (disabled for a 1D map) and uploads (good files render, a bad one shows its
 message and keeps the previous pattern). One page load for the whole module; 256² canvas,
 128² examples.
@@ -57,9 +57,9 @@ class Viewer:
             arg=old, timeout=60_000)
 
     def pick_preset(self, name: str):
-        """Choose ``name`` in the preset picker and wait until it is drawn without error."""
+        """Choose ``name`` in the preset gallery and wait until it is drawn without error."""
         old = self.state()["pattern"]
-        self.page.select_option("#preset", name)
+        self.page.click(f"#gallery button[data-preset='{name}']")
         self.wait_pattern_change(old)
         assert self.page.text_content("#error") == ""
         assert self.state()["label"].startswith(name)
@@ -435,7 +435,7 @@ def test_bake_overlay_is_on_the_canvas_while_baking_and_shows_errors(viewer):
     page.route("**/api/preset", handle)
     try:
         old = viewer.state()["pattern"]
-        page.select_option("#preset", "rings")
+        page.click("#gallery button[data-preset='rings']")
         page.wait_for_function("() => !document.getElementById('overlay').hidden", timeout=30_000)
         box = page.evaluate(_OVERLAY_BOX)
         assert box["shown"] and "baking" in box["text"] and "rings" in box["text"] and box["cls"] == "busy", box
@@ -451,7 +451,7 @@ def test_bake_overlay_is_on_the_canvas_while_baking_and_shows_errors(viewer):
 
         # A failed bake: its message replaces the bake state on the canvas.
         mode["now"] = "fail"
-        page.select_option("#preset", "green")
+        page.click("#gallery button[data-preset='green']")
         page.wait_for_function("() => document.getElementById('overlay').className === 'failed'", timeout=30_000)
         box = page.evaluate(_OVERLAY_BOX)
         assert box["shown"] and "the bake broke" in box["text"] and 0 <= box["top"] < box["vh"], box

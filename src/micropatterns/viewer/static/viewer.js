@@ -227,8 +227,7 @@
     $("pattern-label").textContent = info.label;
     syncPatternControls();
     showInputs();
-    const presetName = (info.label.match(/^(\S+) \(preset/) || [])[1];
-    if (presetName) $("preset").value = presetName;
+    if (window.mpDesign) window.mpDesign.onPattern(info);   // the gallery, the design panel (design.js)
     requestRender();
   }
 
@@ -595,14 +594,6 @@
 
   function setupControls() {
     const cfg = S.config;
-    const ps = $("preset");
-    option(ps, "", "(none)");
-    for (const p of cfg.presets) option(ps, p.name, p.name);
-    ps.title = "";
-    ps.addEventListener("change", async () => {
-      if (!ps.value) return;
-      await choosePreset(ps.value);
-    });
     const cams = $("cameras");
     for (const name of Object.keys(cfg.cameras)) {
       const b = document.createElement("button");
@@ -764,7 +755,6 @@
       const info = await fetchJSON("/api/upload", { method: "POST", body: form });
       await loadPattern(info);
       busy("");
-      $("preset").value = "";
       message(`showing ${info.label}`);
     } catch (e) {
       busy("");
@@ -825,6 +815,8 @@
       S.shadeL = d.shading_left;
       S.shadeR = d.shading_right;
       setupControls();
+      // The preset gallery and the design panel (design.js) drive the page through these.
+      if (window.mpDesign) window.mpDesign.init({ config: S.config, fetchJSON, loadPattern, choosePreset, busy, error, message });
       setupInteraction();
       setCamera(d.camera);
       S.dirty = false;
