@@ -47,4 +47,31 @@ with sync_playwright() as p:
     browser.close()
 srv.shutdown()
 PYEOF
+# The viewer's design panel (README "Designing a pattern"): docs/designs/stone.json, served
+# by the viewer and drawn in headless Chromium.
+$PY - "$TMP/viewcache" docs/designs/stone.json "$IMG/viewer_design.png" <<'PYEOF'
+import sys
+from playwright.sync_api import sync_playwright
+from micropatterns.bench.browser import launch
+from micropatterns.design.spec import load_design
+from micropatterns.viewer.cache import Cache
+from micropatterns.viewer.designs import bake_design
+from micropatterns.viewer.server import ViewerServer
+
+cache = Cache(sys.argv[1], preset_size=128)
+srv = ViewerServer(cache, bake_design(cache, load_design(sys.argv[2]).canonical()), port=0).start()
+with sync_playwright() as p:
+    browser = launch(p)
+    page = browser.new_page(viewport={"width": 980, "height": 1180})
+    page.goto(f"{srv.url}?size=660x500")
+    page.wait_for_function("() => (window.mpViewer && mpViewer.ready) || document.getElementById('error').textContent",
+                           timeout=300_000)
+    if page.text_content("#error"):
+        sys.exit(f"viewer: {page.text_content('#error')}")
+    page.evaluate("mpViewer.set({camera: 'oblique', scale: 1.5})")
+    page.wait_for_function("() => document.querySelectorAll('#inputs canvas.hist[data-bins]').length === 2")
+    page.screenshot(path=sys.argv[3])
+    browser.close()
+srv.close()
+PYEOF
 echo "wrote $IMG"

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-from test_view_server import Client, error_of, multipart, png_bytes
+from test_view_server import Client, error_of, png_bytes
 
 from micropatterns.cli import main
 from micropatterns.design.spec import FORMAT, MAX_DESIGN_BYTES
@@ -97,8 +97,8 @@ def test_other_hosts_and_origins_are_refused(served):
     assert post_design(client, DESIGN, Origin="http://evil.example")[0] == 403
     assert client.request("GET", "/api/thumbnail/camo", headers={"Host": "evil.example"})[0] == 403
     assert client.request("GET", "/cache/x/download/bake.zip", headers={"Origin": "http://evil.example"})[0] == 403
-    ctype, body = multipart({"image": ("a.png", png_bytes(np.zeros((4, 4, 3), np.uint8)))})
-    assert client.request("POST", "/api/palette", body, {"Content-Type": ctype, "Origin": "http://evil.example"})[0] == 403
+    assert client.request("POST", "/api/palette", png_bytes(np.zeros((4, 4, 3), np.uint8)),
+                          {"Content-Type": "image/png", "Origin": "http://evil.example"})[0] == 403
 
 
 def test_busy_queue_answers_503(served):
@@ -125,9 +125,9 @@ def test_gallery_thumbnails(served):
     assert cfg["design_limits"]["max_bytes"] == MAX_DESIGN_BYTES
 
 
-def _palette(client, files):
-    ctype, body = multipart(files)
-    return client.request("POST", "/api/palette", body, {"Content-Type": ctype, "Origin": f"http://{client.host}"})
+def _palette(client, data: bytes, query: str = "", ctype: str = "image/png", **headers):
+    h = {"Content-Type": ctype, "Origin": f"http://{client.host}", **headers}
+    return client.request("POST", f"/api/palette{'?' if query else ''}{query}", data, h)
 
 
 def test_palette_import_writes_nothing(served):
@@ -135,18 +135,31 @@ def test_palette_import_writes_nothing(served):
     before = {p for p in (root / "cache").rglob("*")}
     img = np.zeros((20, 20, 3), np.uint8)
     img[:, 10:] = (200, 60, 20)
-    status, _, body = _palette(client, {"image": ("p.png", png_bytes(img)), "kind": ("kind", b"stops"),
-                                        "colours": ("colours", b"2")})
+    status, _, body = _palette(client, png_bytes(img), "kind=stops&colours=2")
     assert status == 200, body
     assert json.loads(body) == {"stops": [[0.0, "#000000"], [1.0, "#c83c14"]]}
-    status, _, body = _palette(client, {"image": ("p.png", png_bytes(img)), "kind": ("kind", b"keys")})
+    status, _, body = _palette(client, png_bytes(img, "JPEG"), "kind=keys", ctype="image/jpeg")
     assert status == 200 and len(json.loads(body)["keys"]) == 3
-    for files, words in [({"image": ("p.txt", b"hello")}, "not a PNG"),
-                         ({"image": ("p.png", png_bytes(img)), "kind": ("kind", b"swatches")}, "stops or keys"),
-                         ({"image": ("p.png", png_bytes(img)), "colours": ("colours", b"40")}, "2 to 16"),
-                         ({"kind": ("kind", b"stops")}, "needs an image"),
-                         ({"image": ("p.png", png_bytes(img)), "x": ("x", b"1")}, "unknown palette field")]:
-        status, _, body = _palette(client, files)
-        assert status == 400 and words in error_of(body), body
+    big = Image.new("RGB", (1, 1))
+    for data, query, ctype, code, words in [
+            (b"hello", "", "image/png", 400, "not a PNG"),
+            (png_bytes(img), "kind=swatches", "image/png", 400, "stops or keys"),
+            (png_bytes(img), "colours=40", "image/png", 400, "2 to 16"),
+            (png_bytes(img), "kind=keys&colours=9", "image/png", 400, "2 to 4"),
+            (png_bytes(img), "kind=stops&kind=keys", "image/png", 400, "once each"),
+            (png_bytes(img), "x=1", "image/png", 400, "once each"),
+            (png_bytes(img), "", "multipart/form-data; boundary=x", 415, "image/png"),
+            (_huge_png_header(big), "", "image/png", 413, "at most 2048x2048")]:
+        status, _, body = _palette(client, data, query, ctype)
+        assert status == code and words in error_of(body), (query, body)
+    assert _palette(client, png_bytes(img), Origin="http://evil.example")[0] == 403
     assert {p for p in (root / "cache").rglob("*")} == before
     assert not any(Path(root).glob("*.zip"))
+
+
+def _huge_png_header(im) -> bytes:
+    """A PNG whose header says 8192² (the pixel cap is read from it, before decoding)."""
+    from conftest import patch_png_size
+    buf = io.BytesIO()
+    im.save(buf, format="PNG")
+    return patch_png_size(buf.getvalue(), 8192, 8192)

@@ -36,6 +36,9 @@ Examples:
   # another preset, smaller examples, no browser (open the printed URL yourself)
   {_PROG} view --preset rings --preset-size 256 --no-browser
 
+  # a design saved from the page's design panel ('download design'; docs/guide.md)
+  {_PROG} view --design design.json
+
   # your own two noises and 2D colour map (more can be dropped into the page)
   {_PROG} view --noise n1.png --noise n2.png --colormap cm.png
 

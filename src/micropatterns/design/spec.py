@@ -168,17 +168,21 @@ class Phasor:
         return {"phasor": self.profile}
 
 
+def _items(v, where: str, length: int, form: str, least: int, most: int) -> list:
+    """``(name, item)`` of a JSON list of ``least`` to ``most`` lists of ``length`` values
+    each (``form`` shows one)."""
+    if not isinstance(v, list) or not least <= len(v) <= most:
+        _fail(where, f"give a list of {least} to {most} items {form}")
+    for i, item in enumerate(v):
+        if not isinstance(item, list) or len(item) != length:
+            _fail(f"{where}[{i}]", f"{item!r} is not {form}")
+    return [(f"{where}[{i}]", item) for i, item in enumerate(v)]
+
+
 def _stops(o: dict, where: str) -> Stops:
     _object(o, where, ("stops", "smooth"))
-    st = o["stops"]
-    if not isinstance(st, list) or not 1 <= len(st) <= MAX_STOPS:
-        _fail(f"{where}.stops", f"give 1 to {MAX_STOPS} stops [[position, \"#rrggbb\"], ...]")
-    out = []
-    for i, s in enumerate(st):
-        w = f"{where}.stops[{i}]"
-        if not isinstance(s, list) or len(s) != 2:
-            _fail(w, f"{s!r} is not [position, \"#rrggbb\"]")
-        out.append((_number({"position": s[0]}, "position", w, 0.0, 1.0), _colour(s[1], w)))
+    out = [(_number({"position": s[0]}, "position", w, 0.0, 1.0), _colour(s[1], w))
+           for w, s in _items(o["stops"], f"{where}.stops", 2, '[position, "#rrggbb"]', 1, MAX_STOPS)]
     if any(b[0] < a[0] for a, b in zip(out, out[1:])):
         _fail(f"{where}.stops", "positions must increase: sort the stops")
     smooth = o.get("smooth", True)
@@ -198,14 +202,8 @@ def _keys(o: dict, where: str) -> Keys:
     res = o.get("resolution", KEYS_RESOLUTION)
     if isinstance(res, bool) or not isinstance(res, int) or not 16 <= res <= 512:
         _fail(f"{where}.resolution", f"{res!r}: give an integer from 16 to 512")
-    paint = o.get("paint", [])
-    if not isinstance(paint, list) or len(paint) > MAX_DABS:
-        _fail(f"{where}.paint", f"give a list of at most {MAX_DABS} dabs [x, y, radius, \"#rrggbb\"]")
     dabs = []
-    for i, d in enumerate(paint):
-        w = f"{where}.paint[{i}]"
-        if not isinstance(d, list) or len(d) != 4:
-            _fail(w, f"{d!r} is not [x, y, radius, \"#rrggbb\"]")
+    for w, d in _items(o.get("paint", []), f"{where}.paint", 4, '[x, y, radius, "#rrggbb"]', 0, MAX_DABS):
         x, y, r = (_number({n: v}, n, w, lo, 1.0) for n, v, lo in (("x", d[0], 0.0), ("y", d[1], 0.0),
                                                                       ("radius", d[2], 0.001)))
         dabs.append((x, y, r, _colour(d[3], w)))

@@ -9,6 +9,7 @@ import functools
 import io
 import zipfile
 from http import HTTPStatus
+from urllib.parse import parse_qs
 
 import numpy as np
 from PIL import Image
@@ -29,6 +30,8 @@ THUMBNAIL_SIDE = 96
 #: Colours a palette import may ask for (stops), and key grid sides (keys).
 PALETTE_COLOURS = range(2, 17)
 PALETTE_SIDES = range(2, 5)
+#: Bytes of a palette image at most (it is decoded to 128² at most).
+MAX_PALETTE_BYTES = 16 * 1024 * 1024
 
 
 def command_line(settings: dict) -> str:
@@ -106,32 +109,34 @@ def thumbnail(name: str, seed: int = 0) -> bytes:
     return buf.getvalue()
 
 
-def palette_import(files: dict) -> dict:
-    """k-means of an uploaded image's colours (:mod:`micropatterns.design.palette`): fields
-    ``image`` (PNG/JPEG), ``kind`` (``stops`` or ``keys``) and ``colours`` (stops: 2-16;
-    keys: the grid's side, 2-4). Returns ``{"stops": ...}`` or ``{"keys": ...}``."""
-    unknown = sorted(set(files) - {"image", "kind", "colours"})
-    if unknown:
-        raise ViewerError(f"unknown palette field {unknown[0]!r}: send image, kind and colours")
-    if "image" not in files or not files["image"][1]:
-        raise ViewerError("a palette import needs an image: pick a PNG or JPEG")
-    name, data = files["image"]
-    kind = files.get("kind", ("", b"stops"))[1].decode("ascii", "replace").strip()
+def palette_import(data: bytes, query: str) -> dict:
+    """k-means of an image's colours (:mod:`micropatterns.design.palette`): ``data`` is the
+    PNG/JPEG, ``query`` the request's ``kind=stops|keys&colours=N`` (stops: 2-16 colours,
+    default 6; keys: the grid's side, 2-4, default 3). Returns ``{"stops": ...}`` or
+    ``{"keys": ...}``; nothing is written."""
+    try:
+        fields = parse_qs(query, keep_blank_values=True, strict_parsing=bool(query), max_num_fields=4)
+    except ValueError:
+        raise ViewerError("the palette query is not kind=stops|keys&colours=N") from None
+    unknown = sorted(set(fields) - {"kind", "colours"})
+    if unknown or any(len(v) > 1 for v in fields.values()):
+        raise ViewerError(f"palette query {query[:80]!r}: give kind=stops|keys and colours=N once each")
+    kind = fields.get("kind", ["stops"])[0]
     if kind not in ("stops", "keys"):
-        raise ViewerError(f"palette kind {kind!r}: use stops or keys")
-    count_text = files.get("colours", ("", b"6" if kind == "stops" else b"3"))[1].decode("ascii", "replace").strip()
+        raise ViewerError(f"palette kind {kind[:20]!r}: use stops or keys")
     allowed = PALETTE_COLOURS if kind == "stops" else PALETTE_SIDES
+    count_text = fields.get("colours", [str(6 if kind == "stops" else 3)])[0]
     if not count_text.isdigit() or int(count_text) not in allowed:
-        raise ViewerError(f"colours {count_text!r}: give {allowed.start} to {allowed.stop - 1} for {kind}")
+        raise ViewerError(f"colours {count_text[:20]!r}: give {allowed.start} to {allowed.stop - 1} for {kind}")
     if image_kind(data) is None:
-        raise ViewerError(f"{name} is not a PNG or JPEG image: convert it to PNG")
-    _check_pixels(data, name, "palette")
+        raise ViewerError("the palette image is not a PNG or JPEG image: convert it to PNG")
+    _check_pixels(data, "the palette image", "palette")
     try:
         with Image.open(io.BytesIO(data)) as im:
             im = im.convert("RGB")
             im.thumbnail((128, 128), Image.Resampling.BOX)
             srgb = np.asarray(im, dtype=np.float64) / 255.0
     except Exception:
-        raise ViewerError(f"{name} cannot be decoded: save it again as PNG") from None
+        raise ViewerError("the palette image cannot be decoded: save it again as PNG") from None
     n = int(count_text)
     return {"stops": palette_stops(srgb, n)} if kind == "stops" else {"keys": palette_keys(srgb, n)}

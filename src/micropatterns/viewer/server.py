@@ -19,8 +19,8 @@ Routes (all JSON unless noted):
 * ``POST /api/design`` (a design document, ``application/json``, at most
   :data:`micropatterns.design.spec.MAX_DESIGN_BYTES`) — validate and bake a design
   (:mod:`micropatterns.viewer.designs`); returns the pattern, with its design and command line.
-* ``POST /api/palette`` (multipart/form-data: ``image``, ``kind`` stops/keys, ``colours``)
-  — k-means of an image's colours into stops or keys; bakes and writes nothing.
+* ``POST /api/palette?kind=stops|keys&colours=N`` (the body: a PNG or JPEG image) — k-means
+  of its colours into stops or keys; bakes and writes nothing.
 * ``GET /api/thumbnail/NAME`` — a preset's gallery thumbnail (PNG, made in memory).
 * ``GET /cache/ID/download/bake.zip`` — a cached bake as a zip (made in memory; the same
   bytes per file as ``micropatterns bake --design`` of the pattern's design).
@@ -311,7 +311,21 @@ class _Handler(BaseHTTPRequestHandler):
                 if not self.headers.get("Content-Type", "").lower().startswith("application/json"):
                     raise ViewerError("send the design as application/json", HTTPStatus.UNSUPPORTED_MEDIA_TYPE)
                 entry = designs.bake_design(self.server.cache, self._body(MAX_DESIGN_BYTES))
-            elif segs in (["api", "upload"], ["api", "palette"]):
+            elif segs == ["api", "palette"]:
+                # The body is the image itself; counted with the uploads (one more body in memory).
+                if not self.server._uploads.acquire(blocking=False):
+                    raise ViewerError("the viewer is busy with other uploads: try again in a moment",
+                                      HTTPStatus.SERVICE_UNAVAILABLE)
+                try:
+                    ctype = self.headers.get("Content-Type", "").split(";", 1)[0].strip().lower()
+                    if ctype not in ("image/png", "image/jpeg"):
+                        raise ViewerError("send the palette image as image/png or image/jpeg",
+                                          HTTPStatus.UNSUPPORTED_MEDIA_TYPE)
+                    return self._json(200, designs.palette_import(self._body(designs.MAX_PALETTE_BYTES),
+                                                                  urlsplit(self.path).query))
+                finally:
+                    self.server._uploads.release()
+            elif segs == ["api", "upload"]:
                 # At most MAX_UPLOADS bodies in memory at once: ten 30 MB uploads were 3 GB.
                 if not self.server._uploads.acquire(blocking=False):
                     raise ViewerError("the viewer is busy with other uploads: try again in a moment",
@@ -320,8 +334,6 @@ class _Handler(BaseHTTPRequestHandler):
                     body = self._body(MAX_UPLOAD)
                     files = parse_multipart(self.headers.get("Content-Type", ""), body)
                     del body
-                    if segs[1] == "palette":     # k-means of an image's colours: nothing is baked or written
-                        return self._json(200, designs.palette_import(files))
                     entry = self.server.cache.upload(files)
                 finally:
                     self.server._uploads.release()

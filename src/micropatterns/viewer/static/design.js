@@ -165,7 +165,7 @@
     $("d-stops").hidden = !cm.stops;
     $("d-keys").hidden = !cm.keys;
     $("d-phasor").hidden = !cm.phasor;
-    $("d-map-kind").hidden = channels(d) !== 2;
+    $("d-map-row").hidden = channels(d) !== 2;
     $("d-map-kind").value = cm.phasor ? "phasor" : "keys";
     if (cm.stops) renderStops(cm);
     if (cm.keys) renderKeys(cm);
@@ -330,13 +330,11 @@
 
   async function importPalette(file) {
     const stops = !!D.design.colormap.stops;
-    const form = new FormData();
-    form.append("image", file, file.name);
-    form.append("kind", stops ? "stops" : "keys");
-    form.append("colours", $("d-palette-colours").value);
+    const type = /\.jpe?g$/i.test(file.name) ? "image/jpeg" : "image/png";   // the server reads the content itself
+    const query = `kind=${stops ? "stops" : "keys"}&colours=${encodeURIComponent($("d-palette-colours").value)}`;
     V.error("");
     try {
-      const got = await V.fetchJSON("/api/palette", { method: "POST", body: form });
+      const got = await V.fetchJSON(`/api/palette?${query}`, { method: "POST", headers: { "Content-Type": type }, body: file });
       commit((d) => {
         if (stops) d.colormap.stops = got.stops;
         else d.colormap = { keys: got.keys, resolution: 128, paint: [] };
