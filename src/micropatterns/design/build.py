@@ -100,7 +100,7 @@ def design_pattern(design: Design, examples=None, *, gaussianize_examples: bool 
     The noises are Gaussian by construction (an affine image of a Gaussian field, clipped at
     ±3σ), so they are not Gaussianised by default: the rank transform would be the identity
     up to that clipping, and folding it into the map would resample the map to 256² texels
-    and triple the colour table's cost (0.26 s instead of 1.4 s at 512², the viewer's re-bake).
+    and make building a 512² pattern 1.41 s instead of 0.26 s (the viewer's re-bake).
     """
     examples = design_examples(design) if examples is None else examples
     field = NoiseField.from_arrays(examples, seed=design.seed, names=[f"noise{i + 1}" for i in range(len(examples))],
