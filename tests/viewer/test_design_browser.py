@@ -132,16 +132,46 @@ def test_design_from_nothing_with_the_controls(ui):
     assert len(ui.design()["design"]["colormap"]["stops"]) == n + 1
     ui.edit(lambda: page.click("#d-stop-delete"))
     assert len(ui.design()["design"]["colormap"]["stops"]) == n
+    # Drag stop 1 to 10 % of the bar: it moves (and stays in order).
+    handle = page.locator("#d-bar .stop >> nth=1").bounding_box()
 
-    # Undo twice: the stop colour edit is back; redo twice: where we were.
+    def drag():
+        page.mouse.move(handle["x"] + handle["width"] / 2, handle["y"] + handle["height"] / 2)
+        page.mouse.down()
+        page.mouse.move(bar["x"] + bar["width"] * 0.1, handle["y"] + handle["height"] / 2, steps=5)
+        page.mouse.up()
+    ui.edit(drag)
+    stops = ui.design()["design"]["colormap"]["stops"]
+    assert stops[1][0] == pytest.approx(0.1, abs=0.02) and [p for p, _ in stops] == sorted(p for p, _ in stops)
+
+    # Undo the drag, the delete and the add: the stop colour edit; redo them: where we were.
     designs = ui.design()
-    ui.edit(lambda: page.click("#d-undo"))
-    ui.edit(lambda: page.click("#d-undo"))
-    assert ui.design()["design"]["colormap"]["stops"][1][1] == "#20c040"
-    assert ui.design()["at"] == designs["at"] - 2
-    ui.edit(lambda: page.click("#d-redo"))
-    ui.edit(lambda: page.click("#d-redo"))
+    for _ in range(3):
+        ui.edit(lambda: page.click("#d-undo"))
+    assert [c for _, c in ui.design()["design"]["colormap"]["stops"]][1] == "#20c040"
+    assert len(ui.design()["design"]["colormap"]["stops"]) == n and ui.design()["at"] == designs["at"] - 3
+    for _ in range(3):
+        ui.edit(lambda: page.click("#d-redo"))
     assert ui.design()["design"] == designs["design"]
+
+
+def test_gabor_pair_with_a_phasor_profile(ui):
+    page = ui.page
+    if ui.design()["design"] is None:
+        ui.edit(lambda: page.click("#d-new"))
+    before = ui.pixels()
+    gabor = ui.edit(lambda: page.select_option("#d-generator", "gabor"))
+    d = ui.design()["design"]
+    assert d["noise"]["generator"] == "gabor" and differs(gabor, before) > 2
+    if "phasor" not in d["colormap"]:
+        ui.edit(lambda: page.select_option("#d-map-kind", "phasor"))
+    sine = ui.pixels()
+    square = ui.edit(lambda: page.select_option("#d-profile", "square"))
+    assert ui.design()["design"]["colormap"] == {"phasor": "square"} and differs(square, sine) > 1
+    page.focus("#d-gabor-spread")
+    ui.edit(lambda: page.keyboard.press("PageUp"))
+    assert ui.design()["design"]["noise"]["gabor"]["spread"] > 0.15
+    ui.edit(lambda: page.select_option("#d-generator", "spectral"))
 
 
 def test_palette_import_from_an_image(ui, tmp_path):
