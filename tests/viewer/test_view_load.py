@@ -46,6 +46,14 @@ def _cmap() -> bytes:
     return buf.getvalue()
 
 
+def _status(sock: socket.socket) -> int:
+    """The status code of the answer on ``sock``, read until the server closes (0: none)."""
+    data = b""
+    while piece := sock.recv(1 << 16):
+        data += piece
+    return int(data.split(b" ", 2)[1]) if data.startswith(b"HTTP/1.1 ") else 0
+
+
 def _request(port: int, method: str, path: str, body: bytes = b"", ctype: str = "") -> tuple[int, float]:
     """(status, seconds) of one request on a fresh connection."""
     t0 = time.monotonic()
@@ -54,13 +62,7 @@ def _request(port: int, method: str, path: str, body: bytes = b"", ctype: str = 
         head += f"Content-Length: {len(body)}\r\n" + (f"Content-Type: {ctype}\r\n" if ctype else "")
     with socket.create_connection(("127.0.0.1", port), timeout=30) as s:
         s.sendall(head.encode() + b"\r\n" + body)
-        data = b""
-        while True:
-            piece = s.recv(1 << 16)
-            if not piece:
-                break
-            data += piece
-    status = int(data.split(b" ", 2)[1]) if data.startswith(b"HTTP/1.1 ") else 0
+        status = _status(s)
     return status, time.monotonic() - t0
 
 
@@ -74,13 +76,7 @@ def _upload(port: int, body: bytes, ctype: str, out: list) -> None:
             for i in range(0, len(body), 1 << 20):
                 s.sendall(body[i:i + (1 << 20)])
                 time.sleep(0.05)
-            data = b""
-            while True:
-                piece = s.recv(1 << 16)
-                if not piece:
-                    break
-                data += piece
-        out.append(int(data.split(b" ", 2)[1]) if data.startswith(b"HTTP/1.1 ") else 0)
+            out.append(_status(s))
     except OSError:
         out.append(-1)       # refused (503) and closed while still sending: also an answer
 
