@@ -223,6 +223,9 @@ def test_render_and_evaluate_read_a_design(design_file, tmp_path, capsys):
 @pytest.mark.parametrize("extra, words", [
     (["--preset", "camo"], "drop --preset"),
     (["--seed", "9"], "holds its seed (5)"),
+    (["--preset-size", "256"], "drop --preset-size"),
+    (["--no-gaussianize"], "drop --no-gaussianize"),
+    (["--max-pixels", "100"], "the design's size"),
 ])
 def test_design_conflicts_are_usage_errors(design_file, tmp_path, capsys, extra, words):
     assert main(["bake", "--design", str(design_file), *extra, "-o", str(tmp_path / "x")]) == 2

@@ -76,6 +76,10 @@ def _footprints(text: str) -> tuple[int, ...]:
     return fps
 
 
+#: --preset-size's default: the side of the authors' examples.
+PRESET_SIZE = 1024
+
+
 def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filter: bool = True,
                           probes_shown: str | None = None):
     """The options that say which pattern a command works on, shared by evaluate, bake and
@@ -88,8 +92,8 @@ def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filte
     src.add_argument("--design", metavar="FILE",
                      help="a design JSON (the viewer's 'download design'; format in docs/guide.md): its noises, "
                           "colour map and seed")
-    src.add_argument("--preset-size", type=_positive_int, default=1024, metavar="N",
-                     help="side of the preset's generated examples (default 1024)")
+    src.add_argument("--preset-size", type=_positive_int, default=PRESET_SIZE, metavar="N",
+                     help=f"side of the preset's generated examples (default {PRESET_SIZE})")
     src.add_argument("--channel", choices=CHANNELS, default=None,
                      help="channel of colour noise images to use (default luma; files only)")
     src.add_argument("--resize", action="store_true",
@@ -159,11 +163,15 @@ def _design_pattern(args, **pattern_kw):
 
     given = [o for o, v in (("--preset", args.preset), ("--noise", args.noise), ("--colormap", args.colormap),
                             ("--channel", args.channel), ("--resize", args.resize),
-                            ("--phasor", getattr(args, "phasor", None)), ("--route", getattr(args, "route", None)))
+                            ("--phasor", getattr(args, "phasor", None)), ("--route", getattr(args, "route", None)),
+                            # The design holds its size, and its noises are Gaussian already.
+                            ("--preset-size", args.preset_size != PRESET_SIZE),
+                            ("--no-gaussianize", args.no_gaussianize))
              if v]
     if given:
         raise UsageError(f"--design makes its own inputs: drop {', '.join(given)} or drop --design")
     design = load_design(args.design)
+    check_preset_side(design.size, getattr(args, "max_pixels", DEFAULT_MAX_PIXELS), what="the design's size")
     if args.seed not in (0, design.seed):
         raise UsageError(f"{args.design} holds its seed ({design.seed}): drop --seed {args.seed} or change the "
                          "design's \"seed\"")

@@ -87,10 +87,12 @@ def check_inputs(noises, colormap, max_pixels: int, *, option: str = "--max-pixe
                 f"raise {option} if the machine has the memory")
 
 
-def check_preset_side(side: int, max_pixels: int, *, option: str = "--max-pixels") -> None:
-    """The same bound for a preset's generated examples (two of ``side``² texels at most)."""
+def check_preset_side(side: int, max_pixels: int, *, option: str = "--max-pixels",
+                      what: str = "--preset-size") -> None:
+    """The same bound for generated examples (two of ``side``² texels at most): a preset's
+    (``what`` = ``--preset-size``) or a design's."""
     if side * side > max_pixels:
         peak = estimated_peak_bytes([side * side] * 2)
         raise MicropatternsError(
-            f"--preset-size {side} makes {side * side:,}-pixel examples, more than {option} {max_pixels:,}; "
-            f"building them needs about {peak / 1e9:.1f} GB: use a smaller --preset-size, or raise {option}")
+            f"{what} {side} makes {side * side:,}-pixel examples, more than {option} {max_pixels:,}; "
+            f"building them needs about {peak / 1e9:.1f} GB: make them smaller, or raise {option}")
