@@ -20,6 +20,7 @@ import pytest
 from micropatterns.errors import MicropatternsError
 from micropatterns.export import bake
 from micropatterns.export.bake import bake_arrays, write_bake
+from micropatterns.export.encodings import FULL
 from micropatterns.export.ktx2 import VK_FORMATS, encode_ktx2
 from micropatterns.export.load import load_bake
 from micropatterns.io.atomic import MARKER
@@ -109,7 +110,7 @@ def test_raw_form_names_its_channels():
 
 def test_round_trip_float32_is_exact(pattern, tmp_path):
     m, blobs = bake_arrays(pattern)
-    out = write_bake(pattern, tmp_path / "b", dtype="float32", inputs=["test"])
+    out = write_bake(pattern, tmp_path / "b", dtype="float32", inputs=["test"], settings=FULL)
     lm, lb = load_bake(out)
     assert list(lb) == list(blobs)
     for name, a in blobs.items():
@@ -127,7 +128,7 @@ def test_round_trip_float32_is_exact(pattern, tmp_path):
 
 def test_round_trip_float16_within_half_precision(pattern, tmp_path):
     _, blobs = bake_arrays(pattern)
-    lm, lb = load_bake(write_bake(pattern, tmp_path / "b"))
+    lm, lb = load_bake(write_bake(pattern, tmp_path / "b", settings=FULL))
     assert lm["dtype"] == "float16" and all(e["dtype"] == "float16" for e in lm["files"].values())
     for name, a in blobs.items():
         np.testing.assert_array_equal(lb[name], a.astype(np.float16).astype(np.float32))
@@ -135,7 +136,7 @@ def test_round_trip_float16_within_half_precision(pattern, tmp_path):
 
 
 def test_manifest_is_sorted_and_indented(camo, tmp_path):
-    out = write_bake(camo, tmp_path / "b")
+    out = write_bake(camo, tmp_path / "b", settings=FULL)
     text = (out / "manifest.json").read_text()
     m = json.loads(text)
     assert text == json.dumps(m, sort_keys=True, indent=2) + "\n"
@@ -150,24 +151,24 @@ def test_float16_overflow_is_one_clear_error(tmp_path):
     big = rng.standard_normal((16, 16)) * 1e6
     p = Pattern(NoiseField.from_arrays([big], gaussianize_examples=False), builtin("green"))
     with pytest.raises(MicropatternsError, match="float32") as e:
-        write_bake(p, tmp_path / "b", dtype="float16")
+        write_bake(p, tmp_path / "b", dtype="float16", settings=FULL)
     assert "\n" not in str(e.value)
     assert not (tmp_path / "b").exists() and _siblings(tmp_path / "b") == []
-    load_bake(write_bake(p, tmp_path / "b", dtype="float32"))
+    load_bake(write_bake(p, tmp_path / "b", dtype="float32", settings=FULL))
 
 
 def test_bad_dtype(camo, tmp_path):
     with pytest.raises(MicropatternsError, match="float16 or float32"):
-        write_bake(camo, tmp_path / "b", dtype="float64")
+        write_bake(camo, tmp_path / "b", dtype="float64", settings=FULL)
 
 
 # ------------------------------------------------------------------------------ determinism
 
 @pytest.mark.parametrize("dtype", ["float16", "float32"])
 def test_bakes_are_byte_identical(camo, tmp_path, dtype):
-    a = write_bake(camo, tmp_path / "one", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"})
+    a = write_bake(camo, tmp_path / "one", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"}, settings=FULL)
     again = load_preset("camo", 64)
-    b = write_bake(again, tmp_path / "two" / "nested", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"})
+    b = write_bake(again, tmp_path / "two" / "nested", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"}, settings=FULL)
     fa, fb = _files(a), _files(b)
     # .bin per level (moments, covariance) + table, 3 KTX2, manifest, 2 GLSL includes, example page,
     # three.js module, the output marker (its listing has no date: identical too)
@@ -175,8 +176,8 @@ def test_bakes_are_byte_identical(camo, tmp_path, dtype):
 
 
 def test_other_seed_other_bake(tmp_path):
-    a = _files(write_bake(load_preset("green", 16, seed=1), tmp_path / "a"))
-    b = _files(write_bake(load_preset("green", 16, seed=2), tmp_path / "b"))
+    a = _files(write_bake(load_preset("green", 16, seed=1), tmp_path / "a", settings=FULL))
+    b = _files(write_bake(load_preset("green", 16, seed=2), tmp_path / "b", settings=FULL))
     assert a["manifest.json"] != b["manifest.json"]
 
 
@@ -196,7 +197,7 @@ def test_failed_bake_leaves_nothing(camo, tmp_path, monkeypatch, exc):
     monkeypatch.setattr(bake, "_write_file", failing)
     out = tmp_path / "b"
     with pytest.raises(MicropatternsError if isinstance(exc, OSError) else RuntimeError) as e:
-        write_bake(camo, out)
+        write_bake(camo, out, settings=FULL)
     assert len(calls) == 4
     assert "\n" not in str(e.value)
     assert not out.exists()
@@ -204,7 +205,7 @@ def test_failed_bake_leaves_nothing(camo, tmp_path, monkeypatch, exc):
 
 
 def test_failed_bake_keeps_the_previous_one(camo, tmp_path, monkeypatch):
-    out = write_bake(camo, tmp_path / "b")
+    out = write_bake(camo, tmp_path / "b", settings=FULL)
     before = _files(out)
 
     def failing(path, data):
@@ -212,7 +213,7 @@ def test_failed_bake_keeps_the_previous_one(camo, tmp_path, monkeypatch):
 
     monkeypatch.setattr(bake, "_write_file", failing)
     with pytest.raises(MicropatternsError, match="cannot write the bake"):
-        write_bake(camo, out, dtype="float32")
+        write_bake(camo, out, dtype="float32", settings=FULL)
     assert _files(out) == before and _siblings(out) == ["b"]
 
 
@@ -225,7 +226,7 @@ def _one_line_error(path, match, **kw):
 
 
 def test_load_bake_rejects_damage(green, tmp_path):
-    out = write_bake(green, tmp_path / "b")
+    out = write_bake(green, tmp_path / "b", settings=FULL)
     _one_line_error(tmp_path / "nowhere", "not a directory")
     _one_line_error(tmp_path, "no manifest.json")
 
@@ -345,8 +346,8 @@ def _check_texture(info, entries, blobs, encoded, dtype, colour, channels_key):
                                          ("green", "float16"), ("green", "float32")])
 def test_ktx2_read_by_ktx_parse(which, dtype, camo, green, tmp_path, ktx_parse):
     p = {"camo": camo, "green": green}[which]
-    out = write_bake(p, tmp_path / "b", dtype=dtype)
-    m, blobs, encoded = bake._bake(p, dtype)
+    out = write_bake(p, tmp_path / "b", dtype=dtype, settings=FULL)
+    m, blobs, encoded = bake._bake(p, FULL.with_dtype(dtype))
     k = m["channels"]
     names = ["moments.ktx2", "colour_table.ktx2"] + (["covariance.ktx2"] if k == 2 else [])
     got = ktx_parse([out / n for n in names])
@@ -361,6 +362,37 @@ def test_ktx2_read_by_ktx_parse(which, dtype, camo, green, tmp_path, ktx_parse):
     for n in names:
         info = json.loads((out / "manifest.json").read_text())["ktx2"][n]
         assert info["bytes"] == got[str(out / n)]["fileBytes"]
+
+
+def test_ktx2_zlib_and_srgb8_read_by_ktx_parse(camo, tmp_path, ktx_parse):
+    """A light bake's KTX2 files: ZLIB supercompression (scheme 3) inflated by node's zlib,
+    the sRGB8 table as VK_FORMAT_R8G8B8A8_SRGB with an sRGB transfer and a linear alpha."""
+    import zlib
+
+    from micropatterns.export.encodings import DEFAULT, encode_texels
+
+    settings = DEFAULT.with_(formats=("ktx2",), table="srgb8")
+    out = write_bake(camo, tmp_path / "b", settings=settings)
+    m, blobs, _ = bake._bake(camo, settings)
+    got = ktx_parse([out / "moments.ktx2", out / "colour_table.ktx2"])
+    mom, tab = got[str(out / "moments.ktx2")], got[str(out / "colour_table.ktx2")]
+    assert mom["supercompressionScheme"] == tab["supercompressionScheme"] == 3
+    assert (tab["vkFormat"], tab["typeSize"]) == (43, 1) and tab["rewriteIdentical"]
+    dfd = tab["dfd"]
+    assert (dfd["colorModel"], dfd["colorPrimaries"], dfd["transferFunction"]) == (1, 1, 2)
+    assert [s["channelType"] for s in dfd["samples"]] == [0, 1, 2, 15 | 0x10]
+    assert all((s["bitLength"], s["sampleLower"], s["sampleUpper"]) == (7, 0, 255) for s in dfd["samples"])
+    assert dfd["bytesPlane"][0] == 4
+    table = encode_texels("colour_table", blobs["colour_table"], "srgb8")
+    level = tab["levels"][0]
+    assert level["inflatedSha256"] == hashlib.sha256(table.tobytes()).hexdigest()
+    assert level["uncompressedByteLength"] == level["inflatedLength"] == table.nbytes > level["byteLength"]
+    assert level["first"] == table[0, 0].tolist() and level["last"] == table[-1, -1].tolist()
+    for lv, info in enumerate(mom["levels"]):
+        raw = encode_texels("m", blobs[f"moments_l{lv}"], "float16").tobytes()
+        assert info["inflatedSha256"] == m["files"][f"moments_l{lv}"]["sha256"] == hashlib.sha256(raw).hexdigest()
+        data = (out / "moments.ktx2").read_bytes()[info["byteOffset"]:info["byteOffset"] + info["byteLength"]]
+        assert zlib.decompress(data) == raw
 
 
 def test_ktx2_odd_sizes_read_by_ktx_parse(tmp_path, ktx_parse):
@@ -396,7 +428,7 @@ def _cli(argv):
 def test_cli_bake_preset(tmp_path, capsys):
     from micropatterns.cli.bake import cmd_bake
 
-    _, args = _cli(["bake", "--preset", "green", "--preset-size", "16", "--seed", "3",
+    _, args = _cli(["bake", "--preset", "green", "--preset-size", "16", "--seed", "3", "--full",
                     "--dtype", "float32", "-o", str(tmp_path / "b")])
     args.run(args)
     assert args.run is cmd_bake
@@ -408,7 +440,7 @@ def test_cli_bake_preset(tmp_path, capsys):
     for name, a in ref.items():
         np.testing.assert_array_equal(blobs[name], a)
     out = capsys.readouterr().out
-    assert "moments.ktx2" in out and "manifest.json" in out
+    assert "moments.ktx2" in out and "manifest.json" in out and "GPU bytes" in out
 
 
 def test_cli_bake_files_and_usage(tmp_path, capsys):
@@ -443,11 +475,11 @@ def test_cli_bake_files_and_usage(tmp_path, capsys):
 @pytest.mark.parametrize("dtype, fix", [("float16", "--dtype float32"), ("float32", "drop --no-gaussianize")])
 def test_overflow_names_a_fix_not_already_in_use(dtype, fix):
     """float16 overflow suggests float32; float32 overflow does not suggest float32 again."""
-    from micropatterns.export.ktx2 import _encode
+    from micropatterns.export.encodings import encode_texels
 
     a = np.array([1.0, 1e300 if dtype == "float32" else 1e6])
     with pytest.raises(MicropatternsError) as e:
-        _encode("moments_l0", a, dtype)
+        encode_texels("moments_l0", a, dtype)
     msg = str(e.value)
     assert fix in msg and dtype in msg and "\n" not in msg
     if dtype == "float32":

@@ -11,6 +11,7 @@ from micropatterns.cli import app as cli
 from micropatterns.core.metrics import psnr, psnr_srgb8
 from micropatterns.errors import MicropatternsError
 from micropatterns.export.bake import write_bake
+from micropatterns.export.encodings import FULL
 from micropatterns.export.load import BakedPattern, load_baked_pattern
 from micropatterns.presets import load_preset
 from micropatterns.render.dispatch import render
@@ -21,7 +22,7 @@ from micropatterns.scene import make_view
 @pytest.mark.parametrize("dtype", ["float32", "float16"])
 def test_round_trip_render(tmp_path, preset, dtype):
     pattern = load_preset(preset, 64)
-    baked = load_baked_pattern(write_bake(pattern, tmp_path / "b", dtype=dtype))
+    baked = load_baked_pattern(write_bake(pattern, tmp_path / "b", dtype=dtype, settings=FULL))
     assert isinstance(baked, BakedPattern)
     for camera in ("oblique", "grazing"):
         view = make_view(camera, 64, 48, side=64)
@@ -37,7 +38,7 @@ def test_round_trip_render(tmp_path, preset, dtype):
 
 def test_round_trip_keeps_the_colour_filter(tmp_path):
     pattern = load_preset("camo", 32, colour_filter="correlated")
-    baked = load_baked_pattern(write_bake(pattern, tmp_path / "b", dtype="float32"))
+    baked = load_baked_pattern(write_bake(pattern, tmp_path / "b", dtype="float32", settings=FULL))
     assert baked.colour_filter == "correlated"
     view = make_view("oblique", 48, 32, side=32)
     np.testing.assert_array_equal(render(pattern, view, "filtered", probes=2),

@@ -31,6 +31,7 @@ from micropatterns.core.metrics import psnr_srgb8
 from micropatterns.errors import MicropatternsError
 from micropatterns.export import targets as mp_targets
 from micropatterns.export.bake import bake_arrays, write_bake
+from micropatterns.export.encodings import FULL
 from micropatterns.export.include import INCLUDE_FILES
 from micropatterns.export.load import load_bake, load_baked_pattern
 from micropatterns.gl import glsl as gl_glsl, pattern as gl_pattern
@@ -72,7 +73,7 @@ def bake(tmp_path_factory):
     for tool in mp_targets.TOOLS:
         _tool(tool)
     out = tmp_path_factory.mktemp("targets") / "bake"
-    write_bake(_realtime(load_preset("camo", 128)), out, targets=tuple(INCLUDE_FILES))
+    write_bake(_realtime(load_preset("camo", 128)), out, targets=tuple(INCLUDE_FILES), settings=FULL)
     return out
 
 
@@ -385,12 +386,12 @@ def test_unknown_target_and_missing_tool_are_one_line(tmp_path, capsys, monkeypa
     assert not out.exists()
     with pytest.raises(MicropatternsError, match="spirv-cross.*apt-get install spirv-cross"):
         monkeypatch.setattr(mp_targets.shutil, "which", lambda n: None if n == "spirv-cross" else real(n))
-        write_bake(load_preset("camo", 16), out, targets=("hlsl",))
+        write_bake(load_preset("camo", 16), out, targets=("hlsl",), settings=FULL)
     assert not out.exists()
 
 
 def test_a_bake_without_es300_has_no_example_page(tmp_path):
-    out = write_bake(load_preset("green", 16), tmp_path / "b", targets=("hlsl",))
+    out = write_bake(load_preset("green", 16), tmp_path / "b", targets=("hlsl",), settings=FULL)
     manifest, _ = load_bake(out)
     assert manifest["shaders"]["targets"] == ["hlsl"] and "example" not in manifest["shaders"]
     assert (out / INCLUDE_FILES["hlsl"]).is_file() and not (out / "example").exists()

@@ -4,11 +4,14 @@
 //   node tests/js/check_ktx2.mjs FILE.ktx2 [FILE.ktx2 ...]
 //
 // Per file: the header fields, the data format descriptor, the key/value data (strings),
-// per level its byte offset, length, SHA-256 and first and last texel (decoded as float32
-// or float16 per the DFD's bit length), and whether ktx-parse's own writer reproduces the
-// file byte for byte (a check of the container layout: alignment, padding, ordering).
+// per level its byte offset, length, SHA-256 and first and last texel (decoded as float32,
+// float16 or uint8 per the DFD's bit length; a ZLIB-supercompressed level (scheme 3) is
+// inflated by node's zlib first, and its inflated SHA-256 given too), and whether ktx-parse's
+// own writer reproduces the file byte for byte (a check of the container layout: alignment,
+// padding, ordering).
 import { createHash } from 'node:crypto';
 import { readFileSync } from 'node:fs';
+import { inflateSync } from 'node:zlib';
 import { read, write } from 'ktx-parse';
 
 function half(bits) {
@@ -24,7 +27,7 @@ function texel(view, offset, channels, bytes) {
 	const out = [];
 	for (let c = 0; c < channels; c++) {
 		const at = offset + c * bytes;
-		out.push(bytes === 4 ? view.getFloat32(at, true) : half(view.getUint16(at, true)));
+		out.push(bytes === 4 ? view.getFloat32(at, true) : bytes === 2 ? half(view.getUint16(at, true)) : view.getUint8(at));
 	}
 	return out;
 }
@@ -36,14 +39,17 @@ function describe(path) {
 	const channels = dfd.samples.length;
 	const bytes = (dfd.samples[0].bitLength + 1) / 8;
 	const levels = ktx.levels.map((level) => {
-		const data = level.levelData;
+		const stored = level.levelData;
+		const data = ktx.supercompressionScheme === 3 ? new Uint8Array(inflateSync(stored)) : stored;
 		const view = new DataView(data.buffer, data.byteOffset, data.byteLength);
 		const texelBytes = channels * bytes;
 		return {
-			byteOffset: data.byteOffset,
-			byteLength: data.byteLength,
+			byteOffset: stored.byteOffset,
+			byteLength: stored.byteLength,
 			uncompressedByteLength: Number(level.uncompressedByteLength),
-			sha256: createHash('sha256').update(data).digest('hex'),
+			sha256: createHash('sha256').update(stored).digest('hex'),
+			inflatedSha256: createHash('sha256').update(data).digest('hex'),
+			inflatedLength: data.byteLength,
 			first: texel(view, 0, channels, bytes),
 			last: texel(view, data.byteLength - texelBytes, channels, bytes),
 		};

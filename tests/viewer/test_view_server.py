@@ -26,6 +26,7 @@ from PIL import Image
 from micropatterns.core.colormap import linear_to_srgb
 from micropatterns.core.conventions import GPU_DEFAULT
 from micropatterns.export.bake import write_bake
+from micropatterns.export.encodings import FULL
 from micropatterns.gl import (
     context as gl_context,
     glsl as gl_glsl,
@@ -149,7 +150,7 @@ def test_static_files_and_config(served):
     manifest = json.loads(client.request("GET", init["manifest"])[2])
     for entry in manifest["files"].values():
         status, _, data = client.request("GET", init["base"] + entry["bin"])
-        assert status == 200 and len(data) == int(np.prod(entry["shape"])) * 2
+        assert status == 200 and len(data) == entry["bytes"]
     for inp in init["inputs"]:
         status, headers, data = client.request("GET", inp["url"])
         assert status == 200 and data[:8] == b"\x89PNG\r\n\x1a\n"
@@ -158,7 +159,7 @@ def test_static_files_and_config(served):
 def test_pattern_uniforms_are_gpupatterns(ctx, tmp_path):
     """The uniforms the page gets from the manifest are GPUPattern's for the same pattern."""
     pattern = load_preset("camo", PRESET_SIZE)
-    write_bake(pattern, tmp_path / "b", dtype="float16")
+    write_bake(pattern, tmp_path / "b", dtype="float16", settings=FULL)   # the pattern's own table
     manifest = json.loads((tmp_path / "b" / "manifest.json").read_text())
     sent = viewer_page.pattern_uniforms(manifest)
     gp = gl_pattern.GPUPattern(pattern, ctx)
@@ -434,8 +435,9 @@ def test_bake_directory_is_served_read_only(tmp_path):
         client = Client(server)
         info = json.loads(client.request("GET", "/api/config")[2])["initial"]
         assert info["channels"] == 1 and [i["role"] for i in info["inputs"]] == ["noise1", "colormap"]
-        status, _, data = client.request("GET", info["base"] + "colour_table.bin")
-        assert status == 200 and data == (bake / "colour_table.bin").read_bytes()
+        table = json.loads((bake / "manifest.json").read_text())["files"]["colour_table"]["bin"]
+        status, _, data = client.request("GET", info["base"] + table)
+        assert status == 200 and data == (bake / table).read_bytes()
         # Only the manifest's files: not the KTX2 or anything else put in the directory.
         (bake / "secret.txt").write_text("no")
         for name in ("secret.txt", "moments.ktx2"):

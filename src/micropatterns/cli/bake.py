@@ -14,13 +14,26 @@ import it at the top.
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
+from ..core.colorfilter import DEFAULT_FIRST, DEFAULT_KEEP
 from ..core.conventions import GPU_DEFAULT
 from ..errors import UsageError
-from ..export.bake import write_bake
+from ..export.bake import MANIFEST, write_bake
+from ..export.encodings import (
+    COVARIANCE,
+    DEFAULT,
+    FORMATS,
+    FULL,
+    MOMENT_TEXELS,
+    TABLE_TEXELS,
+    WEB,
+    BakeSettings,
+)
 from ..export.include import DEFAULT_TARGETS, INCLUDE_FILES
 from ..export.load import load_baked_pattern
+from ..export.sizes import size_table
 from ..export.targets import check_targets, parse_targets
 from ..io.atomic import check_output_directory
 from ..io.progress import progress
@@ -51,15 +64,27 @@ Examples:
   # every shader target: GLSL, GLSL ES, WGSL (WebGPU) and HLSL (Unity, Unreal, D3D)
   {_PROG} bake --preset camo --targets {','.join(INCLUDE_FILES)}
 
-Writes into DIR (replaced as a whole, only once everything is written):
-  moments.ktx2        every level of the moment pyramid, RGBA SFLOAT: (E1, E2, V1, V2)
-                      for two noises, (E, V, 0, 0) for one; upload each level, never
-                      generate mipmaps; REPEAT, trilinear
-  covariance.ktx2     two noises only: R SFLOAT, C12, same levels
-  colour_table.ktx2   the pre-filtered colour table atlas, RGBA SFLOAT (alpha 1),
-                      CLAMP_TO_EDGE, bilinear inside each copy
-  *_l<level>.bin, colour_table.bin
-                      the same texels as raw little-endian floats, row 0 first (WebGL)
+  # the smallest download (float16 moments rounded to 6 mantissa bits), and an engine's KTX2
+  {_PROG} bake --preset camo --web -o out/web
+  {_PROG} bake --preset camo --formats ktx2 -o out/engine
+
+  # everything, lossless, as before: KTX2 and .bin, the renderer's own table, uncompressed
+  {_PROG} bake --preset camo --full
+
+Writes into DIR (replaced as a whole, only once everything is written); prints each file's
+bytes on disk and on the GPU, and the totals:
+  moments_l<level>.bin.zlib, colour_table.bin.zlib  (--formats bin, the default)
+                      every level of the moment pyramid, (E1, E2, V1, V2) for two
+                      noises, (E, V, 0, 0) for one, and the pre-filtered colour table
+                      (alpha 1), as little-endian float16 (or float32, or sRGB8 for
+                      --table srgb8), row 0 first, in byte planes then zlib (plain
+                      .bin with --no-compress); the manifest says how each is stored
+  moments.ktx2, colour_table.ktx2  (--formats ktx2)
+                      the same as KTX2 textures (ZLIB supercompression): upload each
+                      level, never generate mipmaps; moments REPEAT, trilinear; table
+                      CLAMP_TO_EDGE, bilinear
+  covariance*         two noises and --colour-filter correlated only (or --covariance
+                      always): C12, same levels
   manifest.json       layout, samplers, noise mean, tiling seed and hash, the table's
                       sigma ladders, estimator settings, per-file shape, dtype, sha256
   micropatterns.glsl  the standalone GLSL 3.30 include: samplers mp_moments, mp_table;
@@ -72,7 +97,7 @@ Writes into DIR (replaced as a whole, only once everything is written):
                       (WebGPU; needs glslangValidator and naga) and HLSL shader model 5.0
                       (D3D11, Unity, Unreal; needs glslangValidator and spirv-cross)
   example/index.html  a WebGL2 page (no build step) that loads the .bin files and the ES
-                      include and renders the plane: serve DIR over HTTP, open example/
+                      include and renders the plane (with .bin files): serve DIR over HTTP, open example/
                       (from file:// browsers refuse its fetches); drag orbits, wheel zooms
   three/micropatterns-three.js
                       an ES module for three.js: await loadMicroPattern(url, renderer)
@@ -100,9 +125,35 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     ba.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
                     help="cap on anisotropic probes along the long footprint edge, baked into the "
                          "include (default: the renderer's quality setting, micropatterns.core.conventions.GPU_DEFAULT)")
-    ba.add_argument("--dtype", choices=("float16", "float32"), default="float16",
-                    help="storage of every texture and .bin file (default float16)")
-    ba.add_argument("--targets", default=",".join(DEFAULT_TARGETS), metavar="LIST",
+    ba.add_argument("--dtype", choices=MOMENT_TEXELS, default=None,
+                    help="storage of the float textures: the pyramids, and the table unless it is srgb8 "
+                         "(default float16)")
+    ba.add_argument("--formats", default=None, metavar="LIST",
+                    help=f"texture files, comma separated, of {', '.join(FORMATS)} (default "
+                         f"{','.join(DEFAULT.formats)}: what the example page, the three.js module, the viewer "
+                         "and render --bake read; ktx2 for engines)")
+    ba.add_argument("--table", choices=TABLE_TEXELS, default=None,
+                    help=f"storage of the colour table (default {DEFAULT.table}: 4 bytes a texel, decoded to "
+                         "linear by the GPU before filtering)")
+    ba.add_argument("--table-first", type=float, default=None, metavar="S",
+                    help=f"sigma of the table's first blurred copy, in colour-map texels (default "
+                         f"{DEFAULT.table_first:g}: one full-size copy fewer per axis than the renderer's "
+                         f"{DEFAULT_FIRST:g})")
+    ba.add_argument("--table-keep", type=float, default=None, metavar="K",
+                    help=f"about K texels per sigma kept by the table's blurred copies (default {DEFAULT_KEEP:g}, "
+                         "as the renderer's)")
+    ba.add_argument("--no-compress", action="store_true",
+                    help="store the texels as they are (default: zlib; .bin files in byte planes)")
+    ba.add_argument("--covariance", choices=COVARIANCE, default=None,
+                    help="auto (default): the covariance pyramid only for the correlated colour filter; always")
+    preset = ba.add_mutually_exclusive_group()
+    preset.add_argument("--web", action="store_true",
+                        help=f"the smallest download: .bin files, float16 moments rounded to {WEB.mantissa_bits} "
+                             "mantissa bits, only the GLSL ES include (unless --targets)")
+    preset.add_argument("--full", action="store_true",
+                        help="everything, lossless: KTX2 and .bin, the float16 table as rendered, uncompressed, "
+                             "the covariance pyramid")
+    ba.add_argument("--targets", default=None, metavar="LIST",
                     help=f"shader includes to write, comma separated, of {', '.join(INCLUDE_FILES)} "
                          f"(default {','.join(DEFAULT_TARGETS)}: no external tool; wgsl and hlsl are translated "
                          "by glslangValidator with naga / spirv-cross)")
@@ -113,12 +164,35 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     return ba
 
 
-def cmd_bake(args) -> None:
-    """Load the pattern of ``args``, write the bake, print one line per file."""
+def bake_settings(args) -> BakeSettings:
+    """The :class:`BakeSettings` of ``args``: ``--web`` / ``--full`` (or the default), then each
+    option given over it."""
+    base = WEB if args.web else FULL if args.full else DEFAULT
+    kw = {}
+    if args.formats is not None:
+        kw["formats"] = tuple(f.strip() for f in args.formats.split(",") if f.strip())
+    for opt, key in (("table", "table"), ("table_first", "table_first"), ("table_keep", "table_keep"),
+                     ("covariance", "covariance")):
+        if getattr(args, opt) is not None:
+            kw[key] = getattr(args, opt)
+    if args.no_compress:
+        kw["compress"] = False
+    base = base.with_(**kw)
+    if args.dtype is not None:
+        base = base.with_dtype(args.dtype)
+        if args.table is not None:
+            base = base.with_(table=args.table)
+    return base
 
-    # Before the slow pattern build: an unknown target or a missing translator, and a folder
-    # micropatterns did not write (issue 16), are refused at once.
-    targets = check_targets(parse_targets(args.targets))
+
+def cmd_bake(args) -> None:
+    """Load the pattern of ``args``, write the bake, print its size table."""
+
+    # Before the slow pattern build: an unknown target or a missing translator, bad settings,
+    # and a folder micropatterns did not write (issue 16), are refused at once.
+    settings = bake_settings(args)
+    default_targets = ("es300",) if args.web else DEFAULT_TARGETS
+    targets = check_targets(parse_targets(args.targets or ",".join(default_targets)))
     check_output_directory(args.out, "bake", force=args.force)
     # An engine renders in real time: the include defaults to the GPU renderer's setting.
     if args.probes is None:
@@ -132,14 +206,12 @@ def cmd_bake(args) -> None:
         pattern.estimator = pattern.estimator.with_(
             probes=args.probes, max_aniso=GPU_DEFAULT["max_aniso"] if args.aniso is None else args.aniso,
             split=GPU_DEFAULT["split"], gradient=GPU_DEFAULT["gradient"])
-        out = write_bake(pattern, args.out, dtype=args.dtype, progress=bar, force=args.force, targets=targets,
+        out = write_bake(pattern, args.out, progress=bar, force=args.force, targets=targets, settings=settings,
                          inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
-    total = 0
-    for p in sorted(q for q in Path(out).rglob("*") if q.is_file()):
-        size = p.stat().st_size
-        total += size
-        print(f"{size:>12,d}  {p.relative_to(out).as_posix()}")
-    print(f"{total:>12,d}  bytes in all; wrote {Path(out) / 'manifest.json'}")
+    manifest = json.loads((Path(out) / MANIFEST).read_text(encoding="utf-8"))
+    for line in size_table(out, manifest):
+        print(line)
+    print(f"wrote {Path(out) / MANIFEST}")
 
 
 #: Options that choose a pattern's inputs: a bake already holds its pattern.

@@ -17,7 +17,7 @@ Memory: a copy blurred by σ needs far fewer texels; copy k is stored at
 ``R / 2^d`` texels per axis with ``d = floor(log2(σ / (keep · h)))`` (h = one map texel),
 all copies packed in one atlas (the layout the GPU uploads as-is).
 
-σ ladder per axis: 0, then ``σ_min · ratio^k`` from half a map texel up to ``σ_max``,
+σ ladder per axis: 0, then ``σ_min · ratio^k`` from half a map texel (``first``) up to ``σ_max``,
 twice the field's global standard deviation (fully averaged: no footprint can exceed it).
 """
 
@@ -32,6 +32,8 @@ from .colormap import Colormap
 
 DEFAULT_RATIO = 2.0
 DEFAULT_KEEP = 2.0
+#: σ of the first blurred copy, in map texels (``σ_min``).
+DEFAULT_FIRST = 0.5
 
 
 def _psi(z: np.ndarray) -> np.ndarray:
@@ -109,9 +111,10 @@ class SigmaAxis:
 
     @classmethod
     def make(cls, n_in: int, lo: float, hi: float, sigma_max: float,
-             ratio: float = DEFAULT_RATIO, keep: float = DEFAULT_KEEP, min_size: int = 4):
+             ratio: float = DEFAULT_RATIO, keep: float = DEFAULT_KEEP, min_size: int = 4,
+             first: float = DEFAULT_FIRST):
         h = (hi - lo) / n_in
-        s_min = 0.5 * h
+        s_min = first * h
         n = 1 + max(1, int(np.ceil(np.log(max(sigma_max, s_min * ratio) / s_min) / np.log(ratio) - 1e-9)) + 1)
         sig = np.concatenate([[0.0], s_min * ratio ** np.arange(n - 1)])
         with np.errstate(divide="ignore"):
@@ -192,7 +195,7 @@ class ColorTable:
 
     @classmethod
     def build(cls, cmap: Colormap, sigma_max, ratio: float = DEFAULT_RATIO,
-              keep: float = DEFAULT_KEEP) -> "ColorTable":
+              keep: float = DEFAULT_KEEP, first: float = DEFAULT_FIRST) -> "ColorTable":
         """Tabulate S for ``cmap``.
 
         Parameters
@@ -205,11 +208,15 @@ class ColorTable:
             Ratio between successive σ copies.
         keep : float
             A copy blurred by σ keeps at least σ/keep... texels per σ: smaller keep = less memory.
+        first : float
+            σ of the first blurred copy in map texels (the ladder's σ_min); 1 instead of ½
+            drops one full-size copy per axis (what a light bake stores).
         """
         res = cmap.resolution
         smax = np.broadcast_to(np.asarray(sigma_max, dtype=np.float64), (cmap.ndim,))
         axes = tuple(
-            SigmaAxis.make(res[a], *cmap.domain[a], float(smax[a]), ratio, keep) for a in range(cmap.ndim)
+            SigmaAxis.make(res[a], *cmap.domain[a], float(smax[a]), ratio, keep, first=first)
+            for a in range(cmap.ndim)
         )
         c = cmap.texels
         if cmap.ndim == 1:

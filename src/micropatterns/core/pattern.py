@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import MicropatternsError
 from .batch import map_points
-from .colorfilter import DEFAULT_KEEP, DEFAULT_RATIO, ColorTable
+from .colorfilter import DEFAULT_FIRST, DEFAULT_KEEP, DEFAULT_RATIO, ColorTable
 from .colormap import Colormap, fold_transforms
 from .correlated import check_filter, colour_filter as apply_colour_filter
 from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, over_footprints, probe_layout, texel_estimate
@@ -79,7 +79,14 @@ class Pattern(HasEstimator):
         self.estimator = EstimatorSettings(probes=probes, max_aniso=max_aniso, colour_filter=colour_filter,
                                            subtexel=subtexel, split=split, gradient=gradient)
         self.field_cmap = fold_transforms(cmap, field.transforms)
-        self.table = ColorTable.build(self.field_cmap, 2.0 * field.std, ratio, keep)
+        self.table = self.build_table(ratio, keep)
+
+    def build_table(self, ratio: float = DEFAULT_RATIO, keep: float = DEFAULT_KEEP,
+                    first: float = DEFAULT_FIRST) -> ColorTable:
+        """The pattern's colour table at another ladder ``ratio``, resolution ``keep`` or first
+        σ ``first`` (:meth:`ColorTable.build`; a bake stores a smaller one): σ up to twice the
+        field's global standard deviation, fully averaged (no footprint can exceed it)."""
+        return ColorTable.build(self.field_cmap, 2.0 * self.field.std, ratio, keep, first)
 
     # ------------------------------------------------------------------ colour of values
     def colour(self, values: np.ndarray) -> np.ndarray:

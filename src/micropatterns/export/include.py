@@ -46,8 +46,8 @@ DEFAULT_TARGETS = ("glsl", "es300")
 GLSL_DIALECTS = {"glsl": "gl330", "es300": "es300"}
 #: Samplers the host binds (left as uniforms), and what to bind.
 SAMPLERS = {
-    "mp_moments": "moments.ktx2 (or moments_l<l>.bin): every level, REPEAT, LINEAR_MIPMAP_LINEAR / LINEAR",
-    "mp_table": "colour_table.ktx2 (or colour_table.bin): CLAMP_TO_EDGE, LINEAR / LINEAR, no mipmaps",
+    "mp_moments": "moments.ktx2 (or moments_l<l>.bin*): every level, REPEAT, LINEAR_MIPMAP_LINEAR / LINEAR",
+    "mp_table": "colour_table.ktx2 (or colour_table.bin*): CLAMP_TO_EDGE, LINEAR / LINEAR, no mipmaps",
     "mp_covariance": "covariance.ktx2: declared for the library's debug paths; never read here, may stay unbound",
 }
 
@@ -147,7 +147,10 @@ def _header(manifest: dict, target: str, defines: dict) -> list[str]:
     est = manifest["estimator"]
     k = int(manifest["channels"])
     version = "#version 330 core" if target == "glsl" else "#version 300 es"
-    cov_line = ("covariance.ktx2 (or covariance_l<l>.bin): BIND IT, the correlated colour filter reads it; "
+    table = manifest.get("files", {}).get("colour_table", {}).get("dtype", manifest["dtype"])
+    storage = ("an sRGB texture (SRGB8_ALPHA8, VK_FORMAT_R8G8B8A8_SRGB): the GPU decodes it to linear before "
+               "it filters; do not decode it here" if table == "srgb8" else f"{table} linear RGB")
+    cov_line = ("covariance.ktx2 (or covariance_l<l>.bin*): BIND IT, the correlated colour filter reads it; "
                 "as mp_moments" if _correlated(manifest) else SAMPLERS["mp_covariance"])
     lines = f"""\
 // {INCLUDE_FILES[target]} — micropatterns filtered pattern, standalone {'GLSL 3.30' if target == 'glsl' else 'GLSL ES 3.00 (WebGL2)'} include.
@@ -164,8 +167,10 @@ def _header(manifest: dict, target: str, defines: dict) -> list[str]:
 //   uniform sampler2D mp_moments;     {SAMPLERS['mp_moments']}
 //                                     RGBA {'(E1, E2, V1, V2)' if k == 2 else '(E, V, 0, 0)'}; upload each stored level, never generate mipmaps.
 //   uniform sampler2D mp_table;       {SAMPLERS['mp_table']}
+//                                     {storage}.
 //   uniform sampler2D mp_covariance;  {cov_line}
-// Rows are uploaded in file order (row 0 = v low), no flip.
+// Rows are uploaded in file order (row 0 = v low), no flip. The .bin files may be compressed: the
+// manifest's files entries say how (encodings; micropatterns.export.encodings).
 //
 // ENTRY POINTS (uv in example periods: [0, 1) spans one example; a pixel covers
 // uv + s*dx + t*dy, s, t in [-1/2, 1/2]):

@@ -9,17 +9,18 @@ import numpy as np
 
 from .. import __version__
 from ..errors import MicropatternsError
+from .encodings import TEXELS, compress, decompress, encode_texels
 
-DTYPES = ("float16", "float32")
-
-#: (dtype, channels) -> (VkFormat number, name).
+#: (texel encoding, channels) -> (VkFormat number, name).
 VK_FORMATS = {
     ("float32", 4): (109, "VK_FORMAT_R32G32B32A32_SFLOAT"),
     ("float16", 4): (97, "VK_FORMAT_R16G16B16A16_SFLOAT"),
     ("float32", 1): (100, "VK_FORMAT_R32_SFLOAT"),
     ("float16", 1): (76, "VK_FORMAT_R16_SFLOAT"),
+    ("srgb8", 4): (43, "VK_FORMAT_R8G8B8A8_SRGB"),
 }
-_LE = {"float16": "<f2", "float32": "<f4"}
+#: supercompressionScheme of each compression (KTX 2.0 §3.12: 3 = ZLIB).
+SUPERCOMPRESSION = {"none": 0, "zlib": 3}
 
 _KTX2_ID = b"\xabKTX 20\xbb\r\n\x1a\n"
 # Khronos data format descriptor constants (khr_df.h).
@@ -27,32 +28,14 @@ _DF_MODEL_RGBSDA = 1
 _DF_PRIMARIES_UNSPECIFIED = 0
 _DF_PRIMARIES_BT709 = 1
 _DF_TRANSFER_LINEAR = 1
+_DF_TRANSFER_SRGB = 2
 _DF_VERSION = 2
 _DF_SAMPLE_FLOAT = 0x80
 _DF_SAMPLE_SIGNED = 0x40
+_DF_SAMPLE_LINEAR = 0x10
 _DF_CHANNEL_ALPHA = 15
 _F32_MINUS_ONE = 0xBF800000
 _F32_ONE = 0x3F800000
-
-
-def _check_dtype(dtype: str) -> str:
-    if dtype not in DTYPES:
-        raise MicropatternsError(f"bake dtype {dtype!r} is unknown: use float16 or float32")
-    return dtype
-
-
-def _encode(name: str, a: np.ndarray, dtype: str) -> bytes:
-    """Little-endian, C-order bytes of ``a`` in ``dtype``; float16 overflow is an error."""
-    with np.errstate(over="ignore", invalid="ignore"):
-        e = np.ascontiguousarray(a, dtype=_LE[dtype])
-    if not np.all(np.isfinite(e)):
-        # The fix depends on the storage already in use: float32 is the widest a bake has.
-        fix = ("bake with --dtype float32" if dtype == "float16" else
-               "rescale the noise examples to a smaller range, or let them be Gaussianised (drop --no-gaussianize)")
-        with np.errstate(invalid="ignore"):
-            top = float(np.nanmax(np.abs(a))) if np.any(~np.isnan(a)) else float("nan")
-        raise MicropatternsError(f"{name} holds values beyond the {dtype} range (|x| up to {top:.6g}): {fix}")
-    return e.tobytes()
 
 
 def _version() -> str:
@@ -65,22 +48,29 @@ def _align(n: int, a: int) -> int:
     return (n + a - 1) // a * a
 
 
-def _dfd(channels: int, channel_bytes: int, primaries: int) -> bytes:
-    """Basic data format descriptor of an unpacked little-endian SFLOAT format."""
+def _dfd(channels: int, channel_bytes: int, primaries: int, srgb: bool = False) -> bytes:
+    """Basic data format descriptor of an unpacked little-endian SFLOAT format, or (``srgb``)
+    of R8G8B8A8_SRGB (unsigned 8-bit, sRGB transfer, alpha linear)."""
     block_size = 24 + 16 * channels
+    transfer = _DF_TRANSFER_SRGB if srgb else _DF_TRANSFER_LINEAR
     words = [
         0,  # vendorId KHRONOS (0) | descriptorType BASICFORMAT (0) << 17
         _DF_VERSION | (block_size << 16),
-        _DF_MODEL_RGBSDA | (primaries << 8) | (_DF_TRANSFER_LINEAR << 16),  # flags 0: straight alpha
+        _DF_MODEL_RGBSDA | (primaries << 8) | (transfer << 16),  # flags 0: straight alpha
         0,  # texel block 1x1x1x1 (stored as dimension - 1)
         channels * channel_bytes,  # bytesPlane0; planes 1..3 = 0
         0,  # bytesPlane4..7
     ]
     for i in range(channels):
         cid = i if i < 3 else _DF_CHANNEL_ALPHA
-        ctype = cid | _DF_SAMPLE_FLOAT | _DF_SAMPLE_SIGNED
         bits = 8 * channel_bytes
-        words += [(i * bits) | ((bits - 1) << 16) | (ctype << 24), 0, _F32_MINUS_ONE, _F32_ONE]
+        if srgb:
+            ctype = cid | (_DF_SAMPLE_LINEAR if cid == _DF_CHANNEL_ALPHA else 0)
+            lower, upper = 0, 255
+        else:
+            ctype = cid | _DF_SAMPLE_FLOAT | _DF_SAMPLE_SIGNED
+            lower, upper = _F32_MINUS_ONE, _F32_ONE
+        words += [(i * bits) | ((bits - 1) << 16) | (ctype << 24), 0, lower, upper]
     body = struct.pack(f"<{len(words)}I", *words)
     return struct.pack("<I", 4 + len(body)) + body
 
@@ -96,7 +86,8 @@ def _kvd(pairs: dict) -> bytes:
     return bytes(out)
 
 
-def encode_ktx2(levels, dtype: str, *, colour: bool = False, metadata: dict | None = None) -> bytes:
+def encode_ktx2(levels, dtype: str, *, colour: bool = False, metadata: dict | None = None,
+                compression: str = "none", mantissa_bits: int = 10) -> bytes:
     """A KTX 2.0 file holding one 2D texture with the given mip levels.
 
     Parameters
@@ -104,22 +95,30 @@ def encode_ktx2(levels, dtype: str, *, colour: bool = False, metadata: dict | No
     levels : list of (h, w, c) arrays
         Level 0 first, each level half the previous one (rounded down, at least 1);
         c = 1 or 4.
-    dtype : {"float16", "float32"}
-        ``VK_FORMAT_R16_SFLOAT``/``R16G16B16A16_SFLOAT`` or the 32-bit ones.
+    dtype : {"float16", "float32", "srgb8"}
+        ``VK_FORMAT_R16_SFLOAT``/``R16G16B16A16_SFLOAT``, the 32-bit ones, or
+        ``VK_FORMAT_R8G8B8A8_SRGB`` (4 channels; :mod:`micropatterns.export.encodings`).
     colour : bool
         BT.709 primaries in the descriptor (linear RGB colours); otherwise unspecified
         (non-colour data). The transfer function is linear either way.
     metadata : dict of str -> str, optional
         Extra key/value pairs (keys must not start with ``KTX``/``ktx``).
+    compression : {"none", "zlib"}
+        Supercompression of every level (scheme 3, ZLIB, for ``zlib``).
+    mantissa_bits : int
+        Mantissa bits kept of float16 texels (:func:`micropatterns.export.encodings.encode_texels`).
 
     Returns
     -------
     bytes
         Identifier, header, level index, DFD, KVD (``KTXorientation`` ``ru``,
         ``KTXwriter`` and ``metadata``), then the level data from the smallest level to
-        level 0, each aligned to lcm(texel size, 4). No supercompression.
+        level 0, each aligned to lcm(texel size, 4) (to 1 when supercompressed).
     """
-    _check_dtype(dtype)
+    if dtype not in TEXELS:
+        raise MicropatternsError(f"KTX2 texel encoding {dtype!r} is unknown: use {', '.join(TEXELS)}")
+    if compression not in SUPERCOMPRESSION:
+        raise MicropatternsError(f"KTX2 compression {compression!r}: use {' or '.join(SUPERCOMPRESSION)}")
     if not levels:
         raise MicropatternsError("a KTX2 texture needs at least one level")
     arrays = [np.asarray(a) for a in levels]
@@ -128,7 +127,7 @@ def encode_ktx2(levels, dtype: str, *, colour: bool = False, metadata: dict | No
     if (dtype, c) not in VK_FORMATS:
         raise MicropatternsError(f"KTX2 textures of {c} channels are not written: use 1 or 4")
     vk, _ = VK_FORMATS[(dtype, c)]
-    nbytes = 2 if dtype == "float16" else 4
+    nbytes = TEXELS[dtype]
     for lv, a in enumerate(arrays):
         want = (max(1, h0 >> lv), max(1, w0 >> lv), c)
         if a.reshape(a.shape[:2] + (-1,)).shape != want:
@@ -138,14 +137,17 @@ def encode_ktx2(levels, dtype: str, *, colour: bool = False, metadata: dict | No
         if key[:3].lower() == "ktx":
             raise MicropatternsError(f"KTX2 metadata key {key!r} is reserved: choose another name")
         kv[key] = value
-    dfd = _dfd(c, nbytes, _DF_PRIMARIES_BT709 if colour else _DF_PRIMARIES_UNSPECIFIED)
+    srgb = dtype == "srgb8"
+    dfd = _dfd(c, nbytes, _DF_PRIMARIES_BT709 if colour or srgb else _DF_PRIMARIES_UNSPECIFIED, srgb)
     kvd = _kvd(kv)
     n = len(arrays)
     dfd_offset = len(_KTX2_ID) + 68 + 24 * n
     kvd_offset = dfd_offset + len(dfd)
-    align = c * nbytes * 4 // math.gcd(c * nbytes, 4)
+    scheme = SUPERCOMPRESSION[compression]
+    align = 1 if scheme else c * nbytes * 4 // math.gcd(c * nbytes, 4)
     pos = kvd_offset + len(kvd)
-    data = [_encode(f"KTX2 level {lv}", a, dtype) for lv, a in enumerate(arrays)]
+    raw = [encode_texels(f"KTX2 level {lv}", a, dtype, mantissa_bits).tobytes() for lv, a in enumerate(arrays)]
+    data = [compress(r, compression) for r in raw]
     offsets = [0] * n
     body = bytearray()
     for lv in range(n - 1, -1, -1):  # smallest level first in the file
@@ -155,7 +157,31 @@ def encode_ktx2(levels, dtype: str, *, colour: bool = False, metadata: dict | No
         offsets[lv] = pos
         body += data[lv]
         pos += len(data[lv])
-    header = struct.pack("<9I", vk, nbytes, w0, h0, 0, 0, 1, n, 0)
+    header = struct.pack("<9I", vk, nbytes, w0, h0, 0, 0, 1, n, scheme)
     index = struct.pack("<4I2Q", dfd_offset, len(dfd), kvd_offset, len(kvd), 0, 0)
-    level_index = b"".join(struct.pack("<3Q", offsets[lv], len(data[lv]), len(data[lv])) for lv in range(n))
+    level_index = b"".join(struct.pack("<3Q", offsets[lv], len(data[lv]), len(raw[lv])) for lv in range(n))
     return _KTX2_ID + header + index + level_index + dfd + kvd + bytes(body)
+
+
+def read_ktx2(data: bytes) -> dict:
+    """The texture of a KTX2 file this module wrote: ``vk_format``, ``width``, ``height`` and
+    ``levels`` (the uncompressed bytes of each level, level 0 first).
+
+    Raises
+    ------
+    MicropatternsError
+        Not a KTX2 file, a supercompression other than none or zlib, a level out of the file.
+    """
+    if len(data) < len(_KTX2_ID) + 68 or not data.startswith(_KTX2_ID):
+        raise MicropatternsError("not a KTX2 file (no KTX 2.0 identifier): bake again")
+    vk, _, w, h, _, _, _, n, scheme = struct.unpack_from("<9I", data, len(_KTX2_ID))
+    names = {v: k for k, v in SUPERCOMPRESSION.items()}
+    if scheme not in names:
+        raise MicropatternsError(f"KTX2 supercompression scheme {scheme} is not read here: use none or zlib")
+    levels = []
+    for lv in range(max(1, n)):
+        off, length, full = struct.unpack_from("<3Q", data, len(_KTX2_ID) + 68 + 24 * lv)
+        if off + length > len(data):
+            raise MicropatternsError(f"KTX2 level {lv} lies beyond the end of the file: it is truncated; bake again")
+        levels.append(decompress(data[off:off + length], names[scheme], size=full))
+    return {"vk_format": vk, "width": w, "height": h, "levels": levels}

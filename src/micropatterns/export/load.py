@@ -14,7 +14,8 @@ from ..core.colorfilter import SigmaAxis
 from ..core.settings import EstimatorSettings, HasEstimator
 from ..errors import MicropatternsError
 from .bake import FORMAT, MANIFEST, VERSION, _sha256
-from .ktx2 import _LE, DTYPES
+from .encodings import TEXELS, decode_texels, decompress, stored_size
+from .ktx2 import read_ktx2
 
 # ------------------------------------------------------------------------------ reading
 
@@ -29,8 +30,18 @@ def _read_error(path: Path, e: OSError) -> MicropatternsError:
     return MicropatternsError(f"cannot read {path}: {e.strerror or type(e).__name__}; check its permissions")
 
 
+def _read(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise MicropatternsError(f"{path} is missing: the bake is incomplete; bake again") from None
+    except OSError as e:
+        raise _read_error(path, e) from None
+
+
 def load_bake(path, *, check_ktx2: bool = True):
-    """Read a bake back: its manifest and its arrays (from the ``.bin`` files).
+    """Read a bake back: its manifest and its arrays (from the ``.bin`` files, else the KTX2
+    ones), decompressed and decoded to float32 (sRGB8: the linear colours a GPU decodes).
 
     Parameters
     ----------
@@ -44,7 +55,8 @@ def load_bake(path, *, check_ktx2: bool = True):
     -------
     manifest : dict
     blobs : dict of str -> float32 ndarray
-        As :func:`bake_arrays` returns them (float16 files widened to float32).
+        As :func:`bake_arrays` returns them (float16 files widened to float32, the sRGB8
+        table decoded to linear RGB).
 
     Raises
     ------
@@ -90,27 +102,30 @@ def load_bake(path, *, check_ktx2: bool = True):
             f"{label} describes {k} channels, side {side} and {nlev} levels, which do not fit: bake again"
         )
     expected = {f"moments_l{lv}": (side >> lv, side >> lv, 4) for lv in range(nlev)}
-    if k == 2:
+    # The covariance pyramid is there when the colour filter reads it (encodings.covariance).
+    if k == 2 and any(n.startswith("covariance_") for n in files):
         expected.update({f"covariance_l{lv}": (side >> lv, side >> lv, 1) for lv in range(nlev)})
     missing = [n for n in expected if n not in files] + ([] if "colour_table" in files else ["colour_table"])
     extra = [n for n in files if n not in expected and n != "colour_table"]
     if missing or extra:
         what = f"lacks {', '.join(missing)}" if missing else f"has unexpected entries {', '.join(extra)}"
         raise MicropatternsError(f"{label} {what}: the manifest is corrupt; bake again")
+    ktx_levels: dict[str, list] = {}
     blobs = {}
     for name in [*expected, "colour_table"]:  # the order of bake_arrays
         entry = files[name]
         try:
-            fname = entry["bin"]
             dtype = entry["dtype"]
             shape = tuple(int(s) for s in entry["shape"])
             digest = entry["sha256"]
-        except (KeyError, TypeError, ValueError):
+            source = entry.get("bin") or entry["ktx2"]
+        except (KeyError, TypeError, ValueError, AttributeError):
             raise MicropatternsError(
-                f"{label}: the entry of {name} lacks bin, dtype, shape or sha256; bake again") from None
-        fname = _plain_name(label, fname, f"file of {name}")
-        if dtype not in DTYPES:
-            raise MicropatternsError(f"{label}: {name} has dtype {dtype!r}: a bake stores float16 or float32")
+                f"{label}: the entry of {name} lacks bin or ktx2, dtype, shape or sha256; bake again") from None
+        source = _plain_name(label, source, f"file of {name}")
+        if dtype not in TEXELS or (dtype == "srgb8" and name != "colour_table"):
+            raise MicropatternsError(f"{label}: {name} has dtype {dtype!r}: a bake stores float16 or float32 "
+                                     "(and srgb8 for the colour table)")
         want = expected.get(name)
         if name == "colour_table":
             ok = len(shape) == 3 and shape[2] == 4 and min(shape) >= 1
@@ -121,22 +136,32 @@ def load_bake(path, *, check_ktx2: bool = True):
                 f"{label}: {name} has shape {list(shape)}, "
                 f"expected {list(want) if want else '[Ny, Nx, 4]'}; bake again"
             )
-        fpath = root / fname
-        try:
-            data = fpath.read_bytes()
-        except FileNotFoundError:
-            raise MicropatternsError(f"{fpath} is missing: the bake is incomplete; bake again") from None
-        except OSError as e:
-            raise _read_error(fpath, e) from None
-        size = int(np.prod(shape)) * (2 if dtype == "float16" else 4)
-        if len(data) != size:
-            raise MicropatternsError(
-                f"{fpath} is {len(data)} bytes, expected {size} ({'x'.join(map(str, shape))} {dtype}): "
-                "it is truncated or from another bake; bake again"
-            )
+        fpath = root / source
+        size = stored_size(shape, dtype)
+        if entry.get("bin"):
+            data = _read(fpath)
+            scheme = entry.get("compression", "none")
+            if scheme == "none" and len(data) != size:
+                raise MicropatternsError(
+                    f"{fpath} is {len(data)} bytes, expected {size} ({'x'.join(map(str, shape))} {dtype}): "
+                    "it is truncated or from another bake; bake again"
+                )
+            try:
+                data = decompress(data, scheme, TEXELS[dtype], shape[-1], size)
+            except MicropatternsError as e:
+                raise MicropatternsError(f"{fpath}: {e}") from None
+        else:
+            if source not in ktx_levels:
+                try:
+                    ktx_levels[source] = read_ktx2(_read(fpath))["levels"]
+                except MicropatternsError as e:
+                    raise MicropatternsError(f"{fpath}: {e}") from None
+            lvls = ktx_levels[source]
+            lv = int(entry.get("ktx2_level", 0))
+            data = lvls[lv] if 0 <= lv < len(lvls) else b""
         if _sha256(data) != digest:
             raise MicropatternsError(f"{fpath} does not match its sha256 in the manifest: it was altered; bake again")
-        blobs[name] = np.frombuffer(data, dtype=_LE[dtype]).reshape(shape).astype(np.float32)
+        blobs[name] = decode_texels(data, dtype, shape)
     if check_ktx2:
         for fname, info in (manifest.get("ktx2") or {}).items():
             fpath = root / _plain_name(label, fname, "KTX2 file")
@@ -231,7 +256,10 @@ class BakedPattern(HasEstimator):
         for lv in range(int(manifest["levels"])):
             m = blobs[f"moments_l{lv}"][..., : 2 * k]
             if k == 2:
-                m = np.concatenate([m, blobs[f"covariance_l{lv}"]], axis=-1)
+                # A bake for the diagonal filter holds no covariance, which only the
+                # correlated filter reads: zeros in its place.
+                cov = blobs.get(f"covariance_l{lv}")
+                m = np.concatenate([m, np.zeros(m.shape[:2] + (1,), np.float32) if cov is None else cov], axis=-1)
             levels.append(np.ascontiguousarray(m))
         noise = manifest["noise"]
         side = int(manifest["example_side"])

@@ -25,6 +25,7 @@ from ..core.pattern import Pattern
 from ..errors import MicropatternsError
 from ..experiments.report import colormap_image, to_display
 from ..export.bake import MANIFEST, write_bake
+from ..export.encodings import DEFAULT
 from ..export.load import load_bake
 from ..io.atomic import atomic_directory, pid_alive, remove_if_orphaned
 from ..presets import PRESETS, preset_inputs, preset_pattern
@@ -40,8 +41,10 @@ DEFAULT_CACHE_BYTES = 1 << 30
 MAX_WAITING_BAKES = 2
 #: Upload fields: the noises, in order, then the colour map.
 UPLOAD_FIELDS = ("noise1", "noise2", "colormap")
-#: Storage of the viewer's bakes: float16 textures are filterable in every WebGL2.
-VIEW_DTYPE = "float16"
+#: What the viewer's bakes hold: the default light bake (.bin files, float16 moments and an
+#: sRGB8 table, filterable in every WebGL2), with the covariance pyramid whatever the filter:
+#: the page toggles the correlated colour filter, which reads it.
+VIEW_BAKE = DEFAULT.with_(covariance="always")
 
 _ID = re.compile(r"^[a-z0-9][a-z0-9-]{0,95}$")
 _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,127}$")
@@ -242,7 +245,7 @@ class Cache:
         # The cache owns its hashed entries (ID = kind + content hash): a rewrite replaces its own.
         with atomic_directory(self.root / pid, kind="view", force=True) as tmp:
             if pattern is not None:
-                write_bake(pattern, tmp / "bake", dtype=VIEW_DTYPE, inputs=source,
+                write_bake(pattern, tmp / "bake", settings=VIEW_BAKE, inputs=source,
                            reserve=lambda n: self._evict(keep=pid, incoming=n))
             (tmp / "inputs").mkdir()
             for _, _, name, data in pictures:

@@ -9,7 +9,8 @@
 // What it holds is read at load time from the bake, never copied here: manifest.json (shapes,
 // dtype, which textures to bind) and the GLSL ES 3.00 include (the shader, this bake's values
 // baked in). What it does for you, and why (the traps of doing it by hand):
-// * the textures come from the .bin files as DataTextures with the samplers the include needs:
+// * the textures come from the .bin files (inflated, in any encoding of the manifest) as DataTextures
+//   with the samplers the include needs:
 //   every stored level of the moment pyramid as mipmaps (never generated: they are not plain
 //   averages), trilinear, repeat, no anisotropy, no colour space (data); the colour table
 //   clamped, bilinear, one level. three's KTX2Loader gives uncompressed float KTX2 files
@@ -66,7 +67,9 @@ export function setSamplers(texture, kind) {
   texture.magFilter = THREE.LinearFilter;
   texture.generateMipmaps = false;     // the stored levels, never the GPU's box filter
   texture.anisotropy = 1;              // the include places its own anisotropic probes
-  texture.colorSpace = THREE.NoColorSpace;   // data: no sRGB decode, not even for the table
+  // Data: no sRGB decode; only an srgb8 table (SRGB8_ALPHA8, already marked so) is decoded by the GPU.
+  const srgbTable = kind === 'table' && texture.colorSpace === THREE.SRGBColorSpace;
+  texture.colorSpace = srgbTable ? THREE.SRGBColorSpace : THREE.NoColorSpace;
   texture.flipY = false;               // row 0 is v low: upload rows in file order
   texture.premultiplyAlpha = false;
   texture.needsUpdate = true;
@@ -92,20 +95,42 @@ function bakeURL(url) {
   return u;
 }
 
-// One texture from the .bin files `names` (level 0 first).
+// A .bin file's texels as the manifest's entry says they are stored (micropatterns.export.encodings):
+// zlib streams inflated by the browser, byte planes (shuffle-zlib) put back into texels.
+const TEXEL_BYTES = { float32: 4, float16: 2, srgb8: 1 };
+const TEXEL_TYPES = { float32: THREE.FloatType, float16: THREE.HalfFloatType, srgb8: THREE.UnsignedByteType };
+async function texels(bytes, file) {
+  let b = new Uint8Array(bytes);
+  if ((file.compression || 'none') !== 'none') {
+    const stream = new Blob([b]).stream().pipeThrough(new DecompressionStream('deflate'));
+    b = new Uint8Array(await new Response(stream).arrayBuffer());
+  }
+  if (file.compression === 'shuffle-zlib') {
+    const item = TEXEL_BYTES[file.dtype], ch = file.shape[2], n = b.length / (item * ch), out = new Uint8Array(b.length);
+    for (let p = 0; p < item * ch; p++) {
+      const at = (p % ch) * item + Math.floor(p / ch), plane = b.subarray(p * n, (p + 1) * n);
+      for (let i = 0; i < n; i++) out[i * ch * item + at] = plane[i];
+    }
+    b = out;
+  }
+  return file.dtype === 'float32' ? new Float32Array(b.buffer) : file.dtype === 'float16' ? new Uint16Array(b.buffer) : b;
+}
+
+// One texture from the .bin files `names` (level 0 first), in the storage the manifest names:
+// float16 / float32, or (the colour table) srgb8, an sRGB texture the GPU decodes to linear.
 async function binTexture(base, manifest, names, kind) {
-  const half = manifest.dtype === 'float16';
   const levels = await Promise.all(names.map(async (name) => {
     const file = manifest.files[name];
-    const bytes = await get(new URL(file.bin, base), 'arrayBuffer');
-    return { data: half ? new Uint16Array(bytes) : new Float32Array(bytes), width: file.shape[1], height: file.shape[0] };
+    const data = await texels(await get(new URL(file.bin, base), 'arrayBuffer'), file);
+    return { data, width: file.shape[1], height: file.shape[0] };
   }));
-  const one = manifest.files[names[0]].shape[2] === 1;
+  const first = manifest.files[names[0]], one = first.shape[2] === 1;
   const tex = new THREE.DataTexture(levels[0].data, levels[0].width, levels[0].height,
-                                    one ? THREE.RedFormat : THREE.RGBAFormat, half ? THREE.HalfFloatType : THREE.FloatType);
+                                    one ? THREE.RedFormat : THREE.RGBAFormat, TEXEL_TYPES[first.dtype]);
   if (kind !== 'table') tex.mipmaps = levels;   // every stored level, as the mip chain
   tex.unpackAlignment = 1;                      // 1x1 and 1-channel levels have rows of 2 bytes
   tex.name = `micropatterns ${kind}`;
+  if (first.dtype === 'srgb8') tex.colorSpace = THREE.SRGBColorSpace;   // SRGB8_ALPHA8: decoded before filtering
   return setSamplers(tex, kind);
 }
 
@@ -177,7 +202,8 @@ export async function loadMicroPattern(url, renderer, options = {}) {
   if (manifest.format !== FORMAT || manifest.version !== VERSION)
     throw new Error(`micropatterns: ${new URL(MANIFEST, base)} is ${manifest.format} version ${manifest.version}; `
                     + `this module reads ${FORMAT} version ${VERSION}: use the module written with the bake`);
-  if (manifest.dtype !== 'float16' && renderer?.extensions && !renderer.extensions.has('OES_texture_float_linear'))
+  const float32 = Object.values(manifest.files).some((f) => f.dtype === 'float32');
+  if (float32 && renderer?.extensions && !renderer.extensions.has('OES_texture_float_linear'))
     throw new Error('micropatterns: a float32 bake needs OES_texture_float_linear, which this renderer lacks: '
                     + 'bake with --dtype float16');
   const { scale = 1, axes = 'x,-z', defines: overrides = {}, filter = 'filtered' } = options;

@@ -120,14 +120,36 @@
     }
   }
 
+  // A .bin file's texels as the manifest's entry says they are stored (micropatterns.export.encodings):
+  // zlib streams inflated by the browser, byte planes (shuffle-zlib) put back into texels.
+  const TEXEL_BYTES = { float32: 4, float16: 2, srgb8: 1 };
+  async function texels(bytes, file) {
+    let b = new Uint8Array(bytes);
+    if ((file.compression || "none") !== "none") {
+      const stream = new Blob([b]).stream().pipeThrough(new DecompressionStream("deflate"));
+      b = new Uint8Array(await new Response(stream).arrayBuffer());
+    }
+    if (file.compression === "shuffle-zlib") {
+      const item = TEXEL_BYTES[file.dtype], ch = file.shape[2], n = b.length / (item * ch), out = new Uint8Array(b.length);
+      for (let p = 0; p < item * ch; p++) {
+        const at = (p % ch) * item + Math.floor(p / ch), plane = b.subarray(p * n, (p + 1) * n);
+        for (let i = 0; i < n; i++) out[i * ch * item + at] = plane[i];
+      }
+      b = out;
+    }
+    return file.dtype === "float32" ? new Float32Array(b.buffer) : file.dtype === "float16" ? new Uint16Array(b.buffer) : b;
+  }
+
   // The bake's texels, as stored: float16 -> HALF_FLOAT into RGBA16F / R16F, float32 ->
-  // FLOAT; 4 channels (moments, colour table) or 1 (the covariance C12).
-  function texelData(buf, dtype, channels) {
+  // FLOAT, srgb8 (the colour table) -> SRGB8_ALPHA8, decoded to linear by the GPU before it
+  // filters; 4 channels (moments, colour table) or 1 (the covariance C12).
+  function texelData(data, dtype, channels) {
     const one = channels === 1;
     const format = one ? gl.RED : gl.RGBA;
+    if (dtype === "srgb8") return { data, type: gl.UNSIGNED_BYTE, internal: gl.SRGB8_ALPHA8, format };
     return dtype === "float16"
-      ? { data: new Uint16Array(buf), type: gl.HALF_FLOAT, internal: one ? gl.R16F : gl.RGBA16F, format }
-      : { data: new Float32Array(buf), type: gl.FLOAT, internal: one ? gl.R32F : gl.RGBA32F, format };
+      ? { data, type: gl.HALF_FLOAT, internal: one ? gl.R16F : gl.RGBA16F, format }
+      : { data, type: gl.FLOAT, internal: one ? gl.R32F : gl.RGBA32F, format };
   }
 
   // Every level of the project's pyramid uploaded as it is: never generateMipmap (the levels
@@ -189,11 +211,11 @@
     const nlev = manifest.levels;
     // Two noises: the covariance pyramid too (the correlated colour filter and lean read it).
     const hasCov = info.channels === 2 && !!files.covariance_l0;
-    const urls = [];
-    for (let l = 0; l < nlev; l++) urls.push(info.base + files[`moments_l${l}`].bin);
-    if (hasCov) for (let l = 0; l < nlev; l++) urls.push(info.base + files[`covariance_l${l}`].bin);
-    urls.push(info.base + files.colour_table.bin);
-    const bufs = await Promise.all(urls.map(fetchBin));
+    const entries = [];
+    for (let l = 0; l < nlev; l++) entries.push(files[`moments_l${l}`]);
+    if (hasCov) for (let l = 0; l < nlev; l++) entries.push(files[`covariance_l${l}`]);
+    entries.push(files.colour_table);
+    const bufs = await Promise.all(entries.map(async (f) => texels(await fetchBin(info.base + f.bin), f)));
     const table = bufs.pop();
     const covBufs = hasCov ? bufs.splice(nlev, nlev) : [];
     const sh = info.shaders;
@@ -806,6 +828,8 @@
       error("this WebGL2 cannot render to float textures (EXT_color_buffer_float): the viewer needs it");
       return;
     }
+    // A float32 bake's textures filter only with this (float16 and srgb8 ones always do).
+    gl.getExtension("OES_texture_float_linear");
     // The reference sums its passes by blending: 32-bit float blending needs EXT_float_blend.
     targetFormat = gl.getExtension("EXT_float_blend") ? gl.RGBA32F : gl.RGBA16F;
     const dbg = gl.getExtension("WEBGL_debug_renderer_info");
