@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from micropatterns.export.encodings import DEFAULT, WEB
 from micropatterns.experiments.bake_error import BASELINE, bake_error, variant_pattern
+from micropatterns.export.encodings import DEFAULT, WEB
 from micropatterns.presets import load_preset
 
 

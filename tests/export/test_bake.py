@@ -121,7 +121,8 @@ def test_round_trip_float32_is_exact(pattern, tmp_path):
                                else {"moments.ktx2", "colour_table.ktx2"})
     rest = {k: v for k, v in lm.items() if k not in ("ktx2", "inputs")}
     assert rest == json.loads(json.dumps(m))
-    expected = ({e["bin"] for e in m["files"].values()} | set(lm["ktx2"]) | {"manifest.json", "example", "three"}
+    expected = ({e["bin"] for e in m["files"].values()} | set(lm["ktx2"]) | {"manifest.json", "example", "three",
+                                                                            m["shaders"]["bin_decoder"]}
                 | {m["shaders"][t] for t in m["shaders"]["targets"]} | {MARKER})
     assert set(p.name for p in out.iterdir()) == expected
 
@@ -171,8 +172,8 @@ def test_bakes_are_byte_identical(camo, tmp_path, dtype):
     b = write_bake(again, tmp_path / "two" / "nested", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"}, settings=FULL)
     fa, fb = _files(a), _files(b)
     # .bin per level (moments, covariance) + table, 3 KTX2, manifest, 2 GLSL includes, example page,
-    # three.js module, the output marker (its listing has no date: identical too)
-    assert fa == fb and len(fa) == 2 * 7 + 1 + 3 + 1 + 2 + 1 + 1 + 1
+    # three.js module, .bin decoder, the output marker (its listing has no date: identical too)
+    assert fa == fb and len(fa) == 2 * 7 + 1 + 3 + 1 + 2 + 1 + 1 + 1 + 1
 
 
 def test_other_seed_other_bake(tmp_path):

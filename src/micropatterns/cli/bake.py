@@ -133,11 +133,11 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
                          f"{','.join(DEFAULT.formats)}: what the example page, the three.js module, the viewer "
                          "and render --bake read; ktx2 for engines)")
     ba.add_argument("--table", choices=TABLE_TEXELS, default=None,
-                    help=f"storage of the colour table (default {DEFAULT.table}: 4 bytes a texel, decoded to "
-                         "linear by the GPU before filtering)")
+                    help=f"storage of the colour table (default {DEFAULT.table}; srgb8: 4 bytes a texel, decoded "
+                         "to linear by the GPU before filtering, coarser for smooth maps)")
     ba.add_argument("--table-first", type=float, default=None, metavar="S",
                     help=f"sigma of the table's first blurred copy, in colour-map texels (default "
-                         f"{DEFAULT.table_first:g}: one full-size copy fewer per axis than the renderer's "
+                         f"{DEFAULT.table_first:g}: two full-size copies per axis fewer than the renderer's "
                          f"{DEFAULT_FIRST:g})")
     ba.add_argument("--table-keep", type=float, default=None, metavar="K",
                     help=f"about K texels per sigma kept by the table's blurred copies (default {DEFAULT_KEEP:g}, "

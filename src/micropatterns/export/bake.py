@@ -29,7 +29,8 @@ float16 pyramids, a float16 table of two full-size copies per axis, zlib; ``--we
   (WebGPU) and ``micropatterns.hlsl`` (shader model 5.0), translated from it
   (:mod:`micropatterns.export.targets`); the manifest's ``shaders`` lists what was written.
 * ``example/index.html`` — a WebGL2 page that loads the ``.bin`` files and the ES include
-  and renders the plane (package data ``example_page/index.html``); with ``.bin`` files only.
+  and renders the plane; with ``.bin`` files only, as ``micropatterns-bin.js``, the ``.bin``
+  decoder it imports (:mod:`micropatterns.export.web`).
 * ``three/micropatterns-three.js`` — an ES module for three.js that loads the same files
   into textures and a ready material (:mod:`micropatterns.export.three`); the same.
 
@@ -63,6 +64,7 @@ from .include import DEFAULT_TARGETS, INCLUDE_FILES
 from .ktx2 import VK_FORMATS, encode_ktx2
 from .targets import check_targets, parse_targets, target_files
 from .three import THREE_FILE, three_module
+from .web import BIN_JS, bin_js, example_page
 
 FORMAT = "micropatterns-bake"
 #: 2: the estimator block records capped_probe_widths (capped footprints changed then).
@@ -108,14 +110,16 @@ def _shaders(targets, bins: bool = True) -> dict:
     ``bins``: the bake has ``.bin`` files."""
     # The example page and the three.js module draw with the ES include and read the .bin
     # files: without both, neither.
-    page = {"example": "example/index.html", "three": THREE_FILE} if "es300" in targets and bins else {}
+    page = ({"example": "example/index.html", "three": THREE_FILE, "bin_decoder": BIN_JS}
+            if "es300" in targets and bins else {})
     return {
         "targets": list(targets),
         **{t: INCLUDE_FILES[t] for t in targets},
         **page,
         "about": "standalone shader includes, one per target (samplers mp_moments, mp_table; entry points "
                  "mp_filtered, mp_filtered_grad, mp_unfiltered; see each file's header), a WebGL2 page "
-                 "that renders the bake and a three.js ES module (loadMicroPattern: textures and a material)",
+                 "that renders the bake, a three.js ES module (loadMicroPattern: textures and a material) "
+                 "and the ES module both import to decode the .bin files (texels(bytes, entry))",
     }
 
 
@@ -417,7 +421,7 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
     ktx_info = {}
     # The rest of the steps: the KTX2 textures, then each file written (textures, includes,
     # example page and three.js module (with es300), .bin files, manifest).
-    add_work(bar, len(encoded) + 2 * len(textures) + len(targets) + 1 + 2 * ("example" in manifest["shaders"]))
+    add_work(bar, len(encoded) + 2 * len(textures) + len(targets) + 1 + 3 * ("example" in manifest["shaders"]))
     for fname in sorted(textures):
         bar.set_postfix_str(f"KTX2 {fname}")
         bar.update()
@@ -444,6 +448,7 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
     shaders = target_files(manifest, targets)
     page = example_page() if "example" in manifest["shaders"] else None
     three = three_module(FORMAT, VERSION, MANIFEST) if page is not None else b""
+    decoder = bin_js() if page is not None else b""
     out = Path(os.fspath(out_dir))
     bar.set_postfix_str("write files")
 
@@ -453,7 +458,8 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
 
     if reserve is not None:
         reserve(sum(map(len, ktx.values())) + sum(len(t.encode("utf-8")) for t in shaders.values())
-                + len(page or b"") + len(three) + sum(map(len, encoded.values())) + len(text.encode("utf-8")))
+                + len(page or b"") + len(three) + len(decoder) + sum(map(len, encoded.values()))
+                + len(text.encode("utf-8")))
     with atomic_directory(out, kind="bake", force=force) as tmp:
         try:
             for fname, data in ktx.items():
@@ -465,6 +471,7 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
                 write(tmp / manifest["shaders"]["example"], page)
                 (tmp / THREE_FILE).parent.mkdir()
                 write(tmp / THREE_FILE, three)
+                write(tmp / BIN_JS, decoder)
             for name, data in encoded.items():
                 write(tmp / manifest["files"][name]["bin"], data)
             write(tmp / MANIFEST, text.encode("utf-8"))
@@ -474,10 +481,3 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
                 "its permissions and the free space"
             ) from None
     return out
-
-
-def example_page() -> bytes:
-    """The bake's ``example/index.html``: a self-contained WebGL2 page (package data
-    ``example_page/index.html``) that loads ``../manifest.json``, the ``.bin`` files and
-    ``../micropatterns_es300.glsl`` and renders the plane."""
-    return (Path(__file__).with_name("example_page") / "index.html").read_bytes()

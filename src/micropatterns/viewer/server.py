@@ -9,7 +9,8 @@ uniforms and handles interaction.
 
 Routes (all JSON unless noted):
 
-* ``GET /``, ``GET /viewer.js`` ... — the viewer's static files (only those).
+* ``GET /``, ``GET /viewer.js`` ... — the viewer's static files (only those), and
+  ``/micropatterns-bin.js``, the bakes' ``.bin`` decoder (:data:`micropatterns.export.web.BIN_JS`).
 * ``GET /api/config`` — presets, camera presets (:data:`micropatterns.scene.CAMERAS`),
   modes, colour filters, shading modes and their lighting (:class:`micropatterns.shading.
   Lighting`), sky colour, defaults and the initial pattern.
@@ -51,6 +52,7 @@ from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 from ..errors import MicropatternsError
+from ..export.web import BIN_JS, bin_js_path
 from . import gate
 from .cache import MAX_UPLOAD, Cache, ViewerError
 from .page import config, page_pattern
@@ -230,7 +232,7 @@ class _Handler(BaseHTTPRequestHandler):
             if segs == [""]:
                 segs = ["index.html"]
             if len(segs) == 1 and segs[0] in self.server.static:
-                path = VIEWER_DIR / segs[0]
+                path = self.server.static[segs[0]]
                 ctype = mimetypes.guess_type(path.name)[0] or "application/octet-stream"
                 if ctype.startswith("text/") or ctype.endswith("javascript"):
                     ctype += "; charset=utf-8"
@@ -386,7 +388,8 @@ class ViewerServer(ThreadingHTTPServer):
         self.verbose = verbose
         self.defaults = dict(defaults or {})
         self.lighting = lighting
-        self.static = {p.name for p in VIEWER_DIR.iterdir() if p.is_file() and not p.name.startswith(".")}
+        self.static = {p.name: p for p in VIEWER_DIR.iterdir() if p.is_file() and not p.name.startswith(".")}
+        self.static[BIN_JS] = bin_js_path()   # the bakes' .bin decoder, the same file a bake holds
         self._thread = None
         self._slots = threading.BoundedSemaphore(MAX_CONNECTIONS)
         self._uploads = threading.BoundedSemaphore(MAX_UPLOADS)

@@ -28,6 +28,8 @@
 //   horizon, but the exact derivative of the pixel's ray meeting its triangle's plane (below).
 
 import * as THREE from 'three';
+// The .bin files' decoder (every encoding of the manifest), written by the bake beside manifest.json.
+import { texels } from '../micropatterns-bin.js';
 
 // The bake format this module reads, from micropatterns.export.bake (filled in by the bake).
 const FORMAT = "@FORMAT@";
@@ -95,26 +97,7 @@ function bakeURL(url) {
   return u;
 }
 
-// A .bin file's texels as the manifest's entry says they are stored (micropatterns.export.encodings):
-// zlib streams inflated by the browser, byte planes (shuffle-zlib) put back into texels.
-const TEXEL_BYTES = { float32: 4, float16: 2, srgb8: 1 };
 const TEXEL_TYPES = { float32: THREE.FloatType, float16: THREE.HalfFloatType, srgb8: THREE.UnsignedByteType };
-async function texels(bytes, file) {
-  let b = new Uint8Array(bytes);
-  if ((file.compression || 'none') !== 'none') {
-    const stream = new Blob([b]).stream().pipeThrough(new DecompressionStream('deflate'));
-    b = new Uint8Array(await new Response(stream).arrayBuffer());
-  }
-  if (file.compression === 'shuffle-zlib') {
-    const item = TEXEL_BYTES[file.dtype], ch = file.shape[2], n = b.length / (item * ch), out = new Uint8Array(b.length);
-    for (let p = 0; p < item * ch; p++) {
-      const at = (p % ch) * item + Math.floor(p / ch), plane = b.subarray(p * n, (p + 1) * n);
-      for (let i = 0; i < n; i++) out[i * ch * item + at] = plane[i];
-    }
-    b = out;
-  }
-  return file.dtype === 'float32' ? new Float32Array(b.buffer) : file.dtype === 'float16' ? new Uint16Array(b.buffer) : b;
-}
 
 // One texture from the .bin files `names` (level 0 first), in the storage the manifest names:
 // float16 / float32, or (the colour table) srgb8, an sRGB texture the GPU decodes to linear.

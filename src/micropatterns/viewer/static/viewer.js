@@ -120,26 +120,6 @@
     }
   }
 
-  // A .bin file's texels as the manifest's entry says they are stored (micropatterns.export.encodings):
-  // zlib streams inflated by the browser, byte planes (shuffle-zlib) put back into texels.
-  const TEXEL_BYTES = { float32: 4, float16: 2, srgb8: 1 };
-  async function texels(bytes, file) {
-    let b = new Uint8Array(bytes);
-    if ((file.compression || "none") !== "none") {
-      const stream = new Blob([b]).stream().pipeThrough(new DecompressionStream("deflate"));
-      b = new Uint8Array(await new Response(stream).arrayBuffer());
-    }
-    if (file.compression === "shuffle-zlib") {
-      const item = TEXEL_BYTES[file.dtype], ch = file.shape[2], n = b.length / (item * ch), out = new Uint8Array(b.length);
-      for (let p = 0; p < item * ch; p++) {
-        const at = (p % ch) * item + Math.floor(p / ch), plane = b.subarray(p * n, (p + 1) * n);
-        for (let i = 0; i < n; i++) out[i * ch * item + at] = plane[i];
-      }
-      b = out;
-    }
-    return file.dtype === "float32" ? new Float32Array(b.buffer) : file.dtype === "float16" ? new Uint16Array(b.buffer) : b;
-  }
-
   // The bake's texels, as stored: float16 -> HALF_FLOAT into RGBA16F / R16F, float32 ->
   // FLOAT, srgb8 (the colour table) -> SRGB8_ALPHA8, decoded to linear by the GPU before it
   // filters; 4 channels (moments, colour table) or 1 (the covariance C12).
@@ -215,6 +195,8 @@
     for (let l = 0; l < nlev; l++) entries.push(files[`moments_l${l}`]);
     if (hasCov) for (let l = 0; l < nlev; l++) entries.push(files[`covariance_l${l}`]);
     entries.push(files.colour_table);
+    // The bake's own decoder of its .bin files (micropatterns.export, served at /micropatterns-bin.js).
+    const { texels } = await import("/micropatterns-bin.js");
     const bufs = await Promise.all(entries.map(async (f) => texels(await fetchBin(info.base + f.bin), f)));
     const table = bufs.pop();
     const covBufs = hasCov ? bufs.splice(nlev, nlev) : [];

@@ -1,0 +1,35 @@
+"""The web files of a bake with ``.bin`` files: the example page and the ``.bin`` decoder.
+
+* ``example/index.html`` — a self-contained WebGL2 page (package data
+  ``example_page/index.html``) that loads ``../manifest.json``, the ``.bin`` files and
+  ``../micropatterns_es300.glsl`` and renders the plane.
+* ``micropatterns-bin.js`` (:data:`BIN_JS`) — an ES module (package data ``bin_texels.js``):
+  ``texels(bytes, entry)`` gives a ``.bin`` file's texels in every encoding of the manifest
+  (:mod:`micropatterns.export.encodings`), as the typed array WebGL uploads. The example
+  page, the three.js module and the viewer (which serves the same file) import it: one
+  decoder for every browser reader.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["BIN_JS", "bin_js_path", "bin_js", "example_page"]
+
+#: The decoder's file name in a bake (beside ``manifest.json``) and in the viewer.
+BIN_JS = "micropatterns-bin.js"
+
+
+def bin_js_path() -> Path:
+    """The package data file of :data:`BIN_JS`."""
+    return Path(__file__).with_name("bin_texels.js")
+
+
+def bin_js() -> bytes:
+    """The bytes of :data:`BIN_JS`, the same for every bake."""
+    return bin_js_path().read_bytes()
+
+
+def example_page() -> bytes:
+    """The bake's ``example/index.html`` (package data ``example_page/index.html``)."""
+    return (Path(__file__).with_name("example_page") / "index.html").read_bytes()
