@@ -143,6 +143,15 @@ def test_every_encoding_reads_back_against_float32(camo, tmp_path, name):
             assert (out / e["bin"]).stat().st_size == e["bytes"]
 
 
+def test_viewer_refuses_a_ktx2_only_bake(camo, tmp_path):
+    from micropatterns.viewer.cache import Cache
+
+    out = write_bake(camo, tmp_path / "k", settings=ENCODINGS["ktx2"])
+    with pytest.raises(MicropatternsError, match="KTX2 textures only.*--formats bin") as e:
+        Cache(tmp_path / "cache").add_bake(out)
+    assert "\n" not in str(e.value)
+
+
 def test_correlated_bakes_keep_the_covariance(tmp_path):
     p = load_preset("camo", 16, colour_filter="correlated")
     m, blobs = load_bake(write_bake(p, tmp_path / "c"))

@@ -349,6 +349,10 @@ class Cache:
 
         src = Path(os.fspath(path)).resolve()
         manifest, blobs = load_bake(src, check_ktx2=False)
+        if not all(f.get("bin") for f in manifest["files"].values()):
+            # The page uploads .bin files; a KTX2-only bake (bake --formats ktx2) has none.
+            raise MicropatternsError(f"{src} holds KTX2 textures only: the viewer reads .bin files; "
+                                     "bake it again with --formats bin (or ktx2,bin)")
         digest = hashlib.sha256((src / MANIFEST).read_bytes()).hexdigest()[:20]
         pid = f"bake-{digest}"
         with self._lock:
@@ -371,7 +375,7 @@ class Cache:
             raise ViewerError("not found", HTTPStatus.NOT_FOUND)
         if sub == "bake":
             root = self.bake_dir(pid)
-            allowed = {MANIFEST} | {f["bin"] for f in self.manifest(pid).get("files", {}).values()}
+            allowed = {MANIFEST} | {f["bin"] for f in self.manifest(pid).get("files", {}).values() if f.get("bin")}
         else:
             root = self.root / pid / "inputs"
             allowed = {p["file"] for p in self.entry(pid)["inputs"]}
