@@ -226,8 +226,10 @@ def test_downloaded_design_bakes_the_downloaded_bytes(ui, tmp_path, capsys):
         page.click("#d-download-bake")
     assert d2.value.suggested_filename == f"{ui.pattern()}.zip"
     zipped = _zip_files(Path(d2.value.path()).read_bytes())
-    assert page.text_content("#d-command") == "micropatterns bake --design design.json -o out/design"
-    assert main(["bake", "--design", str(design), "-o", str(tmp_path / "out"), "-q"]) == 0
+    command = page.text_content("#d-command").split()
+    assert command[:4] == ["micropatterns", "bake", "--design", "design.json"] and command[-2:] == ["-o", "out/design"]
+    # The page's own command, run as it says.
+    assert main(["bake", "--design", str(design), *command[4:-2], "-o", str(tmp_path / "out"), "-q"]) == 0
     baked = {p.relative_to(tmp_path / "out").as_posix(): p.read_bytes()
              for p in (tmp_path / "out").rglob("*") if p.is_file()}
     assert sorted(zipped) == sorted(baked)

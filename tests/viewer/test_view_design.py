@@ -50,7 +50,7 @@ def test_design_bakes_once_and_says_how_to_reproduce_it(served):
     info = json.loads(body)
     assert info["id"].startswith("design-") and info["channels"] == 2 and info["side"] == 64
     assert info["design"]["noise"]["correlation"] == 0.3 and info["design"]["colormap"]["resolution"] == 32
-    assert info["command"] == "micropatterns bake --design design.json -o out/design"
+    assert info["command"] == "micropatterns bake --design design.json --covariance always -o out/design"
     assert info["download"] == f"/cache/{info['id']}/download/bake.zip"
     assert [i["role"] for i in info["inputs"]] == ["noise1", "noise2", "colormap"]
     # The same design (spelled differently) is the same cached pattern.
@@ -70,7 +70,9 @@ def test_bake_zip_is_the_cli_bake(served, tmp_path, capsys):
     z = zipfile.ZipFile(io.BytesIO(data))
     got = {n.split("/", 1)[1]: z.read(n) for n in z.namelist()}
     (tmp_path / "design.json").write_text(json.dumps(DESIGN), encoding="utf-8")
-    assert main(["bake", "--design", str(tmp_path / "design.json"), "-o", str(tmp_path / "bake"), "-q"]) == 0
+    command = info["command"].split()      # the page's own command line, run as it says
+    assert main(["bake", "--design", str(tmp_path / "design.json"), *command[4:-2], "-o", str(tmp_path / "bake"),
+                 "-q"]) == 0
     want = {p.relative_to(tmp_path / "bake").as_posix(): p.read_bytes()
             for p in (tmp_path / "bake").rglob("*") if p.is_file()}
     assert sorted(got) == sorted(want) and got == want

@@ -20,8 +20,9 @@ from ..design.palette import palette_keys, palette_stops
 from ..design.spec import Design, parse_design
 from ..errors import MicropatternsError
 from ..experiments.report import colormap_image, to_display
+from ..export.encodings import DEFAULT
 from ..presets import PRESETS, preset_inputs
-from .cache import Cache, ViewerError, _check_pixels, _pictures, image_kind
+from .cache import VIEW_BAKE, Cache, ViewerError, _check_pixels, _pictures, image_kind
 
 #: Side of a design's noise pictures at most (the inputs panel).
 PICTURE_SIDE = 256
@@ -38,7 +39,9 @@ def command_line(settings: dict) -> str:
     """The command that bakes the same bytes as the page's 'download bake' of a design saved
     as ``design.json`` (the cache's moment form, when it is not the default)."""
     form = "" if settings["form"] == "centred" else f" --moments {settings['form']}"
-    return f"micropatterns bake --design design.json{form} -o out/design"
+    # The cache bakes with VIEW_BAKE (the covariance always: the page can switch filters).
+    cov = "" if VIEW_BAKE.covariance == DEFAULT.covariance else f" --covariance {VIEW_BAKE.covariance}"
+    return f"micropatterns bake --design design.json{form}{cov} -o out/design"
 
 
 def bake_design(cache: Cache, text) -> dict:
