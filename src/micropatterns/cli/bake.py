@@ -126,9 +126,10 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     raw = argparse.RawDescriptionHelpFormatter
     ba = subparsers.add_parser(
         "bake", help="export a pattern's textures and manifest for engines (KTX2 + raw .bin)",
-        description="Export a pattern's GPU data — moment pyramid, covariance, colour table — as KTX2 "
-                    "textures, raw little-endian .bin files for WebGL and a manifest.json that says how "
-                    "to sample them.",
+        description="Export a pattern's GPU data — moment pyramid, colour table, covariance when the "
+                    "colour filter needs it — as .bin files (compressed; the web pages, three.js and "
+                    "render --bake read them) and/or KTX2 textures (engines), with a manifest.json that says "
+                    "how to sample them and a table of their bytes on disk and on the GPU.",
         epilog=_BAKE_EXAMPLES, formatter_class=raw)
     add_pattern_arguments(ba, probes_default=None)
     ba.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
