@@ -285,9 +285,13 @@ def test_rebake_time_after_a_slider_change(ui):
             page.focus("#d-noise2-scale")
             ui.edit(lambda: page.keyboard.press("ArrowRight"))
             st = ui.design()
-            rows.append({"total_ms": round(st["lastBakeMs"]), "server_ms": round(st["lastServerMs"])})
+            rows.append({"total_ms": round(st["lastBakeMs"]), "server_ms": round(st["lastServerMs"]),
+                         "stages": st["stagesSeen"]})
         timings[f"{size}"] = rows
     chromium.ARTIFACTS.mkdir(exist_ok=True)
     (chromium.ARTIFACTS / "design_rebake.json").write_text(json.dumps(timings, indent=1), encoding="utf-8")
     print(timings)
     assert all(r["total_ms"] < 30_000 for rows in timings.values() for r in rows)
+    # Past a second the page shows the server's stages (polled every 200 ms), not a bare wait.
+    slow = [r for rows in timings.values() for r in rows if r["server_ms"] > 1000]
+    assert all(r["stages"] for r in slow), timings

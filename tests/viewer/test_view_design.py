@@ -165,3 +165,30 @@ def _huge_png_header(im) -> bytes:
     buf = io.BytesIO()
     im.save(buf, format="PNG")
     return patch_png_size(buf.getvalue(), 8192, 8192)
+
+
+def test_progress_reports_the_bake_in_hand(tmp_path):
+    """GET /api/progress's source: the cache's BakeProgress goes through the bake's stages,
+    ends with every step done, and is idle after."""
+    from micropatterns.viewer import cache as viewer_cache
+
+    cache = viewer_cache.Cache(tmp_path / "c", preset_size=32)
+    seen = []
+    real = cache.progress.update
+
+    def update(n=1):
+        real(n)
+        seen.append(cache.progress.snapshot())
+    cache.progress.update = update
+    assert cache.progress.snapshot()["baking"] is False
+    cache.preset("green")
+    assert seen and all(s["baking"] for s in seen)
+    assert any(s["stage"].startswith("encode") for s in seen) and seen[-1]["stage"] == "write files"
+    assert seen[-1]["done"] == seen[-1]["total"] > 0
+    assert cache.progress.snapshot() == {"baking": False, "stage": "", "done": 0, "total": 0, "seconds": 0.0}
+
+
+def test_progress_route_answers_while_idle(served):
+    _, client, _ = served
+    status, _, body = client.request("GET", "/api/progress")
+    assert status == 200 and json.loads(body)["baking"] is False

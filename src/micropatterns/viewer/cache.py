@@ -29,6 +29,7 @@ from ..export.encodings import DEFAULT
 from ..export.load import load_bake
 from ..io.atomic import atomic_directory, pid_alive, remove_if_orphaned
 from ..presets import PRESETS, preset_inputs, preset_pattern
+from .progress import BakeProgress
 
 #: Largest request body accepted (an upload of two noises and a colour map).
 MAX_UPLOAD = 32 * 1024 * 1024
@@ -180,6 +181,7 @@ class Cache:
         self._count_lock = threading.Lock()    # guards _waiting
         self._waiting = 0
         self._pinned: set[str] = set()
+        self.progress = BakeProgress()     # the bake in hand (GET /api/progress)
         self._external: dict[str, Path] = {}   # id -> a user's bake directory (read only)
         self._sweep()
 
@@ -221,8 +223,10 @@ class Cache:
             with self._count_lock:
                 self._waiting -= 1
         try:
+            self.progress.start()
             yield
         finally:
+            self.progress.finish()
             self._lock.release()
 
     def _evict(self, keep: str, incoming: int = 0) -> None:
@@ -282,6 +286,7 @@ class Cache:
         with atomic_directory(self.root / pid, kind="view", force=True) as tmp:
             if pattern is not None:
                 write_bake(pattern, tmp / "bake", settings=VIEW_BAKE, inputs=source if inputs is None else inputs,
+                           progress=self.progress,
                            reserve=lambda n: self._evict(keep=pid, incoming=n))
             (tmp / "inputs").mkdir()
             for _, _, name, data in pictures:

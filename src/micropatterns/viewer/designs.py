@@ -63,7 +63,9 @@ def bake_design(cache: Cache, text) -> dict:
 
 
 def _store(cache: Cache, pid: str, design: Design, settings: dict) -> None:
+    cache.progress.set_postfix_str("generating the noises")
     examples = design_examples(design)
+    cache.progress.set_postfix_str("building the pattern (moments, colour table)")
     pattern = design_pattern(design, examples, form=settings["form"])
     # What `micropatterns bake` records: the real-time estimator and the inputs' names.
     pattern.estimator = pattern.estimator.realtime()

@@ -11,6 +11,8 @@ Routes (all JSON unless noted):
 
 * ``GET /``, ``GET /viewer.js`` ... — the viewer's static files (only those), and
   ``/micropatterns-bin.js``, the bakes' ``.bin`` decoder (:data:`micropatterns.export.web.BIN_JS`).
+* ``GET /api/progress`` — the bake in hand: ``{"baking", "stage", "done", "total",
+  "seconds"}`` (:class:`micropatterns.viewer.progress.BakeProgress`).
 * ``GET /api/config`` — presets, camera presets (:data:`micropatterns.scene.CAMERAS`),
   modes, colour filters, shading modes and their lighting (:class:`micropatterns.shading.
   Lighting`), sky colour, defaults and the initial pattern.
@@ -214,6 +216,8 @@ class _Handler(BaseHTTPRequestHandler):
                 return self._send(200, path.read_bytes(), ctype)
             if segs == ["api", "config"]:
                 return self._json(200, self.server.config())
+            if segs == ["api", "progress"]:
+                return self._json(200, self.server.cache.progress.snapshot())
             if len(segs) == 3 and segs[:2] == ["api", "thumbnail"]:
                 return self._send(200, designs.thumbnail(segs[2], self.server.cache.settings["seed"]), "image/png",
                                   cache=True)

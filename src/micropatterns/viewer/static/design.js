@@ -15,7 +15,7 @@
     design: null,          // the design in the controls (the last edit)
     history: [], at: -1,   // undo/redo: JSON texts of the designs, `at` is the current one
     baking: false, queued: false,
-    lastBakeMs: null, lastServerMs: null, bakes: 0, failures: 0,
+    lastBakeMs: null, lastServerMs: null, stagesSeen: [], bakes: 0, failures: 0,
     pattern: null,         // page_pattern JSON of the pattern on screen
     stop: 0,               // the selected gradient stop
   };
@@ -73,9 +73,28 @@
     const body = JSON.stringify(D.design);
     const t0 = performance.now();
     V.error("");
-    const show = () => V.busy(`baking the design… ${((performance.now() - t0) / 1000).toFixed(1)} s`);
+    // The server's stage and steps (GET /api/progress), polled while the bake runs; the
+    // seconds count on in between.
+    let stage = "";
+    let polling = false;
+    D.stagesSeen = [];
+    const poll = async () => {
+      if (polling) return;
+      polling = true;
+      try {
+        const p = await V.fetchJSON("/api/progress");
+        if (p.baking && !D.stagesSeen.includes(p.stage)) D.stagesSeen.push(p.stage);
+        stage = p.baking ? `: ${p.stage}${p.total ? ` (${p.done}/${p.total})` : ""}` : "";
+      } catch (e) {
+        stage = "";
+      } finally {
+        polling = false;
+      }
+    };
+    const show = () => V.busy(`baking the design${stage}… ${((performance.now() - t0) / 1000).toFixed(1)} s`);
     show();
-    const timer = setInterval(show, 100);
+    let ticks = 0;
+    const timer = setInterval(() => { if (ticks++ % 2 === 0) poll(); show(); }, 100);
     let failed = null;
     try {
       const info = await V.fetchJSON("/api/design", { method: "POST", headers: { "Content-Type": "application/json" }, body });
@@ -486,7 +505,7 @@
     onPattern,
     get state() {
       return { design: D.design && clone(D.design), shown: shownDesign() && clone(shownDesign()), baking: D.baking,
-               queued: D.queued, lastBakeMs: D.lastBakeMs, lastServerMs: D.lastServerMs, bakes: D.bakes,
+               queued: D.queued, lastBakeMs: D.lastBakeMs, lastServerMs: D.lastServerMs, stagesSeen: D.stagesSeen.slice(), bakes: D.bakes,
                failures: D.failures, history: D.history.length, at: D.at };
     },
   };
