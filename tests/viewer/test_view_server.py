@@ -474,6 +474,18 @@ def test_view_command_bad_input(tmp_path, args, needle):
     assert len(lines) == 1 and lines[0].startswith("micropatterns: error:") and needle in lines[0], r.stderr
 
 
+def test_view_of_a_bake_without_covariance_refuses_the_correlated_filter(tmp_path):
+    """The light-bake default leaves the covariance out for the diagonal filter: asking the
+    viewer for the correlated one is one line naming the fix, not a silent diagonal."""
+    r = _cli("bake", "--preset", "camo", "--preset-size", "16", "-o", str(tmp_path / "b"), "-q")
+    assert r.returncode == 0, r.stderr
+    r = _cli("view", str(tmp_path / "b"), "--no-browser", "--cache", str(tmp_path / "c"),
+             "--colour-filter", "correlated")
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--covariance always" in lines[0], r.stderr
+
+
 def _serve(tmp_path, *args):
     """``micropatterns view ARGS`` in a subprocess: its /api/config once it listens."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")

@@ -129,8 +129,12 @@ def cmd_view(args) -> None:
     cache.pin(entry["id"])     # the page's first pattern stays, whatever is uploaded after it
     wants = [opt for opt, on in (("--shading specular", args.shading == "specular"),
                                  ("--colour-filter correlated", args.colour_filter == "correlated")) if on]
-    if wants and int(cache.manifest(entry["id"])["channels"]) != 2:
+    manifest = cache.manifest(entry["id"])
+    if wants and int(manifest["channels"]) != 2:
         raise UsageError(f"{wants[0]} needs two noises and a 2D colour map; {entry['label']} has one noise")
+    if wants and "covariance_l0" not in manifest["files"]:
+        raise UsageError(f"{wants[0]} reads the covariance pyramid, which {entry['label']} does not hold: bake it "
+                         "again with --covariance always")
     defaults = {"colour_filter": args.colour_filter, "shading": args.shading}
     if args.probes is not None:
         defaults["probes"] = args.probes

@@ -656,7 +656,11 @@
   // a 1D map.
   function syncPatternControls() {
     const two = twoNoises();
-    const why = two ? "" : "needs two noises and a 2D colour map";
+    // A two-noise bake without its covariance pyramid (the light-bake default for the
+    // diagonal filter) says so, rather than pretend the map is 1D.
+    const noCov = !!(S.pattern && S.pattern.channels === 2 && S.gpu && !S.gpu.covariance);
+    const why = two ? "" : noCov ? "this bake has no covariance pyramid: bake it with --covariance always"
+      : "needs two noises and a 2D colour map";
     for (const [id, value] of [["colour-filter", two ? S.colourFilter : "diagonal"], ["shading", two ? S.shading : "colour"]]) {
       $(id).disabled = !two;
       $(id).title = why;
