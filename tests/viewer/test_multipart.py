@@ -102,3 +102,14 @@ def test_a_large_upload_costs_a_buffer_not_its_size(tmp_path):
         tracemalloc.stop()
     assert out["noise1"][1].read_bytes() == big
     assert peak < 1 << 20, f"receiving a 20 MB body allocated {peak / 2**20:.1f} MB"
+
+
+def test_the_epilogue_is_read_not_left_for_a_next_request(tmp_path):
+    """Bytes after the closing delimiter belong to the body: all of Content-Length is read."""
+    ctype, body = multipart({"noise1": ("a.png", b"x" * 100)})
+    body += b"GET /smuggled HTTP/1.1\r\nHost: x\r\n\r\n" * 3
+    src = Pieces(body, (7,))
+    stage = tmp_path / "s"
+    stage.mkdir()
+    out = receive(src, ctype, len(body), stage, deadline=time.monotonic() + 30, max_parts=8)
+    assert out["noise1"][1].read_bytes() == b"x" * 100 and src.pos == len(body)

@@ -122,7 +122,11 @@ def receive(rfile, content_type: str, length: int, stage: Path, *, deadline: flo
         while len(buf) < 2 and more():
             pass
         if buf[:2] == b"--":
-            return out                      # the closing delimiter: the epilogue is ignored
+            # The closing delimiter. The epilogue is read and ignored: left in the socket, a
+            # kept-alive connection would take it for its next request.
+            while body.read():
+                pass
+            return out
         if buf[:2] != b"\r\n":
             raise ViewerError("the upload's multipart body is malformed after a boundary")
         del buf[:2]
