@@ -21,10 +21,11 @@ import os
 import stat
 import warnings
 
-import numpy as np
 from PIL import Image
 
 from ..errors import MicropatternsError
+from .images import NPY_MAGIC, npy_header
+from .pngdata import png_size
 
 #: Peak bytes per texel of each noise example while a pattern is built (measured: module table).
 BYTES_PER_TEXEL = 65
@@ -46,18 +47,14 @@ def header_size(path) -> tuple[int, int] | None:
         if not stat.S_ISREG(os.stat(os.fspath(path)).st_mode):
             return None     # a FIFO would block the open; the loader refuses it in one line
         with open(os.fspath(path), "rb") as f:
-            if f.read(6) == b"\x93NUMPY":
+            if f.read(len(NPY_MAGIC)) == NPY_MAGIC:
                 f.seek(0)
-                version = np.lib.format.read_magic(f)
-                read = (np.lib.format.read_array_header_1_0 if version == (1, 0)
-                        else np.lib.format.read_array_header_2_0)
-                shape = read(f)[0]
+                shape = npy_header(f)[0]
                 return (int(shape[1]), int(shape[0])) if len(shape) >= 2 else None
             f.seek(0)
-            head = f.read(24)
-            if head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR":
-                # Read here, not by Pillow: past its bomb limit it refuses to say the size.
-                return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+            size = png_size(f.read(24))
+            if size is not None:
+                return size
             f.seek(0)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")     # a bomb warning: the limit below says it

@@ -46,7 +46,7 @@ CHANNELS = ("luma", "r", "g", "b", "a")
 # include formats that shell out to external programs (EPS) or are rarely
 # exercised; none of them is needed for noise examples or colour maps.
 _FORMATS = ("PNG", "JPEG", "BMP", "GIF", "TIFF", "WEBP", "PPM")
-_NPY_MAGIC = b"\x93NUMPY"
+NPY_MAGIC = b"\x93NUMPY"
 
 
 # --------------------------------------------------------------------------- helpers
@@ -119,16 +119,21 @@ def _os_error(label: str, err: OSError, doing: str = "read") -> MicropatternsErr
 # --------------------------------------------------------------------------- reading
 
 
+def npy_header(f) -> tuple[tuple[int, ...], bool, np.dtype]:
+    """``(shape, fortran_order, dtype)`` of the ``.npy`` file ``f`` (binary, at its start),
+    nothing else read; numpy's errors (ValueError, SyntaxError, ...) pass through."""
+    version = np.lib.format.read_magic(f)
+    if version == (1, 0):
+        return np.lib.format.read_array_header_1_0(f)
+    return np.lib.format.read_array_header_2_0(f)
+
+
 def _read_npy(path: Path, label: str, max_side: int) -> np.ndarray:
     """Read a ``.npy`` array as (H, W, C) float64, values unscaled."""
     try:
         with open(path, "rb") as f:
             try:
-                version = np.lib.format.read_magic(f)
-                if version == (1, 0):
-                    shape, _fortran, dtype = np.lib.format.read_array_header_1_0(f)
-                else:
-                    shape, _fortran, dtype = np.lib.format.read_array_header_2_0(f)
+                shape, _fortran, dtype = npy_header(f)
             except (ValueError, SyntaxError, TypeError, struct.error, EOFError) as e:
                 raise MicropatternsError(
                     f"{label} is not a valid .npy file ({_one_line(e)}): save it with numpy.save"
@@ -274,10 +279,10 @@ def read_image(path: str | os.PathLike, *, max_side: int = MAX_SIDE) -> np.ndarr
     _check_exists(p, label)
     try:
         with open(p, "rb") as f:
-            head = f.read(len(_NPY_MAGIC))
+            head = f.read(len(NPY_MAGIC))
     except OSError as e:
         raise _os_error(label, e) from None
-    if head == _NPY_MAGIC:
+    if head == NPY_MAGIC:
         return _read_npy(p, label, max_side)
     if not head:
         raise MicropatternsError(f"{label} is empty (0 bytes): it is not an image; save it again")

@@ -32,6 +32,15 @@ def expected_bytes(width: int, height: int, depth: int, colour_type: int, interl
     return total
 
 
+def png_size(head: bytes) -> tuple[int, int] | None:
+    """``(width, height)`` from a PNG's first 24 bytes (the IHDR chunk comes first), or None
+    when ``head`` is not a PNG's. Read here rather than by Pillow, which refuses to give the
+    size of an image past its decompression-bomb limit."""
+    if head[:8] != _SIGNATURE or head[12:16] != b"IHDR" or len(head) < 24:
+        return None
+    return struct.unpack(">II", head[16:24])
+
+
 def data_rows(f) -> tuple[int, int] | None:
     """``(rows held, rows declared)`` of the PNG file ``f`` (binary, seekable), or None when it
     is not a well-formed PNG to judge (Pillow's own errors then apply). For an interlaced image
