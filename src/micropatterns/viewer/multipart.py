@@ -38,11 +38,15 @@ def boundary_of(content_type: str) -> bytes:
     return b"--" + boundary.encode("latin-1", "replace")
 
 
-class _Body:
-    """``length`` bytes of ``rfile``, in pieces, against one ``deadline``."""
+class Body:
+    """A request body of ``length`` bytes from ``rfile``, in pieces of at most 64 KB, against
+    one ``deadline`` for the whole of it (the socket's timeout bounds each read).
+
+    :meth:`read` returns the next piece, ``b""`` once all is read; it raises ``TimeoutError``
+    past the deadline and :class:`ViewerError` if the body ends short."""
 
     def __init__(self, rfile, length: int, deadline: float):
-        self.rfile, self.left, self.deadline = rfile, length, deadline
+        self.rfile, self.length, self.left, self.deadline = rfile, length, length, deadline
 
     def read(self) -> bytes:
         if self.left <= 0:
@@ -51,7 +55,7 @@ class _Body:
             raise TimeoutError
         piece = self.rfile.read(min(_CHUNK, self.left))
         if not piece:
-            raise ViewerError(f"the body ended {self.left:,} bytes short of its Content-Length")
+            raise ViewerError(f"the body ended after {self.length - self.left:,} of its {self.length:,} bytes")
         self.left -= len(piece)
         return piece
 
@@ -97,7 +101,7 @@ def receive(rfile, content_type: str, length: int, stage: Path, *, deadline: flo
         pass through (the caller answers 408).
     """
     delim = boundary_of(content_type)
-    body = _Body(rfile, length, deadline)
+    body = Body(rfile, length, deadline)
     buf = bytearray()
     out: dict = {}
     count = 0

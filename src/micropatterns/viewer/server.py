@@ -65,7 +65,7 @@ from ..errors import MicropatternsError
 from ..export.web import BIN_JS, bin_js_path
 from . import designs, gate
 from .cache import _ID, MAX_UPLOAD, Cache, ViewerError
-from .multipart import boundary_of, receive
+from .multipart import Body, boundary_of, receive
 from .page import config, page_pattern
 
 VIEWER_DIR = Path(__file__).with_name("static")
@@ -248,22 +248,11 @@ class _Handler(BaseHTTPRequestHandler):
         return n
 
     def _body(self, limit: int) -> bytes:
-        n = self._length(limit)
-        # In pieces, against one deadline for the whole body (the socket timeout bounds each read).
-        deadline = time.monotonic() + BODY_TIMEOUT
-        chunks, got = [], 0
+        body = Body(self.rfile, self._length(limit), time.monotonic() + BODY_TIMEOUT)
         try:
-            while got < n:
-                if time.monotonic() > deadline:
-                    raise TimeoutError
-                piece = self.rfile.read(min(1 << 16, n - got))
-                if not piece:
-                    raise ViewerError(f"the body ended after {got:,} of its {n:,} bytes")
-                chunks.append(piece)
-                got += len(piece)
+            return b"".join(iter(body.read, b""))
         except (TimeoutError, OSError):
             raise ViewerError("the request body did not arrive in time", HTTPStatus.REQUEST_TIMEOUT) from None
-        return b"".join(chunks)
 
     def do_POST(self):
         try:
