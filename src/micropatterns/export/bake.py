@@ -390,8 +390,9 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
         makes room for it first, so the folder never holds more than its bound).
     settings : BakeSettings, optional
         What the bake holds and how it is stored (default
-        :data:`micropatterns.export.encodings.DEFAULT`: ``.bin`` files, float16 moments, an sRGB8
-        table of keep 1, compressed, covariance only for the correlated filter).
+        :data:`micropatterns.export.encodings.DEFAULT`: ``.bin`` files, float16 moments, a float16
+        table whose first blurred copy has σ = 2 map texels, compressed, covariance only for the
+        correlated filter).
 
     Returns
     -------

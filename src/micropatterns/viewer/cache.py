@@ -42,8 +42,8 @@ DEFAULT_CACHE_BYTES = 1 << 30
 MAX_WAITING_BAKES = 2
 #: Upload fields: the noises, in order, then the colour map.
 UPLOAD_FIELDS = ("noise1", "noise2", "colormap")
-#: What the viewer's bakes hold: the default light bake (.bin files, float16 moments and an
-#: sRGB8 table, filterable in every WebGL2), with the covariance pyramid whatever the filter:
+#: What the viewer's bakes hold: the default light bake (.bin files, float16 moments and a
+#: float16 table, filterable in every WebGL2), with the covariance pyramid whatever the filter:
 #: the page toggles the correlated colour filter, which reads it.
 VIEW_BAKE = DEFAULT.with_(covariance="always")
 
