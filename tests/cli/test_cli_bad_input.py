@@ -348,3 +348,15 @@ def test_the_memory_estimate_reads_headers_only(tmp_path):
     assert header_size(p) == (60000, 60000)
     with pytest.raises(MicropatternsError, match="3,600,000,000 pixels"):
         check_inputs([p], None, DEFAULT_MAX_PIXELS)
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--preset", "camo", "--frames", "8"], "--frames is the temporal filter's"),
+    (["--preset", "camo", "--filter", "temporal", "--frames", "5000"], "at most 4096"),
+    (["--preset", "phasor-sine", "--route", "procedural", "--filter", "temporal"], "moment pyramid"),
+    (["--preset", "phasor-sine", "--route", "procedural", "--filter", "temporal", "--backend", "cpu"], "moment pyramid"),
+])
+def test_temporal_misuse_is_one_line(args, needle, tmp_path, capsys):
+    out = tmp_path / "t.png"
+    rc = cli.main(["render", *args, "--size", "16x16", "--preset-size", "32", "-o", str(out), "-q"])
+    one_error_line(capsys, rc, out, needle)

@@ -58,8 +58,12 @@ def test_frontier_without_the_authors_demo(tmp_path, monkeypatch, capsys):
     _check(root, r, authors=False)
     # every setting is a variation of the default: all of its keys are passed through
     for f in r["frames"]:
-        if f["filter"] != "unfiltered":
+        if f["filter"] not in ("unfiltered", "temporal"):
             assert set(r["default_setting"]) <= set(f["setting"])
+    # The temporal rows: one frame's cost, the error after N frames, and none on the frontier.
+    temporal = [f for f in r["frames"] if f["filter"] == "temporal"]
+    assert temporal and all(f["setting"]["frames"] == f["frames_averaged"] for f in temporal)
+    assert not any(p["filter"] == "temporal" for p in r["frontier"]["points"])
 
 
 @pytest.mark.authors

@@ -24,7 +24,7 @@ import pytest
 from PIL import Image
 
 from micropatterns.core.colormap import linear_to_srgb
-from micropatterns.core.conventions import GPU_DEFAULT
+from micropatterns.core.conventions import GPU_DEFAULT, RenderMode
 from micropatterns.export.bake import write_bake
 from micropatterns.export.encodings import FULL
 from micropatterns.gl import (
@@ -170,10 +170,12 @@ def test_pattern_uniforms_are_gpupatterns(ctx, tmp_path):
         # The toggles' programs are the ones GPURenderer and ShadingRenderer build.
         assert gl_glsl.manifest_defines(manifest) == gp.defines
         shaders = viewer_page.page_shaders(manifest)
-        # (GPURenderer.program's defines for render(..., "ours", colour_filter="correlated").)
-        assert shaders["correlated"] == {"2": gl_glsl.shader_source("plane.frag", "es300", dict(
-            gp.defines, MP_MODE=2, MP_MIXTURE=1, MP_COVARIANCE=1, MP_CORRELATED=1, MP_SCREEN_DERIVATIVES=0,
-            MP_GRADIENT=int(GPU_DEFAULT["gradient"])))}
+        # (GPURenderer.program's defines for render(..., "ours" or "temporal", colour_filter="correlated");
+        # the gradient floor is the filtered mode's only.)
+        assert shaders["correlated"] == {str(int(m)): gl_glsl.shader_source("plane.frag", "es300", dict(
+            gp.defines, MP_MODE=int(m), MP_MIXTURE=1, MP_COVARIANCE=1, MP_CORRELATED=1, MP_SCREEN_DERIVATIVES=0,
+            MP_GRADIENT=int(GPU_DEFAULT["gradient"] and m == RenderMode.FILTERED)))
+            for m in (RenderMode.FILTERED, RenderMode.TEMPORAL)}
         assert list(shaders["shading"]) == list(SHADING_MODES)
         for mode, src in shaders["shading"].items():
             assert src == gl_glsl.shader_source("shading.frag", "es300", shading_defines(gp.defines, mode)), mode
@@ -188,7 +190,7 @@ def test_one_noise_has_no_toggle_shaders(tmp_path):
     """A 1D map has no cross term and no slopes: no correlated or shading programs."""
     write_bake(load_preset("green", 16), tmp_path / "g", dtype="float16")
     shaders = viewer_page.page_shaders(json.loads((tmp_path / "g" / "manifest.json").read_text()))
-    assert shaders["correlated"] == {} and shaders["shading"] == {} and set(shaders["plane"]) == {"0", "1", "2", "3"}
+    assert shaders["correlated"] == {} and shaders["shading"] == {} and set(shaders["plane"]) == {"0", "1", "2", "3", "6"}
 
 
 def test_config_lighting_is_shadings():
@@ -217,7 +219,7 @@ def test_viewer_shaders_validate(served, tmp_path):
     shaders = json.loads(served[1].request("GET", "/api/config")[2])["initial"]["shaders"]
     sources = [("plane", m, src) for m, src in shaders["plane"].items()]
     sources += [(kind, m, src) for kind in ("correlated", "shading") for m, src in shaders[kind].items()]
-    assert len(sources) == 4 + 1 + 5
+    assert len(sources) == 5 + 2 + 5     # plane modes, correlated variants, shading modes
     for kind, m, src in sources:
         path = tmp_path / f"{kind}_{m}.frag"
         path.write_text(src)

@@ -20,10 +20,11 @@ import pytest
 from PIL import Image
 
 from micropatterns.core.colormap import Colormap
-from micropatterns.core.conventions import GPU_DEFAULT
+from micropatterns.core.conventions import GPU_DEFAULT, RenderMode
 from micropatterns.core.field import NoiseField
 from micropatterns.core.metrics import psnr, srgb8
 from micropatterns.core.pattern import Pattern
+from micropatterns.core.temporal import ACCUMULATION_WINDOW
 from micropatterns.gl import uniforms as gpu
 from micropatterns.presets import load_preset
 from micropatterns.render.dispatch import render
@@ -131,6 +132,26 @@ def test_canvas_matches_moderngl(viewer, camo, mode, camera):
     want = moderngl_render(camo, camera, mode)
     assert got.shape == want.shape
     assert psnr(got, want) >= MIN_PSNR, psnr(got, want)
+
+
+@pytest.mark.parametrize("camera", ["oblique", "grazing"])
+def test_temporal_mode_accumulates_like_the_renderer(viewer, camo, camera):
+    """The page's running average of the temporal mode, left to refine under a still camera,
+    is the renderer's average of as many frames; it restarts when the view changes."""
+    window = ACCUMULATION_WINDOW
+    st = viewer.set(camera=camera, scale=1.0, modeL=int(RenderMode.TEMPORAL), split=False, aniso=4)
+    assert st["temporalFrame"] == 1
+    viewer.page.wait_for_function("(n) => mpViewer.state.temporalFrame >= n", arg=window, timeout=60_000)
+    got = viewer.pixels()
+    view = PerspectiveView(CAMERAS[camera], SIZE, SIZE, 1.0)
+    want = srgb8(render(camo, view, "temporal", backend="gpu", frames=window, max_aniso=4))
+    assert psnr(got, want) >= MIN_PSNR, psnr(got, want)
+    first = srgb8(render(camo, view, "temporal", backend="gpu", frames=1, max_aniso=4))
+    assert psnr(got, first) < psnr(got, want) - 3.0, (psnr(got, first), psnr(got, want))
+    assert viewer.page.text_content("#label-left") == f"temporal ({window} frames)"
+    assert viewer.state()["temporalFrame"] == window     # it stops refining there
+    # A change of the view starts again from frame 0.
+    assert viewer.set(scale=1.5)["temporalFrame"] == 1
 
 
 def test_mode_and_split_screen_change_the_pixels(viewer):
@@ -398,7 +419,7 @@ def test_shading_split_screen_and_back_to_colour(viewer, ridges):
     page.select_option("#shading", "colour")
     st = viewer.set(modeL=2)
     assert not st["effective"]["specular"] and page.text_content("#label-left") == "ours"
-    assert page.eval_on_selector_all("#mode-left option", "os => os.length") == 4
+    assert page.eval_on_selector_all("#mode-left option", "os => os.length") == len(viewer_page.PAGE_MODES)
     assert psnr(viewer.pixels(), moderngl_render(ridges, "grazing", "ours")) >= MIN_PSNR
     # (The refused uploads above logged their HTTP 400s: only script and shader errors count.)
     bad = [entry for entry in viewer.logs if entry[0] == "pageerror" or "shader" in entry[1]]

@@ -31,6 +31,8 @@ def setting_label(mode: str, kw: dict, default: dict) -> str:
     whatever its value), ``default`` first for the default itself."""
     if mode == "authors":
         return f"authors aniso {kw.get('aniso_level', 1.0):g}"
+    if mode == "temporal":
+        return f"temporal, {kw.get('frames', 1)} frames"
     if mode != "ours":
         return mode
     parts = []

@@ -96,7 +96,9 @@ def _point(panel: str, row: dict, default: dict) -> dict:
 def frontier_points(result: dict) -> dict:
     """``{"panels", "points"}``: one point per (panel, camera, setting) of the bench's result."""
     default = result["default_setting"]
-    points = [_point(f["camera"], f, default) for f in result["frames"] + result["authors"]["frames"]]
+    # The temporal rows are left out: their error is that of N frames, their cost one frame's.
+    points = [_point(f["camera"], f, default) for f in result["frames"] + result["authors"]["frames"]
+              if f["filter"] != "temporal"]
     sweep = result.get("sweep")
     if sweep:
         points += [_point("top", f, default) for f in sweep["frames"] + sweep["authors"]]

@@ -35,6 +35,7 @@ from __future__ import annotations
 from ..core.conventions import GPU_DEFAULT
 from ..core.metrics import rmse
 from ..experiments.pages import Table, text_table
+from ..gl.cost import fetches_per_probe
 from ..presets import preset_inputs, preset_pattern
 from ..render.dispatch import gpu_renderer
 from ..scene import make_view
@@ -43,6 +44,8 @@ from .frames import fetches, frame_row, interleaved, setting_label
 from .frontier import frontier_points, run_sweep
 
 CAMERAS = ("oblique", "grazing")
+#: The temporal mode's rows: the error after this many frames of a static camera.
+TEMPORAL_FRAMES = (1, 4, 16, 64)
 PROBES = (1, 2, 4, 0)
 ANISO = (1, 4, 16)
 REFERENCE_SPP = 1024
@@ -126,8 +129,12 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
         ours_kw = dict(default)
         rows = bench_settings(default, frame_table)
         timers = [r.frame_timer(view, mode, **kw) for mode, kw in rows]
+        # The temporal mode: one frame's cost, timed with the others.
+        tkw = {"max_aniso": default.get("max_aniso", GPU_DEFAULT["max_aniso"])}
+        timers.append(r.frame_timer(view, "temporal", frames=1, **tkw))
         theirs = authors_timers(cam, view) if cam is not None else []
         times = interleaved(timers + [t for _, t in theirs], frames, warmup)
+        t_temporal = times.pop(len(rows))
         for (mode, kw), ms in zip(rows, times):
             # cost against error: every timed setting's colour RMSE against the truth
             row = frame_row(camera, mode, kw, default, ms, _rmse(r.render(view, mode, **kw), truth, valid))
@@ -136,6 +143,17 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
             if progress:
                 progress(f"  {camera:8s} {mode:10s} {setting_label(mode, kw, default)}: {ms:8.2f} ms, "
                          f"RMSE {row['rmse']:.5f}")
+        # Its error after N frames of a static camera (their plain average), each N its own row.
+        one_probe = sum(fetches_per_probe(pattern.field.k, pattern.colour_filter, True))
+        for n in (TEMPORAL_FRAMES[:2] if quick else TEMPORAL_FRAMES):
+            kw = dict(tkw, frames=n)
+            row = frame_row(camera, "temporal", kw, default, t_temporal,
+                            _rmse(r.render(view, "temporal", **kw), truth, valid))
+            row.update(fetches_per_pixel=float(one_probe), frames_averaged=n)
+            out["frames"].append(row)
+            if progress:
+                progress(f"  {camera:8s} temporal   {n:3d} frames: {t_temporal:8.2f} ms a frame, "
+                         f"RMSE {row['rmse']:.5f} after {n}")
         if theirs:
             their_truth = cam.truth(view, d_truth)
             # Their truth against its own (d/2)² grid: above the truth's own error.

@@ -8,6 +8,7 @@ import time
 from ..core.colormap import linear_to_srgb
 from ..core.conventions import BACKENDS, GPU_DEFAULT, MODE_NAMES
 from ..core.metrics import rmse_srgb, srgb8
+from ..core.temporal import DEFAULT_FRAMES, MAX_FRAMES
 from ..errors import UsageError
 from ..experiments.report import grid
 from ..io.png import write_png
@@ -86,14 +87,17 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
                     help="texels per pixel of the sweep camera (default 8)")
     fl = re.add_argument_group("filtering")
     fl.add_argument("--filter", choices=MODE_NAMES + ("ours",) + SHADING_ONLY, default=None,
-                    help="unfiltered, naive (colour map of the mean), ours (the method) or reference "
-                         "(supersampled) (default ours); with --shading specular: unfiltered, mean, "
-                         "lean-diag, lean or reference (default lean)")
+                    help="unfiltered, naive (colour map of the mean), ours (the method), reference "
+                         "(supersampled) or temporal (one jittered probe per frame, --frames of them "
+                         "averaged: a static camera under TAA) (default ours); with --shading specular: "
+                         "unfiltered, mean, lean-diag, lean or reference (default lean)")
     fl.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
                     help="cap on anisotropic probes along the long footprint edge (default: the "
                          "renderer's quality setting, micropatterns.core.conventions.GPU_DEFAULT)")
     fl.add_argument("--spp", type=_positive_int, default=256, metavar="N",
                     help="samples per pixel of --filter reference (default 256, at most 1024 on the GPU)")
+    fl.add_argument("--frames", type=_positive_int, default=None, metavar="N",
+                    help=f"frames averaged by --filter temporal (default {DEFAULT_FRAMES}, at most {MAX_FRAMES})")
     fl.add_argument("--collapse", action="store_true",
                     help="ours (and lean, lean-diag with --shading specular): one Gaussian per footprint "
                          "(the probes' collapsed moments) instead of "
@@ -125,9 +129,15 @@ def cmd_render(args) -> None:
     if args.aniso is None:   # resolved once: the shading path reads args.aniso too
         args.aniso = GPU_DEFAULT["max_aniso"]
     # The real-time estimator's split and gradient floor too; the floor needs the mixture.
+    if args.frames is not None and (args.filter != "temporal" or args.compare or args.shading == "specular"):
+        raise UsageError("--frames is the temporal filter's: add --filter temporal (without --compare or --shading)")
+    if args.frames is not None and args.frames > MAX_FRAMES:
+        raise UsageError(f"--frames {args.frames}: at most {MAX_FRAMES}")
     kw = dict(backend=args.backend, probes=probes, max_aniso=args.aniso, mixture=not args.collapse,
               split=GPU_DEFAULT["split"], gradient=GPU_DEFAULT["gradient"] and not args.collapse,
               spp=args.spp, seed=args.seed)
+    if args.filter == "temporal":
+        kw["frames"] = DEFAULT_FRAMES if args.frames is None else args.frames
     t0 = time.perf_counter()
     if args.shading == "specular":
         img, what = render_command(args, pattern, view)

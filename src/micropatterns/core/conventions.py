@@ -37,22 +37,26 @@ class RenderMode(IntEnum):
     REFERENCE = 3    #: the supersampled reference (Pattern.reference)
     MOMENTS = 4      #: debug, GPU: the footprint's estimated mean and variance
     COVARIANCE = 5   #: debug, GPU: the footprint's estimated covariance (k = 2)
+    TEMPORAL = 6     #: one jittered probe per frame, frames averaged (core/temporal.py)
 
 
+#: The modes a user renders (the others are the GPU's debug views), in MP_MODE order.
+USER_MODES = (RenderMode.UNFILTERED, RenderMode.NAIVE, RenderMode.FILTERED, RenderMode.REFERENCE,
+              RenderMode.TEMPORAL)
 #: The user modes by name, with their synonyms ("sample", "ours").
-MODES = {"unfiltered": RenderMode.UNFILTERED, "sample": RenderMode.UNFILTERED, "naive": RenderMode.NAIVE,
-         "filtered": RenderMode.FILTERED, "ours": RenderMode.FILTERED, "reference": RenderMode.REFERENCE}
+MODES = {**{m.name.lower(): m for m in USER_MODES}, "sample": RenderMode.UNFILTERED, "ours": RenderMode.FILTERED}
 #: The user modes' names, in MP_MODE order.
-MODE_NAMES = tuple(m.name.lower() for m in RenderMode if m <= RenderMode.REFERENCE)
+MODE_NAMES = tuple(m.name.lower() for m in USER_MODES)
 BACKENDS = ("gpu", "cpu")
 
 
 def mode_id(mode) -> RenderMode:
-    """The :class:`RenderMode` of a user mode: its name (:data:`MODES`) or its number 0–3."""
-    if isinstance(mode, (int, np.integer)) and not isinstance(mode, bool) and 0 <= int(mode) <= 3:
+    """The :class:`RenderMode` of a user mode: its name (:data:`MODES`) or its number
+    (0–3, or 6 for temporal)."""
+    if isinstance(mode, (int, np.integer)) and not isinstance(mode, bool) and int(mode) in USER_MODES:
         return RenderMode(int(mode))
     if isinstance(mode, str) and mode in MODES:
         return MODES[mode]
     raise MicropatternsError(
-        f"unknown render mode {mode!r}: use unfiltered, naive, filtered (or ours) or reference"
+        f"unknown render mode {mode!r}: use unfiltered, naive, filtered (or ours), reference or temporal"
     )

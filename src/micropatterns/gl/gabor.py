@@ -23,7 +23,8 @@ class GaborGPU:
     """
 
     fragment = "phasor.frag"
-    modes = tuple(m for m in RenderMode if m != RenderMode.REFERENCE)  # no in-shader reference
+    # No in-shader reference, and no temporal mode (no moment pyramid to probe).
+    modes = tuple(m for m in RenderMode if m not in (RenderMode.REFERENCE, RenderMode.TEMPORAL))
     colour_filters = ("diagonal", "correlated")
     k = 2
 

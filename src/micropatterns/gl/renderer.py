@@ -8,6 +8,7 @@ import numpy as np
 
 from ..core.conventions import SKY, RenderMode, mode_id
 from ..core.noise import seed_mix
+from ..core.temporal import check_frames
 from ..errors import MicropatternsError
 from ..io.progress import add_work
 from .context import build_program
@@ -84,7 +85,8 @@ class GPURenderer:
         return self._fbo
 
     def _frame(self, view, mode: int, *, probes=None, max_aniso=None, mixture=True, spp=256, seed=0,
-               covariance=False, screen_derivatives=False, colour_filter=None, split=None, gradient=None):
+               covariance=False, screen_derivatives=False, colour_filter=None, split=None, gradient=None,
+               frames=16, first_frame=0):
         """Everything for one frame: returns ``draw()`` (renders into the target)."""
         import moderngl
 
@@ -98,13 +100,14 @@ class GPURenderer:
             )
         filters = self.gpu.colour_filters
         name = s.colour_filter
-        if mode == RenderMode.FILTERED and name not in filters:
+        coloured = mode in (RenderMode.FILTERED, RenderMode.TEMPORAL)   # the modes S applies to
+        if coloured and name not in filters:
             raise MicropatternsError(
                 f"this pattern's GPU program has no {name} colour filter: "
                 f"use {' or '.join(filters)}, or render with backend='cpu'"
             )
         # A 1D map has no cross term: its correlated filter is the diagonal one.
-        correlated = mode == RenderMode.FILTERED and name == "correlated" and self.gpu.k == 2
+        correlated = coloured and name == "correlated" and self.gpu.k == 2
         prog, vao = self.program(mode, mixture=s.mixture, covariance=covariance,
                                  screen_derivatives=screen_derivatives, correlated=correlated, gradient=s.gradient)
         width, height = int(view.width), int(view.height)
@@ -118,6 +121,10 @@ class GPURenderer:
                     f"spp {spp} is too many for the GPU reference: at most {MAX_REFERENCE_SPP} samples per pixel"
                 )
             passes = [(a, min(REFERENCE_PASS, n * n - a)) for a in range(0, n * n, REFERENCE_PASS)]
+        elif mode == RenderMode.TEMPORAL:
+            # One pass per frame, summed like the reference's (frame, weight).
+            count = check_frames(frames)
+            passes = [(int(first_frame) + i, 1.0 / count) for i in range(count)]
         ctx = self.ctx
         gp = self.gpu
 
@@ -127,7 +134,7 @@ class GPURenderer:
             gp.bind(prog)
             set_uniforms(prog, view_uniforms(view))
             set_uniforms(prog, {"mp_sky": tuple(float(c) for c in SKY), **s.uniforms()})
-            if mode != RenderMode.REFERENCE:
+            if mode not in (RenderMode.REFERENCE, RenderMode.TEMPORAL):
                 ctx.disable(moderngl.BLEND)
                 vao.render(moderngl.TRIANGLES, vertices=3)
                 if tick is not None:
@@ -140,7 +147,10 @@ class GPURenderer:
             ctx.blend_equation = moderngl.FUNC_ADD
             set_uniforms(prog, {"mp_ref_n": n, "mp_ref_seed": seed_mix(seed)})
             for first, count in passes:
-                set_uniforms(prog, {"mp_ref_first": first, "mp_ref_count": count})
+                if mode == RenderMode.TEMPORAL:
+                    set_uniforms(prog, {"mp_frame": first & 0xFFFFFFFF, "mp_frame_weight": count})
+                else:
+                    set_uniforms(prog, {"mp_ref_first": first, "mp_ref_count": count})
                 vao.render(moderngl.TRIANGLES, vertices=3)
                 if tick is not None:
                     ctx.finish()   # a bar ticks when the pass is drawn, not when it is queued
@@ -159,10 +169,13 @@ class GPURenderer:
     def render(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
                mixture: bool = True, spp: int = 256, seed: int = 0,
                screen_derivatives: bool = False, colour_filter: str | None = None,
-               split: int | None = None, gradient: bool | None = None, progress=None) -> np.ndarray:
+               split: int | None = None, gradient: bool | None = None, progress=None,
+               frames: int = 16, first_frame: int = 0) -> np.ndarray:
         """Render ``view`` (PerspectiveView or SweepView): ``(H, W, 3)`` float32 linear RGB.
 
-        ``mode``: unfiltered, naive, filtered (ours) or reference (or 0–3). ``probes`` and
+        ``mode``: unfiltered, naive, filtered (ours), reference or temporal (or 0–3, 6);
+        temporal is the average of ``frames`` frames from ``first_frame`` (one pass each,
+        jittered by ``seed``; :mod:`micropatterns.core.temporal`). ``probes`` and
         ``max_aniso`` default to the pattern's; ``mixture`` picks the filtered variant;
         ``spp`` (≤ 1024, rounded to n²) and ``seed`` drive the reference, which runs in
         passes of ≤ 64 strata summed by additive blending. ``screen_derivatives`` uses
@@ -176,7 +189,8 @@ class GPURenderer:
 
         draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
                                       mixture=mixture, spp=spp, seed=seed, split=split, gradient=gradient,
-                                      screen_derivatives=screen_derivatives, colour_filter=colour_filter)
+                                      screen_derivatives=screen_derivatives, colour_filter=colour_filter,
+                                      frames=frames, first_frame=first_frame)
         add_work(progress, draw.passes)
         draw(None if progress is None else progress.update)
         return np.ascontiguousarray(self._read(fbo, w, h)[..., :3])
@@ -199,14 +213,16 @@ class GPURenderer:
 
     def frame_timer(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
                     mixture: bool = True, spp: int = 256, seed: int = 0,
-                    colour_filter: str | None = None, split: int | None = None, gradient: bool | None = None):
+                    colour_filter: str | None = None, split: int | None = None, gradient: bool | None = None,
+                    frames: int = 1):
         """A function that draws one frame of ``view`` and returns its milliseconds (draw +
         ``ctx.finish()`` + readback: llvmpipe may skip a draw nobody reads). Benchmarks
         interleave the timers of the settings they compare, so that a slow spell of a
-        shared machine hits them all alike."""
+        shared machine hits them all alike. ``frames``: the temporal mode's passes (1: the
+        cost of one frame of a TAA accumulation)."""
         draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
                                       mixture=mixture, spp=spp, seed=seed, colour_filter=colour_filter,
-                                      split=split, gradient=gradient)
+                                      split=split, gradient=gradient, frames=frames)
 
         def timed() -> float:
             t0 = time.perf_counter()

@@ -10,8 +10,9 @@ to :data:`SKY`. Encode with :func:`micropatterns.core.colormap.linear_to_srgb` f
   ``shaders/`` mirroring the CPU path function for function.
 
 Modes: ``"unfiltered"`` (Pattern.sample), ``"naive"`` (Pattern.naive), ``"filtered"`` or
-``"ours"`` (Pattern.filtered), ``"reference"`` (Pattern.reference), or their numbers 0–3
-(the shader's ``MP_MODE``).
+``"ours"`` (Pattern.filtered), ``"reference"`` (Pattern.reference), ``"temporal"`` (the
+average of ``frames`` frames of :mod:`micropatterns.core.temporal`), or their numbers 0–3
+and 6 (the shader's ``MP_MODE``).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 
 from ..core.conventions import SKY, RenderMode, mode_id
 from ..core.reference import supersample
+from ..core.temporal import temporal_average, window_pixels
 from ..errors import MicropatternsError
 from ..gl.cache import renderer
 from ..gl.renderer import GPURenderer
@@ -29,7 +31,7 @@ from ..io.progress import add_work
 def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
                mixture: bool = True, spp: int = 256, seed: int = 0,
                colour_filter: str | None = None, split: int | None = None, gradient: bool | None = None,
-               progress=None) -> np.ndarray:
+               progress=None, frames: int = 16, first_frame: int = 0) -> np.ndarray:
     """Render ``view`` of ``pattern`` on the CPU: ``(H, W, 3)`` float32 linear RGB.
 
     Parameters
@@ -49,7 +51,10 @@ def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int
         ``naive`` / ``filtered``: finer probes for wide cells; ``filtered``: the gradient
         floor, its derivatives paired as the GPU's quads pair them (default: the pattern's).
     spp, seed : int
-        ``reference``: samples per pixel (a square number n²) and jitter seed.
+        ``reference``: samples per pixel (a square number n²) and jitter seed (also the
+        temporal mode's).
+    frames, first_frame : int
+        ``temporal``: how many frames are averaged, from which frame number.
     progress : progress bar, optional
         A :func:`micropatterns.io.progress.progress` bar: its total grows by the ground
         pixels, and it ticks as they are done.
@@ -67,6 +72,13 @@ def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int
         # The reference ticks per chunk of its own; its jitter is drawn chunk after chunk,
         # so it must see all pixels in one call (same image as Pattern.reference).
         out[valid] = supersample(pattern, u, a, b, spp=spp, seed=seed, progress=tick).colour
+    elif n and m == RenderMode.TEMPORAL:
+        # The GPU's pixels: window coordinates, as gl_FragCoord.
+        pixel = window_pixels(*uv.shape[:2])[valid]
+        out[valid] = temporal_average(pattern, u, a, b, pixel, frames, first=first_frame, max_aniso=max_aniso,
+                                      colour_filter=colour_filter, seed=seed)
+        if tick is not None:
+            tick(n)
     elif n:
         s = pattern.estimator.with_(probes=probes, max_aniso=max_aniso, mixture=mixture,
                                     colour_filter=colour_filter, split=split, gradient=gradient)
@@ -116,6 +128,9 @@ def render(pattern, view, mode, backend: str = "gpu", **kw) -> np.ndarray:
     ``progress``). Returns ``(H, W, 3)``
     float32 linear RGB, rows top to bottom.
     """
+    if mode_id(mode) == RenderMode.TEMPORAL and not hasattr(pattern.field, "pyramid"):
+        raise MicropatternsError("the temporal mode probes a moment pyramid, which procedural noise has not: "
+                                 "use --route example, or another --filter")
     if backend == "cpu":
         return render_cpu(pattern, view, mode, **kw)
     if backend == "gpu":

@@ -6,10 +6,11 @@ import numpy as np
 
 from ..core.colorfilter import SigmaAxis
 from ..core.colormap import PROFILES
-from ..core.conventions import GPU_DEFAULT, MODE_NAMES, SKY, RenderMode
+from ..core.conventions import GPU_DEFAULT, SKY, USER_MODES, RenderMode
 from ..core.correlated import FILTERS
 from ..core.noise import seed_mix
 from ..core.settings import EstimatorSettings
+from ..core.temporal import ACCUMULATION_WINDOW
 from ..design import spec
 from ..gl.glsl import manifest_defines, shader_source
 from ..gl.renderer import REFERENCE_PASS
@@ -20,10 +21,10 @@ from ..scene import CAMERAS, PerspectiveView
 from ..shading.lean import MODES, MODES as SHADING_MODES, Lighting
 from .cache import MAX_UPLOAD, UPLOAD_FIELDS, Cache
 
-#: The plane.frag modes the page compiles (unfiltered, naive, ours, reference).
-PAGE_MODES = tuple(m for m in RenderMode if m <= RenderMode.REFERENCE)
-#: The modes the colour filter changes (ours), as in :meth:`gpu.GPURenderer.render`.
-CORRELATED_MODES = (RenderMode.FILTERED,)
+#: The plane.frag modes the page compiles (unfiltered, naive, ours, reference, temporal).
+PAGE_MODES = USER_MODES
+#: The modes the colour filter changes (ours, temporal), as in :meth:`gpu.GPURenderer.render`.
+CORRELATED_MODES = (RenderMode.FILTERED, RenderMode.TEMPORAL)
 
 
 def plane_defines(manifest: dict, mode: int, correlated: bool = False) -> dict:
@@ -98,7 +99,8 @@ def config(initial: dict | None = None, lighting=None) -> dict:
         "design_limits": design_limits(),
         "cameras": {name: {"eye": [float(x) for x in c.eye], "pitch": float(c.pitch), "yaw": float(c.yaw),
                            "fov_y": float(c.fov_y)} for name, c in CAMERAS.items()},
-        "modes": {name: i for i, name in enumerate(MODE_NAMES)},
+        # The page's modes by name -> MP_MODE (not every user mode: see PAGE_MODES).
+        "modes": {RenderMode(m).name.lower(): int(m) for m in PAGE_MODES},
         "colour_filters": list(FILTERS),
         # Shading (two noises as slopes): its modes and the fixed light of shading.Lighting.
         "shading_modes": list(SHADING_MODES),
@@ -113,6 +115,7 @@ def config(initial: dict | None = None, lighting=None) -> dict:
                      "shading_right": "mean"},
         "ref_seed_mix": seed_mix(0),
         "reference_pass": int(REFERENCE_PASS),
+        "temporal_window": int(ACCUMULATION_WINDOW),
         "max_upload": MAX_UPLOAD,
         "upload_fields": list(UPLOAD_FIELDS),
         "initial": initial,

@@ -10,6 +10,8 @@
 // fragment, where those built-ins do not exist); MP_GRADIENT must then be 0.
 
 #include "pattern.glsl"
+// mp_temporal, one jittered probe per frame for a renderer's own accumulation (TAA):
+#include "temporal.glsl"
 // mp_linear_to_srgb, for framebuffers that do not encode sRGB (WebGL2's default one):
 #include "srgb.glsl"
 
@@ -38,5 +40,13 @@ vec3 mp_filtered(vec2 uv)
 vec3 mp_naive(vec2 uv)
 {
     return mp_naive(uv, dFdx(uv), dFdy(uv));
+}
+
+// mp_temporal — frame `frame` of the temporal estimator (temporal.glsl), footprint from the
+// screen derivatives, jitter rotated by the pixel and seed 0, level capped by mp_max_aniso:
+// average the frames (TAA, or a static camera's accumulation).
+vec3 mp_temporal(vec2 uv, uint frame)
+{
+    return mp_temporal(uv, dFdx(uv), dFdy(uv), uvec2(gl_FragCoord.xy), frame, 0u, mp_max_aniso);
 }
 #endif

@@ -2,10 +2,13 @@
 // sRGB encoding is the host's job after readback (like the CPU backend).
 //
 // Define MP_MODE: 0 unfiltered, 1 naive, 2 ours (mp_filtered), 3 reference (one pass of
-// strata), 4 debug: estimated footprint moments (mean.xy, var.xy), 5 debug: (cov, 0, 0, 0).
+// strata), 4 debug: estimated footprint moments (mean.xy, var.xy), 5 debug: (cov, 0, 0, 0),
+// 6 temporal (frame mp_frame of temporal.glsl, weighted by mp_frame_weight: the host sums
+// frames by additive blending, like the reference's passes).
 
 #include "scene.glsl"
 #include "pattern.glsl"
+#include "temporal.glsl"
 
 #ifndef MP_MODE
 #error "MP_MODE must be defined by the host (micropatterns.gl)"
@@ -15,7 +18,9 @@ uniform vec3 mp_sky;          // linear RGB of sky pixels (micropatterns.render.
 uniform int mp_ref_n;         // reference: strata per side
 uniform int mp_ref_first;     // reference: first stratum of this pass
 uniform int mp_ref_count;     // reference: strata in this pass
-uniform uint mp_ref_seed;     // reference: uint32(seed) * 0x9E3779B9
+uniform uint mp_ref_seed;     // reference and temporal: uint32(seed) * 0x9E3779B9
+uniform uint mp_frame;        // temporal: frame number
+uniform float mp_frame_weight; // temporal: weight of this frame in the host's sum (1 / frames)
 
 out vec4 mp_frag;
 
@@ -33,6 +38,8 @@ void main()
 #if MP_MODE == 3
         // Passes are summed by additive blending: the sky goes in once, scaled like a pass.
         mp_frag = vec4(mp_sky * (float(mp_ref_count) / float(mp_ref_n * mp_ref_n)), 1.0);
+#elif MP_MODE == 6
+        mp_frag = vec4(mp_sky * mp_frame_weight, 1.0);
 #else
         mp_frag = vec4(mp_sky, 1.0);
 #endif
@@ -54,7 +61,10 @@ void main()
 #elif MP_MODE == 5
     MpGauss g = mp_footprint_estimate(uv, dx, dy, mp_probes, mp_max_aniso, mp_split);
     mp_frag = vec4(g.cov, 0.0, 0.0, 0.0);
+#elif MP_MODE == 6
+    mp_frag = vec4(mp_temporal(uv, dx, dy, uvec2(gl_FragCoord.xy), mp_frame, mp_ref_seed, mp_max_aniso)
+                   * mp_frame_weight, 1.0);
 #else
-#error "MP_MODE must be 0..5"
+#error "MP_MODE must be 0..6"
 #endif
 }

@@ -20,12 +20,14 @@
     probes: 1, aniso: 4, probeSplit: 2, spp: 64, res: 1,   // replaced by /api/config defaults
     cursor: null,         // canvas pixel under the mouse, or null
     frameMs: [],
+    temporalFrame: 0,     // temporal mode: frames accumulated since the view last changed
     dirty: true,
     files: {},            // upload field -> File
   };
   let gl = null;
   let target = null;      // linear RGB float target: { fbo, tex, w, h }
   let targetFormat = null;
+  let accum = null;       // the temporal mode's running average, same format: { fbo, tex, w, h }
 
   // ------------------------------------------------------------------ messages
   function message(text) { $("message").textContent = text || ""; }
@@ -169,6 +171,21 @@
   function ensureTarget(w, h) {
     if (target && target.w === w && target.h === h) return target;
     if (target) { gl.deleteFramebuffer(target.fbo); gl.deleteTexture(target.tex); }
+    target = floatTarget(w, h);
+    return target;
+  }
+
+  // The temporal mode accumulates in its own target: the footprint probe writes a pixel of
+  // `target` after each frame, which an average kept there would carry on.
+  function ensureAccum(w, h) {
+    if (accum && accum.w === w && accum.h === h) return accum;
+    if (accum) { gl.deleteFramebuffer(accum.fbo); gl.deleteTexture(accum.tex); }
+    accum = floatTarget(w, h);
+    S.temporalFrame = 0;
+    return accum;
+  }
+
+  function floatTarget(w, h) {
     const tex = gl.createTexture();
     gl.bindTexture(gl.TEXTURE_2D, tex);
     gl.texStorage2D(gl.TEXTURE_2D, 1, targetFormat, w, h);
@@ -180,8 +197,7 @@
     if (gl.checkFramebufferStatus(gl.FRAMEBUFFER) !== gl.FRAMEBUFFER_COMPLETE) {
       throw new Error("the float render target is not supported by this WebGL2");
     }
-    target = { fbo, tex, w, h };
-    return target;
+    return { fbo, tex, w, h };
   }
 
   // ------------------------------------------------------------------ patterns
@@ -356,6 +372,7 @@
     setUniforms(prog, { mp_sky: S.config.sky, mp_probes: S.probes, mp_max_aniso: S.aniso,
                         mp_split: S.probeSplit });
     gl.scissor(x0, 0, w, h);
+    if (isTemporal(mode)) { drawTemporal(prog, x0, w, h); return; }
     if (mode !== 3) {
       gl.disable(gl.BLEND);
       gl.drawArrays(gl.TRIANGLES, 0, 3);
@@ -377,6 +394,30 @@
     gl.disable(gl.BLEND);
   }
 
+  // The temporal mode (core/temporal.py): frame n of the jitter blended into the running
+  // average with weight 1 / (n + 1), up to the server's window, then an exponential average of
+  // that weight, as TAA keeps one; the side is then copied into the frame's target.
+  function isTemporal(mode) { return mode === S.config.modes.temporal; }
+  function temporalShown() {
+    return !specular() && (isTemporal(S.modeL) || (S.split && isTemporal(S.modeR)));
+  }
+  function drawTemporal(prog, x0, w, h) {
+    const a = ensureAccum(target.w, target.h);
+    const n = S.temporalFrame;
+    const weight = 1 / (Math.min(n, S.config.temporal_window - 1) + 1);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, a.fbo);
+    setUniforms(prog, { mp_frame: n >>> 0, mp_frame_weight: weight, mp_ref_seed: S.config.ref_seed_mix });
+    gl.enable(gl.BLEND);
+    gl.blendFunc(gl.ONE, gl.CONSTANT_ALPHA);
+    gl.blendColor(0, 0, 0, 1 - weight);
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    gl.disable(gl.BLEND);
+    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, a.fbo);
+    gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, target.fbo);
+    gl.blitFramebuffer(x0, 0, x0 + w, h, x0, 0, x0 + w, h, gl.COLOR_BUFFER_BIT, gl.NEAREST);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, target.fbo);
+  }
+
   function splitPixel(w) { return Math.round(S.splitX * w); }
 
   function draw() {
@@ -395,6 +436,7 @@
     } else {
       drawSide(true, 0, w, h, view);
     }
+    if (temporalShown()) S.temporalFrame += 1;
     gl.disable(gl.SCISSOR_TEST);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     gl.viewport(0, 0, w, h);
@@ -412,6 +454,7 @@
     if (specular()) return `specular: ${left ? S.shadeL : S.shadeR}`;
     const names = Object.fromEntries(Object.entries(S.config.modes).map(([k, v]) => [v, k]));
     const name = names[left ? S.modeL : S.modeR];
+    if (name === "temporal") return `temporal (${S.temporalFrame} frames)`;
     if (name !== "filtered") return name;
     return correlated() ? "ours (correlated)" : "ours";
   }
@@ -476,7 +519,10 @@
 
   function fmt(x) { return x >= 100 ? x.toFixed(0) : x >= 10 ? x.toFixed(1) : x.toFixed(2); }
 
-  function requestRender() {
+  // Every change of the view restarts the temporal mode's average; only its own refinement
+  // (`refine`) and the continuous redraw of a still view carry it on.
+  function requestRender(refine = false) {
+    if (!refine) S.temporalFrame = 0;
     if (S.dirty) return;
     S.dirty = true;
     requestAnimationFrame(tick);
@@ -493,7 +539,7 @@
       error(String(e.message || e));
       return;
     }
-    if ($("continuous").checked) requestRender();
+    if ($("continuous").checked || (temporalShown() && S.temporalFrame < S.config.temporal_window)) requestRender(true);
   }
 
   // ------------------------------------------------------------------ interaction
@@ -849,7 +895,8 @@
                probes: S.probes, aniso: S.aniso, spp: S.spp, pattern: S.pattern && S.pattern.id,
                colourFilter: S.colourFilter, shading: S.shading, shadeL: S.shadeL, shadeR: S.shadeR,
                effective: { correlated: correlated(), specular: specular() },
-               label: S.pattern && S.pattern.label, footprint: S.lastFootprint || null };
+               label: S.pattern && S.pattern.label, footprint: S.lastFootprint || null,
+               temporalFrame: S.temporalFrame };
     },
     viewUniforms: () => viewUniforms($("view").width, $("view").height),
     eye,
@@ -860,6 +907,7 @@
       syncPatternControls();
       if (opts.cam) Object.assign(S.cam, opts.cam);
       S.frameMs = [];
+      S.temporalFrame = 0;
       frame(null);
       probeFootprint();
       return this.state;
