@@ -352,7 +352,7 @@ def test_the_memory_estimate_reads_headers_only(tmp_path):
 
 @pytest.mark.parametrize("args, needle", [
     (["--preset", "camo", "--frames", "8"], "--frames is the temporal filter's"),
-    (["--preset", "camo", "--filter", "temporal", "--frames", "5000"], "at most 4096"),
+    (["--preset", "camo", "--filter", "temporal", "--frames", "5000"], "from 1 to 4096"),
     (["--preset", "phasor-sine", "--route", "procedural", "--filter", "temporal"], "moment pyramid"),
     (["--preset", "phasor-sine", "--route", "procedural", "--filter", "temporal", "--backend", "cpu"], "moment pyramid"),
 ])

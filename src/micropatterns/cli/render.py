@@ -8,7 +8,7 @@ import time
 from ..core.colormap import linear_to_srgb
 from ..core.conventions import BACKENDS, GPU_DEFAULT, MODE_NAMES
 from ..core.metrics import rmse_srgb, srgb8
-from ..core.temporal import DEFAULT_FRAMES, MAX_FRAMES
+from ..core.temporal import DEFAULT_FRAMES, MAX_FRAMES, check_frames
 from ..errors import UsageError
 from ..experiments.report import grid
 from ..io.png import write_png
@@ -131,13 +131,13 @@ def cmd_render(args) -> None:
     # The real-time estimator's split and gradient floor too; the floor needs the mixture.
     if args.frames is not None and (args.filter != "temporal" or args.compare or args.shading == "specular"):
         raise UsageError("--frames is the temporal filter's: add --filter temporal (without --compare or --shading)")
-    if args.frames is not None and args.frames > MAX_FRAMES:
-        raise UsageError(f"--frames {args.frames}: at most {MAX_FRAMES}")
+    if args.frames is not None:
+        check_frames(args.frames)      # the renderers' own check, before anything is loaded to render
     kw = dict(backend=args.backend, probes=probes, max_aniso=args.aniso, mixture=not args.collapse,
               split=GPU_DEFAULT["split"], gradient=GPU_DEFAULT["gradient"] and not args.collapse,
               spp=args.spp, seed=args.seed)
-    if args.filter == "temporal":
-        kw["frames"] = DEFAULT_FRAMES if args.frames is None else args.frames
+    if args.frames is not None:
+        kw["frames"] = args.frames
     t0 = time.perf_counter()
     if args.shading == "specular":
         img, what = render_command(args, pattern, view)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..core.conventions import SKY, RenderMode, mode_id
 from ..core.noise import seed_mix
-from ..core.temporal import check_frames
+from ..core.temporal import DEFAULT_FRAMES, check_frames
 from ..errors import MicropatternsError
 from ..io.progress import add_work
 from .context import build_program
@@ -86,7 +86,7 @@ class GPURenderer:
 
     def _frame(self, view, mode: int, *, probes=None, max_aniso=None, mixture=True, spp=256, seed=0,
                covariance=False, screen_derivatives=False, colour_filter=None, split=None, gradient=None,
-               frames=16, first_frame=0):
+               frames=DEFAULT_FRAMES, first_frame=0):
         """Everything for one frame: returns ``draw()`` (renders into the target)."""
         import moderngl
 
@@ -170,7 +170,7 @@ class GPURenderer:
                mixture: bool = True, spp: int = 256, seed: int = 0,
                screen_derivatives: bool = False, colour_filter: str | None = None,
                split: int | None = None, gradient: bool | None = None, progress=None,
-               frames: int = 16, first_frame: int = 0) -> np.ndarray:
+               frames: int = DEFAULT_FRAMES, first_frame: int = 0) -> np.ndarray:
         """Render ``view`` (PerspectiveView or SweepView): ``(H, W, 3)`` float32 linear RGB.
 
         ``mode``: unfiltered, naive, filtered (ours), reference or temporal (or 0–3, 6);

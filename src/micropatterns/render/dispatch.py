@@ -21,7 +21,7 @@ import numpy as np
 
 from ..core.conventions import SKY, RenderMode, mode_id
 from ..core.reference import supersample
-from ..core.temporal import temporal_average, window_pixels
+from ..core.temporal import DEFAULT_FRAMES, temporal_average, window_pixels
 from ..errors import MicropatternsError
 from ..gl.cache import renderer
 from ..gl.renderer import GPURenderer
@@ -31,7 +31,7 @@ from ..io.progress import add_work
 def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
                mixture: bool = True, spp: int = 256, seed: int = 0,
                colour_filter: str | None = None, split: int | None = None, gradient: bool | None = None,
-               progress=None, frames: int = 16, first_frame: int = 0) -> np.ndarray:
+               progress=None, frames: int = DEFAULT_FRAMES, first_frame: int = 0) -> np.ndarray:
     """Render ``view`` of ``pattern`` on the CPU: ``(H, W, 3)`` float32 linear RGB.
 
     Parameters
