@@ -9,7 +9,7 @@ PYTEST_ARGS ?=
 UV_VERSION := 0.13.15
 LOCK_FLAGS ?=
 
-.PHONY: all install system-deps test demo docs docs-images lock clean
+.PHONY: all install system-deps tools test demo docs docs-images lock clean
 
 all: test
 
@@ -23,7 +23,7 @@ all: test
 #   gpu.txt      runtime + moderngl        (make install, for render)
 #   dev.txt      every extra: gpu test docs (make test, make docs)
 define install-lock
-	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	test -x $(PY) || { bash scripts/system-deps.sh runtime && $(PYTHON) -m venv $(VENV); }
 	$(PIP) install --require-hashes -r requirements/$(1).txt
 	$(PIP) install --no-deps --no-build-isolation -e .
 	touch $(addprefix $(VENV)/.installed-,$(1) $(2))
@@ -43,8 +43,14 @@ install: $(VENV)/.installed-gpu
 system-deps:
 	bash scripts/system-deps.sh
 
+# naga 30.0.1 (a bake's wgsl target) is a crate: scripts/naga.sh builds it once with Debian's
+# cargo-web into ~/.cache/micropatterns/tools and prints its folder, which goes first on the
+# tests' PATH (a naga elsewhere on the PATH is never the one tested).
+tools: system-deps
+	bash scripts/naga.sh >/dev/null
+
 test: system-deps $(VENV)/.installed-dev
-	$(PY) -m pytest -q $(PYTEST_ARGS)
+	NAGA_BIN=$$(bash scripts/naga.sh) && PATH="$$NAGA_BIN:$$PATH" $(PY) -m pytest -q $(PYTEST_ARGS)
 
 demo: $(VENV)/.installed-runtime
 	$(VENV)/bin/micropatterns demo --out out/demo

@@ -5,8 +5,8 @@
   drawing the same view with ``micropatterns.glsl``.
 * HLSL goes through a real HLSL front end (glslangValidator -D) to SPIR-V, spirv-cross turns
   that into GLSL 3.30 and moderngl draws it against the direct GLSL render.
-* tint validates the WGSL of every kind of bake; unknown targets and missing tools are one
-  line; the manifest lists the targets written.
+* Chromium's WebGPU (Tint) validates the WGSL of every kind of bake; unknown targets and
+  missing tools are one line; the manifest lists the targets written.
 
 Never skips: a missing tool, browser or GL context fails the test with the fix.
 """
@@ -24,7 +24,9 @@ import threading
 import browser
 import numpy as np
 import pytest
+from webgpu import assert_valid_wgsl, wgsl_errors
 
+from micropatterns.bench.browser import WEBGPU_FLAGS
 from micropatterns.cli import app as cli
 from micropatterns.core.conventions import GPU_DEFAULT
 from micropatterns.core.metrics import psnr_srgb8
@@ -42,10 +44,6 @@ SIZE = 256
 #: Near footprints under a texel at the bottom, thousands of texels at the horizon.
 VIEW = make_view("grazing", SIZE, SIZE)
 ENTRIES = ("mp_filtered", "mp_unfiltered")
-#: Chromium with WebGPU on SwiftShader (CPU), served from 127.0.0.1 (a secure context).
-WEBGPU_FLAGS = ["--no-sandbox", "--headless=new", "--disable-background-networking", "--disable-component-update",
-                "--disable-sync", "--no-first-run", "--disable-quic", "--enable-unsafe-webgpu",
-                "--use-webgpu-adapter=swiftshader"]
 
 
 def _tool(name: str) -> str:
@@ -349,13 +347,12 @@ def test_hlsl_has_named_constants_registers_and_no_stage_code(bake):
 # ------------------------------------------------------------------------------ every kind of bake
 
 @pytest.mark.parametrize("which", ["camo", "green", "camo_correlated"])
-def test_translations_validate(tmp_path, which):
+def test_translations_validate(tmp_path, which, playwright_session):
     pattern = (load_preset("camo", 32, colour_filter="correlated") if which == "camo_correlated"
                else load_preset(which, 32))
     manifest, _ = bake_arrays(_realtime(pattern), dtype="float16")
     wgsl = mp_targets.target_source(manifest, "wgsl")
-    (tmp_path / "a.wgsl").write_text(wgsl, encoding="utf-8")
-    _run([_tool("tint"), str(tmp_path / "a.wgsl"), "--format", "wgsl", "-o", "/dev/null"], f"tint on {which}")
+    assert_valid_wgsl(playwright_session, tmp_path, {which: wgsl})
     assert re.search(r"^fn mp_filtered\(\w+: vec2<f32>\) -> vec3<f32> \{$", wgsl, re.M)
     assert re.search(r"^fn mp_filtered_grad\(", wgsl, re.M) and "fn mp_filtered_1(" not in wgsl
     assert "@fragment" not in wgsl and "mp_target_" not in wgsl
@@ -371,6 +368,19 @@ def test_translations_validate(tmp_path, which):
                      "mp_unfiltered", "mp_linear_to_srgb", "mp_table_copy", "MP_PROBES"):
             assert word in head, (which, word)
         assert text.isascii()
+
+
+def test_tint_rejects_a_broken_translation(tmp_path, playwright_session):
+    """The validator can fail: the same WGSL with one return type wrong, and one undeclared name."""
+    manifest, _ = bake_arrays(_realtime(load_preset("green", 16)), dtype="float16")
+    wgsl = mp_targets.target_source(manifest, "wgsl")
+    head = re.search(r"^fn mp_filtered\(\w+: vec2<f32>\) -> vec3<f32> \{$", wgsl, re.M)
+    wrong_type = wgsl[:head.start()] + head.group(0).replace("-> vec3<f32>", "-> vec4<f32>") + wgsl[head.end():]
+    errors = wgsl_errors(playwright_session, tmp_path, {"good": wgsl, "type": wrong_type,
+                                                        "name": wgsl + "\nfn mp_extra() -> f32 { return mp_nowhere; }\n"})
+    assert errors["good"] == [], errors["good"]
+    assert errors["type"] and any("vec3" in e or "vec4" in e for e in errors["type"]), errors["type"]
+    assert errors["name"] and any("mp_nowhere" in e for e in errors["name"]), errors["name"]
 
 
 def test_manifest_lists_the_targets(bake):

@@ -15,15 +15,16 @@ from __future__ import annotations
 
 import base64
 import json
-import subprocess
 
 import browser
 import numpy as np
 import pytest
 from browser import ARTIFACTS
-from test_bake_targets import WEBGPU_FLAGS, _tool
+from test_bake_targets import _tool
 from test_bake_three import SCENE_JS, SIZE, THREE_VERSION, three_js  # noqa: F401 (three_js: a fixture)
+from webgpu import assert_valid_wgsl
 
+from micropatterns.bench.browser import WEBGPU_FLAGS
 from micropatterns.cli import app as cli
 from micropatterns.core.conventions import SKY_SRGB
 from micropatterns.core.metrics import psnr_srgb8, srgb8
@@ -145,16 +146,13 @@ def test_three_webgpu_node_matches_render_bake(site, serve, playwright_session):
     assert "--targets glsl,es300,wgsl" in res["noWgsl"], res["noWgsl"]
 
 
-def test_params_include_threads_every_resource(site):
-    """Every function that reads a texture takes them all; no module-scope binding is left; tint
-    validates it."""
+def test_params_include_threads_every_resource(site, tmp_path, playwright_session):
+    """Every function that reads a texture takes them all; no module-scope binding is left;
+    Chromium's WebGPU (Tint) validates it."""
     text = (site / "bake" / PARAMS_FILES["wgsl"]).read_text(encoding="utf-8")
     assert "@group" not in text and "@binding" not in text
     lead = ", ".join(PARAMS["wgsl"])
     for entry in ("mp_filtered_grad", "mp_filtered", "mp_unfiltered", "mp_naive_grad", "mp_fetch_moments"):
         assert f"fn {entry}({lead}, " in text, entry
     assert "fn mp_linear_to_srgb(colour: vec3<f32>)" in text   # reads no texture: unchanged
-    (site / "p.wgsl").write_text(text, encoding="utf-8")
-    r = subprocess.run([_tool("tint"), str(site / "p.wgsl"), "--format", "wgsl", "-o", "/dev/null"],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stdout + r.stderr
+    assert_valid_wgsl(playwright_session, tmp_path, {"params": text})

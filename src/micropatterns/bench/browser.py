@@ -31,7 +31,7 @@ from .machine import machine
 CHROMIUM = "/usr/bin/chromium"
 
 #: Headless Chromium with WebGL2 on Mesa llvmpipe through ANGLE's GL-over-EGL backend.
-FLAGS = [
+_HEADLESS = [
     "--no-sandbox",
     "--headless=new",
     "--disable-background-networking",
@@ -39,11 +39,16 @@ FLAGS = [
     "--disable-sync",
     "--no-first-run",
     "--disable-quic",
+]
+FLAGS = _HEADLESS + [
     # WebGL2 on llvmpipe
     "--use-angle=gl-egl",
     "--use-gl=angle",
     "--ignore-gpu-blocklist",
 ]
+#: Headless Chromium with WebGPU on SwiftShader (the CPU; a page must come from 127.0.0.1, a
+#: secure context). Its shader compiler is Tint, Dawn's: the tests validate WGSL with it.
+WEBGPU_FLAGS = _HEADLESS + ["--enable-unsafe-webgpu", "--use-webgpu-adapter=swiftshader"]
 
 CAMERAS = ("oblique", "grazing")
 MODES = (("ours", 2), ("unfiltered", 0))
