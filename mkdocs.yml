@@ -11,6 +11,8 @@ theme:
 nav:
   - Home: index.md
   - User guide: guide.md
+  - Command line: cli.md
+  - The viewer: viewer.md
   - Engine integration: engine.md
   - How it works: how-it-works.md
   - Architecture and measurements: architecture.md
