@@ -16,7 +16,8 @@ import pytest
 from micropatterns.cli import app as cli
 
 REPO = Path(__file__).resolve().parents[1]
-PAGES = ("index.md", "guide.md", "engine.md", "how-it-works.md", "api.md", "phasor.md", "shading.md")
+PAGES = ("index.md", "guide.md", "cli.md", "viewer.md", "engine.md", "how-it-works.md", "realtime.md", "api.md",
+         "phasor.md", "shading.md")
 
 
 def _mkdocs() -> list[str]:
@@ -80,22 +81,22 @@ def test_every_docs_page_is_in_the_nav():
     assert nav - pages == set(), f"nav entries without a page: {sorted(nav - pages)}"
 
 
-def _commands(page: str):
-    """The `micropatterns ...` lines of a page's shell blocks, as argument lists."""
-    text = (REPO / "docs" / page).read_text(encoding="utf-8")
+def _commands(path: Path):
+    """The `micropatterns ...` lines of a page's shell blocks (`.venv/bin/` or not), as argument lists."""
+    text = path.read_text(encoding="utf-8")
     for block in re.findall(r"```sh\n(.*?)```", text, flags=re.S):
         for line in block.splitlines():
-            line = line.strip()
+            line = line.strip().removeprefix(".venv/bin/")
             if line.startswith("micropatterns "):
                 yield shlex.split(line.split(" #")[0])[1:]
 
 
-@pytest.mark.parametrize("page", ["guide.md", "engine.md"])
+@pytest.mark.parametrize("page", ["docs/guide.md", "docs/cli.md", "docs/viewer.md", "docs/engine.md", "README.md"])
 def test_commands_in_the_docs_parse(page):
     parser = cli.build_parser()
-    found = list(_commands(page))
+    found = list(_commands(REPO / page))
     assert len(found) >= 3, page
-    for argv in found:
+    for argv in (a for a in found if "--help" not in a):   # --help prints and exits
         args = parser.parse_args(argv)   # a stale option raises UsageError
         assert callable(args.run), argv
 
@@ -114,6 +115,36 @@ def test_every_command_has_help_with_examples():
 def test_readme_names_the_docs_command():
     readme = (REPO / "README.md").read_text(encoding="utf-8")
     assert "make docs" in readme and "docs/guide.md" in readme
+
+
+def test_readme_is_short_and_its_links_resolve():
+    """A newcomer's page: at most 150 lines, one picture, every link to a file that exists (and
+    a docs page to one in the site's nav)."""
+    import yaml
+
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    assert len(readme.splitlines()) <= 150, len(readme.splitlines())
+    nav = _nav_pages(yaml.safe_load((REPO / "mkdocs.yml").read_text(encoding="utf-8"))["nav"])
+    links = re.findall(r"\]\(([^)#\s]+)[^)]*\)", readme)
+    assert len(links) >= 5
+    for target in links:
+        assert (REPO / target).is_file(), target
+        if target.startswith("docs/") and target.endswith(".md"):
+            assert target.removeprefix("docs/") in nav, target
+
+
+def test_readme_picture_degrades_to_its_description():
+    """No public host serves the images, so a package index page (PyPI renders the README as the
+    long description) cannot show them: a relative path breaks there and a data: URI is stripped.
+    The one picture is a file of the repository, and its alt text, shown in its place, says in a
+    sentence what it shows."""
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    pictures = re.findall(r"!\[([^\]]*)\]\(([^)\s]+)\)", readme)
+    assert len(pictures) == 1, pictures
+    alt, src = pictures[0]
+    assert "data:" not in readme and "<img" not in readme
+    assert (REPO / src).is_file() and src.startswith("docs/images/"), src
+    assert len(alt.split()) >= 20, alt
 
 
 def test_bench_help_names_every_backend():
