@@ -32,7 +32,8 @@ def _code_lines(text: str) -> list[str]:
 def test_package_lists_agree():
     script = SCRIPT.read_text(encoding="utf-8")
     packages, runtime = _array(script, "PACKAGES"), _array(script, "RUNTIME")
-    assert {"chromium", "npm", "cargo-web", "glslang-tools"} <= set(packages), packages
+    # fonts-dejavu-core: the figures' labels (figures' FONT_FILE); cargo-web builds naga.
+    assert {"chromium", "npm", "cargo-web", "glslang-tools", "fonts-dejavu-core"} <= set(packages), packages
     line = " ".join(packages)
     for doc in ("README.md", "DEVELOPERS.md"):
         text = (ROOT / doc).read_text(encoding="utf-8")
