@@ -47,7 +47,7 @@ with sync_playwright() as p:
     browser.close()
 srv.shutdown()
 PYEOF
-# The viewer's design panel (README "Designing a pattern"): docs/designs/stone.json, served
+# The viewer's design panel (docs/viewer.md, "Designing a pattern"): docs/designs/stone.json, served
 # by the viewer and drawn in headless Chromium.
 $PY - "$TMP/viewcache" docs/designs/stone.json "$IMG/viewer_design.png" <<'PYEOF'
 import sys
