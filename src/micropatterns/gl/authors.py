@@ -35,6 +35,7 @@ import numpy as np
 
 from ..errors import MicropatternsError
 from .authors_source import load_sources
+from .context import import_moderngl
 
 NB_CM = 7                     # micro_patterns.js: var NB_CM = 7
 DEFAULT_ANISO = 1.0           # micro_patterns.js: var aniso = 1.0 (slider 0 -> 2^0)
@@ -100,7 +101,7 @@ class AuthorsScheme:
     """
 
     def __init__(self, ctx, noises, colormap, *, demo=None, aniso: float = DEFAULT_ANISO):
-        import moderngl
+        moderngl = import_moderngl()
 
         self.ctx = ctx
         self.aniso = float(aniso)

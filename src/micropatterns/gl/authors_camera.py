@@ -31,6 +31,7 @@ from ..core.conventions import SKY
 from ..errors import MicropatternsError
 from .authors import NB_CM, RENDER_OUT, AuthorsScheme
 from .authors_source import CAMERA_PATCHES, PATCHES, load_sources
+from .context import import_moderngl
 from .glsl import _read_shader
 from .uniforms import set_uniforms, view_uniforms
 
@@ -105,7 +106,7 @@ class AuthorsCamera:
     """Their shader drawn on our views, sharing ``scheme``'s textures and context."""
 
     def __init__(self, scheme: AuthorsScheme, demo=None):
-        import moderngl
+        moderngl = import_moderngl()
 
         self.scheme = scheme
         self.ctx = scheme.ctx

@@ -7,6 +7,25 @@ from .glsl import _read_shader, assemble, first_error
 
 NO_CONTEXT = ("no GL context available (EGL): install libegl1 libegl-mesa0 libgl1-mesa-dri, "
               "or run where a GPU driver is present")
+# The runtime lock (`make demo`) leaves moderngl out: that is not a missing system library.
+NO_MODERNGL = ("moderngl is not installed (the GPU backend draws with it): run 'make install' or "
+               "pip install 'micropatterns[gpu]', or pass --backend cpu")
+
+
+def import_moderngl():
+    """The ``moderngl`` module, imported where it is first needed (so that the runtime lock
+    alone runs everything else); every module of this folder imports it through here.
+
+    Raises
+    ------
+    MicropatternsError
+        :data:`NO_MODERNGL` when moderngl cannot be imported.
+    """
+    try:
+        import moderngl
+    except ImportError:
+        raise MicropatternsError(NO_MODERNGL) from None
+    return moderngl
 
 
 def build_program(ctx, fragment: str = "plane.frag", vertex: str = "quad.vert", *, target: str = "gl330",
@@ -54,12 +73,10 @@ def create_context():
     Raises
     ------
     MicropatternsError
-        No EGL/GL driver (or moderngl) available.
+        No EGL/GL driver available (:data:`NO_CONTEXT`), or no moderngl
+        (:data:`NO_MODERNGL`).
     """
-    try:
-        import moderngl
-    except ImportError:
-        raise MicropatternsError(NO_CONTEXT + " (and pip install moderngl)") from None
+    moderngl = import_moderngl()
     try:
         return moderngl.create_standalone_context(backend="egl", require=330)
     except Exception:

@@ -11,7 +11,7 @@ from ..core.noise import seed_mix
 from ..core.temporal import DEFAULT_FRAMES, check_frames
 from ..errors import MicropatternsError
 from ..io.progress import add_work
-from .context import build_program
+from .context import build_program, import_moderngl
 from .glsl import PRELUDES
 from .pattern import GPUPattern
 from .uniforms import set_uniforms, view_uniforms
@@ -88,7 +88,7 @@ class GPURenderer:
                covariance=False, screen_derivatives=False, colour_filter=None, split=None, gradient=None,
                frames=DEFAULT_FRAMES, first_frame=0):
         """Everything for one frame: returns ``draw()`` (renders into the target)."""
-        import moderngl
+        moderngl = import_moderngl()
 
         # The pattern's estimator with this frame's overrides, validated once here.
         s = self.gpu.pattern.estimator.with_(probes=probes, max_aniso=max_aniso, mixture=mixture,

@@ -10,7 +10,7 @@ from ..core.settings import check_probes
 from ..errors import MicropatternsError
 from ..shading.cpu import check_field
 from ..shading.lean import DEFAULT_MAX_ANISO, DEFAULT_PROBES, MODE_IDS, Lighting, check_mode
-from .context import build_program
+from .context import build_program, import_moderngl
 from .renderer import MAX_REFERENCE_SPP, GPURenderer
 from .uniforms import set_uniforms, view_uniforms
 
@@ -47,7 +47,7 @@ class ShadingRenderer(GPURenderer):
         """``(H, W, 3)`` float32 linear RGB, rows top to bottom (as :func:`render_shading_cpu`).
         ``reference`` takes ``spp ≤ 1024`` (rounded to n²) in one pass, jittered by PCG2D, not
         numpy: it agrees with the CPU's within Monte-Carlo noise, not sample for sample."""
-        import moderngl
+        moderngl = import_moderngl()
 
 
         check_field(self.gpu.pattern.field)

@@ -7,7 +7,7 @@ import ctypes
 import numpy as np
 
 from ..errors import MicropatternsError
-from .context import NO_CONTEXT
+from .context import NO_CONTEXT, import_moderngl
 from .uniforms import table_uniforms
 
 MOMENT_DTYPES = ("f4", "f2", "u1")
@@ -88,7 +88,7 @@ def upload_mip_chain(ctx, levels, dtype: str = "f4", scale=None, bias=None):
     """A REPEAT, LINEAR_MIPMAP_LINEAR texture whose level l is ``levels[l]`` (``(s, s, c)``,
     c in 1, 2, 4), uploaded level by level (no mipmap generation). Returns the texture and
     its GPU size in bytes."""
-    import moderngl
+    moderngl = import_moderngl()
 
     comps = levels[0].shape[-1]
     side = levels[0].shape[0]
@@ -123,7 +123,7 @@ def upload_color_table(ctx, table, table_dtype: str = "f2"):
     """The :class:`ColorTable` atlas as stored on the CPU, as an RGBA texture (alpha 1),
     CLAMP_TO_EDGE, LINEAR; returns the texture, its GPU bytes and its
     :func:`table_uniforms`."""
-    import moderngl
+    moderngl = import_moderngl()
 
     atlas = table.atlas if table.ndim == 2 else table.atlas[None]   # (Ny, Nx, 3)
     ny, nx = atlas.shape[:2]
