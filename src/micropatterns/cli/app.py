@@ -11,6 +11,7 @@ import sys
 import threading
 from pathlib import Path
 
+from .. import __version__
 from ..bench.cpu import format_bench, run_bench
 from ..bench.frontier_plot import write_frontier_svg
 from ..bench.gpu import format_gpu_bench, run_gpu_bench
@@ -31,6 +32,7 @@ from .options import (
     _footprints,
     _load_pattern,
     _one_line,
+    _output_file,
     _Parser,
     _positive_int,
     add_force_argument,
@@ -202,6 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``micropatterns`` command."""
     parser = _Parser(prog=PROG, description="Colour-mapped noise vector fields: generate, filter, evaluate.",
                      epilog=_MAIN_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     raw = argparse.RawDescriptionHelpFormatter
 
@@ -255,7 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Time one backend (--backend): the numpy CPU path, the OpenGL "
                                     "renderer or the WebGL2 viewer.",
                         epilog=_BENCH_EXAMPLES, formatter_class=raw)
-    be.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    be.add_argument("--json", type=_output_file("JSON", ".json"), metavar="FILE", help="also write the results as JSON")
     be.add_argument("--backend", default="cpu", metavar="NAME", help="cpu (the numpy path: precomputation, points/s, memory) or gpu (ms/frame on the "
                          "perspective cameras, equal-error speedup) or browser (ms/frame of the WebGL2 viewer at 1024x1024 "
                          "in headless Chromium) (default cpu)")
@@ -266,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="with --backend gpu: also a top-down sweep of footprints 4-128 and the cost-error plot "
                          "(RMSE against ms/frame, log-log, one point per setting, the authors' shader included) "
                          "as SVG")
-    be.add_argument("--frontier-out", metavar="FILE.svg", default=None,
+    be.add_argument("--frontier-out", type=_output_file("SVG", ".svg"), metavar="FILE.svg", default=None,
                     help=f"where --frontier writes its plot (default {FRONTIER_OUT})")
     be.add_argument("--authors-demo", metavar="DIR", default=None,
                     help=f"with --backend gpu: folder of the authors' demo shaders, timed next to ours (default "

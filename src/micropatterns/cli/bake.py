@@ -38,6 +38,7 @@ from ..export.targets import check_targets, parse_targets
 from ..io.atomic import check_output_directory
 from ..io.progress import progress
 from .options import (
+    PROG as _PROG,
     _load_pattern,
     _positive_int,
     add_force_argument,
@@ -45,7 +46,6 @@ from .options import (
     add_quiet_argument,
 )
 
-_PROG = "micropatterns"
 
 _BAKE_EXAMPLES = f"""\
 Examples:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from ..core.colormap import Colormap
 from ..core.correlated import FILTERS
@@ -74,6 +75,18 @@ def _footprints(text: str) -> tuple[int, ...]:
     if not fps or min(fps) < 1:
         raise argparse.ArgumentTypeError(f"{text!r} must list positive integers, e.g. 1,4,16")
     return fps
+
+
+def _output_file(fmt: str, suffix: str):
+    """The type of an output file option whose command writes ``fmt`` only: a name ending in
+    another suffix (``-o x.jpg`` of a PNG) is refused while parsing, before any work, instead
+    of holding bytes of another format than its name says."""
+    def parse(text: str) -> str:
+        if Path(text).suffix.lower() != suffix:
+            raise argparse.ArgumentTypeError(f"{text!r} does not end in {suffix}: the file is written as {fmt} only; "
+                                             f"name it *{suffix}")
+        return text
+    return parse
 
 
 #: --preset-size's default: the side of the authors' examples.

@@ -17,11 +17,17 @@ from ..render.dispatch import render
 from ..scene import CAMERA_NAMES, make_view
 from ..shading.lean import SHADING_ONLY
 from .bake import bake_for_render
-from .options import _load_pattern, _positive_float, _positive_int, add_pattern_arguments, add_quiet_argument
+from .options import (
+    PROG as _PROG,
+    _load_pattern,
+    _output_file,
+    _positive_float,
+    _positive_int,
+    add_pattern_arguments,
+    add_quiet_argument,
+)
 from .phasor import add_phasor_arguments
 from .shading import add_shading_arguments, load_pattern, render_command
-
-_PROG = "micropatterns"
 
 _RENDER_EXAMPLES = f"""\
 Examples:
@@ -109,7 +115,8 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
                     help="render unfiltered, naive, ours and the --spp reference side by side, with each "
                          "one's sRGB RMSE against the reference (square --size recommended)")
     re.add_argument("--backend", choices=BACKENDS, default="gpu", help="gpu (moderngl/EGL) or cpu (default gpu)")
-    re.add_argument("-o", "--out", default="out/render.png", metavar="FILE", help="output PNG (default out/render.png)")
+    re.add_argument("-o", "--out", type=_output_file("PNG", ".png"), default="out/render.png", metavar="FILE",
+                    help="output PNG (default out/render.png)")
     add_quiet_argument(re)
     re.set_defaults(run=cmd_render)
     return re
