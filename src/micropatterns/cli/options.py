@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from ..core.colormap import Colormap
 from ..core.correlated import FILTERS
@@ -14,9 +13,9 @@ from ..core.noise import SEED_MAX
 from ..core.pattern import Pattern
 from ..design.build import design_pattern, input_names
 from ..design.spec import load_design
-from ..errors import UsageError
+from ..errors import MicropatternsError, UsageError
 from ..io.budget import BASE_BYTES, BYTES_PER_TEXEL, DEFAULT_MAX_PIXELS, check_inputs, check_preset_side
-from ..io.images import CHANNELS
+from ..io.images import CHANNELS, _as_path
 from ..presets import PRESET_NAMES, load_preset
 from .phasor import load_pattern as load_phasor, wants_phasor
 
@@ -80,9 +79,14 @@ def _footprints(text: str) -> tuple[int, ...]:
 def _output_file(fmt: str, suffix: str):
     """The type of an output file option whose command writes ``fmt`` only: a name ending in
     another suffix (``-o x.jpg`` of a PNG) is refused while parsing, before any work, instead
-    of holding bytes of another format than its name says."""
+    of holding bytes of another format than its name says. An empty or too long name is
+    refused here too, with the writers' own message."""
     def parse(text: str) -> str:
-        if Path(text).suffix.lower() != suffix:
+        try:
+            path = _as_path(text, "output path")
+        except MicropatternsError as e:     # argparse would print its own "invalid value"
+            raise argparse.ArgumentTypeError(str(e)) from None
+        if path.suffix.lower() != suffix:
             raise argparse.ArgumentTypeError(f"{text!r} does not end in {suffix}: the file is written as {fmt} only; "
                                              f"name it *{suffix}")
         return text
