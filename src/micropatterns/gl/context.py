@@ -8,8 +8,10 @@ from .glsl import _read_shader, assemble, first_error
 NO_CONTEXT = ("no GL context available (EGL): install libegl1 libegl-mesa0 libgl1-mesa-dri, "
               "or run where a GPU driver is present")
 # The runtime lock (`make demo`) leaves moderngl out: that is not a missing system library.
+# Only render draws the same image without it (bench --backend cpu times other things, the
+# authors' baseline is their shader), so --backend cpu is offered for render.
 NO_MODERNGL = ("moderngl is not installed (the GPU backend draws with it): run 'make install' or "
-               "pip install 'micropatterns[gpu]', or pass --backend cpu")
+               "pip install 'micropatterns[gpu]', or render with --backend cpu")
 
 
 def import_moderngl():
