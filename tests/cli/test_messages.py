@@ -54,7 +54,9 @@ def test_version_is_the_installed_metadata():
     """One source: the distribution's metadata is built from ``micropatterns.__version__``."""
     from importlib.metadata import version
 
-    assert version("micropatterns") == micropatterns.__version__
+    assert version("micropatterns") == micropatterns.__version__, (
+        "the installed metadata is older than micropatterns.__version__: pip install --no-deps "
+        "--no-build-isolation -e .")
 
 
 @pytest.mark.parametrize("argv, given, suffix", [
