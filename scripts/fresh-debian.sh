@@ -9,7 +9,9 @@
 # git, make, python3 and the CA certificates. It has none of this machine's hand-placed tools
 # (naga, tint, rustup's cargo), no pip, cargo or npm cache and no ../shared (the tests that read
 # the authors' inputs skip). Stage times go to stdout and to ROOT.times; the whole log to
-# ROOT.log. ROOT is created by this script and marked; an existing folder without the mark is
+# ROOT.log. The root gets this machine's network settings only: its resolv.conf, and the CA
+# certificates it added to Debian's (a TLS-inspecting proxy's), with the variables that make
+# pip and node, which carry their own CA lists, read Debian's bundle. ROOT is created by this script and marked; an existing folder without the mark is
 # refused, never reused or deleted. FRESH_KEEP=1 keeps the root afterwards (default: removed).
 set -euo pipefail
 
@@ -54,8 +56,9 @@ stage() {  # stage NAME COMMAND...: run it, log its output, record its wall time
     fi
 }
 
+NET_ENV=()
 in_root() {  # a login-like shell in the root, as a new user's root shell would be
-    chroot "$ROOT" /usr/bin/env -i HOME=/root TERM=dumb LANG=C.UTF-8 \
+    chroot "$ROOT" /usr/bin/env -i HOME=/root TERM=dumb LANG=C.UTF-8 "${NET_ENV[@]}" \
         PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin bash -lc "$1"
 }
 
@@ -70,6 +73,15 @@ deb $MIRROR bookworm-updates main
 deb http://deb.debian.org/debian-security bookworm-security main
 EOF
     cp /etc/resolv.conf "$ROOT/etc/resolv.conf"
+}
+
+network() {  # this machine's own CA certificates, if it added any to Debian's
+    local extra=(/usr/local/share/ca-certificates/*.crt)
+    [[ -e ${extra[0]} ]] || return 0
+    cp "${extra[@]}" "$ROOT/usr/local/share/ca-certificates/"
+    in_root update-ca-certificates
+    local bundle=/etc/ssl/certs/ca-certificates.crt
+    NET_ENV=(SSL_CERT_FILE=$bundle PIP_CERT=$bundle NODE_EXTRA_CA_CERTS=$bundle)
 }
 
 mount_all() {
@@ -89,6 +101,7 @@ clone() {
 : >"$LOG"
 stage "debootstrap bookworm" bootstrap
 mount_all
+stage "network settings" network
 stage "clone" clone
 stage "make demo (first run)" in_root "cd /root/micropatterns && make demo"
 stage "make test (first run)" in_root "cd /root/micropatterns && make test"
