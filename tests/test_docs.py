@@ -134,7 +134,7 @@ def test_docs_list_the_debian_packages_system_deps_installs():
     apt-get line, printed when it cannot install, is built from the same list)."""
     script = (REPO / "scripts" / "system-deps.sh").read_text()
     packages = re.search(r"^PACKAGES=\(([^)]*)\)", script, re.M).group(1).split()
-    assert "fonts-dejavu-core" in packages   # the figures' font (micropatterns.report.FONT_FILE)
+    assert "fonts-dejavu-core" in packages   # the figures' font (micropatterns.figures.report.FONT_FILE)
     line = " ".join(packages)
     assert f"\n{line}\n" in (REPO / "README.md").read_text()
     developers = (REPO / "DEVELOPERS.md").read_text()

@@ -1,5 +1,5 @@
-"""Figures and pages of the experiments (micropatterns.report): the variants' words in the
-plot, tables and pages, every curve visible when curves coincide, and caption glyphs."""
+"""The experiments' plot, tables and pages: the variants' words in each, and every curve
+visible when curves coincide."""
 
 from __future__ import annotations
 
@@ -9,9 +9,8 @@ import numpy as np
 
 from micropatterns.experiments import (
     evaluate as experiments_evaluate,
-    pages as experiments_pages,
     plot as experiments_plot,
-    report as experiments_report,
+    tables as experiments_tables,
 )
 from micropatterns.experiments.evaluate import (
     VARIANT_LABELS,
@@ -58,10 +57,10 @@ def test_plot_legend_and_tables_carry_the_words():
     texts = [t.text for t in ET.fromstring(svg).iter(f"{SVG}text")]
     for v in VARIANTS:
         assert f"{v}: {VARIANT_LABELS[v]}" in texts, v
-    table = experiments_pages.metrics_table(_rows(), VARIANTS, labels=VARIANT_LABELS)
+    table = experiments_tables.metrics_table(_rows(), VARIANTS, labels=VARIANT_LABELS)
     assert table.header[3:] == [f"{v}: {VARIANT_LABELS[v]}" for v in VARIANTS]
     # Without words (other callers, e.g. the shading modes) the names alone.
-    assert experiments_pages.metrics_table(_rows(), VARIANTS).header[3:] == list(VARIANTS)
+    assert experiments_tables.metrics_table(_rows(), VARIANTS).header[3:] == list(VARIANTS)
 
 
 def test_evaluate_page_explains_the_curves():
@@ -128,33 +127,3 @@ def test_coinciding_curves_all_show_in_chromium(browser):
     colours = {ln.get("data-variant"): ln.get("stroke") for ln in ET.fromstring(svg).iter(f"{SVG}polyline")}
     counts = {v: _near(img, colours[v]) for v in S_VARIANTS}
     assert all(n > 200 for n in counts.values()), counts
-
-
-# ------------------------------------------------------------------------------ glyphs
-
-def _title_pixels(text: str) -> np.ndarray:
-    return experiments_report.grid([("", [None])], [""], cell=8, title=text)
-
-
-def test_caption_font_has_the_section_sign():
-    font = experiments_report._font()
-    assert not experiments_report._missing(font, "§"), (
-        f"{experiments_report.FONT_FILE} not found, captions fall back to ASCII: apt-get install fonts-dejavu-core "
-        "(scripts/system-deps.sh)")
-    # Drawn, § is not the missing-glyph box (a code point no font has).
-    assert not np.array_equal(_title_pixels("§ 6"), _title_pixels("\U0010fffd 6"))
-
-
-def test_captions_without_the_font_spell_missing_glyphs(monkeypatch):
-    """With Pillow's own font (no §, no Greek) nothing is drawn as a box."""
-    monkeypatch.setattr(experiments_report, "FONT_FILE", "no-such-font-micropatterns.ttf")
-    experiments_report._font.cache_clear()
-    try:
-        font = experiments_report._font()
-        assert experiments_report._missing(font, "§") and not experiments_report._missing(font, "A")
-        assert experiments_report._drawable("paper supplement §6.2 S(μ̂, σ)", font) == "paper supplement sec. 6.2 S(mu^, sigma)"
-        text = experiments_report._drawable("§ μ × ‖ ★", font)
-        assert not any(experiments_report._missing(font, c) for c in text if c != " "), text
-        assert not np.array_equal(_title_pixels("§ 6"), _title_pixels("\U0010fffd 6"))
-    finally:
-        experiments_report._font.cache_clear()

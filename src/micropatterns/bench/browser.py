@@ -22,7 +22,7 @@ from pathlib import Path
 
 from ..core.conventions import GPU_DEFAULT
 from ..errors import MicropatternsError
-from ..experiments.pages import Table, text_table
+from ..figures.pages import Table, text_table
 from ..io.progress import progress as progress_bar
 from ..viewer.cache import Cache
 from ..viewer.server import ViewerServer

@@ -21,7 +21,7 @@ from ..core import batch
 from ..core.field import NoiseField
 from ..core.pattern import Pattern
 from ..errors import MicropatternsError
-from ..experiments.pages import Table, text_table
+from ..figures.pages import Table, text_table
 from ..io.progress import progress as progress_bar, stage
 from ..presets import preset_inputs
 from .browser import format_browser_bench, run_browser_bench

@@ -15,7 +15,7 @@ from __future__ import annotations
 import html
 import math
 
-from ..experiments.plot import _PALETTE, _log_ticks, _marker, _tick_text
+from ..figures.svg import PALETTE, log_ticks, marker, tick_text
 from ..io.atomic import atomic_write_text
 
 _TITLES = {"oblique": "oblique camera", "grazing": "grazing camera",
@@ -36,7 +36,7 @@ def _styles(points) -> dict:
             out[p["label"]] = (_AUTHORS_COLOURS[theirs % len(_AUTHORS_COLOURS)], "diamond")
             theirs += 1
         else:
-            out[p["label"]] = (_PALETTE[ours % len(_PALETTE)], _MARKERS[(ours // len(_PALETTE)) % len(_MARKERS)])
+            out[p["label"]] = (PALETTE[ours % len(PALETTE)], _MARKERS[(ours // len(PALETTE)) % len(_MARKERS)])
             ours += 1
     return out
 
@@ -52,8 +52,8 @@ def _panel(name: str, points, styles, x0: float, result: dict) -> list[str]:
     if not good:
         out.append("</g>")
         return out
-    xa, xb, xt = _log_ticks(min(p["ms"] for p in good), max(p["ms"] for p in good))
-    ya, yb, yt = _log_ticks(min(p["rmse"] for p in good), max(p["rmse"] for p in good))
+    xa, xb, xt = log_ticks(min(p["ms"] for p in good), max(p["ms"] for p in good))
+    ya, yb, yt = log_ticks(min(p["rmse"] for p in good), max(p["rmse"] for p in good))
     lx = (math.log10(xa), math.log10(xb) if xb > xa else math.log10(xa) + 1)
     ly = (math.log10(ya), math.log10(yb) if yb > ya else math.log10(ya) + 1)
 
@@ -65,10 +65,10 @@ def _panel(name: str, points, styles, x0: float, result: dict) -> list[str]:
 
     for t in xt:
         out.append(f'<line x1="{px(t):.1f}" y1="{TOP}" x2="{px(t):.1f}" y2="{TOP + ph}" stroke="#eeeeee"/>')
-        out.append(f'<text x="{px(t):.1f}" y="{TOP + ph + 16}" text-anchor="middle">{esc(_tick_text(t))}</text>')
+        out.append(f'<text x="{px(t):.1f}" y="{TOP + ph + 16}" text-anchor="middle">{esc(tick_text(t))}</text>')
     for t in yt:
         out.append(f'<line x1="{x0 + LEFT}" y1="{py(t):.1f}" x2="{x0 + LEFT + pw}" y2="{py(t):.1f}" stroke="#eeeeee"/>')
-        out.append(f'<text x="{x0 + LEFT - 5}" y="{py(t) + 4:.1f}" text-anchor="end">{esc(_tick_text(t))}</text>')
+        out.append(f'<text x="{x0 + LEFT - 5}" y="{py(t) + 4:.1f}" text-anchor="end">{esc(tick_text(t))}</text>')
     out.append(f'<rect x="{x0 + LEFT}" y="{TOP}" width="{pw}" height="{ph}" fill="none" stroke="black"/>')
     out.append(f'<text x="{x0 + LEFT + pw / 2:.1f}" y="{PANEL_H - 10}" text-anchor="middle">'
                'ms/frame (log scale)</text>')
@@ -113,7 +113,7 @@ def _panel(name: str, points, styles, x0: float, result: dict) -> list[str]:
         out.append(f"<g {attrs}>")
         if p["default"]:
             out.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="7.5" fill="none" stroke="black" stroke-width="2"/>')
-        out.append(_marker(shape, x, y, 1.5 if name == "top" else 2.5, colour))
+        out.append(marker(shape, x, y, 1.5 if name == "top" else 2.5, colour))
         out.append("</g>")
     for (x, y), items in texts.items():
         bold = any(d for _, d in items)
@@ -146,7 +146,7 @@ def frontier_svg(result: dict) -> str:
     y0 = PANEL_H + 20
     for i, (label, (colour, shape)) in enumerate(styles.items()):
         x, y = 20 + (i % per_row) * 260, y0 + 18 * (i // per_row)
-        out.append(_marker(shape, x, y, 2.5, colour))
+        out.append(marker(shape, x, y, 2.5, colour))
         out.append(f'<text x="{x + 12}" y="{y + 4}">{esc(label)}</text>')
     d = result["default_setting"]
     note = (f"default (ringed): {', '.join(f'{k}={v}' for k, v in d.items())}. {result['renderer']}. "

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 from ..core.conventions import GPU_DEFAULT
 from ..core.metrics import rmse
-from ..experiments.pages import Table, text_table
+from ..figures.pages import Table, text_table
 from ..gl.cost import fetches_per_probe
 from ..presets import preset_inputs, preset_pattern
 from ..render.dispatch import gpu_renderer

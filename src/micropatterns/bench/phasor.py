@@ -17,7 +17,7 @@ from __future__ import annotations
 import statistics
 
 from ..core.conventions import GPU_DEFAULT
-from ..experiments.pages import Table, text_table
+from ..figures.pages import Table, text_table
 from ..presets import load_preset
 from ..procedural.gabor_pattern import gabor_preset
 from ..render.dispatch import gpu_renderer

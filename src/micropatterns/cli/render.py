@@ -10,7 +10,7 @@ from ..core.conventions import BACKENDS, GPU_DEFAULT, MODE_NAMES
 from ..core.metrics import rmse_srgb, srgb8
 from ..core.temporal import DEFAULT_FRAMES, MAX_FRAMES, check_frames
 from ..errors import UsageError
-from ..experiments.report import grid
+from ..figures.report import grid
 from ..io.png import write_png
 from ..io.progress import progress
 from ..render.dispatch import render

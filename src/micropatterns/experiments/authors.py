@@ -35,11 +35,11 @@ import numpy as np
 from ..core.colormap import linear_to_srgb, srgb_to_linear
 from ..core.metrics import rmse, rmse_srgb
 from ..errors import MicropatternsError
+from ..figures.pages import Section, Table, text_table
 from ..gl.authors import MAX_TILE, AuthorsScheme, fetches_per_pixel
 from ..gl.authors_source import demo_dir
 from ..gl.context import default_context
 from ..io.images import read_image
-from .pages import Section, Table, text_table
 
 NAME = "authors"
 VARIANTS = ("authors", "authors_naive")

@@ -21,13 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..figures.pages import Figure, Section, index_html
+from ..figures.report import colormap_image, grid, stack, strip, to_display
 from ..io.atomic import atomic_directory, atomic_write_text
 from ..io.png import write_png
 from ..io.progress import progress as progress_bar, stage
 from ..presets import PRESETS, load_preset, preset_inputs, preset_pattern
 from .evaluate import VARIANT_LABELS, VARIANT_LEGEND, footprint_pixels, run_evaluate
-from .pages import Figure, Section, index_html, metrics_table
-from .report import colormap_image, grid, stack, strip, to_display
+from .tables import metrics_table
 
 
 @dataclass(frozen=True)

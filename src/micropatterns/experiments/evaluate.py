@@ -36,14 +36,15 @@ from ..core.correlated import check_filter
 from ..core.metrics import mean_delta_e, moment_rmse, rmse, rmse_srgb
 from ..core.reference import supersample
 from ..errors import MicropatternsError
+from ..figures.pages import Figure, Section, Table, index_html, text_table
+from ..figures.report import ERROR_GAIN, MEAN_RANGE, VARIANCE_GAIN, strip, to_display, upscale
 from ..gl.cost import filtered_cost
 from ..io.atomic import atomic_directory, atomic_write_text
 from ..io.png import write_png
 from ..io.progress import progress as progress_bar
 from ..scene import SweepView
-from .pages import Figure, Section, Table, index_html, metrics_table, moments_table, text_table
 from .plot import svg_error_plot
-from .report import ERROR_GAIN, MEAN_RANGE, VARIANCE_GAIN, strip, to_display, upscale
+from .tables import metrics_table, moments_table
 
 VARIANTS = ("unfiltered", "naive", "exact_exact", "approx_exact", "exact_approx", "approx_approx")
 #: The words of each variant, the one place the plot legends, tables and captions take them

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.colormap import linear_to_srgb
+from ..figures.report import colormap_image, grid
 from ..procedural.phasor import phase_colours
-from .report import colormap_image, grid
 
 
 def profiles_figure(cmaps, cell: int = 128) -> np.ndarray:

@@ -1,7 +1,7 @@
 """SVG plots of the experiments: error against footprint, one curve per variant.
 
 A pure function of metric rows, with no plotting library: the plot comes out as SVG text
-(re-exported by :mod:`micropatterns.report`, where the other figures are).
+(its axes and markers are :mod:`micropatterns.figures.svg`'s).
 """
 
 from __future__ import annotations
@@ -9,6 +9,8 @@ from __future__ import annotations
 import html
 import math
 from typing import Sequence
+
+from ..figures.svg import PALETTE, linear_ticks, log_ticks, marker, tick_text
 
 # Curves of the error plots: (colour, stroke width, dash pattern, marker). The S variants
 # often coincide, so none may hide another: they are drawn widest first, each narrower than
@@ -21,56 +23,11 @@ _VARIANT_STYLES = {
 }
 _DASHES = ("", "8 4", "2 3", "10 3 2 3")
 _MARKERS = ("circle", "square", "triangle", "diamond", "cross")
-_PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-            "#7f7f7f", "#bcbd22", "#17becf")
-
-
-def _nice_step(span: float, target: int = 5) -> float:
-    raw = span / max(target, 1)
-    mag = 10.0 ** math.floor(math.log10(raw))
-    return next(m * mag for m in (1, 2, 5, 10) if m * mag >= raw)
-
-
-def _linear_ticks(lo: float, hi: float) -> tuple[float, float, list[float]]:
-    if hi <= lo:
-        hi = lo + (abs(lo) or 1.0)
-    step = _nice_step(hi - lo)
-    a, b = math.floor(lo / step) * step, math.ceil(hi / step) * step
-    return a, b, [a + i * step for i in range(int(round((b - a) / step)) + 1)]
-
-
-def _log_ticks(lo: float, hi: float) -> tuple[float, float, list[float]]:
-    e0, e1 = math.floor(math.log10(lo)), math.ceil(math.log10(hi))
-    mantissas = (1,) if e1 - e0 > 4 else (1, 2, 5)
-    cands = [m * 10.0 ** e for e in range(e0, e1 + 1) for m in mantissas]
-    # The axis runs between the candidate ticks that enclose the data.
-    a = max(c for c in cands if c <= lo * (1 + 1e-9))
-    b = min(c for c in cands if c >= hi * (1 - 1e-9))
-    return a, b, [c for c in cands if a <= c <= b]
-
-
-def _tick_text(v: float) -> str:
-    return f"{v:.3g}"
 
 
 def _style(variant: str, i: int) -> tuple[str, float, str, str]:
-    return _VARIANT_STYLES.get(variant) or (_PALETTE[i % len(_PALETTE)], 2.0, _DASHES[i % len(_DASHES)],
+    return _VARIANT_STYLES.get(variant) or (PALETTE[i % len(PALETTE)], 2.0, _DASHES[i % len(_DASHES)],
                                             _MARKERS[i % len(_MARKERS)])
-
-
-def _marker(shape: str, x: float, y: float, width: float, colour: str) -> str:
-    r = 2.0 + 0.6 * width   # narrower curves get smaller markers, drawn on top of larger ones
-    if shape == "circle":
-        return f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{r:.1f}" fill="{colour}"/>'
-    if shape == "square":
-        return f'<rect x="{x - r:.1f}" y="{y - r:.1f}" width="{2 * r:.1f}" height="{2 * r:.1f}" fill="{colour}"/>'
-    if shape == "cross":
-        return (f'<path d="M{x - r:.1f},{y - r:.1f}L{x + r:.1f},{y + r:.1f}M{x - r:.1f},{y + r:.1f}'
-                f'L{x + r:.1f},{y - r:.1f}" stroke="{colour}" stroke-width="1.5"/>')
-    corners = (((0, -1.3), (1.15, 0.75), (-1.15, 0.75)) if shape == "triangle"
-               else ((0, -1.3), (1.3, 0), (0, 1.3), (-1.3, 0)))
-    pts = " ".join(f"{x + a * r:.1f},{y + b * r:.1f}" for a, b in corners)
-    return f'<polygon points="{pts}" fill="{colour}"/>'
 
 
 def svg_error_plot(rows: Sequence[dict], variants: Sequence[str], key: str = "color_rmse_srgb", *,
@@ -108,11 +65,11 @@ def svg_error_plot(rows: Sequence[dict], variants: Sequence[str], key: str = "co
     if log_y is None:
         log_y = bool(positive) and max(positive) / min(positive) > 10.0
     if log_y and positive:
-        y0, y1, yticks = _log_ticks(min(positive), max(positive))
+        y0, y1, yticks = log_ticks(min(positive), max(positive))
         ty = lambda y: math.log10(y)  # noqa: E731
     else:
         log_y = False
-        y0, y1, yticks = _linear_ticks(min([0.0] + values), max(values or [1.0]))
+        y0, y1, yticks = linear_ticks(min([0.0] + values), max(values or [1.0]))
         ty = lambda y: y  # noqa: E731
     xs = [math.log2(f) for f in fps] or [0.0]
     x0, x1 = min(xs), max(xs)
@@ -140,12 +97,12 @@ def svg_error_plot(rows: Sequence[dict], variants: Sequence[str], key: str = "co
     for t in yticks:
         y = py(t)
         out.append(f'<line x1="{left}" y1="{y:.1f}" x2="{left + pw}" y2="{y:.1f}" stroke="#e4e4e4"/>')
-        out.append(f'<text x="{left - 6}" y="{y + 4:.1f}" text-anchor="end">{esc(_tick_text(t))}</text>')
+        out.append(f'<text x="{left - 6}" y="{y + 4:.1f}" text-anchor="end">{esc(tick_text(t))}</text>')
     for f in sorted(set(fps)):
         x = px(f)
         out.append(f'<line x1="{x:.1f}" y1="{top}" x2="{x:.1f}" y2="{top + ph}" stroke="#f0f0f0"/>')
         out.append(f'<line x1="{x:.1f}" y1="{top + ph}" x2="{x:.1f}" y2="{top + ph + 5}" stroke="black"/>')
-        out.append(f'<text x="{x:.1f}" y="{top + ph + 18}" text-anchor="middle">{esc(_tick_text(f))}</text>')
+        out.append(f'<text x="{x:.1f}" y="{top + ph + 18}" text-anchor="middle">{esc(tick_text(f))}</text>')
     out.append(f'<rect x="{left}" y="{top}" width="{pw}" height="{ph}" fill="none" stroke="black"/>')
     out.append(f'<text x="{left + pw / 2:.1f}" y="{height - 12}" text-anchor="middle">'
                'footprint (texels per pixel side, log2 scale)</text>')
@@ -161,14 +118,14 @@ def svg_error_plot(rows: Sequence[dict], variants: Sequence[str], key: str = "co
             dashes = f' stroke-dasharray="{dash}"' if dash else ""
             out.append(f'<polyline points="{path}" fill="none" stroke="{colour}" stroke-width="{sw:g}"{dashes}'
                        f' data-variant="{esc(v, quote=True)}"/>')
-            out += [_marker(shape, x, y, sw, colour) for x, y in pts]
+            out += [marker(shape, x, y, sw, colour) for x, y in pts]
     for i, v in enumerate(variants):   # the legend, below the axis caption
         colour, sw, dash, shape = styles[v]
         ly, lx = height + 8 + 20 * i, left
         dashes = f' stroke-dasharray="{dash}"' if dash else ""
         out.append(f'<line x1="{lx}" y1="{ly}" x2="{lx + 40}" y2="{ly}" stroke="{colour}" '
                    f'stroke-width="{sw:g}"{dashes}/>')
-        out.append(_marker(shape, lx + 20, ly, sw, colour))
+        out.append(marker(shape, lx + 20, ly, sw, colour))
         words = f"{v}: {labels[v]}" if labels and v in labels else v
         out.append(f'<text x="{lx + 50}" y="{ly + 4}">{esc(words)}</text>')
     out.append("</svg>")

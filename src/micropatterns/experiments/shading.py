@@ -7,6 +7,8 @@ import json
 import numpy as np
 
 from ..core.reference import default_spp
+from ..figures.pages import Figure, Section, Table, index_html, text_table
+from ..figures.report import grid, strip, upscale
 from ..io.atomic import atomic_directory, atomic_write_text
 from ..io.png import write_png
 from ..io.progress import progress as progress_bar
@@ -15,9 +17,8 @@ from ..scene import make_view
 from ..shading.cpu import check_field, display, shade_footprints
 from ..shading.lean import DEFAULT_MAX_ANISO, DEFAULT_PROBES, FILTERS, MODES, Lighting
 from .evaluate import FIGURE_CELL, check_footprints, footprint_pixels
-from .pages import Figure, Section, Table, index_html, metrics_table, text_table
 from .plot import svg_error_plot
-from .report import grid, strip, upscale
+from .tables import metrics_table
 
 # ----------------------------------------------------------------------------- the experiment
 

@@ -23,7 +23,7 @@ from ..core.colormap import Colormap
 from ..core.field import NoiseField
 from ..core.pattern import Pattern
 from ..errors import MicropatternsError
-from ..experiments.report import colormap_image, to_display
+from ..figures.report import colormap_image, to_display
 from ..export.bake import MANIFEST, write_bake
 from ..export.encodings import DEFAULT
 from ..export.load import load_bake

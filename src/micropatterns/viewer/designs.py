@@ -19,7 +19,7 @@ from ..design.build import design_colormap, design_examples, design_pattern, inp
 from ..design.palette import palette_keys, palette_stops
 from ..design.spec import Design, parse_design
 from ..errors import MicropatternsError
-from ..experiments.report import colormap_image, to_display
+from ..figures.report import colormap_image, to_display
 from ..export.encodings import DEFAULT
 from ..presets import PRESETS, preset_inputs
 from .cache import VIEW_BAKE, Cache, ViewerError, _check_pixels, _pictures, image_kind

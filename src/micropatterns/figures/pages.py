@@ -1,4 +1,4 @@
-"""HTML pages and text tables of the experiments."""
+"""HTML pages and text tables: figures with captions, aligned terminal tables."""
 
 from __future__ import annotations
 
@@ -22,21 +22,6 @@ def _cell(v) -> str:
     if isinstance(v, (list, tuple)):
         return " / ".join(_cell(x) for x in v)
     return str(v)
-
-
-def metrics_table(rows: Sequence[dict], variants: Sequence[str], key: str = "color_rmse_srgb",
-                  labels: dict | None = None) -> Table:
-    """One line per footprint: pixels, samples per pixel and ``row[key]`` of each variant
-    (column ``"name: words"`` where ``labels`` has words for it)."""
-    names = [f"{v}: {labels[v]}" if labels and v in labels else v for v in variants]
-    return Table(["footprint", "pixels", "spp", *names],
-                 [[r["footprint"], r["pixels"], r.get("spp", ""), *(r[key][v] for v in variants)] for r in rows])
-
-
-def moments_table(rows: Sequence[dict]) -> Table:
-    """One line per footprint: the moment errors per channel (in σ, or σ² for the variance)."""
-    return Table(["footprint", "mean RMSE / sigma", "std RMSE / sigma", "var RMSE / sigma^2"],
-                 [[r["footprint"], r["mean_rmse"], r["std_rmse"], r["var_rmse"]] for r in rows])
 
 
 def text_table(table: Table) -> str:

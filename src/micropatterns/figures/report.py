@@ -1,9 +1,9 @@
-"""Figures and pages of the experiments: image strips, error plots and an HTML index.
+"""Pictures of arrays: labelled image grids and strips, colour maps and display conversions.
 
-Everything here is a pure function of arrays and metric rows: no file is read or written
-(the callers write the results through :mod:`micropatterns.io`, atomically), and nothing
-depends on a plotting library. Images come out as ``(H, W, 3)`` uint8 sRGB, plots as SVG
-text, pages as HTML text.
+Everything here is a pure function of arrays: no file is read or written (the callers write
+the results through :mod:`micropatterns.io`, atomically), and nothing depends on a plotting
+library. Images come out as ``(H, W, 3)`` uint8 sRGB; the pages and tables are
+:mod:`micropatterns.figures.pages`, the SVG axes :mod:`micropatterns.figures.svg`.
 
 Display conventions (the seed's figures, METHOD §8):
 
