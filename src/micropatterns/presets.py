@@ -54,7 +54,7 @@ def _phasor(profile: str, freq: float = 8.0):
 
 def _slopes(cmap: str, freq: float, angle: float, anisotropy: float):
     """Slope preset: the gradient (∂h/∂x, ∂h/∂y) of one oriented height noise, so the two
-    noises are strongly correlated (shading.slope_pair; ``--shading specular``)."""
+    noises are strongly correlated (shading.lean.slope_pair; ``--shading specular``)."""
     def make(size, seed):
         h = spectral_noise(size, kind="oriented", frequency=freq * size / 256, bandwidth=0.4, angle=angle,
                            anisotropy=anisotropy, seed=seed)

@@ -1,6 +1,6 @@
 """``micropatterns bench --backend browser``: ms/frame of the WebGL2 viewer in headless Chromium.
 
-The viewer (:mod:`micropatterns.view`) is served on an ephemeral 127.0.0.1 port with a
+The viewer (:mod:`micropatterns.viewer`) is served on an ephemeral 127.0.0.1 port with a
 temporary cache, and Debian Chromium, driven through Playwright, renders preset ``camo``
 (1024² examples) on a 1024² canvas: ours (filtered, the page's default setting, which is
 :data:`micropatterns.core.conventions.GPU_DEFAULT`) and

@@ -93,11 +93,11 @@ def run_bench(*, quick: bool = False, backend: str = "cpu", progress: bool = Tru
     quick : bool
         Small sizes and one repeat (seconds, for tests); the numbers are not comparable.
     backend : str
-        ``"cpu"`` (this module), ``"gpu"`` (:mod:`micropatterns.bench_gpu`) or ``"browser"``
-        (:mod:`micropatterns.bench_browser`: the WebGL2 viewer in headless Chromium).
+        ``"cpu"`` (this module), ``"gpu"`` (:mod:`micropatterns.bench.gpu`) or ``"browser"``
+        (:mod:`micropatterns.bench.browser`: the WebGL2 viewer in headless Chromium).
     progress : bool
         A bar over the timed settings on a terminal (cpu, browser), one stderr line per
-        timed setting (gpu); False: silent (:mod:`micropatterns.progress`).
+        timed setting (gpu); False: silent (:mod:`micropatterns.io.progress`).
 
     Raises
     ------

@@ -1,14 +1,8 @@
 """The ``micropatterns bake`` command: export a pattern's GPU data for engines.
 
-Wired into :mod:`micropatterns.cli` with two lines::
-
-    from .bake_cli import add_bake_parser      # with the other imports
-    add_bake_parser(sub)                       # in build_parser, after the bench parser
-
-The pattern's inputs are read by :func:`micropatterns.cli.options._load_pattern` (the options of
+:func:`add_bake_parser` adds the command to ``build_parser`` of :mod:`micropatterns.cli.app`,
+whose ``main`` calls the ``run`` it sets (:func:`cmd_bake`). The pattern's inputs are read by :func:`micropatterns.cli.options._load_pattern` (the options of
 ``evaluate``), so a bake and an evaluation of the same options describe the same pattern.
-This module imports :mod:`micropatterns.cli` only inside its functions, so ``cli`` may
-import it at the top.
 """
 
 from __future__ import annotations

@@ -1,12 +1,7 @@
 """The ``micropatterns view`` command: the WebGL2 viewer on a local server.
 
-Wired into :mod:`micropatterns.cli` with two lines::
-
-    from .view_cli import add_view_parser      # with the other imports
-    add_view_parser(sub)                       # in build_parser
-
-This module imports :mod:`micropatterns.cli` only inside its functions, so ``cli`` may
-import it at the top.
+:func:`add_view_parser` adds the command to ``build_parser`` of :mod:`micropatterns.cli.app`,
+whose ``main`` calls the ``run`` it sets (:func:`cmd_view`).
 """
 
 from __future__ import annotations

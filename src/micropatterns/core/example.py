@@ -3,7 +3,7 @@
 Examples are 2D arrays, square with a power-of-two side, values in example units (grey
 levels in [0, 1] for images). Tiling and blending preserves mean and variance but not the
 histogram, so non-Gaussian examples are first sent to Gaussian space by the rank transform
-``T = Φ⁻¹ ∘ F_E``; the colour map absorbs ``T⁻¹`` (see :mod:`micropatterns.colormap`), so
+``T = Φ⁻¹ ∘ F_E``; the colour map absorbs ``T⁻¹`` (see :mod:`micropatterns.core.colormap`), so
 rendering costs nothing extra.
 
 The built-in examples are generated here, seeded, with no files: random-phase Gaussian

@@ -84,10 +84,10 @@ class NoiseField:
     seed : int
     tile_scale : float
     form : {"centred", "raw"}
-        Moment storage form (see :mod:`micropatterns.moments`).
+        Moment storage form (see :mod:`micropatterns.core.moments`).
     names : list of str
     sharpen : bool
-        Deblurred mean pyramid (see :mod:`micropatterns.moments`).
+        Deblurred mean pyramid (see :mod:`micropatterns.core.moments`).
     """
 
     examples: np.ndarray

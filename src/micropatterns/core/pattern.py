@@ -11,7 +11,7 @@ The four ways to colour a pixel, all returning linear RGB ``(..., 3)``:
   fitted to the whole footprint. With one probe (``probes=1``) both are the seed's
   S(μ̂, σ̂); ``mixture=False`` collapses the probes first (eq. 52, 55, 56);
 * :meth:`Pattern.reference` — the ground truth: dense stratified supersampling of
-  :meth:`sample` over the footprint (see :mod:`micropatterns.reference`).
+  :meth:`sample` over the footprint (see :mod:`micropatterns.core.reference`).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ the origin) is cut into ``(size / f)²`` square pixels, ``dx = (f/W, 0)``, ``dy 
 Per pixel:
 
 * the reference colour and the exact μ, Σ, from dense stratified samples
-  (:mod:`micropatterns.reference`);
+  (:mod:`micropatterns.core.reference`);
 * the estimated μ̂, Σ̂ (:meth:`NoiseField.moments`);
 * ``unfiltered`` (one sample at the centre), ``naive`` = C(μ̂), and the four S variants
   ``exact_exact`` = S(μ, σ), ``approx_exact`` = S(μ̂, σ), ``exact_approx`` = S(μ, σ̂) and
@@ -15,7 +15,7 @@ Per pixel:
   footprint.
 
 ``colour_filter`` selects the S of all four variants: ``"diagonal"`` (the variances only)
-or ``"correlated"`` (the full covariance, :mod:`micropatterns.correlated`); then
+or ``"correlated"`` (the full covariance, :mod:`micropatterns.core.correlated`); then
 ``exact_exact`` uses the exact Σ including its covariance, ``approx_exact`` the exact Σ,
 ``exact_approx`` the estimated Σ̂ (collapsed over the probes) and ``approx_approx`` applies
 the chosen S to every probe of :meth:`Pattern.filtered`.

@@ -90,7 +90,7 @@ def run_shading_evaluate(pattern, *, size: int, footprints, out_dir, inputs, pro
     """``evaluate --shading specular``: radiance RMSE of every filter against the reference
     over the footprint sweep; writes ``metrics.json``, ``shading.png`` (the modes per
     footprint), ``error_vs_footprint.svg`` and ``index.html`` into ``out_dir`` atomically.
-    ``progress``: a bar over the footprints on a terminal (:mod:`micropatterns.progress`).
+    ``progress``: a bar over the footprints on a terminal (:mod:`micropatterns.io.progress`).
 
     Returns the content of ``metrics.json``: ``rows`` (per footprint ``radiance_rmse``
     ``{"unfiltered", "mean", "lean-diag", "lean"}`` and ``mean_radiance``), ``lighting``,

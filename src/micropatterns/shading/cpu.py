@@ -111,7 +111,7 @@ def render_shading_cpu(field, view, mode: str, lighting: Lighting = Lighting(), 
                        spp: int | None = 256, seed: int = 0) -> np.ndarray:
     """Render ``view`` of the shaded plane on the CPU: ``(H, W, 3)`` float32 linear RGB.
 
-    ``spp`` (samples per pixel of ``reference``; None: :func:`~micropatterns.reference.
+    ``spp`` (samples per pixel of ``reference``; None: :func:`~micropatterns.core.reference.
     default_spp`) and ``seed`` drive the reference; ``probes``/``max_aniso`` the estimator;
     ``mixture`` as in :func:`shade_footprints`.
     """

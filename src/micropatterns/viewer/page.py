@@ -102,7 +102,7 @@ def config(initial: dict | None = None, lighting=None) -> dict:
         # The page's modes by name -> MP_MODE (not every user mode: see PAGE_MODES).
         "modes": {RenderMode(m).name.lower(): int(m) for m in PAGE_MODES},
         "colour_filters": list(FILTERS),
-        # Shading (two noises as slopes): its modes and the fixed light of shading.Lighting.
+        # Shading (two noises as slopes): its modes and the fixed light of shading.lean.Lighting.
         "shading_modes": list(SHADING_MODES),
         "lighting": {name: (list(v) if isinstance(v, tuple) else v)
                      for name, v in (lighting or Lighting()).uniforms().items()},

@@ -1,5 +1,5 @@
 // colortable.glsl — the pre-filtered colour map S(μ, σ) (METHOD §5). Mirrors
-// micropatterns/colorfilter.py (SigmaAxis.sigma_level, SigmaAxis.taps, ColorTable.lookup).
+// micropatterns/core/colorfilter.py (SigmaAxis.sigma_level, SigmaAxis.taps, ColorTable.lookup).
 //
 // The atlas texture holds ColorTable.atlas exactly as the CPU stores it (RGBA, alpha = 1):
 //   1D map: ΣR × 1 texels, copy k at columns offsets[k] + [0, sizes[k]);

@@ -1,5 +1,5 @@
 // correlated.glsl — S(μ, Σ) with the full 2×2 covariance, from the diagonal table.
-// Mirrors micropatterns/correlated.py (split_covariance, correlated_lookup); the derivation
+// Mirrors micropatterns/core/correlated.py (split_covariance, correlated_lookup); the derivation
 // and the measured choice of the rule are in docs/correlated.md.
 //
 //   Σ = (1 − |ρ|)·diag(σ²) + |ρ|·v vᵀ,  v = (σ1, sign(ρ)·σ2),  so

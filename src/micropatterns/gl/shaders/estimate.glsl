@@ -1,5 +1,5 @@
 // estimate.glsl — statistics of the noise over texels and pixel footprints (METHOD §4).
-// Mirrors micropatterns/estimate.py function for function.
+// Mirrors micropatterns/core/estimate.py function for function.
 //
 // Defines (from micropatterns.gl.glsl, whose values come from core/estimate.py — one source of truth):
 //   MP_AUTO_MIN_PROBES, MP_AUTO_CELL_TEXELS, MP_MAX_PROBES_PER_PIXEL (automatic probes = 0),

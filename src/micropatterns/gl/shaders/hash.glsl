@@ -1,4 +1,4 @@
-// hash.glsl — integer hashes of the tiling. Mirrors micropatterns/noise.py.
+// hash.glsl — integer hashes of the tiling. Mirrors micropatterns/core/noise.py.
 //
 // Everything here is 32-bit unsigned wrapping arithmetic, so the results are bit-exact with
 // the CPU (numpy uint32) on every GLSL 3.30 / ESSL 3.00 implementation.

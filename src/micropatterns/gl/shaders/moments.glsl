@@ -1,5 +1,5 @@
 // moments.glsl — the moment pyramid textures and how to read them. Mirrors
-// micropatterns/moments.py (MomentPyramid.split) and texture.fetch_trilinear.
+// micropatterns/core/moments.py (MomentPyramid.split) and texture.fetch_trilinear.
 //
 // Defines: MP_K (1 or 2 noise channels), MP_RAW_MOMENTS (0: centred E, V, C; 1: raw E, M, X),
 //          MP_MOMENT_AFFINE (1: values are stored scaled/biased, e.g. RGBA8; undo after filtering).

@@ -1,5 +1,5 @@
-// pattern.glsl — the four ways to colour a pixel. Mirrors micropatterns/pattern.py
-// (Pattern.sample, Pattern.naive, Pattern.filtered) and micropatterns/reference.py.
+// pattern.glsl — the four ways to colour a pixel. Mirrors micropatterns/core/pattern.py
+// (Pattern.sample, Pattern.naive, Pattern.filtered) and micropatterns/core/reference.py.
 // All colours are LINEAR RGB.
 //
 // Defines: MP_MIXTURE (1: average S over the probes, Pattern.filtered(mixture=True);

@@ -1,7 +1,7 @@
 // shading.frag — the shaded plane: per pixel, footprint -> slope moments -> radiance
 // (LINEAR, grey, RGBA32F target; display encoding is the host's job).
 //
-// Define MP_SHADING_MODE (shading.MODE_IDS): 0 unfiltered, 1 mean, 2 lean-diag, 3 lean,
+// Define MP_SHADING_MODE (shading.lean.MODE_IDS): 0 unfiltered, 1 mean, 2 lean-diag, 3 lean,
 // 4 reference (one pass of mp_ref_n² strata). lean needs MP_COVARIANCE = 1. MP_MIXTURE: lean
 // and lean-diag average over the probes (1) or shade the collapsed moments (0).
 

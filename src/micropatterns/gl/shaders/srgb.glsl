@@ -1,4 +1,4 @@
-// srgb.glsl — display encoding. Mirrors micropatterns/colormap.py (linear_to_srgb).
+// srgb.glsl — display encoding. Mirrors micropatterns/core/colormap.py (linear_to_srgb).
 
 // mp_linear_to_srgb — mirrors colormap.linear_to_srgb: IEC 61966-2-1, input clipped to [0, 1].
 vec3 mp_linear_to_srgb(vec3 colour)

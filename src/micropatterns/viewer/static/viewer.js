@@ -1,5 +1,5 @@
 // micropatterns viewer: draws a bake with the package's GLSL (served assembled for GLSL ES
-// 3.00 by micropatterns.view). This file holds no shader logic and no precomputation: it
+// 3.00 by micropatterns.viewer). This file holds no shader logic and no precomputation: it
 // uploads the bake's textures, sets the uniforms the server computed, derives the camera
 // uniforms (micropatterns.scene.Camera.basis) and handles interaction.
 "use strict";
@@ -16,7 +16,7 @@
     scale: 1, modeL: 2, modeR: 0, split: false, splitX: 0.5,
     colourFilter: "diagonal",             // ours: "diagonal" or "correlated" (2D maps only)
     shading: "colour",                    // "colour" or "specular" (two noises as slopes)
-    shadeL: "lean", shadeR: "mean",       // shading modes (micropatterns.shading.MODES)
+    shadeL: "lean", shadeR: "mean",       // shading modes (micropatterns.shading.lean.MODES)
     probes: 1, aniso: 4, probeSplit: 2, spp: 64, res: 1,   // replaced by /api/config defaults
     cursor: null,         // canvas pixel under the mouse, or null
     frameMs: [],
@@ -340,7 +340,7 @@
   function refStrata() { return Math.max(1, Math.round(Math.sqrt(S.spp))); }
 
   // The shaded plane (shading.frag): one draw, the reference's n² strata included (as
-  // micropatterns.shading.ShadingRenderer does); the light is the server's Lighting.
+  // micropatterns.gl.shading.ShadingRenderer does); the light is the server's Lighting.
   function drawShading(mode, x0, w, h, view) {
     const prog = variant("shading", mode);
     gl.useProgram(prog.p);
