@@ -420,7 +420,7 @@ def _cli(argv):
     from micropatterns.cli import options as cli
     from micropatterns.cli.bake import add_bake_parser
 
-    parser = cli._Parser(prog="micropatterns")
+    parser = cli.Parser(prog="micropatterns")
     sub = parser.add_subparsers(dest="command", required=True)
     add_bake_parser(sub)
     return parser, parser.parse_args(argv)

@@ -23,19 +23,19 @@ from ..experiments.demo import run_demo
 from ..experiments.evaluate import DEFAULT_FOOTPRINTS, check_footprints, run_evaluate, summary_table
 from ..gl.authors_source import DEMO_ENV, demo_dir
 from ..io.atomic import atomic_write_text, check_output_directory
+from ..io.images import one_line
 from ..io.progress import stage
 from ..presets import PRESET_NAMES
 from .bake import add_bake_parser
 from .options import (
     PROG,
-    _footprints,
-    _load_pattern,
-    _one_line,
-    _Parser,
-    _positive_int,
+    Parser,
     add_force_argument,
     add_pattern_arguments,
     add_quiet_argument,
+    footprint_list,
+    pattern_from_args,
+    positive_int,
 )
 from .phasor import add_phasor_arguments, evaluate_command as evaluate_phasor, wants_phasor
 from .render import add_render_parser
@@ -65,7 +65,7 @@ def cmd_evaluate(args) -> None:
     if wants_phasor(args):
         return evaluate_phasor(args)
     fps = check_footprints(args.size, args.footprints)  # before the slow loading
-    pattern, inputs, cmap_name = _load_pattern(args)
+    pattern, inputs, cmap_name = pattern_from_args(args)
     if args.realtime:
         pattern.estimator = pattern.estimator.with_(**GPU_DEFAULT)
     baseline = AuthorsBaseline(args.noise, args.colormap, demo=args.authors_demo) if args.baseline else None
@@ -200,7 +200,7 @@ times the WebGL2 viewer in headless Chromium.
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``micropatterns`` command."""
-    parser = _Parser(prog=PROG, description="Colour-mapped noise vector fields: generate, filter, evaluate.",
+    parser = Parser(prog=PROG, description="Colour-mapped noise vector fields: generate, filter, evaluate.",
                      epilog=_MAIN_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     raw = argparse.RawDescriptionHelpFormatter
@@ -212,11 +212,11 @@ def build_parser() -> argparse.ArgumentParser:
     # None = not given (--realtime refuses it); the pattern's default is 0, automatic.
     pa = add_pattern_arguments(ev, probes_default=None, probes_shown=f"{DEFAULT_PROBES}, automatic")
     ex = ev.add_argument_group("experiment")
-    ex.add_argument("--footprints", type=_footprints, default=DEFAULT_FOOTPRINTS, metavar="LIST",
+    ex.add_argument("--footprints", type=footprint_list, default=DEFAULT_FOOTPRINTS, metavar="LIST",
                     help="footprints in texels, comma-separated (default 1,2,4,...,128)")
-    ex.add_argument("--size", type=_positive_int, default=1024, metavar="N",
+    ex.add_argument("--size", type=positive_int, default=1024, metavar="N",
                     help="side of the evaluated region in texels, >= the largest footprint (default 1024)")
-    ex.add_argument("--spp", type=_positive_int, default=None, metavar="N",
+    ex.add_argument("--spp", type=positive_int, default=None, metavar="N",
                     help="reference samples per pixel (default: 64 to 4096, growing with the footprint)")
     pa.add_argument("--realtime", action="store_true",
                     help="evaluate exactly the GPU default estimator on the CPU path (micropatterns.render."
@@ -320,11 +320,11 @@ def _main(argv) -> int:
     except MemoryError:
         return _error("out of memory: use a smaller --size, fewer footprints or a lower --spp")
     except (MicropatternsError, OSError) as e:
-        return _error(_one_line(e) or type(e).__name__)
+        return _error(one_line(e) or type(e).__name__)
     except Exception as e:
         if os.environ.get("MICROPATTERNS_DEBUG", "") not in ("", "0"):
             raise
-        print(f"{PROG}: internal error: {type(e).__name__}: {_one_line(e)} "
+        print(f"{PROG}: internal error: {type(e).__name__}: {one_line(e)} "
               "(set MICROPATTERNS_DEBUG=1 for the traceback)", file=sys.stderr)
         return 3
 

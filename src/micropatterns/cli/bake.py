@@ -1,7 +1,7 @@
 """The ``micropatterns bake`` command: export a pattern's GPU data for engines.
 
 :func:`add_bake_parser` adds the command to ``build_parser`` of :mod:`micropatterns.cli.app`,
-whose ``main`` calls the ``run`` it sets (:func:`cmd_bake`). The pattern's inputs are read by :func:`micropatterns.cli.options._load_pattern` (the options of
+whose ``main`` calls the ``run`` it sets (:func:`cmd_bake`). The pattern's inputs are read by :func:`micropatterns.cli.options.pattern_from_args` (the options of
 ``evaluate``), so a bake and an evaluation of the same options describe the same pattern.
 """
 
@@ -32,8 +32,8 @@ from ..export.targets import check_targets, parse_targets
 from ..io.atomic import check_output_directory
 from ..io.progress import progress
 from .options import (
-    _load_pattern,
-    _positive_int,
+    pattern_from_args,
+    positive_int,
     add_force_argument,
     add_pattern_arguments,
     add_quiet_argument,
@@ -126,7 +126,7 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
                     "how to sample them and a table of their bytes on disk and on the GPU.",
         epilog=_BAKE_EXAMPLES, formatter_class=raw)
     add_pattern_arguments(ba, probes_default=None)
-    ba.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
+    ba.add_argument("--aniso", type=positive_int, default=None, metavar="K",
                     help="cap on anisotropic probes along the long footprint edge, baked into the "
                          "include (default: the renderer's quality setting, micropatterns.core.conventions.GPU_DEFAULT)")
     ba.add_argument("--dtype", choices=MOMENT_TEXELS, default=None,
@@ -206,7 +206,7 @@ def cmd_bake(args) -> None:
         # bake's time and has no units to count: the bar says what it waits for. A bar, not
         # a line: it is erased if the inputs are bad, so the error stays the only line.
         bar.set_postfix_str("building the pattern")
-        pattern, inputs, cmap_name = _load_pattern(args)
+        pattern, inputs, cmap_name = pattern_from_args(args)
         pattern.estimator = pattern.estimator.realtime(args.probes, args.aniso)
         out = write_bake(pattern, args.out, progress=bar, force=args.force, targets=targets, settings=settings,
                          inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})

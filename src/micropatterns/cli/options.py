@@ -22,7 +22,7 @@ from .phasor import load_pattern as load_phasor, wants_phasor
 PROG = "micropatterns"
 
 
-class _Parser(argparse.ArgumentParser):
+class Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line and exit status 2 like every bad input
     (argparse's own report is two lines: the usage and the message)."""
 
@@ -32,7 +32,8 @@ class _Parser(argparse.ArgumentParser):
 
 # ------------------------------------------------------------------------------ option types
 
-def _int_at_least(low: int, what: str):
+def int_at_least(low: int, what: str):
+    """An argparse type: an integer of at least ``low`` (``what`` words the bound)."""
     def parse(text: str) -> int:
         try:
             v = int(text)
@@ -44,19 +45,20 @@ def _int_at_least(low: int, what: str):
     return parse
 
 
-_positive_int = _int_at_least(1, "at least 1")
+positive_int = int_at_least(1, "at least 1")
 
 
 def _seed(text: str) -> int:
     """A seed in core.noise's range (the tiling hash keeps 32 bits, numpy takes no negative one)."""
-    v = _int_at_least(0, f"a seed from 0 to {SEED_MAX}")(text)
+    v = int_at_least(0, f"a seed from 0 to {SEED_MAX}")(text)
     if v > SEED_MAX:
         raise argparse.ArgumentTypeError(f"{v} must be a seed from 0 to {SEED_MAX}")
     return v
-_count = _int_at_least(0, "0 (automatic) or more")
+_count = int_at_least(0, "0 (automatic) or more")
 
 
-def _positive_float(text: str) -> float:
+def positive_float(text: str) -> float:
+    """An argparse type: a positive finite number."""
     try:
         v = float(text)
     except ValueError:
@@ -66,7 +68,8 @@ def _positive_float(text: str) -> float:
     return v
 
 
-def _footprints(text: str) -> tuple[int, ...]:
+def footprint_list(text: str) -> tuple[int, ...]:
+    """An argparse type: comma-separated footprints of at least 1 texel (``1,4,16``)."""
     try:
         fps = tuple(int(t) for t in text.split(",") if t.strip())
     except ValueError:
@@ -83,7 +86,7 @@ PRESET_SIZE = 1024
 def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filter: bool = True,
                           probes_shown: str | None = None):
     """The options that say which pattern a command works on, shared by evaluate, bake and
-    render (read back by :func:`_load_pattern`); returns the "pattern" argument group."""
+    render (read back by :func:`pattern_from_args`); returns the "pattern" argument group."""
     src = parser.add_argument_group("inputs (either --preset, --design, or --noise and --colormap)")
     src.add_argument("--noise", action="append", metavar="FILE",
                      help="noise example image or .npy (repeat for a second noise); square, power-of-two side")
@@ -92,13 +95,13 @@ def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filte
     src.add_argument("--design", metavar="FILE",
                      help="a design JSON (the viewer's 'download design'; format in docs/guide.md): its noises, "
                           "colour map and seed")
-    src.add_argument("--preset-size", type=_positive_int, default=PRESET_SIZE, metavar="N",
+    src.add_argument("--preset-size", type=positive_int, default=PRESET_SIZE, metavar="N",
                      help=f"side of the preset's generated examples (default {PRESET_SIZE})")
     src.add_argument("--channel", choices=CHANNELS, default=None,
                      help="channel of colour noise images to use (default luma; files only)")
     src.add_argument("--resize", action="store_true",
                      help="resample non-square or non-power-of-two noise images (files only)")
-    src.add_argument("--max-pixels", type=_positive_int, default=DEFAULT_MAX_PIXELS, metavar="N",
+    src.add_argument("--max-pixels", type=positive_int, default=DEFAULT_MAX_PIXELS, metavar="N",
                      help=f"refuse an input image (or --preset-size squared) of more than N pixels, read from "
                           f"its header before decoding (default {DEFAULT_MAX_PIXELS:,} = 4096²); building a "
                           f"pattern needs about {BASE_BYTES / 1e9:.1f} GB + {BYTES_PER_TEXEL} bytes per noise "
@@ -121,7 +124,7 @@ def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filte
 
 # ------------------------------------------------------------------------------ commands
 
-def _load_pattern(args):
+def pattern_from_args(args):
     """The pattern of ``evaluate``'s inputs, its input names and its colour map's name."""
 
     gaussianize = not args.no_gaussianize
@@ -182,10 +185,6 @@ def _design_pattern(args, **pattern_kw):
 
 
 # ------------------------------------------------------------------------------ entry point
-
-def _one_line(text: object) -> str:
-    return " ".join(str(text).split())
-
 
 def add_quiet_argument(parser) -> None:
     """The ``--quiet`` option of every command with progress output (read as ``args.quiet``)."""

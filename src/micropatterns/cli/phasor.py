@@ -48,7 +48,7 @@ def wants_phasor(args) -> bool:
 
 def load_pattern(args):
     """The pattern of a command line with ``--phasor`` / ``--route``: ``(pattern, inputs,
-    colormap name)`` like :func:`micropatterns.cli.options._load_pattern`."""
+    colormap name)`` like :func:`micropatterns.cli.options.pattern_from_args`."""
     profile = _profile_of(args)
     route = args.route or ("procedural" if getattr(args, "phasor", None) and not args.noise else "example")
     if args.noise and args.preset is not None:

@@ -17,7 +17,7 @@ from ..render.dispatch import render
 from ..scene import CAMERA_NAMES, make_view
 from ..shading.lean import SHADING_ONLY
 from .bake import bake_for_render
-from .options import _load_pattern, _positive_float, _positive_int, add_pattern_arguments, add_quiet_argument
+from .options import add_pattern_arguments, add_quiet_argument, pattern_from_args, positive_float, positive_int
 from .phasor import add_phasor_arguments
 from .shading import add_shading_arguments, load_pattern, render_command
 
@@ -80,10 +80,10 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
                          "(GPU backend only)")
     vw = re.add_argument_group("view")
     vw.add_argument("--camera", choices=CAMERA_NAMES, default="oblique", help="camera preset (default oblique)")
-    vw.add_argument("--scale", type=_positive_float, default=1.0,
+    vw.add_argument("--scale", type=positive_float, default=1.0,
                     help="pattern scale: example periods per world unit (default 1)")
     vw.add_argument("--size", type=_size, default=(1024, 1024), metavar="WxH", help="image size (default 1024x1024)")
-    vw.add_argument("--footprint", type=_positive_float, default=8.0,
+    vw.add_argument("--footprint", type=positive_float, default=8.0,
                     help="texels per pixel of the sweep camera (default 8)")
     fl = re.add_argument_group("filtering")
     fl.add_argument("--filter", choices=MODE_NAMES + ("ours",) + SHADING_ONLY, default=None,
@@ -91,12 +91,12 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
                          "(supersampled) or temporal (one jittered probe per frame, --frames of them "
                          "averaged: a static camera under TAA) (default ours); with --shading specular: "
                          "unfiltered, mean, lean-diag, lean or reference (default lean)")
-    fl.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
+    fl.add_argument("--aniso", type=positive_int, default=None, metavar="K",
                     help="cap on anisotropic probes along the long footprint edge (default: the "
                          "renderer's quality setting, micropatterns.core.conventions.GPU_DEFAULT)")
-    fl.add_argument("--spp", type=_positive_int, default=256, metavar="N",
+    fl.add_argument("--spp", type=positive_int, default=256, metavar="N",
                     help="samples per pixel of --filter reference (default 256, at most 1024 on the GPU)")
-    fl.add_argument("--frames", type=_positive_int, default=None, metavar="N",
+    fl.add_argument("--frames", type=positive_int, default=None, metavar="N",
                     help=f"frames averaged by --filter temporal (default {DEFAULT_FRAMES}, at most {MAX_FRAMES})")
     fl.add_argument("--collapse", action="store_true",
                     help="ours (and lean, lean-diag with --shading specular): one Gaussian per footprint "
@@ -121,7 +121,7 @@ def cmd_render(args) -> None:
     if args.bake is not None:
         pattern = bake_for_render(args)
     else:
-        pattern = load_pattern(args)[0] if args.shading == "specular" else _load_pattern(args)[0]
+        pattern = load_pattern(args)[0] if args.shading == "specular" else pattern_from_args(args)[0]
     w, h = args.size
     view = make_view(args.camera, w, h, scale=args.scale, side=pattern.field.side, footprint=args.footprint)
     # Both backends default to the GPU's quality setting, so their images are comparable.

@@ -13,7 +13,7 @@ from ..experiments.shading import comparison, run_shading_evaluate, summary
 from ..render.shading import render_shading
 from ..shading.cpu import check_field, display
 from ..shading.lean import DEFAULT_PROBES, MODES, Lighting
-from .options import _load_pattern, _positive_float
+from .options import pattern_from_args, positive_float
 
 # ----------------------------------------------------------------------------- commands
 
@@ -25,14 +25,15 @@ def add_shading_arguments(parser):
     g.add_argument("--shading", choices=("colour", "specular"), default="colour",
                    help="colour: the colour-mapped pattern; specular: the noises are the slopes of a shiny "
                         "surface, diffuse + Beckmann specular under a fixed light (default colour)")
-    g.add_argument("--amplitude", type=_positive_float, default=d.amplitude, metavar="A",
+    g.add_argument("--amplitude", type=positive_float, default=d.amplitude, metavar="A",
                    help=f"slope scale: b = A (N - mean), the RMS slope of a Gaussianised noise (default {d.amplitude:g})")
-    g.add_argument("--roughness", type=_positive_float, default=d.roughness, metavar="ALPHA",
+    g.add_argument("--roughness", type=positive_float, default=d.roughness, metavar="ALPHA",
                    help=f"base Beckmann roughness of a micro-facet (default {d.roughness:g})")
     return g
 
 
-def _lighting(args) -> Lighting:
+def lighting_from_args(args) -> Lighting:
+    """The light of ``--amplitude`` and ``--roughness``."""
     return Lighting().with_(amplitude=args.amplitude, roughness=args.roughness)
 
 
@@ -45,7 +46,7 @@ def render_command(args, pattern, view):
     if mode not in MODES:
         raise UsageError(f"--filter {mode} is a colour filter: with --shading specular use {', '.join(MODES)}")
     probes = DEFAULT_PROBES if args.probes is None else args.probes
-    lighting = _lighting(args)
+    lighting = lighting_from_args(args)
     if args.compare:
         img = comparison(pattern, view, lighting, backend=args.backend, probes=probes, max_aniso=args.aniso,
                          mixture=not args.collapse, spp=args.spp, seed=args.seed)
@@ -57,11 +58,11 @@ def render_command(args, pattern, view):
 
 def load_pattern(args):
     """The pattern of a ``--shading specular`` command and its input names: as
-    :func:`micropatterns.cli.options._load_pattern`, except that two ``--noise`` files need no
+    :func:`micropatterns.cli.options.pattern_from_args`, except that two ``--noise`` files need no
     ``--colormap`` (shading does not read it; a built-in map stands in)."""
 
     if args.preset is not None or args.colormap is not None:
-        pattern, inputs, _ = _load_pattern(args)
+        pattern, inputs, _ = pattern_from_args(args)
     elif not args.noise or len(args.noise) != 2:
         raise UsageError("--shading specular reads two slope noises: give --preset NAME or --noise A --noise B")
     else:
@@ -78,7 +79,7 @@ def evaluate_command(args) -> None:
     fps = check_footprints(args.size, args.footprints)
     pattern, inputs = load_pattern(args)
     metrics = run_shading_evaluate(pattern, size=args.size, footprints=fps, out_dir=args.out, inputs=inputs,
-                                   probes=args.probes, spp=args.spp, seed=args.seed, lighting=_lighting(args),
+                                   probes=args.probes, spp=args.spp, seed=args.seed, lighting=lighting_from_args(args),
                                    progress=not args.quiet, force=args.force)
     print(summary(metrics["rows"]))
     print(f"radiance RMSE against the supersampled reference; wrote {Path(args.out) / 'index.html'}")

@@ -15,11 +15,11 @@ from pathlib import Path
 from ..design.spec import load_design
 from ..errors import UsageError
 from ..export.bake import bake_arrays
-from ..viewer.cache import DEFAULT_CACHE_BYTES, Cache, _bake_inputs, _pictures, default_cache_dir
+from ..viewer.cache import DEFAULT_CACHE_BYTES, Cache, bake_inputs, default_cache_dir, picture_files
 from ..viewer.designs import bake_design
 from ..viewer.server import ViewerServer
-from .options import _int_at_least, _load_pattern, add_pattern_arguments
-from .shading import _lighting, add_shading_arguments
+from .options import add_pattern_arguments, int_at_least, pattern_from_args
+from .shading import add_shading_arguments, lighting_from_args
 
 _PROG = "micropatterns"
 
@@ -69,12 +69,12 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
     add_pattern_arguments(vp, probes_default=None, colour_filter=True)
     add_shading_arguments(vp)
     se = vp.add_argument_group("server")
-    se.add_argument("--port", type=_int_at_least(0, "0 (any free port) or more"), default=8765, metavar="P",
+    se.add_argument("--port", type=int_at_least(0, "0 (any free port) or more"), default=8765, metavar="P",
                     help="port on 127.0.0.1 (default 8765; 0 = any free port)")
     se.add_argument("--no-browser", action="store_true", help="do not open a browser; print the URL")
     se.add_argument("--cache", metavar="DIR", default=None,
                     help="folder for bakes and uploads (default ~/.cache/micropatterns/view)")
-    se.add_argument("--cache-size", type=_int_at_least(16, "at least 16 (MB)"),
+    se.add_argument("--cache-size", type=int_at_least(16, "at least 16 (MB)"),
                     default=DEFAULT_CACHE_BYTES >> 20, metavar="MB",
                     help=f"bound of the cache folder, least recently used patterns evicted first "
                          f"(default {DEFAULT_CACHE_BYTES >> 20})"),
@@ -99,16 +99,16 @@ def initial_entry(args, cache):
     if not args.noise and not args.colormap:
         return cache.preset(args.preset or "camo")
     if args.preset is None:
-        pattern, inputs, cmap_name = _load_pattern(args)
+        pattern, inputs, cmap_name = pattern_from_args(args)
         manifest, blobs = bake_arrays(pattern)
         h = hashlib.sha256(repr(sorted(vars(args).items(), key=str)).encode())
         for p in [*args.noise, args.colormap]:
             h.update(Path(p).read_bytes())
         pid = f"files-{h.hexdigest()[:20]}"
         names = [Path(n).name for n in inputs] + [Path(str(cmap_name)).name]
-        return cache.store(pid, " + ".join(names), pattern, _pictures(_bake_inputs(manifest, blobs)),
+        return cache.store(pid, " + ".join(names), pattern, picture_files(bake_inputs(manifest, blobs)),
                             {"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
-    return cache.preset(args.preset)   # _load_pattern's --preset checks
+    return cache.preset(args.preset)   # pattern_from_args's --preset checks
 
 
 def cmd_view(args) -> None:
@@ -133,7 +133,7 @@ def cmd_view(args) -> None:
     defaults = {"colour_filter": args.colour_filter, "shading": args.shading}
     if args.probes is not None:
         defaults["probes"] = args.probes
-    server = ViewerServer(cache, entry, port=args.port, defaults=defaults, lighting=_lighting(args))
+    server = ViewerServer(cache, entry, port=args.port, defaults=defaults, lighting=lighting_from_args(args))
     print(f"micropatterns view: {entry['label']} at {server.url} (cache {cache.root}); Ctrl-C stops",
           flush=True)
     if not args.no_browser:

@@ -84,7 +84,8 @@ _TEXTURES = ("moments", "covariance", "colour_table")
 
 # ------------------------------------------------------------------------------ helpers
 
-def _sha256(data: bytes) -> str:
+def sha256_hex(data: bytes) -> str:
+    """The digest of a file's bytes as the manifest records it (and load checks it)."""
     return hashlib.sha256(data).hexdigest()
 
 
@@ -292,7 +293,7 @@ def _bake(pattern, settings: BakeSettings, bar=None, targets=DEFAULT_TARGETS):
         bits = _mantissa(name, texel, settings)
         data = encode_texels(name, a, texel, bits).tobytes()
         tex, lv = where[name]
-        entry = {"shape": [int(s) for s in a.shape], "dtype": texel, "sha256": _sha256(data),
+        entry = {"shape": [int(s) for s in a.shape], "dtype": texel, "sha256": sha256_hex(data),
                  "gpu_bytes": len(data)}
         if texel == "float16":
             entry["mantissa_bits"] = bits
@@ -445,7 +446,7 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
             "compression": settings.compression("ktx2"),
             "bytes": len(data),
             "gpu_bytes": sum(TEXELS[texel] * lv.size for lv in lvls),
-            "sha256": _sha256(data),
+            "sha256": sha256_hex(data),
         }
     manifest["ktx2"] = ktx_info
     text = _manifest_text(manifest)

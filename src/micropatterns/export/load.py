@@ -13,7 +13,7 @@ import numpy as np
 from ..core.colorfilter import SigmaAxis
 from ..core.settings import EstimatorSettings, HasEstimator
 from ..errors import MicropatternsError
-from .bake import FORMAT, MANIFEST, VERSION, _sha256
+from .bake import FORMAT, MANIFEST, VERSION, sha256_hex
 from .encodings import TEXELS, decode_texels, decompress, stored_size
 from .ktx2 import read_ktx2
 
@@ -159,7 +159,7 @@ def load_bake(path, *, check_ktx2: bool = True):
             lvls = ktx_levels[source]
             lv = int(entry.get("ktx2_level", 0))
             data = lvls[lv] if 0 <= lv < len(lvls) else b""
-        if _sha256(data) != digest:
+        if sha256_hex(data) != digest:
             raise MicropatternsError(f"{fpath} does not match its sha256 in the manifest: it was altered; bake again")
         blobs[name] = decode_texels(data, dtype, shape)
     if check_ktx2:
@@ -173,7 +173,7 @@ def load_bake(path, *, check_ktx2: bool = True):
                 ) from None
             except OSError as e:
                 raise _read_error(fpath, e) from None
-            if not isinstance(info, dict) or _sha256(data) != info.get("sha256"):
+            if not isinstance(info, dict) or sha256_hex(data) != info.get("sha256"):
                 raise MicropatternsError(
                     f"{fpath} does not match its sha256 in the manifest: it was altered; bake again")
     return manifest, blobs

@@ -31,7 +31,7 @@ from ..core.conventions import SKY
 from ..errors import MicropatternsError
 from .authors import NB_CM, RENDER_OUT, AuthorsScheme
 from .authors_source import CAMERA_PATCHES, PATCHES, load_sources
-from .glsl import _read_shader
+from .glsl import read_shader
 from .uniforms import set_uniforms, view_uniforms
 
 #: Appended after their patched text: our view (scene.glsl) and the main that feeds theirs.
@@ -74,7 +74,7 @@ def camera_fragment(demo=None, point: bool = False) -> str:
     else without it: their filtered code as they wrote it) and :data:`WRAPPER`."""
     patches = tuple(p for p in PATCHES if point or p.name not in POINT_PATCHES) + CAMERA_PATCHES
     text = load_sources(demo, patches)["micro_patterns.frag"]
-    return text + WRAPPER.format(scene=_read_shader("scene.glsl"))
+    return text + WRAPPER.format(scene=read_shader("scene.glsl"))
 
 
 def aniso_fetches(dx: np.ndarray, dy: np.ndarray, side: int, aniso: float) -> dict:

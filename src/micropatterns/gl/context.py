@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..errors import MicropatternsError
-from .glsl import _read_shader, assemble, first_error
+from .glsl import assemble, first_error, read_shader
 
 NO_CONTEXT = ("no GL context available (EGL): install libegl1 libegl-mesa0 libgl1-mesa-dri, "
               "or run where a GPU driver is present")
@@ -20,9 +20,9 @@ def build_program(ctx, fragment: str = "plane.frag", vertex: str = "quad.vert", 
     MicropatternsError
         One line: the shader, the stage and the first compiler (or linker) error line.
     """
-    vs, vorig = assemble(_read_shader(vertex), vertex, target, defines)
+    vs, vorig = assemble(read_shader(vertex), vertex, target, defines)
     if fragment_source is None:
-        fs, forig = assemble(_read_shader(fragment), fragment, target, defines)
+        fs, forig = assemble(read_shader(fragment), fragment, target, defines)
         fname = fragment
     else:
         fname = name or "<fragment>"

@@ -91,7 +91,8 @@ def _format_define(value) -> str:
     return str(value)
 
 
-def _read_shader(name: str) -> str:
+def read_shader(name: str) -> str:
+    """The text of one file of the shader library, by its bare name (``"scene.glsl"``)."""
     path = SHADER_DIR / name
     if not path.is_file() or Path(name).name != name:
         raise MicropatternsError(f"unknown shader {name!r}: the library has {', '.join(shader_names())}")
@@ -136,7 +137,7 @@ def assemble(source: str, name: str = "<string>", target: str = "gl330", defines
                 inc = m.group(1)
                 if inc not in seen:
                     seen.add(inc)
-                    add(_read_shader(inc), inc)
+                    add(read_shader(inc), inc)
                 continue
             if ln.lstrip().startswith("#version"):
                 raise MicropatternsError(f"shader {fname} line {i} has #version: the prelude adds it")
@@ -153,7 +154,7 @@ def shader_source(name: str, target: str = "gl330", defines=None) -> str:
     (``"gl330"``: ``#version 330 core``; ``"es300"``: ``#version 300 es`` + highp
     precision, for WebGL2), with :data:`LIBRARY_DEFINES`, :data:`DEFAULT_DEFINES` and
     ``defines`` (which win) as ``#define`` lines."""
-    return assemble(_read_shader(name), name, target, defines)[0]
+    return assemble(read_shader(name), name, target, defines)[0]
 
 
 _LINE_PATTERNS = (

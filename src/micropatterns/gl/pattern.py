@@ -9,7 +9,7 @@ from ..errors import MicropatternsError
 from .context import default_context
 from .glsl import pattern_defines
 from .textures import MOMENT_DTYPES, TABLE_DTYPES, upload_color_table, upload_mip_chain
-from .uniforms import _affine, _vec, pattern_uniforms, set_uniforms
+from .uniforms import level_affine, padded_vec, pattern_uniforms, set_uniforms
 
 
 class GPUPattern:
@@ -69,13 +69,13 @@ class GPUPattern:
         main = [lv[..., : 2 * k] for lv in levels]                 # (E.., V..)
         uniforms = pattern_uniforms(pyr.mean, pyr.side, field.tile_scale, field.seed)
         if moment_dtype == "u1":
-            scale, bias = _affine(main)
+            scale, bias = level_affine(main)
         else:
             scale, bias = np.ones(2 * k), np.zeros(2 * k)
         self.moments, nb_m = upload_mip_chain(self.ctx, main, moment_dtype, scale, bias)
         if k == 2:
-            uniforms["mp_moment_scale"] = _vec(scale, 4, 1.0)
-            uniforms["mp_moment_bias"] = _vec(bias, 4, 0.0)
+            uniforms["mp_moment_scale"] = padded_vec(scale, 4, 1.0)
+            uniforms["mp_moment_bias"] = padded_vec(bias, 4, 0.0)
         else:
             uniforms["mp_moment_scale"] = (float(scale[0]), float(scale[1]), 1.0, 1.0)
             uniforms["mp_moment_bias"] = (float(bias[0]), float(bias[1]), 0.0, 0.0)
@@ -84,7 +84,7 @@ class GPUPattern:
         uniforms["mp_cov_scale_bias"] = (1.0, 0.0)
         if k == 2:
             cov = [lv[..., 2 * k : 2 * k + 1] for lv in levels]
-            cs, cb = _affine(cov) if moment_dtype == "u1" else (np.ones(1), np.zeros(1))
+            cs, cb = level_affine(cov) if moment_dtype == "u1" else (np.ones(1), np.zeros(1))
             self.covariance, nb_c = upload_mip_chain(self.ctx, cov, moment_dtype, cs, cb)
             uniforms["mp_cov_scale_bias"] = (float(cs[0]), float(cb[0]))
         self.table, nb_t, tu = upload_color_table(self.ctx, pattern.table, table_dtype)

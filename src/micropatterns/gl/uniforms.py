@@ -14,7 +14,7 @@ from .glsl import MAX_COPIES
 VIEW_UNIFORM_NAMES = {"mp_view_footprint": "mp_view_footprint_texels"}
 
 
-def _affine(levels):
+def level_affine(levels):
     """Per-channel (scale, bias) mapping every level's values onto [0, 1]."""
     allv = np.concatenate([lv.reshape(-1, lv.shape[-1]) for lv in levels])
     lo = allv.min(axis=0).astype(np.float64)
@@ -23,7 +23,8 @@ def _affine(levels):
     return scale, lo
 
 
-def _vec(a, n: int, fill: float = 0.0) -> tuple:
+def padded_vec(a, n: int, fill: float = 0.0) -> tuple:
+    """``a``'s values as ``n`` floats, padded with ``fill`` (a vecN uniform)."""
     a = [float(x) for x in np.ravel(a)]
     return tuple(a + [fill] * (n - len(a)))
 
@@ -100,7 +101,7 @@ def pattern_uniforms(mean, side: int, tile_scale: float, seed: int) -> dict:
         "mp_moment_scale": (1.0, 1.0, 1.0, 1.0),
         "mp_moment_bias": (0.0, 0.0, 0.0, 0.0),
         "mp_cov_scale_bias": (1.0, 0.0),
-        "mp_field_mean": _vec(mean, 2),
+        "mp_field_mean": padded_vec(mean, 2),
         "mp_side": float(side),
         "mp_tile_scale": float(tile_scale),
         "mp_seed_mix": seed_mix(seed),

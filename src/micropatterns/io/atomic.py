@@ -14,7 +14,7 @@ from pathlib import Path
 
 from micropatterns.errors import MicropatternsError
 
-from .images import _as_path, _label, _os_error
+from .images import as_path, os_error, path_label
 
 # --------------------------------------------------------------------------- writing
 
@@ -38,9 +38,9 @@ def _make_parent(path: Path, label: str) -> None:
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise _os_error(label, e, "create the directory for") from None
+        raise os_error(label, e, "create the directory for") from None
     if not parent.is_dir():
-        raise MicropatternsError(f"cannot write {label}: {_label(parent)} is not a directory; choose another path")
+        raise MicropatternsError(f"cannot write {label}: {path_label(parent)} is not a directory; choose another path")
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
@@ -69,15 +69,15 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         When an ``OSError`` prevents the write (other exceptions propagate unchanged,
         after the clean-up).
     """
-    p = _as_path(path, "output path")
-    label = _label(path)
+    p = as_path(path, "output path")
+    label = path_label(path)
     if p.is_dir():
         raise MicropatternsError(f"cannot write {label}: it is a directory; choose a file name")
     _make_parent(p, label)
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     except OSError as e:
-        raise _os_error(label, e, "write") from None
+        raise os_error(label, e, "write") from None
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
@@ -89,7 +89,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         if isinstance(e, OSError):
-            raise _os_error(label, e, "write") from e
+            raise os_error(label, e, "write") from e
         raise
     return p
 
@@ -149,8 +149,8 @@ def check_output_directory(path: str | os.PathLike, kind: str, *, force: bool = 
     MicropatternsError
         When ``path`` is a file, or is a directory or link that may hold someone else's files.
     """
-    p = _as_path(path, "output directory")
-    label = _label(path)
+    p = as_path(path, "output directory")
+    label = path_label(path)
     again = "choose another output path, or pass --force to replace it"
     if p.is_symlink():
         if not force:
@@ -165,7 +165,7 @@ def check_output_directory(path: str | os.PathLike, kind: str, *, force: bool = 
     try:
         present = _listing(p)
     except OSError as e:
-        raise _os_error(label, e, "read") from None
+        raise os_error(label, e, "read") from None
     if not present:
         return
     marker = _read_marker(p)
@@ -262,8 +262,8 @@ def atomic_directory(path: str | os.PathLike, *, kind: str = "output", force: bo
         If ``path`` exists and is not a directory, or the directories cannot be
         created or renamed.
     """
-    p = _as_path(path, "output directory")
-    label = _label(path)
+    p = as_path(path, "output directory")
+    label = path_label(path)
     check_output_directory(p, kind, force=force)
     _make_parent(p, label)
     clean_stale(p)
@@ -272,7 +272,7 @@ def atomic_directory(path: str | os.PathLike, *, kind: str = "output", force: bo
         # Ours while it is built: a later run may delete it once this process is gone.
         (tmp / PARTIAL).write_text(json.dumps({"pid": os.getpid()}) + "\n", encoding="utf-8")
     except OSError as e:
-        raise _os_error(label, e, "create") from None
+        raise os_error(label, e, "create") from None
     try:
         yield tmp
     except BaseException:
@@ -309,5 +309,5 @@ def atomic_directory(path: str | os.PathLike, *, kind: str = "output", force: bo
     except BaseException as e:
         shutil.rmtree(tmp, ignore_errors=True)
         if isinstance(e, OSError) and not isinstance(e, MicropatternsError):
-            raise _os_error(label, e, "move into place") from e
+            raise os_error(label, e, "move into place") from e
         raise

@@ -11,7 +11,7 @@ from PIL import Image
 
 from micropatterns.errors import MicropatternsError
 
-from .images import MAX_SIDE, MIN_SIDE, _label, _real_array, _size, read_image, to_grey
+from .images import MAX_SIDE, MIN_SIDE, path_label, read_image, real_array, shape_text, to_grey
 
 
 def _is_pow2(n: int) -> bool:
@@ -78,7 +78,7 @@ def check_example(arr: np.ndarray, name: str = "example", *, resize: bool = Fals
         Not 2D, empty, non-numeric dtype, NaN or inf, not a power-of-two square (without
         ``resize``), too small or too large, or constant.
     """
-    a = _real_array(arr, name)
+    a = real_array(arr, name)
     if a.ndim != 2:
         hint = "pick one channel first" if a.ndim == 3 else "pass a 2D grey image"
         raise MicropatternsError(
@@ -141,7 +141,7 @@ def load_example(
         ``(N, N)`` float64, ``N`` a power of two in ``[4, MAX_SIDE]``; values in
         ``[0, 1]`` for image files, as stored for ``.npy`` files.
     """
-    label = _label(path)
+    label = path_label(path)
     img = read_image(path)
     grey = to_grey(img, channel, name=label)
     return check_example(grey, label, resize=resize)
@@ -179,7 +179,7 @@ def load_examples(
         arr = load_example(p, channel=channel, resize=resize)
         if out and arr.shape != out[0].shape:
             raise MicropatternsError(
-                f"{_label(paths[0])} is {_size(out[0].shape)} but {_label(p)} is {_size(arr.shape)}: "
+                f"{path_label(paths[0])} is {shape_text(out[0].shape)} but {path_label(p)} is {shape_text(arr.shape)}: "
                 "the noises of one field must have the same size; resample one of them to match"
             )
         out.append(arr)

@@ -52,7 +52,7 @@ NPY_MAGIC = b"\x93NUMPY"
 # --------------------------------------------------------------------------- helpers
 
 
-def _label(path: object) -> str:
+def path_label(path: object) -> str:
     """Return ``path`` as text fit for a one-line message (control chars escaped)."""
     try:
         text = os.fspath(path)  # type: ignore[arg-type]
@@ -65,7 +65,7 @@ def _label(path: object) -> str:
     return text
 
 
-def _one_line(text: object) -> str:
+def one_line(text: object) -> str:
     """Collapse any whitespace run (including newlines) in ``text`` to one space."""
     return " ".join(str(text).split())
 
@@ -74,7 +74,8 @@ def _one_line(text: object) -> str:
 NAME_MAX = 255
 
 
-def _as_path(path: object, what: str = "path") -> Path:
+def as_path(path: object, what: str = "path") -> Path:
+    """``path`` as a :class:`~pathlib.Path`, or a one-line error naming ``what`` it should be."""
     try:
         raw = os.fspath(path)  # type: ignore[arg-type]
     except TypeError:
@@ -94,7 +95,7 @@ def _as_path(path: object, what: str = "path") -> Path:
     return Path(raw)
 
 
-def _size(shape: tuple[int, ...]) -> str:
+def shape_text(shape: tuple[int, ...]) -> str:
     """``WIDTHxHEIGHT`` for an array shape ``(H, W, ...)``."""
     if len(shape) >= 2:
         return f"{shape[1]}x{shape[0]}"
@@ -111,8 +112,9 @@ def _check_exists(path: Path, label: str) -> None:
         raise MicropatternsError(f"{label} is not a regular file (a FIFO, socket or device?): give an image file")
 
 
-def _os_error(label: str, err: OSError, doing: str = "read") -> MicropatternsError:
-    reason = err.strerror or _one_line(err) or type(err).__name__
+def os_error(label: str, err: OSError, doing: str = "read") -> MicropatternsError:
+    """An OS error as one line: what could not be done to ``label``, why, and what to check."""
+    reason = err.strerror or one_line(err) or type(err).__name__
     return MicropatternsError(f"cannot {doing} {label}: {reason}; check the path and its permissions")
 
 
@@ -136,7 +138,7 @@ def _read_npy(path: Path, label: str, max_side: int) -> np.ndarray:
                 shape, _fortran, dtype = npy_header(f)
             except (ValueError, SyntaxError, TypeError, struct.error, EOFError) as e:
                 raise MicropatternsError(
-                    f"{label} is not a valid .npy file ({_one_line(e)}): save it with numpy.save"
+                    f"{label} is not a valid .npy file ({one_line(e)}): save it with numpy.save"
                 ) from None
             if dtype.hasobject or dtype.kind not in "biuf" or dtype.fields is not None:
                 raise MicropatternsError(
@@ -166,12 +168,12 @@ def _read_npy(path: Path, label: str, max_side: int) -> np.ndarray:
                 arr = np.load(f, allow_pickle=False)
             except (ValueError, EOFError, OSError) as e:
                 raise MicropatternsError(
-                    f"{label} is a truncated or corrupt .npy file ({_one_line(e)}): save it again"
+                    f"{label} is a truncated or corrupt .npy file ({one_line(e)}): save it again"
                 ) from None
     except MicropatternsError:
         raise
     except OSError as e:
-        raise _os_error(label, e) from None
+        raise os_error(label, e) from None
     with np.errstate(all="ignore"):
         out = np.asarray(arr, dtype=np.float64)
     if out.ndim == 2:
@@ -274,14 +276,14 @@ def read_image(path: str | os.PathLike, *, max_side: int = MAX_SIDE) -> np.ndarr
         truncated or corrupt, larger than ``max_side`` or the bomb limit, or (for
         ``.npy``) of an unsupported shape or dtype, or holding NaN or inf.
     """
-    p = _as_path(path, "image path")
-    label = _label(path)
+    p = as_path(path, "image path")
+    label = path_label(path)
     _check_exists(p, label)
     try:
         with open(p, "rb") as f:
             head = f.read(len(NPY_MAGIC))
     except OSError as e:
-        raise _os_error(label, e) from None
+        raise os_error(label, e) from None
     if head == NPY_MAGIC:
         return _read_npy(p, label, max_side)
     if not head:
@@ -328,7 +330,7 @@ def read_image(path: str | os.PathLike, *, max_side: int = MAX_SIDE) -> np.ndarr
     except MemoryError:
         raise MicropatternsError(f"{label} is too large to decode in the available memory: downscale it") from None
     except Exception as e:  # Pillow raises OSError, SyntaxError, ValueError, EOFError, zlib.error...
-        reason = _one_line(e) or type(e).__name__
+        reason = one_line(e) or type(e).__name__
         raise MicropatternsError(
             f"{label} is truncated or corrupt ({reason}): re-export or re-download it"
         ) from None
@@ -345,13 +347,13 @@ def read_image(path: str | os.PathLike, *, max_side: int = MAX_SIDE) -> np.ndarr
 # --------------------------------------------------------------------------- channels
 
 
-def _real_array(arr: object, name: str) -> np.ndarray:
+def real_array(arr: object, name: str) -> np.ndarray:
     """``np.asarray(arr)`` restricted to bool / integer / float dtypes."""
     try:
         a = np.asarray(arr)
     except Exception as e:
         raise MicropatternsError(
-            f"{name} is not an array ({_one_line(e) or type(e).__name__}): pass a numeric numpy array"
+            f"{name} is not an array ({one_line(e) or type(e).__name__}): pass a numeric numpy array"
         ) from None
     if a.dtype.kind not in "biuf" or a.dtype.fields is not None:
         raise MicropatternsError(
@@ -394,7 +396,7 @@ def to_grey(img: np.ndarray, channel: str = "luma", *, name: str = "image") -> n
             f"unknown channel {channel!r} for {name}: choose one of {', '.join(CHANNELS)}"
         )
     channel = channel.lower()
-    a = _real_array(img, name)
+    a = real_array(img, name)
     if a.ndim == 2:
         a = a[:, :, None]
     if a.ndim != 3 or not 1 <= a.shape[2] <= 4:
@@ -403,7 +405,7 @@ def to_grey(img: np.ndarray, channel: str = "luma", *, name: str = "image") -> n
             "pass one image at a time"
         )
     if a.shape[0] == 0 or a.shape[1] == 0:
-        raise MicropatternsError(f"{name} is empty ({_size(a.shape)}): pass a non-empty image")
+        raise MicropatternsError(f"{name} is empty ({shape_text(a.shape)}): pass a non-empty image")
     c = a.shape[2]
     has_alpha = c in (2, 4)
     if channel == "a":
@@ -449,7 +451,7 @@ def read_colormap_image(path: str | os.PathLike, *, max_side: int = MAX_SIDE) ->
         float64 ``(H, W, 3)`` sRGB-encoded values in ``[0, 1]``, C-contiguous; alpha
         dropped, grey expanded to three equal channels.
     """
-    label = _label(path)
+    label = path_label(path)
     img = read_image(path, max_side=max_side)
     c = img.shape[2]
     rgb = img[:, :, :3] if c >= 3 else np.repeat(img[:, :, :1], 3, axis=2)

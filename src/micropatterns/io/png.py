@@ -14,7 +14,7 @@ from PIL import Image
 from micropatterns.errors import MicropatternsError
 
 from .atomic import atomic_write_bytes
-from .images import _label, _one_line
+from .images import one_line, path_label
 
 
 def _png_chunk(kind: bytes, data: bytes) -> bytes:
@@ -59,11 +59,11 @@ def write_png(path: str | os.PathLike, img: np.ndarray) -> Path:
     MicropatternsError
         Unsupported dtype or shape, empty image, NaN values, or a failed write.
     """
-    label = _label(path)
+    label = path_label(path)
     try:
         a = np.asarray(img)
     except Exception as e:
-        raise MicropatternsError(f"cannot write {label}: the image is not an array ({_one_line(e)})") from None
+        raise MicropatternsError(f"cannot write {label}: the image is not an array ({one_line(e)})") from None
     if a.ndim == 2:
         a = a[:, :, None]
     if a.ndim != 3 or not 1 <= a.shape[2] <= 4 or a.shape[0] == 0 or a.shape[1] == 0:

@@ -47,7 +47,8 @@ UPLOAD_FIELDS = ("noise1", "noise2", "colormap")
 #: the page toggles the correlated colour filter, which reads it.
 VIEW_BAKE = DEFAULT.with_(covariance="always")
 
-_ID = re.compile(r"^[a-z0-9][a-z0-9-]{0,95}$")
+#: An entry's id, as the cache names it and as the server accepts it in a URL.
+ENTRY_ID = re.compile(r"^[a-z0-9][a-z0-9-]{0,95}$")
 _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,127}$")
 _PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 _JPEG_MAGIC = b"\xff\xd8\xff"
@@ -112,7 +113,7 @@ def _png(img: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def _pictures(items) -> list[tuple[str, str, str, bytes]]:
+def picture_files(items) -> list[tuple[str, str, str, bytes]]:
     """``(role, label, uint8 picture)`` -> ``(role, label, file name, PNG bytes)``."""
     return [(role, text, f"{role}.png", _png(img)) for role, text, img in items]
 
@@ -125,7 +126,7 @@ def _preset_inputs(examples, cmap) -> list[tuple[str, str, np.ndarray]]:
     return out
 
 
-def _bake_inputs(manifest: dict, blobs: dict) -> list[tuple[str, str, np.ndarray]]:
+def bake_inputs(manifest: dict, blobs: dict) -> list[tuple[str, str, np.ndarray]]:
     """Pictures of a bake's inputs from its data: the centred level-0 means (the noises,
     ±3σ) and the unblurred copy of the colour table."""
 
@@ -317,7 +318,7 @@ class Cache:
                 pattern = preset_pattern(name, examples, cmap, s["seed"], gaussianize_examples=s["gaussianize"],
                                          form=s["form"])
                 self.store(pid, f"{name} (preset, {s['preset_size']}²)", pattern,
-                            _pictures(_preset_inputs(examples, cmap)), {"preset": name, **s})
+                            picture_files(_preset_inputs(examples, cmap)), {"preset": name, **s})
             return self.entry(pid)
 
     def pattern_files(self, pid: str, examples, colormap, label: str, source: dict) -> dict:
@@ -360,7 +361,7 @@ class Cache:
         if cached is not None:
             return cached
         for r in roles:
-            _check_pixels(files[r][1], names[r], r)
+            check_pixels(files[r][1], names[r], r)
         with self._baking():
             if (self.root / pid / "entry.json").is_file():
                 return self.entry(pid)
@@ -403,7 +404,7 @@ class Cache:
         digest = hashlib.sha256((src / MANIFEST).read_bytes()).hexdigest()[:20]
         pid = f"bake-{digest}"
         with self._lock:
-            entry = self.store(pid, f"bake {src.name}", None, _pictures(_bake_inputs(manifest, blobs)),
+            entry = self.store(pid, f"bake {src.name}", None, picture_files(bake_inputs(manifest, blobs)),
                                 {"bake": str(src)})
             self._external[pid] = src
         return entry
@@ -418,7 +419,7 @@ class Cache:
     def file(self, pid: str, sub: str, name: str) -> Path:
         """The path of a servable file, or :class:`ViewerError` (404): bake files named in
         the manifest, input pictures named in the entry."""
-        if not _ID.match(pid) or not _NAME.match(name) or sub not in ("bake", "inputs"):
+        if not ENTRY_ID.match(pid) or not _NAME.match(name) or sub not in ("bake", "inputs"):
             raise ViewerError("not found", HTTPStatus.NOT_FOUND)
         if sub == "bake":
             root = self.bake_dir(pid)
@@ -432,7 +433,7 @@ class Cache:
         return path
 
 
-def _check_pixels(data, name: str, role: str) -> None:
+def check_pixels(data, name: str, role: str) -> None:
     """Refuse an image of more than :data:`MAX_UPLOAD_PIXELS` from its header, undecoded."""
     try:
         with warnings.catch_warnings():

@@ -22,7 +22,7 @@ from ..errors import MicropatternsError
 from ..figures.report import colormap_image, to_display
 from ..export.encodings import DEFAULT
 from ..presets import PRESETS, preset_inputs
-from .cache import VIEW_BAKE, Cache, ViewerError, _check_pixels, _pictures, image_kind
+from .cache import VIEW_BAKE, Cache, ViewerError, check_pixels, image_kind, picture_files
 
 #: Side of a design's noise pictures at most (the inputs panel).
 PICTURE_SIDE = 256
@@ -77,7 +77,7 @@ def _store(cache: Cache, pid: str, design: Design, settings: dict) -> None:
     pictures.append(("colormap", "colour map", colormap_image(design_colormap(design))))
     source = {"design": design.to_dict(), "command": command_line(settings)}
     label = f"design {design.digest()[:8]} ({design.size}², {design.channels} noise{'s' * (design.channels > 1)})"
-    cache.store(pid, label, pattern, _pictures(pictures), source, inputs={"noise": noises, "colormap": cmap_name})
+    cache.store(pid, label, pattern, picture_files(pictures), source, inputs={"noise": noises, "colormap": cmap_name})
 
 
 def bake_zip(cache: Cache, pid: str) -> tuple[str, bytes]:
@@ -135,7 +135,7 @@ def palette_import(data: bytes, query: str) -> dict:
         raise ViewerError(f"colours {count_text[:20]!r}: give {allowed.start} to {allowed.stop - 1} for {kind}")
     if image_kind(data) is None:
         raise ViewerError("the palette image is not a PNG or JPEG image: convert it to PNG")
-    _check_pixels(data, "the palette image", "palette")
+    check_pixels(data, "the palette image", "palette")
     try:
         with Image.open(io.BytesIO(data)) as im:
             im = im.convert("RGB")

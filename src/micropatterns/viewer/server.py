@@ -64,7 +64,7 @@ from ..design.spec import MAX_DESIGN_BYTES
 from ..errors import MicropatternsError
 from ..export.web import BIN_JS, bin_js_path
 from . import designs, gate
-from .cache import _ID, MAX_UPLOAD, Cache, ViewerError
+from .cache import ENTRY_ID, MAX_UPLOAD, Cache, ViewerError
 from .multipart import Body, boundary_of, receive
 from .page import config, page_pattern
 
@@ -222,7 +222,7 @@ class _Handler(BaseHTTPRequestHandler):
                 return self._send(200, designs.thumbnail(segs[2], self.server.cache.settings["seed"]), "image/png",
                                   cache=True)
             if segs[:1] == ["cache"] and segs[2:] == ["download", "bake.zip"] and len(segs) == 4:
-                if not _ID.match(segs[1]):
+                if not ENTRY_ID.match(segs[1]):
                     raise ViewerError("not found", HTTPStatus.NOT_FOUND)
                 name, data = designs.bake_zip(self.server.cache, segs[1])
                 return self._send(200, data, "application/zip", attachment=name)
