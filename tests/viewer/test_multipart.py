@@ -54,12 +54,23 @@ def test_parts_are_received_whatever_the_read_sizes(tmp_path_factory, files, siz
 @settings(max_examples=80, deadline=None)
 @given(cut=st.integers(0, 400), junk=st.binary(max_size=40), sizes=st.lists(st.integers(1, 50), min_size=1, max_size=3))
 def test_a_cut_or_spliced_body_is_one_viewer_error(tmp_path_factory, cut, junk, sizes):
-    ctype, body = multipart({"noise1": ("a.png", b"x" * 100), "colormap": ("c.png", b"y" * 100)})
+    files = {"noise1": ("a.png", b"x" * 100), "colormap": ("c.png", b"y" * 100)}
+    ctype, body = multipart(files)
     bad = body[:cut] + junk + body[cut + len(junk):] if junk else body[:cut]
     try:
-        _receive(tmp_path_factory.mktemp("m"), ctype, bad, sizes)
-    except ViewerError:
-        pass
+        got = _receive(tmp_path_factory.mktemp("m"), ctype, bad, sizes)
+    except ViewerError as e:
+        assert bad != body, f"the intact body was refused: {e}"
+        assert str(e) and "\n" not in str(e), repr(str(e))   # one line naming the problem
+        return
+    # Accepted: each part's bytes stand in the body as sent (a splice may rename a field; the
+    # cache reads only the fields it knows), and a cut body is accepted only when the cut
+    # spared every part.
+    assert got and all(field and data in bad for field, (_, data) in got.items()), got
+    if not junk:
+        assert got == files and bad.startswith(body[:body.rindex(b"--\r\n")]), cut
+    if bad == body:
+        assert got == files
 
 
 @pytest.mark.parametrize("make, words", [
