@@ -18,6 +18,16 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 AUTHORS_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "authors"
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_configure(config):
+    """A relative ``--junitxml`` (pyproject's ``test-artifacts/junit.xml``) is taken from the
+    repository root, not from where pytest was started, so the report lands in the ignored
+    folder whatever the working directory."""
+    path = config.option.xmlpath
+    if path and not os.path.isabs(os.path.expanduser(path)):
+        config.option.xmlpath = str(REPO_ROOT / path)
+
+
 @pytest.fixture(scope="session")
 def authors_dir() -> Path:
     """The authors' demo inputs (noise PNGs, ``colormap/``); skips when absent."""
