@@ -24,20 +24,20 @@ from ..experiments.demo import run_demo
 from ..experiments.evaluate import DEFAULT_FOOTPRINTS, check_footprints, run_evaluate, summary_table
 from ..gl.authors_source import DEMO_ENV, demo_dir
 from ..io.atomic import atomic_write_text, check_output_directory
+from ..io.images import one_line
 from ..io.progress import stage
 from ..presets import PRESET_NAMES
 from .bake import add_bake_parser
 from .options import (
     PROG,
-    _footprints,
-    _load_pattern,
-    _one_line,
-    _output_file,
-    _Parser,
-    _positive_int,
+    Parser,
+    output_file,
     add_force_argument,
     add_pattern_arguments,
     add_quiet_argument,
+    footprint_list,
+    pattern_from_args,
+    positive_int,
 )
 from .phasor import add_phasor_arguments, evaluate_command as evaluate_phasor, wants_phasor
 from .render import add_render_parser
@@ -67,7 +67,7 @@ def cmd_evaluate(args) -> None:
     if wants_phasor(args):
         return evaluate_phasor(args)
     fps = check_footprints(args.size, args.footprints)  # before the slow loading
-    pattern, inputs, cmap_name = _load_pattern(args)
+    pattern, inputs, cmap_name = pattern_from_args(args)
     if args.realtime:
         pattern.estimator = pattern.estimator.with_(**GPU_DEFAULT)
     baseline = AuthorsBaseline(args.noise, args.colormap, demo=args.authors_demo) if args.baseline else None
@@ -202,7 +202,7 @@ times the WebGL2 viewer in headless Chromium.
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``micropatterns`` command."""
-    parser = _Parser(prog=PROG, description="Colour-mapped noise vector fields: generate, filter, evaluate.",
+    parser = Parser(prog=PROG, description="Colour-mapped noise vector fields: generate, filter, evaluate.",
                      epilog=_MAIN_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -215,11 +215,11 @@ def build_parser() -> argparse.ArgumentParser:
     # None = not given (--realtime refuses it); the pattern's default is 0, automatic.
     pa = add_pattern_arguments(ev, probes_default=None, probes_shown=f"{DEFAULT_PROBES}, automatic")
     ex = ev.add_argument_group("experiment")
-    ex.add_argument("--footprints", type=_footprints, default=DEFAULT_FOOTPRINTS, metavar="LIST",
+    ex.add_argument("--footprints", type=footprint_list, default=DEFAULT_FOOTPRINTS, metavar="LIST",
                     help="footprints in texels, comma-separated (default 1,2,4,...,128)")
-    ex.add_argument("--size", type=_positive_int, default=1024, metavar="N",
+    ex.add_argument("--size", type=positive_int, default=1024, metavar="N",
                     help="side of the evaluated region in texels, >= the largest footprint (default 1024)")
-    ex.add_argument("--spp", type=_positive_int, default=None, metavar="N",
+    ex.add_argument("--spp", type=positive_int, default=None, metavar="N",
                     help="reference samples per pixel (default: 64 to 4096, growing with the footprint)")
     pa.add_argument("--realtime", action="store_true",
                     help="evaluate exactly the GPU default estimator on the CPU path (micropatterns.render."
@@ -258,7 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Time one backend (--backend): the numpy CPU path, the OpenGL "
                                     "renderer or the WebGL2 viewer.",
                         epilog=_BENCH_EXAMPLES, formatter_class=raw)
-    be.add_argument("--json", type=_output_file("JSON", ".json"), metavar="FILE", help="also write the results as JSON")
+    be.add_argument("--json", type=output_file("JSON", ".json"), metavar="FILE", help="also write the results as JSON")
     be.add_argument("--backend", default="cpu", metavar="NAME", help="cpu (the numpy path: precomputation, points/s, memory) or gpu (ms/frame on the "
                          "perspective cameras, equal-error speedup) or browser (ms/frame of the WebGL2 viewer at 1024x1024 "
                          "in headless Chromium) (default cpu)")
@@ -269,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="with --backend gpu: also a top-down sweep of footprints 4-128 and the cost-error plot "
                          "(RMSE against ms/frame, log-log, one point per setting, the authors' shader included) "
                          "as SVG")
-    be.add_argument("--frontier-out", type=_output_file("SVG", ".svg"), metavar="FILE.svg", default=None,
+    be.add_argument("--frontier-out", type=output_file("SVG", ".svg"), metavar="FILE.svg", default=None,
                     help=f"where --frontier writes its plot (default {FRONTIER_OUT})")
     be.add_argument("--authors-demo", metavar="DIR", default=None,
                     help=f"with --backend gpu: folder of the authors' demo shaders, timed next to ours (default "
@@ -323,11 +323,11 @@ def _main(argv) -> int:
     except MemoryError:
         return _error("out of memory: use a smaller --size, fewer footprints or a lower --spp")
     except (MicropatternsError, OSError) as e:
-        return _error(_one_line(e) or type(e).__name__)
+        return _error(one_line(e) or type(e).__name__)
     except Exception as e:
         if os.environ.get("MICROPATTERNS_DEBUG", "") not in ("", "0"):
             raise
-        print(f"{PROG}: internal error: {type(e).__name__}: {_one_line(e)} "
+        print(f"{PROG}: internal error: {type(e).__name__}: {one_line(e)} "
               "(set MICROPATTERNS_DEBUG=1 for the traceback)", file=sys.stderr)
         return 3
 

@@ -1,14 +1,8 @@
 """The ``micropatterns bake`` command: export a pattern's GPU data for engines.
 
-Wired into :mod:`micropatterns.cli` with two lines::
-
-    from .bake_cli import add_bake_parser      # with the other imports
-    add_bake_parser(sub)                       # in build_parser, after the bench parser
-
-The pattern's inputs are read by :func:`micropatterns.cli.options._load_pattern` (the options of
+:func:`add_bake_parser` adds the command to ``build_parser`` of :mod:`micropatterns.cli.app`,
+whose ``main`` calls the ``run`` it sets (:func:`cmd_bake`). The pattern's inputs are read by :func:`micropatterns.cli.options.pattern_from_args` (the options of
 ``evaluate``), so a bake and an evaluation of the same options describe the same pattern.
-This module imports :mod:`micropatterns.cli` only inside its functions, so ``cli`` may
-import it at the top.
 """
 
 from __future__ import annotations
@@ -38,41 +32,41 @@ from ..export.targets import check_targets, parse_targets
 from ..io.atomic import check_output_directory
 from ..io.progress import progress
 from .options import (
-    PROG as _PROG,
-    _load_pattern,
-    _positive_int,
+    PROG,
     add_force_argument,
     add_pattern_arguments,
     add_quiet_argument,
+    pattern_from_args,
+    positive_int,
 )
 
 
 _BAKE_EXAMPLES = f"""\
 Examples:
   # a built-in pattern, float16 textures (the default), into out/bake
-  {_PROG} bake --preset camo
+  {PROG} bake --preset camo
 
   # a smaller preset, float32, a chosen seed and directory
-  {_PROG} bake --preset green --preset-size 256 --seed 7 --dtype float32 -o out/green
+  {PROG} bake --preset green --preset-size 256 --seed 7 --dtype float32 -o out/green
 
   # two noise images and a 2D colour map
-  {_PROG} bake --noise n1.png --noise n2.png --colormap cm.png -o out/mine
+  {PROG} bake --noise n1.png --noise n2.png --colormap cm.png -o out/mine
 
   # one noise through a 1D palette
-  {_PROG} bake --noise noise.png --colormap palette.json -o out/palette
+  {PROG} bake --noise noise.png --colormap palette.json -o out/palette
 
   # a design made in the viewer (its 'download design'): the same bytes as its 'download bake'
-  {_PROG} bake --design design.json -o out/design
+  {PROG} bake --design design.json -o out/design
 
   # every shader target: GLSL, GLSL ES, WGSL (WebGPU) and HLSL (Unity, Unreal, D3D)
-  {_PROG} bake --preset camo --targets {','.join(INCLUDE_FILES)}
+  {PROG} bake --preset camo --targets {','.join(INCLUDE_FILES)}
 
   # the smallest download (float16 moments rounded to 6 mantissa bits), and an engine's KTX2
-  {_PROG} bake --preset camo --web -o out/web
-  {_PROG} bake --preset camo --formats ktx2 -o out/engine
+  {PROG} bake --preset camo --web -o out/web
+  {PROG} bake --preset camo --formats ktx2 -o out/engine
 
   # everything, lossless, as before: KTX2 and .bin, the renderer's own table, uncompressed
-  {_PROG} bake --preset camo --full
+  {PROG} bake --preset camo --full
 
 Writes into DIR (replaced as a whole, only once everything is written); prints each file's
 bytes on disk and on the GPU, and the totals:
@@ -115,7 +109,7 @@ Row 0 of every texture is v low: upload rows in file order, without flipping.
 
   # look at it in a browser, then render it again from its files
   python3 -m http.server -d out/bake 8000      # open http://127.0.0.1:8000/example/
-  {_PROG} render --bake out/bake --camera grazing -o baked.png
+  {PROG} render --bake out/bake --camera grazing -o baked.png
 """
 
 
@@ -132,7 +126,7 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
                     "how to sample them and a table of their bytes on disk and on the GPU.",
         epilog=_BAKE_EXAMPLES, formatter_class=raw)
     add_pattern_arguments(ba, probes_default=None)
-    ba.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
+    ba.add_argument("--aniso", type=positive_int, default=None, metavar="K",
                     help="cap on anisotropic probes along the long footprint edge, baked into the "
                          "include (default: the renderer's quality setting, micropatterns.core.conventions.GPU_DEFAULT)")
     ba.add_argument("--dtype", choices=MOMENT_TEXELS, default=None,
@@ -212,7 +206,7 @@ def cmd_bake(args) -> None:
         # bake's time and has no units to count: the bar says what it waits for. A bar, not
         # a line: it is erased if the inputs are bad, so the error stays the only line.
         bar.set_postfix_str("building the pattern")
-        pattern, inputs, cmap_name = _load_pattern(args)
+        pattern, inputs, cmap_name = pattern_from_args(args)
         pattern.estimator = pattern.estimator.realtime(args.probes, args.aniso)
         out = write_bake(pattern, args.out, progress=bar, force=args.force, targets=targets, settings=settings,
                          inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})

@@ -10,7 +10,7 @@ from ..core.conventions import BACKENDS, GPU_DEFAULT, MODE_NAMES
 from ..core.metrics import rmse_srgb, srgb8
 from ..core.temporal import DEFAULT_FRAMES, MAX_FRAMES, check_frames
 from ..errors import UsageError
-from ..experiments.report import grid
+from ..figures.report import grid
 from ..io.png import write_png
 from ..io.progress import progress
 from ..render.dispatch import render
@@ -18,13 +18,13 @@ from ..scene import CAMERA_NAMES, make_view
 from ..shading.lean import SHADING_ONLY
 from .bake import bake_for_render
 from .options import (
-    PROG as _PROG,
-    _load_pattern,
-    _output_file,
-    _positive_float,
-    _positive_int,
+    PROG,
     add_pattern_arguments,
     add_quiet_argument,
+    output_file,
+    pattern_from_args,
+    positive_float,
+    positive_int,
 )
 from .phasor import add_phasor_arguments
 from .shading import add_shading_arguments, load_pattern, render_command
@@ -32,30 +32,30 @@ from .shading import add_shading_arguments, load_pattern, render_command
 _RENDER_EXAMPLES = f"""\
 Examples:
   # the camo preset seen at a grazing angle, filtered on the GPU
-  {_PROG} render --preset camo --camera grazing -o grazing.png
+  {PROG} render --preset camo --camera grazing -o grazing.png
 
   # the same view unfiltered, and with the CPU reference path
-  {_PROG} render --preset camo --camera grazing --filter unfiltered -o aliased.png
-  {_PROG} render --preset camo --camera grazing --backend cpu -o cpu.png
+  {PROG} render --preset camo --camera grazing --filter unfiltered -o aliased.png
+  {PROG} render --preset camo --camera grazing --backend cpu -o cpu.png
 
   # your own noises and colour map, a supersampled reference at 256 spp
-  {_PROG} render --noise n1.png --noise n2.png --colormap cm.png --filter reference --spp 256 -o ref.png
+  {PROG} render --noise n1.png --noise n2.png --colormap cm.png --filter reference --spp 256 -o ref.png
 
   # unfiltered / naive / ours / reference side by side, with their errors
-  {_PROG} render --preset camo --camera grazing --size 384x384 --compare -o compare.png
+  {PROG} render --preset camo --camera grazing --size 384x384 --compare -o compare.png
 
   # shiny normal-mapped ridges (the noises as slopes): LEAN filtering, or all modes side by side
-  {_PROG} render --preset ridges --camera grazing --shading specular --filter lean -o lean.png
-  {_PROG} render --preset ridges --camera grazing --shading specular --compare -o shading.png
+  {PROG} render --preset ridges --camera grazing --shading specular --filter lean -o lean.png
+  {PROG} render --preset ridges --camera grazing --shading specular --compare -o shading.png
 
   # a bake (micropatterns bake -o out/bake) rendered from its own files, on the GPU
-  {_PROG} render --bake out/bake --camera grazing -o baked.png
+  {PROG} render --bake out/bake --camera grazing -o baked.png
 
   # procedural phasor noise: Gabor kernels per pixel, closed-form filtering, no texture
-  {_PROG} render --preset phasor-sine --route procedural --camera grazing -o phasor.png
+  {PROG} render --preset phasor-sine --route procedural --camera grazing -o phasor.png
 
   # the orthographic footprint sweep: every pixel covers 16x16 texels
-  {_PROG} render --preset green --camera sweep --footprint 16 --size 256x256 -o sweep.png
+  {PROG} render --preset green --camera sweep --footprint 16 --size 256x256 -o sweep.png
 
 Cameras: top, oblique, grazing (reaches the horizon: footprints from ~1 to thousands of
 texels in one frame), sweep. Output: an sRGB PNG, written atomically.
@@ -86,10 +86,10 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
                          "(GPU backend only)")
     vw = re.add_argument_group("view")
     vw.add_argument("--camera", choices=CAMERA_NAMES, default="oblique", help="camera preset (default oblique)")
-    vw.add_argument("--scale", type=_positive_float, default=1.0,
+    vw.add_argument("--scale", type=positive_float, default=1.0,
                     help="pattern scale: example periods per world unit (default 1)")
     vw.add_argument("--size", type=_size, default=(1024, 1024), metavar="WxH", help="image size (default 1024x1024)")
-    vw.add_argument("--footprint", type=_positive_float, default=8.0,
+    vw.add_argument("--footprint", type=positive_float, default=8.0,
                     help="texels per pixel of the sweep camera (default 8)")
     fl = re.add_argument_group("filtering")
     fl.add_argument("--filter", choices=MODE_NAMES + ("ours",) + SHADING_ONLY, default=None,
@@ -97,12 +97,12 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
                          "(supersampled) or temporal (one jittered probe per frame, --frames of them "
                          "averaged: a static camera under TAA) (default ours); with --shading specular: "
                          "unfiltered, mean, lean-diag, lean or reference (default lean)")
-    fl.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
+    fl.add_argument("--aniso", type=positive_int, default=None, metavar="K",
                     help="cap on anisotropic probes along the long footprint edge (default: the "
                          "renderer's quality setting, micropatterns.core.conventions.GPU_DEFAULT)")
-    fl.add_argument("--spp", type=_positive_int, default=256, metavar="N",
+    fl.add_argument("--spp", type=positive_int, default=256, metavar="N",
                     help="samples per pixel of --filter reference (default 256, at most 1024 on the GPU)")
-    fl.add_argument("--frames", type=_positive_int, default=None, metavar="N",
+    fl.add_argument("--frames", type=positive_int, default=None, metavar="N",
                     help=f"frames averaged by --filter temporal (default {DEFAULT_FRAMES}, at most {MAX_FRAMES})")
     fl.add_argument("--collapse", action="store_true",
                     help="ours (and lean, lean-diag with --shading specular): one Gaussian per footprint "
@@ -115,7 +115,7 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
                     help="render unfiltered, naive, ours and the --spp reference side by side, with each "
                          "one's sRGB RMSE against the reference (square --size recommended)")
     re.add_argument("--backend", choices=BACKENDS, default="gpu", help="gpu (moderngl/EGL) or cpu (default gpu)")
-    re.add_argument("-o", "--out", type=_output_file("PNG", ".png"), default="out/render.png", metavar="FILE",
+    re.add_argument("-o", "--out", type=output_file("PNG", ".png"), default="out/render.png", metavar="FILE",
                     help="output PNG (default out/render.png)")
     add_quiet_argument(re)
     re.set_defaults(run=cmd_render)
@@ -128,7 +128,7 @@ def cmd_render(args) -> None:
     if args.bake is not None:
         pattern = bake_for_render(args)
     else:
-        pattern = load_pattern(args)[0] if args.shading == "specular" else _load_pattern(args)[0]
+        pattern = load_pattern(args)[0] if args.shading == "specular" else pattern_from_args(args)[0]
     w, h = args.size
     view = make_view(args.camera, w, h, scale=args.scale, side=pattern.field.side, footprint=args.footprint)
     # Both backends default to the GPU's quality setting, so their images are comparable.

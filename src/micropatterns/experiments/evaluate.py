@@ -5,7 +5,7 @@ the origin) is cut into ``(size / f)²`` square pixels, ``dx = (f/W, 0)``, ``dy 
 Per pixel:
 
 * the reference colour and the exact μ, Σ, from dense stratified samples
-  (:mod:`micropatterns.reference`);
+  (:mod:`micropatterns.core.reference`);
 * the estimated μ̂, Σ̂ (:meth:`NoiseField.moments`);
 * ``unfiltered`` (one sample at the centre), ``naive`` = C(μ̂), and the four S variants
   ``exact_exact`` = S(μ, σ), ``approx_exact`` = S(μ̂, σ), ``exact_approx`` = S(μ, σ̂) and
@@ -15,7 +15,7 @@ Per pixel:
   footprint.
 
 ``colour_filter`` selects the S of all four variants: ``"diagonal"`` (the variances only)
-or ``"correlated"`` (the full covariance, :mod:`micropatterns.correlated`); then
+or ``"correlated"`` (the full covariance, :mod:`micropatterns.core.correlated`); then
 ``exact_exact`` uses the exact Σ including its covariance, ``approx_exact`` the exact Σ,
 ``exact_approx`` the estimated Σ̂ (collapsed over the probes) and ``approx_approx`` applies
 the chosen S to every probe of :meth:`Pattern.filtered`.
@@ -36,14 +36,15 @@ from ..core.correlated import check_filter
 from ..core.metrics import mean_delta_e, moment_rmse, rmse, rmse_srgb
 from ..core.reference import supersample
 from ..errors import MicropatternsError
+from ..figures.pages import Figure, Section, Table, index_html, text_table
+from ..figures.report import ERROR_GAIN, MEAN_RANGE, VARIANCE_GAIN, strip, to_display, upscale
 from ..gl.cost import filtered_cost
 from ..io.atomic import atomic_directory, atomic_write_text
 from ..io.png import write_png
 from ..io.progress import progress as progress_bar
 from ..scene import SweepView
-from .pages import Figure, Section, Table, index_html, metrics_table, moments_table, text_table
 from .plot import svg_error_plot
-from .report import ERROR_GAIN, MEAN_RANGE, VARIANCE_GAIN, strip, to_display, upscale
+from .tables import metrics_table, moments_table
 
 VARIANTS = ("unfiltered", "naive", "exact_exact", "approx_exact", "exact_approx", "approx_approx")
 #: The words of each variant, the one place the plot legends, tables and captions take them
