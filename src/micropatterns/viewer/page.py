@@ -113,6 +113,8 @@ def config(initial: dict | None = None, lighting=None) -> dict:
                      "camera": "oblique", "mode": "filtered", "scale": 1.0, "spp": 64,
                      "colour_filter": "diagonal", "shading": "colour", "shading_left": "lean",
                      "shading_right": "mean"},
+        # The real-time estimator's probes, named so in the probes menu (--probes may start elsewhere).
+        "realtime": {"probes": int(GPU_DEFAULT["probes"])},
         "ref_seed_mix": seed_mix(0),
         "reference_pass": int(REFERENCE_PASS),
         "temporal_window": int(ACCUMULATION_WINDOW),

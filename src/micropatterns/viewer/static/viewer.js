@@ -7,6 +7,18 @@
 (() => {
   const $ = (id) => document.getElementById(id);
   const params = new URLSearchParams(location.search);
+  // Software GL (llvmpipe) draws a 1000² canvas at 0.1-1.5 FPS, its first frame in 8-31 s: the
+  // "auto" resolution draws the canvas at the largest of SCALES that keeps MIN_FPS, chosen from
+  // the frames it times, starting small. The browser scales the picture up to the canvas.
+  const MIN_FPS = 10;
+  const SCALES = [1 / 8, 1 / 6, 1 / 4, 1 / 3, 1 / 2, 2 / 3, 1];
+  const SCALE_NAMES = ["1/8", "1/6", "1/4", "1/3", "1/2", "2/3", "full"];
+  const AUTO_START = SCALES.indexOf(1 / 4);
+  // Hysteresis: down when the rate measured is below MIN_FPS, up only to a scale predicted at
+  // HEADROOM × MIN_FPS or more, so a rate near the bound does not flip between two scales.
+  const HEADROOM = 1.25;
+  // How long a scale found too slow stays out of reach of the upward steps (same settings).
+  const TOO_SLOW_MS = 10000;
 
   const S = {
     config: null,
@@ -17,7 +29,14 @@
     colourFilter: "diagonal",             // ours: "diagonal" or "correlated" (2D maps only)
     shading: "colour",                    // "colour" or "specular" (two noises as slopes)
     shadeL: "lean", shadeR: "mean",       // shading modes (micropatterns.shading.MODES)
-    probes: 1, aniso: 4, probeSplit: 2, spp: 64, res: 1,   // replaced by /api/config defaults
+    probes: 1, aniso: 4, probeSplit: 2, spp: 64,   // replaced by /api/config defaults
+    // Render resolution: "auto" (adapted to keep MIN_FPS) or a fixed fraction of the canvas;
+    // a `?size=WxH` page (tests, bench) draws exactly W×H unless it asks `?res=auto`.
+    res: params.get("size") ? "1" : "auto",
+    autoIndex: AUTO_START,
+    adapting: false,      // "auto" is measuring or has just changed the scale
+    tooSlow: null,        // { index, sig, at }: the lowest scale measured below MIN_FPS lately
+    scaleHistory: [],     // the scales "auto" drew at, first to last (the last 20)
     cursor: null,         // canvas pixel under the mouse, or null
     frameMs: [],
     temporalFrame: 0,     // temporal mode: frames accumulated since the view last changed
@@ -531,15 +550,115 @@
   function tick() {
     if (!S.gpu) { S.dirty = false; return; }
     S.dirty = false;
+    let measuring = false;
     try {
       frame(null);
       showTiming();
       probeFootprint();
+      measuring = S.adapting = adapt();
+      showResolution();
     } catch (e) {
       error(String(e.message || e));
       return;
     }
-    if ($("continuous").checked || (temporalShown() && S.temporalFrame < S.config.temporal_window)) requestRender(true);
+    if (measuring || $("continuous").checked || (temporalShown() && S.temporalFrame < S.config.temporal_window)) {
+      requestRender(true);
+    }
+  }
+
+  // ------------------------------------------------------------------ resolution
+  function renderScale() { return S.res === "auto" ? SCALES[S.autoIndex] : Number(S.res); }
+
+  function scaleName(s) {
+    const i = SCALES.indexOf(s);
+    return i >= 0 ? SCALE_NAMES[i] : s.toFixed(2);
+  }
+
+  // "auto", or a fraction of the canvas in (0, 1]; anything else is refused in one line.
+  function setResolution(value) {
+    const v = String(value);
+    if (v !== "auto" && !(Number(v) > 0 && Number(v) <= 1)) {
+      error(`resolution ${v}: give auto or a fraction of the canvas from 0 to 1, e.g. ?res=0.5 (1 = full)`);
+      return;
+    }
+    S.res = v;
+    if (v === "auto") noteScale();
+    const sel = $("resolution");
+    if (![...sel.options].some((o) => o.value === v)) option(sel, v, scaleName(Number(v)));
+    sel.value = v;
+    sizeCanvas();
+  }
+
+  // The frame time at the scale on screen: the median of its last three timed frames, the first
+  // one after a change left out (it compiles the programs and allocates the targets). frame()
+  // times each frame to completion (it ends with a read back, a glFinish in effect), not as the
+  // interval between requestAnimationFrame callbacks: the page draws on demand, so those
+  // intervals would time the waits for the user and the display's refresh, not the drawing.
+  function measuredMs() {
+    const a = S.frameMs.slice(1).slice(-3).sort((x, y) => x - y);
+    return a.length ? a[a.length >> 1] : null;
+  }
+
+  // After a frame in "auto": moves to the scale that keeps MIN_FPS; true while it needs another
+  // frame (to measure, or to show the new scale). Down at once to the scale the frame time
+  // predicts (the cost grows with the pixels, the square of the scale); up one scale at a time,
+  // and not back to a scale that was too slow for these settings in the last TOO_SLOW_MS: part
+  // of a frame does not shrink with the scale (on a loaded llvmpipe, 50 ms of a 1/8 frame), so
+  // the square overestimates a larger scale and would keep the page small.
+  function adapt() {
+    if (S.res !== "auto") return false;
+    const ms = measuredMs();
+    if (ms === null || S.frameMs.length < 3) return true;
+    const cur = SCALES[S.autoIndex];
+    const budget = 1000 / MIN_FPS;
+    const sig = costKey();
+    const slow = S.tooSlow && S.tooSlow.sig === sig && performance.now() - S.tooSlow.at < TOO_SLOW_MS
+      ? S.tooSlow.index : SCALES.length;
+    let next = S.autoIndex;
+    if (ms > budget) {
+      S.tooSlow = { index: Math.min(S.autoIndex, slow), sig, at: performance.now() };
+      next = 0;
+      SCALES.forEach((s, i) => { if (i < S.autoIndex && ms * (s / cur) ** 2 * HEADROOM <= budget) next = i; });
+    } else if (ms * HEADROOM <= budget && S.autoIndex + 1 < Math.min(slow, SCALES.length)) {
+      next = S.autoIndex + 1;
+    }
+    if (next === S.autoIndex) return false;
+    S.autoIndex = next;
+    noteScale();
+    sizeCanvas();
+    return true;
+  }
+
+  // What the cost of a frame depends on, besides the scale and the view.
+  function costKey() {
+    return JSON.stringify([S.pattern && S.pattern.id, S.modeL, S.modeR, S.split, S.spp, S.probes, S.aniso,
+                           S.colourFilter, S.shading, S.shadeL, S.shadeR]);
+  }
+
+  function noteScale() {
+    S.scaleHistory.push(renderScale());
+    if (S.scaleHistory.length > 20) S.scaleHistory.shift();
+  }
+
+  function resolutionState() {
+    const ms = measuredMs();
+    return { mode: S.res === "auto" ? "auto" : "fixed", scale: renderScale(), fps: ms ? 1000 / ms : null,
+             minFps: MIN_FPS, lowest: SCALES[0], adapting: S.res === "auto" && (S.adapting || S.frameMs.length < 3), history: [...S.scaleHistory],
+             width: $("view").width, height: $("view").height };
+  }
+
+  // What the page draws at, and why, under the FPS readout.
+  function showResolution() {
+    const r = resolutionState();
+    const at = r.scale === 1 ? "full resolution" : `${scaleName(r.scale)} resolution`;
+    const fps = r.fps === null ? "" : `${r.fps.toFixed(1)} FPS measured`;
+    let text;
+    if (r.mode === "fixed") text = `drawing at ${at} (chosen)${fps && `: ${fps}`}`;
+    else if (!fps) text = `drawing at ${at}: measuring the frame rate`;
+    else if (r.fps >= MIN_FPS) text = `drawing at ${at} to keep ${MIN_FPS} FPS: ${fps}`;
+    else if (r.scale === SCALES[0]) text = `drawing at ${at}, the lowest: ${fps}, below ${MIN_FPS} FPS`;
+    else text = `drawing at ${at}: ${fps}, below ${MIN_FPS} FPS: lowering the resolution`;
+    $("resolution-note").textContent = text;
   }
 
   // ------------------------------------------------------------------ interaction
@@ -658,11 +777,21 @@
     fillModeSelects();
     for (const k of [1, 2, 4, 8, 16, 32]) option($("aniso"), k, String(k));
     $("aniso").value = String(S.aniso);
-    for (const [v, t] of [[0, "automatic"], [1, "1 (the seed's estimator)"], [2, "2×2"], [4, "4×4"]]) option($("probes"), v, t);
+    // The filtered mode always draws the real-time estimator (its 2×2 split and gradient floor
+    // are compiled in): the menu names its probe count as that, not as the paper's estimator.
+    const rt = cfg.realtime.probes;
+    for (const v of new Set([0, 1, 2, 4, rt])) {
+      const n = v === 0 ? "automatic" : v === 1 ? "1" : `${v}×${v}`;
+      option($("probes"), v, v === rt ? `real-time default (${n})` : n);
+    }
     if (![...$("probes").options].some((o) => Number(o.value) === S.probes)) option($("probes"), S.probes, `${S.probes}×${S.probes}`);
     $("probes").value = String(S.probes);
     for (const v of [16, 64, 256, 1024]) option($("spp"), v, String(v));
     $("spp").value = String(S.spp);
+    for (const [v, t] of [["auto", `auto (at least ${MIN_FPS} FPS)`], ["1", "full"], ["0.5", "1/2"], ["0.25", "1/4"]]) {
+      option($("resolution"), v, t);
+    }
+    setResolution(params.get("res") || S.res);
     // A new setting starts a new timing window: the readout is of what is on screen.
     const bind = (id, fn) => $(id).addEventListener("input", () => { fn($(id)); S.frameMs = []; requestRender(); });
     bind("mode-left", (el) => { if (specular()) S.shadeL = el.value; else S.modeL = Number(el.value); });
@@ -675,7 +804,7 @@
     bind("spp", (el) => { S.spp = Number(el.value); });
     bind("scale", (el) => { S.scale = Math.pow(2, Number(el.value)); $("scale-out").textContent = S.scale.toPrecision(3); });
     bind("continuous", () => {});
-    bind("resolution", (el) => { S.res = Number(el.value); sizeCanvas(); });
+    bind("resolution", (el) => { setResolution(el.value); });
     $("show-inputs").addEventListener("input", () => { $("inputs").hidden = !$("show-inputs").checked; });
     setupUpload();
   }
@@ -822,22 +951,32 @@
 
   function sizeCanvas() {
     const c = $("view");
+    const s = renderScale();
     const fixed = params.get("size");
+    let w, h;
     if (fixed) {
-      const [w, h] = fixed.split("x").map(Number);
-      c.width = w; c.height = h || w;
-      c.style.width = `${c.width}px`;
-      c.style.height = `${c.height}px`;
+      const [fw, fh] = fixed.split("x").map(Number);
+      c.style.width = `${fw}px`;
+      c.style.height = `${fh || fw}px`;
       document.body.classList.add("fixed");
-      return;
+      [w, h] = [fw * s, (fh || fw) * s];
+    } else {
+      const r = c.getBoundingClientRect();
+      const k = (window.devicePixelRatio || 1) * s;
+      [w, h] = [r.width * k, r.height * k];
     }
-    const r = c.getBoundingClientRect();
-    // Below full resolution the canvas is drawn smaller and the browser scales it up: a
-    // software renderer (llvmpipe) stays interactive.
-    const k = (window.devicePixelRatio || 1) * S.res;
-    c.classList.toggle("scaled", S.res < 1);
-    const w = Math.max(1, Math.round(r.width * k)), h = Math.max(1, Math.round(r.height * k));
-    if (c.width !== w || c.height !== h) { c.width = w; c.height = h; requestRender(); }
+    // Below full resolution the canvas is drawn smaller and the browser scales it up.
+    c.classList.toggle("scaled", s < 1);
+    w = Math.max(1, Math.round(w));
+    h = Math.max(1, Math.round(h));
+    if (c.width !== w || c.height !== h) {
+      c.width = w;
+      c.height = h;
+      S.frameMs = [];       // a new size, a new measurement
+      S.cursor = null;      // a pixel of the old size
+      requestRender();
+    }
+    showResolution();
   }
 
   async function main() {
@@ -896,7 +1035,8 @@
                colourFilter: S.colourFilter, shading: S.shading, shadeL: S.shadeL, shadeR: S.shadeR,
                effective: { correlated: correlated(), specular: specular() },
                label: S.pattern && S.pattern.label, footprint: S.lastFootprint || null,
-               temporalFrame: S.temporalFrame };
+               temporalFrame: S.temporalFrame, resolution: resolutionState(),
+               resolutionNote: $("resolution-note").textContent };
     },
     viewUniforms: () => viewUniforms($("view").width, $("view").height),
     eye,
@@ -906,10 +1046,12 @@
                        "shadeL", "shadeR"]) if (k in opts) S[k] = opts[k];
       syncPatternControls();
       if (opts.cam) Object.assign(S.cam, opts.cam);
+      if ("res" in opts) setResolution(opts.res);
       S.frameMs = [];
       S.temporalFrame = 0;
       frame(null);
       probeFootprint();
+      if (S.res === "auto") requestRender(true);    // the frames that measure the new setting
       return this.state;
     },
     // mode: a plane.frag mode number (colour), or a shading mode name (specular).
