@@ -1,29 +1,24 @@
 """The ``micropatterns view`` command: the WebGL2 viewer on a local server.
 
-Wired into :mod:`micropatterns.cli` with two lines::
-
-    from .view_cli import add_view_parser      # with the other imports
-    add_view_parser(sub)                       # in build_parser
-
-This module imports :mod:`micropatterns.cli` only inside its functions, so ``cli`` may
-import it at the top.
+:mod:`micropatterns.cli.app` adds it with :func:`add_view_parser`. The first pattern (a
+preset, a design, files or a bake directory) goes through the viewer's
+:class:`~micropatterns.viewer.cache.Cache`, which bakes it once, keyed by its content and the
+settings; its progress is on standard error before the server starts.
 """
 
 from __future__ import annotations
 
 import argparse
-import hashlib
 import sys
 import webbrowser
-from pathlib import Path
 
 from ..design.spec import load_design
 from ..errors import UsageError
-from ..export.bake import bake_arrays
-from ..viewer.cache import DEFAULT_CACHE_BYTES, Cache, _bake_inputs, _pictures, default_cache_dir
+from ..io.budget import check_inputs
+from ..viewer.cache import DEFAULT_CACHE_BYTES, Cache, default_cache_dir
 from ..viewer.designs import bake_design
 from ..viewer.server import ViewerServer
-from .options import _int_at_least, _load_pattern, add_pattern_arguments
+from .options import _int_at_least, add_pattern_arguments, add_quiet_argument
 from .shading import _lighting, add_shading_arguments
 
 _PROG = "micropatterns"
@@ -73,6 +68,8 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
     # --colour-filter and --shading set the page's toggles at start.
     add_pattern_arguments(vp, probes_default=None, colour_filter=True)
     add_shading_arguments(vp)
+    # The first pattern is baked before the server starts: its progress is on stderr.
+    add_quiet_argument(vp)
     se = vp.add_argument_group("server")
     se.add_argument("--port", type=_int_at_least(0, "0 (any free port) or more"), default=8765, metavar="P",
                     help="port on 127.0.0.1 (default 8765; 0 = any free port)")
@@ -104,16 +101,14 @@ def initial_entry(args, cache):
     if not args.noise and not args.colormap:
         return cache.preset(args.preset or "camo")
     if args.preset is None:
-        pattern, inputs, cmap_name = _load_pattern(args)
-        manifest, blobs = bake_arrays(pattern)
-        h = hashlib.sha256(repr(sorted(vars(args).items(), key=str)).encode())
-        for p in [*args.noise, args.colormap]:
-            h.update(Path(p).read_bytes())
-        pid = f"files-{h.hexdigest()[:20]}"
-        names = [Path(n).name for n in inputs] + [Path(str(cmap_name)).name]
-        return cache.store(pid, " + ".join(names), pattern, _pictures(_bake_inputs(manifest, blobs)),
-                            {"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
-    return cache.preset(args.preset)   # _load_pattern's --preset checks
+        if not args.noise or not args.colormap:
+            raise UsageError("give --noise FILE (once or twice) and --colormap FILE, or --preset NAME")
+        if len(args.noise) > 2:
+            raise UsageError(f"{len(args.noise)} --noise files given: a pattern takes 1 or 2 noises")
+        check_inputs(args.noise, args.colormap, args.max_pixels)
+        # Baked once, into the cache, keyed by the files' content and the settings.
+        return cache.files(args.noise, args.colormap, channel=args.channel or "luma", resize=args.resize)
+    return cache.preset(args.preset)
 
 
 def cmd_view(args) -> None:
@@ -125,7 +120,8 @@ def cmd_view(args) -> None:
         raise UsageError("--preset makes its own inputs: drop --noise/--colormap or drop --preset")
     cache = Cache(args.cache or default_cache_dir(), preset_size=args.preset_size, seed=args.seed,
                   gaussianize=not args.no_gaussianize, form=args.moments, max_bytes=args.cache_size << 20)
-    entry = initial_entry(args, cache)
+    with cache.progress.on_terminal(enabled=not args.quiet) as baked:
+        entry = initial_entry(args, cache)
     cache.pin(entry["id"])     # the page's first pattern stays, whatever is uploaded after it
     wants = [opt for opt, on in (("--shading specular", args.shading == "specular"),
                                  ("--colour-filter correlated", args.colour_filter == "correlated")) if on]
@@ -139,7 +135,8 @@ def cmd_view(args) -> None:
     if args.probes is not None:
         defaults["probes"] = args.probes
     server = ViewerServer(cache, entry, port=args.port, defaults=defaults, lighting=_lighting(args))
-    print(f"micropatterns view: {entry['label']} at {server.url} (cache {cache.root}); Ctrl-C stops",
+    fresh = f"; baked in {sum(baked):.1f} s, later starts reuse it" if baked else ""
+    print(f"micropatterns view: {entry['label']} at {server.url} (cache {cache.root}{fresh}); Ctrl-C stops",
           flush=True)
     if not args.no_browser:
         if not webbrowser.open(server.url):

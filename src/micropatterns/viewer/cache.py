@@ -210,8 +210,9 @@ class Cache:
         return self.entry(pid)
 
     @contextlib.contextmanager
-    def _baking(self):
-        """The bake lock, with at most :data:`MAX_WAITING_BAKES` requests waiting for it."""
+    def _baking(self, what: str = "the pattern"):
+        """The bake lock, with at most :data:`MAX_WAITING_BAKES` requests waiting for it;
+        ``what`` names the bake in the progress (the terminal's stage line)."""
         with self._count_lock:
             if self._waiting >= MAX_WAITING_BAKES:
                 raise ViewerError("the viewer is busy baking other patterns: try again in a moment",
@@ -223,11 +224,23 @@ class Cache:
             with self._count_lock:
                 self._waiting -= 1
         try:
-            self.progress.start()
+            self.progress.start(what=what)
             yield
         finally:
             self.progress.finish()
             self._lock.release()
+
+    def _once(self, pid: str, what: str, bake) -> dict:
+        """The entry of ``pid``, calling ``bake()`` under the bake lock to write it first if
+        it is not in the cache (another request may have written it while this one waited)."""
+        # Cached: served without the bake lock (another request may be baking for minutes).
+        cached = self._cached(pid)
+        if cached is not None:
+            return cached
+        with self._baking(what):
+            if not (self.root / pid / "entry.json").is_file():
+                bake()
+            return self.entry(pid)
 
     def _evict(self, keep: str, incoming: int = 0) -> None:
         """Delete least recently used entries until the folder's entries, and ``incoming``
@@ -306,34 +319,59 @@ class Cache:
         if not isinstance(name, str) or name not in PRESETS:
             raise ViewerError(f"unknown preset {name!r}: choose one of {', '.join(PRESETS)}")
         s = self.settings
+        label = f"{name} (preset, {s['preset_size']}²)"
         pid = self._key("preset", [name])
-        # Cached: served without the bake lock (another request may be baking for minutes).
-        cached = self._cached(pid)
-        if cached is not None:
-            return cached
-        with self._baking():
-            if not (self.root / pid / "entry.json").is_file():
-                examples, cmap = preset_inputs(name, s["preset_size"], s["seed"])
-                pattern = preset_pattern(name, examples, cmap, s["seed"], gaussianize_examples=s["gaussianize"],
-                                         form=s["form"])
-                self.store(pid, f"{name} (preset, {s['preset_size']}²)", pattern,
-                            _pictures(_preset_inputs(examples, cmap)), {"preset": name, **s})
-            return self.entry(pid)
 
-    def pattern_files(self, pid: str, examples, colormap, label: str, source: dict) -> dict:
-        """Bake the pattern of image files ``examples`` + ``colormap`` under ``pid``."""
+        def bake():
+            examples, cmap = preset_inputs(name, s["preset_size"], s["seed"])
+            pattern = preset_pattern(name, examples, cmap, s["seed"], gaussianize_examples=s["gaussianize"],
+                                     form=s["form"])
+            self.store(pid, label, pattern, _pictures(_preset_inputs(examples, cmap)), {"preset": name, **s})
+
+        return self._once(pid, f"preset {label}", bake)
+
+    def files(self, examples, colormap, *, channel: str = "luma", resize: bool = False) -> dict:
+        """Bake the pattern of the files ``examples`` (one or two noises: images or .npy) and
+        ``colormap`` (an image or a .json palette) once, read with ``channel`` and ``resize``
+        (:meth:`NoiseField.from_images`); returns its entry. The key is the files' content,
+        how they are read and the cache's settings: the same command reuses the bake, in
+        this process or a later one."""
+
+        paths = [Path(os.fspath(p)) for p in [*examples, colormap]]
+        roles = [f"noise{i + 1}" for i in range(len(paths) - 1)] + ["colormap"]
+        reading = json.dumps({"channel": channel, "resize": bool(resize)}, sort_keys=True).encode()
+        pid = self._key_of_digests("files", [hashlib.sha256(reading).digest(),
+                                             *(_digest(r.encode() + b"\0", p) for r, p in zip(roles, paths))])
+        label = " + ".join(p.name for p in paths)
+        source = {"noise": [str(p) for p in paths[:-1]], "colormap": str(paths[-1])}
+        return self._once(pid, label, lambda: self.pattern_files(pid, paths[:-1], paths[-1], label, source,
+                                                                   channel=channel, resize=resize))
+
+    def pattern_files(self, pid: str, examples, colormap, label: str, source: dict, *, channel: str = "luma",
+                      resize: bool = False) -> dict:
+        """Bake the pattern of files ``examples`` + ``colormap`` under ``pid``."""
 
         s = self.settings
-        field = NoiseField.from_images([str(p) for p in examples], seed=s["seed"],
-                                       gaussianize_examples=s["gaussianize"], form=s["form"])
+        field = NoiseField.from_images([str(p) for p in examples], seed=s["seed"], gaussianize_examples=s["gaussianize"],
+                                       channel=channel, resize=resize, form=s["form"])
         cmap = Colormap.load(str(colormap))
         pattern = Pattern(field, cmap)
-        # The pictures are the files as given: the browser decodes PNG and JPEG itself.
+        # The pictures of PNG and JPEG files are the files as given (the browser decodes them);
+        # of the others (a .npy noise, a .json palette), the pattern's own data as pictures.
         pictures = []
-        for role, text, p in [*[(f"noise{i + 1}", f"noise {i + 1}", p) for i, p in enumerate(examples)],
-                              ("colormap", "colour map", colormap)]:
+        for i, (role, text, p) in enumerate([*[(f"noise{i + 1}", f"noise {i + 1}", p) for i, p in enumerate(examples)],
+                                             ("colormap", "colour map", colormap)]):
             p = Path(p)
-            pictures.append((role, f"{text} ({p.name})", f"{role}.{image_kind(_head(p)) or 'png'}", p))
+            kind = image_kind(_head(p))
+            if kind is not None:
+                pictures.append((role, f"{text} ({p.name})", f"{role}.{kind}", p))
+                continue
+            if role == "colormap":
+                img = colormap_image(cmap)
+            else:
+                e = field.examples[i]      # (k, W, W), in field units: shown as ±3σ
+                img = to_display(e, "mean", mean=float(e.mean()), sigma=float(e.std()) or 1.0)
+            pictures.append((role, f"{text} ({p.name})", f"{role}.png", _png(img)))
         return self.store(pid, label, pattern, pictures, source)
 
     def upload(self, files: dict) -> dict:

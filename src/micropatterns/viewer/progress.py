@@ -5,12 +5,20 @@ the page polls ``GET /api/progress`` and shows the stage and the steps done inst
 wait. :class:`BakeProgress` is what :func:`micropatterns.export.bake.write_bake` ticks (the
 subset of the :mod:`tqdm` bar it uses: ``total``, ``refresh``, ``update``,
 ``set_postfix_str``), and what the cache sets around the steps before it.
+
+``micropatterns view`` bakes its first pattern before it serves (7-12 s for a preset at
+512²): inside :meth:`BakeProgress.on_terminal` a bake also ticks a bar on standard error, as
+``micropatterns bake`` does (:func:`micropatterns.io.progress.progress`: on a terminal only,
+none with ``--quiet``, erased when done, so that an error after it stays the only line).
 """
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
+
+from ..io.progress import progress
 
 
 class BakeProgress:
@@ -20,16 +28,36 @@ class BakeProgress:
         self._lock = threading.Lock()
         self._state = {"baking": False, "stage": "", "done": 0, "total": 0}
         self._since = 0.0
+        self._echo = None      # inside on_terminal: (the bar, the list of bake times)
+
+    @contextlib.contextmanager
+    def on_terminal(self, enabled: bool = True):
+        """Inside the block, a bake also ticks a bar of its steps on standard error (when it
+        is a terminal and ``enabled``: not ``--quiet``). Yields the list of the seconds each
+        bake done inside the block took (empty: the cache had the pattern)."""
+        seconds: list[float] = []
+        with progress(desc="bake", unit="step", enabled=enabled) as bar:
+            self._echo = (bar, seconds)
+            try:
+                yield seconds
+            finally:
+                self._echo = None
 
     # ---------------------------------------------------------------- the cache's side
-    def start(self, stage: str = "building the pattern") -> None:
+    def start(self, stage: str = "building the pattern", what: str = "the pattern") -> None:
         with self._lock:
             self._state = {"baking": True, "stage": stage, "done": 0, "total": 0}
             self._since = time.monotonic()
+        if self._echo is not None:
+            self._echo[0].set_description(f"baking {what}")
+            self._echo[0].set_postfix_str(stage)
 
     def finish(self) -> None:
         with self._lock:
             self._state = {"baking": False, "stage": "", "done": 0, "total": 0}
+            seconds = time.monotonic() - self._since
+        if self._echo is not None:
+            self._echo[1].append(seconds)
 
     # ---------------------------------------------------------------- the bar's side
     @property
@@ -40,6 +68,9 @@ class BakeProgress:
     def total(self, n: int) -> None:
         with self._lock:
             self._state["total"] = int(n)
+        if self._echo is not None:
+            self._echo[0].total = int(n)
+            self._echo[0].refresh()
 
     def refresh(self) -> None:
         pass
@@ -47,10 +78,14 @@ class BakeProgress:
     def update(self, n: int = 1) -> None:
         with self._lock:
             self._state["done"] += int(n)
+        if self._echo is not None:
+            self._echo[0].update(int(n))
 
     def set_postfix_str(self, stage: str) -> None:
         with self._lock:
             self._state["stage"] = str(stage)
+        if self._echo is not None:
+            self._echo[0].set_postfix_str(str(stage))
 
     def snapshot(self) -> dict:
         """``{"baking", "stage", "done", "total", "seconds"}`` (JSON), at this moment."""
