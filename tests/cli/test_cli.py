@@ -14,7 +14,7 @@ import pytest
 from PIL import Image
 
 from micropatterns.cli import app as cli
-from micropatterns.experiments.evaluate import VARIANT_LABELS, VARIANT_LEGEND, VARIANTS
+from micropatterns.experiments.evaluate import VARIANT_LABELS, VARIANTS
 from micropatterns.io.atomic import MARKER
 
 FIGURES = (
@@ -205,10 +205,9 @@ def test_demo_quick(tmp_path, capsys):
     for name in gallery:
         assert f"gallery/{name}" in page
     assert "evaluate/index.html" in page
-    # The curves' words and legend are on the demo page itself, not only on evaluate/.
-    assert html.escape(VARIANT_LEGEND) in page
+    # The curves' words are on the demo page itself (tests/experiments/test_demo_page.py reads it).
     for v in ("naive", "exact_exact", "approx_approx"):
-        assert html.escape(f"{v}: {VARIANT_LABELS[v]}") in page, v
+        assert html.escape(VARIANT_LABELS[v]) in page, v
     svg = (out / "evaluate" / "error_vs_footprint.svg").read_text()
     assert html.escape(f"exact_exact: {VARIANT_LABELS['exact_exact']}") in svg
     assert {p.name for p in (out / "evaluate").iterdir()} == WRITTEN

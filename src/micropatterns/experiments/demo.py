@@ -1,6 +1,6 @@
 """The built-in demonstration: a gallery of presets and one full evaluation, no input files.
 
-The gallery follows the seed's Fig. 12: per preset, the input noises and the colour map,
+The gallery follows the paper's Fig. 12: per preset, the input noises and the colour map,
 then the pattern seen from several distances, unfiltered, with the naive MIP and filtered.
 A distance is an orthographic footprint sweep: every pixel of a square tile covers
 ``f × f`` texels (``dx = (f/W, 0)``, ``dy = (0, f/W)``), so the tile at ``f = 64`` shows
@@ -11,7 +11,7 @@ minute on two cores: a filtered tile costs its pixels × the automatic probe cou
 probe cells, 8 × 8 probes at f = 32 but 16 × 16 at f = 64), so the sweep stops at f = 32
 (already 16 example periods per tile), and the evaluation covers 256² texels at footprints
 1 to 64 (its reference at f = 1 was a third of the whole at 512²). ``micropatterns
-evaluate`` keeps the seed's full sizes.
+evaluate`` keeps the paper's full sizes.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from ..io.atomic import atomic_directory, atomic_write_text
 from ..io.png import write_png
 from ..io.progress import progress as progress_bar, stage
 from ..presets import PRESETS, load_preset, preset_inputs, preset_pattern
-from .evaluate import VARIANT_LABELS, VARIANT_LEGEND, footprint_pixels, run_evaluate
+from .evaluate import VARIANT_LABELS, footprint_pixels, run_evaluate
 from .pages import Figure, Section, index_html, metrics_table
 from .report import colormap_image, grid, stack, strip, to_display
 
@@ -68,8 +68,42 @@ FULL = DemoSettings()
 QUICK = DemoSettings(presets=("camo", "green"), example_size=32, tile=32, distances=(1, 4, 16),
                      evaluate_size=32, evaluate_footprints=(1, 4, 16))
 
-_SWEEP_ROWS = (("unfiltered", "unfiltered C(N(uv))"), ("naive", "naive C(mu^)"),
-               ("filtered", "filtered S(mu^, sigma^)"))
+_SWEEP_ROWS = (("unfiltered", "unfiltered C(N(uv))"), ("naive", "naive C(μ̂)"),
+               ("filtered", "filtered S(μ̂, σ̂)"))
+#: The variants of the page's table, named by their words only (evaluate/ has the names too).
+_TABLE_VARIANTS = ("naive", "exact_exact", "approx_approx")
+
+# The page opens with what a newcomer needs to read it: what the pictures are, why far away
+# the filtered colour is flat (the right answer, not a loss of detail), how to read the curves.
+_INTRO = (
+    "micropatterns draws procedural micro-patterns (one or two noise images seen through a colour "
+    "map: camouflage, bark, rings, lichen) and filters them: a pixel shows the average colour of the "
+    "patch of surface it covers, its footprint, rather than one sample of it. Each gallery picture "
+    "shows a preset's inputs, then the pattern at growing distances (footprints f = {distances}: at "
+    "f = n a pixel covers n × n texels) in three rows. Unfiltered: one sample per pixel, C(N(uv)), "
+    "which aliases into noise. Naive: the colour map of the footprint's mean noise value, C(μ̂), "
+    "which drifts to wrong colours. Filtered (ours): the colour map averaged over a Gaussian of the "
+    "footprint's estimated mean μ̂ and standard deviation σ̂, S(μ̂, σ̂)."
+)
+_FLAT = (
+    "Far away, the filtered tiles turn into a flat colour, and that is the right answer. There a "
+    "pixel covers many periods of the pattern: its features are smaller than a pixel, so no pixel "
+    "can show them, and the correct colour of a pixel is the average colour over its footprint, "
+    "which is nearly the same for every pixel. A supersampled reference (many samples per pixel, "
+    "averaged) is flat there too. The detail of the unfiltered row at those distances is aliasing, "
+    "not detail; the naive row is flat as well, but in the wrong colour."
+)
+_CURVES = (
+    "The evaluation plots the colour error against the footprint, both on log scales: the RMSE of "
+    "the sRGB colours against the supersampled reference, so lower is better. The curves to compare "
+    "are the naive MIP C(μ̂); S(μ, σ), the colour filter fed the footprint's true mean and standard "
+    "deviation (measured from the reference samples); and ours, S(μ̂, σ̂), fed the ones estimated "
+    "from the moment pyramid as a real-time render does. Ours near S(μ, σ) means the estimates are "
+    "good; both far below the naive curve means that filtering the colour map, not only the noise, "
+    "is what removes the error. S(μ, σ) is not the reference: it fits one Gaussian to the whole "
+    "footprint, while ours averages S over several probes (a mixture of Gaussians), so ours can be "
+    "the lower curve."
+)
 
 
 def sweep(pattern, footprint: int, pixels: int) -> dict[str, np.ndarray]:
@@ -163,16 +197,18 @@ def run_demo(out_dir, *, quick: bool = False, progress: bool = True, force: bool
             "of the estimated mean (colours drift to the wrong ones). Filtered: the method."
         )
         atomic_write_text(tmp / "index.html", index_html("micropatterns demo", [
-            Section("Gallery (seed Fig. 12)", sweep_text, figures=figures),
+            Section("What the pictures are", _INTRO.format(distances=", ".join(map(str, s.distances)))),
+            Section("Why the filtered colour becomes flat at a distance", _FLAT),
+            Section("How to read the curves", _CURVES),
+            Section("Gallery (the paper's Fig. 12)", sweep_text, figures=figures),
             Section(f"Evaluation: preset {s.evaluate_preset}, {s.evaluate_size}x{s.evaluate_size} texels",
                     "Colour RMSE (sRGB) against the supersampled reference, at footprints "
                     f"{', '.join(map(str, s.evaluate_footprints))}. The demo evaluates a smaller region "
                     "than 'micropatterns evaluate' (1024x1024, footprints 1 to 128) to finish in about "
-                    "a minute. " + VARIANT_LEGEND,
+                    "a minute.",
                     figures=[Figure("evaluate/error_vs_footprint.svg", "Colour error against footprint."),
                              Figure("evaluate/fig00_overview.png", "Reference, unfiltered, naive and filtered.")],
-                    table=metrics_table(metrics["rows"], ("naive", "exact_exact", "approx_approx"),
-                                        labels=VARIANT_LABELS),
+                    table=metrics_table(metrics["rows"], _TABLE_VARIANTS, labels=VARIANT_LABELS, names=False),
                     links=[("evaluate/index.html", "all figures and metrics of the evaluation")]),
         ]))
     return metrics

@@ -25,11 +25,12 @@ def _cell(v) -> str:
 
 
 def metrics_table(rows: Sequence[dict], variants: Sequence[str], key: str = "color_rmse_srgb",
-                  labels: dict | None = None) -> Table:
+                  labels: dict | None = None, names: bool = True) -> Table:
     """One line per footprint: pixels, samples per pixel and ``row[key]`` of each variant
-    (column ``"name: words"`` where ``labels`` has words for it)."""
-    names = [f"{v}: {labels[v]}" if labels and v in labels else v for v in variants]
-    return Table(["footprint", "pixels", "spp", *names],
+    (column ``"name: words"`` where ``labels`` has words for it; the words alone when ``names``
+    is False, for a page without the variants' short names)."""
+    columns = [(f"{v}: {labels[v]}" if names else labels[v]) if labels and v in labels else v for v in variants]
+    return Table(["footprint", "pixels", "spp", *columns],
                  [[r["footprint"], r["pixels"], r.get("spp", ""), *(r[key][v] for v in variants)] for r in rows])
 
 
