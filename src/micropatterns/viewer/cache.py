@@ -352,8 +352,9 @@ class Cache:
         """Bake the pattern of files ``examples`` + ``colormap`` under ``pid``."""
 
         s = self.settings
-        field = NoiseField.from_images([str(p) for p in examples], seed=s["seed"], gaussianize_examples=s["gaussianize"],
-                                       channel=channel, resize=resize, form=s["form"])
+        field = NoiseField.from_images([str(p) for p in examples], seed=s["seed"],
+                                       gaussianize_examples=s["gaussianize"], channel=channel, resize=resize,
+                                       form=s["form"])
         cmap = Colormap.load(str(colormap))
         pattern = Pattern(field, cmap)
         # The pictures of PNG and JPEG files are the files as given (the browser decodes them);
