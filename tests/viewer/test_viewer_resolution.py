@@ -85,7 +85,12 @@ def test_auto_resolution_starts_small_and_adapts(page):
     page.evaluate("mpViewer.set({modeL: 0})")
     fast = state_with_box(page)
     check_kept(fast)
-    assert slow["resolution"]["scale"] < fast["resolution"]["scale"], (slow["resolution"], fast["resolution"])
+    s, f = slow["resolution"], fast["resolution"]
+    # Up again, unless even the lowest scale is below the rate a step up needs (a loaded machine:
+    # part of a frame does not shrink with the scale).
+    assert s["scale"] < f["scale"] or (f["scale"] == s["scale"] == f["lowest"]
+                                       and f["fps"] < f["minFps"] * f["headroom"]), (s, f)
+    assert len(f["history"]) > 1    # it moved from where it started
     print("auto resolution (scale, FPS):", [(st["resolution"]["scale"], round(st["resolution"]["fps"], 1))
                                              for st in (first, slow, fast)], "history", fast["resolution"]["history"])
     assert slow["resolution"]["scale"] <= first["resolution"]["scale"] or first["resolution"]["scale"] == 1

@@ -1,0 +1,111 @@
+// micropatterns viewer: a pattern's bake onto the GPU. Its .bin files are decoded by the bake's
+// own decoder (micropatterns.export's bin_texels.js, served at /micropatterns-bin.js) and
+// uploaded level by level as stored; its programs are compiled from the server's sources.
+
+import { texels } from "/micropatterns-bin.js";
+import { gl, program } from "./gl.js";
+import { S, fetchBin, fetchJSON } from "./state.js";
+
+const shown = [];       // what to call after each pattern is loaded (onPattern)
+
+/**
+ * Call `fn(info)` after each pattern is loaded, in the order of registration.
+ * @param {function(object): void} fn
+ */
+export function onPattern(fn) { shown.push(fn); }
+
+// The bake's texels, as stored: float16 -> HALF_FLOAT into RGBA16F / R16F, float32 ->
+// FLOAT, srgb8 (the colour table) -> SRGB8_ALPHA8, decoded to linear by the GPU before it
+// filters; 4 channels (moments, colour table) or 1 (the covariance C12).
+function texelData(data, dtype, channels) {
+  const one = channels === 1;
+  const format = one ? gl.RED : gl.RGBA;
+  if (dtype === "srgb8") return { data, type: gl.UNSIGNED_BYTE, internal: gl.SRGB8_ALPHA8, format };
+  return dtype === "float16"
+    ? { data, type: gl.HALF_FLOAT, internal: one ? gl.R16F : gl.RGBA16F, format }
+    : { data, type: gl.FLOAT, internal: one ? gl.R32F : gl.RGBA32F, format };
+}
+
+// Every level of the project's pyramid uploaded as it is: never generateMipmap (the levels
+// are deblurred means and exact block variances, not box-filtered copies).
+function mipTexture(levels, dtype, side, channels = 4) {
+  const tex = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, tex);
+  gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+  gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+  levels.forEach((buf, l) => {
+    const s = Math.max(1, side >> l);
+    const d = texelData(buf, dtype, channels);
+    gl.texImage2D(gl.TEXTURE_2D, l, d.internal, s, s, 0, d.format, d.type, d.data);
+  });
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels.length - 1);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+  return tex;
+}
+
+function tableTexture(buf, dtype, nx, ny) {
+  const tex = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, tex);
+  gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+  const d = texelData(buf, dtype, 4);
+  gl.texImage2D(gl.TEXTURE_2D, 0, d.internal, nx, ny, 0, d.format, d.type, d.data);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+  return tex;
+}
+
+/**
+ * Load the pattern `info` (a page_pattern JSON of the server): its manifest, textures and
+ * programs replace those on screen, then the onPattern functions run.
+ * @param {object} info
+ * @returns {Promise<void>}
+ */
+export async function loadPattern(info) {
+  const manifest = await fetchJSON(info.manifest);
+  const files = manifest.files;
+  const nlev = manifest.levels;
+  // Two noises: the covariance pyramid too (the correlated colour filter and lean read it).
+  const hasCov = info.channels === 2 && !!files.covariance_l0;
+  const entries = [];
+  for (let l = 0; l < nlev; l++) entries.push(files[`moments_l${l}`]);
+  if (hasCov) for (let l = 0; l < nlev; l++) entries.push(files[`covariance_l${l}`]);
+  entries.push(files.colour_table);
+  const bufs = await Promise.all(entries.map(async (f) => texels(await fetchBin(info.base + f.bin), f)));
+  const table = bufs.pop();
+  const covBufs = hasCov ? bufs.splice(nlev, nlev) : [];
+  const sh = info.shaders;
+  const progs = {};
+  for (const m of Object.keys(sh.plane)) progs[m] = program(sh.vertex, sh.plane[m], `plane.frag (MP_MODE ${m})`);
+  const present = program(sh.vertex, sh.present, "view_present.frag");
+  const footprint = program(sh.vertex, sh.footprint, "view_footprint.frag");
+  const [ny, nx] = files.colour_table.shape;
+  const next = {
+    progs, present, footprint,
+    variants: {},       // correlated / shading programs, compiled when first drawn
+    moments: mipTexture(bufs, files.moments_l0.dtype, manifest.example_side),
+    covariance: hasCov ? mipTexture(covBufs, files.covariance_l0.dtype, manifest.example_side, 1) : null,
+    table: tableTexture(table, files.colour_table.dtype, nx, ny),
+    vao: gl.createVertexArray(),
+  };
+  const old = S.gpu;
+  S.gpu = next;
+  S.pattern = info;
+  S.manifest = manifest;
+  S.frameMs = [];
+  if (old) {
+    for (const p of [...Object.values(old.progs), ...Object.values(old.variants), old.present, old.footprint]) {
+      gl.deleteProgram(p.p);
+    }
+    gl.deleteTexture(old.moments);
+    if (old.covariance) gl.deleteTexture(old.covariance);
+    gl.deleteTexture(old.table);
+    gl.deleteVertexArray(old.vao);
+  }
+  for (const fn of shown) fn(info);
+}
