@@ -12,9 +12,10 @@ from typing import Callable
 import numpy as np
 
 from .core.colormap import Colormap, builtin
-from .core.example import gabor_pair, spectral_noise
+from .core.example import SECOND_SEED, gabor_pair, spectral_noise
 from .core.field import NoiseField
 from .core.pattern import Pattern
+from .core.settings import EstimatorSettings
 from .errors import MicropatternsError
 from .procedural.gabor_pattern import GaborField, GaborPattern, preset_noise
 from .procedural.phasor import ROUTES, profile_colormap
@@ -40,7 +41,7 @@ def _two(cmap: str, f1: float, f2: float, kind: str = "bandpass", angle: float =
     def make(size, seed):
         kw = dict(kind=kind, bandwidth=0.4, angle=angle, anisotropy=6.0)
         a = spectral_noise(size, frequency=f1 * size / 256, seed=seed, **kw)
-        b = spectral_noise(size, frequency=f2 * size / 256, seed=seed + 7919, **kw)
+        b = spectral_noise(size, frequency=f2 * size / 256, seed=seed + SECOND_SEED, **kw)
         return [a, b], builtin(cmap)
     return make
 
@@ -109,7 +110,7 @@ def preset_pattern(name: str, examples, cmap, seed: int = 0, **pattern_kw):
 
 
 def phasor_pattern(profile: str = "sine", route: str = "procedural", *, size: int = 1024, seed: int = 0,
-                   noises=None, colormap=None, colour_filter: str = "diagonal", **field_kw):
+                   noises=None, colormap=None, estimator: EstimatorSettings = EstimatorSettings(), **field_kw):
     """A phasor pattern on either route.
 
     Parameters
@@ -124,6 +125,8 @@ def phasor_pattern(profile: str = "sine", route: str = "procedural", *, size: in
         Example route: two noise images instead of the generated pair.
     colormap : path, optional
         A colour-map file instead of the profile's map (example route with ``noises``).
+    estimator : EstimatorSettings
+        The pattern's estimator settings (the procedural route reads its colour filter and mixture).
     field_kw
         ``gaussianize_examples``, ``form``, ``channel``, ``resize`` of the example field.
 
@@ -140,7 +143,7 @@ def phasor_pattern(profile: str = "sine", route: str = "procedural", *, size: in
     if route == "procedural":
         if noises:
             raise MicropatternsError("the procedural route makes its own noise: drop --noise, or use --route example")
-        pattern = GaborPattern(GaborField(preset_noise(size, seed), size), cmap, colour_filter=colour_filter)
+        pattern = GaborPattern(GaborField(preset_noise(size, seed), size), cmap, estimator=estimator)
         return pattern, [f"procedural:gabor@{size}"], cmap.name
 
     if noises:
@@ -148,9 +151,9 @@ def phasor_pattern(profile: str = "sine", route: str = "procedural", *, size: in
             raise MicropatternsError(f"a phasor pattern takes two noises (Re, Im), not {len(noises)}")
         load = {k: field_kw[k] for k in ("gaussianize_examples", "form", "channel", "resize") if k in field_kw}
         field = NoiseField.from_images(list(noises), seed=seed, **load)
-        return Pattern(field, cmap, colour_filter=colour_filter), [str(n) for n in noises], cmap.name
+        return Pattern(field, cmap, estimator=estimator), [str(n) for n in noises], cmap.name
 
     examples, _ = preset_inputs("phasor-sine", size, seed)   # the Gabor pair; the map is ours
     kw = {k: field_kw[k] for k in ("gaussianize_examples", "form") if k in field_kw}
-    pattern = preset_pattern(cmap.name, examples, cmap, seed, colour_filter=colour_filter, **kw)
+    pattern = preset_pattern(cmap.name, examples, cmap, seed, estimator=estimator, **kw)
     return pattern, [f"gabor_pair@{size}:re", f"gabor_pair@{size}:im"], cmap.name

@@ -284,8 +284,9 @@ def test_evaluate_authors_inputs(authors_dir: Path, tmp_path, capsys):
 
 
 def test_evaluate_realtime_is_the_gpu_default(tmp_path, capsys):
-    """--realtime evaluates GPU_DEFAULT on the CPU path and records it and its cost."""
-    from micropatterns.render import GPU_DEFAULT
+    """--realtime evaluates REALTIME on the CPU path and records it and its cost."""
+    from micropatterns.render import REALTIME
+    from micropatterns.core.settings import REALTIME_FIELDS
 
     out = tmp_path / "rt"
     assert cli.main(["evaluate", "--preset", "camo", "--preset-size", "64", "--size", "32",
@@ -293,7 +294,7 @@ def test_evaluate_realtime_is_the_gpu_default(tmp_path, capsys):
     m = json.loads((out / "metrics.json").read_text())
     s = m["settings"]
     assert s["estimator"].startswith("realtime")
-    assert {k: s[k] for k in GPU_DEFAULT} == GPU_DEFAULT
+    assert {k: s[k] for k in REALTIME_FIELDS} == REALTIME.keywords(REALTIME_FIELDS)
     # square footprints over 2 texels: split into 2 x 2 probes, each 3 moment + 4 colour-table
     # fetches (the gradient floor fetches nothing)
     assert [r["cost"]["fetches_per_pixel"] for r in m["rows"]] == [28.0, 28.0]

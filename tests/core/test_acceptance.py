@@ -17,7 +17,8 @@ def region(f: int) -> int:
 
 
 def rows_of(pattern, probes=None):
-    return {f: evaluate_footprint(pattern, region(f), f, probes=probes).row for f in FOOTPRINTS}
+    s = pattern.estimator.with_(probes=probes)
+    return {f: evaluate_footprint(pattern, region(f), f, s).row for f in FOOTPRINTS}
 
 
 @pytest.fixture(scope="module")
@@ -80,5 +81,6 @@ def test_one_probe_is_the_seeds_estimator():
 def test_more_probes_cost_less_error():
     """The calibration's claim, checked: sub-probes remove most of the one-probe error."""
     pat = load_preset("camo", 256)
-    e = {k: evaluate_footprint(pat, 256, 16, probes=k).row["color_rmse"]["approx_approx"] for k in (1, 2, 4)}
+    e = {k: evaluate_footprint(pat, 256, 16, pat.estimator.with_(probes=k)).row["color_rmse"]["approx_approx"]
+         for k in (1, 2, 4)}
     assert e[2] < 0.8 * e[1] and e[4] < e[2], e

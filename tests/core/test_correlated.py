@@ -16,6 +16,7 @@ from micropatterns.core.correlated import (
     strata_rule,
 )
 from micropatterns.core.estimate import grid_corrected_covariance, grid_covariance
+from micropatterns.core.settings import EstimatorSettings
 from micropatterns.errors import MicropatternsError
 
 RULES = [("strata", n) for n in (2, 3, 4, 6)] + [("hermite", n) for n in (2, 3, 5)]
@@ -367,7 +368,7 @@ def test_pattern_options_and_errors(small_pattern_2d):
     with pytest.raises(MicropatternsError, match="colour filter"):
         pat.filtered(uv, *d, colour_filter="full")
     with pytest.raises(MicropatternsError, match="colour filter"):
-        type(pat)(pat.field, pat.cmap, colour_filter="bogus")
+        type(pat)(pat.field, pat.cmap, estimator=pat.estimator.with_(colour_filter="bogus"))
 
 
 @pytest.fixture(scope="module")
@@ -389,7 +390,8 @@ def test_evaluate_bound_on_the_camouflage_pair(authors_dir):
     field = NoiseField.from_images([authors_dir / "noise_1024_2.png", authors_dir / "noise_1024_4.png"])
     pat = Pattern(field, Colormap.load(authors_dir / "colormap" / "cm1.png"))
     for f in (1, 2, 4):
-        rows = {cf: evaluate_footprint(pat, 128, f, colour_filter=cf).row for cf in ("diagonal", "correlated")}
+        rows = {cf: evaluate_footprint(pat, 128, f, pat.estimator.with_(colour_filter=cf)).row
+                for cf in ("diagonal", "correlated")}
         for metric in ("color_rmse_srgb", "color_rmse"):
             d = rows["diagonal"][metric]["exact_exact"]
             c = rows["correlated"][metric]["exact_exact"]
@@ -407,9 +409,11 @@ def test_approx_approx_gain_with_grid_covariance_on_the_camouflage_pair(authors_
     from micropatterns.experiments.evaluate import evaluate_footprint
 
     field = NoiseField.from_images([authors_dir / "noise_1024_2.png", authors_dir / "noise_1024_4.png"])
-    pat = Pattern(field, Colormap.load(authors_dir / "colormap" / "cm1.png"), subtexel=True)
+    pat = Pattern(field, Colormap.load(authors_dir / "colormap" / "cm1.png"),
+                  estimator=EstimatorSettings(subtexel=True))
     for f in (1, 2, 4, 8):
-        rows = {cf: evaluate_footprint(pat, 128, f, colour_filter=cf).row for cf in ("diagonal", "correlated")}
+        rows = {cf: evaluate_footprint(pat, 128, f, pat.estimator.with_(colour_filter=cf)).row
+                for cf in ("diagonal", "correlated")}
         d = rows["diagonal"]["color_rmse_srgb"]["approx_approx"]
         c = rows["correlated"]["color_rmse_srgb"]["approx_approx"]
         assert c <= 0.85 * d, (f, c, d)

@@ -22,6 +22,7 @@ from micropatterns.core.estimate import (
 )
 from micropatterns.core.example import spectral_noise
 from micropatterns.core.field import NoiseField
+from micropatterns.core.settings import EstimatorSettings
 from micropatterns.core.noise import tiling_and_blending
 from micropatterns.core.pattern import Pattern
 from micropatterns.core.reference import supersample
@@ -47,7 +48,8 @@ def square(f: float, side: int = W, angle: float = 0.0):
 
 
 def layout(dx, dy, probes, max_aniso=16, side=W):
-    ns, nt, lod = probe_layout(np.atleast_2d(dx), np.atleast_2d(dy), side, probes, max_aniso)
+    ns, nt, lod = probe_layout(np.atleast_2d(dx), np.atleast_2d(dy), side,
+                               EstimatorSettings(probes=probes, max_aniso=max_aniso))
     return int(ns[0]), int(nt[0]), float(lod[0])
 
 
@@ -90,8 +92,10 @@ def test_max_aniso_cap_is_honoured():
     assert lod == pytest.approx(np.log2(CAPPED_PROBE_WIDTHS * 1.0), abs=1e-9)
     assert layout(dx, dy, 1, max_aniso=1)[:2] == (1, 1)
     assert layout(dx, dy, 1, max_aniso=1)[2] == pytest.approx(np.log2(CAPPED_PROBE_WIDTHS), abs=1e-9)
-    assert layout(dx, dy, 1, max_aniso=200)[:2] == (100, 1)
-    assert layout(dx, dy, 1, max_aniso=200)[2] == pytest.approx(0.0, abs=1e-9)
+    # Below the largest cap (64, EstimatorSettings' bound) a 50:1 footprint is not capped.
+    fifty = np.array([50.0 / W, 0.0])
+    assert layout(fifty, dy, 1, max_aniso=64)[:2] == (50, 1)
+    assert layout(fifty, dy, 1, max_aniso=64)[2] == pytest.approx(0.0, abs=1e-9)
     # A cap that leaves cells narrower than CAPPED_PROBE_WIDTHS widths changes nothing.
     wide = np.array([12.0 / W, 0.0]), np.array([0.0, 8.0 / W])
     assert layout(*wide, 1, max_aniso=1) == (1, 1, pytest.approx(np.log2(12.0), abs=1e-9))
@@ -111,7 +115,7 @@ def test_degenerate_footprints_give_finite_layouts(probes, max_aniso):
     ]
     dx = np.stack([c[0] for c in cases])
     dy = np.stack([c[1] for c in cases])
-    ns, nt, lod = probe_layout(dx, dy, W, probes, max_aniso)
+    ns, nt, lod = probe_layout(dx, dy, W, EstimatorSettings(probes=probes, max_aniso=max_aniso))
     assert np.all(np.isfinite(lod)) and np.all(lod >= 0.0)
     assert np.all(ns >= 1) and np.all(nt >= 1)
     assert np.all(ns * nt <= max(estimate.MAX_PROBES_PER_PIXEL, max(probes, 1) ** 2 * max_aniso))
@@ -130,7 +134,7 @@ def test_automatic_probe_counts(max_aniso):
     c, s = np.cos(angle), np.sin(angle)
     dx = np.stack([c, s], -1) * (size * aspect / W)[:, None]
     dy = np.stack([-s + skew * c, c + skew * s], -1) * (size / W)[:, None]
-    ns, nt, lod = probe_layout(dx, dy, W, 0, max_aniso)
+    ns, nt, lod = probe_layout(dx, dy, W, EstimatorSettings(probes=0, max_aniso=max_aniso))
     assert np.all(ns * nt <= estimate.MAX_PROBES_PER_PIXEL)
     assert np.all(np.minimum(ns, nt) >= estimate.AUTO_MIN_PROBES)
     assert np.all(np.isfinite(lod)) and np.all(lod >= 0)
@@ -169,7 +173,7 @@ def test_zero_footprint_estimate_is_the_noise_value(field2, probes):
     rng = np.random.default_rng(2)
     uv = rng.uniform(0.0, 3.0, size=(200, 2))
     z = np.zeros_like(uv)
-    mean, cov = footprint_estimate(field2.pyramid, field2.geometry, uv, z, z, probes=probes)
+    mean, cov = footprint_estimate(field2.pyramid, field2.geometry, uv, z, z, EstimatorSettings(probes=probes))
     np.testing.assert_allclose(mean, field2.sample(uv), atol=1e-6)
     np.testing.assert_allclose(cov, 0.0, atol=1e-9)
 
@@ -215,7 +219,7 @@ def test_footprint_estimate_matches_exact_moments(field2, footprint_truth):
 
     errs = {}
     for probes in (1, 0):
-        mean, cov = footprint_estimate(field2.pyramid, field2.geometry, uv, dx, dy, probes=probes)
+        mean, cov = footprint_estimate(field2.pyramid, field2.geometry, uv, dx, dy, EstimatorSettings(probes=probes))
         assert mean.shape == (200, 2) and cov.shape == (200, 2, 2)
         np.testing.assert_allclose(cov, np.swapaxes(cov, -1, -2), atol=1e-12)
         assert np.all(np.diagonal(cov, axis1=-2, axis2=-1) >= 0)
@@ -238,9 +242,10 @@ def test_footprint_estimate_matches_exact_moments(field2, footprint_truth):
 def test_footprint_estimate_broadcasts_and_keeps_shapes(field2):
     uv = np.random.default_rng(4).random((3, 5, 2))
     dx, dy = square(4.0)
-    mean, cov = footprint_estimate(field2.pyramid, field2.geometry, uv, dx, dy)
+    mean, cov = footprint_estimate(field2.pyramid, field2.geometry, uv, dx, dy, EstimatorSettings())
     assert mean.shape == (3, 5, 2) and cov.shape == (3, 5, 2, 2)
-    flat_mean, flat_cov = footprint_estimate(field2.pyramid, field2.geometry, uv.reshape(-1, 2), dx, dy)
+    flat_mean, flat_cov = footprint_estimate(field2.pyramid, field2.geometry, uv.reshape(-1, 2), dx, dy,
+                                             EstimatorSettings())
     np.testing.assert_allclose(mean.reshape(-1, 2), flat_mean, atol=1e-12)
     np.testing.assert_allclose(cov.reshape(-1, 2, 2), flat_cov, atol=1e-12)
     m2, c2 = field2.moments(uv, dx, dy)

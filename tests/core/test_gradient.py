@@ -89,14 +89,16 @@ def test_split_cuts_wide_near_square_cells_within_the_budget():
     side = 256
     for f, want in ((1.5, 1), (SPLIT_CELL_TEXELS, 1), (2.5, 2), (64.0, 2)):
         d = np.array([[f / side, 0.0]])
-        ns, nt, lod = probe_layout(d, d[:, ::-1], side, 1, 4, split=2)
+        ns, nt, lod = probe_layout(d, d[:, ::-1], side, EstimatorSettings(probes=1, max_aniso=4, split=2))
         assert (ns[0], nt[0]) == (want, want), f
         assert lod[0] == pytest.approx(max(np.log2(f / want), 0.0))
     # An elongated footprint keeps one probe per cell: aniso · 4 would pass the budget.
-    ns, nt, _ = probe_layout(np.array([[8 / side, 0.0]]), np.array([[0.0, 3 / side]]), side, 1, 4, split=2)
+    ns, nt, _ = probe_layout(np.array([[8 / side, 0.0]]), np.array([[0.0, 3 / side]]), side,
+                             EstimatorSettings(probes=1, max_aniso=4, split=2))
     assert ns[0] * nt[0] <= SPLIT_MAX_PROBES and (ns[0], nt[0]) == (3, 1)
     # split = 1 is today's layout.
-    ns1, nt1, lod1 = probe_layout(np.array([[9 / side, 0.0]]), np.array([[0.0, 9 / side]]), side, 1, 4)
+    ns1, nt1, lod1 = probe_layout(np.array([[9 / side, 0.0]]), np.array([[0.0, 9 / side]]), side,
+                                  EstimatorSettings(probes=1, max_aniso=4))
     assert (ns1[0], nt1[0]) == (1, 1) and lod1[0] == pytest.approx(np.log2(9))
 
 
@@ -125,7 +127,7 @@ def test_gradient_floor_recovers_the_subtexel_variance_of_a_smooth_field():
     pat = mp.Pattern(field, mp.Colormap(texels, ((0.0, 1.0), (0.0, 1.0)), "ramp"))
     ref = supersample(pat, uv, dx, dy, spp=1024)
     s = pat.estimator.with_(probes=1, max_aniso=4, gradient=True)
-    gx, gy = pat.image_derivatives(uv, dx, dy, probes=1, max_aniso=4)
+    gx, gy = pat.image_derivatives(uv, dx, dy, estimator=EstimatorSettings(probes=1, max_aniso=4))
     g = cell_covariance(gx.reshape(-1, 2), gy.reshape(-1, 2), np.ones(256, int), np.ones(256, int))
     exact = np.diagonal(ref.cov.reshape(-1, 2, 2), axis1=-2, axis2=-1)
     floor = np.diagonal(g, axis1=-2, axis2=-1)
@@ -145,7 +147,7 @@ def test_a_footprint_of_one_whole_period_has_the_field_mean():
     field = mp.NoiseField.from_arrays([rng.random((side, side)), rng.random((side, side))], tile_scale=1e-3)
     uv = rng.random((20, 2))
     d = np.array([1.0, 0.0])
-    ns, nt, _ = probe_layout(d[None], d[None, ::-1], side, 1, 4, split=2)
+    ns, nt, _ = probe_layout(d[None], d[None, ::-1], side, EstimatorSettings(probes=1, max_aniso=4, split=2))
     assert (ns[0], nt[0]) == (2, 2)
     mean, _ = field.moments(uv, d, d[::-1], probes=1, max_aniso=4, split=2)
     assert np.abs(mean - field.mean).max() < 1e-4 * field.std.max()

@@ -48,6 +48,6 @@ def test_with_keeps_what_is_not_overridden():
 def test_pattern_reads_its_settings():
     from micropatterns import load_preset
 
-    p = load_preset("camo", 32, probes=2, max_aniso=4)
+    p = load_preset("camo", 32, estimator=EstimatorSettings(probes=2, max_aniso=4))
     assert p.estimator == EstimatorSettings(probes=2, max_aniso=4)
     assert (p.probes, p.max_aniso, p.colour_filter, p.subtexel) == (2, 4, "diagonal", False)

@@ -53,7 +53,7 @@ def test_a_frame_is_one_probe_at_the_automatic_level(camo):
     uv, dx, dy, _ = view.footprints()
     uv, dx, dy = uv.reshape(-1, 2), dx.reshape(-1, 2), dy.reshape(-1, 2)
     pixel = temporal.window_pixels(4, 4).reshape(-1, 2)
-    got = temporal.temporal_frame(camo, uv, dx, dy, pixel, 5, max_aniso=4)
+    got = temporal.temporal_frame(camo, uv, dx, dy, pixel, 5, camo.estimator.with_(max_aniso=4))
     st = temporal.temporal_offsets(pixel, 5, seed_mix(0))
     # A square 8-texel footprint: the automatic layout's probes are 2 per side, level 2.
     mean, cov = texel_estimate(camo.field.pyramid, camo.field.geometry, uv + st[:, :1] * dx + st[:, 1:] * dy,

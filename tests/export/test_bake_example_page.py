@@ -16,6 +16,7 @@ from browser import ARTIFACTS, canvas_pixels
 
 from micropatterns.core.conventions import SKY_SRGB
 from micropatterns.core.metrics import psnr, srgb8
+from micropatterns.core.settings import EstimatorSettings
 from micropatterns.export.bake import write_bake
 from micropatterns.presets import load_preset
 from micropatterns.render.dispatch import render
@@ -49,7 +50,7 @@ def _open(browser, url: str):
 ])
 def test_example_page_matches_the_renderer(browser, serve, tmp_path, preset, dtype, camera, colour_filter,
                                            scale, probes):
-    pattern = load_preset(preset, 64, colour_filter=colour_filter)
+    pattern = load_preset(preset, 64, estimator=EstimatorSettings(colour_filter=colour_filter))
     out = write_bake(pattern, tmp_path / "bake", dtype=dtype)
     view = make_view(camera, 160, 120, side=pattern.field.side, scale=scale)
     err, res = _open(browser, f"{serve(out)}/example/index.html?{_query(view, probes)}")

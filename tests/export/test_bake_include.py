@@ -14,6 +14,7 @@ import subprocess
 import numpy as np
 import pytest
 
+from micropatterns.core.settings import EstimatorSettings
 from micropatterns.errors import MicropatternsError
 from micropatterns.export import include as bake_glsl
 from micropatterns.export.bake import bake_arrays, write_bake
@@ -107,18 +108,18 @@ def test_include_validates(tmp_path, which, target, camo, green):
 
 
 def test_header_states_the_gpu_default(camo):
-    """Every header line that speaks of the GPU default names render.GPU_DEFAULT's probes and
+    """Every header line that speaks of the GPU default names REALTIME's probes and
     anisotropy cap."""
     import re
 
-    from micropatterns.core.conventions import GPU_DEFAULT
+    from micropatterns.core.settings import REALTIME
 
     head = bake_glsl.include_source(bake_arrays(camo)[0]).split("#ifndef MP_PROBES")[0]
     lines = [ln for ln in head.splitlines() if "GPU default" in ln]
     assert lines, head
     for ln in lines:
-        assert re.search(rf"MP_PROBES {GPU_DEFAULT['probes']}\b", ln), ln
-        assert re.search(rf"MP_MAX_ANISO {GPU_DEFAULT['max_aniso']}\b", ln), ln
+        assert re.search(rf"MP_PROBES {REALTIME.probes}\b", ln), ln
+        assert re.search(rf"MP_MAX_ANISO {REALTIME.max_aniso}\b", ln), ln
     # "seed" in the header is the tiling's random seed only; the estimator is the paper's.
     assert "the paper's estimator" in head and "the seed's" not in head
 
@@ -153,7 +154,7 @@ void main()
 @pytest.mark.parametrize("which", ["camo", "green", "camo_correlated", "camo_realtime"])
 def test_include_renders_like_the_library(ctx, which, camo, green):
     pattern = ({"camo": camo, "green": green}.get(which) or (_realtime(camo) if which == "camo_realtime" else None)
-               or load_preset("camo", 32, colour_filter="correlated"))
+               or load_preset("camo", 32, estimator=EstimatorSettings(colour_filter="correlated")))
     manifest, _ = bake_arrays(pattern)
     inc = bake_glsl.include_source(manifest, "glsl")
     # A correlated bake's include reads the covariance pyramid; a diagonal one does not.

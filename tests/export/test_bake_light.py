@@ -14,6 +14,7 @@ import pytest
 from micropatterns.cli import app as cli
 from micropatterns.core.colormap import linear_to_srgb, srgb_to_linear
 from micropatterns.core.metrics import psnr_srgb8
+from micropatterns.core.settings import EstimatorSettings
 from micropatterns.errors import MicropatternsError
 from micropatterns.export.bake import bake_arrays, write_bake
 from micropatterns.export.encodings import (
@@ -153,7 +154,7 @@ def test_viewer_refuses_a_ktx2_only_bake(camo, tmp_path):
 
 
 def test_correlated_bakes_keep_the_covariance(tmp_path):
-    p = load_preset("camo", 16, colour_filter="correlated")
+    p = load_preset("camo", 16, estimator=EstimatorSettings(colour_filter="correlated"))
     m, blobs = load_bake(write_bake(p, tmp_path / "c"))
     ref = _reference(p, DEFAULT)
     for lv in range(m["levels"]):

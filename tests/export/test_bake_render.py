@@ -9,6 +9,7 @@ from PIL import Image
 
 from micropatterns.cli import app as cli
 from micropatterns.core.metrics import psnr, psnr_srgb8
+from micropatterns.core.settings import EstimatorSettings
 from micropatterns.errors import MicropatternsError
 from micropatterns.export.bake import write_bake
 from micropatterns.export.encodings import FULL
@@ -37,7 +38,7 @@ def test_round_trip_render(tmp_path, preset, dtype):
 
 
 def test_round_trip_keeps_the_colour_filter(tmp_path):
-    pattern = load_preset("camo", 32, colour_filter="correlated")
+    pattern = load_preset("camo", 32, estimator=EstimatorSettings(colour_filter="correlated"))
     baked = load_baked_pattern(write_bake(pattern, tmp_path / "b", dtype="float32", settings=FULL))
     assert baked.colour_filter == "correlated"
     view = make_view("oblique", 48, 32, side=32)

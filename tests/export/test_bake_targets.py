@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 from micropatterns.cli import app as cli
-from micropatterns.core.conventions import GPU_DEFAULT
+from micropatterns.core.settings import REALTIME, EstimatorSettings
 from micropatterns.core.metrics import psnr_srgb8
 from micropatterns.errors import MicropatternsError
 from micropatterns.export import targets as mp_targets
@@ -63,8 +63,8 @@ def _run(args, what):
 
 def _realtime(pattern):
     """As ``micropatterns bake`` sets it: the GPU default estimator (the gradient floor on)."""
-    pattern.estimator = pattern.estimator.with_(probes=GPU_DEFAULT["probes"], max_aniso=GPU_DEFAULT["max_aniso"],
-                                                split=GPU_DEFAULT["split"], gradient=GPU_DEFAULT["gradient"])
+    pattern.estimator = pattern.estimator.with_(probes=REALTIME.probes, max_aniso=REALTIME.max_aniso,
+                                                split=REALTIME.split, gradient=REALTIME.gradient)
     return pattern
 
 
@@ -350,7 +350,7 @@ def test_hlsl_has_named_constants_registers_and_no_stage_code(bake):
 
 @pytest.mark.parametrize("which", ["camo", "green", "camo_correlated"])
 def test_translations_validate(tmp_path, which):
-    pattern = (load_preset("camo", 32, colour_filter="correlated") if which == "camo_correlated"
+    pattern = (load_preset("camo", 32, estimator=EstimatorSettings(colour_filter="correlated")) if which == "camo_correlated"
                else load_preset(which, 32))
     manifest, _ = bake_arrays(_realtime(pattern), dtype="float16")
     wgsl = mp_targets.target_source(manifest, "wgsl")

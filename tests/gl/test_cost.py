@@ -45,6 +45,6 @@ def test_anisotropic_footprints_take_probes_along_the_long_edge():
 def test_automatic_probes_follow_the_layout():
     dx, dy = _square(128)
     s = EstimatorSettings()
-    ns, nt, _ = probe_layout(dx, dy, SIDE, s.probes, s.max_aniso)
+    ns, nt, _ = probe_layout(dx, dy, SIDE, s)
     c = filtered_cost(dx, dy, SIDE, 2, s)
     assert c["probes_per_pixel"] == float(ns * nt) > 1 and c["fetches_per_pixel"] == 7.0 * ns * nt

@@ -52,7 +52,7 @@ def rmse(a, b) -> float:
 
 # ----------------------------------------------------------------------------- (a)
 
-#: The real-time estimator (conventions.GPU_DEFAULT's kind of setting, spelled out so that a
+#: The real-time estimator (settings.REALTIME's kind of setting, spelled out so that a
 #: change of the default does not change what these tests cover).
 REALTIME = {"probes": 1, "max_aniso": 4, "split": 2, "gradient": True}
 
@@ -118,7 +118,7 @@ def test_moments_match(exact, patterns, name):
     for view in (SweepView(6.0, 8, 8, pat.field.side), make_view("oblique", 40, 24)):
         uv, dx, dy, valid = view.footprints()
         for probes in (1, 2, 0):
-            mean, var, cov = r.moments(view, probes=probes, covariance=True)
+            mean, var, cov = r.moments(view, r.settings(probes=probes), covariance=True)
             cm, cc = pat.field.moments(uv[valid], dx[valid], dy[valid], probes=probes)
             scale = pat.field.std
             assert np.abs(mean[valid] - cm).max() < 1e-4 * scale.max()

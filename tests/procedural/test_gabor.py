@@ -145,13 +145,15 @@ def test_phasor_shader_validates_and_links(ctx, tmp_path, target):
 def test_gpu_matches_cpu(ctx, grad, colour_filter):
     from micropatterns.core.colormap import builtin
     from micropatterns.core.metrics import rmse_srgb
+    from micropatterns.core.settings import EstimatorSettings
     from micropatterns.gl.gabor import GaborGPU
     from micropatterns.gl.renderer import GPURenderer
     from micropatterns.render.dispatch import render_cpu
     from micropatterns.scene import make_view
 
     noise = GaborNoise(frequency=32.0, orientation_gradient=grad, seed=2)
-    pat = GaborPattern(GaborField(noise, 1024), builtin("phasor-square"), colour_filter=colour_filter)
+    pat = GaborPattern(GaborField(noise, 1024), builtin("phasor-square"),
+                       estimator=EstimatorSettings(colour_filter=colour_filter))
     r = GPURenderer(GaborGPU(pat, ctx))
     try:
         for camera, fp in (("sweep", 6.0), ("oblique", 8.0)):

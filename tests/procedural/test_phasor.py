@@ -23,7 +23,8 @@ DEMO_RMSE = {4: 0.028, 8: 0.065, 16: 0.139, 32: 0.073, 64: 0.023, 128: 0.013}
 
 def _row(pattern, size, fp, procedural):
     # 16 × 16 strata resolve the 32-texel wavelength at every footprint tested here.
-    return evaluate_footprint(pattern, size, fp, probes=None if procedural else probe_rule()(fp), spp=256)
+    s = pattern.estimator if procedural else pattern.estimator.with_(probes=probe_rule()(fp))
+    return evaluate_footprint(pattern, size, fp, s, spp=256)
 
 
 @pytest.mark.parametrize("route", ["procedural", "example"])

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from micropatterns.core.colormap import Colormap
-from micropatterns.core.conventions import GPU_DEFAULT
+from micropatterns.core.settings import REALTIME
 from micropatterns.core.field import NoiseField
 from micropatterns.core.metrics import rmse
 from micropatterns.core.pattern import Pattern
@@ -27,12 +27,12 @@ def test_grazing_camouflage_errors_at_the_default_setting(authors_dir, ctx):
     valid = view.footprints()[3]
     assert 0.2 < valid.mean() < 0.9          # ground up to the horizon, sky above it
     truth = r.render(view, "reference", spp=256, seed=1)
-    kw = {k: GPU_DEFAULT[k] for k in ("probes", "max_aniso")}
+    kw = REALTIME.keywords(("probes", "max_aniso"))
 
     def error(img):
         return rmse(img[valid], truth[valid])
 
-    ours = error(r.render(view, "ours", mixture=GPU_DEFAULT["mixture"], **kw))
+    ours = error(r.render(view, "ours", mixture=REALTIME.mixture, **kw))
     naive = error(r.render(view, "naive", **kw))
     unfiltered = error(r.render(view, "unfiltered"))
     assert np.isfinite([ours, naive, unfiltered]).all()

@@ -18,6 +18,7 @@ from scipy.stats import multivariate_normal
 import micropatterns as mp
 from micropatterns.cli.app import main
 from micropatterns.core.metrics import psnr_srgb8
+from micropatterns.core.settings import EstimatorSettings
 from micropatterns.errors import MicropatternsError
 from micropatterns.experiments import shading as experiments_shading
 from micropatterns.gl import (
@@ -106,7 +107,8 @@ def test_bad_inputs_are_one_line_errors():
 
 def test_correlated_slopes_acceptance(ridges256):
     """lean ≤ 0.5 × mean at every footprint ≥ 8, lean ≤ 0.8 × lean-diag averaged over 8–128."""
-    rows = [experiments_shading.evaluate_shading_footprint(ridges256.field, 256, f, L, probes=0)[0]
+    rows = [experiments_shading.evaluate_shading_footprint(ridges256.field, 256, f, L,
+                                                           EstimatorSettings(probes=0, max_aniso=4))[0]
             for f in (8, 16, 32, 64, 128)]
     err = {m: np.array([r["radiance_rmse"][m] for r in rows]) for m in shading_lean.FILTERS}
     assert np.all(err["lean"] <= 0.5 * err["mean"]), (err["lean"], err["mean"])

@@ -22,7 +22,7 @@ import pytest
 from PIL import Image
 
 from micropatterns.cli import main
-from micropatterns.core.conventions import GPU_DEFAULT
+from micropatterns.core.settings import REALTIME
 from micropatterns.core.metrics import psnr
 from micropatterns.viewer import cache as viewer_cache, server as viewer_server
 
@@ -244,8 +244,8 @@ def test_canvas_matches_render_design(ui, tmp_path, camera, capsys):
     with page.expect_download() as d:
         page.click("#d-download-design")
     d.value.save_as(tmp_path / "design.json")
-    page.evaluate(f"mpViewer.set({{camera: '{camera}', scale: 1, modeL: 2, split: false, probes: {GPU_DEFAULT['probes']},"
-                  f" aniso: {GPU_DEFAULT['max_aniso']}, colourFilter: 'diagonal', shading: 'colour'}})")
+    page.evaluate(f"mpViewer.set({{camera: '{camera}', scale: 1, modeL: 2, split: false, probes: {REALTIME.probes},"
+                  f" aniso: {REALTIME.max_aniso}, colourFilter: 'diagonal', shading: 'colour'}})")
     got = ui.pixels()
     out = tmp_path / "render.png"
     assert main(["render", "--design", str(tmp_path / "design.json"), "--camera", camera, "--size", f"{SIZE}x{SIZE}",

@@ -24,7 +24,8 @@ import pytest
 from PIL import Image
 
 from micropatterns.core.colormap import linear_to_srgb
-from micropatterns.core.conventions import GPU_DEFAULT, RenderMode
+from micropatterns.core.conventions import RenderMode
+from micropatterns.core.settings import REALTIME
 from micropatterns.export.bake import write_bake
 from micropatterns.export.encodings import FULL
 from micropatterns.gl import (
@@ -174,7 +175,7 @@ def test_pattern_uniforms_are_gpupatterns(ctx, tmp_path):
         # the gradient floor is the filtered mode's only.)
         assert shaders["correlated"] == {str(int(m)): gl_glsl.shader_source("plane.frag", "es300", dict(
             gp.defines, MP_MODE=int(m), MP_MIXTURE=1, MP_COVARIANCE=1, MP_CORRELATED=1, MP_SCREEN_DERIVATIVES=0,
-            MP_GRADIENT=int(GPU_DEFAULT["gradient"] and m == RenderMode.FILTERED)))
+            MP_GRADIENT=int(REALTIME.gradient and m == RenderMode.FILTERED)))
             for m in (RenderMode.FILTERED, RenderMode.TEMPORAL)}
         assert list(shaders["shading"]) == list(SHADING_MODES)
         for mode, src in shaders["shading"].items():

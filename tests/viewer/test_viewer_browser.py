@@ -20,7 +20,8 @@ import pytest
 from PIL import Image
 
 from micropatterns.core.colormap import Colormap
-from micropatterns.core.conventions import GPU_DEFAULT, RenderMode
+from micropatterns.core.conventions import RenderMode
+from micropatterns.core.settings import REALTIME
 from micropatterns.core.field import NoiseField
 from micropatterns.core.metrics import psnr, srgb8
 from micropatterns.core.pattern import Pattern
@@ -93,7 +94,7 @@ def camo():
 def moderngl_render(pattern, camera: str, mode: str, scale: float = 1.0, **kw) -> np.ndarray:
     v = PerspectiveView(CAMERAS[camera], SIZE, SIZE, scale)
     # The page's filtered mode is the real-time estimator's (split, gradient floor) at its probes.
-    kw = {"split": GPU_DEFAULT["split"], "gradient": GPU_DEFAULT["gradient"], **kw}
+    kw = {"split": REALTIME.split, "gradient": REALTIME.gradient, **kw}
     return srgb8(render(pattern, v, mode, backend="gpu", probes=2, max_aniso=16, spp=64, **kw))
 
 

@@ -3,7 +3,7 @@
 The viewer (:mod:`micropatterns.view`) is served on an ephemeral 127.0.0.1 port with a
 temporary cache, and Debian Chromium, driven through Playwright, renders preset ``camo``
 (1024² examples) on a 1024² canvas: ours (filtered, the page's default setting, which is
-:data:`micropatterns.core.conventions.GPU_DEFAULT`) and
+:data:`micropatterns.core.settings.REALTIME`) and
 unfiltered, on the oblique and grazing cameras. Every timed frame is the full frame —
 plane.frag into the float target, the sRGB present pass — and ends with a read back of
 the whole canvas, so the draw has run (llvmpipe renders only what is read). Ratios are of
@@ -20,7 +20,7 @@ import statistics
 import tempfile
 from pathlib import Path
 
-from ..core.conventions import GPU_DEFAULT
+from ..core.settings import REALTIME
 from ..errors import MicropatternsError
 from ..experiments.pages import Table, text_table
 from ..io.progress import progress as progress_bar
@@ -133,8 +133,8 @@ def run_browser_bench(*, quick: bool = False, progress: bool = True) -> dict:
         "canvas": [size, size],
         "example_size": example,
         "preset": "camo",
-        "probes": int(GPU_DEFAULT["probes"]),
-        "max_aniso": int(GPU_DEFAULT["max_aniso"]),
+        "probes": REALTIME.probes,
+        "max_aniso": REALTIME.max_aniso,
         "renderer": renderer,
         "chromium": version,
         "flags": FLAGS,

@@ -56,7 +56,7 @@ def run_sweep(r, pattern, cam, default: dict, *, quick: bool, ref_spp: int, d_tr
         fp = view.footprints()
         valid = fp[3]
         truth = r.render(view, "reference", spp=ref_spp, seed=1)
-        timers = [r.frame_timer(view, mode, **kw) for mode, kw in rows]
+        timers = [r.frame_timer(view, mode, r.settings(**kw)) for mode, kw in rows]
         if cam is not None:
             timers += [cam.frame_timer(view, "filtered", a) for a in levels]
         times = interleaved(timers, frames, warmup)

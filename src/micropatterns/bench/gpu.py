@@ -26,13 +26,13 @@ equal-error speedup over supersampling.
   (:mod:`micropatterns.bench.frontier`, :mod:`micropatterns.bench.frontier_plot`).
 
 Settings are dicts of renderer keyword arguments, variations of the default setting
-(:data:`~micropatterns.core.conventions.GPU_DEFAULT`, every key passed through): the JSON rows
+(:data:`~micropatterns.core.settings.REALTIME`'s real-time fields, every key passed through): the JSON rows
 carry each as ``setting``.
 """
 
 from __future__ import annotations
 
-from ..core.conventions import GPU_DEFAULT
+from ..core.settings import REALTIME, REALTIME_FIELDS
 from ..core.metrics import rmse
 from ..experiments.pages import Table, text_table
 from ..gl.cost import fetches_per_probe
@@ -92,7 +92,7 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
 
     ``cameras`` and ``frame_table`` (False: time only unfiltered and the default) narrow the
     run. ``default`` is the default quality setting, a dict of renderer keyword arguments
-    (:data:`micropatterns.core.conventions.GPU_DEFAULT` when None), passed through whole. ``quick``:
+    (those of :data:`micropatterns.core.settings.REALTIME` when None), passed through whole. ``quick``:
     a 128² image, a 64² preset and few frames — for tests, the numbers are not comparable.
     ``authors``: also time the authors' shader (:mod:`micropatterns.bench.authors`) when their
     demo is found (``authors_demo``, else the default places); otherwise one progress line says
@@ -102,7 +102,7 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
     search (its supersampled frames take seconds each).
     """
 
-    default = dict(GPU_DEFAULT if default is None else default)
+    default = dict(REALTIME.keywords(REALTIME_FIELDS) if default is None else default)
     if quick:
         width = height = 128
     frames, warmup = ((3, 1) if quick else (20, 3)) if frames is None else (int(frames), 1 if quick else 2)
@@ -128,10 +128,10 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
         truth = r.render(view, "reference", spp=ref_spp, seed=1)
         ours_kw = dict(default)
         rows = bench_settings(default, frame_table)
-        timers = [r.frame_timer(view, mode, **kw) for mode, kw in rows]
+        timers = [r.frame_timer(view, mode, r.settings(**kw)) for mode, kw in rows]
         # The temporal mode: one frame's cost, timed with the others.
-        tkw = {"max_aniso": default.get("max_aniso", GPU_DEFAULT["max_aniso"])}
-        timers.append(r.frame_timer(view, "temporal", frames=1, **tkw))
+        tkw = {"max_aniso": default.get("max_aniso", REALTIME.max_aniso)}
+        timers.append(r.frame_timer(view, "temporal", r.settings(**tkw), frames=1))
         theirs = authors_timers(cam, view) if cam is not None else []
         times = interleaved(timers + [t for _, t in theirs], frames, warmup)
         t_temporal = times.pop(len(rows))
@@ -201,7 +201,7 @@ def run_gpu_bench(*, quick: bool = False, width: int = 1024, height: int = 1024,
                  "reference_spp_truth": ref_spp}
         # Supersampled frames take seconds each: a few rounds, against ours in the same rounds.
         spp = found[0] if found else ref_spp
-        t_ref, t_ours = interleaved([r.frame_timer(view, "reference", spp=spp), r.frame_timer(view, "ours", **ours_kw)],
+        t_ref, t_ours = interleaved([r.frame_timer(view, "reference", spp=spp), r.frame_timer(view, "ours", r.settings(**ours_kw))],
                                     min(frames, 5), 1)
         entry["ours_ms"] = t_ours
         if found:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import statistics
 
-from ..core.conventions import GPU_DEFAULT
+from ..core.settings import REALTIME, REALTIME_FIELDS, EstimatorSettings
 from ..experiments.pages import Table, text_table
 from ..presets import load_preset
 from ..procedural.gabor_pattern import gabor_preset
@@ -36,7 +36,7 @@ def run_phasor_bench(*, quick: bool = False, width: int = 1024, height: int = 10
         rounds = 2
     frames, warmup = (2, 1) if quick else (4, 1)
     side = 256 if quick else 1024
-    procedural = {cf: gpu_renderer(gabor_preset("sine", side=side, colour_filter=cf))
+    procedural = {cf: gpu_renderer(gabor_preset("sine", side=side, estimator=EstimatorSettings(colour_filter=cf)))
                   for cf in ("diagonal", "correlated")}
     example = gpu_renderer(load_preset("phasor-sine", side))
     runs = [("procedural", "unfiltered", None, procedural["diagonal"], {}),
@@ -45,7 +45,7 @@ def run_phasor_bench(*, quick: bool = False, width: int = 1024, height: int = 10
             ("procedural", "filtered", "correlated", procedural["correlated"], {}),
             ("procedural", "filtered", "diagonal", procedural["diagonal"], {"mixture": False}),
             ("example", "unfiltered", None, example, {}),
-            ("example", "filtered", "diagonal", example, dict(GPU_DEFAULT))]
+            ("example", "filtered", "diagonal", example, REALTIME.keywords(REALTIME_FIELDS))]
     out = {"backend": "gpu", "renderer": example.renderer, "size": [int(width), int(height)],
            "preset": "phasor-sine", "quick": bool(quick), "rounds": int(rounds), "frames": []}
     for camera in CAMERAS:
@@ -53,7 +53,7 @@ def run_phasor_bench(*, quick: bool = False, width: int = 1024, height: int = 10
         times = [[] for _ in runs]
         for _ in range(rounds):
             for i, (_, mode, _, r, kw) in enumerate(runs):
-                times[i] += r.time_frames(view, mode, frames=frames, warmup=warmup, **kw)
+                times[i] += r.time_frames(view, mode, r.settings(**kw), frames=frames, warmup=warmup)
         rows = []
         for (route, mode, cf, _, kw), t in zip(runs, times):
             rows.append({"camera": camera, "route": route, "filter": mode, "colour_filter": cf,

@@ -15,8 +15,8 @@ from ..bench.cpu import format_bench, run_bench
 from ..bench.frontier_plot import write_frontier_svg
 from ..bench.gpu import format_gpu_bench, run_gpu_bench
 from ..bench.phasor import format_phasor_bench, run_phasor_bench
-from ..core.conventions import GPU_DEFAULT
-from ..core.estimate import DEFAULT_PROBES
+from ..core.estimate import AUTO_PROBES
+from ..core.settings import REALTIME, EstimatorSettings
 from ..errors import MicropatternsError, UsageError
 from ..experiments.authors import AuthorsBaseline, summary_text as authors_summary
 from ..experiments.demo import run_demo
@@ -39,6 +39,7 @@ from .options import (
 )
 from .phasor import add_phasor_arguments, evaluate_command as evaluate_phasor, wants_phasor
 from .render import add_render_parser
+from .settings import estimator_settings
 from .shading import add_shading_arguments, evaluate_command
 from .view import add_view_parser
 
@@ -65,15 +66,13 @@ def cmd_evaluate(args) -> None:
     if wants_phasor(args):
         return evaluate_phasor(args)
     fps = check_footprints(args.size, args.footprints)  # before the slow loading
-    pattern, inputs, cmap_name = _load_pattern(args)
-    if args.realtime:
-        pattern.estimator = pattern.estimator.with_(**GPU_DEFAULT)
+    pattern, inputs, cmap_name = _load_pattern(args, estimator_settings(
+        args, REALTIME if args.realtime else EstimatorSettings()))
     baseline = AuthorsBaseline(args.noise, args.colormap, demo=args.authors_demo) if args.baseline else None
-    metrics = run_evaluate(pattern, size=args.size, footprints=fps, probes=args.probes, spp=args.spp,
+    metrics = run_evaluate(pattern, size=args.size, footprints=fps, spp=args.spp,
                            estimator_label="realtime (the GPU default)" if args.realtime else None,
                            seed=args.seed, out_dir=args.out, inputs=inputs, colormap_name=cmap_name,
-                           colour_filter=args.colour_filter, progress=not args.quiet, force=args.force,
-                           baseline=baseline)
+                           progress=not args.quiet, force=args.force, baseline=baseline)
     print(summary_table(metrics["rows"]))
     if baseline is not None:
         print(authors_summary(metrics))
@@ -210,7 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "moments and filtered colours against a supersampled reference.",
                         epilog=_EVALUATE_EXAMPLES, formatter_class=raw)
     # None = not given (--realtime refuses it); the pattern's default is 0, automatic.
-    pa = add_pattern_arguments(ev, probes_default=None, probes_shown=f"{DEFAULT_PROBES}, automatic")
+    pa = add_pattern_arguments(ev, probes_default=None, probes_shown=f"{AUTO_PROBES}, automatic")
     ex = ev.add_argument_group("experiment")
     ex.add_argument("--footprints", type=_footprints, default=DEFAULT_FOOTPRINTS, metavar="LIST",
                     help="footprints in texels, comma-separated (default 1,2,4,...,128)")
@@ -219,9 +218,9 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--spp", type=_positive_int, default=None, metavar="N",
                     help="reference samples per pixel (default: 64 to 4096, growing with the footprint)")
     pa.add_argument("--realtime", action="store_true",
-                    help="evaluate exactly the GPU default estimator on the CPU path (micropatterns.render."
-                         f"GPU_DEFAULT: probes {GPU_DEFAULT['probes']}, aniso {GPU_DEFAULT['max_aniso']}, "
-                         f"probe mixture, split {GPU_DEFAULT['split']}, gradient floor with the derivatives "
+                    help="evaluate exactly the GPU default estimator on the CPU path (micropatterns.core."
+                         f"settings.REALTIME: probes {REALTIME.probes}, aniso {REALTIME.max_aniso}, "
+                         f"probe mixture, split {REALTIME.split}, gradient floor with the derivatives "
                          "a GPU takes on this pixel grid); metrics.json records the setting and its texture "
                          "fetches per pixel")
     pa.add_argument("--subtexel-covariance", action="store_true",

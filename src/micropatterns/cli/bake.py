@@ -18,7 +18,7 @@ import json
 from pathlib import Path
 
 from ..core.colorfilter import DEFAULT_FIRST, DEFAULT_KEEP
-from ..core.conventions import GPU_DEFAULT
+from ..core.settings import REALTIME
 from ..errors import UsageError
 from ..export.bake import MANIFEST, write_bake
 from ..export.encodings import (
@@ -44,6 +44,7 @@ from .options import (
     add_pattern_arguments,
     add_quiet_argument,
 )
+from .settings import estimator_settings
 
 _PROG = "micropatterns"
 
@@ -134,7 +135,7 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     add_pattern_arguments(ba, probes_default=None)
     ba.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
                     help="cap on anisotropic probes along the long footprint edge, baked into the "
-                         "include (default: the renderer's quality setting, micropatterns.core.conventions.GPU_DEFAULT)")
+                         "include (default: the renderer's quality setting, micropatterns.core.settings.REALTIME)")
     ba.add_argument("--dtype", choices=MOMENT_TEXELS, default=None,
                     help="storage of the float textures: the pyramids, and the table unless it is srgb8 "
                          "(default float16)")
@@ -205,15 +206,13 @@ def cmd_bake(args) -> None:
     targets = check_targets(parse_targets(args.targets or ",".join(default_targets)))
     check_output_directory(args.out, "bake", force=args.force)
     # An engine renders in real time: the include defaults to the GPU renderer's setting.
-    if args.probes is None:
-        args.probes = GPU_DEFAULT["probes"]
+    estimator = estimator_settings(args, REALTIME)
     with progress(desc="bake", unit="step", enabled=not args.quiet) as bar:
         # Building the pattern (Gaussianisation, moment pyramids, colour table) is most of a
         # bake's time and has no units to count: the bar says what it waits for. A bar, not
         # a line: it is erased if the inputs are bad, so the error stays the only line.
         bar.set_postfix_str("building the pattern")
-        pattern, inputs, cmap_name = _load_pattern(args)
-        pattern.estimator = pattern.estimator.realtime(args.probes, args.aniso)
+        pattern, inputs, cmap_name = _load_pattern(args, estimator)
         out = write_bake(pattern, args.out, progress=bar, force=args.force, targets=targets, settings=settings,
                          inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
     manifest = json.loads((Path(out) / MANIFEST).read_text(encoding="utf-8"))

@@ -6,11 +6,12 @@ import argparse
 
 from ..core.colormap import Colormap
 from ..core.correlated import FILTERS
-from ..core.estimate import DEFAULT_PROBES
+from ..core.estimate import AUTO_PROBES
 from ..core.field import NoiseField
 from ..core.moments import FORMS
 from ..core.noise import SEED_MAX
 from ..core.pattern import Pattern
+from ..core.settings import EstimatorSettings
 from ..design.build import design_pattern, input_names
 from ..design.spec import load_design
 from ..errors import UsageError
@@ -18,6 +19,7 @@ from ..io.budget import BASE_BYTES, BYTES_PER_TEXEL, DEFAULT_MAX_PIXELS, check_i
 from ..io.images import CHANNELS
 from ..presets import PRESET_NAMES, load_preset
 from .phasor import load_pattern as load_phasor, wants_phasor
+from .settings import estimator_settings
 
 PROG = "micropatterns"
 
@@ -80,7 +82,7 @@ def _footprints(text: str) -> tuple[int, ...]:
 PRESET_SIZE = 1024
 
 
-def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filter: bool = True,
+def add_pattern_arguments(parser, *, probes_default=AUTO_PROBES, colour_filter: bool = True,
                           probes_shown: str | None = None):
     """The options that say which pattern a command works on, shared by evaluate, bake and
     render (read back by :func:`_load_pattern`); returns the "pattern" argument group."""
@@ -121,18 +123,16 @@ def add_pattern_arguments(parser, *, probes_default=DEFAULT_PROBES, colour_filte
 
 # ------------------------------------------------------------------------------ commands
 
-def _load_pattern(args):
-    """The pattern of ``evaluate``'s inputs, its input names and its colour map's name."""
+def _load_pattern(args, estimator: EstimatorSettings | None = None):
+    """The pattern of ``evaluate``'s inputs with ``estimator`` (default: that of ``args``,
+    :func:`estimator_settings`), its input names and its colour map's name."""
 
     gaussianize = not args.no_gaussianize
-    probes = DEFAULT_PROBES if args.probes is None else args.probes
-    # Commands that share these inputs without the filter options (bake) get the defaults.
-    colour_filter = getattr(args, "colour_filter", "diagonal")
-    subtexel = getattr(args, "subtexel_covariance", False)
+    estimator = estimator_settings(args) if estimator is None else estimator
     if getattr(args, "design", None) is not None:
-        return _design_pattern(args, probes=probes, colour_filter=colour_filter, subtexel=subtexel)
+        return _design_pattern(args, estimator=estimator)
     if wants_phasor(args):   # --phasor / --route: either route of a phasor pattern
-        return load_phasor(args)
+        return load_phasor(args, estimator)
     if args.preset is not None:
         given = [o for o, v in (("--noise", args.noise), ("--colormap", args.colormap),
                                 ("--channel", args.channel), ("--resize", args.resize)) if v]
@@ -140,8 +140,7 @@ def _load_pattern(args):
             raise UsageError(f"--preset makes its own inputs: drop {', '.join(given)} or drop --preset")
         check_preset_side(args.preset_size, getattr(args, "max_pixels", DEFAULT_MAX_PIXELS))
         pattern = load_preset(args.preset, args.preset_size, args.seed, gaussianize_examples=gaussianize,
-                              form=args.moments, probes=probes, colour_filter=colour_filter,
-                              subtexel=subtexel)
+                              form=args.moments, estimator=estimator)
         tag = f"preset:{args.preset}@{args.preset_size}"
         return pattern, [f"{tag}:{n}" for n in pattern.field.names], f"{tag}:{pattern.cmap.name}"
     if not args.noise or not args.colormap:
@@ -151,8 +150,7 @@ def _load_pattern(args):
     check_inputs(args.noise, args.colormap, getattr(args, "max_pixels", DEFAULT_MAX_PIXELS))
     field = NoiseField.from_images(args.noise, seed=args.seed, gaussianize_examples=gaussianize,
                                    channel=args.channel or "luma", resize=args.resize, form=args.moments)
-    pattern = Pattern(field, Colormap.load(args.colormap), probes=probes, colour_filter=colour_filter,
-                      subtexel=subtexel)
+    pattern = Pattern(field, Colormap.load(args.colormap), estimator=estimator)
     return pattern, list(args.noise), args.colormap
 
 

@@ -5,13 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..core.colormap import PROFILES, phasor_map
-from ..core.estimate import DEFAULT_PROBES
+from ..core.estimate import AUTO_PROBES
 from ..errors import MicropatternsError
 from ..experiments.evaluate import check_footprints, run_evaluate, summary_table
 from ..experiments.phasor import profiles_figure
 from ..presets import phasor_pattern
 from ..procedural.gabor_pattern import GaborPattern
 from ..procedural.phasor import ROUTES, probe_rule
+from .settings import estimator_settings
 
 # ------------------------------------------------------------------------- commands
 
@@ -46,9 +47,9 @@ def wants_phasor(args) -> bool:
     return bool(getattr(args, "phasor", None)) or getattr(args, "route", None) is not None
 
 
-def load_pattern(args):
-    """The pattern of a command line with ``--phasor`` / ``--route``: ``(pattern, inputs,
-    colormap name)`` like :func:`micropatterns.cli.options._load_pattern`."""
+def load_pattern(args, estimator):
+    """The pattern of a command line with ``--phasor`` / ``--route`` and its ``estimator``
+    settings: ``(pattern, inputs, colormap name)`` like :func:`micropatterns.cli.options._load_pattern`."""
     profile = _profile_of(args)
     route = args.route or ("procedural" if getattr(args, "phasor", None) and not args.noise else "example")
     if args.noise and args.preset is not None:
@@ -56,7 +57,7 @@ def load_pattern(args):
     if route == "procedural" and args.colormap:
         raise MicropatternsError("the procedural route takes the profile's map: drop --colormap, or use --route example")
     return phasor_pattern(profile, route, size=args.preset_size, seed=args.seed, noises=args.noise,
-                          colormap=args.colormap, colour_filter=getattr(args, "colour_filter", "diagonal"),
+                          colormap=args.colormap, estimator=estimator,
                           gaussianize_examples=not args.no_gaussianize, form=args.moments,
                           channel=args.channel or "luma", resize=args.resize)
 
@@ -65,21 +66,19 @@ def evaluate_command(args) -> None:
     """``micropatterns evaluate --phasor PROFILE [--route ...]``."""
 
     fps = check_footprints(args.size, args.footprints)
-    pattern, inputs, cmap_name = load_pattern(args)
+    pattern, inputs, cmap_name = load_pattern(args, estimator_settings(args))
     procedural = isinstance(pattern, GaborPattern)
     # The example route's automatic probes use 1-texel cells (EXAMPLE_CELL_TEXELS).
-    given = DEFAULT_PROBES if args.probes is None else args.probes
-    probes = given if procedural or given != 0 else probe_rule()
+    rule = probe_rule() if not procedural and pattern.probes == AUTO_PROBES else None
     maps = [phasor_map(p) for p in PROFILES]
     if pattern.cmap.name not in [m.name for m in maps]:
         maps.append(pattern.cmap)
     figure = ("fig_profiles.png", profiles_figure(maps),
               "Fig. 13 (top rows): the profiles, the colour along the phase with its luminance curve, and their "
               "colour maps profile ∘ atan2.")
-    metrics = run_evaluate(pattern, size=args.size, footprints=fps, probes=probes, spp=args.spp, seed=args.seed,
+    metrics = run_evaluate(pattern, size=args.size, footprints=fps, probe_rule=rule, spp=args.spp, seed=args.seed,
                            out_dir=args.out, inputs=inputs, colormap_name=cmap_name,
-                           colour_filter=args.colour_filter, extra_figures=[figure], progress=not args.quiet,
-                           force=args.force)
+                           extra_figures=[figure], progress=not args.quiet, force=args.force)
     print(summary_table(metrics["rows"]))
     route = "procedural" if procedural else "example"
     print(f"phasor {cmap_name}, {route} route; colour RMSE of the sRGB values; wrote {Path(args.out) / 'index.html'}")

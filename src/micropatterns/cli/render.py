@@ -6,7 +6,7 @@ import argparse
 import time
 
 from ..core.colormap import linear_to_srgb
-from ..core.conventions import BACKENDS, GPU_DEFAULT, MODE_NAMES
+from ..core.conventions import BACKENDS, MODE_NAMES
 from ..core.metrics import rmse_srgb, srgb8
 from ..core.temporal import DEFAULT_FRAMES, MAX_FRAMES, check_frames
 from ..errors import UsageError
@@ -19,6 +19,7 @@ from ..shading.lean import SHADING_ONLY
 from .bake import bake_for_render
 from .options import _load_pattern, _positive_float, _positive_int, add_pattern_arguments, add_quiet_argument
 from .phasor import add_phasor_arguments
+from .settings import estimator_settings
 from .shading import add_shading_arguments, load_pattern, render_command
 
 _PROG = "micropatterns"
@@ -93,7 +94,7 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
                          "unfiltered, mean, lean-diag, lean or reference (default lean)")
     fl.add_argument("--aniso", type=_positive_int, default=None, metavar="K",
                     help="cap on anisotropic probes along the long footprint edge (default: the "
-                         "renderer's quality setting, micropatterns.core.conventions.GPU_DEFAULT)")
+                         "renderer's quality setting, micropatterns.core.settings.REALTIME)")
     fl.add_argument("--spp", type=_positive_int, default=256, metavar="N",
                     help="samples per pixel of --filter reference (default 256, at most 1024 on the GPU)")
     fl.add_argument("--frames", type=_positive_int, default=None, metavar="N",
@@ -124,18 +125,15 @@ def cmd_render(args) -> None:
         pattern = load_pattern(args)[0] if args.shading == "specular" else _load_pattern(args)[0]
     w, h = args.size
     view = make_view(args.camera, w, h, scale=args.scale, side=pattern.field.side, footprint=args.footprint)
-    # Both backends default to the GPU's quality setting, so their images are comparable.
-    probes = GPU_DEFAULT["probes"] if args.probes is None else args.probes
-    if args.aniso is None:   # resolved once: the shading path reads args.aniso too
-        args.aniso = GPU_DEFAULT["max_aniso"]
-    # The real-time estimator's split and gradient floor too; the floor needs the mixture.
+    # Both backends default to the GPU's quality setting (its split and gradient floor too),
+    # so their images are comparable; the options given go over it, and a bake keeps its
+    # colour filter.
+    estimator = estimator_settings(args, pattern.estimator.realtime()).with_(colour_filter=pattern.colour_filter)
     if args.frames is not None and (args.filter != "temporal" or args.compare or args.shading == "specular"):
         raise UsageError("--frames is the temporal filter's: add --filter temporal (without --compare or --shading)")
     if args.frames is not None:
         check_frames(args.frames)      # the renderers' own check, before anything is loaded to render
-    kw = dict(backend=args.backend, probes=probes, max_aniso=args.aniso, mixture=not args.collapse,
-              split=GPU_DEFAULT["split"], gradient=GPU_DEFAULT["gradient"] and not args.collapse,
-              spp=args.spp, seed=args.seed)
+    kw = dict(backend=args.backend, estimator=estimator, spp=args.spp, seed=args.seed)
     if args.frames is not None:
         kw["frames"] = args.frames
     t0 = time.perf_counter()

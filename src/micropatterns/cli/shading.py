@@ -12,8 +12,9 @@ from ..experiments.evaluate import check_footprints
 from ..experiments.shading import comparison, run_shading_evaluate, summary
 from ..render.shading import render_shading
 from ..shading.cpu import check_field, display
-from ..shading.lean import DEFAULT_PROBES, MODES, Lighting
+from ..shading.lean import MODES, SHADING_DEFAULT, Lighting
 from .options import _load_pattern, _positive_float
+from .settings import estimator_settings
 
 # ----------------------------------------------------------------------------- commands
 
@@ -44,14 +45,14 @@ def render_command(args, pattern, view):
     mode = args.filter or "lean"
     if mode not in MODES:
         raise UsageError(f"--filter {mode} is a colour filter: with --shading specular use {', '.join(MODES)}")
-    probes = DEFAULT_PROBES if args.probes is None else args.probes
+    estimator = estimator_settings(args, SHADING_DEFAULT)
     lighting = _lighting(args)
     if args.compare:
-        img = comparison(pattern, view, lighting, backend=args.backend, probes=probes, max_aniso=args.aniso,
-                         mixture=not args.collapse, spp=args.spp, seed=args.seed)
+        img = comparison(pattern, view, lighting, backend=args.backend, estimator=estimator, spp=args.spp,
+                         seed=args.seed)
         return img, "shading comparison"
-    img = render_shading(pattern, view, mode, lighting, args.backend, probes=probes, max_aniso=args.aniso,
-                         mixture=not args.collapse, spp=args.spp, seed=args.seed)
+    img = render_shading(pattern, view, mode, lighting, args.backend, estimator=estimator, spp=args.spp,
+                         seed=args.seed)
     return display(img), f"shading {mode}"
 
 
@@ -78,7 +79,7 @@ def evaluate_command(args) -> None:
     fps = check_footprints(args.size, args.footprints)
     pattern, inputs = load_pattern(args)
     metrics = run_shading_evaluate(pattern, size=args.size, footprints=fps, out_dir=args.out, inputs=inputs,
-                                   probes=args.probes, spp=args.spp, seed=args.seed, lighting=_lighting(args),
+                                   spp=args.spp, seed=args.seed, lighting=_lighting(args),
                                    progress=not args.quiet, force=args.force)
     print(summary(metrics["rows"]))
     print(f"radiance RMSE against the supersampled reference; wrote {Path(args.out) / 'index.html'}")

@@ -1,4 +1,5 @@
-"""Conventions every renderer shares: the sky colour, the render modes, the backends and the GPU default estimator."""
+"""Conventions every renderer shares: the sky colour, the render modes and the backends (the GPU
+default estimator is :data:`micropatterns.core.settings.REALTIME`)."""
 
 from __future__ import annotations
 
@@ -13,18 +14,6 @@ from .colormap import parse_colour
 SKY_SRGB = "#c9d8e6"
 #: Linear RGB ``(3,)`` of sky pixels (rays that miss the plane or meet it beyond ``far``).
 SKY = parse_colour(SKY_SRGB)
-
-#: The GPU's default quality setting, the real-time estimator (docs/realtime.md): one probe
-#: per cell, at most 4 cells along the long edge of a footprint, mixture of the probes, every
-#: probe's covariance floored by the gradient of the noise between neighbouring pixels
-#: (core/gradient.py, no fetch), and 2 × 2 probes instead of one on near-square footprints of
-#: more than 2 texels (``split``). Measured on llvmpipe (camo preset with 1024² examples,
-#: 1024² frames, `micropatterns bench --backend gpu`, frames interleaved), colour RMSE against
-#: a 1024-spp reference, oblique / grazing: 0.0031 / 0.0064 at 3.44× / 3.45× unfiltered, where
-#: the previous default (no floor, no split) was 0.0054 / 0.0070 at 3.41× / 3.03×. Aniso 8
-#: takes the grazing camera to 0.0041 at 4.6×. `--probes`/`--aniso` trade cost for error.
-GPU_DEFAULT = {"probes": 1, "max_aniso": 4, "mixture": True, "split": 2, "gradient": True}
-
 
 
 class RenderMode(IntEnum):

@@ -27,7 +27,7 @@ from .moments import MomentPyramid, channel_pairs
 from .noise import tile_positions
 from .texture import fetch_trilinear
 
-DEFAULT_PROBES = 0  # 0 = automatic (see probe_layout)
+AUTO_PROBES = 0  # probes = 0: chosen per footprint (see probe_layout)
 DEFAULT_MAX_ANISO = 16
 AUTO_MIN_PROBES = 2
 AUTO_CELL_TEXELS = 4.0
@@ -86,8 +86,7 @@ def texel_estimate(pyr: MomentPyramid, geom: Geometry, uv: np.ndarray, lod):
     return mean, cov
 
 
-def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_aniso: int,
-                 split: int = 1):
+def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, settings):
     """How many probes a footprint gets along ``dx`` and ``dy``, and at which level.
 
     The parallelogram's width across its long edge ``h = |det J| / max(|dx|, |dy|)`` sets
@@ -101,7 +100,7 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_ani
     (camo preset, probes 1, ``max_aniso`` 1–4), leaving gaps between narrower probes along
     the long edge gives 15–20 % less colour error than covering it with wide ones.
 
-    ``K = probes`` when ``probes ≥ 1``. ``probes = 0`` (the default) chooses K per pixel:
+    ``K = probes`` when ``probes ≥ 1``. ``probes = 0`` (:data:`AUTO_PROBES`, the default) chooses K per pixel:
     at least 2, and enough that no probe covers more than ``AUTO_CELL_TEXELS`` texels,
     because one Gaussian per probe stops describing the noise beyond that (measured in
     ``docs/architecture.md``); the total stays within ``MAX_PROBES_PER_PIXEL``.
@@ -121,9 +120,9 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_ani
         Footprint edges in example periods.
     side : int
         Example side W in texels.
-    probes, max_aniso : int
-    split : int
-        1 (no split) to 4.
+    settings : EstimatorSettings
+        ``probes``, ``max_aniso`` and ``split`` (1, no split, to 4) of
+        :class:`micropatterns.core.settings.EstimatorSettings`, validated.
 
     Returns
     -------
@@ -132,6 +131,7 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, probes: int, max_ani
     lod : (...) float64
         Level of every probe, clamped at 0 below (the top clamp is the fetch's).
     """
+    probes, max_aniso, split = settings.probes, settings.max_aniso, settings.split
     ex = np.hypot(dx[..., 0], dx[..., 1]) * side
     ey = np.hypot(dy[..., 0], dy[..., 1]) * side
     area = np.abs(dx[..., 0] * dy[..., 1] - dx[..., 1] * dy[..., 0]) * side * side
@@ -266,9 +266,7 @@ def probe_estimates(pyr, geom, uv, dx, dy, ns: int, nt: int, lod):
     return texel_estimate(pyr, geom, pos, np.asarray(lod)[..., None])
 
 
-def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROBES,
-                    max_aniso: int = DEFAULT_MAX_ANISO, subtexel: bool = False, extra: tuple = (),
-                    split: int = 1):
+def over_footprints(pyr, geom, uv, dx, dy, reduce, settings, *, extra: tuple = ()):
     """Run ``reduce(means, covs, *extra)`` on the probe estimates of every footprint.
 
     ``uv, dx, dy`` are ``(n, 2)``. Points are grouped by probe grid so that each group is one
@@ -277,17 +275,17 @@ def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROB
     are per-point arrays ``(n, ...)`` handed to ``reduce`` cut like the points (e.g. the
     view direction of each pixel).
 
-    ``subtexel`` gives every probe of a grid of two or more the covariance of
+    ``settings`` (:class:`~micropatterns.core.settings.EstimatorSettings`) lay the probes
+    out (:func:`probe_layout`); its ``subtexel`` gives every probe of a grid of two or more the covariance of
     :func:`grid_corrected_covariance`: the probe grid's local linear covariance (sub-texel
     at level 0, cross-tile above) with the pyramid's variances as a floor. Off by default.
     """
     if uv.shape[0] == 0:
         # Run on one dummy footprint to learn the output shapes, then keep none of it.
         res = over_footprints(pyr, geom, np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)),
-                              reduce, probes=probes, max_aniso=max_aniso, subtexel=subtexel,
-                              extra=tuple(np.zeros((1,) + np.shape(e)[1:]) for e in extra), split=split)
+                              reduce, settings, extra=tuple(np.zeros((1,) + np.shape(e)[1:]) for e in extra))
         return tuple(r[:0] for r in res) if isinstance(res, tuple) else res[:0]
-    ns, nt, lod = probe_layout(dx, dy, pyr.side, int(probes), int(max_aniso), int(split))
+    ns, nt, lod = probe_layout(dx, dy, pyr.side, settings)
     # nt < 2^16 always (probes ≤ 64, aniso ≤ 64), so the key is collision-free; a batch of
     # one grid (the common case) skips the sort.
     keys = ns * 65536 + nt
@@ -298,7 +296,7 @@ def over_footprints(pyr, geom, uv, dx, dy, reduce, *, probes: int = DEFAULT_PROB
         a, b = int(key) // 65536, int(key) % 65536
         for chunk in np.array_split(sel, max(1, len(sel) * a * b // 262144)):
             means, covs = probe_estimates(pyr, geom, uv[chunk], dx[chunk], dy[chunk], a, b, lod[chunk])
-            if subtexel and a * b > 1:
+            if settings.subtexel and a * b > 1:
                 covs = grid_corrected_covariance(covs, grid_covariance(means, a, b), lod[chunk])
             res = reduce(means, covs, *(e[chunk] for e in extra))
             res = res if isinstance(res, tuple) else (res,)
@@ -315,11 +313,7 @@ def footprint_estimate(
     uv: np.ndarray,
     dx: np.ndarray,
     dy: np.ndarray,
-    *,
-    probes: int = DEFAULT_PROBES,
-    max_aniso: int = DEFAULT_MAX_ANISO,
-    subtexel: bool = False,
-    split: int = 1,
+    settings,
 ):
     """Estimated mean and covariance of the noise over each pixel footprint.
 
@@ -329,14 +323,9 @@ def footprint_estimate(
     geom : Geometry
     uv, dx, dy : (..., 2) float
         Pixel centres and footprint edges, in example periods (broadcast together).
-    probes : int
-        Sub-probes per side (``1`` = the seed's estimator, ``0`` = automatic).
-    max_aniso : int
-        Cap on the probe count ratio along the long edge.
-    subtexel : bool
-        Probe covariances from the probe grid (:func:`grid_corrected_covariance`).
-    split : int
-        Finer probes for wide cells (:func:`probe_layout`).
+    settings : EstimatorSettings
+        ``probes`` (``1`` = the seed's estimator, ``0`` = automatic), ``max_aniso``, ``split``
+        (:func:`probe_layout`) and ``subtexel`` (:func:`grid_corrected_covariance`).
 
     Returns
     -------
@@ -348,7 +337,6 @@ def footprint_estimate(
     )
     shape = uv.shape[:-1]
     uv, dx, dy = (a.reshape(-1, 2) for a in (uv, dx, dy))
-    mean, cov = over_footprints(pyr, geom, uv, dx, dy, collapse, probes=probes, max_aniso=max_aniso,
-                                subtexel=subtexel, split=split)
+    mean, cov = over_footprints(pyr, geom, uv, dx, dy, collapse, settings)
     k = pyr.k
     return mean.reshape(shape + (k,)), cov.reshape(shape + (k, k))

@@ -59,6 +59,12 @@ class GaussianTransform:
         return np.interp(g, self.gauss, self.values)
 
 
+#: Seed offset of a pattern's second noise (``seed + SECOND_SEED``), for the two-noise presets
+#: and the designs alike (micropatterns.presets, micropatterns.design.build): changing it
+#: changes every such pattern and bake.
+SECOND_SEED = 7919
+
+
 def gaussianize(example: np.ndarray) -> tuple[np.ndarray, GaussianTransform]:
     """Send an example to Gaussian space: returns ``(T(E), T)``."""
     t = GaussianTransform.fit(example)

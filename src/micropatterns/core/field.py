@@ -15,11 +15,11 @@ import numpy as np
 from ..errors import MicropatternsError
 from ..io.examples import check_example, load_examples
 from .batch import map_points
-from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, Geometry, footprint_estimate, texel_estimate
+from .estimate import Geometry, footprint_estimate, texel_estimate
 from .example import gaussianize
 from .moments import MomentPyramid
 from .noise import tiling_and_blending
-from .settings import check_probes, check_split
+from .settings import EstimatorSettings
 
 #: The largest |value| of an example used as it is (``gaussianize_examples=False``): the moment
 #: chains are stored in float32, as on the GPU, so squares and products must stay below float32's
@@ -200,18 +200,19 @@ class NoiseField:
         """Eq. 51/54/58: mean ``(..., k)`` and covariance ``(..., k, k)`` over a level-lod texel."""
         return texel_estimate(self.pyramid, self.geometry, check_uv("uv", uv), lod)
 
-    def moments(self, uv, duv_dx, duv_dy, *, probes: int = DEFAULT_PROBES,
-                max_aniso: int = DEFAULT_MAX_ANISO, subtexel: bool = False, split: int = 1):
+    def moments(self, uv, duv_dx, duv_dy, estimator: EstimatorSettings | None = None, *,
+                probes: int | None = None, max_aniso: int | None = None, subtexel: bool | None = None,
+                split: int | None = None):
         """Estimated mean ``(..., k)`` and covariance ``(..., k, k)`` of the noise over each
         pixel footprint ``uv + s·dx + t·dy``, ``s, t ∈ [−½, ½]`` (eq. 52, 55, 56).
-        ``subtexel``: see :func:`~micropatterns.core.estimate.grid_corrected_covariance` (off by default);
-        ``split``: see :func:`~micropatterns.core.estimate.probe_layout`."""
+        ``estimator`` (default ``EstimatorSettings()``) with the overrides given:
+        ``subtexel``, see :func:`~micropatterns.core.estimate.grid_corrected_covariance` (off by
+        default); ``split``, see :func:`~micropatterns.core.estimate.probe_layout`."""
         uv, dx, dy, shape = footprints(uv, duv_dx, duv_dy)
-        probes, max_aniso = check_probes(probes, max_aniso)
-        split = check_split(split)
+        s = (EstimatorSettings() if estimator is None else estimator).with_(
+            probes=probes, max_aniso=max_aniso, subtexel=subtexel, split=split)
         mean, cov = map_points(
-            lambda a, b, c: footprint_estimate(self.pyramid, self.geometry, a, b, c, probes=probes,
-                                               max_aniso=max_aniso, subtexel=subtexel, split=split), uv, dx, dy)
+            lambda a, b, c: footprint_estimate(self.pyramid, self.geometry, a, b, c, s), uv, dx, dy)
         return mean.reshape(shape + (self.k,)), cov.reshape(shape + (self.k, self.k))
 
     def to_example_units(self, values: np.ndarray) -> np.ndarray:

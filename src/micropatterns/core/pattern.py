@@ -16,6 +16,8 @@ The four ways to colour a pixel, all returning linear RGB ``(..., 3)``:
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..errors import MicropatternsError
@@ -23,7 +25,7 @@ from .batch import map_points
 from .colorfilter import DEFAULT_FIRST, DEFAULT_KEEP, DEFAULT_RATIO, ColorTable
 from .colormap import Colormap, fold_transforms
 from .correlated import check_filter, colour_filter as apply_colour_filter
-from .estimate import DEFAULT_MAX_ANISO, DEFAULT_PROBES, over_footprints, probe_layout, texel_estimate
+from .estimate import over_footprints, probe_layout, texel_estimate
 from .field import NoiseField, footprints
 from .gradient import cell_covariance, floor_covariance, point_derivatives, quad_derivatives
 from .reference import supersample
@@ -39,22 +41,17 @@ class Pattern(HasEstimator):
     cmap : Colormap
         In example units (the units of the images the field was made from); a Gaussianised
         field folds T⁻¹ into it.
-    probes, max_aniso : int
-        Default estimator settings of :meth:`naive` and :meth:`filtered`.
+    estimator : EstimatorSettings
+        Default estimator settings of :meth:`naive` and :meth:`filtered` (its ``probes``,
+        ``max_aniso``, ``split`` and ``gradient``) and the default S of
+        :meth:`colour_of_moments` (``colour_filter``: the variances only, or the full
+        covariance, :func:`~micropatterns.core.correlated.correlated_lookup`). Its
+        ``subtexel`` (probe covariances from the probe grid,
+        :func:`~micropatterns.core.estimate.grid_corrected_covariance`) is off by default:
+        the GPU path has no probe grid to take it from.
     ratio, keep : float
         σ-ladder ratio and resolution policy of the colour table
         (:class:`~micropatterns.core.colorfilter.ColorTable`).
-    colour_filter : {"diagonal", "correlated"}
-        Default S of :meth:`colour_of_moments` and :meth:`filtered`: the variances only, or
-        the full covariance (:func:`~micropatterns.core.correlated.correlated_lookup`).
-    subtexel : bool
-        Default of :meth:`filtered`: probe covariances from the probe grid, the local
-        linear variation of the blended field over each cell with the pyramid's variances
-        as a floor (:func:`~micropatterns.core.estimate.grid_corrected_covariance`). Off by
-        default: the GPU path has no probe grid to take it from.
-    split, gradient
-        Defaults of :meth:`filtered`: finer probes for wide cells, and the gradient floor
-        (:class:`~micropatterns.core.settings.EstimatorSettings`; the GPU default has both).
 
     Attributes
     ----------
@@ -65,10 +62,8 @@ class Pattern(HasEstimator):
     table : ColorTable
     """
 
-    def __init__(self, field: NoiseField, cmap: Colormap, *, probes: int = DEFAULT_PROBES,
-                 max_aniso: int = DEFAULT_MAX_ANISO, ratio: float = DEFAULT_RATIO,
-                 keep: float = DEFAULT_KEEP, colour_filter: str = "diagonal", subtexel: bool = False,
-                 split: int = 1, gradient: bool = False):
+    def __init__(self, field: NoiseField, cmap: Colormap, *, estimator: EstimatorSettings = EstimatorSettings(),
+                 ratio: float = DEFAULT_RATIO, keep: float = DEFAULT_KEEP):
         if cmap.ndim != field.k:
             raise MicropatternsError(
                 f"colour map {cmap.name!r} is {cmap.ndim}D but the field has {field.k} noise(s): "
@@ -76,8 +71,9 @@ class Pattern(HasEstimator):
             )
         self.field = field
         self.cmap = cmap
-        self.estimator = EstimatorSettings(probes=probes, max_aniso=max_aniso, colour_filter=colour_filter,
-                                           subtexel=subtexel, split=split, gradient=gradient)
+        if not isinstance(estimator, EstimatorSettings):
+            raise MicropatternsError(f"estimator={estimator!r}: give an EstimatorSettings (micropatterns.core.settings)")
+        self.estimator = estimator
         self.field_cmap = fold_transforms(cmap, field.transforms)
         self.table = self.build_table(ratio, keep)
 
@@ -115,27 +111,31 @@ class Pattern(HasEstimator):
         """Unfiltered colour at ``uv`` (``(..., 2)`` example periods)."""
         return self.colour(self.field.sample(uv))
 
-    def naive(self, uv, duv_dx, duv_dy, *, probes: int | None = None, max_aniso: int | None = None,
-              split: int | None = None):
-        """C(μ̂): the colour map of the estimated footprint mean."""
-        s = self.estimator.with_(probes=probes, max_aniso=max_aniso, split=split)
-        mean, _ = self.field.moments(uv, duv_dx, duv_dy, probes=s.probes, max_aniso=s.max_aniso, split=s.split)
+    def naive(self, uv, duv_dx, duv_dy, estimator: EstimatorSettings | None = None, *,
+              probes: int | None = None, max_aniso: int | None = None, split: int | None = None):
+        """C(μ̂): the colour map of the estimated footprint mean (``estimator``, default the
+        pattern's, with the overrides given; its sub-texel switch does not apply)."""
+        s = (self.estimator if estimator is None else estimator).with_(probes=probes, max_aniso=max_aniso,
+                                                                       split=split)
+        mean, _ = self.field.moments(uv, duv_dx, duv_dy, estimator=replace(s, subtexel=False) if s.subtexel else s)
         return self.colour(mean)
 
-    def filtered(self, uv, duv_dx, duv_dy, *, probes: int | None = None,
-                 max_aniso: int | None = None, mixture: bool = True, colour_filter: str | None = None,
-                 subtexel: bool | None = None, split: int | None = None, gradient: bool | None = None,
-                 derivatives="points"):
+    def filtered(self, uv, duv_dx, duv_dy, estimator: EstimatorSettings | None = None, *,
+                 probes: int | None = None, max_aniso: int | None = None, mixture: bool | None = None,
+                 colour_filter: str | None = None, subtexel: bool | None = None, split: int | None = None,
+                 gradient: bool | None = None, derivatives="points"):
         """The filtered colour of each pixel footprint ``uv + s·dx + t·dy``, s, t ∈ [−½, ½].
 
         Parameters
         ----------
         uv, duv_dx, duv_dy : (..., 2) float
             Pixel centres and screen derivatives of uv, example periods.
+        estimator : EstimatorSettings, optional
+            The settings (default: the pattern's), with the overrides below that are given.
         probes : int, optional
             Probes per side: 0 = automatic (the default), 1 = the seed's method.
         max_aniso : int, optional
-        mixture : bool
+        mixture : bool, optional
             Average S over the probes (default) or apply S once to the collapsed moments.
         colour_filter : {"diagonal", "correlated"}, optional
             S of every probe (mixture) or of the collapsed moments; default: the pattern's.
@@ -156,12 +156,12 @@ class Pattern(HasEstimator):
         -------
         (..., 3) float64 linear RGB
         """
-        s = self.estimator.with_(probes=probes, max_aniso=max_aniso, mixture=mixture,
-                                 colour_filter=colour_filter, subtexel=subtexel, split=split, gradient=gradient)
+        s = (self.estimator if estimator is None else estimator).with_(
+            probes=probes, max_aniso=max_aniso, mixture=mixture, colour_filter=colour_filter, subtexel=subtexel,
+            split=split, gradient=gradient)
         name = s.colour_filter
         if not s.mixture:
-            mean, cov = self.field.moments(uv, duv_dx, duv_dy, probes=s.probes, max_aniso=s.max_aniso,
-                                           subtexel=s.subtexel, split=s.split)
+            mean, cov = self.field.moments(uv, duv_dx, duv_dy, estimator=s)
             return self.colour_of_moments(mean, cov, name)
         uv, dx, dy, shape = footprints(uv, duv_dx, duv_dy)
         if uv.shape[0] == 0:
@@ -169,7 +169,7 @@ class Pattern(HasEstimator):
         pyr, geom = self.field.pyramid, self.field.geometry
         extra = ()
         if s.gradient:
-            layout = probe_layout(dx, dy, self.field.side, s.probes, s.max_aniso, s.split)
+            layout = probe_layout(dx, dy, self.field.side, s)
             extra = self._derivatives(uv, dx, dy, shape, s, derivatives, layout) + layout[:2]
 
         def per_probe(means, covs, *grad):
@@ -177,9 +177,8 @@ class Pattern(HasEstimator):
                 covs = floor_covariance(covs, cell_covariance(*grad))
             return self.colour_of_moments(means, covs, name).mean(axis=-2)
 
-        out = map_points(lambda a, b, c, *e: over_footprints(pyr, geom, a, b, c, per_probe, probes=s.probes,
-                                                             max_aniso=s.max_aniso, subtexel=s.subtexel,
-                                                             split=s.split, extra=e), uv, dx, dy, *extra)
+        out = map_points(lambda a, b, c, *e: over_footprints(pyr, geom, a, b, c, per_probe, s, extra=e),
+                         uv, dx, dy, *extra)
         return out.reshape(shape + (3,))
 
     def _first_probe(self, uv, dx, dy, layout):
@@ -192,7 +191,7 @@ class Pattern(HasEstimator):
                              first, lod)
         return mean, ns * 65536 + nt
 
-    def image_derivatives(self, uv, duv_dx, duv_dy, valid=None, **settings):
+    def image_derivatives(self, uv, duv_dx, duv_dy, valid=None, estimator: EstimatorSettings | None = None):
         """The gradient floor's derivatives on an image of pixels, as a GPU takes them.
 
         Parameters
@@ -201,15 +200,15 @@ class Pattern(HasEstimator):
             Pixel centres and footprint edges, rows top to bottom.
         valid : (H, W) bool, optional
             Pixels with a footprint (the others, e.g. sky, have no mean); default all.
-        **settings
-            Estimator overrides (``probes``, ``max_aniso``, ``split``), default the pattern's.
+        estimator : EstimatorSettings, optional
+            Its ``probes``, ``max_aniso`` and ``split`` lay out the probes; default the pattern's.
 
         Returns
         -------
         gx, gy : (H, W, k) float64
             :func:`~micropatterns.core.gradient.quad_derivatives` of the first probes' means.
         """
-        s = self.estimator.with_(**settings)
+        s = self.estimator if estimator is None else estimator
         uv, dx, dy = np.broadcast_arrays(*(np.asarray(a, np.float64) for a in (uv, duv_dx, duv_dy)))
         h, w = uv.shape[:2]
         valid = np.ones((h, w), bool) if valid is None else np.asarray(valid, bool)
@@ -217,7 +216,7 @@ class Pattern(HasEstimator):
         grid = np.full((h, w), -1, np.int64)
         if valid.any():
             a, b = dx[valid], dy[valid]
-            layout = probe_layout(a, b, self.field.side, s.probes, s.max_aniso, s.split)
+            layout = probe_layout(a, b, self.field.side, s)
             mean[valid], grid[valid] = self._first_probe(uv[valid], a, b, layout)
         return quad_derivatives(mean, grid)
 
@@ -231,7 +230,7 @@ class Pattern(HasEstimator):
                     f"derivatives='image' needs uv of shape (H, W, 2), not {shape + (2,)}: "
                     "pass derivatives='points' for other shapes")
             img = [a.reshape(shape + (2,)) for a in (uv, dx, dy)]
-            gx, gy = self.image_derivatives(*img, probes=s.probes, max_aniso=s.max_aniso, split=s.split)
+            gx, gy = self.image_derivatives(*img, estimator=s)
             return gx.reshape(-1, k), gy.reshape(-1, k)
         if isinstance(derivatives, str) and derivatives == "points":
             (m, g), (mr, gr), (md, gd) = (self._first_probe(p, dx, dy, layout) for p in (uv, uv + dx, uv + dy))

@@ -27,11 +27,13 @@ static camera.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..errors import MicropatternsError
 from .batch import map_points
-from .estimate import probe_layout, texel_estimate
+from .estimate import AUTO_PROBES, probe_layout, texel_estimate
 from .field import footprints
 from .noise import pcg2d, seed_mix
 
@@ -82,8 +84,7 @@ def temporal_offsets(pixel: np.ndarray, frame: int, seed_word: int) -> np.ndarra
     return (h >> np.uint32(8)).astype(np.float64) * (1.0 / 16777216.0) - 0.5
 
 
-def temporal_frame(pattern, uv, dx, dy, pixel, frame: int, *, max_aniso: int | None = None,
-                   colour_filter: str | None = None, seed: int = 0) -> np.ndarray:
+def temporal_frame(pattern, uv, dx, dy, pixel, frame: int, estimator=None, *, seed: int = 0) -> np.ndarray:
     """One frame of the temporal estimator: ``(n, 3)`` linear RGB (module docstring).
 
     Parameters
@@ -94,20 +95,20 @@ def temporal_frame(pattern, uv, dx, dy, pixel, frame: int, *, max_aniso: int | N
     pixel : (n, 2) int
         Window coordinates of the pixels (:func:`temporal_offsets`).
     frame : int
-    max_aniso : int, optional
-        Cap of the level's layout (default: the pattern's).
-    colour_filter : optional
-        S of the probe (default: the pattern's).
+    estimator : EstimatorSettings, optional
+        Its ``max_aniso`` caps the level's layout and its ``colour_filter`` is the probe's S
+        (default: the pattern's).
     seed : int
         Jitter seed.
     """
-    s = pattern.estimator.with_(max_aniso=max_aniso, colour_filter=colour_filter)
+    s = pattern.estimator if estimator is None else estimator
     uv, dx, dy, shape = footprints(uv, dx, dy)
     pixel = np.asarray(pixel).reshape(-1, 2)
     if pixel.shape[0] != uv.shape[0]:
         raise MicropatternsError(f"pixel holds {pixel.shape[0]} points for {uv.shape[0]} footprints")
     field = pattern.field
-    _, _, lod = probe_layout(dx, dy, field.side, 0, s.max_aniso, 1)
+    # The level of automatic probes without a split: the frame's one probe covers its cell.
+    _, _, lod = probe_layout(dx, dy, field.side, replace(s, probes=AUTO_PROBES, split=1))
     st = temporal_offsets(pixel, frame, seed_mix(seed))
     pos = uv + st[:, :1] * dx + st[:, 1:] * dy
 

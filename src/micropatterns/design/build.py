@@ -1,11 +1,12 @@
 """A design's examples, colour map and pattern (the CPU path every command and the viewer use).
 
-Noise ``i`` (0, 1) of a spectral design is seeded ``seed + 7919 i`` (as the two-noise
-presets). The correlation ρ mixes the two standardised Gaussian fields before they become
-images: ``g2' = ρ g1 + sqrt(1 − ρ²) g2``, so noise 2 keeps unit variance and its
-correlation with noise 1 is ρ (the fields are independent draws); noise 2's spectrum is
-then the mix ``ρ² P1 + (1 − ρ²) P2`` of both. Each field is then mapped to [0, 1] like an
-8-bit image (:func:`micropatterns.core.example.to_unit_range`).
+Noise ``i`` (0, 1) of a spectral design is seeded ``seed + SECOND_SEED · i``
+(:data:`micropatterns.core.example.SECOND_SEED`, as the two-noise presets). The correlation
+ρ mixes the two standardised Gaussian fields before they become images:
+``g2' = ρ g1 + sqrt(1 − ρ²) g2``, so noise 2 keeps unit variance and its correlation with
+noise 1 is ρ (the fields are independent draws); noise 2's spectrum is then the mix
+``ρ² P1 + (1 − ρ²) P2`` of both. Each field is then mapped to [0, 1] like an 8-bit image
+(:func:`micropatterns.core.example.to_unit_range`).
 """
 
 from __future__ import annotations
@@ -15,13 +16,10 @@ import math
 import numpy as np
 
 from ..core.colormap import Colormap, parse_colour, phasor_map
-from ..core.example import gabor_pair, spectral_gaussian, to_unit_range
+from ..core.example import SECOND_SEED, gabor_pair, spectral_gaussian, to_unit_range
 from ..core.field import NoiseField
 from ..core.pattern import Pattern
 from .spec import KEYS_RESOLUTION, Design, Keys, Phasor, SpectralNoise, Stops
-
-#: Seed offset of the second noise (the presets' too).
-SECOND_SEED = 7919
 
 
 def _spectral(spec: SpectralNoise, size: int, seed: int) -> np.ndarray:
@@ -95,7 +93,7 @@ def input_names(design: Design) -> tuple[list[str], str]:
 def design_pattern(design: Design, examples=None, *, gaussianize_examples: bool = False, form: str = "centred",
                    **pattern_kw) -> Pattern:
     """The :class:`Pattern` of a design (``examples``: already generated ones, see
-    :func:`design_examples`); ``pattern_kw`` go to :class:`Pattern` (probes, colour filter).
+    :func:`design_examples`); ``pattern_kw`` go to :class:`Pattern` (``estimator``).
 
     The noises are Gaussian by construction (an affine image of a Gaussian field, clipped at
     ±3σ), so they are not Gaussianised by default: the rank transform would be the identity

@@ -23,7 +23,7 @@ import dataclasses
 import numpy as np
 
 from ..core.colorfilter import ColorTable
-from ..core.conventions import GPU_DEFAULT
+from ..core.settings import REALTIME, REALTIME_FIELDS
 from ..core.metrics import rmse
 from ..core.reference import supersample
 from ..export.bake import bake_arrays
@@ -105,7 +105,7 @@ def bake_error(pattern, variants: dict, *, size: int = 256, footprints=(1, 2, 4,
         return {n: 100.0 * (e / errs["float16"] - 1.0) for n, e in errs.items()}
 
     out = {"settings": {"size": size, "width": width, "reference_spp": reference_spp, "spp": spp,
-                        "gpu_setting": dict(GPU_DEFAULT)}, "footprints": [], "cameras": []}
+                        "gpu_setting": REALTIME.keywords(REALTIME_FIELDS)}, "footprints": [], "cameras": []}
     side = pattern.field.side
     for f in footprints:
         uv, dx, dy = footprint_pixels(size, f, side)
@@ -123,7 +123,7 @@ def bake_error(pattern, variants: dict, *, size: int = 256, footprints=(1, 2, 4,
         try:
             for cam, v in views.items():
                 valid = v.footprints()[3]
-                errs[cam][n] = rmse(r.render(v, "ours", **GPU_DEFAULT)[valid], truths[cam][valid])
+                errs[cam][n] = rmse(r.render(v, "ours", **REALTIME.keywords(REALTIME_FIELDS))[valid], truths[cam][valid])
         finally:
             r.release()
     for cam in cameras:

@@ -32,7 +32,6 @@ from typing import Sequence
 import numpy as np
 
 from ..core.colormap import linear_to_srgb
-from ..core.correlated import check_filter
 from ..core.metrics import mean_delta_e, moment_rmse, rmse, rmse_srgb
 from ..core.reference import supersample
 from ..errors import MicropatternsError
@@ -89,37 +88,33 @@ def footprint_pixels(size: int, footprint: int, side: int):
     return uv, dx[0, 0], dy[0, 0]
 
 
-def evaluate_footprint(pattern, size: int, footprint: int, *, probes: int | None = None,
-                       spp: int | None = None, seed: int = 0, progress=None,
-                       colour_filter: str | None = None) -> FootprintResult:
-    """Run the experiment at one footprint (see module docstring).
-
-    ``colour_filter`` (``"diagonal"`` or ``"correlated"``; default: the pattern's) is the S
-    of all four S variants.
+def evaluate_footprint(pattern, size: int, footprint: int, estimator=None, *,
+                       spp: int | None = None, seed: int = 0, progress=None) -> FootprintResult:
+    """Run the experiment at one footprint (see module docstring) with ``estimator`` (an
+    :class:`~micropatterns.core.settings.EstimatorSettings`; default: the pattern's), whose
+    ``colour_filter`` is the S of all four S variants.
     """
+    s = pattern.estimator if estimator is None else estimator
     field = pattern.field
     uv, dx, dy = footprint_pixels(size, footprint, field.side)
     ref = supersample(pattern, uv, dx, dy, spp=spp, seed=seed, progress=progress)
-    mean, cov = field.moments(uv, dx, dy, probes=pattern.probes if probes is None else probes,
-                              max_aniso=pattern.max_aniso, subtexel=pattern.subtexel, split=pattern.split)
+    mean, cov = field.moments(uv, dx, dy, estimator=s)
     var = np.diagonal(cov, axis1=-2, axis2=-1)
     var_exact = np.diagonal(ref.cov, axis1=-2, axis2=-1)
     sd, sd_exact = np.sqrt(var), np.sqrt(var_exact)
 
-    name = pattern.colour_filter if colour_filter is None else colour_filter
-
-    def s(mu, sigma):
-        return pattern.colour_of_moments(mu, sigma, name)
+    def S(mu, sigma):
+        return pattern.colour_of_moments(mu, sigma, s.colour_filter)
 
     images = {
         "reference": ref.colour,
         "unfiltered": pattern.sample(uv),
         "naive": pattern.colour(mean),
-        "exact_exact": s(ref.mean, ref.cov),
-        "approx_exact": s(mean, ref.cov),
-        "exact_approx": s(ref.mean, cov),
+        "exact_exact": S(ref.mean, ref.cov),
+        "approx_exact": S(mean, ref.cov),
+        "exact_approx": S(ref.mean, cov),
         # The pixels are an image: the gradient floor (realtime) pairs them as a GPU's quads do.
-        "approx_approx": pattern.filtered(uv, dx, dy, probes=probes, colour_filter=name, derivatives="image"),
+        "approx_approx": pattern.filtered(uv, dx, dy, s, derivatives="image"),
         "mean": mean, "mean_exact": ref.mean,
         "var": var, "var_exact": var_exact,
         "std": sd, "std_exact": sd_exact,
@@ -136,7 +131,7 @@ def evaluate_footprint(pattern, size: int, footprint: int, *, probes: int | None
         "color_rmse_srgb": {v: rmse_srgb(images[v], ref.colour) for v in VARIANTS},
         "color_delta_e": {v: mean_delta_e(images[v], ref.colour) for v in VARIANTS},
         # What approx_approx (ours) costs on the GPU with the same estimator settings.
-        "cost": filtered_cost(dx, dy, field.side, field.k, pattern.estimator.with_(probes=probes, colour_filter=name)),
+        "cost": filtered_cost(dx, dy, field.side, field.k, s),
     }
     return FootprintResult(int(footprint), images, row)
 
@@ -292,11 +287,10 @@ def evaluate_page(metrics: dict, extra_figures=(), baseline=None) -> str:
     ])
 
 
-def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, spp: int | None = None,
+def run_evaluate(pattern, *, size: int, footprints, probe_rule=None, spp: int | None = None,
                  estimator_label: str | None = None,
                  seed: int = 0, out_dir, inputs, colormap_name: str, progress: bool = True,
-                 colour_filter: str | None = None, extra_figures=(), force: bool = False,
-                 baseline=None) -> dict:
+                 extra_figures=(), force: bool = False, baseline=None) -> dict:
     """Run the experiment at every footprint and write its figures, plot, metrics and page.
 
     Parameters
@@ -306,9 +300,11 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
         Side of the evaluated region in level-0 texels (a multiple of every footprint).
     footprints : iterable of int
         Texels per pixel side.
-    probes : int or callable, optional
-        Estimator sub-probes (default: the pattern's), or a rule ``footprint -> probes``
-        (its ``description`` attribute goes into ``settings``; each row records its count).
+    probe_rule : callable, optional
+        A rule ``footprint -> probes`` over the pattern's estimator (its ``description``
+        attribute goes into ``settings``; each row records its count); default: the pattern's
+        probes. Every other setting, the colour filter of the four S variants among them,
+        is the pattern's ``estimator``.
     spp : int, optional
         Reference samples per pixel (default: :func:`~micropatterns.core.reference.default_spp`).
     seed : int
@@ -327,8 +323,6 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
     progress : bool
         Show a progress bar over the reference pixels of every footprint (on a terminal
         only, :func:`micropatterns.io.progress.show_bars`: logs get no bar updates).
-    colour_filter : {"diagonal", "correlated"}, optional
-        S of the four S variants (default: the pattern's), recorded in ``settings``.
     extra_figures : sequence of (file, (H, W, 3) uint8, caption)
         More figures to write and show first (e.g. the phasor profiles).
     baseline : optional
@@ -347,10 +341,9 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
     fps = check_footprints(size, footprints)
     size = int(size)
     field = pattern.field
-    rule = probes if callable(probes) else None
-    probes = None if rule else int(pattern.probes if probes is None else probes)  # 0 is a value: automatic
-
-    colour_filter = check_filter(pattern.colour_filter if colour_filter is None else colour_filter)
+    rule = probe_rule
+    probes = None if rule else pattern.probes   # 0 is a value: automatic
+    colour_filter = pattern.colour_filter
     total = sum((size // f) ** 2 for f in fps)
     tiles = defaultdict(lambda: defaultdict(list))  # file -> row label -> one tile per footprint
     rows = []
@@ -361,8 +354,8 @@ def run_evaluate(pattern, *, size: int, footprints, probes: int | None = None, s
             for f in fps:
                 bar.set_postfix_str(f"footprint {f}")
                 p = int(rule(f)) if rule else probes
-                res = evaluate_footprint(pattern, size, f, probes=p, spp=spp, seed=seed, progress=bar.update,
-                                         colour_filter=colour_filter)
+                res = evaluate_footprint(pattern, size, f, pattern.estimator.with_(probes=p), spp=spp, seed=seed,
+                                         progress=bar.update)
                 if rule:
                     res.row["probes"] = p
                 if baseline is not None:

@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 
 from ..core.reference import default_spp
+from ..core.settings import EstimatorSettings
 from ..io.atomic import atomic_directory, atomic_write_text
 from ..io.png import write_png
 from ..io.progress import progress as progress_bar
 from ..render.shading import render_shading
 from ..scene import make_view
 from ..shading.cpu import check_field, display, shade_footprints
-from ..shading.lean import DEFAULT_MAX_ANISO, DEFAULT_PROBES, FILTERS, MODES, Lighting
+from ..shading.lean import FILTERS, MODES, SHADING_DEFAULT, Lighting
 from .evaluate import FIGURE_CELL, check_footprints, footprint_pixels
 from .pages import Figure, Section, Table, index_html, metrics_table, text_table
 from .plot import svg_error_plot
@@ -35,28 +37,27 @@ def far_half(view) -> np.ndarray:
 
 
 def grazing_energy(pattern, *, size: int = 64, lighting: Lighting = Lighting(), spp: int = 256,
-                   backend: str = "cpu", probes: int = DEFAULT_PROBES, mixture: bool = True,
-                   seed: int = 0) -> dict:
-    """Mean radiance over the far half of the grazing camera, per mode, and each filter's
-    ratio to the reference's: ``{"mean_radiance": {...}, "ratio": {...}}``."""
+                   backend: str = "cpu", estimator=SHADING_DEFAULT, seed: int = 0) -> dict:
+    """Mean radiance over the far half of the grazing camera, per mode (``estimator``: the
+    shading's settings), and each filter's ratio to the reference's:
+    ``{"mean_radiance": {...}, "ratio": {...}}``."""
 
     view = make_view("grazing", size, size)
     far = far_half(view)
     means = {}
     for mode in MODES:
-        img = render_shading(pattern, view, mode, lighting, backend, probes=probes, mixture=mixture, spp=spp,
-                             seed=seed)
+        img = render_shading(pattern, view, mode, lighting, backend, estimator=estimator, spp=spp, seed=seed)
         means[mode] = float(img[far][:, 0].astype(np.float64).mean())
     ref = means["reference"]
     return {"pixels": int(far.sum()), "spp": int(spp), "mean_radiance": means,
             "ratio": {m: means[m] / ref for m in FILTERS}}
 
 
-def evaluate_shading_footprint(field, size: int, footprint: int, lighting: Lighting, *,
-                               probes: int = 0, max_aniso: int = DEFAULT_MAX_ANISO, spp: int | None = None,
-                               seed: int = 0) -> tuple[dict, dict]:
-    """Radiance of every mode on the footprint sweep: its ``metrics.json`` row and the images
-    ``(n, n)`` per mode (n = size / footprint)."""
+def evaluate_shading_footprint(field, size: int, footprint: int, lighting: Lighting, settings=SHADING_DEFAULT, *,
+                               spp: int | None = None, seed: int = 0) -> tuple[dict, dict]:
+    """Radiance of every mode on the footprint sweep with the estimator ``settings`` (the
+    mixture's, and without it for the one-Gaussian errors): its ``metrics.json`` row and the
+    images ``(n, n)`` per mode (n = size / footprint)."""
 
     uv, dx, dy = footprint_pixels(size, footprint, field.side)
     shape = uv.shape[:2]
@@ -65,10 +66,10 @@ def evaluate_shading_footprint(field, size: int, footprint: int, lighting: Light
     view = np.broadcast_to(np.asarray(lighting.sweep_view), (uv.shape[0], 3))
 
     n_spp = default_spp(dx, dy, field.side) if spp is None else int(spp)
-    kw = dict(probes=probes, max_aniso=max_aniso, spp=n_spp, seed=seed)
-    images = {m: shade_footprints(field, uv, dx, dy, view, m, lighting, **kw) for m in MODES}
-    single = {m: shade_footprints(field, uv, dx, dy, view, m, lighting, mixture=False, **kw)
-              for m in ("lean-diag", "lean")}
+    kw = dict(spp=n_spp, seed=seed)
+    mixture, one = replace(settings, mixture=True), replace(settings, mixture=False, gradient=False)
+    images = {m: shade_footprints(field, uv, dx, dy, view, m, lighting, mixture, **kw) for m in MODES}
+    single = {m: shade_footprints(field, uv, dx, dy, view, m, lighting, one, **kw) for m in ("lean-diag", "lean")}
     ref = images["reference"]
 
     def err(img):
@@ -83,13 +84,13 @@ def evaluate_shading_footprint(field, size: int, footprint: int, lighting: Light
     return row, {m: v.reshape(shape) for m, v in images.items()}
 
 
-def run_shading_evaluate(pattern, *, size: int, footprints, out_dir, inputs, probes: int | None = None,
-                         spp: int | None = None, seed: int = 0, lighting: Lighting = Lighting(),
+def run_shading_evaluate(pattern, *, size: int, footprints, out_dir, inputs, spp: int | None = None, seed: int = 0, lighting: Lighting = Lighting(),
                          progress: bool = True, force: bool = False) -> dict:
     """``evaluate --shading specular``: radiance RMSE of every filter against the reference
     over the footprint sweep; writes ``metrics.json``, ``shading.png`` (the modes per
     footprint), ``error_vs_footprint.svg`` and ``index.html`` into ``out_dir`` atomically.
-    ``progress``: a bar over the footprints on a terminal (:mod:`micropatterns.progress`).
+    ``progress``: a bar over the footprints on a terminal (:mod:`micropatterns.progress`). The
+    estimator is the pattern's probes and anisotropy cap (the shading has no split or floor).
 
     Returns the content of ``metrics.json``: ``rows`` (per footprint ``radiance_rmse``
     ``{"unfiltered", "mean", "lean-diag", "lean"}`` and ``mean_radiance``), ``lighting``,
@@ -99,19 +100,18 @@ def run_shading_evaluate(pattern, *, size: int, footprints, out_dir, inputs, pro
     field = pattern.field
     check_field(field)
     fps = check_footprints(size, footprints)
-    probes = int(pattern.probes if probes is None else probes)
+    settings = EstimatorSettings(probes=pattern.probes, max_aniso=pattern.max_aniso)
     rows, tiles = [], {m: [] for m in MODES}
     with atomic_directory(out_dir, kind="evaluate", force=force) as tmp:
         for f in progress_bar(fps, desc="evaluate: footprints", unit="footprint", enabled=progress):
-            row, images = evaluate_shading_footprint(field, int(size), f, lighting, probes=probes,
-                                                     max_aniso=pattern.max_aniso, spp=spp, seed=seed)
+            row, images = evaluate_shading_footprint(field, int(size), f, lighting, settings, spp=spp, seed=seed)
             rows.append(row)
             for m in MODES:
                 tiles[m].append(display(np.repeat(upscale(images[m], FIGURE_CELL)[..., None], 3, axis=-1)))
         metrics = {
             "size": int(size), "inputs": [str(i) for i in inputs], "rows": rows,
             "lighting": {k: (list(v) if isinstance(v, tuple) else v) for k, v in lighting.__dict__.items()},
-            "settings": {"probes": probes, "max_aniso": int(pattern.max_aniso), "seed": int(seed),
+            "settings": {"probes": settings.probes, "max_aniso": settings.max_aniso, "seed": int(seed),
                          "spp": None if spp is None else int(spp), "example_side": int(field.side),
                          "gaussianized": bool(field.gaussianized)},
         }
@@ -143,14 +143,14 @@ def summary(rows) -> str:
 
 
 def comparison(pattern, view, lighting: Lighting = Lighting(), *, backend: str = "gpu",
-               probes: int = DEFAULT_PROBES, max_aniso: int = DEFAULT_MAX_ANISO, mixture: bool = True, spp: int = 256,
-               seed: int = 0) -> np.ndarray:
-    """unfiltered / mean / lean-diag / lean / reference side by side (sRGB uint8), each
+               estimator=SHADING_DEFAULT, spp: int = 256, seed: int = 0) -> np.ndarray:
+    """unfiltered / mean / lean-diag / lean / reference side by side (sRGB uint8) with the
+    shading's ``estimator``, each
     filter's radiance RMSE against the reference in its caption (``render --shading
     specular --compare``)."""
 
     valid = view.footprints()[3]
-    kw = dict(probes=probes, max_aniso=max_aniso, mixture=mixture, spp=spp, seed=seed)
+    kw = dict(estimator=estimator, spp=spp, seed=seed)
     ref = render_shading(pattern, view, "reference", lighting, backend, **kw)
     tiles, headers = [], []
     for mode in ("unfiltered", "mean", "lean-diag", "lean"):

@@ -255,10 +255,7 @@ def _arrays(pattern, targets=DEFAULT_TARGETS, settings: BakeSettings = FULL):
         },
         "shaders": _shaders(targets, "bin" in settings.formats),
         "estimator": {
-            "probes": int(pattern.probes),
-            "max_aniso": int(pattern.max_aniso),
-            "split": int(pattern.estimator.split),
-            "gradient": bool(pattern.estimator.gradient),
+            **pattern.estimator.manifest(),
             **{key: value for key, (_, value) in ESTIMATOR_CONSTANTS.items()},
         },
     }

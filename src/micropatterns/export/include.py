@@ -25,7 +25,7 @@ import re
 import numpy as np
 
 from ..core.colorfilter import SigmaAxis
-from ..core.conventions import GPU_DEFAULT
+from ..core.settings import REALTIME, SETTINGS, EstimatorSettings, override_text
 from ..errors import MicropatternsError
 from ..gl.glsl import ESTIMATOR_CONSTANTS, assemble, manifest_defines
 from ..gl.uniforms import pattern_uniforms, table_uniforms
@@ -129,18 +129,37 @@ def include_constants(manifest: dict) -> dict:
                                              float(manifest["tiling"]["tile_scale"]),
                                              int(manifest["tiling"]["seed"])).items()
            if k not in ("mp_moments", "mp_covariance", "mp_table")}
-    out.update({"mp_probes": "MP_PROBES", "mp_max_aniso": "MP_MAX_ANISO", "mp_split": "MP_SPLIT"})
+    out.update({s.uniform: s.override for s in SETTINGS if s.uniform and s.override})
     out.update(table)
     return out
 
 
 def gpu_default_text() -> str:
     """The include header's statement of micropatterns' GPU default quality setting, as
-    ``#define`` overrides: written from :data:`micropatterns.core.conventions.GPU_DEFAULT`, so it
+    ``#define`` overrides: written from :data:`micropatterns.core.settings.REALTIME`, so it
     cannot drift from what ``render`` and the viewer use."""
 
-    return (f"MP_PROBES {int(GPU_DEFAULT['probes'])}, MP_MAX_ANISO {int(GPU_DEFAULT['max_aniso'])}, "
-            f"MP_SPLIT {int(GPU_DEFAULT['split'])}, MP_GRADIENT {int(GPU_DEFAULT['gradient'])}")
+    return override_text(REALTIME.overrides())
+
+
+def bake_overrides(manifest: dict) -> dict:
+    """The include's ``#define`` overrides (name -> int) with the values the bake recorded."""
+    return EstimatorSettings.from_manifest(manifest["estimator"]).overrides()
+
+
+def _override_block(manifest: dict) -> list[str]:
+    """The include's ``#ifndef`` block: each override defaults to the bake's value; one that
+    needs screen derivatives is 0 under ``MP_NO_DERIVATIVES``."""
+    values = bake_overrides(manifest)
+    lines = []
+    for s in SETTINGS:
+        if not s.override:
+            continue
+        define = f"#define {s.override} {values[s.override]}"
+        body = ["#ifdef MP_NO_DERIVATIVES", f"#define {s.override} 0", "#else", define, "#endif"] \
+            if s.needs_derivatives else [define]
+        lines += [f"#ifndef {s.override}", *body, "#endif"]
+    return lines
 
 
 def _header(manifest: dict, target: str, defines: dict) -> list[str]:
@@ -195,25 +214,7 @@ def _header(manifest: dict, target: str, defines: dict) -> list[str]:
 // the table's sigma ladders, the field mean and the tiling as constants (names as the uniforms of
 // micropatterns.gl, so the library's comments below apply).
 """
-    return lines.splitlines() + [
-        "",
-        "#ifndef MP_PROBES",
-        f"#define MP_PROBES {int(est['probes'])}",
-        "#endif",
-        "#ifndef MP_MAX_ANISO",
-        f"#define MP_MAX_ANISO {int(est['max_aniso'])}",
-        "#endif",
-        "#ifndef MP_SPLIT",
-        f"#define MP_SPLIT {int(est['split'])}",
-        "#endif",
-        "#ifndef MP_GRADIENT",
-        "#ifdef MP_NO_DERIVATIVES",
-        "#define MP_GRADIENT 0",
-        "#else",
-        f"#define MP_GRADIENT {int(bool(est['gradient']))}",
-        "#endif",
-        "#endif",
-    ]
+    return lines.splitlines() + [""] + _override_block(manifest)
 
 
 def include_source(manifest: dict, target: str = "glsl") -> str:

@@ -277,9 +277,7 @@ class BakedPattern(HasEstimator):
         # The bake's estimator settings, validated like any pattern's (an altered manifest
         # fails here, not in the shader).
         est = manifest["estimator"]
-        self.estimator = EstimatorSettings(probes=est["probes"], max_aniso=est["max_aniso"],
-                                           colour_filter=str(ct.get("filter", "diagonal")),
-                                           split=est["split"], gradient=est["gradient"])
+        self.estimator = EstimatorSettings.from_manifest(est, str(ct.get("filter", "diagonal")))
         self.manifest = manifest
 
     def _cpu_only(self, *_, **__):

@@ -7,7 +7,8 @@ import re
 import textwrap
 from typing import NamedTuple
 
-from .include import SAMPLERS, gpu_default_text, include_defines
+from ..core.settings import override_text
+from .include import SAMPLERS, bake_overrides, gpu_default_text, include_defines
 
 __all__ = ["Item", "items", "join_items", "split_params", "header_lines"]
 
@@ -140,7 +141,6 @@ def header_lines(manifest: dict, target: str, fname: str, versions: dict, consts
     lang = "WGSL (WebGPU)" if target == "wgsl" else "HLSL shader model 5.0 (D3D11, Unity, Unreal)"
     tools = ", ".join(f"{t} {v}" for t, v in versions.items())
     defines = include_defines(manifest)
-    est = manifest["estimator"]
     baked = ", ".join(f"{n} {v}" for n, v in defines.items())
     lines = [
         f"{fname} - micropatterns filtered pattern, standalone {lang} include.",
@@ -166,8 +166,7 @@ def header_lines(manifest: dict, target: str, fname: str, versions: dict, consts
                   f"mp_filtered{suffix} / mp_naive{suffix}", "here: WGSL has no overloads.)"]
     lines += [""]
     for para in (f"BAKED IN (resolved when baking: bake again to change them): {baked}; "
-                 f"MP_PROBES {est['probes']}, MP_MAX_ANISO {est['max_aniso']}, MP_SPLIT {est['split']}, "
-                 f"MP_GRADIENT {int(bool(est['gradient']))} (micropatterns' GPU default: {gpu_default_text()}).",
+                 f"{override_text(bake_overrides(manifest))} (micropatterns' GPU default: {gpu_default_text()}).",
                  "Constants (named as the uniforms of micropatterns.gl, so the GLSL include's comments "
                  "apply): " + ", ".join(consts) + "."):
         lines += textwrap.wrap(para, 96)

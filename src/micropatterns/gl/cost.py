@@ -47,7 +47,7 @@ def filtered_cost(dx: np.ndarray, dy: np.ndarray, side: int, k: int, settings: E
     """
     dx = np.broadcast_to(np.asarray(dx, np.float64), np.broadcast_shapes(np.shape(dx), np.shape(dy)))
     dy = np.broadcast_to(np.asarray(dy, np.float64), dx.shape)
-    ns, nt, _ = probe_layout(dx, dy, int(side), settings.probes, settings.max_aniso, settings.split)
+    ns, nt, _ = probe_layout(dx, dy, int(side), settings)
     n = (ns * nt).astype(np.float64)
     moments, lookup = fetches_per_probe(k, settings.colour_filter, True)
     # With the mixture every probe is looked up; collapsed, one lookup per pixel.

@@ -84,15 +84,18 @@ class GPURenderer:
             self._fbo_size = (width, height)
         return self._fbo
 
-    def _frame(self, view, mode: int, *, probes=None, max_aniso=None, mixture=True, spp=256, seed=0,
-               covariance=False, screen_derivatives=False, colour_filter=None, split=None, gradient=None,
+    def settings(self, estimator=None, **overrides):
+        """``estimator`` (default: the pattern's) with ``overrides`` (``probes``, ``max_aniso``,
+        ``mixture``, ``colour_filter``, ``split``, ``gradient``; None: unchanged), validated once:
+        what the public methods resolve their keywords into."""
+        return (self.gpu.pattern.estimator if estimator is None else estimator).with_(**overrides)
+
+    def _frame(self, view, mode: int, s, *, spp=256, seed=0, covariance=False, screen_derivatives=False,
                frames=DEFAULT_FRAMES, first_frame=0):
-        """Everything for one frame: returns ``draw()`` (renders into the target)."""
+        """Everything for one frame of the settings ``s`` (an :class:`EstimatorSettings`,
+        validated): returns ``draw()`` (renders into the target)."""
         import moderngl
 
-        # The pattern's estimator with this frame's overrides, validated once here.
-        s = self.gpu.pattern.estimator.with_(probes=probes, max_aniso=max_aniso, mixture=mixture,
-                                             colour_filter=colour_filter, split=split, gradient=gradient)
         if mode not in self.gpu.modes:
             raise MicropatternsError(
                 f"this pattern's GPU program has no {RenderMode(mode).name.lower()} "
@@ -166,8 +169,8 @@ class GPURenderer:
         return a.reshape(height, width, 4)[::-1]      # GL rows bottom-up -> image rows top-down
 
     # ---------------------------------------------------------------- public
-    def render(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
-               mixture: bool = True, spp: int = 256, seed: int = 0,
+    def render(self, view, mode, *, estimator=None, probes: int | None = None, max_aniso: int | None = None,
+               mixture: bool | None = None, spp: int = 256, seed: int = 0,
                screen_derivatives: bool = False, colour_filter: str | None = None,
                split: int | None = None, gradient: bool | None = None, progress=None,
                frames: int = DEFAULT_FRAMES, first_frame: int = 0) -> np.ndarray:
@@ -175,8 +178,9 @@ class GPURenderer:
 
         ``mode``: unfiltered, naive, filtered (ours), reference or temporal (or 0–3, 6);
         temporal is the average of ``frames`` frames from ``first_frame`` (one pass each,
-        jittered by ``seed``; :mod:`micropatterns.core.temporal`). ``probes`` and
-        ``max_aniso`` default to the pattern's; ``mixture`` picks the filtered variant;
+        jittered by ``seed``; :mod:`micropatterns.core.temporal`). ``estimator`` (an
+        :class:`~micropatterns.core.settings.EstimatorSettings`) defaults to the pattern's;
+        ``probes`` and ``max_aniso`` override it; ``mixture`` picks the filtered variant;
         ``spp`` (≤ 1024, rounded to n²) and ``seed`` drive the reference, which runs in
         passes of ≤ 64 strata summed by additive blending. ``screen_derivatives`` uses
         dFdx/dFdy of uv instead of the view's analytic derivatives (GPU only: what a user's
@@ -187,42 +191,40 @@ class GPURenderer:
         as each is drawn.
         """
 
-        draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
-                                      mixture=mixture, spp=spp, seed=seed, split=split, gradient=gradient,
-                                      screen_derivatives=screen_derivatives, colour_filter=colour_filter,
-                                      frames=frames, first_frame=first_frame)
+        s = self.settings(estimator, probes=probes, max_aniso=max_aniso, mixture=mixture,
+                          colour_filter=colour_filter, split=split, gradient=gradient)
+        draw, fbo, w, h = self._frame(view, mode_id(mode), s, spp=spp, seed=seed,
+                                      screen_derivatives=screen_derivatives, frames=frames, first_frame=first_frame)
         add_work(progress, draw.passes)
         draw(None if progress is None else progress.update)
         return np.ascontiguousarray(self._read(fbo, w, h)[..., :3])
 
-    def moments(self, view, *, probes: int | None = None, max_aniso: int | None = None,
-                covariance: bool = False):
+    def moments(self, view, estimator=None, *, covariance: bool = False):
         """Debug path: the estimated footprint moments per pixel (Pattern's
-        ``field.moments``): mean ``(H, W, k)``, variance ``(H, W, k)`` and, when
-        ``covariance`` (k = 2), the covariance ``(H, W)``. Sky pixels hold garbage."""
+        ``field.moments``) with ``estimator`` (default the pattern's; :meth:`settings`): mean
+        ``(H, W, k)``, variance ``(H, W, k)`` and, when ``covariance`` (k = 2), the covariance
+        ``(H, W)``. Sky pixels hold garbage."""
         k = self.gpu.k
-        draw, fbo, w, h = self._frame(view, RenderMode.MOMENTS, probes=probes, max_aniso=max_aniso)
+        s = self.settings(estimator)
+        draw, fbo, w, h = self._frame(view, RenderMode.MOMENTS, s)
         draw()
         a = self._read(fbo, w, h)
         mean, var = a[..., :k].copy(), a[..., 2:2 + k].copy()
         if not covariance or k < 2:
             return mean, var, None
-        draw, fbo, w, h = self._frame(view, RenderMode.COVARIANCE, probes=probes, max_aniso=max_aniso, covariance=True)
+        draw, fbo, w, h = self._frame(view, RenderMode.COVARIANCE, s, covariance=True)
         draw()
         return mean, var, self._read(fbo, w, h)[..., 0].copy()
 
-    def frame_timer(self, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
-                    mixture: bool = True, spp: int = 256, seed: int = 0,
-                    colour_filter: str | None = None, split: int | None = None, gradient: bool | None = None,
-                    frames: int = 1):
-        """A function that draws one frame of ``view`` and returns its milliseconds (draw +
+    def frame_timer(self, view, mode, estimator=None, *, spp: int = 256, seed: int = 0, frames: int = 1):
+        """A function that draws one frame of ``view`` with ``estimator`` (default the
+        pattern's; :meth:`settings`) and returns its milliseconds (draw +
         ``ctx.finish()`` + readback: llvmpipe may skip a draw nobody reads). Benchmarks
         interleave the timers of the settings they compare, so that a slow spell of a
         shared machine hits them all alike. ``frames``: the temporal mode's passes (1: the
         cost of one frame of a TAA accumulation)."""
-        draw, fbo, w, h = self._frame(view, mode_id(mode), probes=probes, max_aniso=max_aniso,
-                                      mixture=mixture, spp=spp, seed=seed, colour_filter=colour_filter,
-                                      split=split, gradient=gradient, frames=frames)
+        draw, fbo, w, h = self._frame(view, mode_id(mode), self.settings(estimator), spp=spp, seed=seed,
+                                      frames=frames)
 
         def timed() -> float:
             t0 = time.perf_counter()
@@ -232,10 +234,10 @@ class GPURenderer:
             return (time.perf_counter() - t0) * 1000.0
         return timed
 
-    def time_frames(self, view, mode, *, frames: int = 20, warmup: int = 3, **kw) -> list[float]:
+    def time_frames(self, view, mode, estimator=None, *, frames: int = 20, warmup: int = 3, **kw) -> list[float]:
         """Milliseconds per frame of ``frames`` frames after ``warmup`` untimed ones
-        (:meth:`frame_timer`; ``kw`` as there)."""
-        timed = self.frame_timer(view, mode, **kw)
+        (:meth:`frame_timer`; ``estimator`` and ``kw`` as there)."""
+        timed = self.frame_timer(view, mode, estimator, **kw)
         for _ in range(int(warmup)):
             timed()
         return [timed() for _ in range(int(frames))]

@@ -6,10 +6,9 @@ import numpy as np
 
 from ..core.conventions import SKY
 from ..core.noise import seed_mix
-from ..core.settings import check_probes
 from ..errors import MicropatternsError
 from ..shading.cpu import check_field
-from ..shading.lean import DEFAULT_MAX_ANISO, DEFAULT_PROBES, MODE_IDS, Lighting, check_mode
+from ..shading.lean import MODE_IDS, SHADING_DEFAULT, Lighting, check_mode
 from .context import build_program
 from .renderer import MAX_REFERENCE_SPP, GPURenderer
 from .uniforms import set_uniforms, view_uniforms
@@ -42,9 +41,11 @@ class ShadingRenderer(GPURenderer):
             self._programs[key] = (prog, self.ctx.vertex_array(prog, []))
         return self._programs[key]
 
-    def render(self, view, mode: str, lighting: Lighting = Lighting(), *, probes: int = DEFAULT_PROBES,
-               max_aniso: int = DEFAULT_MAX_ANISO, mixture: bool = True, spp: int | None = 256, seed: int = 0) -> np.ndarray:
-        """``(H, W, 3)`` float32 linear RGB, rows top to bottom (as :func:`render_shading_cpu`).
+    def render(self, view, mode: str, lighting: Lighting = Lighting(), *, estimator=None, probes: int | None = None,
+               max_aniso: int | None = None, mixture: bool | None = None, spp: int | None = 256,
+               seed: int = 0) -> np.ndarray:
+        """``(H, W, 3)`` float32 linear RGB, rows top to bottom (as :func:`render_shading_cpu`,
+        whose estimator settings these are).
         ``reference`` takes ``spp ≤ 1024`` (rounded to n²) in one pass, jittered by PCG2D, not
         numpy: it agrees with the CPU's within Monte-Carlo noise, not sample for sample."""
         import moderngl
@@ -52,11 +53,12 @@ class ShadingRenderer(GPURenderer):
 
         check_field(self.gpu.pattern.field)
         mode = check_mode(mode)
-        probes, max_aniso = check_probes(probes, max_aniso)
+        s = (SHADING_DEFAULT if estimator is None else estimator).with_(probes=probes, max_aniso=max_aniso,
+                                                                        mixture=mixture)
         n = max(1, int(round(np.sqrt(256 if spp is None else spp))))
         if n * n > MAX_REFERENCE_SPP:
             raise MicropatternsError(f"spp {spp} is too many for the GPU reference: at most {MAX_REFERENCE_SPP}")
-        prog, vao = self.shading_program(mode, mixture)
+        prog, vao = self.shading_program(mode, s.mixture)
         w, h = int(view.width), int(view.height)
         fbo = self._target(w, h)
         fbo.use()
@@ -65,7 +67,7 @@ class ShadingRenderer(GPURenderer):
         self.gpu.bind(prog)
         set_uniforms(prog, view_uniforms(view))
         set_uniforms(prog, lighting.uniforms())
-        set_uniforms(prog, {"mp_sky": tuple(float(c) for c in SKY), "mp_probes": probes, "mp_max_aniso": max_aniso,
+        set_uniforms(prog, {"mp_sky": tuple(float(c) for c in SKY), "mp_probes": s.probes, "mp_max_aniso": s.max_aniso,
                             "mp_ref_n": n, "mp_ref_seed": seed_mix(seed)})
         vao.render(moderngl.TRIANGLES, vertices=3)
         return np.ascontiguousarray(self._read(fbo, w, h)[..., :3])

@@ -66,15 +66,15 @@ class GaborPattern(Pattern):
 
     ``sample``, ``colour``, ``colour_of_moments`` and ``reference`` are the image
     pattern's; ``naive`` and ``filtered`` read the closed-form moments instead of
-    pyramids (no probes). ``colour_filter``: ``"diagonal"`` (default, as the image
-    patterns) or ``"correlated"`` (the Re/Im covariance too: 3–13 % less error with the
+    pyramids (no probes). Its estimator's ``colour_filter``: ``"diagonal"`` (default, as the
+    image patterns) or ``"correlated"`` (the Re/Im covariance too: 3–13 % less error with the
     quadrant mixture, 35–45 % more GPU time; docs/phasor.md).
     """
 
-    def __init__(self, field: GaborField, cmap, *, colour_filter: str = "diagonal", **kw):
-        super().__init__(field, phasor_colormap(cmap), colour_filter=colour_filter, **kw)
+    def __init__(self, field: GaborField, cmap, **kw):
+        super().__init__(field, phasor_colormap(cmap), **kw)
 
-    def naive(self, uv, duv_dx, duv_dy, **_estimator_settings):
+    def naive(self, uv, duv_dx, duv_dy, _estimator=None, **_estimator_settings):
         """C(μ): the colour map of the closed-form footprint mean."""
         mean, _ = self.field.moments(uv, duv_dx, duv_dy)
         return self.colour(mean)
@@ -85,16 +85,18 @@ class GaborPattern(Pattern):
         z = np.zeros(np.shape(uv)[:2] + (2,))
         return z, z.copy()
 
-    def filtered(self, uv, duv_dx, duv_dy, *, mixture: bool = True, colour_filter: str | None = None,
-                 **_estimator_settings):
+    def filtered(self, uv, duv_dx, duv_dy, estimator=None, *, mixture: bool | None = None,
+                 colour_filter: str | None = None, **_estimator_settings):
         """The filtered colour, ``(..., 3)`` linear RGB: the average of S over the four
-        quadrants' closed-form moments (:func:`footprint_mixture`), or with
-        ``mixture=False`` S(μ, Σ) of the whole footprint's."""
-        if not mixture:
+        quadrants' closed-form moments (:func:`footprint_mixture`), or without the mixture
+        S(μ, Σ) of the whole footprint's (``estimator``, default the pattern's, with the
+        ``mixture`` and ``colour_filter`` given)."""
+        s = (self.estimator if estimator is None else estimator).with_(mixture=mixture, colour_filter=colour_filter)
+        if not s.mixture:
             mean, cov = self.field.moments(uv, duv_dx, duv_dy)
-            return self.colour_of_moments(mean, cov, colour_filter)
+            return self.colour_of_moments(mean, cov, s.colour_filter)
         mean, cov = footprint_mixture(self.field.noise, uv, duv_dx, duv_dy)
-        return self.colour_of_moments(mean, cov, colour_filter).mean(axis=-2)
+        return self.colour_of_moments(mean, cov, s.colour_filter).mean(axis=-2)
 
 
 

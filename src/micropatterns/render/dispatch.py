@@ -28,8 +28,8 @@ from ..gl.renderer import GPURenderer
 from ..io.progress import add_work
 
 
-def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int | None = None,
-               mixture: bool = True, spp: int = 256, seed: int = 0,
+def render_cpu(pattern, view, mode, *, estimator=None, probes: int | None = None, max_aniso: int | None = None,
+               mixture: bool | None = None, spp: int = 256, seed: int = 0,
                colour_filter: str | None = None, split: int | None = None, gradient: bool | None = None,
                progress=None, frames: int = DEFAULT_FRAMES, first_frame: int = 0) -> np.ndarray:
     """Render ``view`` of ``pattern`` on the CPU: ``(H, W, 3)`` float32 linear RGB.
@@ -40,6 +40,9 @@ def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int
     view : PerspectiveView or SweepView
     mode : str or int
         See the module docstring.
+    estimator : EstimatorSettings, optional
+        The settings of every mode (default: the pattern's), with the overrides below that
+        are given; resolved here once.
     probes, max_aniso : int, optional
         Estimator settings of ``naive`` and ``filtered`` (default: the pattern's).
     mixture : bool
@@ -61,6 +64,9 @@ def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int
     """
 
     m = mode_id(mode)
+    s = (pattern.estimator if estimator is None else estimator).with_(
+        probes=probes, max_aniso=max_aniso, mixture=mixture, colour_filter=colour_filter, split=split,
+        gradient=gradient)
     uv, dx, dy, valid = view.footprints()
     out = np.empty(uv.shape[:2] + (3,), dtype=np.float64)
     out[...] = SKY
@@ -75,27 +81,21 @@ def render_cpu(pattern, view, mode, *, probes: int | None = None, max_aniso: int
     elif n and m == RenderMode.TEMPORAL:
         # The GPU's pixels: window coordinates, as gl_FragCoord.
         pixel = window_pixels(*uv.shape[:2])[valid]
-        out[valid] = temporal_average(pattern, u, a, b, pixel, frames, first=first_frame, max_aniso=max_aniso,
-                                      colour_filter=colour_filter, seed=seed)
+        out[valid] = temporal_average(pattern, u, a, b, pixel, frames, first=first_frame, estimator=s, seed=seed)
         if tick is not None:
             tick(n)
     elif n:
-        s = pattern.estimator.with_(probes=probes, max_aniso=max_aniso, mixture=mixture,
-                                    colour_filter=colour_filter, split=split, gradient=gradient)
         grads = ()
         if m == RenderMode.FILTERED and s.gradient:
-            gx, gy = pattern.image_derivatives(uv, dx, dy, valid, probes=s.probes, max_aniso=s.max_aniso,
-                                               split=s.split)
+            gx, gy = pattern.image_derivatives(uv, dx, dy, valid, estimator=s)
             grads = (gx[valid], gy[valid])
 
         def shade(u, a, b, *g):
             if m == RenderMode.UNFILTERED:
                 return pattern.sample(u)
             if m == RenderMode.NAIVE:
-                return pattern.naive(u, a, b, probes=s.probes, max_aniso=s.max_aniso, split=s.split)
-            return pattern.filtered(u, a, b, probes=s.probes, max_aniso=s.max_aniso, mixture=s.mixture,
-                                    colour_filter=s.colour_filter, split=s.split, gradient=s.gradient,
-                                    derivatives=g if g else "points")
+                return pattern.naive(u, a, b, s)
+            return pattern.filtered(u, a, b, s, derivatives=g if g else "points")
 
         # Every mode is per pixel, so slices give the same image; each slice still spans
         # many of batch's chunks, so all cores stay busy. Without a bar: one call.
@@ -124,8 +124,8 @@ def render(pattern, view, mode, backend: str = "gpu", **kw) -> np.ndarray:
     """Render ``view`` of ``pattern`` with ``backend`` (``"gpu"`` or ``"cpu"``).
 
     ``kw`` are the settings of :func:`render_cpu` / :meth:`GPURenderer.render`
-    (``probes``, ``max_aniso``, ``mixture``, ``colour_filter``, ``split``, ``gradient``, ``spp``, ``seed``,
-    ``progress``). Returns ``(H, W, 3)``
+    (``estimator`` and its overrides ``probes``, ``max_aniso``, ``mixture``, ``colour_filter``, ``split``,
+    ``gradient``; ``spp``, ``seed``, ``progress``). Returns ``(H, W, 3)``
     float32 linear RGB, rows top to bottom.
     """
     if mode_id(mode) == RenderMode.TEMPORAL and not hasattr(pattern.field, "pyramid"):

@@ -9,10 +9,9 @@ from ..core.conventions import SKY
 from ..core.estimate import over_footprints
 from ..core.metrics import srgb8
 from ..core.reference import footprint_samples
-from ..core.settings import check_probes
 from ..errors import MicropatternsError
 from ..scene import PerspectiveView
-from .lean import DEFAULT_MAX_ANISO, DEFAULT_PROBES, Lighting, check_mode, shade_moments, shade_values
+from .lean import SHADING_DEFAULT, Lighting, check_mode, shade_moments, shade_values
 
 # ----------------------------------------------------------------------------- footprints
 
@@ -53,9 +52,9 @@ def check_field(field) -> None:
         )
 
 
-def shade_probes(field, uv, dx, dy, view_dir, mode: str, lighting: Lighting, *,
-                 probes: int = DEFAULT_PROBES, max_aniso: int = DEFAULT_MAX_ANISO) -> np.ndarray:
-    """lean / lean-diag as a mixture: the average over each footprint's probes of the radiance
+def shade_probes(field, uv, dx, dy, view_dir, mode: str, lighting: Lighting, settings) -> np.ndarray:
+    """lean / lean-diag as a mixture: the average over each footprint's probes (laid out by
+    ``settings``, an :class:`~micropatterns.core.settings.EstimatorSettings`) of the radiance
     of the probe's own slope Gaussian (eq. 51, 54, 58 per probe). ``(n,)``.
 
     One Gaussian fitted to a whole footprint (``mixture=False``) misses the shape of its slope
@@ -69,31 +68,29 @@ def shade_probes(field, uv, dx, dy, view_dir, mode: str, lighting: Lighting, *,
     def per_probe(means, covs, view):
         return shade_moments(means, covs, view[:, None, :], mean, lighting, mode).mean(axis=-1)
 
-    return map_points(lambda a, b, c, v: over_footprints(pyr, geom, a, b, c, per_probe, probes=probes,
-                                                         max_aniso=max_aniso, extra=(v,)),
+    return map_points(lambda a, b, c, v: over_footprints(pyr, geom, a, b, c, per_probe, settings, extra=(v,)),
                       uv, dx, dy, np.ascontiguousarray(np.broadcast_to(view_dir, uv.shape[:-1] + (3,))))
 
 
-def shade_footprints(field, uv, dx, dy, view_dir, mode: str, lighting: Lighting, *,
-                     probes: int = DEFAULT_PROBES, max_aniso: int = DEFAULT_MAX_ANISO, mixture: bool = True,
+def shade_footprints(field, uv, dx, dy, view_dir, mode: str, lighting: Lighting, settings=SHADING_DEFAULT, *,
                      spp: int | None = None, seed: int = 0) -> np.ndarray:
     """Radiance ``(n,)`` of footprints ``(n, 2)`` seen from ``view_dir (n, 3)`` in one mode.
 
-    ``mixture``: lean and lean-diag average over the probes (:func:`shade_probes`), or use
-    the footprint's collapsed moments (eq. 52, 55, 56; one Gaussian). ``mean`` always uses
-    the collapsed mean slope.
+    ``settings`` (an :class:`~micropatterns.core.settings.EstimatorSettings`): its probes and
+    anisotropy cap, and its ``mixture``: lean and lean-diag average over the probes
+    (:func:`shade_probes`), or use the footprint's collapsed moments (eq. 52, 55, 56; one
+    Gaussian). ``mean`` always uses the collapsed mean slope.
     """
 
     check_field(field)
     mode = check_mode(mode)
-    probes, max_aniso = check_probes(probes, max_aniso)
     if mode == "unfiltered":
         return shade_values(field.sample(uv), view_dir, field.mean, lighting)
     if mode == "reference":
         return reference_radiance(field, uv, dx, dy, view_dir, lighting, spp, seed=seed)
-    if mixture and mode != "mean":
-        return shade_probes(field, uv, dx, dy, view_dir, mode, lighting, probes=probes, max_aniso=max_aniso)
-    mean, cov = field.moments(uv, dx, dy, probes=probes, max_aniso=max_aniso)
+    if settings.mixture and mode != "mean":
+        return shade_probes(field, uv, dx, dy, view_dir, mode, lighting, settings)
+    mean, cov = field.moments(uv, dx, dy, estimator=settings)
     return shade_moments(mean, cov, view_dir, field.mean, lighting, mode)
 
 
@@ -106,22 +103,25 @@ def to_image(radiance: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return out.astype(np.float32)
 
 
-def render_shading_cpu(field, view, mode: str, lighting: Lighting = Lighting(), *,
-                       probes: int = DEFAULT_PROBES, max_aniso: int = DEFAULT_MAX_ANISO, mixture: bool = True,
+def render_shading_cpu(field, view, mode: str, lighting: Lighting = Lighting(), *, estimator=None,
+                       probes: int | None = None, max_aniso: int | None = None, mixture: bool | None = None,
                        spp: int | None = 256, seed: int = 0) -> np.ndarray:
     """Render ``view`` of the shaded plane on the CPU: ``(H, W, 3)`` float32 linear RGB.
 
     ``spp`` (samples per pixel of ``reference``; None: :func:`~micropatterns.reference.
-    default_spp`) and ``seed`` drive the reference; ``probes``/``max_aniso`` the estimator;
-    ``mixture`` as in :func:`shade_footprints`.
+    default_spp`) and ``seed`` drive the reference; ``estimator`` (default
+    :data:`~micropatterns.shading.lean.SHADING_DEFAULT`) with the ``probes``, ``max_aniso`` and
+    ``mixture`` given, resolved here once, the estimate (:func:`shade_footprints`).
     """
+    s = (SHADING_DEFAULT if estimator is None else estimator).with_(probes=probes, max_aniso=max_aniso,
+                                                                    mixture=mixture)
     check_field(field)
     uv, dx, dy, valid = view.footprints()
     u, a, b = uv[valid], dx[valid], dy[valid]
     rad = np.empty(0)
     if u.shape[0]:
-        rad = shade_footprints(field, u, a, b, view_directions(view, u, lighting), mode, lighting,
-                               probes=probes, max_aniso=max_aniso, mixture=mixture, spp=spp, seed=seed)
+        rad = shade_footprints(field, u, a, b, view_directions(view, u, lighting), mode, lighting, s,
+                               spp=spp, seed=seed)
     return to_image(rad, valid)
 
 

@@ -47,7 +47,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..core.conventions import GPU_DEFAULT
+from ..core.settings import REALTIME, EstimatorSettings
 from ..errors import MicropatternsError
 
 MODES = ("unfiltered", "mean", "lean-diag", "lean", "reference")
@@ -57,9 +57,9 @@ FILTERS = ("unfiltered", "mean", "lean-diag", "lean")
 MODE_IDS = {m: i for i, m in enumerate(MODES)}
 #: Filter names only shading has (``render --filter``).
 SHADING_ONLY = ("mean", "lean-diag", "lean")
-#: Estimator settings when none are given: the renderer's quality setting, as for colour.
-DEFAULT_PROBES = GPU_DEFAULT["probes"]
-DEFAULT_MAX_ANISO = GPU_DEFAULT["max_aniso"]
+#: Estimator settings when none are given: the real-time probes and anisotropy cap, as for
+#: colour, without its split and gradient floor (shading.frag has neither).
+SHADING_DEFAULT = EstimatorSettings(probes=REALTIME.probes, max_aniso=REALTIME.max_aniso)
 
 
 def _unit(v) -> tuple:

@@ -15,6 +15,7 @@ import numpy as np
 from PIL import Image
 
 from ..core.colormap import linear_to_srgb
+from ..core.settings import REALTIME
 from ..design.build import design_colormap, design_examples, design_pattern, input_names
 from ..design.palette import palette_keys, palette_stops
 from ..design.spec import Design, parse_design
@@ -66,9 +67,8 @@ def _store(cache: Cache, pid: str, design: Design, settings: dict) -> None:
     cache.progress.set_postfix_str("generating the noises")
     examples = design_examples(design)
     cache.progress.set_postfix_str("building the pattern (moments, colour table)")
-    pattern = design_pattern(design, examples, form=settings["form"])
     # What `micropatterns bake` records: the real-time estimator and the inputs' names.
-    pattern.estimator = pattern.estimator.realtime()
+    pattern = design_pattern(design, examples, form=settings["form"], estimator=REALTIME)
     noises, cmap_name = input_names(design)
     # The panel shows 84 px pictures and their histograms: 256² at most is plenty, and a
     # 512² PNG each would be a fifth of the re-bake.

@@ -6,10 +6,10 @@ import numpy as np
 
 from ..core.colorfilter import SigmaAxis
 from ..core.colormap import PROFILES
-from ..core.conventions import GPU_DEFAULT, SKY, USER_MODES, RenderMode
+from ..core.conventions import SKY, USER_MODES, RenderMode
 from ..core.correlated import FILTERS
 from ..core.noise import seed_mix
-from ..core.settings import EstimatorSettings
+from ..core.settings import REALTIME
 from ..core.temporal import ACCUMULATION_WINDOW
 from ..design import spec
 from ..gl.glsl import manifest_defines, shader_source
@@ -39,7 +39,7 @@ def plane_defines(manifest: dict, mode: int, correlated: bool = False) -> dict:
         "MP_CORRELATED": int(bool(correlated)),
         "MP_SCREEN_DERIVATIVES": 0,
         # The real-time estimator's compile-time switches (its gradient floor) in the filtered mode.
-        **(EstimatorSettings(**GPU_DEFAULT).defines() if int(mode) == RenderMode.FILTERED else {"MP_GRADIENT": 0}),
+        **(REALTIME.defines() if int(mode) == RenderMode.FILTERED else {"MP_GRADIENT": 0}),
     }
 
 
@@ -108,8 +108,7 @@ def config(initial: dict | None = None, lighting=None) -> dict:
                      for name, v in (lighting or Lighting()).uniforms().items()},
         "sky": [float(x) for x in SKY],
         "far": float(PerspectiveView.far),
-        "defaults": {"probes": int(GPU_DEFAULT["probes"]), "max_aniso": int(GPU_DEFAULT["max_aniso"]),
-                     "split": int(GPU_DEFAULT["split"]),
+        "defaults": {"probes": REALTIME.probes, "max_aniso": REALTIME.max_aniso, "split": REALTIME.split,
                      "camera": "oblique", "mode": "filtered", "scale": 1.0, "spp": 64,
                      "colour_filter": "diagonal", "shading": "colour", "shading_left": "lean",
                      "shading_right": "mean"},

@@ -39,7 +39,7 @@ const MANIFEST = "@MANIFEST@";
 const HERE = new URL('../', import.meta.url);
 // Estimator overrides a user may set (the include's OVERRIDES; see its header). Not
 // MP_NO_DERIVATIVES: the material and the chunk are fragment code and take dFdx themselves.
-const OVERRIDES = ['MP_PROBES', 'MP_MAX_ANISO', 'MP_SPLIT', 'MP_GRADIENT'];
+const OVERRIDES = @OVERRIDES@;
 // The include's entry points, over the footprint of mp_three_footprint (unfiltered needs none).
 const ENTRIES = { filtered: 'mp_filtered_grad(uv, dx, dy)', naive: 'mp_naive_grad(uv, dx, dy)',
                   unfiltered: 'mp_unfiltered(uv)' };
