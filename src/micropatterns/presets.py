@@ -11,7 +11,7 @@ from typing import Callable
 
 import numpy as np
 
-from .core.colormap import Colormap, builtin
+from .core.colormap import PROFILES, Colormap, builtin
 from .core.example import SECOND_SEED, gabor_pair, spectral_noise
 from .core.field import NoiseField
 from .core.pattern import Pattern
@@ -71,7 +71,7 @@ PRESETS: dict[str, Preset] = {p.name: p for p in [
     Preset("bark", "2D: two oriented anisotropic noises through stripes (bark, sediment)", _two("stripes", 6.0, 9.0, "oriented", 1.2)),
 ] + [
     Preset(f"phasor-{p}", f"2D: complex Gabor pair (Re, Im) through a {p} profile of atan2 (phasor waves)", _phasor(p))
-    for p in ("sine", "square", "saw", "triangle", "sand")
+    for p in PROFILES
 ] + [
     # Slope presets (normal-map filtering, docs/shading.md): two noises that are the slopes
     # of one height, correlated through the ridges' orientation.

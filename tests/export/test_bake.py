@@ -110,7 +110,7 @@ def test_raw_form_names_its_channels():
 
 def test_round_trip_float32_is_exact(pattern, tmp_path):
     m, blobs = bake_arrays(pattern)
-    out = write_bake(pattern, tmp_path / "b", dtype="float32", inputs=["test"], settings=FULL)
+    out = write_bake(pattern, tmp_path / "b", dtype="float32", inputs=["test"], settings=FULL).path
     lm, lb = load_bake(out)
     assert list(lb) == list(blobs)
     for name, a in blobs.items():
@@ -129,7 +129,7 @@ def test_round_trip_float32_is_exact(pattern, tmp_path):
 
 def test_round_trip_float16_within_half_precision(pattern, tmp_path):
     _, blobs = bake_arrays(pattern)
-    lm, lb = load_bake(write_bake(pattern, tmp_path / "b", settings=FULL))
+    lm, lb = load_bake(write_bake(pattern, tmp_path / "b", settings=FULL).path)
     assert lm["dtype"] == "float16" and all(e["dtype"] == "float16" for e in lm["files"].values())
     for name, a in blobs.items():
         np.testing.assert_array_equal(lb[name], a.astype(np.float16).astype(np.float32))
@@ -137,7 +137,7 @@ def test_round_trip_float16_within_half_precision(pattern, tmp_path):
 
 
 def test_manifest_is_sorted_and_indented(camo, tmp_path):
-    out = write_bake(camo, tmp_path / "b", settings=FULL)
+    out = write_bake(camo, tmp_path / "b", settings=FULL).path
     text = (out / "manifest.json").read_text()
     m = json.loads(text)
     assert text == json.dumps(m, sort_keys=True, indent=2) + "\n"
@@ -155,7 +155,7 @@ def test_float16_overflow_is_one_clear_error(tmp_path):
         write_bake(p, tmp_path / "b", dtype="float16", settings=FULL)
     assert "\n" not in str(e.value)
     assert not (tmp_path / "b").exists() and _siblings(tmp_path / "b") == []
-    load_bake(write_bake(p, tmp_path / "b", dtype="float32", settings=FULL))
+    load_bake(write_bake(p, tmp_path / "b", dtype="float32", settings=FULL).path)
 
 
 def test_bad_dtype(camo, tmp_path):
@@ -167,9 +167,9 @@ def test_bad_dtype(camo, tmp_path):
 
 @pytest.mark.parametrize("dtype", ["float16", "float32"])
 def test_bakes_are_byte_identical(camo, tmp_path, dtype):
-    a = write_bake(camo, tmp_path / "one", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"}, settings=FULL)
+    a = write_bake(camo, tmp_path / "one", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"}, settings=FULL).path
     again = load_preset("camo", 64)
-    b = write_bake(again, tmp_path / "two" / "nested", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"}, settings=FULL)
+    b = write_bake(again, tmp_path / "two" / "nested", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"}, settings=FULL).path
     fa, fb = _files(a), _files(b)
     # .bin per level (moments, covariance) + table, 3 KTX2, manifest, 2 GLSL includes, example page,
     # three.js module, .bin decoder, the output marker (its listing has no date: identical too)
@@ -177,8 +177,8 @@ def test_bakes_are_byte_identical(camo, tmp_path, dtype):
 
 
 def test_other_seed_other_bake(tmp_path):
-    a = _files(write_bake(load_preset("green", 16, seed=1), tmp_path / "a", settings=FULL))
-    b = _files(write_bake(load_preset("green", 16, seed=2), tmp_path / "b", settings=FULL))
+    a = _files(write_bake(load_preset("green", 16, seed=1), tmp_path / "a", settings=FULL).path)
+    b = _files(write_bake(load_preset("green", 16, seed=2), tmp_path / "b", settings=FULL).path)
     assert a["manifest.json"] != b["manifest.json"]
 
 
@@ -206,7 +206,7 @@ def test_failed_bake_leaves_nothing(camo, tmp_path, monkeypatch, exc):
 
 
 def test_failed_bake_keeps_the_previous_one(camo, tmp_path, monkeypatch):
-    out = write_bake(camo, tmp_path / "b", settings=FULL)
+    out = write_bake(camo, tmp_path / "b", settings=FULL).path
     before = _files(out)
 
     def failing(path, data):
@@ -227,7 +227,7 @@ def _one_line_error(path, match, **kw):
 
 
 def test_load_bake_rejects_damage(green, tmp_path):
-    out = write_bake(green, tmp_path / "b", settings=FULL)
+    out = write_bake(green, tmp_path / "b", settings=FULL).path
     _one_line_error(tmp_path / "nowhere", "not a directory")
     _one_line_error(tmp_path, "no manifest.json")
 
@@ -347,7 +347,7 @@ def _check_texture(info, entries, blobs, encoded, dtype, colour, channels_key):
                                          ("green", "float16"), ("green", "float32")])
 def test_ktx2_read_by_ktx_parse(which, dtype, camo, green, tmp_path, ktx_parse):
     p = {"camo": camo, "green": green}[which]
-    out = write_bake(p, tmp_path / "b", dtype=dtype, settings=FULL)
+    out = write_bake(p, tmp_path / "b", dtype=dtype, settings=FULL).path
     m, blobs, encoded = bake._bake(p, FULL.with_dtype(dtype))
     k = m["channels"]
     names = ["moments.ktx2", "colour_table.ktx2"] + (["covariance.ktx2"] if k == 2 else [])
@@ -373,7 +373,7 @@ def test_ktx2_zlib_and_srgb8_read_by_ktx_parse(camo, tmp_path, ktx_parse):
     from micropatterns.export.encodings import DEFAULT, encode_texels
 
     settings = DEFAULT.with_(formats=("ktx2",), table="srgb8")
-    out = write_bake(camo, tmp_path / "b", settings=settings)
+    out = write_bake(camo, tmp_path / "b", settings=settings).path
     m, blobs, _ = bake._bake(camo, settings)
     got = ktx_parse([out / "moments.ktx2", out / "colour_table.ktx2"])
     mom, tab = got[str(out / "moments.ktx2")], got[str(out / "colour_table.ktx2")]

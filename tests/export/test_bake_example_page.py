@@ -51,7 +51,7 @@ def _open(browser, url: str):
 def test_example_page_matches_the_renderer(browser, serve, tmp_path, preset, dtype, camera, colour_filter,
                                            scale, probes):
     pattern = load_preset(preset, 64, estimator=EstimatorSettings(colour_filter=colour_filter))
-    out = write_bake(pattern, tmp_path / "bake", dtype=dtype)
+    out = write_bake(pattern, tmp_path / "bake", dtype=dtype).path
     view = make_view(camera, 160, 120, side=pattern.field.side, scale=scale)
     err, res = _open(browser, f"{serve(out)}/example/index.html?{_query(view, probes)}")
     assert err is None, f"the example page failed: {err}"
@@ -77,14 +77,14 @@ def test_example_page_matches_the_renderer(browser, serve, tmp_path, preset, dty
 def test_example_page_reports_a_missing_bake(browser, serve, tmp_path):
     root = tmp_path / "empty"
     (root / "example").mkdir(parents=True)
-    src = write_bake(load_preset("green", 16), tmp_path / "bake") / "example" / "index.html"
+    src = write_bake(load_preset("green", 16), tmp_path / "bake").path / "example" / "index.html"
     shutil.copy(src, root / "example" / "index.html")
     err, res = _open(browser, f"{serve(root)}/example/index.html")
     assert res is None and err is not None and "manifest.json" in err and "404" in err
 
 
 def test_example_page_rejects_a_bad_query(browser, serve, tmp_path):
-    base = serve(write_bake(load_preset("green", 16), tmp_path / "bake"))
+    base = serve(write_bake(load_preset("green", 16), tmp_path / "bake").path)
     for query, words in (("eye=0,zero,1", "eye"), ("filter=blurred", "filter")):
         err, res = _open(browser, f"{base}/example/index.html?{query}")
         assert res is None and err is not None and words in err, (query, err)
@@ -97,7 +97,7 @@ def test_example_page_matches_the_viewer(browser, serve, tmp_path):
     from micropatterns.viewer import cache as viewer_cache, server as viewer_server
 
     pattern = load_preset("camo", 128)
-    out = write_bake(pattern, tmp_path / "bake", dtype="float16")
+    out = write_bake(pattern, tmp_path / "bake", dtype="float16").path
     size, probes, aniso = 192, 2, int(pattern.max_aniso)
     v = make_view("oblique", size, size, side=pattern.field.side)
     err, res = _open(browser, f"{serve(out)}/example/index.html?{_query(v, probes)}")
@@ -126,7 +126,7 @@ def test_example_page_matches_the_viewer(browser, serve, tmp_path):
 def test_example_page_from_a_file_says_how_to_serve_it(browser, tmp_path):
     """Opened from file:// (a double click), where fetch() fails: the page tells the user, at
     the top of the page, the command that serves the bake and the URL to open."""
-    out = write_bake(load_preset("green", 16), tmp_path / "bake")
+    out = write_bake(load_preset("green", 16), tmp_path / "bake").path
     page = browser.new_page(viewport={"width": 800, "height": 600})
     try:
         page.goto((out / "example" / "index.html").as_uri())
@@ -145,7 +145,7 @@ def test_example_page_from_a_file_says_how_to_serve_it(browser, tmp_path):
 def test_example_page_says_when_no_server_answers(browser, serve, tmp_path):
     """Served, but a file's request gets no answer at all (the server stopped): not a bare
     "Failed to fetch" but which file, and how to serve the bake."""
-    url = f"{serve(write_bake(load_preset('green', 16), tmp_path / 'bake'))}/example/index.html?size=32,24"
+    url = f"{serve(write_bake(load_preset('green', 16), tmp_path / 'bake').path)}/example/index.html?size=32,24"
     page = browser.new_page()
     try:
         page.route("**/manifest.json", lambda route: route.abort())
@@ -161,7 +161,7 @@ def test_example_page_default_view_shows_the_horizon_and_orbits(browser, serve, 
     """The default camera (no camera in the query) grazes the plane: sky in the top rows,
     the pattern below the horizon. A mouse drag orbits (the camera turns, the image changes),
     the wheel zooms."""
-    out = write_bake(load_preset("camo", 32), tmp_path / "bake", dtype="float16")
+    out = write_bake(load_preset("camo", 32), tmp_path / "bake", dtype="float16").path
     W, H = 96, 64
     page = browser.new_page(viewport={"width": 400, "height": 300})
     try:

@@ -184,7 +184,7 @@ def test_include_renders_like_the_library(ctx, which, camo, green):
 
 
 def test_bake_dir_holds_both_includes(camo, tmp_path):
-    out = write_bake(camo, tmp_path / "b")
+    out = write_bake(camo, tmp_path / "b").path
     manifest, _ = load_bake(out)
     assert manifest["shaders"]["glsl"] == "micropatterns.glsl"
     assert manifest["shaders"]["targets"] == ["glsl", "es300"]

@@ -114,7 +114,7 @@ def test_settings_refuse_bad_values(kw, words):
 @pytest.mark.parametrize("name", sorted(ENCODINGS))
 def test_every_encoding_reads_back_against_float32(camo, tmp_path, name):
     settings = ENCODINGS[name]
-    out = write_bake(camo, tmp_path / "b", settings=settings)
+    out = write_bake(camo, tmp_path / "b", settings=settings).path
     m, blobs = load_bake(out)
     ref = _reference(camo, settings)
     assert m["encodings"] == settings.record()
@@ -147,7 +147,7 @@ def test_every_encoding_reads_back_against_float32(camo, tmp_path, name):
 def test_viewer_refuses_a_ktx2_only_bake(camo, tmp_path):
     from micropatterns.viewer.cache import Cache
 
-    out = write_bake(camo, tmp_path / "k", settings=ENCODINGS["ktx2"])
+    out = write_bake(camo, tmp_path / "k", settings=ENCODINGS["ktx2"]).path
     with pytest.raises(MicropatternsError, match="KTX2 textures only.*--formats bin") as e:
         Cache(tmp_path / "cache").add_bake(out)
     assert "\n" not in str(e.value)
@@ -155,11 +155,11 @@ def test_viewer_refuses_a_ktx2_only_bake(camo, tmp_path):
 
 def test_correlated_bakes_keep_the_covariance(tmp_path):
     p = load_preset("camo", 16, estimator=EstimatorSettings(colour_filter="correlated"))
-    m, blobs = load_bake(write_bake(p, tmp_path / "c"))
+    m, blobs = load_bake(write_bake(p, tmp_path / "c").path)
     ref = _reference(p, DEFAULT)
     for lv in range(m["levels"]):
         np.testing.assert_allclose(blobs[f"covariance_l{lv}"], ref[f"covariance_l{lv}"], rtol=2.0 ** -11, atol=2.0 ** -24)
-    m2, _ = load_bake(write_bake(load_preset("camo", 16), tmp_path / "a", settings=DEFAULT.with_(covariance="always")))
+    m2, _ = load_bake(write_bake(load_preset("camo", 16), tmp_path / "a", settings=DEFAULT.with_(covariance="always")).path)
     assert "covariance_l0" in m2["files"] and "covariance" in m2["layout"]
 
 
@@ -167,8 +167,8 @@ def test_correlated_bakes_keep_the_covariance(tmp_path):
 def test_render_bake_of_every_encoding_against_float32(tmp_path, name):
     """``render --bake`` (moderngl) of each encoding against the float32 bake's render."""
     pattern = load_preset("camo", 64)
-    want = load_baked_pattern(write_bake(pattern, tmp_path / "f32", settings=FULL.with_dtype("float32")))
-    got = load_baked_pattern(write_bake(pattern, tmp_path / name, settings=ENCODINGS[name]))
+    want = load_baked_pattern(write_bake(pattern, tmp_path / "f32", settings=FULL.with_dtype("float32")).path)
+    got = load_baked_pattern(write_bake(pattern, tmp_path / name, settings=ENCODINGS[name]).path)
     for camera in ("oblique", "grazing"):
         view = make_view(camera, 64, 48, side=64)
         p = psnr_srgb8(render(want, view, "filtered", probes=2), render(got, view, "filtered", probes=2))

@@ -23,7 +23,7 @@ from micropatterns.scene import make_view
 @pytest.mark.parametrize("dtype", ["float32", "float16"])
 def test_round_trip_render(tmp_path, preset, dtype):
     pattern = load_preset(preset, 64)
-    baked = load_baked_pattern(write_bake(pattern, tmp_path / "b", dtype=dtype, settings=FULL))
+    baked = load_baked_pattern(write_bake(pattern, tmp_path / "b", dtype=dtype, settings=FULL).path)
     assert isinstance(baked, BakedPattern)
     for camera in ("oblique", "grazing"):
         view = make_view(camera, 64, 48, side=64)
@@ -39,7 +39,7 @@ def test_round_trip_render(tmp_path, preset, dtype):
 
 def test_round_trip_keeps_the_colour_filter(tmp_path):
     pattern = load_preset("camo", 32, estimator=EstimatorSettings(colour_filter="correlated"))
-    baked = load_baked_pattern(write_bake(pattern, tmp_path / "b", dtype="float32", settings=FULL))
+    baked = load_baked_pattern(write_bake(pattern, tmp_path / "b", dtype="float32", settings=FULL).path)
     assert baked.colour_filter == "correlated"
     view = make_view("oblique", 48, 32, side=32)
     np.testing.assert_array_equal(render(pattern, view, "filtered", probes=2),
@@ -47,7 +47,7 @@ def test_round_trip_keeps_the_colour_filter(tmp_path):
 
 
 def test_a_bake_has_no_cpu_path(tmp_path):
-    baked = load_baked_pattern(write_bake(load_preset("green", 16), tmp_path / "b"))
+    baked = load_baked_pattern(write_bake(load_preset("green", 16), tmp_path / "b").path)
     view = make_view("top", 8, 8, side=16)
     with pytest.raises(MicropatternsError, match="GPU backend only"):
         render(baked, view, "filtered", backend="cpu")

@@ -399,7 +399,7 @@ def test_unknown_target_and_missing_tool_are_one_line(tmp_path, capsys, monkeypa
 
 
 def test_a_bake_without_es300_has_no_example_page(tmp_path):
-    out = write_bake(load_preset("green", 16), tmp_path / "b", targets=("hlsl",), settings=FULL)
+    out = write_bake(load_preset("green", 16), tmp_path / "b", targets=("hlsl",), settings=FULL).path
     manifest, _ = load_bake(out)
     assert manifest["shaders"]["targets"] == ["hlsl"] and "example" not in manifest["shaders"]
     assert (out / INCLUDE_FILES["hlsl"]).is_file() and not (out / "example").exists()

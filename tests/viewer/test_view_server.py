@@ -430,7 +430,7 @@ def test_preset_route(served):
 
 def test_bake_directory_is_served_read_only(tmp_path):
     pattern = load_preset("green", PRESET_SIZE)
-    bake = write_bake(pattern, tmp_path / "mybake")
+    bake = write_bake(pattern, tmp_path / "mybake").path
     before = {p: p.stat().st_mtime_ns for p in bake.iterdir()}
     cache = viewer_cache.Cache(tmp_path / "cache")
     server = viewer_server.ViewerServer(cache, cache.add_bake(bake), port=0).start()
@@ -514,7 +514,7 @@ def _serve(tmp_path, *args):
 
 @pytest.mark.parametrize("form", ["DIR", "--bake DIR"])
 def test_view_command_serves_a_bake(tmp_path, form):
-    bake = write_bake(load_preset("camo", PRESET_SIZE), tmp_path / "b")
+    bake = write_bake(load_preset("camo", PRESET_SIZE), tmp_path / "b").path
     cfg = _serve(tmp_path, *form.replace("DIR", str(bake)).split())
     assert cfg["initial"]["label"] == "bake b" and cfg["initial"]["side"] == PRESET_SIZE
 

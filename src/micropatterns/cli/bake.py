@@ -14,8 +14,6 @@ import it at the top.
 from __future__ import annotations
 
 import argparse
-import json
-from pathlib import Path
 
 from ..core.colorfilter import DEFAULT_FIRST, DEFAULT_KEEP
 from ..core.settings import REALTIME
@@ -38,6 +36,7 @@ from ..export.targets import check_targets, parse_targets
 from ..io.atomic import check_output_directory
 from ..io.progress import progress
 from .options import (
+    PROG,
     _load_pattern,
     _positive_int,
     add_force_argument,
@@ -46,34 +45,32 @@ from .options import (
 )
 from .settings import estimator_settings
 
-_PROG = "micropatterns"
-
 _BAKE_EXAMPLES = f"""\
 Examples:
   # a built-in pattern, float16 textures (the default), into out/bake
-  {_PROG} bake --preset camo
+  {PROG} bake --preset camo
 
   # a smaller preset, float32, a chosen seed and directory
-  {_PROG} bake --preset green --preset-size 256 --seed 7 --dtype float32 -o out/green
+  {PROG} bake --preset green --preset-size 256 --seed 7 --dtype float32 -o out/green
 
   # two noise images and a 2D colour map
-  {_PROG} bake --noise n1.png --noise n2.png --colormap cm.png -o out/mine
+  {PROG} bake --noise n1.png --noise n2.png --colormap cm.png -o out/mine
 
   # one noise through a 1D palette
-  {_PROG} bake --noise noise.png --colormap palette.json -o out/palette
+  {PROG} bake --noise noise.png --colormap palette.json -o out/palette
 
   # a design made in the viewer (its 'download design'): the same bytes as its 'download bake'
-  {_PROG} bake --design design.json -o out/design
+  {PROG} bake --design design.json -o out/design
 
   # every shader target: GLSL, GLSL ES, WGSL (WebGPU) and HLSL (Unity, Unreal, D3D)
-  {_PROG} bake --preset camo --targets {','.join(INCLUDE_FILES)}
+  {PROG} bake --preset camo --targets {','.join(INCLUDE_FILES)}
 
   # the smallest download (float16 moments rounded to 6 mantissa bits), and an engine's KTX2
-  {_PROG} bake --preset camo --web -o out/web
-  {_PROG} bake --preset camo --formats ktx2 -o out/engine
+  {PROG} bake --preset camo --web -o out/web
+  {PROG} bake --preset camo --formats ktx2 -o out/engine
 
   # everything, lossless, as before: KTX2 and .bin, the renderer's own table, uncompressed
-  {_PROG} bake --preset camo --full
+  {PROG} bake --preset camo --full
 
 Writes into DIR (replaced as a whole, only once everything is written); prints each file's
 bytes on disk and on the GPU, and the totals:
@@ -116,7 +113,7 @@ Row 0 of every texture is v low: upload rows in file order, without flipping.
 
   # look at it in a browser, then render it again from its files
   python3 -m http.server -d out/bake 8000      # open http://127.0.0.1:8000/example/
-  {_PROG} render --bake out/bake --camera grazing -o baked.png
+  {PROG} render --bake out/bake --camera grazing -o baked.png
 """
 
 
@@ -213,12 +210,11 @@ def cmd_bake(args) -> None:
         # a line: it is erased if the inputs are bad, so the error stays the only line.
         bar.set_postfix_str("building the pattern")
         pattern, inputs, cmap_name = _load_pattern(args, estimator)
-        out = write_bake(pattern, args.out, progress=bar, force=args.force, targets=targets, settings=settings,
-                         inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
-    manifest = json.loads((Path(out) / MANIFEST).read_text(encoding="utf-8"))
-    for line in size_table(out, manifest):
+        bake = write_bake(pattern, args.out, progress=bar, force=args.force, targets=targets, settings=settings,
+                          inputs={"noise": [str(n) for n in inputs], "colormap": str(cmap_name)})
+    for line in size_table(bake):
         print(line)
-    print(f"wrote {Path(out) / MANIFEST}")
+    print(f"wrote {bake.path / MANIFEST}")
 
 
 #: Options that choose a pattern's inputs: a bake already holds its pattern.

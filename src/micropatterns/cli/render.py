@@ -17,40 +17,38 @@ from ..render.dispatch import render
 from ..scene import CAMERA_NAMES, make_view
 from ..shading.lean import SHADING_ONLY
 from .bake import bake_for_render
-from .options import _load_pattern, _positive_float, _positive_int, add_pattern_arguments, add_quiet_argument
+from .options import PROG, _load_pattern, _positive_float, _positive_int, add_pattern_arguments, add_quiet_argument
 from .phasor import add_phasor_arguments
 from .settings import estimator_settings
 from .shading import add_shading_arguments, load_pattern, render_command
 
-_PROG = "micropatterns"
-
 _RENDER_EXAMPLES = f"""\
 Examples:
   # the camo preset seen at a grazing angle, filtered on the GPU
-  {_PROG} render --preset camo --camera grazing -o grazing.png
+  {PROG} render --preset camo --camera grazing -o grazing.png
 
   # the same view unfiltered, and with the CPU reference path
-  {_PROG} render --preset camo --camera grazing --filter unfiltered -o aliased.png
-  {_PROG} render --preset camo --camera grazing --backend cpu -o cpu.png
+  {PROG} render --preset camo --camera grazing --filter unfiltered -o aliased.png
+  {PROG} render --preset camo --camera grazing --backend cpu -o cpu.png
 
   # your own noises and colour map, a supersampled reference at 256 spp
-  {_PROG} render --noise n1.png --noise n2.png --colormap cm.png --filter reference --spp 256 -o ref.png
+  {PROG} render --noise n1.png --noise n2.png --colormap cm.png --filter reference --spp 256 -o ref.png
 
   # unfiltered / naive / ours / reference side by side, with their errors
-  {_PROG} render --preset camo --camera grazing --size 384x384 --compare -o compare.png
+  {PROG} render --preset camo --camera grazing --size 384x384 --compare -o compare.png
 
   # shiny normal-mapped ridges (the noises as slopes): LEAN filtering, or all modes side by side
-  {_PROG} render --preset ridges --camera grazing --shading specular --filter lean -o lean.png
-  {_PROG} render --preset ridges --camera grazing --shading specular --compare -o shading.png
+  {PROG} render --preset ridges --camera grazing --shading specular --filter lean -o lean.png
+  {PROG} render --preset ridges --camera grazing --shading specular --compare -o shading.png
 
   # a bake (micropatterns bake -o out/bake) rendered from its own files, on the GPU
-  {_PROG} render --bake out/bake --camera grazing -o baked.png
+  {PROG} render --bake out/bake --camera grazing -o baked.png
 
   # procedural phasor noise: Gabor kernels per pixel, closed-form filtering, no texture
-  {_PROG} render --preset phasor-sine --route procedural --camera grazing -o phasor.png
+  {PROG} render --preset phasor-sine --route procedural --camera grazing -o phasor.png
 
   # the orthographic footprint sweep: every pixel covers 16x16 texels
-  {_PROG} render --preset green --camera sweep --footprint 16 --size 256x256 -o sweep.png
+  {PROG} render --preset green --camera sweep --footprint 16 --size 256x256 -o sweep.png
 
 Cameras: top, oblique, grazing (reaches the horizon: footprints from ~1 to thousands of
 texels in one frame), sweep. Output: an sRGB PNG, written atomically.

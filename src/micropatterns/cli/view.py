@@ -23,10 +23,10 @@ from ..export.bake import bake_arrays
 from ..viewer.cache import DEFAULT_CACHE_BYTES, Cache, _bake_inputs, _pictures, default_cache_dir
 from ..viewer.designs import bake_design
 from ..viewer.server import ViewerServer
-from .options import _int_at_least, _load_pattern, add_pattern_arguments
+from .options import PROG, _int_at_least, _load_pattern, add_pattern_arguments
 from .shading import _lighting, add_shading_arguments
 
-_PROG = "micropatterns"
+_PROG = PROG
 
 _VIEW_EXAMPLES = f"""\
 Examples:

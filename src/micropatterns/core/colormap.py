@@ -10,6 +10,7 @@ the method takes is an average of light.
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 from dataclasses import dataclass, field
@@ -239,23 +240,24 @@ def _grid2(resolution: int):
     return np.meshgrid(c, c, indexing="xy")  # x along columns, y along rows (row 0 = low)
 
 
+#: The built-in periodic profiles, ``(phase in [0, 1), duty) -> values in [0, 1]``: the one
+#: registry of their names (:data:`PROFILES`, the ``phasor-*`` maps, the error messages).
+_PROFILES = {
+    "sine": lambda phase, duty: 0.5 + 0.5 * np.sin(2 * np.pi * phase),
+    "square": lambda phase, duty: (phase < duty).astype(np.float64),
+    "saw": lambda phase, duty: phase,
+    "triangle": lambda phase, duty: 1.0 - np.abs(2.0 * phase - 1.0),
+    # Slow rise, sharp fall: the asymmetric ripple of wind-blown sand.
+    "sand": lambda phase, duty: np.where(phase < 0.8, phase / 0.8, (1.0 - phase) / 0.2) ** 1.5,
+}
+PROFILES = tuple(_PROFILES)
+
+
 def _profile(name: str, phase: np.ndarray, duty: float = 0.5) -> np.ndarray:
     """Periodic profile of a phase in [0, 1): values in [0, 1]."""
-    if name == "sine":
-        return 0.5 + 0.5 * np.sin(2 * np.pi * phase)
-    if name == "square":
-        return (phase < duty).astype(np.float64)
-    if name == "saw":
-        return phase
-    if name == "triangle":
-        return 1.0 - np.abs(2.0 * phase - 1.0)
-    if name == "sand":
-        # Slow rise, sharp fall: the asymmetric ripple of wind-blown sand.
-        return np.where(phase < 0.8, phase / 0.8, (1.0 - phase) / 0.2) ** 1.5
-    raise MicropatternsError(f"unknown profile {name!r}: use sine, square, saw, triangle or sand")
-
-
-PROFILES = ("sine", "square", "saw", "triangle", "sand")
+    if name not in _PROFILES:
+        raise MicropatternsError(f"unknown profile {name!r}: use {', '.join(PROFILES)}")
+    return _PROFILES[name](phase, duty)
 
 
 def _row_profile(row: np.ndarray, phase: np.ndarray) -> np.ndarray:
@@ -350,27 +352,25 @@ def stripes_map(resolution: int = 256, stripes: float = 6.0, angle: float = 0.6,
     return Colormap(cols[idx], ((0.0, 1.0),) * 2, "stripes")
 
 
+#: The built-in colour maps by name, each made when asked for: the one registry of their
+#: names (:data:`BUILTIN_NAMES`, :func:`builtin` and its error message).
+_BUILTIN = {
+    "green": lambda: Colormap.from_palette(GREEN_KEYS, name="green"),
+    "rgb": lambda: Colormap.from_palette(RGB_KEYS, name="rgb", smooth=False),
+    "rings": rings_map,
+    "cells": cells_map,
+    "stripes": stripes_map,
+    **{f"phasor-{p}": functools.partial(phasor_map, p) for p in PROFILES},
+}
+BUILTIN_NAMES = tuple(_BUILTIN)
+
+
 def builtin(name: str) -> Colormap:
     """Built-in colour maps by name: ``green``, ``rgb`` (1D); ``rings``, ``cells``,
     ``stripes``, ``phasor-<profile>`` (2D)."""
-    if name == "green":
-        return Colormap.from_palette(GREEN_KEYS, name="green")
-    if name == "rgb":
-        return Colormap.from_palette(RGB_KEYS, name="rgb", smooth=False)
-    if name == "rings":
-        return rings_map()
-    if name == "cells":
-        return cells_map()
-    if name == "stripes":
-        return stripes_map()
-    if name.startswith("phasor-"):
-        return phasor_map(name.split("-", 1)[1])
-    raise MicropatternsError(
-        f"unknown colour map {name!r}: use green, rgb, rings, cells, stripes or phasor-<sine|square|saw|triangle|sand>"
-    )
-
-
-BUILTIN_NAMES = ("green", "rgb", "rings", "cells", "stripes") + tuple(f"phasor-{p}" for p in PROFILES)
+    if name not in _BUILTIN:
+        raise MicropatternsError(f"unknown colour map {name!r}: use {', '.join(BUILTIN_NAMES)}")
+    return _BUILTIN[name]()
 
 
 # ------------------------------------------------------------------ domain mapping

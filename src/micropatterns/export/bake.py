@@ -50,6 +50,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -353,9 +354,19 @@ def _manifest_text(manifest: dict) -> str:
     return json.dumps(manifest, sort_keys=True, indent=2, allow_nan=False) + "\n"
 
 
+@dataclass(frozen=True)
+class WrittenBake:
+    """What :func:`write_bake` wrote: the folder, its manifest and each file's bytes on disk
+    (relative POSIX path -> size, in the order written)."""
+
+    path: Path
+    manifest: dict
+    files: dict
+
+
 def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progress=None,
                force: bool = False, targets=DEFAULT_TARGETS, reserve=None,
-               settings: BakeSettings | None = None) -> Path:
+               settings: BakeSettings | None = None) -> WrittenBake:
     """Write the bake of ``pattern`` into ``out_dir``, atomically.
 
     Parameters
@@ -393,8 +404,8 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
 
     Returns
     -------
-    pathlib.Path
-        ``out_dir``.
+    WrittenBake
+        ``out_dir`` as ``path``, the manifest, and the files written with their sizes.
     """
 
     # Before the encoding: an unknown target or a missing tool is the only line, at once.
@@ -419,10 +430,8 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
                                            ",".join(cov))
     ktx = {}
     ktx_info = {}
-    # The rest of the steps: the KTX2 textures, then each file written (textures, includes,
-    # example page and three.js module (with es300), .bin files, manifest).
-    add_work(bar, len(encoded) + 2 * len(textures) + len(targets) + len(engine_shaders(targets)) + 1
-             + 3 * ("example" in manifest["shaders"]))
+    # The rest of the steps: the KTX2 textures, then each file of the plan written.
+    add_work(bar, len(textures))
     for fname in sorted(textures):
         bar.set_postfix_str(f"KTX2 {fname}")
         bar.update()
@@ -445,41 +454,36 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
             "sha256": _sha256(data),
         }
     manifest["ktx2"] = ktx_info
-    text = _manifest_text(manifest)
-    shaders = target_files(manifest, targets)
-    page = example_page() if "example" in manifest["shaders"] else None
-    three = three_module(FORMAT, VERSION, MANIFEST) if page is not None else b""
-    decoder = bin_js() if page is not None else b""
+    plan = _plan(manifest, targets, ktx, encoded)
     out = Path(os.fspath(out_dir))
+    add_work(bar, len(plan))
     bar.set_postfix_str("write files")
-
-    def write(path, data):
-        _write_file(path, data)
-        bar.update()
-
     if reserve is not None:
-        reserve(sum(map(len, ktx.values())) + sum(len(t.encode("utf-8")) for t in shaders.values())
-                + len(page or b"") + len(three) + len(decoder) + sum(map(len, encoded.values()))
-                + len(text.encode("utf-8")))
+        reserve(sum(map(len, plan.values())))
     with atomic_directory(out, kind="bake", force=force) as tmp:
         try:
-            for fname, data in ktx.items():
-                write(tmp / fname, data)
-            for fname, src in shaders.items():
-                (tmp / fname).parent.mkdir(exist_ok=True)   # unity/ (engine_files)
-                write(tmp / fname, src.encode("utf-8"))
-            if page is not None:
-                (tmp / "example").mkdir()
-                write(tmp / manifest["shaders"]["example"], page)
-                (tmp / THREE_FILE).parent.mkdir()
-                write(tmp / THREE_FILE, three)
-                write(tmp / BIN_JS, decoder)
-            for name, data in encoded.items():
-                write(tmp / manifest["files"][name]["bin"], data)
-            write(tmp / MANIFEST, text.encode("utf-8"))
+            for rel, data in plan.items():
+                (tmp / rel).parent.mkdir(parents=True, exist_ok=True)   # example/, three/, unity/ ...
+                _write_file(tmp / rel, data)
+                bar.update()
         except OSError as e:
             raise MicropatternsError(
                 f"cannot write the bake {out}: {e.strerror or type(e).__name__}; check the path, "
                 "its permissions and the free space"
             ) from None
-    return out
+    return WrittenBake(out, manifest, {rel: len(data) for rel, data in plan.items()})
+
+
+def _plan(manifest: dict, targets, ktx: dict, encoded: dict) -> dict:
+    """Every file of the bake, once: relative POSIX path -> bytes, in the order written (the
+    manifest last, so a folder with a manifest is complete). The progress count, the size
+    reserved and the writes all come from it."""
+    plan = dict(ktx)
+    plan.update((fname, src.encode("utf-8")) for fname, src in target_files(manifest, targets).items())
+    if "example" in manifest["shaders"]:
+        plan[manifest["shaders"]["example"]] = example_page()
+        plan[THREE_FILE] = three_module(FORMAT, VERSION, MANIFEST)
+        plan[BIN_JS] = bin_js()
+    plan.update((manifest["files"][name]["bin"], data) for name, data in encoded.items())
+    plan[MANIFEST] = _manifest_text(manifest).encode("utf-8")
+    return plan

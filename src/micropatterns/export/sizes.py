@@ -2,29 +2,26 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 __all__ = ["size_rows", "size_table"]
 
 
-def size_rows(out_dir, manifest: dict) -> list[tuple[str, int, int | None]]:
-    """``(file, bytes on disk, bytes on the GPU or None)`` of every file of the bake in
-    ``out_dir``, sorted by path; the GPU bytes are the texels as uploaded (a KTX2 file: all
-    its levels; a ``.bin`` file: its level)."""
-    root = Path(out_dir)
+def size_rows(files: dict, manifest: dict) -> list[tuple[str, int, int | None]]:
+    """``(file, bytes on disk, bytes on the GPU or None)`` of every file of a bake (``files``:
+    relative path -> bytes on disk, as :func:`micropatterns.export.bake.write_bake` wrote
+    them), sorted by path; the GPU bytes are the texels as uploaded (a KTX2 file: all its
+    levels; a ``.bin`` file: its level)."""
     gpu = {e["bin"]: int(e["gpu_bytes"]) for e in manifest["files"].values() if e.get("bin")}
     gpu.update({name: int(info["gpu_bytes"]) for name, info in (manifest.get("ktx2") or {}).items()})
-    rows = []
-    for p in sorted(q for q in root.rglob("*") if q.is_file() and not q.name.startswith(".")):
-        rel = p.relative_to(root).as_posix()
-        rows.append((rel, p.stat().st_size, gpu.get(rel)))
-    return rows
+    # Folder by folder, as a path sorts (example/ before example.txt would).
+    return [(rel, int(files[rel]), gpu.get(rel)) for rel in sorted(files, key=lambda r: r.split("/"))]
 
 
-def size_table(out_dir, manifest: dict) -> list[str]:
-    """The lines ``micropatterns bake`` prints: the rows of :func:`size_rows`, then the totals
-    (on the GPU: each texture once, whichever file it is read from)."""
-    rows = size_rows(out_dir, manifest)
+def size_table(bake) -> list[str]:
+    """The lines ``micropatterns bake`` prints for a written bake
+    (:class:`~micropatterns.export.bake.WrittenBake`): the rows of :func:`size_rows`, then the
+    totals (on the GPU: each texture once, whichever file it is read from)."""
+    manifest = bake.manifest
+    rows = size_rows(bake.files, manifest)
     lines = [f"{'disk bytes':>12}  {'GPU bytes':>12}  file"]
     for name, disk, gpu in rows:
         lines.append(f"{disk:>12,d}  {'-' if gpu is None else format(gpu, ',d'):>12}  {name}")
