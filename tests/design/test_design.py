@@ -239,3 +239,35 @@ def test_bad_design_file_exit_2(tmp_path, capsys):
     assert main(["render", "--design", str(p), "-o", str(tmp_path / "x.png")]) == 2
     err = capsys.readouterr().err.strip()
     assert "bad.json: size: 3" in err and "\n" not in err
+
+
+def test_the_design_panel_reads_the_schema_of_the_validator():
+    """design.js names the noise numbers the validator takes (spec.SPECTRAL_PARAMS,
+    GABOR_PARAMS) and holds none of their bounds or defaults: those come from /api/config's
+    design_limits, which is spec.schema(). A number added, renamed or dropped on one side
+    fails here."""
+    import re
+
+    import micropatterns.viewer
+    from micropatterns.design import spec
+    from micropatterns.viewer import page
+
+    js = (Path(micropatterns.viewer.__file__).parent / "static" / "design.js").read_text(encoding="utf-8")
+
+    def rows(const):
+        body = re.search(rf"const {const} = \[(.*?)\];", js, re.S).group(1)
+        return re.findall(r'\["(\w+)", "[^"]*", [\d.]+\]', body)
+
+    schema = spec.schema()
+    assert rows("SPECTRAL") + rows("POWER") == list(schema["spectral"]) == [p.name for p in spec.SPECTRAL_PARAMS]
+    assert rows("GABOR") == list(schema["gabor"]) == [p.name for p in spec.GABOR_PARAMS]
+    assert set(re.findall(r'el\("option", \{ value: "(\w+)"', js)) == set(schema["spectra"])
+    assert page.design_limits() == schema
+    # The validator takes each default and each bound, and refuses just past them.
+    for p in spec.SPECTRAL_PARAMS:
+        doc = {"format": spec.FORMAT, "size": 64, "noise": {"noise1": {p.name: p.default}},
+               "colormap": {"stops": [[0, "#000000"], [1, "#ffffff"]]}}
+        assert getattr(spec.parse_design(json.dumps(doc)).noises[0], p.name) == p.default
+        doc["noise"]["noise1"][p.name] = p.lo - 1
+        with pytest.raises(MicropatternsError, match=p.name):
+            spec.parse_design(json.dumps(doc))

@@ -226,3 +226,31 @@ def test_library_and_generator_in_step(camo, monkeypatch):
         bake_glsl.include_source(manifest)
     with pytest.raises(MicropatternsError, match="glsl or es300"):
         bake_glsl.include_source(manifest, "gl450")
+
+
+def test_override_block_and_lists_come_from_the_settings_table(camo):
+    """The include's #ifndef block, its uniform -> define names and the three.js module's
+    OVERRIDES list are SETTINGS' override column, with the bake's values: a setting added to
+    the table (the material's mapping, say) reaches all three, and JS cannot drift."""
+    import re
+
+    from micropatterns.core.settings import REALTIME, SETTINGS
+    from micropatterns.export.bake import FORMAT, MANIFEST, VERSION
+    from micropatterns.export.three import three_module
+
+    names = [s.override for s in SETTINGS if s.override]
+    p = _realtime(camo)
+    manifest = bake_arrays(p)[0]
+    src = bake_glsl.include_source(manifest, "glsl")
+    assert re.findall(r"^#ifndef (MP_\w+)$", src, re.M)[:len(names)] == names
+    got = {}
+    for name in names:
+        # Up to the next #ifndef; a derivative switch's last #define is its #else branch.
+        block = src.split(f"#ifndef {name}\n", 1)[1].split("\n#ifndef ", 1)[0]
+        got[name] = int(re.findall(rf"^#define {name} (\d+)$", block, re.M)[-1])
+    assert got == p.estimator.overrides() == REALTIME.overrides()
+    consts = bake_glsl.include_constants(manifest)
+    assert {u: consts[u] for u in p.estimator.uniforms()} == {s.uniform: s.override for s in SETTINGS if s.uniform}
+    module = three_module(FORMAT, VERSION, MANIFEST).decode("utf-8")
+    listed = re.search(r"^const OVERRIDES = \[(.*)\];$", module, re.M).group(1)
+    assert re.findall(r"'(\w+)'", listed) == names

@@ -139,10 +139,11 @@ def run_bench(*, quick: bool = False, backend: str = "cpu", progress: bool = Tru
     }
 
 
-def _probes_text(probes) -> str:
-    if probes is None:
+def _probes_text(count) -> str:
+    """A row's probe count as the table shows it ("" for the modes without probes)."""
+    if count is None:
         return ""
-    return "auto" if probes == 0 else str(probes)
+    return "auto" if count == 0 else str(count)
 
 
 def format_bench(result: dict) -> str:

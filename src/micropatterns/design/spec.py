@@ -85,6 +85,32 @@ def _colour(c, where: str) -> str:
 # ------------------------------------------------------------------------------ noises
 
 @dataclass(frozen=True)
+class Param:
+    """One number of a noise: its bounds and default, the one place the validator, the
+    dataclasses' defaults and the viewer's design panel (:func:`schema`) read them from.
+    ``hi`` None: half the design's size (a feature at most half the example wide)."""
+
+    name: str
+    lo: float
+    hi: float | None
+    default: float
+
+    def parse(self, obj: dict, where: str, size: int) -> float:
+        return _number(obj, self.name, where, self.lo, size / 2 if self.hi is None else self.hi, self.default)
+
+
+#: A spectral noise's numbers (:class:`SpectralNoise`), in its field order.
+SPECTRAL_PARAMS = (Param("scale", 2.0, None, 32.0), Param("bandwidth", 0.05, 2.0, 0.4),
+                   Param("anisotropy", 0.0, 64.0, 0.0), Param("orientation", -180.0, 180.0, 0.0),
+                   Param("beta", 0.0, 4.0, 2.0))
+#: A Gabor noise's numbers (:class:`GaborNoise`), in its field order.
+GABOR_PARAMS = (Param("scale", 2.0, None, 32.0), Param("orientation", -180.0, 180.0, 0.0),
+                Param("spread", 0.02, 1.0, 0.15))
+_SPECTRAL = {p.name: p for p in SPECTRAL_PARAMS}
+_GABOR = {p.name: p for p in GABOR_PARAMS}
+
+
+@dataclass(frozen=True)
 class SpectralNoise:
     """One random-phase noise (:func:`micropatterns.core.example.spectral_gaussian`).
 
@@ -93,24 +119,22 @@ class SpectralNoise:
     ``orientation`` (degrees, 0 = along +x); ``spectrum`` ``power``: 1/f^``beta`` instead.
     """
 
-    spectrum: str = "band"
-    scale: float = 32.0
-    bandwidth: float = 0.4
-    anisotropy: float = 0.0
-    orientation: float = 0.0
-    beta: float = 2.0
+    spectrum: str = SPECTRA[0]
+    scale: float = _SPECTRAL["scale"].default
+    bandwidth: float = _SPECTRAL["bandwidth"].default
+    anisotropy: float = _SPECTRAL["anisotropy"].default
+    orientation: float = _SPECTRAL["orientation"].default
+    beta: float = _SPECTRAL["beta"].default
 
-    KEYS = ("spectrum", "scale", "bandwidth", "anisotropy", "orientation", "beta")
+    KEYS = ("spectrum",) + tuple(_SPECTRAL)
 
     @classmethod
     def parse(cls, v, where: str, size: int) -> "SpectralNoise":
         o = _object(v, where, cls.KEYS)
-        spectrum = o.get("spectrum", "band")
+        spectrum = o.get("spectrum", SPECTRA[0])
         if spectrum not in SPECTRA:
             _fail(f"{where}.spectrum", f"{spectrum!r} is unknown: use {' or '.join(SPECTRA)}")
-        return cls(spectrum, _number(o, "scale", where, 2.0, size / 2, 32.0),
-                   _number(o, "bandwidth", where, 0.05, 2.0, 0.4), _number(o, "anisotropy", where, 0.0, 64.0, 0.0),
-                   _number(o, "orientation", where, -180.0, 180.0, 0.0), _number(o, "beta", where, 0.0, 4.0, 2.0))
+        return cls(spectrum, *(p.parse(o, where, size) for p in SPECTRAL_PARAMS))
 
 
 @dataclass(frozen=True)
@@ -120,17 +144,16 @@ class GaborNoise:
     ``orientation``: direction the wave fronts run along (degrees); ``spread``: the lobe's
     relative width (orientation and frequency spread)."""
 
-    scale: float = 32.0
-    orientation: float = 0.0
-    spread: float = 0.15
+    scale: float = _GABOR["scale"].default
+    orientation: float = _GABOR["orientation"].default
+    spread: float = _GABOR["spread"].default
 
-    KEYS = ("scale", "orientation", "spread")
+    KEYS = tuple(_GABOR)
 
     @classmethod
     def parse(cls, v, where: str, size: int) -> "GaborNoise":
         o = _object(v, where, cls.KEYS)
-        return cls(_number(o, "scale", where, 2.0, size / 2, 32.0), _number(o, "orientation", where, -180.0, 180.0, 0.0),
-                   _number(o, "spread", where, 0.02, 1.0, 0.15))
+        return cls(*(p.parse(o, where, size) for p in GABOR_PARAMS))
 
 
 # ------------------------------------------------------------------------------ colour maps
@@ -357,6 +380,19 @@ def _design(doc) -> Design:
         _fail("colormap", f"a {'1D' if want == 1 else '2D'} map takes {want} noise{'s' * (want > 1)}, the design "
                           f"makes {channels}: {'use stops' if channels == 1 else 'use keys or phasor'}")
     return Design(size, seed, generator, noises, rho, cmap)
+
+
+def schema() -> dict:
+    """The design format's names, bounds and defaults as JSON, for the viewer's design panel
+    (``/api/config``'s ``design_limits``): what it offers is what :func:`parse_design` takes.
+    A noise number's ``max`` None is half the design's size."""
+    def params(ps):
+        return {p.name: {"min": p.lo, "max": p.hi, "default": p.default} for p in ps}
+    return {"format": FORMAT, "version": VERSION, "sizes": list(SIZES), "max_correlation": MAX_CORRELATION,
+            "max_stops": MAX_STOPS, "max_keys_side": MAX_KEYS_SIDE, "max_dabs": MAX_DABS,
+            "max_bytes": MAX_DESIGN_BYTES, "profiles": list(PROFILES), "spectra": list(SPECTRA),
+            "generators": list(GENERATORS), "keys_resolution": KEYS_RESOLUTION,
+            "spectral": params(SPECTRAL_PARAMS), "gabor": params(GABOR_PARAMS)}
 
 
 def load_design(path) -> Design:

@@ -57,10 +57,11 @@ void main()
 """
 
 
-def fetches_per_pixel(probes: int = 1) -> int:
-    """Texture fetches of one pixel of their shader: per probe 3 tile fetches (textureGrad or
-    textureLod) and the texelFetch of ν, then one colour-map fetch."""
-    return 4 * int(probes) + 1
+def fetches_per_pixel(their_probes: int = 1) -> int:
+    """Texture fetches of one pixel of their shader with ``their_probes`` probes (not our
+    estimator's settings): per probe 3 tile fetches (textureGrad or textureLod) and the
+    texelFetch of ν, then one colour-map fetch."""
+    return 4 * int(their_probes) + 1
 
 
 def box_mipmap(level0: np.ndarray) -> list[np.ndarray]:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.colorfilter import SigmaAxis
-from ..core.colormap import PROFILES
 from ..core.conventions import SKY, USER_MODES, RenderMode
 from ..core.correlated import FILTERS
 from ..core.noise import seed_mix
@@ -82,10 +81,9 @@ def page_shaders(manifest: dict) -> dict:
 
 
 def design_limits() -> dict:
-    """The design validator's bounds, for the page's controls (one source: design.spec)."""
-    return {"sizes": list(spec.SIZES), "max_correlation": spec.MAX_CORRELATION, "max_stops": spec.MAX_STOPS,
-            "max_keys_side": spec.MAX_KEYS_SIDE, "max_dabs": spec.MAX_DABS, "max_bytes": spec.MAX_DESIGN_BYTES,
-            "profiles": list(PROFILES), "format": spec.FORMAT, "version": spec.VERSION}
+    """The design validator's names, bounds and defaults, for the page's controls (one source:
+    :func:`micropatterns.design.spec.schema`)."""
+    return spec.schema()
 
 
 def config(initial: dict | None = None, lighting=None) -> dict:

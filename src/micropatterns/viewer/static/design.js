@@ -21,15 +21,19 @@
   };
   const HISTORY = 200;
 
-  // [key, label, min, max, step] per slider; a scale's max is the design's size / 2.
-  const SPECTRAL = [["scale", "scale (texels)", 2, null, 1], ["bandwidth", "bandwidth", 0.05, 2, 0.01],
-                    ["anisotropy", "anisotropy", 0, 64, 0.5], ["orientation", "orientation °", -180, 180, 1]];
-  const GABOR = [["scale", "wavelength (texels)", 2, null, 1], ["orientation", "orientation °", -180, 180, 1],
-                 ["spread", "orientation spread", 0.02, 1, 0.01]];
+  // [key, label, step] per slider; the bounds and defaults are the validator's
+  // (design_limits.spectral / .gabor of /api/config: micropatterns.design.spec.schema), a max of
+  // null being the design's size / 2.
+  const SPECTRAL = [["scale", "scale (texels)", 1], ["bandwidth", "bandwidth", 0.01],
+                    ["anisotropy", "anisotropy", 0.5], ["orientation", "orientation °", 1]];
+  const POWER = [["beta", "β", 0.1]];
+  const GABOR = [["scale", "wavelength (texels)", 1], ["orientation", "orientation °", 1],
+                 ["spread", "orientation spread", 0.01]];
+  const defaults = (kind) => Object.fromEntries(Object.entries(V.config.design_limits[kind]).map(([k, p]) => [k, p.default]));
   const STONE_KEYS = [["#3b3b3d", "#8f8e8c"], ["#5a2c14", "#c98c5a"]];
   const STONE_STOPS = [[0, "#2e2e30"], [0.55, "#8f8e8c"], [0.8, "#b7410e"], [1, "#e3c9a8"]];
 
-  const noiseDefaults = (scale) => ({ spectrum: "band", scale, bandwidth: 0.4, anisotropy: 0, orientation: 0, beta: 2 });
+  const noiseDefaults = (scale) => ({ spectrum: V.config.design_limits.spectra[0], ...defaults("spectral"), scale });
 
   // A stone with grey and rust flecks, longer along one direction: where "new design" starts.
   function starter() {
@@ -140,8 +144,9 @@
     if (d.noise.generator === "gabor") {
       const g = d.noise.gabor;
       const fs = el("fieldset", { id: "d-gabor" }, el("legend", { textContent: "Gabor noise (Re, Im)" }));
-      for (const [k, label, lo, hi, st] of GABOR) {
-        fs.append(slider(`d-gabor-${k}`, label, g[k], lo, hi == null ? max : hi, st, (dd, v) => { dd.noise.gabor[k] = v; }));
+      for (const [k, label, st] of GABOR) {
+        const { min, max: hi } = V.config.design_limits.gabor[k];
+        fs.append(slider(`d-gabor-${k}`, label, g[k], min, hi == null ? max : hi, st, (dd, v) => { dd.noise.gabor[k] = v; }));
       }
       box.append(fs);
       return;
@@ -155,9 +160,10 @@
       kind.value = spec.spectrum;
       kind.addEventListener("change", () => commit((dd) => { dd.noise[n].spectrum = kind.value; }));
       fs.append(el("label", {}, "spectrum", kind, el("span")));
-      const rows = spec.spectrum === "power" ? [["beta", "β", 0, 4, 0.1]] : SPECTRAL;
-      for (const [k, label, lo, hi, st] of rows) {
-        fs.append(slider(`d-${n}-${k}`, label, spec[k], lo, hi == null ? max : hi, st, (dd, v) => { dd.noise[n][k] = v; }));
+      const rows = spec.spectrum === "power" ? POWER : SPECTRAL;
+      for (const [k, label, st] of rows) {
+        const { min, max: hi } = V.config.design_limits.spectral[k];
+        fs.append(slider(`d-${n}-${k}`, label, spec[k], min, hi == null ? max : hi, st, (dd, v) => { dd.noise[n][k] = v; }));
       }
       box.append(fs);
     }
@@ -367,7 +373,7 @@
   function setGenerator(d, gen) {
     if (gen === d.noise.generator) return;
     if (gen === "gabor") {
-      d.noise = { generator: "gabor", gabor: { scale: 32, orientation: 0, spread: 0.15 } };
+      d.noise = { generator: "gabor", gabor: defaults("gabor") };
       if (!d.colormap.keys && !d.colormap.phasor) d.colormap = { phasor: "sine" };
     } else {
       d.noise = { generator: "spectral", correlation: 0, noise1: noiseDefaults(24), noise2: noiseDefaults(10) };
