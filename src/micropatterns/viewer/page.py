@@ -8,7 +8,7 @@ from ..core.colorfilter import SigmaAxis
 from ..core.conventions import SKY, USER_MODES, RenderMode
 from ..core.correlated import FILTERS
 from ..core.noise import seed_mix
-from ..core.settings import REALTIME
+from ..core.settings import REALTIME, SETTINGS
 from ..core.temporal import ACCUMULATION_WINDOW
 from ..design import spec
 from ..gl.glsl import manifest_defines, shader_source
@@ -106,7 +106,9 @@ def config(initial: dict | None = None, lighting=None) -> dict:
                      for name, v in (lighting or Lighting()).uniforms().items()},
         "sky": [float(x) for x in SKY],
         "far": float(PerspectiveView.far),
-        "defaults": {"probes": REALTIME.probes, "max_aniso": REALTIME.max_aniso, "split": REALTIME.split,
+        # The estimator's settings the page sets, each with its uniform (one table: SETTINGS).
+        "estimator_uniforms": {s.name: s.uniform for s in SETTINGS if s.uniform},
+        "defaults": {**REALTIME.keywords(s.name for s in SETTINGS if s.uniform),
                      "camera": "oblique", "mode": "filtered", "scale": 1.0, "spp": 64,
                      "colour_filter": "diagonal", "shading": "colour", "shading_left": "lean",
                      "shading_right": "mean"},

@@ -348,7 +348,7 @@
     setUniforms(prog, S.pattern.uniforms);
     setUniforms(prog, view);
     setUniforms(prog, S.config.lighting);
-    setUniforms(prog, { mp_sky: S.config.sky, mp_probes: S.probes, mp_max_aniso: S.aniso,
+    setUniforms(prog, { mp_sky: S.config.sky, ...estimatorUniforms(),
                         mp_ref_n: refStrata(), mp_ref_seed: S.config.ref_seed_mix });
     gl.scissor(x0, 0, w, h);
     gl.disable(gl.BLEND);
@@ -361,6 +361,12 @@
     else drawMode(left ? S.modeL : S.modeR, x0, w, h, view);
   }
 
+  // The estimator's uniforms by the names /api/config gives (micropatterns.core.settings.SETTINGS).
+  function estimatorUniforms() {
+    const value = { probes: S.probes, max_aniso: S.aniso, split: S.probeSplit };
+    return Object.fromEntries(Object.entries(S.config.estimator_uniforms).map(([k, u]) => [u, value[k]]));
+  }
+
   function drawMode(mode, x0, w, h, view) {
     const g = S.gpu;
     const corr = correlated() && String(mode) in S.pattern.shaders.correlated;
@@ -369,8 +375,7 @@
     bindTextures();
     setUniforms(prog, S.pattern.uniforms);
     setUniforms(prog, view);
-    setUniforms(prog, { mp_sky: S.config.sky, mp_probes: S.probes, mp_max_aniso: S.aniso,
-                        mp_split: S.probeSplit });
+    setUniforms(prog, { mp_sky: S.config.sky, ...estimatorUniforms() });
     gl.scissor(x0, 0, w, h);
     if (isTemporal(mode)) { drawTemporal(prog, x0, w, h); return; }
     if (mode !== 3) {
