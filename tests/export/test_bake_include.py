@@ -254,3 +254,15 @@ def test_override_block_and_lists_come_from_the_settings_table(camo):
     module = three_module(FORMAT, VERSION, MANIFEST).decode("utf-8")
     listed = re.search(r"^const OVERRIDES = \[(.*)\];$", module, re.M).group(1)
     assert re.findall(r"'(\w+)'", listed) == names
+
+
+def test_the_example_page_defines_only_the_table_overrides():
+    """The example page's query options set include overrides by name (probes= -> MP_PROBES):
+    each is one of SETTINGS' override column."""
+    import re
+
+    from micropatterns.core.settings import SETTINGS
+    from micropatterns.export.web import example_page
+
+    defined = set(re.findall(r"#define (MP_\w+) \$\{", example_page().decode("utf-8")))
+    assert defined and defined <= {s.override for s in SETTINGS if s.override}
