@@ -254,13 +254,14 @@ def test_the_design_panel_reads_the_schema_of_the_validator():
 
     js = (Path(micropatterns.viewer.__file__).parent / "static" / "design.js").read_text(encoding="utf-8")
 
-    def rows(const):
-        body = re.search(rf"const {const} = \[(.*?)\];", js, re.S).group(1)
+    def rows(pattern):
+        body = re.search(pattern, js, re.S).group(1)
         return re.findall(r'\["(\w+)", "[^"]*", [\d.]+\]', body)
 
     schema = spec.schema()
-    assert rows("SPECTRAL") + rows("POWER") == list(schema["spectral"]) == [p.name for p in spec.SPECTRAL_PARAMS]
-    assert rows("GABOR") == list(schema["gabor"]) == [p.name for p in spec.GABOR_PARAMS]
+    spectral = rows(r"const SPECTRAL = \[(.*?)\];") + rows(r'spec.spectrum === "power" \? \[(.*?)\] : SPECTRAL')
+    assert spectral == list(schema["spectral"]) == [p.name for p in spec.SPECTRAL_PARAMS]
+    assert rows(r"const GABOR = \[(.*?)\];") == list(schema["gabor"]) == [p.name for p in spec.GABOR_PARAMS]
     assert set(re.findall(r'el\("option", \{ value: "(\w+)"', js)) == set(schema["spectra"])
     assert page.design_limits() == schema
     # The validator takes each default and each bound, and refuses just past them.

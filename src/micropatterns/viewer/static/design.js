@@ -21,15 +21,14 @@
   };
   const HISTORY = 200;
 
-  // [key, label, step] per slider; the bounds and defaults are the validator's
-  // (design_limits.spectral / .gabor of /api/config: micropatterns.design.spec.schema), a max of
-  // null being the design's size / 2.
+  // [key, label, step] per slider; bounds and defaults are the validator's (/api/config's
+  // design_limits: micropatterns.design.spec.schema), a max of null being the design's size / 2.
   const SPECTRAL = [["scale", "scale (texels)", 1], ["bandwidth", "bandwidth", 0.01],
                     ["anisotropy", "anisotropy", 0.5], ["orientation", "orientation °", 1]];
-  const POWER = [["beta", "β", 0.1]];
   const GABOR = [["scale", "wavelength (texels)", 1], ["orientation", "orientation °", 1],
                  ["spread", "orientation spread", 0.01]];
   const defaults = (kind) => Object.fromEntries(Object.entries(V.config.design_limits[kind]).map(([k, p]) => [k, p.default]));
+  const range = (kind, k, half) => [V.config.design_limits[kind][k].min, V.config.design_limits[kind][k].max ?? half];
   const STONE_KEYS = [["#3b3b3d", "#8f8e8c"], ["#5a2c14", "#c98c5a"]];
   const STONE_STOPS = [[0, "#2e2e30"], [0.55, "#8f8e8c"], [0.8, "#b7410e"], [1, "#e3c9a8"]];
 
@@ -145,8 +144,7 @@
       const g = d.noise.gabor;
       const fs = el("fieldset", { id: "d-gabor" }, el("legend", { textContent: "Gabor noise (Re, Im)" }));
       for (const [k, label, st] of GABOR) {
-        const { min, max: hi } = V.config.design_limits.gabor[k];
-        fs.append(slider(`d-gabor-${k}`, label, g[k], min, hi == null ? max : hi, st, (dd, v) => { dd.noise.gabor[k] = v; }));
+        fs.append(slider(`d-gabor-${k}`, label, g[k], ...range("gabor", k, max), st, (dd, v) => { dd.noise.gabor[k] = v; }));
       }
       box.append(fs);
       return;
@@ -160,10 +158,9 @@
       kind.value = spec.spectrum;
       kind.addEventListener("change", () => commit((dd) => { dd.noise[n].spectrum = kind.value; }));
       fs.append(el("label", {}, "spectrum", kind, el("span")));
-      const rows = spec.spectrum === "power" ? POWER : SPECTRAL;
+      const rows = spec.spectrum === "power" ? [["beta", "β", 0.1]] : SPECTRAL;
       for (const [k, label, st] of rows) {
-        const { min, max: hi } = V.config.design_limits.spectral[k];
-        fs.append(slider(`d-${n}-${k}`, label, spec[k], min, hi == null ? max : hi, st, (dd, v) => { dd.noise[n][k] = v; }));
+        fs.append(slider(`d-${n}-${k}`, label, spec[k], ...range("spectral", k, max), st, (dd, v) => { dd.noise[n][k] = v; }));
       }
       box.append(fs);
     }
