@@ -14,6 +14,7 @@ import subprocess
 import numpy as np
 import pytest
 
+from micropatterns.core.settings import EstimatorSettings
 from micropatterns.errors import MicropatternsError
 from micropatterns.export import include as bake_glsl
 from micropatterns.export.bake import bake_arrays, write_bake
@@ -107,18 +108,18 @@ def test_include_validates(tmp_path, which, target, camo, green):
 
 
 def test_header_states_the_gpu_default(camo):
-    """Every header line that speaks of the GPU default names render.GPU_DEFAULT's probes and
+    """Every header line that speaks of the GPU default names REALTIME's probes and
     anisotropy cap."""
     import re
 
-    from micropatterns.core.conventions import GPU_DEFAULT
+    from micropatterns.core.settings import REALTIME
 
     head = bake_glsl.include_source(bake_arrays(camo)[0]).split("#ifndef MP_PROBES")[0]
     lines = [ln for ln in head.splitlines() if "GPU default" in ln]
     assert lines, head
     for ln in lines:
-        assert re.search(rf"MP_PROBES {GPU_DEFAULT['probes']}\b", ln), ln
-        assert re.search(rf"MP_MAX_ANISO {GPU_DEFAULT['max_aniso']}\b", ln), ln
+        assert re.search(rf"MP_PROBES {REALTIME.probes}\b", ln), ln
+        assert re.search(rf"MP_MAX_ANISO {REALTIME.max_aniso}\b", ln), ln
     # "seed" in the header is the tiling's random seed only; the estimator is the paper's.
     assert "the paper's estimator" in head and "the seed's" not in head
 
@@ -153,7 +154,7 @@ void main()
 @pytest.mark.parametrize("which", ["camo", "green", "camo_correlated", "camo_realtime"])
 def test_include_renders_like_the_library(ctx, which, camo, green):
     pattern = ({"camo": camo, "green": green}.get(which) or (_realtime(camo) if which == "camo_realtime" else None)
-               or load_preset("camo", 32, colour_filter="correlated"))
+               or load_preset("camo", 32, estimator=EstimatorSettings(colour_filter="correlated")))
     manifest, _ = bake_arrays(pattern)
     inc = bake_glsl.include_source(manifest, "glsl")
     # A correlated bake's include reads the covariance pyramid; a diagonal one does not.
@@ -183,7 +184,7 @@ def test_include_renders_like_the_library(ctx, which, camo, green):
 
 
 def test_bake_dir_holds_both_includes(camo, tmp_path):
-    out = write_bake(camo, tmp_path / "b")
+    out = write_bake(camo, tmp_path / "b").path
     manifest, _ = load_bake(out)
     assert manifest["shaders"]["glsl"] == "micropatterns.glsl"
     assert manifest["shaders"]["targets"] == ["glsl", "es300"]
@@ -225,3 +226,43 @@ def test_library_and_generator_in_step(camo, monkeypatch):
         bake_glsl.include_source(manifest)
     with pytest.raises(MicropatternsError, match="glsl or es300"):
         bake_glsl.include_source(manifest, "gl450")
+
+
+def test_override_block_and_lists_come_from_the_settings_table(camo):
+    """The include's #ifndef block, its uniform -> define names and the three.js module's
+    OVERRIDES list are SETTINGS' override column, with the bake's values: a setting added to
+    the table (the material's mapping, say) reaches all three, and JS cannot drift."""
+    import re
+
+    from micropatterns.core.settings import REALTIME, SETTINGS
+    from micropatterns.export.bake import FORMAT, MANIFEST, VERSION
+    from micropatterns.export.three import three_module
+
+    names = [s.override for s in SETTINGS if s.override]
+    p = _realtime(camo)
+    manifest = bake_arrays(p)[0]
+    src = bake_glsl.include_source(manifest, "glsl")
+    assert re.findall(r"^#ifndef (MP_\w+)$", src, re.M)[:len(names)] == names
+    got = {}
+    for name in names:
+        # Up to the next #ifndef; a derivative switch's last #define is its #else branch.
+        block = src.split(f"#ifndef {name}\n", 1)[1].split("\n#ifndef ", 1)[0]
+        got[name] = int(re.findall(rf"^#define {name} (\d+)$", block, re.M)[-1])
+    assert got == p.estimator.overrides() == REALTIME.overrides()
+    consts = bake_glsl.include_constants(manifest)
+    assert {u: consts[u] for u in p.estimator.uniforms()} == {s.uniform: s.override for s in SETTINGS if s.uniform}
+    module = three_module(FORMAT, VERSION, MANIFEST).decode("utf-8")
+    listed = re.search(r"^const OVERRIDES = \[(.*)\];$", module, re.M).group(1)
+    assert re.findall(r"'(\w+)'", listed) == names
+
+
+def test_the_example_page_defines_only_the_table_overrides():
+    """The example page's query options set include overrides by name (probes= -> MP_PROBES):
+    each is one of SETTINGS' override column."""
+    import re
+
+    from micropatterns.core.settings import SETTINGS
+    from micropatterns.export.web import example_page
+
+    defined = set(re.findall(r"#define (MP_\w+) \$\{", example_page().decode("utf-8")))
+    assert defined and defined <= {s.override for s in SETTINGS if s.override}

@@ -24,7 +24,8 @@ import pytest
 from PIL import Image
 
 from micropatterns.core.colormap import linear_to_srgb
-from micropatterns.core.conventions import GPU_DEFAULT, RenderMode
+from micropatterns.core.conventions import RenderMode
+from micropatterns.core.settings import REALTIME
 from micropatterns.export.bake import write_bake
 from micropatterns.export.encodings import FULL
 from micropatterns.gl import (
@@ -174,7 +175,7 @@ def test_pattern_uniforms_are_gpupatterns(ctx, tmp_path):
         # the gradient floor is the filtered mode's only.)
         assert shaders["correlated"] == {str(int(m)): gl_glsl.shader_source("plane.frag", "es300", dict(
             gp.defines, MP_MODE=int(m), MP_MIXTURE=1, MP_COVARIANCE=1, MP_CORRELATED=1, MP_SCREEN_DERIVATIVES=0,
-            MP_GRADIENT=int(GPU_DEFAULT["gradient"] and m == RenderMode.FILTERED)))
+            MP_GRADIENT=int(REALTIME.gradient and m == RenderMode.FILTERED)))
             for m in (RenderMode.FILTERED, RenderMode.TEMPORAL)}
         assert list(shaders["shading"]) == list(SHADING_MODES)
         for mode, src in shaders["shading"].items():
@@ -429,7 +430,7 @@ def test_preset_route(served):
 
 def test_bake_directory_is_served_read_only(tmp_path):
     pattern = load_preset("green", PRESET_SIZE)
-    bake = write_bake(pattern, tmp_path / "mybake")
+    bake = write_bake(pattern, tmp_path / "mybake").path
     before = {p: p.stat().st_mtime_ns for p in bake.iterdir()}
     cache = viewer_cache.Cache(tmp_path / "cache")
     server = viewer_server.ViewerServer(cache, cache.add_bake(bake), port=0).start()
@@ -513,7 +514,7 @@ def _serve(tmp_path, *args):
 
 @pytest.mark.parametrize("form", ["DIR", "--bake DIR"])
 def test_view_command_serves_a_bake(tmp_path, form):
-    bake = write_bake(load_preset("camo", PRESET_SIZE), tmp_path / "b")
+    bake = write_bake(load_preset("camo", PRESET_SIZE), tmp_path / "b").path
     cfg = _serve(tmp_path, *form.replace("DIR", str(bake)).split())
     assert cfg["initial"]["label"] == "bake b" and cfg["initial"]["side"] == PRESET_SIZE
 

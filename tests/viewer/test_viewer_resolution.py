@@ -13,7 +13,7 @@ import re
 
 import pytest
 
-from micropatterns.core.conventions import GPU_DEFAULT
+from micropatterns.core.settings import REALTIME
 from micropatterns.viewer import cache as viewer_cache, server as viewer_server
 
 PRESET_SIZE = 128
@@ -111,8 +111,8 @@ def test_probes_menu_names_the_real_time_default(page):
     """The page draws the real-time estimator: its probe count is the entry selected at start,
     and is called that (not the paper's estimator, which has no split and no gradient floor)."""
     selected = page.eval_on_selector("#probes", "s => s.options[s.selectedIndex].textContent")
-    assert selected == f"real-time default ({GPU_DEFAULT['probes']})"
-    assert page.evaluate("mpViewer.state.probes") == GPU_DEFAULT["probes"]
+    assert selected == f"real-time default ({REALTIME.probes})"
+    assert page.evaluate("mpViewer.state.probes") == REALTIME.probes
     texts = page.eval_on_selector_all("#probes option", "os => os.map(o => o.textContent)")
     assert texts == ["automatic", "real-time default (1)", "2×2", "4×4"]
     assert "seed's" not in page.content() and "the seed" not in page.inner_text("body")

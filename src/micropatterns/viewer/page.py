@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.colorfilter import SigmaAxis
-from ..core.colormap import PROFILES
-from ..core.conventions import GPU_DEFAULT, SKY, USER_MODES, RenderMode
+from ..core.conventions import SKY, USER_MODES, RenderMode
 from ..core.correlated import FILTERS
 from ..core.noise import seed_mix
-from ..core.settings import EstimatorSettings
+from ..core.settings import REALTIME, SETTINGS
 from ..core.temporal import ACCUMULATION_WINDOW
 from ..design import spec
 from ..gl.glsl import manifest_defines, shader_source
@@ -39,7 +38,7 @@ def plane_defines(manifest: dict, mode: int, correlated: bool = False) -> dict:
         "MP_CORRELATED": int(bool(correlated)),
         "MP_SCREEN_DERIVATIVES": 0,
         # The real-time estimator's compile-time switches (its gradient floor) in the filtered mode.
-        **(EstimatorSettings(**GPU_DEFAULT).defines() if int(mode) == RenderMode.FILTERED else {"MP_GRADIENT": 0}),
+        **(REALTIME.defines() if int(mode) == RenderMode.FILTERED else {"MP_GRADIENT": 0}),
     }
 
 
@@ -82,10 +81,9 @@ def page_shaders(manifest: dict) -> dict:
 
 
 def design_limits() -> dict:
-    """The design validator's bounds, for the page's controls (one source: design.spec)."""
-    return {"sizes": list(spec.SIZES), "max_correlation": spec.MAX_CORRELATION, "max_stops": spec.MAX_STOPS,
-            "max_keys_side": spec.MAX_KEYS_SIDE, "max_dabs": spec.MAX_DABS, "max_bytes": spec.MAX_DESIGN_BYTES,
-            "profiles": list(PROFILES), "format": spec.FORMAT, "version": spec.VERSION}
+    """The design validator's names, bounds and defaults, for the page's controls (one source:
+    :func:`micropatterns.design.spec.schema`)."""
+    return spec.schema()
 
 
 def config(initial: dict | None = None, lighting=None) -> dict:
@@ -108,13 +106,14 @@ def config(initial: dict | None = None, lighting=None) -> dict:
                      for name, v in (lighting or Lighting()).uniforms().items()},
         "sky": [float(x) for x in SKY],
         "far": float(PerspectiveView.far),
-        "defaults": {"probes": int(GPU_DEFAULT["probes"]), "max_aniso": int(GPU_DEFAULT["max_aniso"]),
-                     "split": int(GPU_DEFAULT["split"]),
+        # The estimator's settings the page sets, each with its uniform (one table: SETTINGS).
+        "estimator_uniforms": {s.name: s.uniform for s in SETTINGS if s.uniform},
+        "defaults": {**REALTIME.keywords(s.name for s in SETTINGS if s.uniform),
                      "camera": "oblique", "mode": "filtered", "scale": 1.0, "spp": 64,
                      "colour_filter": "diagonal", "shading": "colour", "shading_left": "lean",
                      "shading_right": "mean"},
         # The real-time estimator's probes, named so in the probes menu (--probes may start elsewhere).
-        "realtime": {"probes": int(GPU_DEFAULT["probes"])},
+        "realtime": {"probes": REALTIME.probes},
         "ref_seed_mix": seed_mix(0),
         "reference_pass": int(REFERENCE_PASS),
         "temporal_window": int(ACCUMULATION_WINDOW),

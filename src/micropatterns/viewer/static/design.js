@@ -24,7 +24,9 @@ const HISTORY = 200;
 const STONE_KEYS = [["#3b3b3d", "#8f8e8c"], ["#5a2c14", "#c98c5a"]];
 const STONE_STOPS = [[0, "#2e2e30"], [0.55, "#8f8e8c"], [0.8, "#b7410e"], [1, "#e3c9a8"]];
 
-const noiseDefaults = (scale) => ({ spectrum: "band", scale, bandwidth: 0.4, anisotropy: 0, orientation: 0, beta: 2 });
+// The validator's defaults (/api/config's design_limits: micropatterns.design.spec.schema).
+const defaults = (kind) => Object.fromEntries(Object.entries(S.config.design_limits[kind]).map(([k, p]) => [k, p.default]));
+const noiseDefaults = (scale) => ({ spectrum: S.config.design_limits.spectra[0], ...defaults("spectral"), scale });
 
 // A stone with grey and rust flecks, longer along one direction: where "new design" starts.
 function starter() {
@@ -140,7 +142,7 @@ function render() {
 function setGenerator(d, gen) {
   if (gen === d.noise.generator) return;
   if (gen === "gabor") {
-    d.noise = { generator: "gabor", gabor: { scale: 32, orientation: 0, spread: 0.15 } };
+    d.noise = { generator: "gabor", gabor: defaults("gabor") };
     if (!d.colormap.keys && !d.colormap.phasor) d.colormap = { phasor: "sine" };
   } else {
     d.noise = { generator: "spectral", correlation: 0, noise1: noiseDefaults(24), noise2: noiseDefaults(10) };

@@ -4,11 +4,13 @@
 
 import { $, S, el } from "./state.js";
 
-// [key, label, min, max, step] per slider; a scale's max is the design's size / 2.
-const SPECTRAL = [["scale", "scale (texels)", 2, null, 1], ["bandwidth", "bandwidth", 0.05, 2, 0.01],
-                  ["anisotropy", "anisotropy", 0, 64, 0.5], ["orientation", "orientation °", -180, 180, 1]];
-const GABOR = [["scale", "wavelength (texels)", 2, null, 1], ["orientation", "orientation °", -180, 180, 1],
-               ["spread", "orientation spread", 0.02, 1, 0.01]];
+// [key, label, step] per slider; bounds are the validator's (/api/config's design_limits:
+// micropatterns.design.spec.schema), a max of null being the design's size / 2.
+const SPECTRAL = [["scale", "scale (texels)", 1], ["bandwidth", "bandwidth", 0.01],
+                  ["anisotropy", "anisotropy", 0.5], ["orientation", "orientation °", 1]];
+const GABOR = [["scale", "wavelength (texels)", 1], ["orientation", "orientation °", 1],
+               ["spread", "orientation spread", 0.01]];
+const range = (kind, k, half) => [S.config.design_limits[kind][k].min, S.config.design_limits[kind][k].max ?? half];
 
 // A slider that shows its value while dragged and commits on release (`change`).
 function slider(commit, id, label, value, min, max, stepSize, apply) {
@@ -31,8 +33,8 @@ export function noiseFields(d, commit) {
   if (d.noise.generator === "gabor") {
     const g = d.noise.gabor;
     const fs = el("fieldset", { id: "d-gabor" }, el("legend", { textContent: "Gabor noise (Re, Im)" }));
-    for (const [k, label, lo, hi, st] of GABOR) {
-      fs.append(slider(commit, `d-gabor-${k}`, label, g[k], lo, hi == null ? max : hi, st, (dd, v) => { dd.noise.gabor[k] = v; }));
+    for (const [k, label, st] of GABOR) {
+      fs.append(slider(commit, `d-gabor-${k}`, label, g[k], ...range("gabor", k, max), st, (dd, v) => { dd.noise.gabor[k] = v; }));
     }
     box.append(fs);
     return;
@@ -46,9 +48,9 @@ export function noiseFields(d, commit) {
     kind.value = spec.spectrum;
     kind.addEventListener("change", () => commit((dd) => { dd.noise[n].spectrum = kind.value; }));
     fs.append(el("label", {}, "spectrum", kind, el("span")));
-    const rows = spec.spectrum === "power" ? [["beta", "β", 0, 4, 0.1]] : SPECTRAL;
-    for (const [k, label, lo, hi, st] of rows) {
-      fs.append(slider(commit, `d-${n}-${k}`, label, spec[k], lo, hi == null ? max : hi, st, (dd, v) => { dd.noise[n][k] = v; }));
+    const rows = spec.spectrum === "power" ? [["beta", "β", 0.1]] : SPECTRAL;
+    for (const [k, label, st] of rows) {
+      fs.append(slider(commit, `d-${n}-${k}`, label, spec[k], ...range("spectral", k, max), st, (dd, v) => { dd.noise[n][k] = v; }));
     }
     box.append(fs);
   }
