@@ -158,3 +158,14 @@ def test_bench_help_names_every_backend():
         assert f"--backend {backend}" in text, backend
     # The one-line summary of `micropatterns --help` covers the three, not the CPU path alone.
     assert all(w in summary.lower() for w in ("cpu", "gpu", "browser")), summary
+
+
+def test_the_paper_is_called_the_paper():
+    """"seed" is the random seed only: the paper (and its supplement) is never "the seed"
+    in the README, the docs, the help texts, the viewer, the pages or the code's prose."""
+    wrong = re.compile(r"\b(?:the seed's|seed §|seed eq\.|seed Figs?\b|the seed (?:paper|shows|method))", re.I)
+    texts = [REPO / "README.md", REPO / "DEVELOPERS.md", *sorted((REPO / "docs").glob("*.md")),
+             *(p for p in sorted((REPO / "src").rglob("*")) if p.suffix in {".py", ".js", ".html", ".glsl", ".frag", ".vert"})]
+    bad = [f"{p.relative_to(REPO)}:{n}: {line.strip()}" for p in texts
+           for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if wrong.search(line)]
+    assert not bad, "\n".join(bad[:20])

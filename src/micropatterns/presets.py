@@ -64,8 +64,8 @@ def _slopes(cmap: str, freq: float, angle: float, anisotropy: float):
 
 
 PRESETS: dict[str, Preset] = {p.name: p for p in [
-    Preset("green", "1D: band-pass noise through a smooth map of green shades (seed §6.2.1)", _one("green")),
-    Preset("rgb", "1D: band-pass noise through a saturated map with sharp red/green/blue changes (seed §6.2.2)", _one("rgb")),
+    Preset("green", "1D: band-pass noise through a smooth map of green shades (the paper's supplement §6.2.1)", _one("green")),
+    Preset("rgb", "1D: band-pass noise through a saturated map with sharp red/green/blue changes (the paper's supplement §6.2.2)", _one("rgb")),
     Preset("camo", "2D: two independent band-pass noises through Voronoi colour cells (camouflage)", _two("cells", 5.0, 7.0)),
     Preset("rings", "2D: two band-pass noises through concentric rings (agate, wood)", _two("rings", 4.0, 6.0)),
     Preset("bark", "2D: two oriented anisotropic noises through stripes (bark, sediment)", _two("stripes", 6.0, 9.0, "oriented", 1.2)),

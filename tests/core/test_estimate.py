@@ -226,7 +226,7 @@ def test_footprint_estimate_matches_exact_moments(field2, footprint_truth):
         sd = np.sqrt(np.diagonal(cov, axis1=-2, axis2=-1))
         errs[probes] = (rmse(mean, ref.mean) / sigma, rmse(sd, ref_sd) / sigma,
                         rmse(cov[:, 0, 1], ref.cov[:, 0, 1]) / sigma**2)
-    # Measured (3 seeds): probes=1 (the seed's estimator) mean 0.36-0.40 σ, σ 0.21-0.23 σ;
+    # Measured (3 seeds): probes=1 (the paper's estimator) mean 0.36-0.40 σ, σ 0.21-0.23 σ;
     # automatic probes (2×2 at level 2) mean 0.08-0.09 σ, σ 0.10 σ, cov 0.09-0.12 σ².
     mean1, sd1, _ = errs[1]
     mean0, sd0, cov0 = errs[0]

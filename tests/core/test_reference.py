@@ -14,7 +14,7 @@ W = 64
 
 @pytest.fixture(scope="module")
 def rgb_pattern():
-    """The seed's saturated RGB map (sharp colour changes) on a 64² band-pass noise."""
+    """The paper's saturated RGB map (sharp colour changes) on a 64² band-pass noise."""
     return load_preset("rgb", W)
 
 

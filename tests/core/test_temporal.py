@@ -75,7 +75,7 @@ def test_a_constant_colour_map_gives_that_colour_every_frame(camo):
 
 def test_the_average_converges_to_the_reference(camo):
     # Square footprints of 16 texels: 64 frames of one probe each are well under half the
-    # error of the seed's one probe (measured on the authors' camouflage pair, 512²: 0.12×).
+    # error of the paper's one probe (measured on the authors' camouflage pair, 512²: 0.12×).
     side = camo.field.side
     view = SweepView(16.0, 8, 8, side)
     uv, dx, dy, _ = view.footprints()

@@ -30,7 +30,7 @@ PANELS = ("oblique", "grazing", "top")
 
 def sweep_settings(default: dict) -> list:
     """Unfiltered, naive, the default, the default without its split and gradient floor (the
-    previous default, the seed's one probe here), at the other probe counts (2, 4, automatic)
+    previous default, the paper's one probe here), at the other probe counts (2, 4, automatic)
     and with the correlated colour filter: every key of ``default`` passed through."""
     rows = [("unfiltered", {}), ("naive", dict(default)), ("ours", dict(default))]
     if default.get("split", 1) != 1 or default.get("gradient"):

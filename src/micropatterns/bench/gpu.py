@@ -59,7 +59,7 @@ def _rmse(a, b, valid) -> float:
 
 
 def bench_settings(default: dict, frame_table: bool = True) -> list:
-    """The timed ``(mode, kwargs)`` of a camera: unfiltered, naive at the default, the seed's
+    """The timed ``(mode, kwargs)`` of a camera: unfiltered, naive at the default, the paper's
     estimator family (probe mixtures without the real-time estimator's split and gradient
     floor, the previous default among them), the default, the default at higher aniso caps,
     and the default with the correlated colour filter."""

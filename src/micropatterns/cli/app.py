@@ -131,7 +131,7 @@ FRONTIER_OUT = "out/bench/frontier.svg"
 _MAIN_EXAMPLES = f"""\
 Examples:
   {PROG} demo                                   # gallery + evaluation, no files needed
-  {PROG} evaluate --preset camo --size 512      # the seed's experiments on a preset
+  {PROG} evaluate --preset camo --size 512      # the paper's experiments on a preset
   {PROG} bench --json bench.json                # timings and memory
   {PROG} render --preset camo --camera grazing --compare -o compare.png   # GPU render
   {PROG} bake --preset camo -o out/bake         # textures + GLSL include for engines
@@ -141,7 +141,7 @@ Run '{PROG} COMMAND --help' for the options and examples of a command.
 
 _EVALUATE_EXAMPLES = f"""\
 Examples:
-  # a built-in pattern at the seed's experiment size (1024x1024 texels, footprints 1..128)
+  # a built-in pattern at the paper's experiment size (1024x1024 texels, footprints 1..128)
   {PROG} evaluate --preset camo
 
   # two noise images and a 2D colour map, a smaller region and fewer footprints
@@ -153,7 +153,7 @@ Examples:
   # the colour filter with the full 2x2 covariance of the two noises
   {PROG} evaluate --noise n1.png --noise n2.png --colormap cm.png --colour-filter correlated
 
-  # phasor noise (seed Figs. 13-17): procedural Gabor kernels, or the Gabor pair images
+  # phasor noise (the paper's Figs. 13-17): procedural Gabor kernels, or the Gabor pair images
   {PROG} evaluate --phasor square --size 512
   {PROG} evaluate --phasor sine --route example --noise re.png --noise im.png --colormap phasor.png
 
@@ -207,8 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     raw = argparse.RawDescriptionHelpFormatter
 
-    ev = sub.add_parser("evaluate", help="estimated vs exact moments and colours per footprint (seed §6)",
-                        description="Run the seed's experiments on a pattern: per footprint, the estimated "
+    ev = sub.add_parser("evaluate", help="estimated vs exact moments and colours per footprint (the paper's supplement §6)",
+                        description="Run the paper's experiments on a pattern: per footprint, the estimated "
                                     "moments and filtered colours against a supersampled reference.",
                         epilog=_EVALUATE_EXAMPLES, formatter_class=raw)
     # None = not given (--realtime refuses it); the pattern's default is 0, automatic.

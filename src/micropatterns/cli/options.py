@@ -132,7 +132,7 @@ def add_pattern_arguments(parser, *, probes_default=AUTO_PROBES, colour_filter: 
     pa.add_argument("--moments", choices=FORMS, default="centred", help="moment storage form (default centred)")
     shown = probes_shown or ("the renderer's quality setting" if probes_default is None else probes_default)
     pa.add_argument("--probes", type=_count, default=probes_default, metavar="K",
-                    help=f"estimator probes per footprint side, 0 = automatic, 1 = the seed's estimator "
+                    help=f"estimator probes per footprint side, 0 = automatic, 1 = the paper's estimator "
                          f"(default {shown})")
     if colour_filter:
         pa.add_argument("--colour-filter", choices=FILTERS, default="diagonal",

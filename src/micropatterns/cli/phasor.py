@@ -18,7 +18,7 @@ from .settings import estimator_settings
 
 def add_phasor_arguments(parser, *, evaluate: bool = True) -> None:
     """``--route`` (and, for evaluate, ``--phasor``) on a command's parser."""
-    g = parser.add_argument_group("phasor (seed §6.4)")
+    g = parser.add_argument_group("phasor (the paper's supplement §6.4)")
     if evaluate:
         g.add_argument("--phasor", metavar="PROFILE",
                        help=f"evaluate a phasor pattern: profile {', '.join(PROFILES)} or an image whose bottom row "

@@ -228,7 +228,7 @@ def colour_filter(table, mean: np.ndarray, cov: np.ndarray, name: str = "diagona
                   nodes: int | None = None, rule: str | None = None) -> np.ndarray:
     """S(μ, Σ) by the named filter: ``(..., k)``, ``(..., k, k)`` -> ``(..., 3)``.
 
-    ``"diagonal"`` uses only the variances (the seed's and the authors' filter);
+    ``"diagonal"`` uses only the variances (the paper's and the authors' filter);
     ``"correlated"`` is :func:`correlated_lookup` with ``nodes`` and ``rule`` (default:
     :data:`DEFAULT_NODES`, :data:`DEFAULT_RULE`, read at call time).
     """

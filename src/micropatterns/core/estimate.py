@@ -1,6 +1,6 @@
 """Estimators of the statistics of the noise over texels and arbitrary footprints (METHOD §4).
 
-Over one texel P of level l centred on P̄ (seed eq. 51, 54, 58):
+Over one texel P of level l centred on P̄ (the paper's supplement, eq. 51, 54, 58):
 
     N̄_l(P)   = ē + Σ_i w_i(P̄) (E_{l,i}(P) − ē)
     σ̄²_l(P)  = Σ_i w_i(P̄)² V_{l,i}(P)
@@ -14,7 +14,7 @@ Footprints are pixels: the parallelogram ``uv + s·dx + t·dy``, ``s, t ∈ [−
 ``dx = ∂uv/∂x`` and ``dy = ∂uv/∂y`` in example periods per pixel. The probes are a regular
 grid over that parallelogram (see :func:`probe_layout`): ``probes`` per side along the short
 edge, ``probes · aniso`` along the long edge, each probe a trilinear fetch at the level of
-its cell, so ``probes=1`` on a square footprint is the seed's method exactly.
+its cell, so ``probes=1`` on a square footprint is the paper's method exactly.
 """
 
 from __future__ import annotations
@@ -324,7 +324,7 @@ def footprint_estimate(
     uv, dx, dy : (..., 2) float
         Pixel centres and footprint edges, in example periods (broadcast together).
     settings : EstimatorSettings
-        ``probes`` (``1`` = the seed's estimator, ``0`` = automatic), ``max_aniso``, ``split``
+        ``probes`` (``1`` = the paper's estimator, ``0`` = automatic), ``max_aniso``, ``split``
         (:func:`probe_layout`) and ``subtexel`` (:func:`grid_corrected_covariance`).
 
     Returns

@@ -7,7 +7,7 @@ example translated by a random offset, and at any point exactly three tiles over
 
 with b the barycentric coordinates of u in its triangle (the variance-preserving blend of
 Heitz & Neyret 2018). All channels of a vector field share the same offsets, which is what
-keeps their moment pyramids coherent (seed §4).
+keeps their moment pyramids coherent (the paper's supplement §4).
 
 The grid is the usual Heitz–Neyret one: ``uv`` is scaled by ``2√3 · tile_scale`` and skewed
 by ``[[1, −1/√3], [0, 2/√3]]``, so triangles are equilateral with edge

@@ -8,7 +8,7 @@ The four ways to colour a pixel, all returning linear RGB ``(..., 3)``:
   :func:`~micropatterns.core.estimate.probe_layout`), each probe's mean and covariance are
   estimated from the moment pyramids (eq. 51, 54, 58), and the pixel's colour is the
   average of S(μ̂_p, σ̂_p) over its probes — a Gaussian mixture rather than one Gaussian
-  fitted to the whole footprint. With one probe (``probes=1``) both are the seed's
+  fitted to the whole footprint. With one probe (``probes=1``) both are the paper's
   S(μ̂, σ̂); ``mixture=False`` collapses the probes first (eq. 52, 55, 56);
 * :meth:`Pattern.reference` — the ground truth: dense stratified supersampling of
   :meth:`sample` over the footprint (see :mod:`micropatterns.core.reference`).
@@ -133,7 +133,7 @@ class Pattern(HasEstimator):
         estimator : EstimatorSettings, optional
             The settings (default: the pattern's), with the overrides below that are given.
         probes : int, optional
-            Probes per side: 0 = automatic (the default), 1 = the seed's method.
+            Probes per side: 0 = automatic (the default), 1 = the paper's method.
         max_aniso : int, optional
         mixture : bool, optional
             Average S over the probes (default) or apply S once to the collapsed moments.

@@ -1,4 +1,4 @@
-"""The seed's experiments (METHOD §8): estimated against exact moments and colours, per footprint.
+"""The paper's experiments (METHOD §8): estimated against exact moments and colours, per footprint.
 
 For a footprint of f texels, the evaluated region (``size`` × ``size`` level-0 texels from
 the origin) is cut into ``(size / f)²`` square pixels, ``dx = (f/W, 0)``, ``dy = (0, f/W)``.
@@ -10,7 +10,7 @@ Per pixel:
 * ``unfiltered`` (one sample at the centre), ``naive`` = C(μ̂), and the four S variants
   ``exact_exact`` = S(μ, σ), ``approx_exact`` = S(μ̂, σ), ``exact_approx`` = S(μ, σ̂) and
   ``approx_approx`` = :meth:`Pattern.filtered`, the default method. With ``probes=1``
-  that is the seed's S(μ̂, σ̂); with more probes it averages S over the probes (a Gaussian
+  that is the paper's S(μ̂, σ̂); with more probes it averages S over the probes (a Gaussian
   mixture), which is why it can beat ``exact_exact``, a single Gaussian fitted to the whole
   footprint.
 
@@ -150,7 +150,7 @@ _MOMENT_FIGURES = (
     ("fig02_variance.png", "var", "var", "var_exact", "var", 2),
     ("fig03_std.png", "std", "std", "std_exact", "sigma", 1),
 )
-# (file, variant, image label, caption label): the seed's Fig. 4-11, S with exact or
+# (file, variant, image label, caption label): the paper's Fig. 4-11, S with exact or
 # estimated moments. Image labels are ASCII so that they read the same in Pillow's built-in
 # font, the fallback when DejaVu Sans is missing (report._font).
 _COLOUR_FIGURES = (

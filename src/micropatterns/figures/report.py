@@ -5,7 +5,7 @@ the results through :mod:`micropatterns.io`, atomically), and nothing depends on
 library. Images come out as ``(H, W, 3)`` uint8 sRGB; the pages and tables are
 :mod:`micropatterns.figures.pages`, the SVG axes :mod:`micropatterns.figures.svg`.
 
-Display conventions (the seed's figures, METHOD §8):
+Display conventions (the paper's figures, METHOD §8):
 
 * colours are linear RGB, encoded to sRGB for display;
 * a mean image maps ``[ē − 3σ, ē + 3σ]`` (ē, σ the field's global mean and standard
@@ -37,7 +37,7 @@ from ..core.metrics import srgb8
 ERROR_GAIN = 10.0
 #: Half-width of the range a mean image shows, in global standard deviations.
 MEAN_RANGE = 3.0
-#: Factor of variance images (the seed shows variances ×10).
+#: Factor of variance images (the paper shows variances ×10).
 VARIANCE_GAIN = 10.0
 
 KINDS = ("rgb", "grey", "mean", "var", "std", "error")

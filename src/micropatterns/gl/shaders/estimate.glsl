@@ -26,7 +26,7 @@ struct MpGauss {
     float cov;
 };
 
-// mp_texel_estimate — mirrors estimate.texel_estimate (seed eq. 51, 54, 58).
+// mp_texel_estimate — mirrors estimate.texel_estimate (the paper's supplement, eq. 51, 54, 58).
 //   uv  : centre of the texel, example periods.
 //   lod : its level (fractional = trilinear blend).
 //   returns N̄ = ē + Σ w_i E_i,  σ̄² = Σ w_i² V_i,  cov = Σ w_i² C_i.
