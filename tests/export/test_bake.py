@@ -2,7 +2,8 @@
 
 The KTX2 files are checked by an independent reader, the npm package ktx-parse (run by
 ``tests/js/check_ktx2.mjs`` with node; installed into ``tests/js/node_modules`` with
-``npm ci`` on first use). libktx's Python binding pyktx is not used: it is published as
+``npm ci`` on first use), their Zstandard levels decoded by three's zstddec (the decoder of
+three's KTX2Loader, from the npm package three pinned there). libktx's Python binding pyktx is not used: it is published as
 source only and needs a system libktx, which Debian does not package here.
 """
 
@@ -365,19 +366,21 @@ def test_ktx2_read_by_ktx_parse(which, dtype, camo, green, tmp_path, ktx_parse):
         assert info["bytes"] == got[str(out / n)]["fileBytes"]
 
 
-def test_ktx2_zlib_and_srgb8_read_by_ktx_parse(camo, tmp_path, ktx_parse):
-    """A light bake's KTX2 files: ZLIB supercompression (scheme 3) inflated by node's zlib,
-    the sRGB8 table as VK_FORMAT_R8G8B8A8_SRGB with an sRGB transfer and a linear alpha."""
-    import zlib
-
-    from micropatterns.export.encodings import DEFAULT, encode_texels
+def test_ktx2_zstd_and_srgb8_read_by_ktx_parse(camo, tmp_path, ktx_parse):
+    """A light bake's KTX2 files: Zstandard supercompression (scheme 2, one frame per level,
+    decoded by three's zstddec), the sRGB8 table as VK_FORMAT_R8G8B8A8_SRGB with an sRGB
+    transfer and a linear alpha."""
+    from micropatterns.export.encodings import DEFAULT, decode_texels, encode_texels
 
     settings = DEFAULT.with_(formats=("ktx2",), table="srgb8")
     out = write_bake(camo, tmp_path / "b", settings=settings)
     m, blobs, _ = bake._bake(camo, settings)
     got = ktx_parse([out / "moments.ktx2", out / "colour_table.ktx2"])
     mom, tab = got[str(out / "moments.ktx2")], got[str(out / "colour_table.ktx2")]
-    assert mom["supercompressionScheme"] == tab["supercompressionScheme"] == 3
+    assert mom["supercompressionScheme"] == tab["supercompressionScheme"] == 2
+    written = json.loads((out / "manifest.json").read_text())
+    assert {i["compression"] for i in written["ktx2"].values()} == {"zstd"} == {
+        written["encodings"]["compression"]["ktx2"]}
     assert (tab["vkFormat"], tab["typeSize"]) == (43, 1) and tab["rewriteIdentical"]
     dfd = tab["dfd"]
     assert (dfd["colorModel"], dfd["colorPrimaries"], dfd["transferFunction"]) == (1, 1, 2)
@@ -393,7 +396,37 @@ def test_ktx2_zlib_and_srgb8_read_by_ktx_parse(camo, tmp_path, ktx_parse):
         raw = encode_texels("m", blobs[f"moments_l{lv}"], "float16").tobytes()
         assert info["inflatedSha256"] == m["files"][f"moments_l{lv}"]["sha256"] == hashlib.sha256(raw).hexdigest()
         data = (out / "moments.ktx2").read_bytes()[info["byteOffset"]:info["byteOffset"] + info["byteLength"]]
-        assert zlib.decompress(data) == raw
+        # One Zstandard frame (RFC 8878 magic number) holding the level.
+        assert data[:4] == b"\x28\xb5\x2f\xfd" and info["inflatedLength"] == len(raw)
+    # The project's reader reads what it wrote: the stored texels, decoded.
+    _, back = load_bake(out)
+    for name, a in blobs.items():
+        texel = "srgb8" if name == "colour_table" else "float16"
+        np.testing.assert_array_equal(back[name], decode_texels(encode_texels(name, a, texel), texel, a.shape),
+                                      err_msg=name)
+
+
+def test_ktx2_zlib_of_earlier_bakes_still_read(camo, tmp_path, ktx_parse):
+    """Bakes before Zstandard wrote ZLIB levels (scheme 3): their files still load, the same
+    arrays, since each KTX2 header names its scheme (three cannot read them: bake again for it)."""
+    from micropatterns.export.encodings import DEFAULT
+
+    settings = DEFAULT.with_(formats=("ktx2",))
+    out = write_bake(camo, tmp_path / "b", settings=settings)
+    manifest, want = load_bake(out)
+    nlev = manifest["levels"]
+    for fname, names in (("moments.ktx2", [f"moments_l{lv}" for lv in range(nlev)]),
+                         ("colour_table.ktx2", ["colour_table"])):
+        lvls = [want[n] for n in names]
+        colour = fname == "colour_table.ktx2"
+        meta = {"micropatterns.channels": "R,G,B,A" if colour else manifest["ktx2"][fname]["vk_format_name"]}
+        (out / fname).write_bytes(encode_ktx2(lvls, "float16", colour=colour, compression="zlib", metadata=meta))
+        manifest["ktx2"][fname]["sha256"] = hashlib.sha256((out / fname).read_bytes()).hexdigest()
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    assert ktx_parse([out / "moments.ktx2"])[str(out / "moments.ktx2")]["supercompressionScheme"] == 3
+    _, got = load_bake(out)
+    for name, a in want.items():
+        np.testing.assert_array_equal(got[name], a, err_msg=name)
 
 
 def test_ktx2_odd_sizes_read_by_ktx_parse(tmp_path, ktx_parse):

@@ -59,15 +59,18 @@ def _reference(pattern, settings: BakeSettings):
 @pytest.mark.parametrize("item,channels", [(1, 4), (2, 4), (2, 1), (4, 4), (4, 1)])
 def test_byte_planes_and_zlib_invert(item, channels):
     raw = np.random.default_rng(item * 10 + channels).integers(0, 256, 64 * item * channels, np.uint8).tobytes()
-    for scheme in ("none", "zlib", "shuffle-zlib"):
+    for scheme in ("none", "zlib", "shuffle-zlib", "zstd"):
         data = compress(raw, scheme, item, channels)
         assert decompress(data, scheme, item, channels, len(raw)) == raw
     planes = zlib.decompress(compress(raw, "shuffle-zlib", item, channels))
     # Plane p = byte b of channel c (p = b * channels + c), texels in file order.
     a = np.frombuffer(raw, np.uint8).reshape(-1, channels, item)
     assert planes[:64] == a[:, 0, 0].tobytes() and planes[-64:] == a[:, -1, -1].tobytes()
-    with pytest.raises(MicropatternsError, match="corrupt"):
-        decompress(b"not zlib", "zlib")
+    for scheme in ("zlib", "zstd"):
+        with pytest.raises(MicropatternsError, match=f"a {scheme} stream is corrupt"):
+            decompress(b"not compressed", scheme, size=len(raw))
+    with pytest.raises(MicropatternsError, match="expected"):
+        decompress(compress(raw, "zstd"), "zstd", size=len(raw) + 1)
     with pytest.raises(MicropatternsError, match="expected"):
         decompress(compress(raw, "zlib"), "zlib", size=len(raw) + 1)
 

@@ -5,14 +5,20 @@
 //
 // Per file: the header fields, the data format descriptor, the key/value data (strings),
 // per level its byte offset, length, SHA-256 and first and last texel (decoded as float32,
-// float16 or uint8 per the DFD's bit length; a ZLIB-supercompressed level (scheme 3) is
-// inflated by node's zlib first, and its inflated SHA-256 given too), and whether ktx-parse's
+// float16 or uint8 per the DFD's bit length; a Zstandard-supercompressed level (scheme 2) is
+// decoded first by three's zstddec (the decoder three's KTX2Loader uses), a ZLIB one (scheme 3,
+// earlier bakes) by node's zlib, and the decoded SHA-256 given too), and whether ktx-parse's
 // own writer reproduces the file byte for byte (a check of the container layout: alignment,
 // padding, ordering).
 import { createHash } from 'node:crypto';
 import { readFileSync } from 'node:fs';
 import { inflateSync } from 'node:zlib';
 import { read, write } from 'ktx-parse';
+import { ZSTDDecoder } from 'three/examples/jsm/libs/zstddec.module.js';
+
+const zstd = new ZSTDDecoder();
+await zstd.init();
+const decode = { 0: (d) => d, 2: (d, n) => zstd.decode(d, n), 3: (d) => new Uint8Array(inflateSync(d)) };
 
 function half(bits) {
 	const s = bits & 0x8000 ? -1 : 1;
@@ -40,7 +46,7 @@ function describe(path) {
 	const bytes = (dfd.samples[0].bitLength + 1) / 8;
 	const levels = ktx.levels.map((level) => {
 		const stored = level.levelData;
-		const data = ktx.supercompressionScheme === 3 ? new Uint8Array(inflateSync(stored)) : stored;
+		const data = decode[ktx.supercompressionScheme](stored, Number(level.uncompressedByteLength));
 		const view = new DataView(data.buffer, data.byteOffset, data.byteLength);
 		const texelBytes = channels * bytes;
 		return {

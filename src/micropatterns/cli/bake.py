@@ -83,7 +83,7 @@ bytes on disk and on the GPU, and the totals:
                       --table srgb8), row 0 first, in byte planes then zlib (plain
                       .bin with --no-compress); the manifest says how each is stored
   moments.ktx2, colour_table.ktx2  (--formats ktx2)
-                      the same as KTX2 textures (ZLIB supercompression): upload each
+                      the same as KTX2 textures (Zstandard supercompression): upload each
                       level, never generate mipmaps; moments REPEAT, trilinear; table
                       CLAMP_TO_EDGE, bilinear
   covariance*         two noises and --colour-filter correlated only (or --covariance
@@ -153,7 +153,7 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
                     help=f"about K texels per sigma kept by the table's blurred copies (default {DEFAULT_KEEP:g}, "
                          "as the renderer's)")
     ba.add_argument("--no-compress", action="store_true",
-                    help="store the texels as they are (default: zlib; .bin files in byte planes)")
+                    help="store the texels as they are (default: Zstandard for KTX2; .bin files in byte planes, then zlib)")
     ba.add_argument("--covariance", choices=COVARIANCE, default=None,
                     help="auto (default): the covariance pyramid only for the correlated colour filter; always")
     preset = ba.add_mutually_exclusive_group()

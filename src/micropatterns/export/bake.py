@@ -19,7 +19,7 @@ float16 pyramids, a float16 table of two full-size copies per axis, zlib; ``--we
 * ``moments_l{l}.bin``, ``covariance_l{l}.bin``, ``colour_table.bin`` — the same texels,
   raw little-endian float16 / float32 (or sRGB8), row-major, row 0 first, channels
   interleaved; ``.bin.zlib`` when compressed (byte planes, then zlib:
-  :mod:`micropatterns.export.encodings`). KTX2 levels are ZLIB-supercompressed (scheme 3).
+  :mod:`micropatterns.export.encodings`). KTX2 levels are Zstandard-supercompressed (scheme 2).
 * ``manifest.json`` — format, layout, samplers, the field's mean, the tiling's seed and
   hash, the table's σ ladders, the estimator's settings, the encodings and, per texture
   level, its shape, dtype, SHA-256 (of the stored texels) and bytes on disk and on the GPU.

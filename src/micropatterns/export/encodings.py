@@ -14,16 +14,20 @@ A bake's textures are stored in one of three texel encodings:
 and one compression per file:
 
 * ``none`` — the texels as they are.
-* ``zlib`` — one zlib stream (RFC 1950) of the texels: KTX2 supercompression scheme 3 (per
-  level), and what browsers inflate natively (``DecompressionStream("deflate")``).
+* ``zstd`` (KTX2 files only) — one Zstandard frame (RFC 8878) per level: KTX2
+  supercompression scheme 2, the one three's ``KTX2Loader`` and libktx decode (three has no
+  zlib, scheme 3).
+* ``zlib`` — one zlib stream (RFC 1950) of the texels: what browsers inflate natively
+  (``DecompressionStream("deflate")``). KTX2 files of older bakes used it (scheme 3): they
+  are still read.
 * ``shuffle-zlib`` (``.bin`` files only) — the texel bytes regrouped into byte planes
   (plane ``p`` = byte ``b`` of channel ``c``, ``p = b * channels + c``, each plane holding
   that byte of every texel in file order), then zlib. The exponent bytes of floats repeat
   far more than the mantissa bytes, so planes compress about a third better.
 
-``zstandard`` is not used: it is not in the lock, browsers have no native decoder for it,
-and deflate already takes the zero variances of level 0 and the smooth table to almost
-nothing (measured: docs/engine.md).
+The ``.bin`` files stay zlib: browsers have no native Zstandard decoder, and deflate already
+takes the zero variances of level 0 and the smooth table to almost nothing (measured:
+docs/engine.md).
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ import zlib
 from dataclasses import dataclass, replace
 
 import numpy as np
+import zstandard
 
 from ..core.colorfilter import DEFAULT_FIRST, DEFAULT_KEEP
 from ..core.colormap import linear_to_srgb, srgb_to_linear
@@ -44,13 +49,16 @@ MOMENT_TEXELS = ("float16", "float32")
 #: Storage of the colour table.
 TABLE_TEXELS = ("srgb8", "float16", "float32")
 #: Compressions of a file, and where each is allowed.
-COMPRESSIONS = ("none", "zlib", "shuffle-zlib")
+COMPRESSIONS = ("none", "zlib", "shuffle-zlib", "zstd")
 #: Files a bake can hold its textures in.
 FORMATS = ("ktx2", "bin")
 #: When a bake holds the covariance pyramid.
 COVARIANCE = ("auto", "always")
 #: zlib level: 6 (zlib's default); 9 takes seconds on level 0's zero variances for < 1 % less.
 ZLIB_LEVEL = 6
+#: Zstandard level: 9. On camo's KTX2 textures (1024² examples) 7.39 MB in 2.5 s, against zlib
+#: level 6's 8.01 MB in 3.9 s; level 19 saves 0.25 MB more for 38 s.
+ZSTD_LEVEL = 9
 
 
 @dataclass(frozen=True)
@@ -75,7 +83,7 @@ class BakeSettings:
         axis; copies blurred by σ keep about keep texels per σ); None for both: the pattern's
         own table (one None: that one's default).
     compress : bool
-        zlib for KTX2 levels, byte planes + zlib for ``.bin`` files.
+        Zstandard for KTX2 levels, byte planes + zlib for ``.bin`` files.
     covariance : {"auto", "always"}
         ``auto``: the covariance pyramid only when the colour filter is ``correlated`` (the
         only reader); ``always``: whenever there are two noises (the viewer toggles filters).
@@ -137,7 +145,7 @@ class BakeSettings:
         """The compression of files of format ``fmt``."""
         if not self.compress:
             return "none"
-        return "zlib" if fmt == "ktx2" else "shuffle-zlib"
+        return "zstd" if fmt == "ktx2" else "shuffle-zlib"
 
     def record(self) -> dict:
         """The manifest's ``encodings`` block."""
@@ -216,6 +224,9 @@ def compress(raw: bytes, scheme: str, item: int = 1, channels: int = 1) -> bytes
         return bytes(raw)
     if scheme == "shuffle-zlib":
         raw = np.frombuffer(raw, np.uint8).reshape(-1, channels, item).transpose(2, 1, 0).tobytes()
+    elif scheme == "zstd":
+        # One thread and the frame's content size written: the same bytes on every machine.
+        return zstandard.ZstdCompressor(level=ZSTD_LEVEL, write_content_size=True, threads=0).compress(raw)
     elif scheme != "zlib":
         raise MicropatternsError(f"compression {scheme!r} is unknown: use {', '.join(COMPRESSIONS)}")
     return zlib.compress(raw, ZLIB_LEVEL)
@@ -238,6 +249,12 @@ def decompress(data: bytes, scheme: str, item: int = 1, channels: int = 1, size:
             raise MicropatternsError(f"a {scheme} stream is corrupt ({e}): bake again") from None
         if scheme == "shuffle-zlib" and len(out) % (item * channels) == 0:
             out = np.frombuffer(out, np.uint8).reshape(item, channels, -1).transpose(2, 1, 0).tobytes()
+    elif scheme == "zstd":
+        try:
+            # max_output_size bounds a frame without a content size (written by another tool).
+            out = zstandard.ZstdDecompressor().decompress(data, max_output_size=size or 0)
+        except zstandard.ZstdError as e:
+            raise MicropatternsError(f"a zstd stream is corrupt ({e}): bake again") from None
     else:
         raise MicropatternsError(f"compression {scheme!r} is unknown: use {', '.join(COMPRESSIONS)}")
     if size is not None and len(out) != size:

@@ -19,8 +19,10 @@ VK_FORMATS = {
     ("float16", 1): (76, "VK_FORMAT_R16_SFLOAT"),
     ("srgb8", 4): (43, "VK_FORMAT_R8G8B8A8_SRGB"),
 }
-#: supercompressionScheme of each compression (KTX 2.0 §3.12: 3 = ZLIB).
-SUPERCOMPRESSION = {"none": 0, "zlib": 3}
+#: supercompressionScheme of each compression (KTX 2.0 §3.12: 2 = Zstandard, 3 = ZLIB). A bake
+#: writes Zstandard, the scheme three's KTX2Loader and libktx decode; ZLIB is read (and written
+#: on request) for the KTX2 files of earlier bakes.
+SUPERCOMPRESSION = {"none": 0, "zstd": 2, "zlib": 3}
 
 _KTX2_ID = b"\xabKTX 20\xbb\r\n\x1a\n"
 # Khronos data format descriptor constants (khr_df.h).
@@ -103,8 +105,9 @@ def encode_ktx2(levels, dtype: str, *, colour: bool = False, metadata: dict | No
         (non-colour data). The transfer function is linear either way.
     metadata : dict of str -> str, optional
         Extra key/value pairs (keys must not start with ``KTX``/``ktx``).
-    compression : {"none", "zlib"}
-        Supercompression of every level (scheme 3, ZLIB, for ``zlib``).
+    compression : {"none", "zstd", "zlib"}
+        Supercompression of every level (scheme 2, Zstandard, for ``zstd``; scheme 3, ZLIB,
+        for ``zlib``).
     mantissa_bits : int
         Mantissa bits kept of float16 texels (:func:`micropatterns.export.encodings.encode_texels`).
 
@@ -118,7 +121,7 @@ def encode_ktx2(levels, dtype: str, *, colour: bool = False, metadata: dict | No
     if dtype not in TEXELS:
         raise MicropatternsError(f"KTX2 texel encoding {dtype!r} is unknown: use {', '.join(TEXELS)}")
     if compression not in SUPERCOMPRESSION:
-        raise MicropatternsError(f"KTX2 compression {compression!r}: use {' or '.join(SUPERCOMPRESSION)}")
+        raise MicropatternsError(f"KTX2 compression {compression!r}: use {', '.join(SUPERCOMPRESSION)}")
     if not levels:
         raise MicropatternsError("a KTX2 texture needs at least one level")
     arrays = [np.asarray(a) for a in levels]
@@ -170,14 +173,14 @@ def read_ktx2(data: bytes) -> dict:
     Raises
     ------
     MicropatternsError
-        Not a KTX2 file, a supercompression other than none or zlib, a level out of the file.
+        Not a KTX2 file, a supercompression other than none, zstd or zlib, a level out of the file.
     """
     if len(data) < len(_KTX2_ID) + 68 or not data.startswith(_KTX2_ID):
         raise MicropatternsError("not a KTX2 file (no KTX 2.0 identifier): bake again")
     vk, _, w, h, _, _, _, n, scheme = struct.unpack_from("<9I", data, len(_KTX2_ID))
     names = {v: k for k, v in SUPERCOMPRESSION.items()}
     if scheme not in names:
-        raise MicropatternsError(f"KTX2 supercompression scheme {scheme} is not read here: use none or zlib")
+        raise MicropatternsError(f"KTX2 supercompression scheme {scheme} is not read here: use none, zstd or zlib")
     levels = []
     for lv in range(max(1, n)):
         off, length, full = struct.unpack_from("<3Q", data, len(_KTX2_ID) + 68 + 24 * lv)
