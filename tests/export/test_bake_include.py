@@ -88,7 +88,9 @@ def test_include_validates(tmp_path, which, target, camo, green):
     manifest, _ = bake_arrays(pattern)
     inc = bake_glsl.include_source(manifest, target)
     lines = inc.splitlines()
-    assert not any(ln.lstrip().startswith(("#version", "#include")) for ln in lines)
+    assert not any(ln.lstrip().startswith("#include") for ln in lines)
+    # Not even in a comment: engines scan the whole text for it (tests/export/test_bake_targets.py).
+    assert "#version" not in inc
     assert ("precision highp float;" in inc) == (target == "es300")
     # The only uniforms left are the samplers; the header documents them and the entry points.
     uniforms = [ln.split()[1:3] for ln in lines if ln.startswith("uniform ")]

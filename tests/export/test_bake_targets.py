@@ -34,6 +34,7 @@ from micropatterns.errors import MicropatternsError
 from micropatterns.export import targets as mp_targets
 from micropatterns.export.bake import bake_arrays, write_bake
 from micropatterns.export.encodings import FULL
+from micropatterns.export.engine_files import ENGINE_FILES
 from micropatterns.export.include import INCLUDE_FILES
 from micropatterns.export.load import load_bake, load_baked_pattern
 from micropatterns.gl import glsl as gl_glsl, pattern as gl_pattern
@@ -389,6 +390,21 @@ def test_manifest_lists_the_targets(bake):
     for target, name in INCLUDE_FILES.items():
         assert manifest["shaders"][target] == name
         assert (bake / name).read_text(encoding="utf-8") == mp_targets.target_source(manifest, target)
+
+
+def test_no_shader_file_holds_a_version_directive(bake):
+    """Engines scan a shader's whole text, comments included, for the version directive
+    (Babylon.js skips its GLSL ES 3.00 conversion where it finds "#version 3"), and the user's
+    shader brings its own: no shader file of the bake holds the text, in any target."""
+    manifest, _ = load_bake(bake)
+    files = sorted(p for p in bake.rglob("*") if p.suffix in (".glsl", ".wgsl", ".hlsl", ".ush", ".usf"))
+    names = {p.relative_to(bake).as_posix() for p in files}
+    assert set(INCLUDE_FILES.values()) | {f for _, f in ENGINE_FILES.values()} <= names, names
+    for p in files:
+        text = p.read_text(encoding="utf-8")
+        assert "#version" not in text, (p.name, [ln for ln in text.splitlines() if "#version" in ln])
+    # The header still says which version to put first, without the '#'.
+    assert "version directive (300 es)" in (bake / INCLUDE_FILES["es300"]).read_text(encoding="utf-8")
 
 
 def test_unknown_target_and_missing_tool_are_one_line(tmp_path, capsys, monkeypatch):

@@ -146,7 +146,9 @@ def gpu_default_text() -> str:
 def _header(manifest: dict, target: str, defines: dict) -> list[str]:
     est = manifest["estimator"]
     k = int(manifest["channels"])
-    version = "#version 330 core" if target == "glsl" else "#version 300 es"
+    # Named without its '#': engines scan a shader's text for the directive, comments included
+    # (Babylon.js skips its GLSL ES 3.00 conversion where it finds "#version 3").
+    version = "330 core" if target == "glsl" else "300 es"
     table = manifest.get("files", {}).get("colour_table", {}).get("dtype", manifest["dtype"])
     storage = ("an sRGB texture (SRGB8_ALPHA8, VK_FORMAT_R8G8B8A8_SRGB): the GPU decodes it to linear before "
                "it filters; do not decode it here" if table == "srgb8" else f"{table} linear RGB")
@@ -159,7 +161,7 @@ def _header(manifest: dict, target: str, defines: dict) -> list[str]:
 // Pattern: {k} noise(s) of {manifest['example_side']}x{manifest['example_side']} texels, colour map {manifest['colormap']['name']!r},
 // tiling hash {manifest['tiling']['hash']} seed {manifest['tiling']['seed']}, tile scale {manifest['tiling']['tile_scale']}, {manifest['dtype']} textures.
 //
-// USE: put your own `{version}` line first, then (optionally) the overrides below, then this
+// USE: put your own version directive ({version}) first, then (optionally) the overrides below, then this
 // file, then your shader. Colours are LINEAR RGB: encode for display (mp_linear_to_srgb) unless
 // your framebuffer is sRGB.
 //
