@@ -20,7 +20,7 @@ miss the plane, or meet it beyond ``far`` world units, are sky.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -66,6 +66,42 @@ CAMERAS = {
     "grazing": Camera(eye=(0.0, 0.0, 0.25), pitch=np.radians(12.0), yaw=0.3),
 }
 CAMERA_NAMES = tuple(CAMERAS) + ("sweep",)
+
+
+def camera_degrees(camera: Camera) -> dict:
+    """``eye``, ``yaw``, ``pitch`` and ``fov`` of ``camera``, angles in degrees: the units of
+    ``render --eye/--yaw/--pitch/--fov`` (and of the presets' table in docs/engine.md)."""
+    return {"eye": tuple(float(x) for x in camera.eye), "yaw": float(np.degrees(camera.yaw)),
+            "pitch": float(np.degrees(camera.pitch)), "fov": float(np.degrees(camera.fov_y))}
+
+
+def adjusted_camera(base: Camera, changes: dict) -> Camera:
+    """``base`` with the entries of ``changes`` (``eye``, ``yaw``, ``pitch``, ``fov``; angles in
+    degrees, as :func:`camera_degrees` gives them) put in its place, validated.
+
+    Raises
+    ------
+    MicropatternsError
+        One line naming the value and its range: an eye not above the plane or not finite,
+        a pitch outside [-90, 90] degrees, a field of view outside (0, 180) degrees.
+    """
+    v = {**camera_degrees(base), **changes}
+    eye = tuple(float(x) for x in v["eye"])
+    if len(eye) != 3 or not all(np.isfinite(eye)) or eye[2] <= 0:
+        raise MicropatternsError(f"camera eye {','.join(f'{x:g}' for x in eye)}: use three finite numbers "
+                                 "X,Y,Z with Z > 0 (the height above the plane z = 0)")
+    for name, ok, bounds in (("yaw", lambda x: True, "any finite number"),
+                             ("pitch", lambda x: -90.0 <= x <= 90.0, "-90 to 90 (90: straight down)"),
+                             ("fov", lambda x: 0.0 < x < 180.0, "more than 0 and less than 180")):
+        x = float(v[name])
+        if not (np.isfinite(x) and ok(x)):
+            raise MicropatternsError(f"camera {name} {x:g} degrees is out of range: use {bounds}")
+    # Only what changed: a preset's own radians stay exact (no round trip through degrees).
+    fields = {"yaw": "yaw", "pitch": "pitch", "fov": "fov_y"}
+    new = {fields[k]: np.radians(float(x)) for k, x in changes.items() if k in fields}
+    if "eye" in changes:
+        new["eye"] = eye
+    return replace(base, **new)
 
 
 @dataclass(frozen=True)
@@ -160,13 +196,16 @@ class SweepView:
         return uv, dx, dy, np.ones(uv.shape[:2], dtype=bool)
 
 
-def make_view(camera: str, width: int, height: int, *, scale: float = 1.0, side: int = 1024,
+def make_view(camera, width: int, height: int, *, scale: float = 1.0, side: int = 1024,
               footprint: float = 8.0):
-    """A view by name: a camera preset (``top``, ``oblique``, ``grazing``) or ``sweep``."""
+    """A view by name: a camera preset (``top``, ``oblique``, ``grazing``) or ``sweep``; or
+    the perspective view of a :class:`Camera` (:func:`adjusted_camera`)."""
     if width < 1 or height < 1 or width > 8192 or height > 8192:
         raise MicropatternsError(f"image size {width}x{height} is out of range: use 1..8192 per side")
     if not np.isfinite(scale) or scale <= 0:
         raise MicropatternsError(f"scale {scale} must be a positive number")
+    if isinstance(camera, Camera):
+        return PerspectiveView(camera, int(width), int(height), float(scale))
     if camera == "sweep":
         if not np.isfinite(footprint) or footprint <= 0:
             raise MicropatternsError(f"footprint {footprint} must be a positive number of texels")

@@ -1,8 +1,10 @@
 """`micropatterns render` and `micropatterns bench --backend gpu`, end to end through the CLI."""
 
 import json
+from pathlib import Path
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from micropatterns.cli import app as cli
@@ -123,3 +125,64 @@ def test_procedural_phasor_renders_on_both_backends(tmp_path):
                          "--size", "48x32", "--quiet", "-o", str(paths[backend])]) == 0
     a, b = (np.asarray(Image.open(p), dtype=np.float64) for p in paths.values())
     assert psnr(a, b) >= 40.0
+
+
+# ------------------------------------------------------------------------------ explicit camera
+
+def _camera_rows() -> list[str]:
+    """docs/engine.md's table of the camera presets, as the presets give it."""
+    from micropatterns.scene import CAMERAS, camera_degrees
+
+    rows = []
+    for name, cam in CAMERAS.items():
+        d = camera_degrees(cam)
+        rows.append(f"| `{name}` | {','.join(f'{x:g}' for x in d['eye'])} | {d['yaw']:.10g} | {d['pitch']:.10g} "
+                    f"| {d['fov']:.10g} |")
+    return rows
+
+
+def test_the_docs_list_the_camera_presets():
+    text = (Path(__file__).resolve().parents[2] / "docs" / "engine.md").read_text(encoding="utf-8")
+    head = "| `--camera` | `--eye` | `--yaw` | `--pitch` | `--fov` |\n|---|---|---|---|---|\n"
+    assert head + "\n".join(_camera_rows()) + "\n\n" in text
+
+
+def test_explicit_camera_is_the_preset_it_names(tmp_path, capsys):
+    """--eye/--yaw/--pitch/--fov with the values the help prints give the preset's image; a
+    moved camera another one, the same on both backends."""
+    from micropatterns.cli.render import preset_table
+
+    line = next(ln for ln in preset_table().splitlines() if ln.split()[0] == "grazing").split()[1:]
+    imgs = {}
+    for name, extra in (("preset", ["--camera", "grazing"]), ("explicit", ["--camera", "top", *line]),
+                        ("moved", ["--camera", "grazing", "--eye", "1,2,0.4", "--pitch", "20", "--fov", "45"]),
+                        ("moved_cpu", ["--camera", "grazing", "--eye", "1,2,0.4", "--pitch", "20", "--fov", "45",
+                                       "--backend", "cpu"])):
+        out = tmp_path / f"{name}.png"
+        assert cli.main(BASE + extra + ["-o", str(out)]) == 0, capsys.readouterr().err
+        imgs[name] = _png(out)
+    assert psnr(imgs["preset"], imgs["explicit"]) >= 60.0   # yaw printed to 10 digits
+    assert psnr(imgs["preset"], imgs["moved"]) < 30.0
+    assert psnr(imgs["moved"], imgs["moved_cpu"]) >= 40.0
+
+
+def test_explicit_camera_keeps_a_presets_radians():
+    from micropatterns.scene import CAMERAS, adjusted_camera
+
+    cam = adjusted_camera(CAMERAS["grazing"], {"eye": (1.0, 2.0, 0.4)})
+    assert (cam.yaw, cam.pitch, cam.fov_y) == (CAMERAS["grazing"].yaw, CAMERAS["grazing"].pitch,
+                                               CAMERAS["grazing"].fov_y)
+    assert cam.eye == (1.0, 2.0, 0.4)
+    assert np.isclose(adjusted_camera(cam, {"pitch": 30.0}).pitch, np.radians(30.0))
+
+
+@pytest.mark.parametrize("extra,needle", [
+    (["--eye", "1,2"], "is not X,Y,Z"), (["--eye", "0,0,0"], "Z > 0"), (["--eye", "0,inf,1"], "finite"),
+    (["--yaw", "nan"], "camera yaw"), (["--pitch", "91"], "-90 to 90"), (["--fov", "180"], "less than 180"),
+    (["--fov", "wide"], "not a number of degrees"), (["--camera", "sweep", "--pitch", "10"], "perspective camera"),
+])
+def test_bad_camera_is_one_line(extra, needle, tmp_path, capsys):
+    assert cli.main(BASE + extra + ["-o", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("micropatterns: error: ") and needle in err[0], err
+    assert not (tmp_path / "x.png").exists()

@@ -14,7 +14,7 @@ from ..experiments.report import grid
 from ..io.png import write_png
 from ..io.progress import progress
 from ..render.dispatch import render
-from ..scene import CAMERA_NAMES, make_view
+from ..scene import CAMERA_NAMES, CAMERAS, adjusted_camera, camera_degrees, make_view
 from ..shading.lean import SHADING_ONLY
 from .bake import bake_for_render
 from .options import _load_pattern, _positive_float, _positive_int, add_pattern_arguments, add_quiet_argument
@@ -51,9 +51,42 @@ Examples:
   # the orthographic footprint sweep: every pixel covers 16x16 texels
   {_PROG} render --preset green --camera sweep --footprint 16 --size 256x256 -o sweep.png
 
+  # the grazing camera moved: another eye, 20 degrees below the horizon, a 45-degree lens
+  {_PROG} render --preset camo --camera grazing --eye 1,2,0.4 --pitch 20 --fov 45 -o moved.png
+
 Cameras: top, oblique, grazing (reaches the horizon: footprints from ~1 to thousands of
-texels in one frame), sweep. Output: an sRGB PNG, written atomically.
+texels in one frame), sweep. --eye/--yaw/--pitch/--fov replace a preset's values (yaw around
+z, 0 = +y; pitch below the horizon; vertical fov; degrees):
+{{presets}}
+Output: an sRGB PNG, written atomically.
 """
+
+
+def preset_table() -> str:
+    """One line per camera preset: its eye, yaw, pitch and fov (degrees), from the presets."""
+    rows = []
+    for name, cam in CAMERAS.items():
+        d = camera_degrees(cam)
+        rows.append(f"  {name:<8} --eye {','.join(f'{x:g}' for x in d['eye'])} --yaw {d['yaw']:.10g} "
+                    f"--pitch {d['pitch']:.10g} --fov {d['fov']:.10g}")
+    return "\n".join(rows)
+
+
+def _eye(text: str) -> tuple[float, float, float]:
+    try:
+        eye = tuple(float(t) for t in text.split(","))
+    except ValueError:
+        eye = ()
+    if len(eye) != 3:
+        raise argparse.ArgumentTypeError(f"{text!r} is not X,Y,Z (three numbers), e.g. 0,0,0.25")
+    return eye
+
+
+def _degrees(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of degrees") from None
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -73,13 +106,19 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
         "render", help="render a view of the textured plane (GPU or CPU backend)",
         description="Render a pattern on an infinite plane under a perspective camera, or as a "
                     "footprint sweep, with one filter mode, to an sRGB PNG.",
-        epilog=_RENDER_EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+        epilog=_RENDER_EXAMPLES.format(presets=preset_table()), formatter_class=argparse.RawDescriptionHelpFormatter)
     add_pattern_arguments(re, probes_default=None)
     re.add_argument("--bake", metavar="DIR",
                     help="render a directory written by 'micropatterns bake' instead of --preset / --noise "
                          "(GPU backend only)")
     vw = re.add_argument_group("view")
     vw.add_argument("--camera", choices=CAMERA_NAMES, default="oblique", help="camera preset (default oblique)")
+    vw.add_argument("--eye", type=_eye, default=None, metavar="X,Y,Z",
+                    help="camera position, world units, Z > 0 above the plane (default: the preset's)")
+    for name, what in (("yaw", "heading around z, 0 = +y"), ("pitch", "angle below the horizon, -90 to 90"),
+                       ("fov", "vertical field of view, more than 0 and less than 180")):
+        vw.add_argument(f"--{name}", type=_degrees, default=None, metavar="DEG",
+                        help=f"camera {what}, degrees (default: the preset's)")
     vw.add_argument("--scale", type=_positive_float, default=1.0,
                     help="pattern scale: example periods per world unit (default 1)")
     vw.add_argument("--size", type=_size, default=(1024, 1024), metavar="WxH", help="image size (default 1024x1024)")
@@ -123,7 +162,7 @@ def cmd_render(args) -> None:
     else:
         pattern = load_pattern(args)[0] if args.shading == "specular" else _load_pattern(args)[0]
     w, h = args.size
-    view = make_view(args.camera, w, h, scale=args.scale, side=pattern.field.side, footprint=args.footprint)
+    view = make_view(_camera(args), w, h, scale=args.scale, side=pattern.field.side, footprint=args.footprint)
     # Both backends default to the GPU's quality setting, so their images are comparable.
     probes = GPU_DEFAULT["probes"] if args.probes is None else args.probes
     if args.aniso is None:   # resolved once: the shading path reads args.aniso too
@@ -158,6 +197,18 @@ def cmd_render(args) -> None:
     write_png(args.out, img)
     # The written size, not the view's: --compare writes four tiles and their captions.
     print(f"wrote {args.out} ({img.shape[1]}x{img.shape[0]}, {what}, {args.backend}, {dt:.2f} s)")
+
+
+def _camera(args):
+    """The ``--camera`` preset's name, or (with --eye, --yaw, --pitch or --fov) its camera
+    with those values in place."""
+    changes = {k: getattr(args, k) for k in ("eye", "yaw", "pitch", "fov") if getattr(args, k) is not None}
+    if not changes:
+        return args.camera
+    if args.camera not in CAMERAS:
+        raise UsageError(f"--eye, --yaw, --pitch and --fov place a perspective camera, not the {args.camera} "
+                         f"view: use them with --camera {', '.join(CAMERAS)}")
+    return adjusted_camera(CAMERAS[args.camera], changes)
 
 
 def _comparison(pattern, view, kw):
