@@ -106,17 +106,11 @@ def site(tmp_path_factory, three_js):
     return root
 
 
-def test_ktx2loader_reads_a_zstd_bake_and_matches_render_bake(browser, serve, site, tmp_path):
+def test_ktx2loader_reads_a_zstd_bake_and_matches_render_bake(browser, serve, site):
     bake = site / "bake"
     manifest, _ = load_bake(bake)
     assert not list(bake.glob("*.bin*")) and {i["compression"] for i in manifest["ktx2"].values()} == {"zstd"}
-    # render --bake draws from .bin files: the same bake, written with them too.
-    ref_bake = tmp_path / "ref"
-    assert cli.main(["bake", "--preset", "camo", "--preset-size", "128", "--formats", "ktx2,bin", "--quiet",
-                     "-o", str(ref_bake)]) == 0
-    for name in ("moments.ktx2", "colour_table.ktx2"):
-        assert (ref_bake / name).read_bytes() == (bake / name).read_bytes()   # deterministic: the same textures
-    baked = load_baked_pattern(ref_bake)
+    baked = load_baked_pattern(bake)   # render --bake of a KTX2-only bake reads the KTX2 levels
     view = make_view(CAMERA, SIZE, SIZE, side=baked.field.side)
     want = srgb8(render(baked, view, "filtered"))
     res = _frame(browser, f"{serve(site)}/index.html", view)
