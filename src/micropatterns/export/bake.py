@@ -33,6 +33,8 @@ float16 pyramids, a float16 table of two full-size copies per axis, zlib; ``--we
   decoder it imports (:mod:`micropatterns.export.web`).
 * ``three/micropatterns-three.js`` — an ES module for three.js that loads the same files
   into textures and a ready material (:mod:`micropatterns.export.three`); the same.
+* ``example/webgpu.html`` — with the ``wgsl`` target and ``.bin`` files: the same view in
+  raw WebGPU, drawn with ``micropatterns.wgsl`` (and ``micropatterns-bin.js``).
 
 :class:`BakedPattern` (:func:`load_baked_pattern`) renders a bake on the GPU backend, as
 ``micropatterns render --bake DIR`` does.
@@ -65,7 +67,7 @@ from .include import DEFAULT_TARGETS, INCLUDE_FILES
 from .ktx2 import VK_FORMATS, encode_ktx2
 from .targets import check_targets, parse_targets, target_files
 from .three import THREE_FILE, three_module
-from .web import BIN_JS, bin_js, example_page
+from .web import BIN_JS, bin_js, example_page, webgpu_page
 
 FORMAT = "micropatterns-bake"
 #: 2: the estimator block records capped_probe_widths (capped footprints changed then).
@@ -113,6 +115,9 @@ def _shaders(targets, bins: bool = True) -> dict:
     # files: without both, neither.
     page = ({"example": "example/index.html", "three": THREE_FILE, "bin_decoder": BIN_JS}
             if "es300" in targets and bins else {})
+    # The WebGPU page draws with the WGSL include: with it and the .bin files.
+    if "wgsl" in targets and bins:
+        page.update({"example_webgpu": "example/webgpu.html", "bin_decoder": BIN_JS})
     return {
         "targets": list(targets),
         **{t: INCLUDE_FILES[t] for t in targets},
@@ -384,7 +389,8 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
         and ``es300`` (``micropatterns_es300.glsl``) by default; ``wgsl``
         (``micropatterns.wgsl``) and ``hlsl`` (``micropatterns.hlsl``) are translated from
         the GLSL one by external tools (:mod:`micropatterns.export.targets`), checked for
-        before any work. The example page is written with ``es300`` only (it draws with it).
+        before any work. The example page is written with ``es300`` only (it draws with it),
+        the WebGPU page with ``wgsl``.
     reserve : callable, optional
         Called with the bake's size in bytes before any file is written (the viewer's cache
         makes room for it first, so the folder never holds more than its bound).
@@ -425,7 +431,8 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
     # The rest of the steps: the KTX2 textures, then each file written (textures, includes,
     # example page and three.js module (with es300), .bin files, manifest).
     add_work(bar, len(encoded) + 2 * len(textures) + len(targets) + len(engine_shaders(targets)) + 1
-             + 3 * ("example" in manifest["shaders"]))
+             + 2 * ("example" in manifest["shaders"]) + ("example_webgpu" in manifest["shaders"])
+             + ("bin_decoder" in manifest["shaders"]))
     for fname in sorted(textures):
         bar.set_postfix_str(f"KTX2 {fname}")
         bar.update()
@@ -451,8 +458,9 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
     text = _manifest_text(manifest)
     shaders = target_files(manifest, targets)
     page = example_page() if "example" in manifest["shaders"] else None
+    gpu_page = webgpu_page() if "example_webgpu" in manifest["shaders"] else None
     three = three_module(FORMAT, VERSION, MANIFEST) if page is not None else b""
-    decoder = bin_js() if page is not None else b""
+    decoder = bin_js() if "bin_decoder" in manifest["shaders"] else b""
     out = Path(os.fspath(out_dir))
     bar.set_postfix_str("write files")
 
@@ -462,7 +470,7 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
 
     if reserve is not None:
         reserve(sum(map(len, ktx.values())) + sum(len(t.encode("utf-8")) for t in shaders.values())
-                + len(page or b"") + len(three) + len(decoder) + sum(map(len, encoded.values()))
+                + len(page or b"") + len(gpu_page or b"") + len(three) + len(decoder) + sum(map(len, encoded.values()))
                 + len(text.encode("utf-8")))
     with atomic_directory(out, kind="bake", force=force) as tmp:
         try:
@@ -471,12 +479,15 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
             for fname, src in shaders.items():
                 (tmp / fname).parent.mkdir(exist_ok=True)   # unity/ (engine_files)
                 write(tmp / fname, src.encode("utf-8"))
-            if page is not None:
+            if page is not None or gpu_page is not None:
                 (tmp / "example").mkdir()
+                write(tmp / BIN_JS, decoder)
+            if gpu_page is not None:
+                write(tmp / manifest["shaders"]["example_webgpu"], gpu_page)
+            if page is not None:
                 write(tmp / manifest["shaders"]["example"], page)
                 (tmp / THREE_FILE).parent.mkdir()
                 write(tmp / THREE_FILE, three)
-                write(tmp / BIN_JS, decoder)
             for name, data in encoded.items():
                 write(tmp / manifest["files"][name]["bin"], data)
             write(tmp / MANIFEST, text.encode("utf-8"))

@@ -3,6 +3,9 @@
 * ``example/index.html`` — a self-contained WebGL2 page (package data
   ``example_page/index.html``) that loads ``../manifest.json``, the ``.bin`` files and
   ``../micropatterns_es300.glsl`` and renders the plane.
+* ``example/webgpu.html`` — the same view drawn by raw WebGPU (package data
+  ``example_page/webgpu.html``) with ``../micropatterns.wgsl``, for a bake with the ``wgsl``
+  target.
 * ``micropatterns-bin.js`` (:data:`BIN_JS`) — an ES module (package data ``bin_texels.js``):
   ``texels(bytes, entry)`` gives a ``.bin`` file's texels in every encoding of the manifest
   (:mod:`micropatterns.export.encodings`), as the typed array WebGL uploads. The example
@@ -14,7 +17,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["BIN_JS", "bin_js_path", "bin_js", "example_page"]
+__all__ = ["BIN_JS", "bin_js_path", "bin_js", "example_page", "webgpu_page"]
 
 #: The decoder's file name in a bake (beside ``manifest.json``) and in the viewer.
 BIN_JS = "micropatterns-bin.js"
@@ -30,6 +33,12 @@ def bin_js() -> bytes:
     return bin_js_path().read_bytes()
 
 
-def example_page() -> bytes:
-    """The bake's ``example/index.html`` (package data ``example_page/index.html``)."""
-    return (Path(__file__).with_name("example_page") / "index.html").read_bytes()
+def example_page(name: str = "index.html") -> bytes:
+    """The bake's ``example/index.html`` (package data ``example_page/index.html``), or
+    another page of that folder."""
+    return (Path(__file__).with_name("example_page") / name).read_bytes()
+
+
+def webgpu_page() -> bytes:
+    """The bake's ``example/webgpu.html`` (package data ``example_page/webgpu.html``)."""
+    return example_page("webgpu.html")
