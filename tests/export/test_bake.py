@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from npm import JS_DIR, npm_package
 
 from micropatterns.errors import MicropatternsError
 from micropatterns.export import bake
@@ -27,8 +28,6 @@ from micropatterns.export.load import load_bake
 from micropatterns.io.atomic import MARKER
 from micropatterns.presets import load_preset
 
-JS_DIR = Path(__file__).resolve().parents[1] / "js"
-KTX_PARSE_VERSION = json.loads((JS_DIR / "package.json").read_text())["dependencies"]["ktx-parse"]
 
 
 @pytest.fixture(scope="module")
@@ -283,20 +282,9 @@ def test_load_bake_rejects_damage(green, tmp_path):
 @pytest.fixture(scope="session")
 def ktx_parse():
     """Run ``tests/js/check_ktx2.mjs`` (node + the npm package ktx-parse) on .ktx2 files."""
-    node, npm = shutil.which("node"), shutil.which("npm")
-    if node is None or npm is None:
-        pytest.fail(
-            f"{'node' if node is None else 'npm'} not found: the KTX2 check needs Node.js and npm "
-            f"(Debian packages nodejs and npm: apt-get install -y nodejs npm) to run the npm package "
-            f"ktx-parse@{KTX_PARSE_VERSION}"
-        )
-    pkg = JS_DIR / "node_modules" / "ktx-parse" / "package.json"
-    if not pkg.is_file() or json.loads(pkg.read_text()).get("version") != KTX_PARSE_VERSION:
-        r = subprocess.run([npm, "ci", "--no-audit", "--no-fund", "--ignore-scripts"], cwd=JS_DIR,
-                           capture_output=True, text=True, timeout=600)
-        if r.returncode != 0 or not pkg.is_file():
-            tail = " ".join((r.stdout + r.stderr).split())[-600:]
-            pytest.fail(f"npm ci in {JS_DIR} could not install the npm package ktx-parse@{KTX_PARSE_VERSION}: {tail}")
+    npm_package("ktx-parse", "the KTX2 check", "package.json")
+    npm_package("three", "the KTX2 check (three's zstd decoder)", "examples/jsm/libs/zstddec.module.js")
+    node = shutil.which("node")
 
     def run(paths):
         r = subprocess.run([node, str(JS_DIR / "check_ktx2.mjs"), *map(str, paths)],

@@ -12,13 +12,12 @@ skips, without Node.js/npm, Chromium or Playwright.
 from __future__ import annotations
 
 import json
-import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 from browser import ARTIFACTS
+from npm import npm_package, pinned
 
 from micropatterns.cli import app as cli
 from micropatterns.core.conventions import SKY_SRGB
@@ -28,8 +27,7 @@ from micropatterns.export.three import THREE_FILE
 from micropatterns.render.dispatch import render
 from micropatterns.scene import make_view
 
-JS_DIR = Path(__file__).resolve().parents[1] / "js"
-THREE_VERSION = json.loads((JS_DIR / "package.json").read_text())["dependencies"]["three"]
+THREE_VERSION = pinned("three")
 SIZE = 256
 # WebGL enums: what the texture's GL state must hold (not only three's Texture fields).
 GL = {"LINEAR": 0x2601, "LINEAR_MIPMAP_LINEAR": 0x2703, "REPEAT": 0x2901, "CLAMP_TO_EDGE": 0x812F}
@@ -122,18 +120,7 @@ document.title = 'ready';
 @pytest.fixture(scope="session")
 def three_js() -> Path:
     """``tests/js/node_modules/three`` at the pinned version (``npm ci`` on first use)."""
-    npm = shutil.which("npm")
-    if npm is None or shutil.which("node") is None:
-        pytest.fail(f"{'npm' if npm is None else 'node'} not found: the three.js test needs Node.js and npm "
-                    f"(Debian packages nodejs and npm: apt-get install -y nodejs npm) to install three@{THREE_VERSION}")
-    root = JS_DIR / "node_modules" / "three"
-    if not (root / "package.json").is_file() or json.loads((root / "package.json").read_text())["version"] != THREE_VERSION:
-        r = subprocess.run([npm, "ci", "--no-audit", "--no-fund", "--ignore-scripts"], cwd=JS_DIR,
-                           capture_output=True, text=True, timeout=600)
-        if r.returncode != 0 or not (root / "build" / "three.module.js").is_file():
-            tail = " ".join((r.stdout + r.stderr).split())[-600:]
-            pytest.fail(f"npm ci in {JS_DIR} could not install the npm package three@{THREE_VERSION}: {tail}")
-    return root
+    return npm_package("three", "the three.js test", "build/three.module.js")
 
 
 @pytest.fixture(scope="module")
