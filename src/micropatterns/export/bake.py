@@ -19,7 +19,7 @@ float16 pyramids, a float16 table of two full-size copies per axis, zlib; ``--we
 * ``moments_l{l}.bin``, ``covariance_l{l}.bin``, ``colour_table.bin`` — the same texels,
   raw little-endian float16 / float32 (or sRGB8), row-major, row 0 first, channels
   interleaved; ``.bin.zlib`` when compressed (byte planes, then zlib:
-  :mod:`micropatterns.export.encodings`). KTX2 levels are ZLIB-supercompressed (scheme 3).
+  :mod:`micropatterns.export.encodings`). KTX2 levels are Zstandard-supercompressed (scheme 2).
 * ``manifest.json`` — format, layout, samplers, the field's mean, the tiling's seed and
   hash, the table's σ ladders, the estimator's settings, the encodings and, per texture
   level, its shape, dtype, SHA-256 (of the stored texels) and bytes on disk and on the GPU.
@@ -33,6 +33,8 @@ float16 pyramids, a float16 table of two full-size copies per axis, zlib; ``--we
   decoder it imports (:mod:`micropatterns.export.web`).
 * ``three/micropatterns-three.js`` — an ES module for three.js that loads the same files
   into textures and a ready material (:mod:`micropatterns.export.three`); the same.
+* ``example/webgpu.html`` — with the ``wgsl`` target and ``.bin`` files: the same view in
+  raw WebGPU, drawn with ``micropatterns.wgsl`` (and ``micropatterns-bin.js``).
 
 :class:`BakedPattern` (:func:`load_baked_pattern`) renders a bake on the GPU backend, as
 ``micropatterns render --bake DIR`` does.
@@ -66,7 +68,7 @@ from .include import DEFAULT_TARGETS, INCLUDE_FILES
 from .ktx2 import VK_FORMATS, encode_ktx2
 from .targets import check_targets, parse_targets, target_files
 from .three import THREE_FILE, three_module
-from .web import BIN_JS, bin_js, example_page
+from .web import BIN_JS, bin_js, example_page, webgpu_page
 
 FORMAT = "micropatterns-bake"
 #: 2: the estimator block records capped_probe_widths (capped footprints changed then).
@@ -115,6 +117,9 @@ def _shaders(targets, bins: bool = True) -> dict:
     # files: without both, neither.
     page = ({"example": "example/index.html", "three": THREE_FILE, "bin_decoder": BIN_JS}
             if "es300" in targets and bins else {})
+    # The WebGPU page draws with the WGSL include: with it and the .bin files.
+    if "wgsl" in targets and bins:
+        page.update({"example_webgpu": "example/webgpu.html", "bin_decoder": BIN_JS})
     return {
         "targets": list(targets),
         **{t: INCLUDE_FILES[t] for t in targets},
@@ -393,7 +398,8 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
         and ``es300`` (``micropatterns_es300.glsl``) by default; ``wgsl``
         (``micropatterns.wgsl``) and ``hlsl`` (``micropatterns.hlsl``) are translated from
         the GLSL one by external tools (:mod:`micropatterns.export.targets`), checked for
-        before any work. The example page is written with ``es300`` only (it draws with it).
+        before any work. The example page is written with ``es300`` only (it draws with it),
+        the WebGPU page with ``wgsl``.
     reserve : callable, optional
         Called with the bake's size in bytes before any file is written (the viewer's cache
         makes room for it first, so the folder never holds more than its bound).
@@ -444,15 +450,10 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
         ktx[fname] = data
         vk, vk_name = VK_FORMATS[(texel, lvls[0].shape[-1])]
         ktx_info[fname] = {
-            "vk_format": vk,
-            "vk_format_name": vk_name,
-            "width": int(lvls[0].shape[1]),
-            "height": int(lvls[0].shape[0]),
-            "levels": len(lvls),
-            "compression": settings.compression("ktx2"),
-            "bytes": len(data),
-            "gpu_bytes": sum(TEXELS[texel] * lv.size for lv in lvls),
-            "sha256": sha256_hex(data),
+            "vk_format": vk, "vk_format_name": vk_name,
+            "width": int(lvls[0].shape[1]), "height": int(lvls[0].shape[0]), "levels": len(lvls),
+            "compression": settings.compression("ktx2"), "bytes": len(data),
+            "gpu_bytes": sum(TEXELS[texel] * lv.size for lv in lvls), "sha256": sha256_hex(data),
         }
     manifest["ktx2"] = ktx_info
     plan = _plan(manifest, targets, ktx, encoded)
@@ -481,10 +482,14 @@ def _plan(manifest: dict, targets, ktx: dict, encoded: dict) -> dict:
     reserved and the writes all come from it."""
     plan = dict(ktx)
     plan.update((fname, src.encode("utf-8")) for fname, src in target_files(manifest, targets).items())
-    if "example" in manifest["shaders"]:
-        plan[manifest["shaders"]["example"]] = example_page()
-        plan[THREE_FILE] = three_module(FORMAT, VERSION, MANIFEST)
+    shaders = manifest["shaders"]
+    if "bin_decoder" in shaders:   # the example pages' (WebGL2 and WebGPU) .bin reader
         plan[BIN_JS] = bin_js()
+    if "example_webgpu" in shaders:
+        plan[shaders["example_webgpu"]] = webgpu_page()
+    if "example" in shaders:
+        plan[shaders["example"]] = example_page()
+        plan[THREE_FILE] = three_module(FORMAT, VERSION, MANIFEST)
     plan.update((manifest["files"][name]["bin"], data) for name, data in encoded.items())
     plan[MANIFEST] = _manifest_text(manifest).encode("utf-8")
     return plan
