@@ -100,6 +100,8 @@ bytes on disk and on the GPU, and the totals:
   example/index.html  a WebGL2 page (no build step) that loads the .bin files and the ES
                       include and renders the plane (with .bin files): serve DIR over HTTP, open example/
                       (from file:// browsers refuse its fetches); drag orbits, wheel zooms
+  example/webgpu.html with wgsl and .bin files: the same view drawn by raw WebGPU with
+                      micropatterns.wgsl (each pixel's footprint from its ray)
   three/micropatterns-three.js
                       an ES module for three.js: await loadMicroPattern(url, renderer)
                       gives the textures and a ready material (docs/engine.md); with wgsl
