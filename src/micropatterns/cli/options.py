@@ -163,15 +163,21 @@ def pattern_from_args(args, estimator: EstimatorSettings | None = None):
                               form=args.moments, estimator=estimator)
         tag = f"preset:{args.preset}@{args.preset_size}"
         return pattern, [f"{tag}:{n}" for n in pattern.field.names], f"{tag}:{pattern.cmap.name}"
+    check_file_inputs(args)
+    field = NoiseField.from_images(args.noise, seed=args.seed, gaussianize_examples=gaussianize,
+                                   channel=args.channel or "luma", resize=args.resize, form=args.moments)
+    pattern = Pattern(field, Colormap.load(args.colormap), estimator=estimator)
+    return pattern, list(args.noise), args.colormap
+
+
+def check_file_inputs(args) -> None:
+    """``--noise`` (one or two) and ``--colormap`` are given, and their headers are within
+    ``--max-pixels``: one usage line otherwise, before anything is decoded."""
     if not args.noise or not args.colormap:
         raise UsageError("give --preset NAME, or --noise FILE (once or twice) and --colormap FILE")
     if len(args.noise) > 2:
         raise UsageError(f"{len(args.noise)} --noise files given: a pattern takes 1 or 2 noises")
     check_inputs(args.noise, args.colormap, getattr(args, "max_pixels", DEFAULT_MAX_PIXELS))
-    field = NoiseField.from_images(args.noise, seed=args.seed, gaussianize_examples=gaussianize,
-                                   channel=args.channel or "luma", resize=args.resize, form=args.moments)
-    pattern = Pattern(field, Colormap.load(args.colormap), estimator=estimator)
-    return pattern, list(args.noise), args.colormap
 
 
 def _design_pattern(args, **pattern_kw):

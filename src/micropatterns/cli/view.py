@@ -14,11 +14,10 @@ import webbrowser
 
 from ..design.spec import load_design
 from ..errors import UsageError
-from ..io.budget import check_inputs
 from ..viewer.cache import DEFAULT_CACHE_BYTES, Cache, default_cache_dir
 from ..viewer.designs import bake_design
 from ..viewer.server import ViewerServer
-from .options import PROG, add_pattern_arguments, add_quiet_argument, int_at_least
+from .options import PROG, add_pattern_arguments, add_quiet_argument, check_file_inputs, int_at_least
 from .shading import add_shading_arguments, lighting_from_args
 
 
@@ -100,11 +99,7 @@ def initial_entry(args, cache):
     if not args.noise and not args.colormap:
         return cache.preset(args.preset or "camo")
     if args.preset is None:
-        if not args.noise or not args.colormap:
-            raise UsageError("give --noise FILE (once or twice) and --colormap FILE, or --preset NAME")
-        if len(args.noise) > 2:
-            raise UsageError(f"{len(args.noise)} --noise files given: a pattern takes 1 or 2 noises")
-        check_inputs(args.noise, args.colormap, args.max_pixels)
+        check_file_inputs(args)
         # Baked once, into the cache, keyed by the files' content and the settings.
         return cache.files(args.noise, args.colormap, channel=args.channel or "luma", resize=args.resize)
     return cache.preset(args.preset)
@@ -135,7 +130,7 @@ def cmd_view(args) -> None:
         defaults["probes"] = args.probes
     server = ViewerServer(cache, entry, port=args.port, defaults=defaults, lighting=lighting_from_args(args))
     fresh = f"; baked in {sum(baked):.1f} s, later starts reuse it" if baked else ""
-    print(f"micropatterns view: {entry['label']} at {server.url} (cache {cache.root}{fresh}); Ctrl-C stops",
+    print(f"{PROG} view: {entry['label']} at {server.url} (cache {cache.root}{fresh}); Ctrl-C stops",
           flush=True)
     if not args.no_browser:
         if not webbrowser.open(server.url):
