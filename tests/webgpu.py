@@ -8,10 +8,6 @@ no separate ``tint`` binary (it is no Debian package, crate or npm package). Eac
 
 from __future__ import annotations
 
-import functools
-import http.server
-import threading
-
 import pytest
 
 from micropatterns.bench.browser import WEBGPU_FLAGS, chromium_path
@@ -41,35 +37,26 @@ document.title = "ready";
 """
 
 
-class _Quiet(http.server.SimpleHTTPRequestHandler):
-    def log_message(self, *args):
-        pass
-
-
-def wgsl_errors(playwright, tmp_path, sources: dict[str, str]) -> dict[str, list[str]]:
-    """``{name: [Tint's error lines]}`` for each WGSL source (an empty list: valid)."""
+def wgsl_errors(playwright, serve, tmp_path, sources: dict[str, str]) -> dict[str, list[str]]:
+    """``{name: [Tint's error lines]}`` for each WGSL source (an empty list: valid); ``serve``
+    is the conftest fixture (WebGPU needs a secure context: a page from 127.0.0.1)."""
     (tmp_path / "validate.html").write_text(PAGE, encoding="utf-8")
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(_Quiet, directory=str(tmp_path)))
-    threading.Thread(target=server.serve_forever, daemon=True).start()
+    url = serve(tmp_path)
+    chrome = playwright.chromium.launch(executable_path=chromium_path(), args=WEBGPU_FLAGS, headless=True)
     try:
-        chrome = playwright.chromium.launch(executable_path=chromium_path(), args=WEBGPU_FLAGS, headless=True)
-        try:
-            page = chrome.new_page()
-            page.goto(f"http://127.0.0.1:{server.server_address[1]}/validate.html")
-            page.wait_for_function("document.title === 'ready'", timeout=60_000)
-            res = page.evaluate("(s) => validate(s)", sources)
-        finally:
-            chrome.close()
+        page = chrome.new_page()
+        page.goto(f"{url}/validate.html")
+        page.wait_for_function("document.title === 'ready'", timeout=60_000)
+        res = page.evaluate("(s) => validate(s)", sources)
     finally:
-        server.shutdown()
-        server.server_close()
+        chrome.close()
     if "error" in res:
         pytest.fail(f"Chromium's WebGPU cannot validate WGSL here: {res['error']}")
     return res["ok"]
 
 
-def assert_valid_wgsl(playwright, tmp_path, sources: dict[str, str]) -> None:
+def assert_valid_wgsl(playwright, serve, tmp_path, sources: dict[str, str]) -> None:
     """Every source compiles in Chromium's WebGPU, or the test fails with Tint's messages."""
-    bad = {name: errs for name, errs in wgsl_errors(playwright, tmp_path, sources).items() if errs}
+    bad = {name: errs for name, errs in wgsl_errors(playwright, serve, tmp_path, sources).items() if errs}
     assert not bad, "Tint (Chromium's WebGPU) rejects:\n" + "\n".join(
         f"{name}: {line}" for name, errs in bad.items() for line in errs[:10])

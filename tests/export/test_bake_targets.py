@@ -348,12 +348,12 @@ def test_hlsl_has_named_constants_registers_and_no_stage_code(bake):
 # ------------------------------------------------------------------------------ every kind of bake
 
 @pytest.mark.parametrize("which", ["camo", "green", "camo_correlated"])
-def test_translations_validate(tmp_path, which, playwright_session):
+def test_translations_validate(tmp_path, which, playwright_session, serve):
     pattern = (load_preset("camo", 32, estimator=EstimatorSettings(colour_filter="correlated")) if which == "camo_correlated"
                else load_preset(which, 32))
     manifest, _ = bake_arrays(_realtime(pattern), dtype="float16")
     wgsl = mp_targets.target_source(manifest, "wgsl")
-    assert_valid_wgsl(playwright_session, tmp_path, {which: wgsl})
+    assert_valid_wgsl(playwright_session, serve, tmp_path, {which: wgsl})
     assert re.search(r"^fn mp_filtered\(\w+: vec2<f32>\) -> vec3<f32> \{$", wgsl, re.M)
     assert re.search(r"^fn mp_filtered_grad\(", wgsl, re.M) and "fn mp_filtered_1(" not in wgsl
     assert "@fragment" not in wgsl and "mp_target_" not in wgsl
@@ -371,13 +371,13 @@ def test_translations_validate(tmp_path, which, playwright_session):
         assert text.isascii()
 
 
-def test_tint_rejects_a_broken_translation(tmp_path, playwright_session):
+def test_tint_rejects_a_broken_translation(tmp_path, playwright_session, serve):
     """The validator can fail: the same WGSL with one return type wrong, and one undeclared name."""
     manifest, _ = bake_arrays(_realtime(load_preset("green", 16)), dtype="float16")
     wgsl = mp_targets.target_source(manifest, "wgsl")
     head = re.search(r"^fn mp_filtered\(\w+: vec2<f32>\) -> vec3<f32> \{$", wgsl, re.M)
     wrong_type = wgsl[:head.start()] + head.group(0).replace("-> vec3<f32>", "-> vec4<f32>") + wgsl[head.end():]
-    errors = wgsl_errors(playwright_session, tmp_path, {"good": wgsl, "type": wrong_type,
+    errors = wgsl_errors(playwright_session, serve, tmp_path, {"good": wgsl, "type": wrong_type,
                                                         "name": wgsl + "\nfn mp_extra() -> f32 { return mp_nowhere; }\n"})
     assert errors["good"] == [], errors["good"]
     assert errors["type"] and any("vec3" in e or "vec4" in e for e in errors["type"]), errors["type"]

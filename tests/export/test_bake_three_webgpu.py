@@ -146,7 +146,7 @@ def test_three_webgpu_node_matches_render_bake(site, serve, playwright_session):
     assert "--targets glsl,es300,wgsl" in res["noWgsl"], res["noWgsl"]
 
 
-def test_params_include_threads_every_resource(site, tmp_path, playwright_session):
+def test_params_include_threads_every_resource(site, tmp_path, playwright_session, serve):
     """Every function that reads a texture takes them all; no module-scope binding is left;
     Chromium's WebGPU (Tint) validates it."""
     text = (site / "bake" / PARAMS_FILES["wgsl"]).read_text(encoding="utf-8")
@@ -155,4 +155,4 @@ def test_params_include_threads_every_resource(site, tmp_path, playwright_sessio
     for entry in ("mp_filtered_grad", "mp_filtered", "mp_unfiltered", "mp_naive_grad", "mp_fetch_moments"):
         assert f"fn {entry}({lead}, " in text, entry
     assert "fn mp_linear_to_srgb(colour: vec3<f32>)" in text   # reads no texture: unchanged
-    assert_valid_wgsl(playwright_session, tmp_path, {"params": text})
+    assert_valid_wgsl(playwright_session, serve, tmp_path, {"params": text})
