@@ -238,7 +238,7 @@ def test_override_block_and_lists_come_from_the_settings_table(camo):
 
     from micropatterns.core.settings import REALTIME, SETTINGS
     from micropatterns.export.bake import FORMAT, MANIFEST, VERSION
-    from micropatterns.export.three import three_module
+    from micropatterns.export.three import three_files
 
     names = [s.override for s in SETTINGS if s.override]
     p = _realtime(camo)
@@ -253,8 +253,8 @@ def test_override_block_and_lists_come_from_the_settings_table(camo):
     assert got == p.estimator.overrides() == REALTIME.overrides()
     consts = bake_glsl.include_constants(manifest)
     assert {u: consts[u] for u in p.estimator.uniforms()} == {s.uniform: s.override for s in SETTINGS if s.uniform}
-    module = three_module(FORMAT, VERSION, MANIFEST).decode("utf-8")
-    listed = re.search(r"^const OVERRIDES = \[(.*)\];$", module, re.M).group(1)
+    module = three_files(FORMAT, VERSION, MANIFEST)["three/mp-bake.js"].decode("utf-8")
+    listed = re.search(r"^export const OVERRIDES = \[(.*)\];$", module, re.M).group(1)
     assert re.findall(r"'(\w+)'", listed) == names
 
 

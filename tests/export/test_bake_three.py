@@ -12,6 +12,7 @@ skips, without Node.js/npm, Chromium or Playwright.
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -78,7 +79,6 @@ window.mpRender = async (cfg) => {
   renderer.setSize(cfg.width, cfg.height, false);
   if (cfg.rendererLinear) renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
   const options = { ...cfg.options };
-  if (cfg.linear) options.outputColorSpace = THREE.LinearSRGBColorSpace;
   const mp = await loadMicroPattern(cfg.url === undefined ? '/bake/' : cfg.url, renderer, options);   // null: the module's bake
   const material = cfg.builtIn ? mp.addTo(new THREE.MeshBasicMaterial()) : mp.material;
   const { camera, scene } = groundScene(THREE, cfg, material);
@@ -101,13 +101,14 @@ window.mpRender = async (cfg) => {
     gl.readPixels(0, 0, cfg.width, cfg.height, gl.RGBA, gl.UNSIGNED_BYTE, v);
     variants[how] = Array.from(v);
   }
-  const out = { pixels: Array.from(pixels), variants, glslVersion: mp.material.glslVersion, srgbDefine: mp.material.defines.MP_THREE_SRGB,
-                moments, table,
-                constants: { HalfFloatType: THREE.HalfFloatType, NoColorSpace: THREE.NoColorSpace, GLSL3: THREE.GLSL3,
+  const out = { pixels: Array.from(pixels), variants, basic: mp.material.isMeshBasicMaterial === true, moments, table,
+                constants: { HalfFloatType: THREE.HalfFloatType, NoColorSpace: THREE.NoColorSpace,
                              LinearMipmapLinearFilter: THREE.LinearMipmapLinearFilter, LinearFilter: THREE.LinearFilter,
                              RepeatWrapping: THREE.RepeatWrapping, ClampToEdgeWrapping: THREE.ClampToEdgeWrapping },
                 revision: THREE.REVISION, uv: uvExpression() };
   try { uvExpression('x,x'); } catch (e) { out.badAxes = e.message; }
+  for (const [name, bad] of [['mapping', { mapping: 'cube' }], ['space', { outputColorSpace: THREE.LinearSRGBColorSpace }]])
+    try { await loadMicroPattern('/bake/', renderer, bad); } catch (e) { out[name] = e.message; }
   mp.dispose();
   renderer.dispose();
   return out;
@@ -169,15 +170,24 @@ def _save(name, got, want):
 
 
 def test_three_module_is_the_template_with_the_bake_format(site):
-    """The module holds the format and version it reads and no shader text or value of the
-    bake: the same file for every bake of this micropatterns."""
+    """The modules hold the format and version they read and no shader text or value of the
+    bake: the same files for every bake of this micropatterns, each under 500 lines."""
     from micropatterns.export.bake import FORMAT, MANIFEST, VERSION
-    from micropatterns.export.three import three_module
+    from micropatterns.export.three import THREE_FILES, three_files
 
-    text = (site / "bake" / THREE_FILE).read_text()
-    assert text.encode() == three_module(FORMAT, VERSION, MANIFEST)
-    assert f'const FORMAT = "{FORMAT}";' in text and f"const VERSION = {VERSION};" in text and "@" + "VERSION@" not in text
-    assert "import * as THREE from 'three';" in text and "mp_moments" in text and "#define MP_K" not in text
+    files = three_files(FORMAT, VERSION, MANIFEST)
+    assert list(files) == list(THREE_FILES) and len(files) > 1 and THREE_FILES[0] == THREE_FILE
+    for rel, data in files.items():
+        text = (site / "bake" / rel).read_text()
+        assert text.encode() == data, rel
+        assert "@" + "VERSION@" not in text and "#define MP_K" not in text and len(text.splitlines()) < 500, rel
+        assert "import * as THREE from 'three';" in text, rel
+    bake = files["three/mp-bake.js"].decode()
+    assert f'const FORMAT = "{FORMAT}";' in bake and f"const VERSION = {VERSION};" in bake
+    assert "mp_moments" in files["three/mp-webgl.js"].decode()
+    # Every module the entry point imports (and those import) is one the bake writes.
+    imported = {f"three/{m}" for d in files.values() for m in re.findall(r"from '\./(mp-[\w-]+\.js)'", d.decode())}
+    assert imported == set(THREE_FILES[1:])
 
 
 def test_three_material_matches_render_bake(browser, serve, site, reference):
@@ -194,7 +204,8 @@ def test_three_material_matches_render_bake(browser, serve, site, reference):
     assert got.reshape(-1, 3).std(axis=0).max() > 5   # the ground is there, with a pattern on it
     assert res["revision"] == THREE_VERSION.split(".")[1]
     k = res["constants"]
-    assert res["glslVersion"] == k["GLSL3"] and res["srgbDefine"] == 1   # renderer.outputColorSpace: sRGB
+    assert res["basic"]   # three's own material: its chunks encode for renderer.outputColorSpace (sRGB)
+    assert "use world, uv, triplanar" in res["mapping"] and "follow renderer.outputColorSpace" in res["space"]
     manifest = json.loads((site / "bake" / "manifest.json").read_text())
     assert manifest["shaders"]["three"] == THREE_FILE and (site / "bake" / THREE_FILE).is_file()
     side, nlev = manifest["example_side"], manifest["levels"]
@@ -221,21 +232,19 @@ def test_three_material_matches_render_bake(browser, serve, site, reference):
 
 
 def test_three_linear_output(browser, serve, site, reference):
-    """outputColorSpace LinearSRGBColorSpace writes linear RGB (for post-processing); with no
-    option the material follows renderer.outputColorSpace. Ground pixels only: the sky is
-    three's clear colour, encoded as the renderer's output, not the material."""
+    """renderer.outputColorSpace LinearSRGBColorSpace: the material (three's own) writes linear
+    RGB, for the module's own bake too. Ground pixels only: the sky is three's clear colour."""
     view, want = reference
     ground = view.footprints()[3]
     url = f"{serve(site)}/index.html"
-    linear = _frame(browser, url, view, linear=True)
+    linear = _frame(browser, url, view, rendererLinear=True)
     ref = np.rint(np.clip(want, 0.0, 1.0) * 255.0).astype(np.uint8)
     p = psnr(linear["image"][ground], ref[ground])
     print(f"linear output: PSNR {p:.2f} dB (ground pixels)")
     if p < 50.0:
         _save("linear", linear["image"], ref)
-    assert linear["srgbDefine"] == 0 and p >= 50.0, f"linear output: PSNR {p:.1f} dB"
+    assert p >= 50.0, f"linear output: PSNR {p:.1f} dB"
     follows = _frame(browser, url, view, rendererLinear=True, url=None)   # and the bake the module is in
-    assert follows["srgbDefine"] == 0
     np.testing.assert_array_equal(follows["image"][ground], linear["image"][ground])
 
 

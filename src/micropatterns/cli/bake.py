@@ -102,10 +102,11 @@ bytes on disk and on the GPU, and the totals:
                       (from file:// browsers refuse its fetches); drag orbits, wheel zooms
   example/webgpu.html with wgsl and .bin files: the same view drawn by raw WebGPU with
                       micropatterns.wgsl (each pixel's footprint from its ray)
-  three/micropatterns-three.js
-                      an ES module for three.js: await loadMicroPattern(url, renderer)
-                      gives the textures and a ready material (docs/engine.md); with wgsl
-                      and a WebGPURenderer, a TSL node material
+  three/micropatterns-three.js (and the three/mp-*.js it imports)
+                      ES modules for three.js: await loadMicroPattern(url, renderer)
+                      loads the textures once; mp.material, mp.createMaterial({{mapping}})
+                      and mp.addTo(material) are three's own materials over them
+                      (docs/engine.md); with wgsl and a WebGPURenderer, node materials
 Row 0 of every texture is v low: upload rows in file order, without flipping.
 
   # look at it in a browser, then render it again from its files

@@ -31,8 +31,9 @@ float16 pyramids, a float16 table of two full-size copies per axis, zlib; ``--we
 * ``example/index.html`` — a WebGL2 page that loads the ``.bin`` files and the ES include
   and renders the plane; with ``.bin`` files only, as ``micropatterns-bin.js``, the ``.bin``
   decoder it imports (:mod:`micropatterns.export.web`).
-* ``three/micropatterns-three.js`` — an ES module for three.js that loads the same files
-  into textures and a ready material (:mod:`micropatterns.export.three`); the same.
+* ``three/micropatterns-three.js`` and the ``three/mp-*.js`` modules it imports — ES modules
+  for three.js that load the same files into textures, once, and give three's own materials
+  over them in any mapping (:mod:`micropatterns.export.three`); the same.
 * ``example/webgpu.html`` — with the ``wgsl`` target and ``.bin`` files: the same view in
   raw WebGPU, drawn with ``micropatterns.wgsl`` (and ``micropatterns-bin.js``).
 
@@ -67,7 +68,7 @@ from .engine_files import engine_shaders
 from .include import DEFAULT_TARGETS, INCLUDE_FILES
 from .ktx2 import VK_FORMATS, encode_ktx2
 from .targets import check_targets, parse_targets, target_files
-from .three import THREE_FILE, three_module
+from .three import THREE_FILE, three_files
 from .web import BIN_JS, bin_js, example_page, webgpu_page
 
 FORMAT = "micropatterns-bake"
@@ -489,7 +490,7 @@ def _plan(manifest: dict, targets, ktx: dict, encoded: dict) -> dict:
         plan[shaders["example_webgpu"]] = webgpu_page()
     if "example" in shaders:
         plan[shaders["example"]] = example_page()
-        plan[THREE_FILE] = three_module(FORMAT, VERSION, MANIFEST)
+        plan.update(three_files(FORMAT, VERSION, MANIFEST))
     plan.update((manifest["files"][name]["bin"], data) for name, data in encoded.items())
     plan[MANIFEST] = _manifest_text(manifest).encode("utf-8")
     return plan

@@ -1,9 +1,11 @@
-"""The bake's three.js module: ``three/micropatterns-three.js``.
+"""The bake's three.js module: ``three/micropatterns-three.js`` and the ES modules it imports.
 
-One ES module (package data ``three_module/micropatterns-three.js``) that a three.js page
-imports to draw a bake with ``WebGLRenderer``: ``await loadMicroPattern(url, renderer)``
-returns the textures (from the ``.bin`` files, with the samplers the include needs), a ready
-``ShaderMaterial`` and the GLSL to add the pattern to the user's own shaders. It reads
+ES modules (package data ``three_module/*.js``, each written into the bake's ``three/``) that
+a three.js page imports to draw a bake: ``await loadMicroPattern(url, renderer)`` returns a
+pattern, the textures loaded once (from the ``.bin`` files, with the samplers the include
+needs), whose ``material``, ``createMaterial({mapping})`` and ``addTo(material, {mapping})``
+give any number of three's own materials over them, and the GLSL to add the pattern to the
+user's own shaders. It reads
 ``manifest.json`` and the GLSL ES include of the bake at load time (for ``WebGPURenderer``:
 ``micropatterns_params.wgsl``, a TSL node; :mod:`micropatterns.export.resource_params`), so it holds no shader text
 and no value of the bake: the only facts written into it are the bake format and version it
@@ -19,16 +21,18 @@ from pathlib import Path
 
 from ..core.settings import SETTINGS
 
-__all__ = ["THREE_FILE", "three_module"]
+__all__ = ["THREE_FILE", "THREE_FILES", "three_files"]
 
 #: Where the module lies in a bake (its ``../`` is the bake directory it loads by default).
 THREE_FILE = "three/micropatterns-three.js"
 
-_TEMPLATE = Path(__file__).with_name("three_module") / "micropatterns-three.js"
+_FOLDER = Path(__file__).with_name("three_module")
+#: Every module of the bake's ``three/`` folder (the entry point first), as written.
+THREE_FILES = (THREE_FILE, *(f"three/{p.name}" for p in sorted(_FOLDER.glob("mp-*.js"))))
 
 
-def three_module(fmt: str, version: int, manifest_name: str) -> bytes:
-    """The module's text for a bake of format ``fmt``, ``version``, manifest ``manifest_name``.
+def three_files(fmt: str, version: int, manifest_name: str) -> dict[str, bytes]:
+    """The modules' texts for a bake of format ``fmt``, ``version``, manifest ``manifest_name``.
 
     Parameters
     ----------
@@ -41,10 +45,16 @@ def three_module(fmt: str, version: int, manifest_name: str) -> bytes:
 
     Returns
     -------
-    bytes
-        UTF-8 JavaScript, the same for every bake of this micropatterns (deterministic).
+    dict[str, bytes]
+        Each of :data:`THREE_FILES` -> UTF-8 JavaScript, the same for every bake of this
+        micropatterns (deterministic).
     """
-    text = _TEMPLATE.read_text(encoding="utf-8")
+    return {rel: _fill((_FOLDER / Path(rel).name).read_text(encoding="utf-8"), fmt, version, manifest_name)
+            for rel in THREE_FILES}
+
+
+def _fill(text: str, fmt: str, version: int, manifest_name: str) -> bytes:
+    """``text`` with the placeholders filled in (only mp-bake.js holds them)."""
     # The override list as the module's own style writes an array of names (single quotes).
     overrides = ", ".join(f"'{s.override}'" for s in SETTINGS if s.override)
     text = text.replace("@OVERRIDES@", f"[{overrides}]")

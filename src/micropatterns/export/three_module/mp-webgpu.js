@@ -1,0 +1,125 @@
+// mp-webgpu.js — one loaded bake as a pattern for three's WebGPURenderer, as TSL nodes.
+// Written by `micropatterns bake` (micropatterns.export.three) into DIR/three/; do not edit.
+//
+// Why not the WGSL include itself: micropatterns.wgsl declares its textures at module scope
+// (@group(0) @binding(i)), and three numbers its own bindings, so a snippet's bindings collide
+// with three's or are missing from its pipeline layout. TSL's wgslFn does take texture_2d<f32>
+// and sampler parameters (fed with texture(t) and sampler(t)): the bake writes
+// micropatterns_params.wgsl (with --targets ...,wgsl), the same code with every resource a
+// leading function parameter, and this module calls its entry points from a small wgslFn.
+// Import map: 'three' -> three/build/three.webgpu.js (its TSL namespace is used; no 'three/tsl').
+
+import * as THREE from 'three';
+import { ENTRIES, MAPPINGS, uvExpression } from './mp-glsl.js';
+
+// The footprint of mp-glsl.js's mp_three_hit, the exact derivative of the pixel's ray meeting
+// its triangle's plane, with the ray D (scaled to depth 1) made from the fragment's position and
+// the camera's matrices: D is affine in the pixel, so D one pixel right (down: WebGPU's rows)
+// minus D is its exact derivative. The world position is a varying, and SwiftShader's
+// differences of it are ~1 % off per pixel; it gives only the plane (normal and distance).
+// Orthographic cameras and a plane seen edge-on take the quad differences.
+const HIT_WGSL = /* wgsl */ `struct MpHit { p: vec3<f32>, dpx: vec3<f32>, dpy: vec3<f32> }
+fn mp_three_ray(coord: vec2<f32>, size: vec2<f32>, proj_inv: mat4x4<f32>, cam_world: mat4x4<f32>) -> vec3<f32> {
+  let ndc = vec2<f32>(2.0 * coord.x / size.x - 1.0, 1.0 - 2.0 * coord.y / size.y);
+  let v = proj_inv * vec4<f32>(ndc, 0.5, 1.0);
+  let dv = v.xyz / v.w;
+  return (cam_world * vec4<f32>(dv / -dv.z, 0.0)).xyz;
+}
+fn mp_three_hit(world: vec3<f32>, eye: vec3<f32>, coord: vec2<f32>, size: vec2<f32>, proj_inv: mat4x4<f32>, cam_world: mat4x4<f32>, ortho: f32) -> MpHit {
+  let px = dpdx(world);
+  let py = dpdy(world);
+  let n = cross(px, py);
+  let d = mp_three_ray(coord, size, proj_inv, cam_world);
+  let ddx = mp_three_ray(coord + vec2<f32>(1.0, 0.0), size, proj_inv, cam_world) - d;
+  let ddy = mp_three_ray(coord + vec2<f32>(0.0, 1.0), size, proj_inv, cam_world) - d;
+  let exact = ortho < 0.5 && abs(dot(n, d)) > 1e-4 * length(n) * length(d);
+  let nd = select(1.0, dot(n, d), exact);
+  let t = dot(n, world - eye) / nd;
+  return MpHit(select(world, eye + t * d, exact), select(px, t * (ddx - dot(n, ddx) / nd * d), exact),
+               select(py, t * (ddy - dot(n, ddy) / nd * d), exact));
+}`;
+
+// Per mapping: the wgslFn's body (after `let h = mp_three_hit(...)`), the include call `call`.
+function nodeWGSL(resources, mapping, entry, names, axes) {
+  const uv = axes.replace(/^vec2/, 'vec2<f32>');
+  const at = (v) => uv.replaceAll('p.', `${v}.`);
+  const lookup = entry === ENTRIES.unfiltered ? `${entry}(${names}, scale * ${at('h.p')})`
+    : `${entry}(${names}, scale * ${at('h.p')}, scale * ${at('h.dpx')}, scale * ${at('h.dpy')})`;
+  if (mapping !== 'world') throw new Error(`micropatterns: mapping ${mapping} on WebGPURenderer: use world`);
+  return /* wgsl */ `fn mp_three_node(world: vec3<f32>, eye: vec3<f32>, coord: vec2<f32>, size: vec2<f32>, proj_inv: mat4x4<f32>, cam_world: mat4x4<f32>, ortho: f32, scale: f32, ${resources}) -> vec3<f32> {
+  let h = mp_three_hit(world, eye, coord, size, proj_inv, cam_world, ortho);
+  return ${lookup};
+}`;
+}
+
+/**
+ * A pattern for WebGPURenderer over a loaded bake (loadMicroPattern returns it): TSL colour
+ * nodes (linear RGB; three encodes them for renderer.outputColorSpace) and node materials.
+ * @param {object} bake - { manifest, include (micropatterns_params.wgsl), textures, file }.
+ * @param {object} defaults - { scale, axes, filter, mapping } (no defines: the WGSL holds the
+ *   bake's estimator).
+ * @returns {object} { manifest, include, textures, uniforms: { mp_scale }, colorNode, material,
+ *   colorNodeFor(options), createMaterial(options), dispose() }
+ */
+export function webgpuPattern({ manifest, include, textures, file }, defaults) {
+  const TSL = THREE.TSL;
+  // The resource parameters, as the include declares them (mp_<name>_t, mp_<name>_s, ...).
+  const sig = include.match(/^fn mp_filtered_grad\((.*)\) ->/m);
+  const resources = sig && sig[1].split(',').map((s) => s.trim()).filter((s) => /:\s*(texture_2d<f32>|sampler)$/.test(s));
+  if (!resources?.length) throw new Error(`micropatterns: ${file} has no mp_filtered_grad with texture parameters`);
+  const nodes = { mp_moments: TSL.texture(textures.moments), mp_table: TSL.texture(textures.table) };
+  nodes.mp_covariance = textures.covariance ? TSL.texture(textures.covariance) : nodes.mp_moments;   // read only when correlated
+  const args = {};
+  for (const p of resources) {
+    const name = p.split(':')[0].trim(), m = name.match(/^(\w+)_([ts])$/);
+    if (!m || !nodes[m[1]]) throw new Error(`micropatterns: ${file} takes ${name}, which this module does not know`);
+    args[name] = m[2] === 't' ? nodes[m[1]] : TSL.sampler(nodes[m[1]]);
+  }
+  const names = resources.map((p) => p.split(':')[0].trim()).join(', ');
+  const lib = [TSL.wgsl(include), TSL.wgsl(HIT_WGSL)];
+  const mpScale = TSL.uniform(defaults.scale ?? 1);
+  const ortho = TSL.uniform(0).onRenderUpdate(({ camera }) => (camera?.isOrthographicCamera ? 1 : 0));
+  const made = new Set();
+
+  /**
+   * The pattern's colour node for `options` ({ mapping, scale, axes, filter }).
+   * @returns {object} a TSL vec3 node (linear RGB)
+   */
+  function colorNodeFor(options = {}) {
+    const how = { mapping: 'world', axes: 'x,-z', filter: 'filtered', ...defaults, ...options };
+    if (!MAPPINGS.includes(how.mapping)) throw new Error(`micropatterns: mapping ${how.mapping}: use ${MAPPINGS.join(', ')}`);
+    const entry = ENTRIES[how.filter];
+    if (!entry) throw new Error(`micropatterns: filter ${how.filter}: use ${Object.keys(ENTRIES).join(', ')}`);
+    const axes = uvExpression(how.axes);
+    const fn = TSL.wgslFn(nodeWGSL(resources.join(', '), how.mapping, entry, names, axes), lib);
+    const scale = options.scale === undefined ? mpScale : TSL.uniform(options.scale);
+    return fn({ world: TSL.positionWorld, eye: TSL.cameraPosition, coord: TSL.viewportCoordinate,
+                size: TSL.viewportSize, proj_inv: TSL.cameraProjectionMatrixInverse,
+                cam_world: TSL.cameraWorldMatrix, ortho, scale, ...args });
+  }
+
+  /**
+   * A new MeshBasicNodeMaterial (or, lit, MeshStandardNodeMaterial) with the pattern as its colour.
+   * @param {object} [options] - colorNodeFor's options and { lit: false }.
+   */
+  function createMaterial({ lit = false, ...options } = {}) {
+    const material = lit ? new THREE.MeshStandardNodeMaterial({ roughness: 1, metalness: 0 })
+      : new THREE.MeshBasicNodeMaterial();
+    material.name = `micropatterns ${options.mapping ?? defaults.mapping ?? 'world'}`;
+    material.colorNode = colorNodeFor(options);
+    made.add(material);
+    return material;
+  }
+
+  let material = null, colorNode = null;
+  return {
+    manifest, include, textures, uniforms: { mp_scale: mpScale }, colorNodeFor, createMaterial,
+    /** The default colour node and material (the pattern's options; made on first use). */
+    get colorNode() { return (colorNode ??= colorNodeFor()); },
+    get material() { return (material ??= createMaterial()); },
+    dispose() {
+      for (const m of made) m.dispose();
+      for (const t of Object.values(textures)) t.dispose();
+    },
+  };
+}
