@@ -134,9 +134,12 @@ vec2 mp_probe_at(MpProbeGrid G, int is, int it)
 }
 
 // mp_probe_next — step (is, it) to the next probe (row by row); false after the last one.
-// Walk a grid with  `int is = 0, it = 0; do { ... } while (mp_probe_next(G, is, it));`:
-// every grid has at least one probe, and a do-while loop costs no extra masked iteration
-// on SIMD implementations (llvmpipe runs a `for` body once more with all lanes masked).
+// Walk a grid with  `int is = 0, it = 0; for (int n = G.ns * G.nt; n > 0; --n) { ...;
+// mp_probe_next(G, is, it); }`, a counted loop, not a do-while on the result (which costs
+// llvmpipe no extra masked iteration): ANGLE's Vulkan back end on SwiftShader (Chromium's
+// WebGL2 there) runs a do-while whose exit differs between the pixels of a SIMD group wrongly,
+// a pixel of 3 probes beside one of 4 summing a 4th (measured: 239 pixels off by up to
+// 31/255 on the grazing view, 46.5 dB against render --bake; the counted loop: none).
 bool mp_probe_next(MpProbeGrid G, inout int is, inout int it)
 {
     if (++is == G.ns) {
@@ -196,8 +199,9 @@ MpGauss mp_footprint_estimate(vec2 uv, vec2 dx, vec2 dy, int probes, int max_ani
     MpProbeGrid G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, probes, max_aniso, split));
     MpCollapse c = mp_collapse_begin();
     int is = 0, it = 0;
-    do {
+    for (int n = G.ns * G.nt; n > 0; --n) {   // counted, not do-while: see mp_probe_next
         mp_collapse_add(c, mp_texel_estimate(mp_probe_at(G, is, it), G.lod));
-    } while (mp_probe_next(G, is, it));
+        mp_probe_next(G, is, it);
+    }
     return mp_collapse_end(c);
 }

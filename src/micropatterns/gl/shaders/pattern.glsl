@@ -86,11 +86,10 @@ vec3 mp_filtered_masked(bool on, vec2 uv, vec2 dx, vec2 dy)
     MpGauss cell = mp_cell_covariance(gx, gy, G.ns, G.nt);
     vec3 sum = mp_colour_of_moments(mp_floor_gauss(first, cell));
     int is = 0, it = 0;
-    if (mp_probe_next(G, is, it)) {
-        // Stepped, not indexed: an integer division per probe is scalar code on SIMD CPUs.
-        do {   // do-while: no extra masked iteration (see mp_probe_next)
-            sum += mp_colour_of_moments(mp_floor_gauss(mp_texel_estimate(mp_probe_at(G, is, it), G.lod), cell));
-        } while (mp_probe_next(G, is, it));
+    // Stepped, not indexed: an integer division per probe is scalar code on SIMD CPUs.
+    for (int n = G.ns * G.nt - 1; n > 0; --n) {   // counted, not do-while: see mp_probe_next
+        mp_probe_next(G, is, it);
+        sum += mp_colour_of_moments(mp_floor_gauss(mp_texel_estimate(mp_probe_at(G, is, it), G.lod), cell));
     }
     return sum / float(G.ns * G.nt);
 #elif MP_MIXTURE
@@ -98,9 +97,10 @@ vec3 mp_filtered_masked(bool on, vec2 uv, vec2 dx, vec2 dy)
     MpProbeGrid G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, mp_probes, mp_max_aniso, mp_split));
     vec3 sum = vec3(0.0);
     int is = 0, it = 0;
-    do {
+    for (int n = G.ns * G.nt; n > 0; --n) {   // counted, not do-while: see mp_probe_next
         sum += mp_colour_of_moments(mp_texel_estimate(mp_probe_at(G, is, it), G.lod));
-    } while (mp_probe_next(G, is, it));
+        mp_probe_next(G, is, it);
+    }
     return sum / float(G.ns * G.nt);
 #else
     if (!on) return vec3(0.0);
@@ -123,7 +123,7 @@ vec3 mp_reference_strata(vec2 uv, vec2 dx, vec2 dy, uvec2 pixel, int n, int firs
 {
     vec3 sum = vec3(0.0);
     int s = first;
-    do {   // count ≥ 1; do-while: no extra masked iteration (see mp_probe_next)
+    do {   // count ≥ 1, the same for every pixel (a uniform): do-while is safe here (see mp_probe_next)
         vec2 st = mp_stratum_offset(pixel, s, n, seed);
         sum += mp_unfiltered(uv + st.x * dx + st.y * dy);
     } while (++s < first + count);

@@ -113,9 +113,10 @@ float mp_shade_probes(vec2 uv, vec2 dx, vec2 dy, vec3 v, int mode, int probes, i
     MpProbeGrid G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, probes, max_aniso, 1));
     float sum = 0.0;
     int is = 0, it = 0;
-    do {
+    for (int n = G.ns * G.nt; n > 0; --n) {   // counted, not do-while: see mp_probe_next
         sum += mp_shade_moments(mp_texel_estimate(mp_probe_at(G, is, it), G.lod), v, mode);
-    } while (mp_probe_next(G, is, it));
+        mp_probe_next(G, is, it);
+    }
     return sum / float(G.ns * G.nt);
 }
 
@@ -134,7 +135,7 @@ float mp_shading_reference(vec2 uv, vec2 dx, vec2 dy, vec3 v, uvec2 pixel, int n
 {
     float sum = 0.0;
     int s = 0;
-    do {   // n ≥ 1; do-while: no extra masked iteration (see mp_probe_next)
+    do {   // n ≥ 1, a uniform (the same for every pixel): do-while is safe here (see mp_probe_next)
         vec2 st = mp_stratum_offset(pixel, s, n, seed);
         sum += mp_shade_values(mp_tiling_and_blending(uv + st.x * dx + st.y * dy), v);
     } while (++s < n * n);
