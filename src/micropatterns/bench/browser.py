@@ -46,6 +46,10 @@ FLAGS = _HEADLESS + [
     "--use-gl=angle",
     "--ignore-gpu-blocklist",
 ]
+#: Headless Chromium with WebGL2 on SwiftShader (ANGLE over SwiftShader's Vulkan): the second
+#: rasteriser the engine tests check against, whose interpolated varyings are the least exact.
+WEBGL_SWIFTSHADER_FLAGS = _HEADLESS + ["--use-angle=swiftshader", "--use-gl=angle", "--enable-unsafe-swiftshader",
+                                       "--ignore-gpu-blocklist"]
 #: Headless Chromium with WebGPU on SwiftShader (the CPU; a page must come from 127.0.0.1, a
 #: secure context). Its shader compiler is Tint, Dawn's: the tests validate WGSL with it.
 WEBGPU_FLAGS = _HEADLESS + ["--enable-unsafe-webgpu", "--use-webgpu-adapter=swiftshader"]
