@@ -59,7 +59,7 @@ import numpy as np
 
 from ..core.noise import seed_mix
 from ..errors import MicropatternsError
-from ..gl.glsl import ESTIMATOR_CONSTANTS
+from ..gl.glsl import ESTIMATOR_CONSTANTS, MAPPING_CONSTANTS
 from ..io.atomic import atomic_directory
 from ..io.progress import add_work, progress as progress_bar
 from .encodings import DEFAULT, FULL, TEXELS, BakeSettings, compress, encode_texels
@@ -265,6 +265,7 @@ def _arrays(pattern, targets=DEFAULT_TARGETS, settings: BakeSettings = FULL):
             **pattern.estimator.manifest(),
             **{key: value for key, (_, value) in ESTIMATOR_CONSTANTS.items()},
         },
+        "mapping": {key: value for key, (_, value) in MAPPING_CONSTANTS.items()},
     }
     return manifest, blobs, where
 

@@ -27,7 +27,7 @@ import numpy as np
 from ..core.colorfilter import SigmaAxis
 from ..core.settings import REALTIME, SETTINGS, EstimatorSettings, override_text
 from ..errors import MicropatternsError
-from ..gl.glsl import ESTIMATOR_CONSTANTS, assemble, manifest_defines
+from ..gl.glsl import ESTIMATOR_CONSTANTS, MAPPING_CONSTANTS, assemble, manifest_defines
 from ..gl.uniforms import pattern_uniforms, table_uniforms
 
 __all__ = ["ENTRY", "INCLUDE_FILES", "DEFAULT_TARGETS", "GLSL_DIALECTS", "include_defines", "include_constants",
@@ -110,6 +110,10 @@ def include_defines(manifest: dict) -> dict:
         # The bake's values (not this micropatterns'), typed as the library's.
         **{define: type(value)(manifest["estimator"][key])
            for key, (define, value) in ESTIMATOR_CONSTANTS.items()},
+        # Bakes written before the mappings existed carry no ``mapping`` key: this
+        # micropatterns' values, which their include never used.
+        **{define: type(value)(manifest.get("mapping", {}).get(key, value))
+           for key, (define, value) in MAPPING_CONSTANTS.items()},
     }
 
 
@@ -200,6 +204,8 @@ def _header(manifest: dict, target: str, defines: dict) -> list[str]:
 //   vec3 mp_naive(vec2 uv) / mp_naive_grad(uv, dx, dy) the naive MIP C(mean), for comparison
 //   vec3 mp_unfiltered(vec2 uv)                        one point sample C(N(uv)) (aliases)
 //   vec3 mp_linear_to_srgb(vec3 c)                     sRGB encoding of a linear colour
+//   vec3 mp_filtered_triplanar(p, dpx, dpy, n, scale)  triplanar, world p (z-up) and its change per pixel
+//   vec3 mp_naive_triplanar(p, dpx, dpy, n, scale)     (mapping.glsl: mp_ray_plane, mp_uv_delta for meshes)
 //
 // OVERRIDES (#define before this file):
 //   MP_PROBES n       probes per footprint side; 0 = automatic (up to {est['max_probes_per_pixel']} per pixel), 1 = one probe

@@ -16,6 +16,7 @@ from ..core.estimate import (
     SPLIT_CELL_TEXELS,
     SPLIT_MAX_PROBES,
 )
+from ..core.mapping import RAY_EDGE_ON, TRIPLANAR_SHARPNESS, TRIPLANAR_SKIP
 from ..errors import MicropatternsError
 
 SHADER_DIR = Path(__file__).with_name("shaders")
@@ -39,10 +40,20 @@ ESTIMATOR_CONSTANTS = {
     "split_max_probes": ("MP_SPLIT_MAX_PROBES", int(SPLIT_MAX_PROBES)),
 }
 
-#: Defines every shader is assembled with; the estimator constants come from estimate.py,
-#: so Python and GLSL share one source of truth.
+#: The mappings' constants (core/mapping.py): a bake manifest's ``mapping`` key -> the define
+#: and its value; the one table mapping.glsl's defines and a bake's manifest and include are
+#: written from, as :data:`ESTIMATOR_CONSTANTS`.
+MAPPING_CONSTANTS = {
+    "ray_edge_on": ("MP_RAY_EDGE_ON", float(RAY_EDGE_ON)),
+    "triplanar_sharpness": ("MP_TRIPLANAR_SHARPNESS", float(TRIPLANAR_SHARPNESS)),
+    "triplanar_skip": ("MP_TRIPLANAR_SKIP", float(TRIPLANAR_SKIP)),
+}
+
+#: Defines every shader is assembled with; the estimator and mapping constants come from
+#: estimate.py and mapping.py, so Python and GLSL share one source of truth.
 LIBRARY_DEFINES = {
     **dict(ESTIMATOR_CONSTANTS.values()),
+    **dict(MAPPING_CONSTANTS.values()),
     "MP_CORR_NODES": int(CORR_NODES),
     "MP_MAX_COPIES": MAX_COPIES,
 }

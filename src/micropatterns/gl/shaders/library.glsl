@@ -14,6 +14,8 @@
 #include "temporal.glsl"
 // mp_linear_to_srgb, for framebuffers that do not encode sRGB (WebGL2's default one):
 #include "srgb.glsl"
+// meshes: the ray's footprint on a triangle's plane, the mesh uv's change, triplanar:
+#include "mapping.glsl"
 
 // mp_filtered_grad — the filtered pattern over an explicit footprint (Pattern.filtered).
 //   dx, dy : uv change for one pixel right / down (or up), example periods.
