@@ -140,11 +140,12 @@ class PerspectiveView:
             "mp_view_footprint": 0.0,
         }
 
-    def footprints(self):
-        """Per pixel: ``uv, dx, dy`` ``(H, W, 2)`` float64 and ``valid`` ``(H, W)`` bool."""
+    def rays(self):
+        """The pixels' rays: ``d`` ``(H, W, 3)`` through each pixel centre (not unit: forward
+        + a·right + b·up) and its exact change per pixel right, ``ddx`` ``(3,)``, and down,
+        ``ddy`` ``(3,)`` (the ray is affine in the pixel). ``mp_view_ray`` of scene.glsl."""
         w, h = self.width, self.height
         f, r, u = self.camera.basis()
-        eye = np.asarray(self.camera.eye, dtype=np.float64)
         th = np.tan(self.camera.fov_y / 2)
         i = np.arange(w) + 0.5
         j = np.arange(h) + 0.5
@@ -153,6 +154,12 @@ class PerspectiveView:
         d = f + a[None, :, None] * r + b[:, None, None] * u  # (H, W, 3)
         ddx = (2.0 / w) * th * (w / h) * r
         ddy = -(2.0 / h) * th * u
+        return d, ddx, ddy
+
+    def footprints(self):
+        """Per pixel: ``uv, dx, dy`` ``(H, W, 2)`` float64 and ``valid`` ``(H, W)`` bool."""
+        eye = np.asarray(self.camera.eye, dtype=np.float64)
+        d, ddx, ddy = self.rays()
         dz = d[..., 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             t = -eye[2] / dz

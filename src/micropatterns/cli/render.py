@@ -16,7 +16,9 @@ from ..io.progress import progress
 from ..render.dispatch import render
 from ..scene import CAMERA_NAMES, CAMERAS, adjusted_camera, camera_degrees, make_view
 from ..shading.lean import SHADING_ONLY
+from ..render.dispatch import view_lookups
 from .bake import bake_for_render
+from .mesh import MESH_HELP, add_mesh_arguments, mesh_view
 from .options import (
     PROG,
     add_pattern_arguments,
@@ -58,6 +60,11 @@ Examples:
   # the orthographic footprint sweep: every pixel covers 16x16 texels
   {PROG} render --preset green --camera sweep --footprint 16 --size 256x256 -o sweep.png
 
+  # a UV-mapped sphere and a triplanar rock, and the rock's supersampled truth on the CPU
+  {PROG} render --preset camo --mesh sphere --mapping uv --scale 2 -o sphere.png
+  {PROG} render --preset camo --mesh rock --mapping triplanar --coverage 0.25 -o rock.png
+  {PROG} render --preset camo --mesh rock --mapping triplanar --filter reference --backend cpu -o rock-ref.png
+
   # the grazing camera moved: another eye, 20 degrees below the horizon, a 45-degree lens
   {PROG} render --preset camo --camera grazing --eye 1,2,0.4 --pitch 20 --fov 45 -o moved.png
 
@@ -65,6 +72,7 @@ Cameras: top, oblique, grazing (reaches the horizon: footprints from ~1 to thous
 texels in one frame), sweep. --eye/--yaw/--pitch/--fov replace a preset's values (yaw around
 z, 0 = +y; pitch below the horizon; vertical fov; degrees):
 {{presets}}
+{{meshes}}
 Output: an sRGB PNG, written atomically.
 """
 
@@ -110,16 +118,16 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
     """Add ``render`` to the ``micropatterns`` sub-commands; returns its parser."""
 
     re = subparsers.add_parser(
-        "render", help="render a view of the textured plane (GPU or CPU backend)",
-        description="Render a pattern on an infinite plane under a perspective camera, or as a "
-                    "footprint sweep, with one filter mode, to an sRGB PNG.",
-        epilog=_RENDER_EXAMPLES.format(presets=preset_table()), formatter_class=argparse.RawDescriptionHelpFormatter)
+        "render", help="render a view of the textured plane or of a mesh (GPU or CPU backend)",
+        description="Render a pattern on an infinite plane under a perspective camera, as a "
+                    "footprint sweep, or on a mesh (--mesh, --mapping), with one filter mode, to an sRGB PNG.",
+        epilog=_RENDER_EXAMPLES.format(presets=preset_table(), meshes=MESH_HELP), formatter_class=argparse.RawDescriptionHelpFormatter)
     add_pattern_arguments(re, probes_default=None)
     re.add_argument("--bake", metavar="DIR",
                     help="render a directory written by 'micropatterns bake' instead of --preset / --noise "
                          "(GPU backend only)")
     vw = re.add_argument_group("view")
-    vw.add_argument("--camera", choices=CAMERA_NAMES, default="oblique", help="camera preset (default oblique)")
+    vw.add_argument("--camera", choices=CAMERA_NAMES, default=None, help="camera preset (default oblique)")
     vw.add_argument("--eye", type=_eye, default=None, metavar="X,Y,Z",
                     help="camera position, world units, Z > 0 above the plane (default: the preset's)")
     for name, what in (("yaw", "heading around z, 0 = +y"), ("pitch", "angle below the horizon, -90 to 90"),
@@ -149,6 +157,7 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
                          "(the probes' collapsed moments) instead of "
                          "the mixture of the probes")
     add_shading_arguments(re)
+    add_mesh_arguments(re)
 
     add_phasor_arguments(re, evaluate=False)
     re.add_argument("--compare", action="store_true",
@@ -170,7 +179,9 @@ def cmd_render(args) -> None:
     else:
         pattern = load_pattern(args)[0] if args.shading == "specular" else pattern_from_args(args)[0]
     w, h = args.size
-    view = make_view(_camera(args), w, h, scale=args.scale, side=pattern.field.side, footprint=args.footprint)
+    view = mesh_view(args, args.size)
+    if view is None:
+        view = make_view(_camera(args), w, h, scale=args.scale, side=pattern.field.side, footprint=args.footprint)
     # Both backends default to the GPU's quality setting (its split and gradient floor too),
     # so their images are comparable; the options given go over it, and a bake keeps its
     # colour filter.
@@ -208,18 +219,19 @@ def _camera(args):
     """The ``--camera`` preset's name, or (with --eye, --yaw, --pitch or --fov) its camera
     with those values in place."""
     changes = {k: getattr(args, k) for k in ("eye", "yaw", "pitch", "fov") if getattr(args, k) is not None}
+    name = args.camera or "oblique"
     if not changes:
-        return args.camera
-    if args.camera not in CAMERAS:
-        raise UsageError(f"--eye, --yaw, --pitch and --fov place a perspective camera, not the {args.camera} "
+        return name
+    if name not in CAMERAS:
+        raise UsageError(f"--eye, --yaw, --pitch and --fov place a perspective camera, not the {name} "
                          f"view: use them with --camera {', '.join(CAMERAS)}")
-    return adjusted_camera(CAMERAS[args.camera], changes)
+    return adjusted_camera(CAMERAS[name], changes)
 
 
 def _comparison(pattern, view, kw):
     """The four modes in one labelled row, errors against the reference in the captions."""
 
-    valid = view.footprints()[3]
+    valid = view_lookups(view).valid
     ref = render(pattern, view, "reference", **kw)
     images, headers = [], []
     for mode in ("unfiltered", "naive", "ours"):

@@ -13,6 +13,7 @@ from ..errors import MicropatternsError
 from ..io.progress import add_work
 from .context import build_program, import_moderngl
 from .glsl import PRELUDES
+from .mesh import MAPPING_IDS, MeshBuffers, check_mesh_frame, composite_sky, draw_mesh, is_mesh_view
 from .pattern import GPUPattern
 from .uniforms import set_uniforms, view_uniforms
 
@@ -35,6 +36,7 @@ class GPURenderer:
         self._programs: dict = {}
         self._fbo = None
         self._fbo_size = None
+        self._meshes: list = []
 
     def release(self) -> None:
         """Free the programs, the render target and the pattern's textures."""
@@ -42,12 +44,19 @@ class GPURenderer:
             vao.release()
             prog.release()
         self._programs.clear()
+        self.release_meshes()
         if self._fbo is not None:
-            for t in self._fbo.color_attachments:
+            for t in (*self._fbo.color_attachments, self._fbo.depth_attachment):
                 t.release()
             self._fbo.release()
             self._fbo = self._fbo_size = None
         self.gpu.release()
+
+    def release_meshes(self) -> None:
+        """Free the vertex buffers of the mesh frames drawn so far."""
+        for b in self._meshes:
+            b.release()
+        self._meshes.clear()
 
     @property
     def renderer(self) -> str:
@@ -56,31 +65,37 @@ class GPURenderer:
 
     # ---------------------------------------------------------------- programs
     def program(self, mode: int, *, mixture: bool = True, covariance: bool = False,
-                screen_derivatives: bool = False, correlated: bool = False, gradient: bool = False):
+                screen_derivatives: bool = False, correlated: bool = False, gradient: bool = False,
+                mapping: str | None = None):
         """The (cached) program and its empty vertex array for an ``MP_MODE``
         (``correlated``: the full-covariance colour filter, which reads the covariance;
-        ``gradient``: the gradient floor, ``MP_GRADIENT``)."""
+        ``gradient``: the gradient floor, ``MP_GRADIENT``; ``mapping``: a mesh's, mesh.frag
+        with ``MP_MAPPING``, else the plane's full-screen stage)."""
         covariance = bool(covariance or correlated)
         gradient = bool(gradient) and int(mode) == RenderMode.FILTERED
-        key = (int(mode), bool(mixture), covariance, bool(screen_derivatives), bool(correlated), gradient)
+        key = (int(mode), bool(mixture), covariance, bool(screen_derivatives), bool(correlated), gradient, mapping)
         if key not in self._programs:
             defines = dict(self.gpu.defines, MP_MODE=int(mode), MP_MIXTURE=int(bool(mixture)),
                            MP_COVARIANCE=int(covariance), MP_CORRELATED=int(bool(correlated)),
                            MP_SCREEN_DERIVATIVES=int(bool(screen_derivatives)), MP_GRADIENT=int(gradient))
             # Each data object names its fragment stage (GaborGPU: phasor.frag).
-            frag = self.gpu.fragment
-            prog = build_program(self.ctx, frag, "quad.vert", target=self.target, defines=defines)
+            frag, vert = self.gpu.fragment, "quad.vert"
+            if mapping is not None:
+                frag, vert, defines["MP_MAPPING"] = "mesh.frag", "mesh.vert", MAPPING_IDS[mapping]
+            prog = build_program(self.ctx, frag, vert, target=self.target, defines=defines)
             self._programs[key] = (prog, self.ctx.vertex_array(prog, []))
         return self._programs[key]
 
     def _target(self, width: int, height: int):
+        # A depth buffer too, for meshes (a full-screen plane never enables the depth test).
         if self._fbo_size != (width, height):
             if self._fbo is not None:
-                for t in self._fbo.color_attachments:
+                for t in (*self._fbo.color_attachments, self._fbo.depth_attachment):
                     t.release()
                 self._fbo.release()
             tex = self.ctx.texture((width, height), 4, dtype="f4")
-            self._fbo = self.ctx.framebuffer(color_attachments=[tex])
+            self._fbo = self.ctx.framebuffer(color_attachments=[tex],
+                                             depth_attachment=self.ctx.depth_renderbuffer((width, height)))
             self._fbo_size = (width, height)
         return self._fbo
 
@@ -111,8 +126,12 @@ class GPURenderer:
             )
         # A 1D map has no cross term: its correlated filter is the diagonal one.
         correlated = coloured and name == "correlated" and self.gpu.k == 2
+        mesh = is_mesh_view(view)
+        if mesh:
+            check_mesh_frame(self.gpu, mode)
         prog, vao = self.program(mode, mixture=s.mixture, covariance=covariance,
-                                 screen_derivatives=screen_derivatives, correlated=correlated, gradient=s.gradient)
+                                 screen_derivatives=screen_derivatives, correlated=correlated, gradient=s.gradient,
+                                 mapping=view.mapping if mesh else None)
         width, height = int(view.width), int(view.height)
         fbo = self._target(width, height)
         passes = [(0, 0)]
@@ -130,6 +149,17 @@ class GPURenderer:
             passes = [(int(first_frame) + i, 1.0 / count) for i in range(count)]
         ctx = self.ctx
         gp = self.gpu
+        buffers = None
+        if mesh:
+            buffers = MeshBuffers(ctx, prog, view)
+            self._meshes.append(buffers)
+
+        def set_pass(p):
+            first, count = p
+            if mode == RenderMode.TEMPORAL:
+                set_uniforms(prog, {"mp_frame": first & 0xFFFFFFFF, "mp_frame_weight": count})
+            else:
+                set_uniforms(prog, {"mp_ref_first": first, "mp_ref_count": count})
 
         def draw(tick=None):
             fbo.use()
@@ -137,6 +167,10 @@ class GPURenderer:
             gp.bind(prog)
             set_uniforms(prog, view_uniforms(view))
             set_uniforms(prog, {"mp_sky": tuple(float(c) for c in SKY), **s.uniforms()})
+            if mesh:
+                set_uniforms(prog, {"mp_ref_n": n, "mp_ref_seed": seed_mix(seed)})
+                draw_mesh(ctx, fbo, buffers, passes, set_pass, tick)
+                return
             if mode not in (RenderMode.REFERENCE, RenderMode.TEMPORAL):
                 ctx.disable(moderngl.BLEND)
                 vao.render(moderngl.TRIANGLES, vertices=3)
@@ -149,11 +183,8 @@ class GPURenderer:
             ctx.blend_func = (moderngl.ONE, moderngl.ONE)
             ctx.blend_equation = moderngl.FUNC_ADD
             set_uniforms(prog, {"mp_ref_n": n, "mp_ref_seed": seed_mix(seed)})
-            for first, count in passes:
-                if mode == RenderMode.TEMPORAL:
-                    set_uniforms(prog, {"mp_frame": first & 0xFFFFFFFF, "mp_frame_weight": count})
-                else:
-                    set_uniforms(prog, {"mp_ref_first": first, "mp_ref_count": count})
+            for p in passes:
+                set_pass(p)
                 vao.render(moderngl.TRIANGLES, vertices=3)
                 if tick is not None:
                     ctx.finish()   # a bar ticks when the pass is drawn, not when it is queued
@@ -174,7 +205,8 @@ class GPURenderer:
                screen_derivatives: bool = False, colour_filter: str | None = None,
                split: int | None = None, gradient: bool | None = None, progress=None,
                frames: int = DEFAULT_FRAMES, first_frame: int = 0) -> np.ndarray:
-        """Render ``view`` (PerspectiveView or SweepView): ``(H, W, 3)`` float32 linear RGB.
+        """Render ``view`` (PerspectiveView, SweepView or a mesh's MeshView): ``(H, W, 3)``
+        float32 linear RGB.
 
         ``mode``: unfiltered, naive, filtered (ours), reference or temporal (or 0–3, 6);
         temporal is the average of ``frames`` frames from ``first_frame`` (one pass each,
@@ -197,7 +229,11 @@ class GPURenderer:
                                       screen_derivatives=screen_derivatives, frames=frames, first_frame=first_frame)
         add_work(progress, draw.passes)
         draw(None if progress is None else progress.update)
-        return np.ascontiguousarray(self._read(fbo, w, h)[..., :3])
+        rgba = self._read(fbo, w, h)
+        if is_mesh_view(view):
+            self.release_meshes()
+            return np.ascontiguousarray(composite_sky(rgba))
+        return np.ascontiguousarray(rgba[..., :3])
 
     def moments(self, view, estimator=None, *, covariance: bool = False):
         """Debug path: the estimated footprint moments per pixel (Pattern's

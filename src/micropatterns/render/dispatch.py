@@ -26,6 +26,7 @@ from ..errors import MicropatternsError
 from ..gl.cache import renderer
 from ..gl.renderer import GPURenderer
 from ..io.progress import add_work
+from ..mesh.view import plane_lookups
 
 
 def render_cpu(pattern, view, mode, *, estimator=None, probes: int | None = None, max_aniso: int | None = None,
@@ -37,7 +38,7 @@ def render_cpu(pattern, view, mode, *, estimator=None, probes: int | None = None
     Parameters
     ----------
     pattern : Pattern
-    view : PerspectiveView or SweepView
+    view : PerspectiveView, SweepView or MeshView
     mode : str or int
         See the module docstring.
     estimator : EstimatorSettings, optional
@@ -67,46 +68,66 @@ def render_cpu(pattern, view, mode, *, estimator=None, probes: int | None = None
     s = (pattern.estimator if estimator is None else estimator).with_(
         probes=probes, max_aniso=max_aniso, mixture=mixture, colour_filter=colour_filter, split=split,
         gradient=gradient)
-    uv, dx, dy, valid = view.footprints()
-    out = np.empty(uv.shape[:2] + (3,), dtype=np.float64)
-    out[...] = SKY
+    lk = view_lookups(view)
+    out = np.zeros(lk.valid.shape + (3,), dtype=np.float64)
+    masks = [lk.valid & (w > 0) for w in lk.weight]
+    add_work(progress, sum(int(mk.sum()) for mk in masks))
+    tick = None if progress is None else progress.update
+    # One lookup per pixel on a plane (weight 1: the image is exactly the one-lookup one);
+    # up to three on a triplanar mesh, each a footprint of its own, summed by weight.
+    for weight, uv, dx, dy, mask in zip(lk.weight, lk.uv, lk.dx, lk.dy, masks):
+        if mask.any():
+            c = _shade(pattern, m, s, uv, dx, dy, mask, spp=spp, seed=seed, frames=frames,
+                       first_frame=first_frame, tick=tick)
+            out[mask] += weight[mask][:, None] * c
+    out[~lk.valid] = SKY
+    return out.astype(np.float32)
+
+
+def view_lookups(view):
+    """The weighted lookups of every pixel of ``view`` (:class:`micropatterns.mesh.Lookups`):
+    a mesh view's own, a plane view's one footprint per pixel."""
+    return view.lookups() if hasattr(view, "lookups") else plane_lookups(view)
+
+
+def _shade(pattern, m, s, uv, dx, dy, valid, *, spp, seed, frames, first_frame, tick):
+    """The colours ``(n, 3)`` of one lookup of the ``valid`` pixels: mode ``m`` over the
+    footprints ``uv, dx, dy`` ``(H, W, 2)`` (the image, so that the gradient floor pairs
+    neighbouring pixels as the GPU's quads do)."""
     u, a, b = uv[valid], dx[valid], dy[valid]
     n = u.shape[0]
-    add_work(progress, n)
-    tick = None if progress is None else progress.update
-    if n and m == RenderMode.REFERENCE:
+    if m == RenderMode.REFERENCE:
         # The reference ticks per chunk of its own; its jitter is drawn chunk after chunk,
         # so it must see all pixels in one call (same image as Pattern.reference).
-        out[valid] = supersample(pattern, u, a, b, spp=spp, seed=seed, progress=tick).colour
-    elif n and m == RenderMode.TEMPORAL:
+        return supersample(pattern, u, a, b, spp=spp, seed=seed, progress=tick).colour
+    if m == RenderMode.TEMPORAL:
         # The GPU's pixels: window coordinates, as gl_FragCoord.
         pixel = window_pixels(*uv.shape[:2])[valid]
-        out[valid] = temporal_average(pattern, u, a, b, pixel, frames, first=first_frame, estimator=s, seed=seed)
+        c = temporal_average(pattern, u, a, b, pixel, frames, first=first_frame, estimator=s, seed=seed)
         if tick is not None:
             tick(n)
-    elif n:
-        grads = ()
-        if m == RenderMode.FILTERED and s.gradient:
-            gx, gy = pattern.image_derivatives(uv, dx, dy, valid, estimator=s)
-            grads = (gx[valid], gy[valid])
+        return c
+    grads = ()
+    if m == RenderMode.FILTERED and s.gradient:
+        gx, gy = pattern.image_derivatives(uv, dx, dy, valid, estimator=s)
+        grads = (gx[valid], gy[valid])
 
-        def shade(u, a, b, *g):
-            if m == RenderMode.UNFILTERED:
-                return pattern.sample(u)
-            if m == RenderMode.NAIVE:
-                return pattern.naive(u, a, b, s)
-            return pattern.filtered(u, a, b, s, derivatives=g if g else "points")
+    def shade(u, a, b, *g):
+        if m == RenderMode.UNFILTERED:
+            return pattern.sample(u)
+        if m == RenderMode.NAIVE:
+            return pattern.naive(u, a, b, s)
+        return pattern.filtered(u, a, b, s, derivatives=g if g else "points")
 
-        # Every mode is per pixel, so slices give the same image; each slice still spans
-        # many of batch's chunks, so all cores stay busy. Without a bar: one call.
-        step = n if tick is None else max(_CPU_SLICE, -(-n // 100))
-        c = np.empty((n, 3))
-        for i in range(0, n, step):
-            c[i:i + step] = shade(u[i:i + step], a[i:i + step], b[i:i + step], *(g[i:i + step] for g in grads))
-            if tick is not None:
-                tick(min(step, n - i))
-        out[valid] = c
-    return out.astype(np.float32)
+    # Every mode is per pixel, so slices give the same image; each slice still spans
+    # many of batch's chunks, so all cores stay busy. Without a bar: one call.
+    step = n if tick is None else max(_CPU_SLICE, -(-n // 100))
+    c = np.empty((n, 3))
+    for i in range(0, n, step):
+        c[i:i + step] = shade(u[i:i + step], a[i:i + step], b[i:i + step], *(g[i:i + step] for g in grads))
+        if tick is not None:
+            tick(min(step, n - i))
+    return c
 
 
 #: Pixels per progress tick of :func:`render_cpu` (a few of batch's chunks per worker).

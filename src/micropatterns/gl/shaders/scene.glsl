@@ -26,6 +26,21 @@ uniform float mp_view_far;         // farther intersections are sky, world units
 // function below; the host renames it (gpu.VIEW_UNIFORM_NAMES).
 uniform float mp_view_footprint_texels;
 
+// mp_view_ray — mirrors PerspectiveView.rays: the ray d through the pixel centre (forward +
+// a·right + b·up, not unit) and its exact change per pixel right (ddx) and DOWN (ddy).
+void mp_view_ray(vec2 frag_coord, out vec3 d, out vec3 ddx, out vec3 ddy)
+{
+    vec2 ij = vec2(frag_coord.x, mp_view_size.y - frag_coord.y);   // (i + ½, j + ½)
+    float w = mp_view_size.x;
+    float h = mp_view_size.y;
+    float th = mp_view_tan_half;
+    float a = (2.0 * ij.x / w - 1.0) * th * (w / h);
+    float b = (1.0 - 2.0 * ij.y / h) * th;
+    d = mp_view_forward + a * mp_view_right + b * mp_view_up;
+    ddx = (2.0 / w) * th * (w / h) * mp_view_right;
+    ddy = -(2.0 / h) * th * mp_view_up;
+}
+
 // mp_view_footprint — mirrors PerspectiveView.footprints / SweepView.footprints.
 //   frag_coord : pixel centre in window coordinates (gl_FragCoord.xy, origin bottom left).
 //   uv         : pixel centre on the plane, example periods.
@@ -41,14 +56,8 @@ bool mp_view_footprint(vec2 frag_coord, out vec2 uv, out vec2 duv_dx, out vec2 d
         duv_dx = vec2(step, 0.0);
         duv_dy = vec2(0.0, step);
     } else {
-        float w = mp_view_size.x;
-        float h = mp_view_size.y;
-        float th = mp_view_tan_half;
-        float a = (2.0 * ij.x / w - 1.0) * th * (w / h);
-        float b = (1.0 - 2.0 * ij.y / h) * th;
-        vec3 d = mp_view_forward + a * mp_view_right + b * mp_view_up;
-        vec3 ddx = (2.0 / w) * th * (w / h) * mp_view_right;
-        vec3 ddy = -(2.0 / h) * th * mp_view_up;
+        vec3 d, ddx, ddy;
+        mp_view_ray(frag_coord, d, ddx, ddy);
         float t = -mp_view_eye.z / d.z;
         valid = d.z < 0.0 && t * length(d) < mp_view_far;
         float dz = valid ? d.z : -1.0;
