@@ -63,13 +63,20 @@ def checked_mesh(name: str, positions, normals, uvs, indices) -> Mesh:
     if f.min() < 0 or f.max() >= len(p):
         raise MicropatternsError(f"{name} has a face index outside its {len(p)} vertices: fix the faces")
     uv = None if uvs is None else np.asarray(uvs, np.float64).reshape(-1, 2)
+    check_finite(name, "vertex position", p)
     n = vertex_normals(p, f) if normals is None else np.asarray(normals, np.float64).reshape(-1, 3)
-    for what, a in (("vertex position", p), ("normal", n), ("texture coordinate", uv)):
-        if a is not None and not np.isfinite(a).all():
-            raise MicropatternsError(f"{name} has a {what} that is not finite (NaN or inf): fix the file")
+    check_finite(name, "normal", n)
+    if uv is not None:
+        check_finite(name, "texture coordinate", uv)
     length = np.linalg.norm(n, axis=1, keepdims=True)
     n = np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
     return Mesh(name, p, n, uv, f)
+
+
+def check_finite(name: str, what: str, a: np.ndarray) -> None:
+    """One line where ``a`` holds a NaN or an infinity."""
+    if not np.isfinite(a).all():
+        raise MicropatternsError(f"{name} has a {what} that is not finite (NaN or inf): fix the file")
 
 
 def vertex_normals(positions, indices):

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import MicropatternsError
 from ..io.images import as_path, os_error, path_label
-from .geometry import MAX_FACES, checked_mesh, vertex_normals
+from .geometry import MAX_FACES, check_finite, checked_mesh, vertex_normals
 
 #: Largest OBJ file read, bytes (a mesh of MAX_FACES triangles in text is about this size).
 MAX_OBJ_BYTES = 256 << 20
@@ -106,6 +106,7 @@ def read_obj(path: str | os.PathLike):
     keys, inverse = np.unique(c, axis=0, return_inverse=True)
     inverse = inverse.reshape(-1)
     pos = _y_up_to_z_up(np.array(lists["v"], np.float64))
+    check_finite(label, "vertex position", pos)
     # Normals from the faces when the file has none everywhere: per position, so that the
     # doubled vertices of a uv seam share theirs.
     if (keys[:, 2] >= 0).all():

@@ -23,6 +23,7 @@ the ray meeting that triangle's plane and its exact change per pixel right / dow
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -140,13 +141,31 @@ class MeshView:
         rows = np.concatenate([c, m.normals[m.indices], uv, np.repeat(face[:, None], 3, 1)], axis=-1)
         return np.ascontiguousarray(rows.reshape(-1, 11), np.float32)
 
+    @cached_property
+    def hits(self):
+        """:func:`~micropatterns.mesh.raster.rasterise` of the pixels' rays (computed once):
+        ``tri, t, b1, b2`` ``(H, W)``."""
+        d = self.plane_view.rays()[0]
+        return rasterise(self.mesh.corners(), np.asarray(self.camera.eye, np.float64), d, self.camera.basis(),
+                         np.tan(self.camera.fov_y / 2))
+
+    def facing(self) -> np.ndarray:
+        """``|n·v|`` ``(H, W)`` per pixel: the cosine between the hit triangle's normal and the
+        ray (1 head-on, 0 edge-on; 0 for sky), to sort pixels by how they see the surface."""
+        tri = self.hits[0]
+        c = self.mesh.corners()[tri[tri >= 0]]
+        n = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
+        d = self.plane_view.rays()[0][tri >= 0]
+        out = np.zeros(tri.shape)
+        out[tri >= 0] = np.abs(np.sum(n * d, -1)) / (np.linalg.norm(n, axis=-1) * np.linalg.norm(d, axis=-1))
+        return out
+
     def lookups(self) -> Lookups:
         """The weighted lookups of every pixel (see the module docstring)."""
-        pv = self.plane_view
-        d, ddx, ddy = pv.rays()
+        d, ddx, ddy = self.plane_view.rays()
         eye = np.asarray(self.camera.eye, np.float64)
         corners = self.mesh.corners()
-        tri, _, b1, b2 = rasterise(corners, eye, d, self.camera.basis(), np.tan(self.camera.fov_y / 2))
+        tri, _, b1, b2 = self.hits
         valid = tri >= 0
         k = tri[valid]
         c = corners[k]

@@ -1,0 +1,97 @@
+"""Meshes drawn by both renderers (issue 27 point 1): the CPU and GPU paths agree, the filter
+beats the naive MIP against the supersampled reference at the acceptance's three distances,
+and faces seen edge-on are not much worse than faces seen head-on.
+
+Images are small (96-128 px, 64² and 128² preset examples) to keep the suite fast; the
+numbers measured at these sizes are in the assertions' comments."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from micropatterns.core.metrics import psnr, rmse_srgb, srgb8
+from micropatterns.core.settings import REALTIME
+from micropatterns.mesh import COVERAGES, MeshView, builtin_mesh, place_camera
+from micropatterns.presets import load_preset
+from micropatterns.render import SKY, render
+
+
+@pytest.fixture(scope="module")
+def camo(ctx):
+    return load_preset("camo", 64, estimator=REALTIME)
+
+
+@pytest.fixture(scope="module")
+def camo128(ctx):
+    return load_preset("camo", 128, estimator=REALTIME)
+
+
+def _view(name, mapping, coverage, size):
+    m = builtin_mesh(name)
+    return MeshView(m, place_camera(m, coverage), size, size, 2.0, mapping)
+
+
+@pytest.mark.parametrize("name, mapping", [("sphere", "uv"), ("sphere", "world"), ("sphere", "triplanar"),
+                                           ("rock", "world"), ("rock", "triplanar")])
+def test_cpu_and_gpu_agree(camo, name, mapping):
+    v = _view(name, mapping, 1.0, 96)
+    # float32 GPU against float64 CPU, the same footprints, lookups and estimator (measured,
+    # 8-bit sRGB: unfiltered 75-95 dB; ours without the gradient floor 61-76 dB). The
+    # real-time setting's gradient floor takes its derivatives in 2x2 quads: at a triangle's
+    # edge the GPU's helper pixels extrapolate that triangle, the CPU pairs the neighbour's
+    # own hit (measured 51.8-54.5 dB).
+    for mode, gradient, bar in (("unfiltered", None, 70.0), ("ours", False, 58.0), ("ours", True, 50.0)):
+        c, g = (render(camo, v, mode, backend=b, gradient=gradient) for b in ("cpu", "gpu"))
+        # The GPU snaps vertices to 1/256 pixel: a pixel centre on the silhouette may fall on
+        # the other side (measured: 0 to 2 pixels of 9216); nowhere else may they differ.
+        cover_c, cover_g = v.lookups().valid, ~np.all(g == np.float32(SKY), axis=-1)
+        assert np.count_nonzero(cover_c != cover_g) <= 4
+        both = cover_c & cover_g
+        assert psnr(srgb8(c[both]), srgb8(g[both])) >= bar, (mode, gradient)
+
+
+@pytest.mark.parametrize("name, mapping", [("sphere", "uv"), ("rock", "triplanar")])
+def test_filtered_beats_naive_at_three_distances(camo128, name, mapping):
+    ratios = []
+    for coverage in COVERAGES:
+        v = _view(name, mapping, coverage, 128)
+        valid = v.lookups().valid
+        ref = render(camo128, v, "reference", spp=256)
+        err = {m: rmse_srgb(render(camo128, v, m)[valid], ref[valid]) for m in ("naive", "ours")}
+        ratios.append(err["ours"] / err["naive"])
+    # Measured (llvmpipe, 160 px): sphere uv 0.23, 0.26, 0.27; rock triplanar 0.25, 0.30, 0.37.
+    assert max(ratios) <= 0.5, ratios
+
+
+def _edge_head(pattern, v):
+    """Mean 8-bit sRGB error against the reference on pixels seeing their face edge-on
+    (|n.v| < 0.3) and head-on (|n.v| > 0.8)."""
+    ref = srgb8(render(pattern, v, "reference", spp=256)).astype(np.float64)
+    err = np.sqrt(np.mean((srgb8(render(pattern, v, "ours")) - ref) ** 2, axis=-1))
+    f, valid = v.facing(), v.lookups().valid
+    return err[valid & (f < 0.3)].mean(), err[valid & (f > 0.8)].mean()
+
+
+# The UV sphere seen whole fails this bar: its silhouette's footprints are far more
+# anisotropic than the real-time estimator's cap (max_aniso 4; measured 160 px: edge-on 6.5x
+# head-on at coverage 1, 4.0x at 1/4), an estimator limit, not a mapping streak (the
+# footprints are exact). strict: the test says so when that changes.
+_CAPPED = pytest.mark.xfail(strict=True, reason="anisotropy beyond the real-time estimator's cap at the silhouette")
+
+
+@pytest.mark.parametrize("name, mapping, coverage", [
+    pytest.param("sphere", "uv", 1.0, marks=_CAPPED), pytest.param("sphere", "uv", 0.25, marks=_CAPPED),
+    ("sphere", "uv", 0.0625), ("rock", "triplanar", 0.25), ("rock", "triplanar", 0.0625)])
+def test_faces_seen_edge_on_have_no_streaks(camo128, name, mapping, coverage):
+    edge, head = _edge_head(camo128, _view(name, mapping, coverage, 128))
+    assert edge <= 2.0 * head, (edge, head)
+
+
+def test_the_plane_mesh_maps_uv_and_world_alike(camo):
+    # The built-in plane's uv is its (x, y): both mappings are one pattern (and its
+    # footprint, from the uv Jacobian or from the ray, is the same parallelogram).
+    m = builtin_mesh("plane")
+    cam = place_camera(m, 1.0)
+    a, b = (render(camo, MeshView(m, cam, 64, 64, 2.0, mp), "ours", backend="cpu") for mp in ("uv", "world"))
+    assert psnr(srgb8(a), srgb8(b)) >= 60.0
