@@ -15,6 +15,7 @@ from .. import __version__
 from ..bench.cpu import format_bench, run_bench
 from ..bench.frontier_plot import write_frontier_svg
 from ..bench.gpu import format_gpu_bench, run_gpu_bench
+from ..bench.mesh import format_mesh_bench, run_mesh_bench
 from ..bench.phasor import format_phasor_bench, run_phasor_bench
 from ..core.estimate import AUTO_PROBES
 from ..core.settings import REALTIME, EstimatorSettings
@@ -103,7 +104,12 @@ def cmd_bench(args) -> None:
         raise UsageError("--frontier-out names the file of --frontier: add --frontier")
     if args.frontier_out is None:
         args.frontier_out = FRONTIER_OUT
-    if getattr(args, "phasor", False):
+    if args.mesh and (args.backend != "gpu" or args.phasor or args.frontier):
+        raise UsageError("bench --mesh times the GPU's mesh mappings: use it with --backend gpu, alone")
+    if args.mesh:
+        result = run_mesh_bench(quick=args.quick, progress=_bench_lines(args))
+        print(format_mesh_bench(result))
+    elif getattr(args, "phasor", False):
         if args.backend != "gpu":
             raise UsageError("bench --phasor times the GLSL procedural route: add --backend gpu")
         result = run_phasor_bench(quick=args.quick, progress=_bench_lines(args))
@@ -188,6 +194,7 @@ Examples:
   {PROG} bench --backend gpu    # OpenGL ms/frame (a GPU, or Mesa llvmpipe without one)
   {PROG} bench --backend gpu --frontier --frontier-out frontier.svg   # + the cost-error plot
   {PROG} bench --backend browser
+  {PROG} bench --backend gpu --mesh   # triplanar against world planar: fetches and ms per frame
 
 --backend cpu (the default) measures the precomputation (field from two 1024x1024 examples,
 colour table of a 256x256 map), the throughput of sample / naive / filtered (probes 1, 2, 4
@@ -262,6 +269,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "perspective cameras, equal-error speedup) or browser (ms/frame of the WebGL2 viewer at 1024x1024 "
                          "in headless Chromium) (default cpu)")
     be.add_argument("--quick", action="store_true", help="small sizes and one repeat, for tests")
+    be.add_argument("--mesh", action="store_true",
+                    help="with --backend gpu: triplanar against world planar mapping on the rock and the UV sphere, "
+                         "fetches per pixel and ms/frame")
     be.add_argument("--phasor", action="store_true",
                     help="with --backend gpu: procedural phasor noise, filtered against unfiltered ms/frame")
     be.add_argument("--frontier", action="store_true",
