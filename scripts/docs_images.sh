@@ -17,6 +17,13 @@ $MP render --preset bark --camera oblique --size 384x256 -o "$IMG/guide_bark.png
 $MP render --preset rings --camera oblique --size 384x256 -o "$IMG/guide_rings.png"
 $MP render --preset green --camera sweep --footprint 16 --size 256x128 -o "$IMG/guide_sweep.png"
 
+# Engine integration, meshes and mappings: the commands written under each picture of
+# docs/engine.md (tests/render/test_mapping_pictures.py runs them against these files).
+for m in "sphere uv" "sphere world" "rock triplanar"; do
+  set -- $m
+  $MP render --preset camo --preset-size 128 --mesh "$1" --mapping "$2" --scale 2 --size 192x192 -q -o "$IMG/mapping_$2.png"
+done
+
 # How it works: the evaluate figures of preset camo (512² examples, a 256² region).
 $MP evaluate --preset camo --preset-size 512 --size 256 --footprints 1,4,16,64 --out "$TMP/eval" > /dev/null
 cp "$TMP"/eval/fig0*.png "$TMP/eval/error_vs_footprint.svg" "$IMG/evaluate/"

@@ -1,4 +1,4 @@
-"""Render a view of the textured plane with either backend.
+"""Render a view of the textured plane, or of a mesh, with either backend.
 
 Both backends take the same inputs and return the same thing: ``(H, W, 3)`` float32 LINEAR
 RGB, rows top to bottom (the pixel convention of :mod:`micropatterns.scene`), sky pixels set
@@ -8,6 +8,11 @@ to :data:`SKY`. Encode with :func:`micropatterns.core.colormap.linear_to_srgb` f
   (``view.footprints()``) through :class:`~micropatterns.core.pattern.Pattern`.
 * ``backend="gpu"``: :class:`micropatterns.gl.renderer.GPURenderer`, the GLSL library of
   ``shaders/`` mirroring the CPU path function for function.
+
+Meshes (:class:`micropatterns.mesh.MeshView`) give each pixel up to three weighted lookups (a
+triplanar mapping's projections), each a footprint of its own: every mode runs per lookup and
+the colours are summed by weight; ``"reference"`` is then the supersampling of each lookup over
+its footprint parallelogram, as the plane's reference is of its one.
 
 Modes: ``"unfiltered"`` (Pattern.sample), ``"naive"`` (Pattern.naive), ``"filtered"`` or
 ``"ours"`` (Pattern.filtered), ``"reference"`` (Pattern.reference), ``"temporal"`` (the
