@@ -30,52 +30,93 @@ export function uvExpression(axes = 'x,-z') {
   return `vec2(${parts.map((s) => (s[0] === '-' ? `-p.${s[1]}` : `p.${s}`)).join(', ')})`;
 }
 
-// The pixel's ray and where it meets the fragment's triangle. hit: the point; dpx, dpy: its
-// change per pixel right and DOWN (the include's convention; window y grows upwards). False
-// (hit = world, quad differences) for an orthographic camera, a plane seen edge-on, or a
-// material whose mp_ray was never set (a user's own ShaderMaterial: see mp.rayUniform).
+/** The include's triplanar entry points by filter (mapping.glsl); unfiltered has none. */
+export const TRIPLANAR = { filtered: 'mp_filtered_triplanar', naive: 'mp_naive_triplanar' };
+
+// The pixel's ray and where it meets the fragment's triangle (mp_ray_plane, mapping.glsl, in
+// three's frame: it is vector algebra, frame-free). hit: the point; dpx, dpy: its change per
+// pixel right and DOWN (the include's convention; window y grows upwards); px, py: the quad
+// differences of the world position, right and down. False (hit = world, the quad
+// differences) for an orthographic camera, a plane seen edge-on, or a material whose mp_ray
+// was never set (a user's own ShaderMaterial: see mp.rayUniform).
 const RAY = /* glsl */ `uniform mat3 mp_ray;
-bool mp_three_hit(vec3 world, out vec3 hit, out vec3 dpx, out vec3 dpy) {
-  vec3 px = dFdx(world), py = dFdy(world), n = cross(px, py);   // the triangle's plane
-  vec3 d = mp_ray * vec3(gl_FragCoord.xy, 1.0), ddx = mp_ray[0], ddy = -mp_ray[1];
-  float nd = dot(n, d);
-  float t = dot(n, world - cameraPosition) / (nd == 0.0 ? 1.0 : nd);
-  bool exact = !isOrthographic && abs(nd) > 1e-4 * length(n) * length(d) && t > 0.0;
-  nd = exact ? nd : 1.0;
-  hit = exact ? cameraPosition + t * d : world;
-  dpx = exact ? t * (ddx - dot(n, ddx) / nd * d) : px;
-  dpy = exact ? t * (ddy - dot(n, ddy) / nd * d) : -py;
+vec3 mp_zup(vec3 v) { return vec3(v.x, -v.z, v.y); }   // three's y-up (x, y, z) is the library's (x, -z, y)
+bool mp_three_hit(vec3 world, out vec3 hit, out vec3 dpx, out vec3 dpy, out vec3 px, out vec3 py) {
+  px = dFdx(world);
+  py = -dFdy(world);
+  vec3 d = mp_ray * vec3(gl_FragCoord.xy, 1.0);
+  bool exact = !isOrthographic && mp_ray_plane(cameraPosition, d, mp_ray[0], -mp_ray[1], cross(px, py), world, hit, dpx, dpy);
+  if (!exact) {
+    hit = world;
+    dpx = px;
+    dpy = py;
+  }
   return exact;
 }`;
 
 // Per mapping: the varyings (declared, and written at the end of the vertex shader from
-// `mp_pos`, the model-space position after three's own deformations), and mp_three(), the
-// pattern's linear colour at the fragment, for the filter's entry point `entry`.
+// `mp_pos`, the model-space position after three's own deformations, and three's `normal` and
+// `uv` attributes), and mp_three(), the pattern's linear colour at the fragment, for the
+// filter `filter`. Every derivative is taken in uniform control flow (the gradient floor's too:
+// mp_filtered_triplanar reaches each lookup from every pixel, mapping.glsl).
+const HIT = 'vec3 hit, dpx, dpy, px, py;\n  mp_three_hit(mp_world, hit, dpx, dpy, px, py);';
 const MAPPING_GLSL = {
-  world: (entry, axes) => ({
+  world: (filter, axes) => ({
     varyings: ['vec3 mp_world'],
     vertex: 'mp_world = mp_model(mp_pos);',
     fragment: `vec2 mp_three_uv(vec3 p) { return mp_scale * ${uvExpression(axes)}; }
 vec3 mp_three() {
-  vec3 hit, dpx, dpy;
-  mp_three_hit(mp_world, hit, dpx, dpy);
-  return ${call(entry, 'mp_three_uv(hit)', 'mp_three_uv(dpx)', 'mp_three_uv(dpy)')};
+  ${HIT}
+  return ${call(ENTRIES[filter], 'mp_three_uv(hit)', 'mp_three_uv(dpx)', 'mp_three_uv(dpy)')};
 }`,
   }),
+  // The mesh's uv at the ray's hit (the interpolated one moved by its offset from the hit) and
+  // its change over the footprint, exact on a triangle (mp_uv_delta).
+  uv: (filter) => ({
+    varyings: ['vec3 mp_world', 'vec2 mp_uv'],
+    vertex: 'mp_world = mp_model(mp_pos);\n  mp_uv = uv;',
+    fragment: `vec3 mp_three() {
+  ${HIT}
+  vec2 ux = dFdx(mp_uv), uy = -dFdy(mp_uv);
+  return ${call(ENTRIES[filter], 'mp_scale * (mp_uv + mp_uv_delta(hit - mp_world, px, py, ux, uy))',
+                'mp_scale * mp_uv_delta(dpx, px, py, ux, uy)', 'mp_scale * mp_uv_delta(dpy, px, py, ux, uy)')};
+}`,
+  }),
+  // Three planar lookups in the library's z-up frame, blended by the shading normal.
+  triplanar: (filter) => {
+    if (!TRIPLANAR[filter]) throw new Error(`micropatterns: triplanar mapping with filter ${filter}: use filtered or naive`);
+    return {
+      varyings: ['vec3 mp_world', 'vec3 mp_normal'],
+      vertex: 'mp_world = mp_model(mp_pos);\n  mp_normal = mp_model_normal(normal);',
+      fragment: `vec3 mp_three() {
+  ${HIT}
+  return ${TRIPLANAR[filter]}(mp_zup(hit), mp_zup(dpx), mp_zup(dpy), mp_zup(normalize(mp_normal)), mp_scale);
+}`,
+    };
+  },
 };
 
 function call(entry, uv, dx, dy) {
   return entry === ENTRIES.unfiltered ? `${entry}(${uv})` : `${entry}(${uv}, ${dx}, ${dy})`;
 }
 
-// mp_model(p): model space to world, with the instance's matrix when the mesh is instanced.
-const MODEL = /* glsl */ `vec3 mp_model(vec3 p) {
+// mp_model(p): model space to world, with the instance's matrix when the mesh is instanced;
+// mp_model_normal(n): a normal the same way (the inverse transpose: non-uniform scales too).
+const MODEL = /* glsl */ `mat3 mp_model_linear() {
+#ifdef USE_INSTANCING
+  return mat3(modelMatrix) * mat3(instanceMatrix);
+#else
+  return mat3(modelMatrix);
+#endif
+}
+vec3 mp_model(vec3 p) {
 #ifdef USE_INSTANCING
   return (modelMatrix * instanceMatrix * vec4(p, 1.0)).xyz;
 #else
   return (modelMatrix * vec4(p, 1.0)).xyz;
 #endif
-}`;
+}
+vec3 mp_model_normal(vec3 n) { return transpose(inverse(mp_model_linear())) * n; }`;
 
 /**
  * The GLSL of one mapping: the varyings, the vertex statements and the fragment functions.
@@ -87,9 +128,8 @@ const MODEL = /* glsl */ `vec3 mp_model(vec3 p) {
  */
 export function mappingGLSL(include, { mapping = 'world', axes = 'x,-z', filter = 'filtered' } = {}) {
   if (!MAPPINGS.includes(mapping)) throw new Error(`micropatterns: mapping ${mapping}: use ${MAPPINGS.join(', ')}`);
-  const entry = ENTRIES[filter];
-  if (!entry) throw new Error(`micropatterns: filter ${filter}: use ${Object.keys(ENTRIES).join(', ')}`);
-  const m = MAPPING_GLSL[mapping](entry, axes);
+  if (!ENTRIES[filter]) throw new Error(`micropatterns: filter ${filter}: use ${Object.keys(ENTRIES).join(', ')}`);
+  const m = MAPPING_GLSL[mapping](filter, axes);
   const decl = (q) => m.varyings.map((v) => `${q} ${v};`).join('\n');
   return {
     vertexHead: `${decl('out')}\n${MODEL}`,

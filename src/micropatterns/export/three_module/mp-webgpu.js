@@ -10,15 +10,16 @@
 // Import map: 'three' -> three/build/three.webgpu.js (its TSL namespace is used; no 'three/tsl').
 
 import * as THREE from 'three';
-import { ENTRIES, MAPPINGS, uvExpression } from './mp-glsl.js';
+import { ENTRIES, MAPPINGS, TRIPLANAR, uvExpression } from './mp-glsl.js';
 
-// The footprint of mp-glsl.js's mp_three_hit, the exact derivative of the pixel's ray meeting
-// its triangle's plane, with the ray D (scaled to depth 1) made from the fragment's position and
-// the camera's matrices: D is affine in the pixel, so D one pixel right (down: WebGPU's rows)
-// minus D is its exact derivative. The world position is a varying, and SwiftShader's
-// differences of it are ~1 % off per pixel; it gives only the plane (normal and distance).
-// Orthographic cameras and a plane seen edge-on take the quad differences.
-const HIT_WGSL = /* wgsl */ `struct MpHit { p: vec3<f32>, dpx: vec3<f32>, dpy: vec3<f32> }
+// mp_three_hit: mp-glsl.js's, the pixel's ray meeting its triangle's plane (mp_ray_plane), with
+// the ray D (scaled to depth 1) made from the fragment's position and the camera's matrices:
+// D is affine in the pixel, so D one pixel right (down: WebGPU's rows) minus D is its
+// derivative. The world position is a varying, and SwiftShader's differences of it are ~1 %
+// off per pixel; it gives only the plane (normal and distance). Orthographic cameras and a
+// plane seen edge-on take the quad differences (px, py: right and down, as the include's).
+const HIT_WGSL = /* wgsl */ `struct MpHit { p: vec3<f32>, dpx: vec3<f32>, dpy: vec3<f32>, px: vec3<f32>, py: vec3<f32> }
+fn mp_zup(v: vec3<f32>) -> vec3<f32> { return vec3<f32>(v.x, -v.z, v.y); }
 fn mp_three_ray(coord: vec2<f32>, size: vec2<f32>, proj_inv: mat4x4<f32>, cam_world: mat4x4<f32>) -> vec3<f32> {
   let ndc = vec2<f32>(2.0 * coord.x / size.x - 1.0, 1.0 - 2.0 * coord.y / size.y);
   let v = proj_inv * vec4<f32>(ndc, 0.5, 1.0);
@@ -28,27 +29,41 @@ fn mp_three_ray(coord: vec2<f32>, size: vec2<f32>, proj_inv: mat4x4<f32>, cam_wo
 fn mp_three_hit(world: vec3<f32>, eye: vec3<f32>, coord: vec2<f32>, size: vec2<f32>, proj_inv: mat4x4<f32>, cam_world: mat4x4<f32>, ortho: f32) -> MpHit {
   let px = dpdx(world);
   let py = dpdy(world);
-  let n = cross(px, py);
   let d = mp_three_ray(coord, size, proj_inv, cam_world);
   let ddx = mp_three_ray(coord + vec2<f32>(1.0, 0.0), size, proj_inv, cam_world) - d;
   let ddy = mp_three_ray(coord + vec2<f32>(0.0, 1.0), size, proj_inv, cam_world) - d;
-  let exact = ortho < 0.5 && abs(dot(n, d)) > 1e-4 * length(n) * length(d);
-  let nd = select(1.0, dot(n, d), exact);
-  let t = dot(n, world - eye) / nd;
-  return MpHit(select(world, eye + t * d, exact), select(px, t * (ddx - dot(n, ddx) / nd * d), exact),
-               select(py, t * (ddy - dot(n, ddy) / nd * d), exact));
+  var h = MpHit(world, px, py, px, py);
+  var p: vec3<f32>;
+  var dpx: vec3<f32>;
+  var dpy: vec3<f32>;
+  if (ortho < 0.5 && mp_ray_plane(eye, d, ddx, ddy, cross(px, py), world, &p, &dpx, &dpy)) {
+    h.p = p;
+    h.dpx = dpx;
+    h.dpy = dpy;
+  }
+  return h;
 }`;
 
-// Per mapping: the wgslFn's body (after `let h = mp_three_hit(...)`), the include call `call`.
-function nodeWGSL(resources, mapping, entry, names, axes) {
-  const uv = axes.replace(/^vec2/, 'vec2<f32>');
-  const at = (v) => uv.replaceAll('p.', `${v}.`);
-  const lookup = entry === ENTRIES.unfiltered ? `${entry}(${names}, scale * ${at('h.p')})`
-    : `${entry}(${names}, scale * ${at('h.p')}, scale * ${at('h.dpx')}, scale * ${at('h.dpy')})`;
-  if (mapping !== 'world') throw new Error(`micropatterns: mapping ${mapping} on WebGPURenderer: use world`);
-  return /* wgsl */ `fn mp_three_node(world: vec3<f32>, eye: vec3<f32>, coord: vec2<f32>, size: vec2<f32>, proj_inv: mat4x4<f32>, cam_world: mat4x4<f32>, ortho: f32, scale: f32, ${resources}) -> vec3<f32> {
+// The wgslFn of one mapping: the hit, then the include's lookup (`names`: its resource
+// arguments) as mp-glsl.js's mp_three() of that mapping.
+function nodeWGSL(resources, how, names) {
+  const look = (uv, dx, dy) => (how.filter === 'unfiltered' ? `${ENTRIES.unfiltered}(${names}, ${uv})`
+    : `${ENTRIES[how.filter]}(${names}, ${uv}, ${dx}, ${dy})`);
+  const at = (v) => uvExpression(how.axes).replace(/^vec2/, 'vec2<f32>').replaceAll('p.', `${v}.`);
+  const body = {
+    world: () => `return ${look(`scale * ${at('h.p')}`, `scale * ${at('h.dpx')}`, `scale * ${at('h.dpy')}`)};`,
+    uv: () => `let ux = dpdx(mesh_uv);
+  let uy = dpdy(mesh_uv);
+  return ${look('scale * (mesh_uv + mp_uv_delta(h.p - world, h.px, h.py, ux, uy))',
+                'scale * mp_uv_delta(h.dpx, h.px, h.py, ux, uy)', 'scale * mp_uv_delta(h.dpy, h.px, h.py, ux, uy)')};`,
+    triplanar: () => {
+      if (!TRIPLANAR[how.filter]) throw new Error(`micropatterns: triplanar mapping with filter ${how.filter}: use filtered or naive`);
+      return `return ${TRIPLANAR[how.filter]}(${names}, mp_zup(h.p), mp_zup(h.dpx), mp_zup(h.dpy), mp_zup(normalize(normal)), scale);`;
+    },
+  }[how.mapping]();
+  return /* wgsl */ `fn mp_three_node(world: vec3<f32>, normal: vec3<f32>, mesh_uv: vec2<f32>, eye: vec3<f32>, coord: vec2<f32>, size: vec2<f32>, proj_inv: mat4x4<f32>, cam_world: mat4x4<f32>, ortho: f32, scale: f32, ${resources}) -> vec3<f32> {
   let h = mp_three_hit(world, eye, coord, size, proj_inv, cam_world, ortho);
-  return ${lookup};
+  ${body}
 }`;
 }
 
@@ -88,12 +103,10 @@ export function webgpuPattern({ manifest, include, textures, file }, defaults) {
   function colorNodeFor(options = {}) {
     const how = { mapping: 'world', axes: 'x,-z', filter: 'filtered', ...defaults, ...options };
     if (!MAPPINGS.includes(how.mapping)) throw new Error(`micropatterns: mapping ${how.mapping}: use ${MAPPINGS.join(', ')}`);
-    const entry = ENTRIES[how.filter];
-    if (!entry) throw new Error(`micropatterns: filter ${how.filter}: use ${Object.keys(ENTRIES).join(', ')}`);
-    const axes = uvExpression(how.axes);
-    const fn = TSL.wgslFn(nodeWGSL(resources.join(', '), how.mapping, entry, names, axes), lib);
+    if (!ENTRIES[how.filter]) throw new Error(`micropatterns: filter ${how.filter}: use ${Object.keys(ENTRIES).join(', ')}`);
+    const fn = TSL.wgslFn(nodeWGSL(resources.join(', '), how, names), lib);
     const scale = options.scale === undefined ? mpScale : TSL.uniform(options.scale);
-    return fn({ world: TSL.positionWorld, eye: TSL.cameraPosition, coord: TSL.viewportCoordinate,
+    return fn({ world: TSL.positionWorld, normal: TSL.normalWorld, mesh_uv: TSL.uv(), eye: TSL.cameraPosition, coord: TSL.viewportCoordinate,
                 size: TSL.viewportSize, proj_inv: TSL.cameraProjectionMatrixInverse,
                 cam_world: TSL.cameraWorldMatrix, ortho, scale, ...args });
   }
