@@ -7,7 +7,7 @@ turns it into a :class:`~micropatterns.core.pattern.Pattern`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -16,6 +16,7 @@ from .core.example import SECOND_SEED, gabor_pair, spectral_noise
 from .core.field import NoiseField
 from .core.pattern import Pattern
 from .core.settings import EstimatorSettings
+from .core.slopes import SlopePair, SlopeSettings
 from .errors import MicropatternsError
 from .procedural.gabor_pattern import GaborField, GaborPattern, preset_noise
 from .procedural.phasor import ROUTES, profile_colormap
@@ -27,6 +28,9 @@ class Preset:
     name: str
     description: str
     make: Callable[[int, int], tuple[list[np.ndarray], Colormap]]
+    #: A shiny preset's slope pair: its settings, and which of the colour examples is the height
+    #: (the relief follows the colour: ``docs/shading.md``).
+    slopes: Optional[tuple[SlopeSettings, int]] = None
 
 
 def _bandpass(freq):
@@ -77,6 +81,15 @@ PRESETS: dict[str, Preset] = {p.name: p for p in [
     # of one height, correlated through the ridges' orientation.
     Preset("ridges", "slopes: gradient of oriented ridges at 35° — correlated slopes for --shading specular",
            _slopes("stripes", 6.0, 0.6, 8.0)),
+    # Shiny presets: colour noises plus a slope pair, the gradient of the first colour noise
+    # (core.slopes), at a relief that makes the RMS slope about 0.25 per axis (stone: 0.016 per
+    # texel per unit height at any --preset-size, the frequencies scale with it; bark: 0.025
+    # across the grain).
+    Preset("shiny-stone", "2D + slopes: camo's cells with the relief of its first noise (a polished stone; "
+                          "--shading specular, filtered normals)", _two("cells", 5.0, 7.0),
+           (SlopeSettings("height", 16.0), 0)),
+    Preset("shiny-bark", "2D + slopes: bark's stripes with the relief of its first noise (lacquered wood)",
+           _two("stripes", 6.0, 9.0, "oriented", 1.2), (SlopeSettings("height", 10.0), 0)),
 ]}
 
 PRESET_NAMES = tuple(PRESETS)
@@ -106,6 +119,10 @@ def preset_pattern(name: str, examples, cmap, seed: int = 0, **pattern_kw):
     fkw = {k: v for k, v in pattern_kw.items() if k in field_keys}
     pkw = {k: v for k, v in pattern_kw.items() if k not in field_keys}
     field = NoiseField.from_arrays(examples, seed=seed, names=[f"{name}-{i + 1}" for i in range(len(examples))], **fkw)
+    recipe = PRESETS[name].slopes if name in PRESETS else None
+    if recipe is not None and "slopes" not in pkw:
+        settings, height = recipe
+        pkw["slopes"] = SlopePair.build([examples[height]], settings, field, names=[f"{name}-{height + 1}"])
     return Pattern(field, cmap, **pkw)
 
 

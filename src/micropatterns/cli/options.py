@@ -20,6 +20,7 @@ from ..io.images import CHANNELS, as_path
 from ..presets import PRESET_NAMES, load_preset
 from .phasor import load_pattern as load_phasor, wants_phasor
 from .settings import estimator_settings
+from .slopes import add_slope_arguments, attach_slopes, refuse_slopes
 
 PROG = "micropatterns"
 
@@ -125,6 +126,7 @@ def add_pattern_arguments(parser, *, probes_default=AUTO_PROBES, colour_filter: 
                           f"its header before decoding (default {DEFAULT_MAX_PIXELS:,} = 4096²); building a "
                           f"pattern needs about {BASE_BYTES / 1e9:.1f} GB + {BYTES_PER_TEXEL} bytes per noise "
                           "texel (0.74 GB for a pair of 2048² noises)")
+    add_slope_arguments(src, positive_float)
     pa = parser.add_argument_group("pattern")
     pa.add_argument("--seed", type=_seed, default=0, help="tiling, preset and reference seed (default 0)")
     pa.add_argument("--no-gaussianize", action="store_true",
@@ -150,8 +152,10 @@ def pattern_from_args(args, estimator: EstimatorSettings | None = None):
     gaussianize = not args.no_gaussianize
     estimator = estimator_settings(args) if estimator is None else estimator
     if getattr(args, "design", None) is not None:
+        refuse_slopes(args, "--design")
         return _design_pattern(args, estimator=estimator)
     if wants_phasor(args):   # --phasor / --route: either route of a phasor pattern
+        refuse_slopes(args, "--phasor")
         return load_phasor(args, estimator)
     if args.preset is not None:
         given = [o for o, v in (("--noise", args.noise), ("--colormap", args.colormap),
@@ -161,12 +165,14 @@ def pattern_from_args(args, estimator: EstimatorSettings | None = None):
         check_preset_side(args.preset_size, getattr(args, "max_pixels", DEFAULT_MAX_PIXELS))
         pattern = load_preset(args.preset, args.preset_size, args.seed, gaussianize_examples=gaussianize,
                               form=args.moments, estimator=estimator)
+        attach_slopes(args, pattern)
         tag = f"preset:{args.preset}@{args.preset_size}"
         return pattern, [f"{tag}:{n}" for n in pattern.field.names], f"{tag}:{pattern.cmap.name}"
     check_file_inputs(args)
     field = NoiseField.from_images(args.noise, seed=args.seed, gaussianize_examples=gaussianize,
                                    channel=args.channel or "luma", resize=args.resize, form=args.moments)
     pattern = Pattern(field, Colormap.load(args.colormap), estimator=estimator)
+    attach_slopes(args, pattern)
     return pattern, list(args.noise), args.colormap
 
 

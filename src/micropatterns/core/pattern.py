@@ -30,6 +30,7 @@ from .field import NoiseField, footprints
 from .gradient import cell_covariance, floor_covariance, point_derivatives, quad_derivatives
 from .reference import supersample
 from .settings import EstimatorSettings, HasEstimator
+from .slopes import SlopePair
 
 
 class Pattern(HasEstimator):
@@ -52,6 +53,9 @@ class Pattern(HasEstimator):
     ratio, keep : float
         σ-ladder ratio and resolution policy of the colour table
         (:class:`~micropatterns.core.colorfilter.ColorTable`).
+    slopes : SlopePair, optional
+        The slopes of a shiny pattern's relief (:mod:`micropatterns.core.slopes`), tiled with
+        this field's tiles; the colour does not read them.
 
     Attributes
     ----------
@@ -63,7 +67,7 @@ class Pattern(HasEstimator):
     """
 
     def __init__(self, field: NoiseField, cmap: Colormap, *, estimator: EstimatorSettings = EstimatorSettings(),
-                 ratio: float = DEFAULT_RATIO, keep: float = DEFAULT_KEEP):
+                 ratio: float = DEFAULT_RATIO, keep: float = DEFAULT_KEEP, slopes: SlopePair | None = None):
         if cmap.ndim != field.k:
             raise MicropatternsError(
                 f"colour map {cmap.name!r} is {cmap.ndim}D but the field has {field.k} noise(s): "
@@ -76,6 +80,28 @@ class Pattern(HasEstimator):
         self.estimator = estimator
         self.field_cmap = fold_transforms(cmap, field.transforms)
         self.table = self.build_table(ratio, keep)
+        self.set_slopes(slopes)
+
+    #: True for :meth:`slope_pattern`'s patterns: the field's two noises are slopes (slope units).
+    slope_units = False
+
+    def slope_pattern(self, cmap: Colormap) -> "Pattern":
+        """The slope pair as a pattern of its own, through the stand-in map ``cmap`` (2D), for
+        the shading renderers, which read a pattern's two noises as slopes; its
+        :attr:`slope_units` is True."""
+        if self.slopes is None:
+            raise MicropatternsError("this pattern has no slope pair: give --slopes SX,SY or --height FILE")
+        out = Pattern(self.slopes.field, cmap, estimator=self.estimator)
+        out.slope_units = True
+        return out
+
+    def set_slopes(self, slopes: SlopePair | None) -> None:
+        """Give the pattern a slope pair (or None): one built for its field, with its tiles."""
+        if slopes is not None and not (isinstance(slopes, SlopePair) and slopes.same_tiles(self.field)):
+            raise MicropatternsError(
+                "slopes must be a SlopePair built for this field (SlopePair.build(..., colour=field)): "
+                "the same seed, tile scale and size")
+        self.slopes = slopes
 
     def build_table(self, ratio: float = DEFAULT_RATIO, keep: float = DEFAULT_KEEP,
                     first: float = DEFAULT_FIRST) -> ColorTable:

@@ -60,6 +60,8 @@ SHADING_ONLY = ("mean", "lean-diag", "lean")
 #: Estimator settings when none are given: the real-time probes and anisotropy cap, as for
 #: colour, without its split and gradient floor (shading.frag has neither).
 SHADING_DEFAULT = EstimatorSettings(probes=REALTIME.probes, max_aniso=REALTIME.max_aniso)
+#: The amplitude of a pattern's slope pair (core.slopes): its channels are slopes already.
+SLOPE_PAIR_AMPLITUDE = 1.0
 
 
 def _unit(v) -> tuple:
