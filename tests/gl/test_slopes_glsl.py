@@ -1,4 +1,4 @@
-"""shaders/slopes.glsl against its Python twins (core.slopes, shading.ggx), rendered with moderngl:
+"""shaders/slopes.glsl (and a bake's GLSL include of it) against its Python twins (core.slopes, shading.ggx), rendered with moderngl:
 the filtered slopes, the normal and the GGX mappings agree footprint for footprint, and the
 twins' functions are mirrored one for one (the drift check)."""
 
@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 
 from micropatterns.core.settings import REALTIME
+from micropatterns.export.bake import bake_arrays
+from micropatterns.export.include import include_source
 from micropatterns.gl.context import build_program
-from micropatterns.gl.glsl import SHADER_DIR
+from micropatterns.gl.glsl import SHADER_DIR, shader_source
 from micropatterns.gl.pattern import GPUPattern
 from micropatterns.gl.slopes import GPUSlopes
 from micropatterns.gl.uniforms import set_uniforms
@@ -22,7 +24,6 @@ W, H = 32, 16
 BASE = 0.35
 
 _FRAG = """
-#include "slopes.glsl"
 uniform sampler2D mp_test_in0;   // uv, dx
 uniform sampler2D mp_test_in1;   // dy, 0, 0
 layout(location = 0) out vec4 o0;
@@ -57,12 +58,22 @@ def _footprints(rng, n):
     return uv, dx, dy
 
 
-@pytest.mark.parametrize("preset", ["shiny-stone", "shiny-bark"])
-def test_slopes_glsl_matches_python(ctx, preset):
+def _program(ctx, pattern, source):
+    """The test stage on the library (``slopes.glsl``) or on a bake's flattened GLSL include."""
+    head = "uniform float mp_test_base;\n"
+    if source == "library":
+        return build_program(ctx, fragment_source='#include "slopes.glsl"\n' + head + _FRAG, name="test_slopes.frag")
+    inc = include_source(bake_arrays(pattern)[0], "glsl")
+    return ctx.program(vertex_shader=shader_source("quad.vert"), fragment_shader="#version 330 core\n" + inc + head + _FRAG)
+
+
+@pytest.mark.parametrize("preset,source", [("shiny-stone", "library"), ("shiny-bark", "library"),
+                                           ("shiny-stone", "include")])
+def test_slopes_glsl_matches_python(ctx, preset, source):
     pattern = load_preset(preset, 64, 3, estimator=REALTIME)
     gpu, gs = GPUPattern(pattern, ctx), GPUSlopes(pattern.slopes, ctx)
     uv, dx, dy = _footprints(np.random.default_rng(5), W * H)
-    prog = build_program(ctx, fragment_source="uniform float mp_test_base;\n" + _FRAG, name="test_slopes.frag")
+    prog = _program(ctx, pattern, source)
     ins = [ctx.texture((W, H), 4, np.concatenate(p, -1).astype("f4").tobytes(), dtype="f4")
            for p in ((uv, dx), (dy, np.zeros_like(dy)))]
     outs = [ctx.texture((W, H), 4, dtype="f4") for _ in range(4)]

@@ -63,6 +63,7 @@ from ..gl.glsl import ESTIMATOR_CONSTANTS
 from ..io.atomic import atomic_directory
 from ..io.progress import add_work, progress as progress_bar
 from .encodings import DEFAULT, FULL, TEXELS, BakeSettings, compress, encode_texels
+from .bake_slopes import add_slope_blobs, add_slope_manifest, slope_ktx2
 from .engine_files import engine_shaders
 from .include import DEFAULT_TARGETS, INCLUDE_FILES
 from .ktx2 import VK_FORMATS, encode_ktx2
@@ -170,6 +171,7 @@ def _arrays(pattern, targets=DEFAULT_TARGETS, settings: BakeSettings = FULL):
     order = [f"moments_l{lv}" for lv in range(nlev)]
     if with_cov:
         order += [f"covariance_l{lv}" for lv in range(nlev)]
+    order += add_slope_blobs(pattern, blobs, where)
     atlas = np.asarray(table.atlas, dtype=np.float32)
     if table.ndim == 1:
         atlas = atlas[None]
@@ -266,6 +268,7 @@ def _arrays(pattern, targets=DEFAULT_TARGETS, settings: BakeSettings = FULL):
             **{key: value for key, (_, value) in ESTIMATOR_CONSTANTS.items()},
         },
     }
+    add_slope_manifest(pattern, manifest)
     return manifest, blobs, where
 
 
@@ -435,6 +438,7 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
         if "covariance_l0" in blobs:
             textures["covariance.ktx2"] = ([blobs[f"covariance_l{lv}"] for lv in range(nlev)], False,
                                            ",".join(cov))
+        textures.update(slope_ktx2(blobs, manifest))
     ktx = {}
     ktx_info = {}
     # The rest of the steps: the KTX2 textures, then each file of the plan written.

@@ -14,6 +14,7 @@ from ..core.colorfilter import SigmaAxis
 from ..core.settings import EstimatorSettings, HasEstimator
 from ..errors import MicropatternsError
 from .bake import FORMAT, MANIFEST, VERSION, sha256_hex
+from .bake_slopes import expected_slope_files
 from .encodings import TEXELS, decode_texels, decompress, stored_size
 from .ktx2 import read_ktx2
 
@@ -105,6 +106,7 @@ def load_bake(path, *, check_ktx2: bool = True):
     # The covariance pyramid is there when the colour filter reads it (encodings.covariance).
     if k == 2 and any(n.startswith("covariance_") for n in files):
         expected.update({f"covariance_l{lv}": (side >> lv, side >> lv, 1) for lv in range(nlev)})
+    expected.update(expected_slope_files(manifest, side, nlev))
     missing = [n for n in expected if n not in files] + ([] if "colour_table" in files else ["colour_table"])
     extra = [n for n in files if n not in expected and n != "colour_table"]
     if missing or extra:
