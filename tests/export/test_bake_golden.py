@@ -1,6 +1,7 @@
-"""Bakes stay byte for byte what they were: the SHA-256 of every file of two tiny bakes (a
-1D and a 2D preset, the real-time estimator as ``micropatterns bake`` records it, .bin and
-KTX2 uncompressed so that no zlib version enters the digests) against a golden file.
+"""Bakes stay byte for byte what they were: the SHA-256 of every file of three tiny bakes (a
+1D and a 2D preset and a 2D one with a slope pair, the real-time estimator as ``micropatterns
+bake`` records it, .bin and KTX2 uncompressed so that no zlib version enters the digests)
+against a golden file.
 
 A change that is meant to change the bytes regenerates it, and says so in its commit:
 
@@ -20,7 +21,7 @@ from micropatterns.export.encodings import DEFAULT
 from micropatterns.presets import load_preset
 
 GOLDEN = Path(__file__).with_name("golden") / "bakes.json"
-PRESETS = ("green", "camo")
+PRESETS = ("green", "camo", "shiny-stone")   # shiny-stone: a slope pair (core.slopes)
 
 
 def _digests(tmp_path) -> dict:
