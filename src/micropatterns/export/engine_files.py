@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .include import INCLUDE_FILES, SAMPLERS
+from .include import INCLUDE_FILES, SAMPLERS, SLOPE_SAMPLERS
 from .resource_params import PARAMS_FILES, params_include
 
 __all__ = ["ENGINE_FILES", "engine_shaders", "engine_files", "unity_node", "unreal_file"]
@@ -34,9 +34,11 @@ def engine_shaders(targets) -> dict:
     return {key: fname for key, (target, fname) in ENGINE_FILES.items() if target in targets}
 
 
-def unity_node() -> str:
-    """The Unity Custom Function node file (the same for every bake: it includes the bake's HLSL)."""
-    defines = "\n".join(f"#define {name}_s sampler{name}_t" for name in SAMPLERS)
+def unity_node(slopes: bool = False) -> str:
+    """The Unity Custom Function node file (the same for every bake of the same samplers: it
+    includes the bake's HLSL); ``slopes``: the bake has a slope pair, whose samplers it names too."""
+    names = {**SAMPLERS, **SLOPE_SAMPLERS} if slopes else SAMPLERS
+    defines = "\n".join(f"#define {name}_s sampler{name}_t" for name in names)
     text = (_TEMPLATES / "MicropatternNode.hlsl").read_text(encoding="utf-8")
     return text.replace("@SAMPLER_DEFINES@", defines).replace("@INCLUDE@", INCLUDE_FILES["hlsl"])
 
@@ -57,6 +59,6 @@ def engine_files(includes: dict) -> dict:
         out[PARAMS_FILES["wgsl"]] = params_include(includes[wgsl], wgsl, "wgsl")
     hlsl = INCLUDE_FILES["hlsl"]
     if hlsl in includes:
-        out[ENGINE_FILES["unity"][1]] = unity_node()
+        out[ENGINE_FILES["unity"][1]] = unity_node("mp_slope_moments_t" in includes[hlsl])
         out[ENGINE_FILES["unreal"][1]] = unreal_file(includes[hlsl])
     return out

@@ -8,7 +8,7 @@ import textwrap
 from typing import NamedTuple
 
 from ..core.settings import override_text
-from .include import SAMPLERS, bake_overrides, gpu_default_text, include_defines
+from .include import SAMPLERS, SLOPE_ENTRY_LINES, bake_overrides, gpu_default_text, include_defines, samplers
 
 __all__ = ["Item", "items", "join_items", "split_params", "header_lines"]
 
@@ -83,9 +83,9 @@ def split_params(params: str) -> list[str]:
     return out
 
 
-def _resources(target: str, correlated: bool) -> list[str]:
+def _resources(target: str, correlated: bool, names: dict = SAMPLERS) -> list[str]:
     lines = []
-    for i, (name, what) in enumerate(SAMPLERS.items()):
+    for i, (name, what) in enumerate(names.items()):
         if name == "mp_covariance" and correlated:
             what = "covariance.ktx2 (or covariance_l<l>.bin): BIND IT, the correlated colour filter reads it; as mp_moments"
         if target == "wgsl":
@@ -155,11 +155,14 @@ def header_lines(manifest: dict, target: str, fname: str, versions: dict, consts
         *_USE[target],
         "",
         "RESOURCES (the only ones; rows uploaded in file order, row 0 = v low, no flip):",
-        *[ln[3:] for ln in _resources(target, correlated)],
+        *[ln[3:] for ln in _resources(target, correlated, samplers(manifest))],
         "",
         "ENTRY POINTS (uv in example periods: [0, 1) spans one example; a pixel covers",
         "uv + s*dx + t*dy, s, t in [-1/2, 1/2]):",
         *["  " + e for e in _ENTRIES[target]],
+        # The slope pair's: the GLSL include's lines (the functions keep their GLSL names).
+        *(["  " + e for e in SLOPE_ENTRY_LINES] + ["  (in this language's types; out parameters are "
+                                                    "ptr<function, T> in WGSL)"] if "slopes" in manifest else []),
     ]
     if target == "wgsl":
         lines += ["(GLSL's 3-argument overloads mp_filtered / mp_naive (uv, dx, dy) are "

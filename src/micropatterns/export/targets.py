@@ -34,7 +34,7 @@ from pathlib import Path
 
 from ..errors import MicropatternsError
 from .engine_files import engine_files
-from .include import DEFAULT_TARGETS, INCLUDE_FILES, SAMPLERS, include_constants, include_source
+from .include import DEFAULT_TARGETS, INCLUDE_FILES, include_constants, include_source, samplers
 from .target_text import Item, header_lines, items, join_items, split_params
 
 __all__ = ["TOOLS", "NAGA_VERSION", "check_targets", "missing_tools", "parse_targets", "target_source",
@@ -62,9 +62,17 @@ void main()
     vec2 uv = {_IN};
     vec3 c = mp_filtered(uv) + mp_filtered_grad(uv, dFdx(uv), dFdy(uv)) + mp_naive(uv)
            + mp_naive_grad(uv, dFdx(uv), dFdy(uv)) + mp_unfiltered(uv);
-    {_OUT} = vec4(mp_linear_to_srgb(c), 1.0);
+    {_OUT} = vec4(mp_linear_to_srgb(c), 1.0);@SLOPES@
 }}
 """
+#: What the throwaway main adds for a bake with a slope pair: a call of each of its entry points.
+_SLOPE_CALLS = """
+    vec2 mean;
+    vec3 cov;
+    mp_filtered_slopes(uv, dFdx(uv), dFdy(uv), mean, cov);
+    vec4 an = mp_ggx_anisotropic(cov, 0.5);
+    {_OUT} += vec4(mp_filtered_normal(uv, dFdx(uv), dFdy(uv)) + mp_three_anisotropy(an),
+                   mp_filtered_roughness(uv, dFdx(uv), dFdy(uv), 0.5) + mp_engine_roughness(mp_ggx_isotropic(cov, 0.5)));"""
 
 #: The documented entry points (GLSL types): name -> (parameter types, return type).
 _GLSL_ENTRY_POINTS = {
@@ -77,9 +85,39 @@ _GLSL_ENTRY_POINTS = {
 }
 _TYPES = {"wgsl": lambda t: f"{t}<f32>", "hlsl": lambda t: "float" + t[-1]}
 #: The entry points each translation must yield: target -> name -> (parameter types, return type).
-ENTRY_POINTS = {target: {name: (tuple(map(ty, params)), ty(ret))
-                         for name, (params, ret) in _GLSL_ENTRY_POINTS.items()}
-                for target, ty in _TYPES.items()}
+#: The entry points of a bake with a slope pair (slopes.glsl), as _GLSL_ENTRY_POINTS; "out T" is
+#: an out parameter (WGSL: a function pointer).
+_GLSL_SLOPE_ENTRY_POINTS = {
+    "mp_filtered_slopes": (("vec2",) * 3 + ("out vec2", "out vec3"), "void"),
+    "mp_filtered_normal": (("vec2",) * 3, "vec3"),
+    "mp_filtered_roughness": (("vec2",) * 3 + ("float",), "float"),
+    "mp_ggx_anisotropic": (("vec3", "float"), "vec4"),
+    "mp_ggx_isotropic": (("vec3", "float"), "float"),
+    "mp_engine_roughness": (("float",), "float"),
+    "mp_three_anisotropy": (("vec4",), "vec3"),
+}
+_SCALARS = {"wgsl": {"float": "f32", "void": None}, "hlsl": {"float": "float", "void": "void"}}
+
+
+def _typed(target: str, t: str):
+    """A GLSL parameter or return type in ``target``'s spelling (None: WGSL's no return type)."""
+    if t.startswith("out "):
+        inner = _typed(target, t[4:])
+        return f"ptr<function, {inner}>" if target == "wgsl" else f"out {inner}"
+    if t in _SCALARS[target]:
+        return _SCALARS[target][t]
+    return _TYPES[target](t)
+
+
+def _entry_points(glsl: dict) -> dict:
+    return {target: {name: (tuple(_typed(target, p) for p in params), _typed(target, ret))
+                     for name, (params, ret) in glsl.items()}
+            for target in _TYPES}
+
+
+ENTRY_POINTS = _entry_points(_GLSL_ENTRY_POINTS)
+#: The slope pair's entry points each translation must yield too (bakes with ``slopes``).
+SLOPE_ENTRY_POINTS = _entry_points(_GLSL_SLOPE_ENTRY_POINTS)
 #: The GLSL overloads WGSL cannot have: the explicit-footprint one is renamed to this suffix
 #: (``mp_filtered_grad`` wraps it, as in GLSL), the derivative one keeps the name.
 OVERLOAD_SUFFIX = "_footprint"
@@ -191,7 +229,7 @@ def vulkan_glsl(manifest: dict, *, named_constants: bool = False) -> str:
         bindings ``2i`` and ``2i + 1``, i the sampler's place in :data:`SAMPLERS`), ASCII only,
         and a fragment ``main`` calling every entry point.
     """
-    order = list(SAMPLERS)
+    order = list(samplers(manifest))
     lines = ["#version 450"]
     for line in include_source(manifest, "glsl").splitlines():
         m = _SAMPLER.match(line)
@@ -206,7 +244,8 @@ def vulkan_glsl(manifest: dict, *, named_constants: bool = False) -> str:
             line = _CONST.sub(lambda c: f"{c.group(1)} {c.group(2)}{c.group(3) or ''} =", line)
         # Only comments hold non-ASCII (σ, ≥, ...); the translators' lexers take ASCII.
         lines.append(line.encode("ascii", "replace").decode("ascii"))
-    return "\n".join(lines) + "\n" + _MAIN
+    calls = _SLOPE_CALLS.replace("{_OUT}", _OUT) if "slopes" in manifest else ""
+    return "\n".join(lines) + "\n" + _MAIN.replace("@SLOPES@", calls)
 
 
 def _preprocessed(tmp: Path, source: str) -> Path:
@@ -239,14 +278,15 @@ def _wgsl_rename(text: str) -> str:
     return re.sub(r"\b(" + "|".join(map(re.escape, mapping)) + r")\b", lambda m: mapping[m.group(1)], text)
 
 
-def _check_signatures(text: str, target: str) -> None:
+def _check_signatures(text: str, target: str, slopes: bool = False) -> None:
     if target == "wgsl":
-        found = {(m.group(1), tuple(p.split(":", 1)[1].strip() for p in split_params(m.group(2))), m.group(3))
-                 for m in re.finditer(r"^fn (\w+)\((.*)\) -> (\S+) \{$", text, re.M)}
+        found = {(m.group(1), tuple(p.split(":", 1)[1].strip() for p in split_params(m.group(2))), m.group(4))
+                 for m in re.finditer(r"^fn (\w+)\((.*)\)( -> (\S+))? \{$", text, re.M)}
     else:
         found = {(m.group(2), tuple(p.rsplit(" ", 1)[0] for p in split_params(m.group(3))), m.group(1))
                  for m in re.finditer(r"^(\w+) (\w+)\((.*)\)$", text, re.M)}
-    lost = [f"{name}({', '.join(params)}) -> {ret}" for name, (params, ret) in ENTRY_POINTS[target].items()
+    wanted = {**ENTRY_POINTS[target], **(SLOPE_ENTRY_POINTS[target] if slopes else {})}
+    lost = [f"{name}({', '.join(params)}) -> {ret}" for name, (params, ret) in wanted.items()
             if (name, params, ret) not in found]
     if lost:
         raise MicropatternsError(f"the {target} translation lacks {'; '.join(lost)}: the tools' output "
@@ -265,7 +305,7 @@ def _wgsl_body(tmp: Path, manifest: dict) -> str:
             continue
         kept.append(item)
     text = _wgsl_rename(join_items(kept))
-    _check_signatures(text, "wgsl")
+    _check_signatures(text, "wgsl", "slopes" in manifest)
     return text
 
 
@@ -308,7 +348,7 @@ def _hlsl_body(tmp: Path, manifest: dict) -> str:
     # Texture i at t<i>, its sampler at s<i> (the SPIR-V bindings were 2i, 2i + 1).
     body = re.sub(r"register\(t(\d+)\)", lambda r: f"register(t{int(r.group(1)) // 2})", body)
     body = re.sub(r"register\(s(\d+)\)", lambda r: f"register(s{int(r.group(1)) // 2})", body)
-    _check_signatures(body, "hlsl")
+    _check_signatures(body, "hlsl", "slopes" in manifest)
     return body
 
 
