@@ -48,6 +48,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.settings import REALTIME, EstimatorSettings
+from ..core.slopes import height_slopes
 from ..errors import MicropatternsError
 
 MODES = ("unfiltered", "mean", "lean-diag", "lean", "reference")
@@ -280,8 +281,6 @@ def slope_pair(height: np.ndarray) -> list[np.ndarray]:
     """The slopes ``(∂h/∂x, ∂h/∂y)`` of a periodic height ``(W, W)`` as two examples in
     [0, 1] (periodic central differences, one common scale: mean 0.5, the larger slope
     channel's std 1/6, clipped), x along the columns, y along the rows."""
-    h = np.asarray(height, np.float64)
-    gx = 0.5 * (np.roll(h, -1, axis=1) - np.roll(h, 1, axis=1))
-    gy = 0.5 * (np.roll(h, -1, axis=0) - np.roll(h, 1, axis=0))
+    gx, gy = height_slopes(height, 1.0)
     s = max(gx.std(), gy.std())
     return [np.clip(0.5 + (g - g.mean()) / (6.0 * s), 0.0, 1.0) for g in (gx, gy)]
