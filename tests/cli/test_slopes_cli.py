@@ -91,3 +91,7 @@ def test_slope_pair_needs_a_pattern(tmp_path, capsys, files):
     _err(capsys, rc, out, "add its --colormap")
     rc, out = render(tmp_path, "--design", "any.json", "--height", files["a"])
     _err(capsys, rc, out, "--design takes no slope pair")
+    rc, out = render(tmp_path, "--bake", str(tmp_path), "--height", files["a"])
+    _err(capsys, rc, out, "--bake holds its own pattern: drop --height")
+    out = tmp_path / "never"
+    _err(capsys, cli.main(["view", "--height", files["a"]]), out, "unrecognized arguments: --height")

@@ -130,3 +130,19 @@ def test_twins_mirror_each_other():
         assert fn == "mp_" + py, (fn, py)
         assert hasattr(ggx, py)
         assert re.search(rf"^\w+ {fn}\(", src, re.M), fn
+
+
+def test_gpu_shades_a_slope_pair_like_the_cpu(ctx):
+    """render --shading specular of a shiny pattern: the slope pair's own pattern on both
+    backends (slope units: amplitude 1)."""
+    from micropatterns.core.colormap import builtin
+    from micropatterns.render.shading import render_shading
+    from micropatterns.scene import make_view
+    from micropatterns.shading.lean import Lighting
+
+    shaded = load_preset("shiny-stone", 64).slope_pattern(builtin("stripes"))
+    assert shaded.slope_units and not shaded.field.gaussianized
+    view, light = make_view("grazing", 40, 40), Lighting(amplitude=1.0)
+    gpu = render_shading(shaded, view, "lean", light, "gpu")
+    cpu = render_shading(shaded, view, "lean", light, "cpu")
+    assert np.abs(gpu - cpu).max() < 1e-4 * max(1.0, float(cpu.max()))

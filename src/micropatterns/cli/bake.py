@@ -216,7 +216,8 @@ def cmd_bake(args) -> None:
 
 #: Options that choose a pattern's inputs: a bake already holds its pattern.
 _INPUT_OPTIONS = (("--preset", "preset"), ("--design", "design"), ("--noise", "noise"), ("--colormap", "colormap"),
-                  ("--channel", "channel"), ("--resize", "resize"), ("--no-gaussianize", "no_gaussianize"))
+                  ("--channel", "channel"), ("--resize", "resize"), ("--no-gaussianize", "no_gaussianize"),
+                  ("--slopes", "slopes"), ("--height", "height"), ("--relief", "relief"))
 
 
 def bake_for_render(args):

@@ -104,9 +104,10 @@ PRESET_SIZE = 1024
 
 
 def add_pattern_arguments(parser, *, probes_default=AUTO_PROBES, colour_filter: bool = True,
-                          probes_shown: str | None = None):
+                          probes_shown: str | None = None, slopes: bool = True):
     """The options that say which pattern a command works on, shared by evaluate, bake and
-    render (read back by :func:`pattern_from_args`); returns the "pattern" argument group."""
+    render (read back by :func:`pattern_from_args`); returns the "pattern" argument group.
+    ``slopes``: offer the slope pair's options (the viewer does not read a pair)."""
     src = parser.add_argument_group("inputs (either --preset, --design, or --noise and --colormap)")
     src.add_argument("--noise", action="append", metavar="FILE",
                      help="noise example image or .npy (repeat for a second noise); square, power-of-two side")
@@ -126,7 +127,8 @@ def add_pattern_arguments(parser, *, probes_default=AUTO_PROBES, colour_filter: 
                           f"its header before decoding (default {DEFAULT_MAX_PIXELS:,} = 4096²); building a "
                           f"pattern needs about {BASE_BYTES / 1e9:.1f} GB + {BYTES_PER_TEXEL} bytes per noise "
                           "texel (0.74 GB for a pair of 2048² noises)")
-    add_slope_arguments(src, positive_float)
+    if slopes:
+        add_slope_arguments(src, positive_float)
     pa = parser.add_argument_group("pattern")
     pa.add_argument("--seed", type=_seed, default=0, help="tiling, preset and reference seed (default 0)")
     pa.add_argument("--no-gaussianize", action="store_true",

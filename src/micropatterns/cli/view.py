@@ -64,7 +64,7 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
     vp.add_argument("bake", nargs="?", metavar="DIR", help="a bake directory to show ('micropatterns bake')")
     vp.add_argument("--bake", dest="bake_opt", metavar="DIR", help="the same as DIR")
     # --colour-filter and --shading set the page's toggles at start.
-    add_pattern_arguments(vp, probes_default=None, colour_filter=True)
+    add_pattern_arguments(vp, probes_default=None, colour_filter=True, slopes=False)
     add_shading_arguments(vp)
     # The first pattern is baked before the server starts: its progress is on stderr.
     add_quiet_argument(vp)
