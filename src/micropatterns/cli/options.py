@@ -20,6 +20,7 @@ from ..io.images import CHANNELS, as_path
 from ..presets import PRESET_NAMES, load_preset
 from .phasor import load_pattern as load_phasor, wants_phasor
 from .settings import estimator_settings
+from .slopes import add_slope_arguments, attach_slopes, refuse_slopes
 
 PROG = "micropatterns"
 
@@ -103,9 +104,10 @@ PRESET_SIZE = 1024
 
 
 def add_pattern_arguments(parser, *, probes_default=AUTO_PROBES, colour_filter: bool = True,
-                          probes_shown: str | None = None):
+                          probes_shown: str | None = None, slopes: bool = True):
     """The options that say which pattern a command works on, shared by evaluate, bake and
-    render (read back by :func:`pattern_from_args`); returns the "pattern" argument group."""
+    render (read back by :func:`pattern_from_args`); returns the "pattern" argument group.
+    ``slopes``: offer the slope pair's options (the viewer does not read a pair)."""
     src = parser.add_argument_group("inputs (either --preset, --design, or --noise and --colormap)")
     src.add_argument("--noise", action="append", metavar="FILE",
                      help="noise example image or .npy (repeat for a second noise); square, power-of-two side")
@@ -125,6 +127,8 @@ def add_pattern_arguments(parser, *, probes_default=AUTO_PROBES, colour_filter: 
                           f"its header before decoding (default {DEFAULT_MAX_PIXELS:,} = 4096²); building a "
                           f"pattern needs about {BASE_BYTES / 1e9:.1f} GB + {BYTES_PER_TEXEL} bytes per noise "
                           "texel (0.74 GB for a pair of 2048² noises)")
+    if slopes:
+        add_slope_arguments(src, positive_float)
     pa = parser.add_argument_group("pattern")
     pa.add_argument("--seed", type=_seed, default=0, help="tiling, preset and reference seed (default 0)")
     pa.add_argument("--no-gaussianize", action="store_true",
@@ -150,8 +154,10 @@ def pattern_from_args(args, estimator: EstimatorSettings | None = None):
     gaussianize = not args.no_gaussianize
     estimator = estimator_settings(args) if estimator is None else estimator
     if getattr(args, "design", None) is not None:
+        refuse_slopes(args, "--design")
         return _design_pattern(args, estimator=estimator)
     if wants_phasor(args):   # --phasor / --route: either route of a phasor pattern
+        refuse_slopes(args, "--phasor")
         return load_phasor(args, estimator)
     if args.preset is not None:
         given = [o for o, v in (("--noise", args.noise), ("--colormap", args.colormap),
@@ -161,12 +167,14 @@ def pattern_from_args(args, estimator: EstimatorSettings | None = None):
         check_preset_side(args.preset_size, getattr(args, "max_pixels", DEFAULT_MAX_PIXELS))
         pattern = load_preset(args.preset, args.preset_size, args.seed, gaussianize_examples=gaussianize,
                               form=args.moments, estimator=estimator)
+        attach_slopes(args, pattern)
         tag = f"preset:{args.preset}@{args.preset_size}"
         return pattern, [f"{tag}:{n}" for n in pattern.field.names], f"{tag}:{pattern.cmap.name}"
     check_file_inputs(args)
     field = NoiseField.from_images(args.noise, seed=args.seed, gaussianize_examples=gaussianize,
                                    channel=args.channel or "luma", resize=args.resize, form=args.moments)
     pattern = Pattern(field, Colormap.load(args.colormap), estimator=estimator)
+    attach_slopes(args, pattern)
     return pattern, list(args.noise), args.colormap
 
 

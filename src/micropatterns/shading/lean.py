@@ -48,6 +48,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.settings import REALTIME, EstimatorSettings
+from ..core.slopes import height_slopes
 from ..errors import MicropatternsError
 
 MODES = ("unfiltered", "mean", "lean-diag", "lean", "reference")
@@ -60,6 +61,8 @@ SHADING_ONLY = ("mean", "lean-diag", "lean")
 #: Estimator settings when none are given: the real-time probes and anisotropy cap, as for
 #: colour, without its split and gradient floor (shading.frag has neither).
 SHADING_DEFAULT = EstimatorSettings(probes=REALTIME.probes, max_aniso=REALTIME.max_aniso)
+#: The amplitude of a pattern's slope pair (core.slopes): its channels are slopes already.
+SLOPE_PAIR_AMPLITUDE = 1.0
 
 
 def _unit(v) -> tuple:
@@ -278,8 +281,6 @@ def slope_pair(height: np.ndarray) -> list[np.ndarray]:
     """The slopes ``(∂h/∂x, ∂h/∂y)`` of a periodic height ``(W, W)`` as two examples in
     [0, 1] (periodic central differences, one common scale: mean 0.5, the larger slope
     channel's std 1/6, clipped), x along the columns, y along the rows."""
-    h = np.asarray(height, np.float64)
-    gx = 0.5 * (np.roll(h, -1, axis=1) - np.roll(h, 1, axis=1))
-    gy = 0.5 * (np.roll(h, -1, axis=0) - np.roll(h, 1, axis=0))
+    gx, gy = height_slopes(height, 1.0)
     s = max(gx.std(), gy.std())
     return [np.clip(0.5 + (g - g.mean()) / (6.0 * s), 0.0, 1.0) for g in (gx, gy)]
