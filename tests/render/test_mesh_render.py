@@ -95,3 +95,16 @@ def test_the_plane_mesh_maps_uv_and_world_alike(camo):
     cam = place_camera(m, 1.0)
     a, b = (render(camo, MeshView(m, cam, 64, 64, 2.0, mp), "ours", backend="cpu") for mp in ("uv", "world"))
     assert psnr(srgb8(a), srgb8(b)) >= 60.0
+
+
+@pytest.mark.parametrize("name, mapping", [("sphere", "uv"), ("rock", "triplanar")])
+def test_every_mode_draws_the_mesh_on_both_backends(camo, name, mapping):
+    v = _view(name, mapping, 0.5, 64)
+    # Measured (8-bit sRGB, pixels both paths cover): naive 44.7 / 71.1 dB (the sphere's one
+    # worst pixel is at its pole, seen edge-on, where float32 solves the uv Jacobian of a
+    # sliver); the reference 52.1 / 48.0 dB (each backend jitters its 64 strata its own way);
+    # temporal 62.5 / 74.8 dB.
+    for mode, kw, bar in (("naive", {}, 40.0), ("reference", {"spp": 64}, 44.0), ("temporal", {"frames": 4}, 55.0)):
+        c, g = (render(camo, v, mode, backend=b, **kw) for b in ("cpu", "gpu"))
+        both = v.lookups().valid & ~np.all(g == np.float32(SKY), axis=-1)
+        assert both.mean() > 0.2 and psnr(srgb8(c[both]), srgb8(g[both])) >= bar, mode
