@@ -129,7 +129,8 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
     vw = re.add_argument_group("view")
     vw.add_argument("--camera", choices=CAMERA_NAMES, default=None, help="camera preset (default oblique)")
     vw.add_argument("--eye", type=_eye, default=None, metavar="X,Y,Z",
-                    help="camera position, world units, Z > 0 above the plane (default: the preset's)")
+                    help="camera position, world units, Z > 0 above the plane (default: the preset's); with "
+                         "--mesh anywhere, in place of --coverage")
     for name, what in (("yaw", "heading around z, 0 = +y"), ("pitch", "angle below the horizon, -90 to 90"),
                        ("fov", "vertical field of view, more than 0 and less than 180")):
         vw.add_argument(f"--{name}", type=_degrees, default=None, metavar="DEG",
