@@ -64,6 +64,7 @@ from ..io.atomic import atomic_directory
 from ..io.progress import add_work, progress as progress_bar
 from .encodings import DEFAULT, FULL, TEXELS, BakeSettings, compress, encode_texels
 from .engine_files import engine_shaders
+from .godot import godot_loader
 from .include import DEFAULT_TARGETS, INCLUDE_FILES
 from .ktx2 import VK_FORMATS, encode_ktx2
 from .targets import check_targets, parse_targets, target_files
@@ -123,7 +124,7 @@ def _shaders(targets, bins: bool = True) -> dict:
     return {
         "targets": list(targets),
         **{t: INCLUDE_FILES[t] for t in targets},
-        **engine_shaders(targets),
+        **engine_shaders(targets, bins),
         **page,
         "about": "standalone shader includes, one per target (samplers mp_moments, mp_table; entry points "
                  "mp_filtered, mp_filtered_grad, mp_unfiltered; see each file's header), a WebGL2 page "
@@ -490,6 +491,8 @@ def _plan(manifest: dict, targets, ktx: dict, encoded: dict) -> dict:
     if "example" in shaders:
         plan[shaders["example"]] = example_page()
         plan[THREE_FILE] = three_module(FORMAT, VERSION, MANIFEST)
+    if "godot_loader" in shaders:
+        plan[shaders["godot_loader"]] = godot_loader(FORMAT, VERSION, MANIFEST)
     plan.update((manifest["files"][name]["bin"], data) for name, data in encoded.items())
     plan[MANIFEST] = _manifest_text(manifest).encode("utf-8")
     return plan

@@ -6,7 +6,11 @@
 * with ``hlsl``: ``unity/MicropatternNode.hlsl``, a Unity Shader Graph Custom Function node
   file that includes ``../micropatterns.hlsl`` with Unity's sampler names, and
   ``unreal/Micropattern.ush``, the HLSL include with its resources as parameters and the
-  functions an Unreal material Custom node calls (package data ``engine_templates/``).
+  functions an Unreal material Custom node calls (package data ``engine_templates/``);
+* with ``godot``: ``godot/micropattern.gdshader``, a spatial shader that includes
+  ``micropatterns.gdshaderinc``, and with ``.bin`` files ``godot/micropattern_loader.gd``
+  (written by :mod:`micropatterns.export.bake` with the format it reads;
+  :mod:`micropatterns.export.godot`).
 
 The manifest's ``shaders`` block names each under its key of :data:`ENGINE_FILES`.
 """
@@ -15,6 +19,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .godot import GODOT_LOADER, GODOT_SHADER, godot_shader
 from .include import INCLUDE_FILES, SAMPLERS
 from .resource_params import PARAMS_FILES, params_include
 
@@ -25,13 +30,19 @@ ENGINE_FILES = {
     "wgsl_params": ("wgsl", PARAMS_FILES["wgsl"]),
     "unity": ("hlsl", "unity/MicropatternNode.hlsl"),
     "unreal": ("hlsl", "unreal/Micropattern.ush"),
+    "godot_shader": ("godot", GODOT_SHADER),
+    "godot_loader": ("godot", GODOT_LOADER),
 }
+#: The engine files that read the .bin files: a bake without them has none.
+_NEEDS_BINS = ("godot_loader",)
 _TEMPLATES = Path(__file__).with_name("engine_templates")
 
 
-def engine_shaders(targets) -> dict:
-    """``{manifest key: file}`` of the engine files written with ``targets``."""
-    return {key: fname for key, (target, fname) in ENGINE_FILES.items() if target in targets}
+def engine_shaders(targets, bins: bool = True) -> dict:
+    """``{manifest key: file}`` of the engine files written with ``targets`` (``bins``: the
+    bake has ``.bin`` files)."""
+    return {key: fname for key, (target, fname) in ENGINE_FILES.items()
+            if target in targets and (bins or key not in _NEEDS_BINS)}
 
 
 def unity_node() -> str:
@@ -59,4 +70,6 @@ def engine_files(includes: dict) -> dict:
     if hlsl in includes:
         out[ENGINE_FILES["unity"][1]] = unity_node()
         out[ENGINE_FILES["unreal"][1]] = unreal_file(includes[hlsl])
+    if INCLUDE_FILES["godot"] in includes:
+        out[GODOT_SHADER] = godot_shader(Path(INCLUDE_FILES["godot"]).name)
     return out

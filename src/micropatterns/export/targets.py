@@ -1,4 +1,5 @@
-"""WGSL and HLSL includes of a bake, translated from its flattened GLSL include.
+"""WGSL, HLSL and Godot includes of a bake, translated from its flattened GLSL include
+(Godot's from the GLSL ES one: :mod:`micropatterns.export.godot`).
 
 The one library (``shaders/library.glsl``, flattened with this bake's values by
 :func:`micropatterns.export.include.include_source`) is translated, never rewritten by hand:
@@ -34,6 +35,7 @@ from pathlib import Path
 
 from ..errors import MicropatternsError
 from .engine_files import engine_files
+from .godot import godot_body
 from .include import DEFAULT_TARGETS, INCLUDE_FILES, SAMPLERS, include_constants, include_source
 from .target_text import Item, header_lines, items, join_items, split_params
 
@@ -75,7 +77,7 @@ _GLSL_ENTRY_POINTS = {
     "mp_unfiltered": (("vec2",), "vec3"),
     "mp_linear_to_srgb": (("vec3",), "vec3"),
 }
-_TYPES = {"wgsl": lambda t: f"{t}<f32>", "hlsl": lambda t: "float" + t[-1]}
+_TYPES = {"wgsl": lambda t: f"{t}<f32>", "hlsl": lambda t: "float" + t[-1], "godot": lambda t: t}
 #: The entry points each translation must yield: target -> name -> (parameter types, return type).
 ENTRY_POINTS = {target: {name: (tuple(map(ty, params)), ty(ret))
                          for name, (params, ret) in _GLSL_ENTRY_POINTS.items()}
@@ -154,7 +156,7 @@ def tool_versions(target: str) -> dict:
     """
     check_targets([target])
     out = {}
-    for tool in _NEEDS[target]:
+    for tool in _NEEDS.get(target, ()):
         if tool == "glslangValidator":
             text = _run([tool, "--version"], "to report its version")
             out[tool] = re.search(r"Glslang Version:\s*(\S+)", text).group(1)
@@ -342,10 +344,16 @@ def target_source(manifest: dict, target: str) -> str:
     if target in ("glsl", "es300"):
         return include_source(manifest, target)
     versions = tool_versions(target)
-    with tempfile.TemporaryDirectory(prefix="micropatterns-target-") as tmp:
-        body = (_wgsl_body if target == "wgsl" else _hlsl_body)(Path(tmp), manifest)
+    cut: list[str] = []
+    if target == "godot":
+        srgb = manifest.get("files", {}).get("colour_table", {}).get("dtype") == "srgb8"
+        body, cut = godot_body(include_source(manifest, "es300"), srgb)
+        _check_signatures(body, target)
+    else:
+        with tempfile.TemporaryDirectory(prefix="micropatterns-target-") as tmp:
+            body = (_wgsl_body if target == "wgsl" else _hlsl_body)(Path(tmp), manifest)
     consts = sorted(include_constants(manifest))
-    head = header_lines(manifest, target, INCLUDE_FILES[target], versions, consts, OVERLOAD_SUFFIX)
+    head = header_lines(manifest, target, INCLUDE_FILES[target], versions, consts, OVERLOAD_SUFFIX, cut)
     return "\n".join(head) + "\n\n" + body.rstrip("\n") + "\n"
 
 

@@ -78,7 +78,7 @@ vec3 mp_filtered_masked(bool on, vec2 uv, vec2 dx, vec2 dy)
     if (on) {
         G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, mp_probes, mp_max_aniso, mp_split));
         first = mp_texel_estimate(mp_probe_at(G, 0, 0), G.lod);
-        grid = vec2(G.ns, G.nt);
+        grid = vec2(float(G.ns), float(G.nt));   // explicit: Godot's shading language converts no int implicitly
     }
     vec2 gx, gy;
     mp_quad_derivatives(first.mean, grid, gx, gy);
