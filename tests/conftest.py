@@ -344,14 +344,25 @@ class _QuietHandler(SimpleHTTPRequestHandler):
         pass
 
 
+class _HeaderHandler(_QuietHandler):
+    headers_out: dict = {}
+
+    def end_headers(self):
+        for key, value in self.headers_out.items():
+            self.send_header(key, value)
+        super().end_headers()
+
+
 @pytest.fixture
 def serve():
-    """``serve(dir) -> base URL``: a throwaway HTTP server of ``dir`` on 127.0.0.1 for the test
-    (the browser tests: browsers refuse fetch() from file:// pages)."""
+    """``serve(dir, headers=None) -> base URL``: a throwaway HTTP server of ``dir`` on 127.0.0.1
+    for the test (the browser tests: browsers refuse fetch() from file:// pages);
+    ``headers`` are sent with every response (COOP/COEP for the Godot web build)."""
     servers = []
 
-    def start(root):
-        srv = ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(_QuietHandler, directory=str(root)))
+    def start(root, headers=None):
+        handler = type("Handler", (_HeaderHandler,), {"headers_out": dict(headers or {})})
+        srv = ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(handler, directory=str(root)))
         threading.Thread(target=srv.serve_forever, daemon=True).start()
         servers.append(srv)
         return f"http://127.0.0.1:{srv.server_port}"
