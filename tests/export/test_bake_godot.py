@@ -172,8 +172,10 @@ def _png_url(a: np.ndarray) -> str:
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
 
 
-UV_BITS = 10     # of Godot's UV read back per axis
-UV_SCALE = 4.0   # examples across the plane: minified, so the probes and the table's blur both work
+UV_BITS = 12     # of Godot's UV read back per axis
+# Examples across the plane: about 3 pixels a texel, so the uv fit's error (quantized to 1/4096) stays
+# far under a texel; the colour map's hard edges still flip single pixels.
+UV_SCALE = 1.0
 
 
 def _textures(bake: Path) -> dict:
@@ -190,16 +192,17 @@ def _textures(bake: Path) -> dict:
     return {"mp_moments": to8(m), "mp_table": to8(blobs["colour_table"])}
 
 
-def _reference(ctx, bake: Path, textures: dict, homography: np.ndarray) -> np.ndarray:
+def _reference(ctx, bake: Path, textures: dict, homography: np.ndarray, shift: float = 0.0) -> np.ndarray:
     """The bake's GLSL 3.30 include in moderngl at uv = homography(pixel) * UV_SCALE, on
-    ``textures`` without mipmaps (as Godot holds them); linear RGB, rows top to bottom."""
+    ``textures`` without mipmaps (as Godot holds them), plus ``shift`` along u; linear RGB, rows
+    top to bottom."""
     main = f"""
 uniform mat3 uv_of_pixel;
 out vec4 check_out;
 void main()
 {{
     vec3 q = uv_of_pixel * vec3(gl_FragCoord.x, {float(SIZE)!r} - gl_FragCoord.y, 1.0);
-    check_out = vec4(mp_filtered(q.xy / q.z * {UV_SCALE!r}), 1.0);
+    check_out = vec4(mp_filtered(q.xy / q.z * {UV_SCALE!r} + vec2({shift!r}, 0.0)), 1.0);
 }}
 """
     source = "#version 330 core\n" + (bake / INCLUDE_FILES["glsl"]).read_text() + main
@@ -292,14 +295,20 @@ def test_godot_render_matches_the_glsl_include(godot, bake, ctx):
         godot.set(name, _png_url(data))
     godot.page.wait_for_timeout(1500)
     got = godot.frame()
-    want = np.rint(np.interp(np.clip(_reference(ctx, bake, tex, h), 0.0, 1.0), values, codes)).astype(np.uint8)
+    out = lambda lin: np.rint(np.interp(np.clip(lin, 0.0, 1.0), values, codes)).astype(np.uint8)
+    want = out(_reference(ctx, bake, tex, h))
     p = psnr(got[mask], want[mask])
-    print(f"Godot 4.6 web ({godot.renderer}) against the GLSL include, rings 64 (not gaussianized), 8-bit textures, "
-          f"uv scale {UV_SCALE}, {int(mask.sum())} plane pixels, uv fit residual {rms:.2e}: PSNR {p:.2f} dB")
-    if p < 40.0:
+    near = float(np.mean(np.abs(got[mask].astype(int) - want[mask]).max(axis=1) <= 8))
+    # The same reference half a texel off: what a translation slightly wrong would score.
+    off = psnr(got[mask], out(_reference(ctx, bake, tex, h, shift=0.5 / 64))[mask])
+    print(f"Godot 4.6 web ({godot.renderer}) against the GLSL include, rings 64 (not gaussianized), "
+          f"8-bit textures, uv scale {UV_SCALE}, {int(mask.sum())} plane pixels, uv fit residual {rms:.2e}: "
+          f"PSNR {p:.2f} dB, {near:.1%} of pixels within 8 codes; half a texel off: {off:.2f} dB")
+    if p < 32.0 or near < 0.95:
         from PIL import Image
 
         ARTIFACTS.mkdir(exist_ok=True)
         Image.fromarray(np.concatenate([got, want], axis=1)).save(ARTIFACTS / "godot_render.png")
     assert got[mask].std(axis=0).max() > 5   # a pattern, not a flat colour
-    assert p >= 40.0, f"Godot against the GLSL include: PSNR {p:.1f} dB (see {ARTIFACTS})"
+    assert p >= 32.0 and near >= 0.95, f"Godot against the GLSL include: PSNR {p:.1f} dB, {near:.1%} (see {ARTIFACTS})"
+    assert off < p - 5.0, f"half a texel off scores {off:.1f} dB, the render {p:.1f} dB: the check cannot tell"
