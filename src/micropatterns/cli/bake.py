@@ -57,7 +57,7 @@ Examples:
   # a design made in the viewer (its 'download design'): the same bytes as its 'download bake'
   {PROG} bake --design design.json -o out/design
 
-  # every shader target: GLSL, GLSL ES, WGSL (WebGPU) and HLSL (Unity, Unreal, D3D)
+  # every shader target: GLSL, GLSL ES, WGSL (WebGPU), HLSL (Unity, Unreal, D3D) and Godot 4
   {PROG} bake --preset camo --targets {','.join(INCLUDE_FILES)}
 
   # the smallest download (float16 moments rounded to 6 mantissa bits), and an engine's KTX2
@@ -97,6 +97,11 @@ bytes on disk and on the GPU, and the totals:
   unity/MicropatternNode.hlsl, unreal/Micropattern.ush
                       with hlsl: a Unity Shader Graph Custom Function node file and the
                       functions an Unreal material Custom node calls (docs/engine.md)
+  godot/micropatterns.gdshaderinc, godot/micropattern.gdshader, godot/micropattern_loader.gd
+                      with --targets ...,godot (no external tool): the GLSL ES include
+                      rewritten in Godot 4's shading language, a spatial shader that
+                      includes it, and (with .bin files) a GDScript loader: ImageTextures
+                      with the bake's own levels and a ShaderMaterial (docs/engine.md)
   example/index.html  a WebGL2 page (no build step) that loads the .bin files and the ES
                       include and renders the plane (with .bin files): serve DIR over HTTP, open example/
                       (from file:// browsers refuse its fetches); drag orbits, wheel zooms
@@ -161,7 +166,7 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     ba.add_argument("--targets", default=None, metavar="LIST",
                     help=f"shader includes to write, comma separated, of {', '.join(INCLUDE_FILES)} "
                          f"(default {','.join(DEFAULT_TARGETS)}: no external tool; wgsl and hlsl are translated "
-                         "by glslangValidator with naga / spirv-cross)")
+                         "by glslangValidator with naga / spirv-cross; godot is rewritten from es300, no tool)")
     ba.add_argument("-o", "--out", default="out/bake", metavar="DIR", help="output directory (default out/bake)")
     add_quiet_argument(ba)
     add_force_argument(ba)
