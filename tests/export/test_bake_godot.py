@@ -27,6 +27,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import fullscreen
 import pytest
 from browser import ARTIFACTS
 from npm import npm_package
@@ -217,15 +218,9 @@ void main()
         if name in prog:
             prog[name].value = unit
     prog["uv_of_pixel"].write(np.asarray(homography, np.float32).T.tobytes())   # column-major
-    fbo = ctx.framebuffer(color_attachments=[ctx.texture((SIZE, SIZE), 4, dtype="f4")])
     try:
-        fbo.use()
-        ctx.vertex_array(prog, []).render(vertices=3)
-        a = np.frombuffer(fbo.read(components=4, dtype="f4"), np.float32)
-        return a.reshape(SIZE, SIZE, 4)[::-1, :, :3]
+        return fullscreen.draw(ctx, prog, SIZE, SIZE)
     finally:
-        fbo.color_attachments[0].release()
-        fbo.release()
         prog.release()
         for tex in texs:
             tex.release()

@@ -22,6 +22,7 @@ import subprocess
 import threading
 
 import browser
+import fullscreen
 import numpy as np
 import pytest
 from webgpu import assert_valid_wgsl, wgsl_errors
@@ -163,16 +164,10 @@ def _gl_render(ctx, bake_dir, fragment: str) -> np.ndarray:
     textures (GPUPattern of the loaded bake), ``(H, W, 3)`` linear, rows from the top."""
     gp = gl_pattern.GPUPattern(load_baked_pattern(bake_dir), ctx)
     prog = ctx.program(vertex_shader=gl_glsl.shader_source("quad.vert"), fragment_shader=fragment)
-    fbo = ctx.framebuffer(color_attachments=[ctx.texture((SIZE, SIZE), 4, dtype="f4")])
     try:
-        fbo.use()
         gp.bind(prog)
-        ctx.vertex_array(prog, []).render(vertices=3)
-        a = np.frombuffer(fbo.read(components=4, dtype="f4"), np.float32)
-        return a.reshape(SIZE, SIZE, 4)[::-1, :, :3]
+        return fullscreen.draw(ctx, prog, SIZE, SIZE)
     finally:
-        fbo.color_attachments[0].release()
-        fbo.release()
         prog.release()
         gp.release()
 
@@ -397,7 +392,8 @@ def test_no_shader_file_holds_a_version_directive(bake):
     (Babylon.js skips its GLSL ES 3.00 conversion where it finds "#version 3"), and the user's
     shader brings its own: no shader file of the bake holds the text, in any target."""
     manifest, _ = load_bake(bake)
-    files = sorted(p for p in bake.rglob("*") if p.suffix in (".glsl", ".wgsl", ".hlsl", ".ush", ".usf"))
+    files = sorted(p for p in bake.rglob("*") if p.suffix in (".glsl", ".wgsl", ".hlsl", ".ush", ".usf", ".gdshaderinc",
+                                                              ".gdshader", ".gd"))
     names = {p.relative_to(bake).as_posix() for p in files}
     assert set(INCLUDE_FILES.values()) | {f for _, f in ENGINE_FILES.values()} <= names, names
     for p in files:
