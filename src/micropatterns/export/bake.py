@@ -65,11 +65,12 @@ from ..io.atomic import atomic_directory
 from ..io.progress import add_work, progress as progress_bar
 from .encodings import DEFAULT, FULL, TEXELS, BakeSettings, compress, encode_texels
 from .bake_slopes import add_slope_blobs, add_slope_manifest, slope_ktx2
-from .engine_files import engine_shaders
-from .include import DEFAULT_TARGETS, INCLUDE_FILES
+from .engine_files import shaders_block
+from .godot import godot_loader
+from .include import DEFAULT_TARGETS
 from .ktx2 import VK_FORMATS, encode_ktx2
 from .targets import check_targets, parse_targets, target_files
-from .three import THREE_FILE, three_files
+from .three import three_files
 from .web import BIN_JS, bin_js, example_page, webgpu_page
 
 FORMAT = "micropatterns-bake"
@@ -111,28 +112,6 @@ def _moment_channels(k: int, form: str) -> tuple[list[str], list[str]]:
 
 
 # ------------------------------------------------------------------------------ arrays
-
-def _shaders(targets, bins: bool = True) -> dict:
-    """The manifest's ``shaders`` block for the include ``targets`` (keys of INCLUDE_FILES);
-    ``bins``: the bake has ``.bin`` files."""
-    # The example page and the three.js module draw with the ES include and read the .bin
-    # files: without both, neither.
-    page = ({"example": "example/index.html", "three": THREE_FILE, "bin_decoder": BIN_JS}
-            if "es300" in targets and bins else {})
-    # The WebGPU page draws with the WGSL include: with it and the .bin files.
-    if "wgsl" in targets and bins:
-        page.update({"example_webgpu": "example/webgpu.html", "bin_decoder": BIN_JS})
-    return {
-        "targets": list(targets),
-        **{t: INCLUDE_FILES[t] for t in targets},
-        **engine_shaders(targets),
-        **page,
-        "about": "standalone shader includes, one per target (samplers mp_moments, mp_table; entry points "
-                 "mp_filtered, mp_filtered_grad, mp_unfiltered; see each file's header), a WebGL2 page "
-                 "that renders the bake, a three.js ES module (loadMicroPattern: textures and a material) "
-                 "and the ES module both import to decode the .bin files (texels(bytes, entry))",
-    }
-
 
 def _arrays(pattern, targets=DEFAULT_TARGETS, settings: BakeSettings = FULL):
     """The blobs (float32), their textures and levels, and the dtype-free manifest."""
@@ -263,7 +242,7 @@ def _arrays(pattern, targets=DEFAULT_TARGETS, settings: BakeSettings = FULL):
             "folded": fcm is not pattern.cmap,
             "resolution": [int(r) for r in fcm.resolution],
         },
-        "shaders": _shaders(targets, "bin" in settings.formats),
+        "shaders": shaders_block(targets, "bin" in settings.formats),
         "estimator": {
             **pattern.estimator.manifest(),
             **{key: value for key, (_, value) in ESTIMATOR_CONSTANTS.items()},
@@ -496,6 +475,8 @@ def _plan(manifest: dict, targets, ktx: dict, encoded: dict) -> dict:
     if "example" in shaders:
         plan[shaders["example"]] = example_page()
         plan.update(three_files(FORMAT, VERSION, MANIFEST))
+    if "godot_loader" in shaders:
+        plan[shaders["godot_loader"]] = godot_loader(FORMAT, VERSION, MANIFEST)
     plan.update((manifest["files"][name]["bin"], data) for name, data in encoded.items())
     plan[MANIFEST] = _manifest_text(manifest).encode("utf-8")
     return plan
