@@ -36,7 +36,7 @@ from micropatterns.cli import app as cli
 from micropatterns.core.metrics import psnr
 from micropatterns.export.bake import FORMAT, VERSION
 from micropatterns.export.godot import GODOT_INCLUDE_PATH, GODOT_LOADER, GODOT_SHADER, SAMPLER_HINTS
-from micropatterns.export.include import INCLUDE_FILES, SAMPLERS
+from micropatterns.export.include import INCLUDE_FILES, SAMPLERS, SLOPE_SAMPLERS
 from micropatterns.gl import glsl as gl_glsl
 
 COOP_COEP = {"Cross-Origin-Opener-Policy": "same-origin", "Cross-Origin-Embedder-Policy": "require-corp"}
@@ -129,11 +129,13 @@ def test_godot_files_of_a_bake(bake):
     assert shaders["godot_shader"] == GODOT_SHADER and shaders["godot_loader"] == GODOT_LOADER
     inc = (bake / INCLUDE_FILES["godot"]).read_text()
     code = re.sub(r"//.*", "", inc)
-    assert not re.search(r"^\s*(precision|#version|in |out |layout)", code, re.M)
+    # Global in/out declarations start a line; an indented "out" is a parameter of a signature
+    # written over several lines (mapping.glsl's mp_ray_plane), which Godot takes.
+    assert not re.search(r"^(\s*(precision|#version|layout)|in |out )", code, re.M)
     assert "gl_" not in code and "mp_temporal(vec2 uv, uint frame)" not in code
-    assert set(SAMPLER_HINTS) == set(SAMPLERS)
-    for name, hint in SAMPLER_HINTS.items():
-        assert f"uniform sampler2D {name} : {hint};" in code
+    assert set(SAMPLER_HINTS) == {*SAMPLERS, *SLOPE_SAMPLERS}
+    for name in SAMPLERS:   # this bake has no slope pair: the slope samplers are not declared
+        assert f"uniform sampler2D {name} : {SAMPLER_HINTS[name]};" in code
     assert "#ifndef MP_PROBES" in code   # the overrides stay: Godot's preprocessor runs them
     loader = (bake / GODOT_LOADER).read_text()
     assert f'const FORMAT := "{FORMAT}"' in loader and f"const VERSION := {VERSION}" in loader
@@ -152,7 +154,7 @@ def test_godot_files_follow_the_bake(tmp_path):
     assert "godot_loader" not in json.loads((out / "manifest.json").read_text())["shaders"]
 
 
-def test_godot_compiles_the_shader_and_reports_a_broken_one(godot, bake):
+def test_godot_compiles_the_shader_and_reports_a_broken_one(godot, bake, tmp_path):
     """The bake's spatial shader (include inlined) compiles with no SHADER ERROR; the same
     shader with one unknown name is reported, so the check can fail."""
     print(f"Godot web build: {godot.renderer}")
@@ -163,6 +165,20 @@ def test_godot_compiles_the_shader_and_reports_a_broken_one(godot, bake):
     assert _errors(lines) == [], _errors(lines)
     broken = godot.load(good.replace("ALBEDO = mp_filtered(", "ALBEDO = mp_filtered_typo("))
     assert any("mp_filtered_typo" in ln for ln in _errors(broken)), broken[-8:]
+    # A bake with a slope pair: its include (slopes.glsl, the slope samplers) compiles, and so
+    # does a shader that feeds Godot's normal map and roughness from it.
+    shiny = tmp_path / "shiny"
+    assert cli.main(["bake", "--preset", "shiny-stone", "--preset-size", "32", "--quiet",
+                     "--targets", "glsl,es300,godot", "-o", str(shiny)]) == 0
+    lit = _spatial_shader(shiny, unshaded=False).replace(
+        "ALBEDO = mp_filtered(", "vec2 mp_d = UV * mp_uv_scale;\n"
+        "    NORMAL_MAP = mp_filtered_normal(mp_d, dFdx(mp_d), dFdy(mp_d)) * 0.5 + 0.5;\n"
+        "    ROUGHNESS = mp_filtered_roughness(mp_d, dFdx(mp_d), dFdy(mp_d), 0.4);\n"
+        "    ALBEDO = mp_filtered(", 1)
+    assert "NORMAL_MAP" in lit
+    lines = godot.load(lit)
+    assert any("shader applied" in ln for ln in lines), lines[-5:]
+    assert _errors(lines) == [], _errors(lines)
 
 
 def _png_url(a: np.ndarray) -> str:

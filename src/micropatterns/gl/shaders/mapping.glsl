@@ -86,17 +86,22 @@ vec3 mp_triplanar_weights(vec3 n)
     return w / (w.x + w.y + w.z);
 }
 
+// mp_triplanar_lookup — one projection's filtered lookup, skipped (no fetch) where its weight
+// w is 0. A function, not a macro: Godot's preprocessor takes no macro call over two lines.
+vec3 mp_triplanar_lookup(float w, vec2 uv, vec2 dx, vec2 dy)
+{
 #if MP_GRADIENT
-// With the gradient floor, mp_filtered takes dFdx/dFdy of a probe's mean: a lookup skipped
-// by one pixel of a 2x2 quad and taken by its neighbour would be non-uniform control flow.
-// So every lookup is reached by every pixel through mp_filtered_masked, whose `on` false
-// skips the probes (no fetch: the skipped lookup's cost is saved) and marks the pixel as
-// having no mean for its quad partners (as a sky pixel is): the CPU path pairs the same way
-// (its per-lookup valid mask). Call mp_filtered_triplanar in uniform control flow then.
-#define MP_TRIPLANAR_LOOKUP(w, uv, dx, dy) mp_filtered_masked((w) > 0.0, uv, dx, dy)
+    // With the gradient floor, mp_filtered takes dFdx/dFdy of a probe's mean: a lookup skipped
+    // by one pixel of a 2x2 quad and taken by its neighbour would be non-uniform control flow.
+    // So every lookup is reached by every pixel through mp_filtered_masked, whose `on` false
+    // skips the probes (no fetch: the skipped lookup's cost is saved) and marks the pixel as
+    // having no mean for its quad partners (as a sky pixel is): the CPU path pairs the same way
+    // (its per-lookup valid mask). Call mp_filtered_triplanar in uniform control flow then.
+    return mp_filtered_masked(w > 0.0, uv, dx, dy);
 #else
-#define MP_TRIPLANAR_LOOKUP(w, uv, dx, dy) ((w) > 0.0 ? mp_filtered(uv, dx, dy) : vec3(0.0))
+    return w > 0.0 ? mp_filtered(uv, dx, dy) : vec3(0.0);
 #endif
+}
 
 // mp_filtered_triplanar — the filtered pattern over a triplanar footprint: per axis, the
 // projection of p and of its footprint edges (dpx, dpy: world change per pixel right /
@@ -107,7 +112,7 @@ vec3 mp_filtered_triplanar(vec3 p, vec3 dpx, vec3 dpy, vec3 n, float scale)
     vec3 w = mp_triplanar_weights(n);
     vec3 c = vec3(0.0);
     for (int i = 0; i < 3; ++i) {
-        c += w[i] * MP_TRIPLANAR_LOOKUP(w[i], scale * mp_triplanar_project(p, i),
+        c += w[i] * mp_triplanar_lookup(w[i], scale * mp_triplanar_project(p, i),
                                         scale * mp_triplanar_project(dpx, i), scale * mp_triplanar_project(dpy, i));
     }
     return c;

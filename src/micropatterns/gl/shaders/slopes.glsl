@@ -62,9 +62,10 @@ void mp_filtered_slopes(vec2 uv, vec2 dx, vec2 dy, out vec2 mean, out vec3 cov)
     MpProbeGrid G = mp_probe_grid(uv, dx, dy, mp_probe_layout(dx, dy, mp_side, mp_probes, mp_max_aniso, mp_split));
     MpCollapse c = mp_collapse_begin();
     int is = 0, it = 0;
-    do {
+    for (int n = G.ns * G.nt; n > 0; --n) {   // counted, not do-while: see mp_probe_next
         mp_collapse_add(c, mp_slope_texel_estimate(mp_probe_at(G, is, it), G.lod));
-    } while (mp_probe_next(G, is, it));
+        mp_probe_next(G, is, it);
+    }
     MpGauss g = mp_collapse_end(c);
     mean = g.mean;
     cov = vec3(g.var, g.cov);
