@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 from numpy.polynomial.legendre import leggauss
@@ -9,6 +11,7 @@ from scipy.stats import norm
 
 from micropatterns.core.colorfilter import ColorTable, SigmaAxis, blur_matrix
 from micropatterns.core.colormap import (
+    MAX_PALETTE_BYTES,
     Colormap,
     builtin,
     fold_transforms,
@@ -440,14 +443,31 @@ def test_parse_colour_takes_hex_of_either_case_and_triples():
 _DEEP = "[" * 50000 + "]" * 50000
 
 
+_B = '[1, "#ffffff"]'   # a good second key, so that each case fails on its own key
+
+
 @pytest.mark.parametrize("text, words", [
-    ('{"keys": "abc"}', "list of at least one key"), ('{"keys": {"a": 1}}', "list of at least one key"),
-    ('{"keys": []}', "list of at least one key"), ('{"keys": [[0]]}', "not [position, colour]"),
-    ('{"keys": [[0, "#000000", 1]]}', "not [position, colour]"), ('{"keys": [["0", "#000000"]]}', "not [position"),
-    ('{"keys": [[true, "#000000"]]}', "not [position"), ('{"keys": [[1' + "0" * 400 + ', "#000000"]]}', "numbers"),
-    ('{"keys": [[0, [1, 2, 3]]]}', "sRGB triple"), ('{"keys": [[0, 5]]}', "sRGB triple"),
-    ('{"keys": [[0, "##000000"]]}', "#rrggbb"), ('{"keys": [[0, "#000000"]], "smooth": "false"}', "smooth"),
-    ('[1]', "not a palette"), (_DEEP, "not a palette"), ('{"keys": ' + _DEEP + "}", "not a palette"),
+    ('{"keys": "abc"}', "at least two keys"), ('{"keys": {"a": 1}}', "at least two keys"),
+    ('{"keys": []}', "at least two keys"), ('{"keys": [[0]]}', "at least two keys"),
+    ('{"keys": [[0], ' + _B + ']}', "not [position, colour]"),
+    ('{"keys": [[0, "#000000", 1], ' + _B + ']}', "not [position, colour]"),
+    ('{"keys": [["0", "#000000"], ' + _B + ']}', "not [position"),
+    ('{"keys": [[true, "#000000"], ' + _B + ']}', "not [position"),
+    ('{"keys": [[1' + "0" * 400 + ', "#000000"], ' + _B + ']}', "numbers"),
+    ('{"keys": [[0, [1, 2, 3]], ' + _B + ']}', "sRGB triple"), ('{"keys": [[0, 5], ' + _B + ']}', "sRGB triple"),
+    ('{"keys": [[0, "##000000"], ' + _B + ']}', "#rrggbb"),
+    ('{"keys": [[0, "#000000"], ' + _B + '], "smooth": "false"}', "smooth"),
+    ('[1]', "not a palette"), (_DEEP, "not a JSON palette"), ('{"keys": ' + _DEEP + "}", "not a JSON palette"),
+    # Issue 29: as strict as a design (an unknown or a repeated key, one key, keys 1e-300 apart).
+    ('{"keys": [[0, "#000000"], ' + _B + '], "smoth": false}', 'unknown key "smoth"'),
+    ('{"keys": [[0, "#000000"], ' + _B + '], "keys": [[0, "#000000"], ' + _B + ']}', '"keys" is given twice'),
+    ('{"keys": [[0.5, "#000000"]]}', "at least two keys"),
+    ('{"keys": [[0.5, "#000000"], [5e-1000001, "#ffffff"]]}', "increase"),
+    ('{"keys": [[0, "#000000"], [1e-300, "#ffffff"]]}', "cannot be told apart"),
+    ('{"keys": [[0.5, "#000000"], [0.5000000001, "#ffffff"]]}', "cannot be told apart"),
+    ('{"keys": [[0, "#000000"], [2, "#ffffff"]]}', "in [0, 1]"),
+    ('{"keys": [[0, "#000000"], [NaN, "#ffffff"]]}', "not a number"),
+    ('{"keys": [[0, [[[0]]]], ' + _B + ']}', "nested more than 4 deep"),
 ])
 def test_bad_json_palettes_are_one_line_errors(tmp_path, text, words):
     """The palettes of issue 16 that ended in an internal error: each is one clear line."""
@@ -456,6 +476,18 @@ def test_bad_json_palettes_are_one_line_errors(tmp_path, text, words):
     with pytest.raises(MicropatternsError) as e:
         Colormap.from_json(path)
     assert "\n" not in str(e.value) and words in str(e.value), str(e.value)
+
+
+def test_json_palette_is_bounded_and_regular(tmp_path):
+    """Issue 29: 300 MB of whitespace was read whole (660 MB resident) and a FIFO hung."""
+    big = tmp_path / "big.json"
+    big.write_bytes(b'{"keys": [[0, "#000000"], [1, "#ffffff"]]}' + b" " * MAX_PALETTE_BYTES)
+    with pytest.raises(MicropatternsError, match="a JSON palette is at most 256.0 KiB|at most 262,144 bytes"):
+        Colormap.from_json(big)
+    fifo = tmp_path / "fifo.json"
+    os.mkfifo(fifo)
+    with pytest.raises(MicropatternsError, match="not a regular file"):
+        Colormap.load(fifo)
 
 
 def test_json_palette_smooth_is_a_boolean(tmp_path):

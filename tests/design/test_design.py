@@ -106,7 +106,7 @@ def test_unreadable_documents(raw, words):
 
 
 def test_missing_file_is_one_line(tmp_path):
-    with pytest.raises(MicropatternsError, match="cannot read design"):
+    with pytest.raises(MicropatternsError, match="none.json does not exist: check the path"):
         load_design(tmp_path / "none.json")
 
 

@@ -157,17 +157,16 @@ def test_unreadable_file(make_image, monkeypatch):
     path = make_image("rgb")
     path.chmod(0)
     if os.geteuid() == 0:
-        # root reads any file (CI runs as root): refuse the open the way the kernel would.
-        import builtins
-
-        real_open = builtins.open
+        # root reads any file (CI runs as root): refuse the open the way the kernel would
+        # (every read opens through micropatterns.io.files.open_regular, with os.open).
+        real_open = os.open
 
         def refuse(file, *a, **kw):
             if os.fspath(file) == os.fspath(path):
                 raise PermissionError(13, "Permission denied", os.fspath(file))
             return real_open(file, *a, **kw)
 
-        monkeypatch.setattr(builtins, "open", refuse)
+        monkeypatch.setattr(os, "open", refuse)
     with pytest.raises(MicropatternsError) as excinfo:
         io_images.read_image(path)
     assert_one_line_error(excinfo, path, "ermission")

@@ -11,7 +11,6 @@ the method takes is an average of light.
 from __future__ import annotations
 
 import functools
-import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,13 +18,23 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MicropatternsError
+from ..io.files import path_label, read_bounded
 from ..io.images import read_colormap_image
+from ..io.jsondoc import strict_json
 from .texture import bilinear_taps
 
 # ------------------------------------------------------------------------------ sRGB
 
 #: Texels of a palette's map at most: far past what a σ ladder resolves, and bounded memory.
 MAX_PALETTE_RESOLUTION = 65536
+#: Two key positions closer than this (one texel of the finest map) cannot be told apart:
+#: equal positions are a sharp step, closer ones a mistake (1e-300 apart was accepted).
+MIN_KEY_GAP = 1.0 / MAX_PALETTE_RESOLUTION
+#: A JSON palette file, read as strictly as a design: at most this many bytes, these keys,
+#: nested at most {"keys": [[pos, [r, g, b]]]} deep, at least two keys (one is a flat colour).
+MAX_PALETTE_BYTES = 256 * 1024
+PALETTE_FIELDS = ("keys", "smooth")
+PALETTE_DEPTH = 4
 
 
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
@@ -60,6 +69,20 @@ def parse_colour(c) -> np.ndarray:
         if rgb is None or not np.all(np.isfinite(rgb)) or np.any(rgb < 0.0) or np.any(rgb > 1.0):
             raise MicropatternsError(f"colour {c!r} is not an sRGB triple: give three numbers in [0, 1]")
     return srgb_to_linear(rgb)
+
+
+def check_key_positions(pos) -> None:
+    """Gradient key positions: finite, in [0, 1], increasing, each step 0 (a sharp step) or
+    at least :data:`MIN_KEY_GAP`; a :class:`MicropatternsError` saying which rule otherwise."""
+    pos = np.asarray(pos, dtype=np.float64)
+    if not np.all(np.isfinite(pos)) or np.any(pos < 0.0) or np.any(pos > 1.0):
+        raise MicropatternsError("palette key positions must be finite numbers in [0, 1]")
+    step = np.diff(pos)
+    if np.any(step < 0):
+        raise MicropatternsError("palette key positions must increase: sort the keys")
+    if np.any((step > 0) & (step < MIN_KEY_GAP)):
+        raise MicropatternsError(f"palette key positions closer than {MIN_KEY_GAP:.3g} (one texel of the finest "
+                                 "map) cannot be told apart: give them equal positions for a sharp step, or space them")
 
 
 # ------------------------------------------------------------------------------ the map
@@ -163,8 +186,7 @@ class Colormap:
             pos = np.array([float(p) for p, _ in keys])
         except OverflowError:  # a 400-digit integer
             raise MicropatternsError("palette key positions must be numbers in [0, 1]") from None
-        if not np.all(np.isfinite(pos)) or np.any(np.diff(pos) < 0):
-            raise MicropatternsError("palette key positions must be finite and increasing")
+        check_key_positions(pos)
         cols = np.stack([parse_colour(c) for _, c in keys])
         x = (np.arange(resolution) + 0.5) / resolution
         if smooth:
@@ -199,21 +221,26 @@ class Colormap:
     @classmethod
     def from_json(cls, path) -> "Colormap":
         """A 1D palette ``{"keys": [[pos, "#rrggbb"], ...], "smooth": true}`` from a JSON file."""
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as e:
-            raise MicropatternsError(f"cannot read palette {path}: {e.__class__.__name__}; check the path") from None
-        try:
-            spec = json.loads(text)
-            keys = spec["keys"]
-        except (ValueError, KeyError, TypeError, RecursionError):  # RecursionError: nesting too deep
-            raise MicropatternsError(
-                f"{path} is not a palette: expected JSON {{\"keys\": [[0.0, \"#rrggbb\"], ...]}}"
-            ) from None
+        label = path_label(path)
+        raw = read_bounded(path, "a JSON palette", MAX_PALETTE_BYTES, label=label)
+        fix = 'expected JSON {"keys": [[0.0, "#rrggbb"], [1.0, "#rrggbb"], ...]}'
+        spec = strict_json(raw, label, "palette", fix, PALETTE_DEPTH)
+        if not isinstance(spec, dict) or "keys" not in spec:
+            raise MicropatternsError(f"{label} is not a palette: {fix}")
+        extra = sorted(set(spec) - set(PALETTE_FIELDS))
+        if extra:
+            raise MicropatternsError(f"{label}: unknown key \"{extra[0]}\": a palette has {', '.join(PALETTE_FIELDS)}")
+        keys = spec["keys"]
+        if not isinstance(keys, list) or len(keys) < 2:
+            raise MicropatternsError(f"{label}: \"keys\" must list at least two keys (one key is one flat "
+                                     f"colour, no pattern): {fix}")
         smooth = spec.get("smooth", True)
         if not isinstance(smooth, bool):  # "false" would otherwise mean true
-            raise MicropatternsError(f"{path}: \"smooth\" must be true or false (JSON booleans), not {smooth!r}")
-        return cls.from_palette(keys, name=Path(path).stem, smooth=smooth)
+            raise MicropatternsError(f"{label}: \"smooth\" must be true or false (JSON booleans), not {smooth!r}")
+        try:
+            return cls.from_palette(keys, name=Path(path).stem, smooth=smooth)
+        except MicropatternsError as e:
+            raise MicropatternsError(f"{label}: {e}") from None
 
     @classmethod
     def load(cls, path) -> "Colormap":

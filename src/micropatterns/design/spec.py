@@ -15,9 +15,11 @@ import json
 import math
 from dataclasses import dataclass
 
-from ..core.colormap import PROFILES, parse_colour
+from ..core.colormap import PROFILES, check_key_positions, parse_colour
 from ..core.noise import SEED_MAX
 from ..errors import MicropatternsError
+from ..io.files import path_label, read_bounded
+from ..io.jsondoc import strict_json
 
 #: The ``format`` every design names, and the version this package reads.
 FORMAT = "micropatterns-design"
@@ -59,6 +61,15 @@ def _number(obj: dict, key: str, where: str, lo: float, hi: float, default=None)
     if not (math.isfinite(f) and lo <= f <= hi):
         _fail(f"{where}.{key}", f"{v!r} is out of range: give a number from {lo:g} to {hi:g}")
     return f
+
+
+def _whole(v):
+    """An integer field's value: a float of integral value (``64.0``, ``6.4e1``: JSON has one
+    number type, and writers differ) as that int; anything else as it is, for the caller's
+    check to refuse. Without this a size of 64.0 passed ``in SIZES`` and failed deep in numpy."""
+    if isinstance(v, float) and math.isfinite(v) and v.is_integer():
+        return int(v)
+    return v
 
 
 def _object(v, where: str, allowed: tuple[str, ...]) -> dict:
@@ -208,6 +219,10 @@ def _stops(o: dict, where: str) -> Stops:
            for w, s in _items(o["stops"], f"{where}.stops", 2, '[position, "#rrggbb"]', 1, MAX_STOPS)]
     if any(b[0] < a[0] for a, b in zip(out, out[1:])):
         _fail(f"{where}.stops", "positions must increase: sort the stops")
+    try:    # the palettes' own rule: positions apart by 0 (a step) or at least one finest texel
+        check_key_positions([p for p, _ in out])
+    except MicropatternsError as e:
+        _fail(f"{where}.stops", str(e))
     smooth = o.get("smooth", True)
     if not isinstance(smooth, bool):
         _fail(f"{where}.smooth", f"{smooth!r}: give true or false")
@@ -222,7 +237,7 @@ def _keys(o: dict, where: str) -> Keys:
             or not 2 <= len(rows[0]) <= MAX_KEYS_SIDE):
         _fail(f"{where}.keys", f"give a grid of 2 to {MAX_KEYS_SIDE} rows of the same 2 to {MAX_KEYS_SIDE} colours")
     keys = tuple(tuple(_colour(c, f"{where}.keys[{j}][{i}]") for i, c in enumerate(r)) for j, r in enumerate(rows))
-    res = o.get("resolution", KEYS_RESOLUTION)
+    res = _whole(o.get("resolution", KEYS_RESOLUTION))
     if isinstance(res, bool) or not isinstance(res, int) or not 16 <= res <= 512:
         _fail(f"{where}.resolution", f"{res!r}: give an integer from 16 to 512")
     dabs = []
@@ -272,32 +287,6 @@ def _fields(obj) -> dict:
     return {k: getattr(obj, k) for k in obj.KEYS}
 
 
-def _depth(v, limit: int) -> int:
-    """Nesting depth of a parsed JSON value, stopping past ``limit`` (no recursion)."""
-    stack, deepest = [(v, 1)], 0
-    while stack:
-        x, d = stack.pop()
-        if isinstance(x, (dict, list)):
-            deepest = max(deepest, d)
-            if deepest > limit:
-                return deepest
-            stack.extend((c, d + 1) for c in (x.values() if isinstance(x, dict) else x))
-    return deepest
-
-
-def _no_duplicates(pairs):
-    out = {}
-    for k, v in pairs:
-        if k in out:
-            raise MicropatternsError(f"design: key \"{k}\" is given twice")
-        out[k] = v
-    return out
-
-
-def _no_constant(name):
-    raise MicropatternsError(f"design: {name} is not a number: give finite numbers")
-
-
 def parse_design(text, source: str = "design") -> Design:
     """Validate a design document (``str`` or ``bytes``, UTF-8 JSON).
 
@@ -311,16 +300,7 @@ def parse_design(text, source: str = "design") -> Design:
     raw = text if isinstance(text, bytes) else str(text).encode("utf-8")
     if len(raw) > MAX_DESIGN_BYTES:
         raise MicropatternsError(f"{source} is {len(raw):,} bytes: a design is at most {MAX_DESIGN_BYTES:,}")
-    try:
-        doc = json.loads(raw.decode("utf-8"), object_pairs_hook=_no_duplicates, parse_constant=_no_constant)
-    except MicropatternsError as e:     # a duplicate key, NaN (before ValueError: it is one)
-        raise MicropatternsError(f"{source}: {str(e).removeprefix('design: ')}") from None
-    except (UnicodeDecodeError, ValueError, RecursionError) as e:
-        why = e.msg if isinstance(e, json.JSONDecodeError) else type(e).__name__
-        raise MicropatternsError(f"{source} is not a JSON design ({why}): export one from the viewer or see "
-                                 "docs/guide.md") from None
-    if _depth(doc, MAX_DEPTH) > MAX_DEPTH:
-        raise MicropatternsError(f"{source} is nested more than {MAX_DEPTH} deep: it is not a design")
+    doc = strict_json(raw, source, "design", "export one from the viewer or see docs/guide.md", MAX_DEPTH)
     try:
         return _design(doc)
     except MicropatternsError as e:
@@ -331,12 +311,13 @@ def _design(doc) -> Design:
     o = _object(doc, "document", ("format", "version", "size", "seed", "noise", "colormap"))
     if o.get("format") != FORMAT:
         _fail("format", f"{o.get('format')!r}: a design names \"format\": \"{FORMAT}\"")
-    if o.get("version", VERSION) != VERSION or isinstance(o.get("version"), bool):
+    version = _whole(o.get("version", VERSION))
+    if version != VERSION or isinstance(version, bool) or not isinstance(version, int):
         _fail("version", f"{o.get('version')!r}: this micropatterns reads version {VERSION}")
-    size = o.get("size", 512)
-    if size not in SIZES or isinstance(size, bool):
+    size = _whole(o.get("size", 512))
+    if isinstance(size, bool) or not isinstance(size, int) or size not in SIZES:
         _fail("size", f"{size!r}: give one of {', '.join(map(str, SIZES))} (the examples' side in texels)")
-    seed = o.get("seed", 0)
+    seed = _whole(o.get("seed", 0))
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= SEED_MAX:
         _fail("seed", f"{seed!r}: give an integer from 0 to {SEED_MAX}")
     if "noise" not in o or "colormap" not in o:
@@ -396,10 +377,6 @@ def schema() -> dict:
 
 
 def load_design(path) -> Design:
-    """:func:`parse_design` of a file (read at most :data:`MAX_DESIGN_BYTES` + 1 bytes)."""
-    try:
-        with open(path, "rb") as f:
-            raw = f.read(MAX_DESIGN_BYTES + 1)
-    except OSError as e:
-        raise MicropatternsError(f"cannot read design {path}: {e.strerror or type(e).__name__}; check the path") from None
-    return parse_design(raw, str(path))
+    """:func:`parse_design` of a file: a regular file of at most :data:`MAX_DESIGN_BYTES`
+    (:func:`micropatterns.io.files.read_bounded`; a FIFO is refused, not waited on)."""
+    return parse_design(read_bounded(path, "a design JSON", MAX_DESIGN_BYTES), path_label(path))

@@ -18,13 +18,13 @@ estimate                 0.23 GB   0.34 GB    0.75 GB
 from __future__ import annotations
 
 import os
-import stat
 import warnings
 
 from PIL import Image
 
 from ..errors import MicropatternsError
-from .images import NPY_MAGIC, npy_header
+from .files import open_regular
+from .images import MAX_IMAGE_BYTES, NPY_MAGIC, npy_header
 from .pngdata import png_size
 
 #: Peak bytes per texel of each noise example while a pattern is built (measured: module table).
@@ -44,9 +44,8 @@ def header_size(path) -> tuple[int, int] | None:
     """(width, height) from the file's header (PNG, JPEG, ... or ``.npy``), nothing decoded;
     None when the header cannot be read (the loader then says why, in its own words)."""
     try:
-        if not stat.S_ISREG(os.stat(os.fspath(path)).st_mode):
-            return None     # a FIFO would block the open; the loader refuses it in one line
-        with open(os.fspath(path), "rb") as f:
+        # A FIFO, a directory or an oversized file: the loader refuses it in one line.
+        with open_regular(path, "an image file", MAX_IMAGE_BYTES) as f:
             if f.read(len(NPY_MAGIC)) == NPY_MAGIC:
                 f.seek(0)
                 shape = npy_header(f)[0]

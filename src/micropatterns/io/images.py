@@ -13,7 +13,10 @@ Conventions
   values: no ICC profile, ``gAMA`` chunk or EXIF orientation is applied (the
   authors' WebGL demo uploads the stored bytes the same way).
 * ``.npy`` files (recognised by their magic bytes, whatever the suffix) hold raw
-  float or integer arrays whose values are used as they are, not scaled.
+  float or integer arrays whose values are used as they are, not scaled (integers
+  must be exact in float64: within ±2⁵³); a bool array is refused (a mask has no scale).
+* Every file is opened by :func:`micropatterns.io.files.open_regular`: regular files
+  only, at most :data:`MAX_IMAGE_BYTES`.
 * Outputs are written atomically: to a temporary sibling first, then renamed over
   the target with :func:`os.replace`, so that a crash never leaves a partial file.
 """
@@ -31,12 +34,16 @@ from PIL import Image
 
 from micropatterns.errors import MicropatternsError
 
+from .files import one_line, open_regular, os_error, path_label
 from .pngdata import data_rows
 
 #: Largest width or height (pixels) accepted for any input image or noise example.
 MAX_SIDE = 8192
 #: Smallest side (pixels) of a noise example.
 MIN_SIDE = 4
+#: Bytes of an input image file at most: the ``.npy`` of a MAX_SIDE² four-channel float64
+#: image and its header (every other format of that size is smaller).
+MAX_IMAGE_BYTES = MAX_SIDE * MAX_SIDE * 4 * 8 + 2**20
 #: Rec. 709 luma weights (R, G, B), applied to the stored (gamma-encoded) values.
 LUMA_WEIGHTS = (0.2126, 0.7152, 0.0722)
 #: Channel names accepted by :func:`to_grey`.
@@ -50,24 +57,6 @@ NPY_MAGIC = b"\x93NUMPY"
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-def path_label(path: object) -> str:
-    """Return ``path`` as text fit for a one-line message (control chars escaped)."""
-    try:
-        text = os.fspath(path)  # type: ignore[arg-type]
-    except TypeError:
-        text = str(path)
-    if isinstance(text, bytes):
-        text = text.decode("utf-8", "backslashreplace")
-    if any(ord(ch) < 32 or ord(ch) == 127 for ch in text):
-        text = text.encode("unicode_escape").decode("ascii")
-    return text
-
-
-def one_line(text: object) -> str:
-    """Collapse any whitespace run (including newlines) in ``text`` to one space."""
-    return " ".join(str(text).split())
 
 
 #: Longest file name (one path component) in bytes: the usual file systems' NAME_MAX.
@@ -102,22 +91,6 @@ def shape_text(shape: tuple[int, ...]) -> str:
     return "x".join(str(s) for s in shape) or "a scalar"
 
 
-def _check_exists(path: Path, label: str) -> None:
-    if not path.exists():
-        raise MicropatternsError(f"{label} does not exist: check the path")
-    if path.is_dir():
-        raise MicropatternsError(f"{label} is a directory, not an image file: pass a file inside it")
-    if not path.is_file():
-        # A FIFO or a device would block the read (or never end): only regular files.
-        raise MicropatternsError(f"{label} is not a regular file (a FIFO, socket or device?): give an image file")
-
-
-def os_error(label: str, err: OSError, doing: str = "read") -> MicropatternsError:
-    """An OS error as one line: what could not be done to ``label``, why, and what to check."""
-    reason = err.strerror or one_line(err) or type(err).__name__
-    return MicropatternsError(f"cannot {doing} {label}: {reason}; check the path and its permissions")
-
-
 # --------------------------------------------------------------------------- reading
 
 
@@ -130,50 +103,67 @@ def npy_header(f) -> tuple[tuple[int, ...], bool, np.dtype]:
     return np.lib.format.read_array_header_2_0(f)
 
 
-def _read_npy(path: Path, label: str, max_side: int) -> np.ndarray:
-    """Read a ``.npy`` array as (H, W, C) float64, values unscaled."""
+#: Integers of a ``.npy`` file are used as they are; float64 holds them exactly up to 2⁵³.
+NPY_EXACT = 2**53
+
+
+def _npy_dtype_problem(dtype: np.dtype) -> str | None:
+    """Why a ``.npy`` of ``dtype`` is not an example (None: it is one): real integers and
+    floats only, and no bool (a mask of two levels has no scale to be a noise's values)."""
+    if dtype.hasobject or dtype.fields is not None or dtype.kind not in "biuf":
+        return "a .npy example must hold real integers or floats; convert it with arr.astype(float)"
+    if dtype.kind == "b":
+        return ("a .npy example holds numbers (used as they are), and a bool mask has no scale; "
+                "convert it with arr.astype(float) if its two levels are meant")
+    return None
+
+
+def _read_npy(f, label: str, max_side: int) -> np.ndarray:
+    """Read a ``.npy`` array from ``f`` (binary, at its start) as (H, W, C) float64, values
+    unscaled."""
     try:
-        with open(path, "rb") as f:
-            try:
-                shape, _fortran, dtype = npy_header(f)
-            except (ValueError, SyntaxError, TypeError, struct.error, EOFError) as e:
-                raise MicropatternsError(
-                    f"{label} is not a valid .npy file ({one_line(e)}): save it with numpy.save"
-                ) from None
-            if dtype.hasobject or dtype.kind not in "biuf" or dtype.fields is not None:
-                raise MicropatternsError(
-                    f"{label} holds dtype {dtype}: a .npy example must hold real integers "
-                    "or floats; convert it with arr.astype(float)"
-                )
-            if len(shape) not in (2, 3):
-                raise MicropatternsError(
-                    f"{label} holds an array of shape {tuple(shape)}: a .npy image must be "
-                    "2D (H, W) or 3D (H, W, C); reshape it before saving"
-                )
-            if len(shape) == 3 and not 1 <= shape[2] <= 4:
-                raise MicropatternsError(
-                    f"{label} holds an array of shape {tuple(shape)}: the last axis must have "
-                    "1 to 4 channels (grey, grey+alpha, RGB, RGBA); save one channel per file"
-                )
-            h, w = int(shape[0]), int(shape[1])
-            if h == 0 or w == 0:
-                raise MicropatternsError(f"{label} holds an empty {w}x{h} array: save a non-empty image")
-            if h > max_side or w > max_side:
-                raise MicropatternsError(
-                    f"{label} is {w}x{h}: images may be at most {max_side} pixels on a side; "
-                    "downscale it first"
-                )
-            f.seek(0)
-            try:
-                arr = np.load(f, allow_pickle=False)
-            except (ValueError, EOFError, OSError) as e:
-                raise MicropatternsError(
-                    f"{label} is a truncated or corrupt .npy file ({one_line(e)}): save it again"
-                ) from None
+        try:
+            shape, _fortran, dtype = npy_header(f)
+        except (ValueError, SyntaxError, TypeError, struct.error, EOFError) as e:
+            raise MicropatternsError(
+                f"{label} is not a valid .npy file ({one_line(e)}): save it with numpy.save"
+            ) from None
+        problem = _npy_dtype_problem(dtype)
+        if problem:
+            raise MicropatternsError(f"{label} holds dtype {dtype}: {problem}")
+        if len(shape) not in (2, 3):
+            raise MicropatternsError(
+                f"{label} holds an array of shape {tuple(shape)}: a .npy image must be "
+                "2D (H, W) or 3D (H, W, C); reshape it before saving"
+            )
+        if len(shape) == 3 and not 1 <= shape[2] <= 4:
+            raise MicropatternsError(
+                f"{label} holds an array of shape {tuple(shape)}: the last axis must have "
+                "1 to 4 channels (grey, grey+alpha, RGB, RGBA); save one channel per file"
+            )
+        h, w = int(shape[0]), int(shape[1])
+        if h == 0 or w == 0:
+            raise MicropatternsError(f"{label} holds an empty {w}x{h} array: save a non-empty image")
+        if h > max_side or w > max_side:
+            raise MicropatternsError(
+                f"{label} is {w}x{h}: images may be at most {max_side} pixels on a side; "
+                "downscale it first"
+            )
+        f.seek(0)
+        try:
+            arr = np.load(f, allow_pickle=False)
+        except (ValueError, EOFError, OSError) as e:
+            raise MicropatternsError(
+                f"{label} is a truncated or corrupt .npy file ({one_line(e)}): save it again"
+            ) from None
     except MicropatternsError:
         raise
     except OSError as e:
         raise os_error(label, e) from None
+    if arr.dtype.kind in "iu" and arr.size and max(abs(int(arr.min())), abs(int(arr.max()))) > NPY_EXACT:
+        raise MicropatternsError(
+            f"{label} holds integers past 2**53, which float64 cannot hold exactly: rescale it, "
+            "or save it as floats (arr.astype(float))")
     with np.errstate(all="ignore"):
         out = np.asarray(arr, dtype=np.float64)
     if out.ndim == 2:
@@ -278,19 +268,23 @@ def read_image(path: str | os.PathLike, *, max_side: int = MAX_SIDE) -> np.ndarr
     """
     p = as_path(path, "image path")
     label = path_label(path)
-    _check_exists(p, label)
-    try:
-        with open(p, "rb") as f:
+    with open_regular(p, "an image file", MAX_IMAGE_BYTES, label=label) as f:
+        try:
             head = f.read(len(NPY_MAGIC))
-    except OSError as e:
-        raise os_error(label, e) from None
-    if head == NPY_MAGIC:
-        return _read_npy(p, label, max_side)
-    if not head:
-        raise MicropatternsError(f"{label} is empty (0 bytes): it is not an image; save it again")
+            f.seek(0)
+        except OSError as e:
+            raise os_error(label, e) from None
+        if head == NPY_MAGIC:
+            return _read_npy(f, label, max_side)
+        if not head:
+            raise MicropatternsError(f"{label} is empty (0 bytes): it is not an image; save it again")
+        return _read_pillow(f, label, max_side)
 
+
+def _read_pillow(f, label: str, max_side: int) -> np.ndarray:
+    """:func:`read_image` of an open image file ``f`` that is not a ``.npy``."""
     try:
-        with open(p, "rb") as f, warnings.catch_warnings():
+        with warnings.catch_warnings():
             warnings.simplefilter("error", Image.DecompressionBombWarning)
             try:
                 im = Image.open(f, formats=_FORMATS)
