@@ -13,6 +13,7 @@ import numpy as np
 from ..core.colorfilter import SigmaAxis
 from ..core.settings import EstimatorSettings, HasEstimator
 from ..errors import MicropatternsError
+from ..io.files import read_bounded
 from .bake import FORMAT, MANIFEST, VERSION, sha256_hex
 from .encodings import TEXELS, decode_texels, decompress, stored_size
 from .ktx2 import read_ktx2
@@ -26,17 +27,17 @@ def _plain_name(label: str, name, what: str) -> str:
     return name
 
 
-def _read_error(path: Path, e: OSError) -> MicropatternsError:
-    return MicropatternsError(f"cannot read {path}: {e.strerror or type(e).__name__}; check its permissions")
+#: Bytes of one bake file at most: the float32 level 0 of an 8192² RGBA pyramid, uncompressed.
+MAX_BAKE_FILE_BYTES = 8192 * 8192 * 4 * 4 + 2**20
+#: Bytes of a manifest at most (a 2048² bake's is about 10 KB).
+MAX_MANIFEST_BYTES = 4 * 2**20
 
 
-def _read(path: Path) -> bytes:
-    try:
-        return path.read_bytes()
-    except FileNotFoundError:
-        raise MicropatternsError(f"{path} is missing: the bake is incomplete; bake again") from None
-    except OSError as e:
-        raise _read_error(path, e) from None
+def _read(path: Path, limit: int = MAX_BAKE_FILE_BYTES) -> bytes:
+    """A bake file's bytes through the one opener (a FIFO in a bake folder is refused)."""
+    if not path.exists() and not path.is_symlink():
+        raise MicropatternsError(f"{path} is missing: the bake is incomplete; bake again")
+    return read_bounded(path, "a file of a bake", limit)
 
 
 def load_bake(path, *, check_ktx2: bool = True):
@@ -71,9 +72,10 @@ def load_bake(path, *, check_ktx2: bool = True):
         raise MicropatternsError(f"{root} is not a directory: pass the directory 'micropatterns bake' wrote")
     if not mpath.is_file():
         raise MicropatternsError(f"{root} has no {MANIFEST}: it is not a bake; write one with 'micropatterns bake'")
+    raw = _read(mpath, MAX_MANIFEST_BYTES)
     try:
-        manifest = json.loads(mpath.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as e:
+        manifest = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError) as e:
         reason = getattr(e, "strerror", None) or " ".join(str(e).split()) or type(e).__name__
         raise MicropatternsError(f"{mpath} cannot be read as JSON ({reason}): bake again") from None
     except RecursionError:
@@ -165,14 +167,10 @@ def load_bake(path, *, check_ktx2: bool = True):
     if check_ktx2:
         for fname, info in (manifest.get("ktx2") or {}).items():
             fpath = root / _plain_name(label, fname, "KTX2 file")
-            try:
-                data = fpath.read_bytes()
-            except FileNotFoundError:
+            if not fpath.exists():
                 raise MicropatternsError(
-                    f"{fpath} is missing: the bake is incomplete (pass check_ktx2=False to read only the .bin files)"
-                ) from None
-            except OSError as e:
-                raise _read_error(fpath, e) from None
+                    f"{fpath} is missing: the bake is incomplete (pass check_ktx2=False to read only the .bin files)")
+            data = _read(fpath)
             if not isinstance(info, dict) or sha256_hex(data) != info.get("sha256"):
                 raise MicropatternsError(
                     f"{fpath} does not match its sha256 in the manifest: it was altered; bake again")

@@ -21,11 +21,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import MicropatternsError
+from ..io.files import read_bounded
 
 #: The environment variable naming the demo folder.
 DEMO_ENV = "MICROPATTERNS_AUTHORS_DEMO"
 #: Where the demo is looked for when neither an option nor the variable names it.
 DEFAULT_DEMO_DIR = Path(__file__).resolve().parents[3].parent / "shared" / "reference" / "authors-demo"
+#: Bytes of one of the authors' shader files at most (each is a few KB).
+MAX_SOURCE_BYTES = 2**20
 #: The demo files the baseline reads.
 DEMO_FILES = ("micro_patterns.frag", "mipmap_compact.frag", "gauss_blur.frag", "copy_tex.frag",
               "implicit_quad.vert")
@@ -137,8 +140,8 @@ def load_sources(directory=None, patches=PATCHES) -> dict[str, str]:
     out = {}
     for f in DEMO_FILES:
         try:
-            raw = (d / f).read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as e:
+            raw = read_bounded(d / f, "a shader source of the authors' demo", MAX_SOURCE_BYTES).decode("utf-8")
+        except UnicodeDecodeError as e:
             raise MicropatternsError(f"cannot read the authors' {d / f}: {e}") from None
         out[f] = apply_patches(f, raw, patches)
     return out
