@@ -14,9 +14,12 @@ import numpy as np
 from .core.colormap import PROFILES, Colormap, builtin
 from .core.example import SECOND_SEED, gabor_pair, spectral_noise
 from .core.field import NoiseField
+from .core.noise import check_seed
 from .core.pattern import Pattern
 from .core.settings import EstimatorSettings
 from .errors import MicropatternsError
+from .io.budget import estimated_peak_bytes
+from .io.images import MAX_SIDE
 from .procedural.gabor_pattern import GaborField, GaborPattern, preset_noise
 from .procedural.phasor import ROUTES, profile_colormap
 from .shading.lean import slope_pair
@@ -82,13 +85,22 @@ PRESETS: dict[str, Preset] = {p.name: p for p in [
 PRESET_NAMES = tuple(PRESETS)
 
 
+#: Smallest side of a preset's examples (its spectra need the room); the largest is MAX_SIDE.
+MIN_PRESET_SIZE = 16
+
+
 def preset_inputs(name: str, size: int = 512, seed: int = 0):
     """The examples ``[(size, size), ...]`` in [0, 1] and the colour map of a preset."""
     if name not in PRESETS:
         raise MicropatternsError(f"unknown preset {name!r}: choose one of {', '.join(PRESETS)}")
-    if size < 16 or size & (size - 1):
-        raise MicropatternsError(f"preset size {size} must be a power of two >= 16")
-    return PRESETS[name].make(size, seed)
+    if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < MIN_PRESET_SIZE \
+            or size & (size - 1):
+        raise MicropatternsError(f"preset size={size!r}: give a power of two from {MIN_PRESET_SIZE} to {MAX_SIDE}")
+    if size > MAX_SIDE:     # refused up front with its memory, not a bare MemoryError
+        raise MicropatternsError(
+            f"preset size={size}: its pattern needs about {estimated_peak_bytes([size * size] * 2) / 1e9:,.1f} GB; "
+            f"give a power of two from {MIN_PRESET_SIZE} to {MAX_SIDE}")
+    return PRESETS[name].make(int(size), check_seed(seed))
 
 
 def load_preset(name: str, size: int = 512, seed: int = 0, **pattern_kw):

@@ -133,13 +133,13 @@ def test_bad_palette_json(make_image, tmp_path, capsys):
 
 @pytest.mark.parametrize("args, needles", [
     (["--preset", "nope"], ["unknown preset 'nope'", "camo"]),
-    (["--preset", "camo", "--preset-size", "24"], ["preset size 24", "power of two"]),
+    (["--preset", "camo", "--preset-size", "24"], ["preset size=24", "power of two"]),
     (["--preset", "camo", "--preset-size", "16", "--size", "8", "--footprints", "1,16"],
      ["size 8", "largest footprint 16"]),
     (["--preset", "camo", "--preset-size", "16", "--size", "16", "--footprints", "1,3"],
      ["footprint 3"]),
     (["--preset", "camo", "--footprints", "1,x"], ["--footprints", "1,x"]),
-    (["--preset", "camo", "--size", "0"], ["--size", "at least 1"]),
+    (["--preset", "camo", "--size", "0"], ["--size", "from 1 to 65,536"]),
     (["--preset", "camo", "--probes", "-1"], ["--probes"]),
     (["--preset", "camo", "--moments", "median"], ["--moments", "median"]),
     (["--preset", "camo", "--channel", "r"], ["--preset", "--channel"]),

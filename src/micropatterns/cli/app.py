@@ -24,10 +24,12 @@ from ..experiments.demo import run_demo
 from ..experiments.evaluate import DEFAULT_FOOTPRINTS, check_footprints, run_evaluate, summary_table
 from ..gl.authors_source import DEMO_ENV, demo_dir
 from ..io.atomic import atomic_write_text, check_output_directory
+from ..io.budget import DEFAULT_MAX_MEMORY_GB, EVALUATE_BYTES_PER_PIXEL, MAX_REFERENCE_SAMPLES, check_evaluation
 from ..io.images import one_line
 from ..io.progress import stage
 from ..presets import PRESET_NAMES
 from .bake import add_bake_parser
+from .numbers import Ranged, ranged_help
 from .options import (
     PROG,
     Parser,
@@ -35,9 +37,9 @@ from .options import (
     add_force_argument,
     add_pattern_arguments,
     add_quiet_argument,
+    FOOTPRINT,
     footprint_list,
     pattern_from_args,
-    positive_int,
 )
 from .phasor import add_phasor_arguments, evaluate_command as evaluate_phasor, wants_phasor
 from .render import add_render_parser
@@ -68,6 +70,7 @@ def cmd_evaluate(args) -> None:
     if wants_phasor(args):
         return evaluate_phasor(args)
     fps = check_footprints(args.size, args.footprints)  # before the slow loading
+    check_evaluation(args.size, fps, args.spp, args.max_memory)     # priced before any work (issue 29)
     pattern, inputs, cmap_name = pattern_from_args(args, estimator_settings(
         args, REALTIME if args.realtime else EstimatorSettings()))
     baseline = AuthorsBaseline(args.noise, args.colormap, demo=args.authors_demo) if args.baseline else None
@@ -124,6 +127,11 @@ def cmd_bench(args) -> None:
 
 
 # ------------------------------------------------------------------------------ parser
+
+#: evaluate's documented ranges (--help, docs/cli.md); the pricing bounds the rest.
+EVALUATE_SIZE = Ranged(int, 1, 65536)
+SPP = Ranged(int, 1, 65536)
+MAX_MEMORY = Ranged(float, 0.1, 4096.0)
 
 #: Where ``bench --frontier`` writes its plot when --frontier-out is not given.
 FRONTIER_OUT = "out/bench/frontier.svg"
@@ -215,11 +223,18 @@ def build_parser() -> argparse.ArgumentParser:
     pa = add_pattern_arguments(ev, probes_default=None, probes_shown=f"{AUTO_PROBES}, automatic")
     ex = ev.add_argument_group("experiment")
     ex.add_argument("--footprints", type=footprint_list, default=DEFAULT_FOOTPRINTS, metavar="LIST",
-                    help="footprints in texels, comma-separated (default 1,2,4,...,128)")
-    ex.add_argument("--size", type=positive_int, default=1024, metavar="N",
-                    help="side of the evaluated region in texels, >= the largest footprint (default 1024)")
-    ex.add_argument("--spp", type=positive_int, default=None, metavar="N",
-                    help="reference samples per pixel (default: 64 to 4096, growing with the footprint)")
+                    help=ranged_help("footprints in texels, comma-separated (default 1,2,4,...,128); each",
+                                     FOOTPRINT))
+    ex.add_argument("--size", type=EVALUATE_SIZE, default=1024, metavar="N",
+                    help=ranged_help("side of the evaluated region in texels, >= the largest footprint (default "
+                                     "1024)", EVALUATE_SIZE))
+    ex.add_argument("--spp", type=SPP, default=None, metavar="N",
+                    help=ranged_help("reference samples per pixel (default: 64 to 4096, growing with the "
+                                     f"footprint; at most {MAX_REFERENCE_SAMPLES:,} samples in all)", SPP))
+    ex.add_argument("--max-memory", type=MAX_MEMORY, default=DEFAULT_MAX_MEMORY_GB, metavar="GB",
+                    help=ranged_help(f"refuse an evaluation whose pixels need more than GB gigabytes, priced before "
+                                     f"any work at {EVALUATE_BYTES_PER_PIXEL} bytes per pixel of the smallest "
+                                     f"footprint (default {DEFAULT_MAX_MEMORY_GB:g})", MAX_MEMORY))
     pa.add_argument("--realtime", action="store_true",
                     help="evaluate exactly the GPU default estimator on the CPU path (micropatterns.core."
                          f"settings.REALTIME: probes {REALTIME.probes}, aniso {REALTIME.max_aniso}, "

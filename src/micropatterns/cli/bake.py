@@ -19,6 +19,8 @@ from ..export.encodings import (
     FORMATS,
     FULL,
     MOMENT_TEXELS,
+    TABLE_FIRST_RANGE,
+    TABLE_KEEP_RANGE,
     TABLE_TEXELS,
     WEB,
     BakeSettings,
@@ -34,10 +36,15 @@ from .options import (
     add_force_argument,
     add_pattern_arguments,
     add_quiet_argument,
+    ANISO,
     pattern_from_args,
-    positive_int,
 )
+from .numbers import Ranged, ranged_help
 from .settings import estimator_settings
+
+#: The documented ranges of --table-first and --table-keep (BakeSettings checks the same).
+TABLE_FIRST = Ranged(float, *TABLE_FIRST_RANGE)
+TABLE_KEEP = Ranged(float, *TABLE_KEEP_RANGE)
 
 
 _BAKE_EXAMPLES = f"""\
@@ -127,9 +134,10 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
                     "how to sample them and a table of their bytes on disk and on the GPU.",
         epilog=_BAKE_EXAMPLES, formatter_class=raw)
     add_pattern_arguments(ba, probes_default=None)
-    ba.add_argument("--aniso", type=positive_int, default=None, metavar="K",
-                    help="cap on anisotropic probes along the long footprint edge, baked into the "
-                         "include (default: the renderer's quality setting, micropatterns.core.settings.REALTIME)")
+    ba.add_argument("--aniso", type=ANISO, default=None, metavar="K",
+                    help=ranged_help("cap on anisotropic probes along the long footprint edge, baked into the "
+                                     "include (default: the renderer's quality setting, "
+                                     "micropatterns.core.settings.REALTIME)", ANISO))
     ba.add_argument("--dtype", choices=MOMENT_TEXELS, default=None,
                     help="storage of the float textures: the pyramids, and the table unless it is srgb8 "
                          "(default float16)")
@@ -140,13 +148,13 @@ def add_bake_parser(subparsers) -> argparse.ArgumentParser:
     ba.add_argument("--table", choices=TABLE_TEXELS, default=None,
                     help=f"storage of the colour table (default {DEFAULT.table}; srgb8: 4 bytes a texel, decoded "
                          "to linear by the GPU before filtering, coarser for smooth maps)")
-    ba.add_argument("--table-first", type=float, default=None, metavar="S",
-                    help=f"sigma of the table's first blurred copy, in colour-map texels (default "
-                         f"{DEFAULT.table_first:g}: two full-size copies per axis fewer than the renderer's "
-                         f"{DEFAULT_FIRST:g})")
-    ba.add_argument("--table-keep", type=float, default=None, metavar="K",
-                    help=f"about K texels per sigma kept by the table's blurred copies (default {DEFAULT_KEEP:g}, "
-                         "as the renderer's)")
+    ba.add_argument("--table-first", type=TABLE_FIRST, default=None, metavar="S",
+                    help=ranged_help(f"sigma of the table's first blurred copy, in colour-map texels (default "
+                                     f"{DEFAULT.table_first:g}: two full-size copies per axis fewer than the "
+                                     f"renderer's {DEFAULT_FIRST:g})", TABLE_FIRST))
+    ba.add_argument("--table-keep", type=TABLE_KEEP, default=None, metavar="K",
+                    help=ranged_help(f"about K texels per sigma kept by the table's blurred copies (default "
+                                     f"{DEFAULT_KEEP:g}, as the renderer's)", TABLE_KEEP))
     ba.add_argument("--no-compress", action="store_true",
                     help="store the texels as they are (default: Zstandard for KTX2; .bin files in byte planes, then zlib)")
     ba.add_argument("--covariance", choices=COVARIANCE, default=None,

@@ -11,13 +11,14 @@ from ..core.field import NoiseField
 from ..core.moments import FORMS
 from ..core.noise import SEED_MAX
 from ..core.pattern import Pattern
-from ..core.settings import EstimatorSettings
+from ..core.settings import MAX_ANISO, MAX_PROBES, EstimatorSettings
 from ..design.build import design_pattern, input_names
 from ..design.spec import load_design
 from ..errors import MicropatternsError, UsageError
 from ..io.budget import BASE_BYTES, BYTES_PER_TEXEL, DEFAULT_MAX_PIXELS, check_inputs, check_preset_side
-from ..io.images import CHANNELS, as_path
-from ..presets import PRESET_NAMES, load_preset
+from ..io.images import CHANNELS, MAX_SIDE, MIN_SIDE, as_path
+from ..presets import MIN_PRESET_SIZE, PRESET_NAMES, load_preset
+from .numbers import Ranged, ranged_help
 from .phasor import load_pattern as load_phasor, wants_phasor
 from .settings import estimator_settings
 
@@ -50,13 +51,12 @@ def int_at_least(low: int, what: str):
 positive_int = int_at_least(1, "at least 1")
 
 
-def _seed(text: str) -> int:
-    """A seed in core.noise's range (the tiling hash keeps 32 bits, numpy takes no negative one)."""
-    v = int_at_least(0, f"a seed from 0 to {SEED_MAX}")(text)
-    if v > SEED_MAX:
-        raise argparse.ArgumentTypeError(f"{v} must be a seed from 0 to {SEED_MAX}")
-    return v
-_count = int_at_least(0, "0 (automatic) or more")
+#: The documented ranges of the pattern options (--help and docs/cli.md print them).
+SEED = Ranged(int, 0, SEED_MAX)
+PRESET_SIDE = Ranged(int, MIN_PRESET_SIZE, MAX_SIDE)
+MAX_PIXELS = Ranged(int, MIN_SIDE * MIN_SIDE, MAX_SIDE * MAX_SIDE)
+PROBES = Ranged(int, 0, MAX_PROBES)
+ANISO = Ranged(int, 1, MAX_ANISO)
 
 
 def positive_float(text: str) -> float:
@@ -70,15 +70,19 @@ def positive_float(text: str) -> float:
     return v
 
 
+#: Each footprint of evaluate's --footprints (texels per pixel side).
+FOOTPRINT = Ranged(int, 1, 65536)
+
+
 def footprint_list(text: str) -> tuple[int, ...]:
-    """An argparse type: comma-separated footprints of at least 1 texel (``1,4,16``)."""
-    try:
-        fps = tuple(int(t) for t in text.split(",") if t.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of integers, e.g. 1,4,16") from None
-    if not fps or min(fps) < 1:
+    """An argparse type: comma-separated footprints (``1,4,16``), each in :data:`FOOTPRINT`."""
+    parts = [t for t in text.split(",") if t.strip()]
+    if not parts:
         raise argparse.ArgumentTypeError(f"{text!r} must list positive integers, e.g. 1,4,16")
-    return fps
+    try:
+        return tuple(FOOTPRINT(t) for t in parts)
+    except argparse.ArgumentTypeError as e:
+        raise argparse.ArgumentTypeError(f"{text!r}: {e}") from None
 
 
 def output_file(fmt: str, suffix: str):
@@ -114,26 +118,27 @@ def add_pattern_arguments(parser, *, probes_default=AUTO_PROBES, colour_filter: 
     src.add_argument("--design", metavar="FILE",
                      help="a design JSON (the viewer's 'download design'; format in docs/guide.md): its noises, "
                           "colour map and seed")
-    src.add_argument("--preset-size", type=positive_int, default=PRESET_SIZE, metavar="N",
-                     help=f"side of the preset's generated examples (default {PRESET_SIZE})")
+    src.add_argument("--preset-size", type=PRESET_SIDE, default=PRESET_SIZE, metavar="N",
+                     help=ranged_help(f"side of the preset's generated examples, a power of two (default "
+                                      f"{PRESET_SIZE})", PRESET_SIDE))
     src.add_argument("--channel", choices=CHANNELS, default=None,
                      help="channel of colour noise images to use (default luma; files only)")
     src.add_argument("--resize", action="store_true",
                      help="resample non-square or non-power-of-two noise images (files only)")
-    src.add_argument("--max-pixels", type=positive_int, default=DEFAULT_MAX_PIXELS, metavar="N",
-                     help=f"refuse an input image (or --preset-size squared) of more than N pixels, read from "
+    src.add_argument("--max-pixels", type=MAX_PIXELS, default=DEFAULT_MAX_PIXELS, metavar="N",
+                     help=f"{MAX_PIXELS.text}: refuse an input image (or --preset-size squared) of more than N pixels, read from "
                           f"its header before decoding (default {DEFAULT_MAX_PIXELS:,} = 4096²); building a "
                           f"pattern needs about {BASE_BYTES / 1e9:.1f} GB + {BYTES_PER_TEXEL} bytes per noise "
                           "texel (0.74 GB for a pair of 2048² noises)")
     pa = parser.add_argument_group("pattern")
-    pa.add_argument("--seed", type=_seed, default=0, help="tiling, preset and reference seed (default 0)")
+    pa.add_argument("--seed", type=SEED, default=0, help=ranged_help("tiling, preset and reference seed (default 0)", SEED))
     pa.add_argument("--no-gaussianize", action="store_true",
                     help="use the examples as they are instead of Gaussianising them")
     pa.add_argument("--moments", choices=FORMS, default="centred", help="moment storage form (default centred)")
     shown = probes_shown or ("the renderer's quality setting" if probes_default is None else probes_default)
-    pa.add_argument("--probes", type=_count, default=probes_default, metavar="K",
-                    help=f"estimator probes per footprint side, 0 = automatic, 1 = the paper's estimator "
-                         f"(default {shown})")
+    pa.add_argument("--probes", type=PROBES, default=probes_default, metavar="K",
+                    help=ranged_help(f"estimator probes per footprint side, 0 = automatic, 1 = the paper's estimator "
+                                     f"(default {shown})", PROBES))
     if colour_filter:
         pa.add_argument("--colour-filter", choices=FILTERS, default="diagonal",
                         help="colour filter S(mu, Sigma): diagonal uses the variances only, correlated the full "

@@ -20,6 +20,7 @@ import numpy as np
 from scipy.special import ndtri
 
 from ..errors import MicropatternsError
+from ..io.images import MAX_SIDE, MIN_SIDE
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,32 @@ def gaussianize(example: np.ndarray) -> tuple[np.ndarray, GaussianTransform]:
 
 # --------------------------------------------------------------------------- generated
 
+#: Bytes per texel a generated example needs while it is made (complex spectrum, phases, grids).
+GENERATOR_BYTES_PER_TEXEL = 96
+
+
+def check_generator(size, **numbers) -> int:
+    """``size`` as an int from :data:`MIN_SIDE` to :data:`MAX_SIDE` (a bigger one refused
+    with the memory it would need, not a bare MemoryError), and each of ``numbers``
+    (``name=(value, lo, hi, lo_open)``) a finite real in its range: a
+    :class:`MicropatternsError` naming the argument otherwise."""
+    if isinstance(size, bool) or not isinstance(size, (int, np.integer)):
+        raise MicropatternsError(f"size={size!r}: give an integer from {MIN_SIDE} to {MAX_SIDE}")
+    size = int(size)
+    if size > MAX_SIDE:
+        raise MicropatternsError(f"size={size}: a {size}x{size} example needs about "
+                                 f"{GENERATOR_BYTES_PER_TEXEL * size * size / 1e9:,.1f} GB to make; give a size "
+                                 f"from {MIN_SIDE} to {MAX_SIDE}")
+    if size < MIN_SIDE:
+        raise MicropatternsError(f"size={size}: give an integer from {MIN_SIDE} to {MAX_SIDE}")
+    for name, (v, lo, hi, lo_open) in numbers.items():
+        ok = isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+        if not ok or not np.isfinite(v) or v > hi or (v <= lo if lo_open else v < lo):
+            raise MicropatternsError(f"{name}={v!r}: give a finite number {'above' if lo_open else 'from'} "
+                                     f"{lo:g}{'' if hi == np.inf else f' up to {hi:g}'}")
+    return size
+
+
 def _frequencies(size: int):
     """Frequency grid in cycles per example period, ``(size, size)`` each, FFT order."""
     f = np.fft.fftfreq(size, d=1.0 / size)
@@ -82,7 +109,11 @@ def _frequencies(size: int):
 def to_unit_range(g: np.ndarray) -> np.ndarray:
     """A Gaussian field ``(H, W)`` as an 8-bit-like image: standardised, then mean 0.5 and
     standard deviation 1/6, clipped to [0, 1] (±3σ)."""
-    g = (g - g.mean()) / g.std()
+    sd = g.std()
+    if not (np.isfinite(sd) and sd > 0):     # NaN arrays and RuntimeWarnings otherwise
+        raise MicropatternsError("the noise's spectrum holds no energy on this grid (a band past the grid's "
+                                 "frequencies, or too narrow to reach one): move frequency or widen bandwidth")
+    g = (g - g.mean()) / sd
     return np.clip(0.5 + g / 6.0, 0.0, 1.0)
 
 
@@ -122,6 +153,10 @@ def spectral_gaussian(size: int = 256, *, kind: str = "bandpass", frequency: flo
     """The Gaussian field behind :func:`spectral_noise` (same parameters), before
     :func:`to_unit_range`: ``(size, size)`` float64, mean 0, unnormalised variance; for
     callers that combine fields in Gaussian units (a design's correlated noises)."""
+    inf = np.inf
+    size = check_generator(size, frequency=(frequency, 0.0, inf, True), bandwidth=(bandwidth, 0.0, inf, True),
+                           angle=(angle, -inf, inf, False), anisotropy=(anisotropy, 0.0, inf, False),
+                           beta=(beta, -inf, inf, False))
     fx, fy = _frequencies(size)
     r = np.hypot(fx, fy)
     if kind == "bandpass":
@@ -159,6 +194,9 @@ def gabor_pair(
     -------
     re, im : (size, size) float64 in [0, 1] each, same normalisation as :func:`spectral_noise`
     """
+    inf = np.inf
+    size = check_generator(size, frequency=(frequency, 0.0, inf, True), angle=(angle, -inf, inf, False),
+                           bandwidth=(bandwidth, 0.0, inf, True))
     fx, fy = _frequencies(size)
     cx, cy = frequency * np.cos(angle), frequency * np.sin(angle)
     amp = np.exp(-0.5 * ((fx - cx) ** 2 + (fy - cy) ** 2) / (bandwidth * frequency) ** 2)

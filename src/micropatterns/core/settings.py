@@ -39,6 +39,11 @@ def check_split(split) -> int:
     return v
 
 
+#: Probes per footprint side and the anisotropy cap at most (the CLI's --probes, --aniso).
+MAX_PROBES = 64
+MAX_ANISO = 64
+
+
 def check_probes(probes, max_aniso) -> tuple[int, int]:
     """``probes ≥ 0`` (0 = automatic) and ``max_aniso ≥ 1`` as ints."""
     for name, v in (("probes", probes), ("max_aniso", max_aniso)):
@@ -47,9 +52,9 @@ def check_probes(probes, max_aniso) -> tuple[int, int]:
                 or not np.isfinite(v) or v != int(v):
             raise MicropatternsError(f"{name}={v!r}: must be an integer")
     p, a = int(probes), int(max_aniso)
-    if p < 0 or p > 64 or a < 1 or a > 64:
+    if p < 0 or p > MAX_PROBES or a < 1 or a > MAX_ANISO:
         raise MicropatternsError(
-            f"probes={p}, max_aniso={a}: probes must be 0 (automatic) to 64 and max_aniso 1 to 64"
+            f"probes={p}, max_aniso={a}: probes must be 0 (automatic) to {MAX_PROBES} and max_aniso 1 to {MAX_ANISO}"
         )
     return p, a
 

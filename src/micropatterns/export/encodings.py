@@ -61,6 +61,13 @@ ZLIB_LEVEL = 6
 ZSTD_LEVEL = 9
 
 
+#: The ranges of ``table_first`` (σ of the first blurred copy, map texels) and ``table_keep``
+#: (texels kept per σ): a first σ of 1e-300 made a ladder of a thousand full-size copies
+#: (4.4 GB); past these the table gains nothing a σ ladder can show.
+TABLE_FIRST_RANGE = (0.25, 64.0)
+TABLE_KEEP_RANGE = (0.5, 16.0)
+
+
 @dataclass(frozen=True)
 class BakeSettings:
     """What a bake holds, validated.
@@ -112,9 +119,11 @@ class BakeSettings:
             raise MicropatternsError(f"mantissa bits {self.mantissa_bits!r}: use an integer from 1 to 10")
         if self.mantissa_bits != 10 and self.moments != "float16":
             raise MicropatternsError("fewer mantissa bits apply to float16 moments only: drop them or use float16")
-        for what, v in (("first sigma", self.table_first), ("keep", self.table_keep)):
-            if v is not None and not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-                raise MicropatternsError(f"table {what} {v!r}: use a positive number")
+        for what, v, (lo, hi) in (("first sigma", self.table_first, TABLE_FIRST_RANGE),
+                                  ("keep", self.table_keep, TABLE_KEEP_RANGE)):
+            if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool)
+                                      and np.isfinite(v) and lo <= v <= hi):
+                raise MicropatternsError(f"table {what} {v!r}: use a number from {lo:g} to {hi:g}")
         if self.covariance not in COVARIANCE:
             raise MicropatternsError(f"covariance {self.covariance!r}: use auto or always")
 

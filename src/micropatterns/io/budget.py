@@ -92,3 +92,49 @@ def check_preset_side(side: int, max_pixels: int, *, option: str = "--max-pixels
         raise MicropatternsError(
             f"{what} {side} makes {side * side:,}-pixel examples, more than {option} {max_pixels:,}; "
             f"building them needs about {peak / 1e9:.1f} GB: make them smaller, or raise {option}")
+
+
+# ------------------------------------------------------------------------------ evaluate
+
+#: Peak bytes per pixel of ``evaluate`` at its smallest footprint: the reference, the moments
+#: and the seven colour images of a footprint are held at once (measured on this project's
+#: 2-core container: preset camo at 64², --spp 4, 256² pixels 0.38 GB, 512² 0.74 GB).
+EVALUATE_BYTES_PER_PIXEL = 1900
+#: ``evaluate --max-memory``'s default, in GB: the default run (1024², footprint 1) needs 2.3.
+DEFAULT_MAX_MEMORY_GB = 4.0
+#: Reference samples of one ``evaluate`` at most: about 30 times the default run's 1.4e8
+#: (hours on two cores past it).
+MAX_REFERENCE_SAMPLES = 2**32
+
+
+def reference_strata(footprint: int, spp: int | None) -> int:
+    """``n`` of the reference's ``n × n`` samples per pixel at ``footprint`` texels:
+    :func:`micropatterns.core.reference.strata` of a square footprint, priced without it."""
+    if spp is None:
+        return min(max(4 * int(footprint), 8), 64)
+    return max(1, round(spp ** 0.5))
+
+
+def check_evaluation(size: int, footprints, spp: int | None, max_gb: float,
+                     *, option: str = "--max-memory") -> None:
+    """Refuse an evaluation whose pixels would not fit ``max_gb`` GB, or whose reference
+    would take more than :data:`MAX_REFERENCE_SAMPLES` samples, before any work.
+
+    Raises
+    ------
+    MicropatternsError
+        One line: the pixels or samples, what they cost, and the options that lower it.
+    """
+    fps = sorted({int(f) for f in footprints})
+    pixels = (int(size) // fps[0]) ** 2
+    need = BASE_BYTES + EVALUATE_BYTES_PER_PIXEL * pixels
+    if need > max_gb * 1e9:
+        raise MicropatternsError(
+            f"--size {size} at footprint {fps[0]} is {pixels:,} pixels, about {need / 1e9:,.1f} GB, more than "
+            f"{option} {max_gb:g} GB: lower --size, drop the small footprints, or raise {option} if the "
+            "machine has the memory")
+    samples = sum((int(size) // f) ** 2 * reference_strata(f, spp) ** 2 for f in fps)
+    if samples > MAX_REFERENCE_SAMPLES:
+        raise MicropatternsError(
+            f"the reference would take {samples:,} samples, more than {MAX_REFERENCE_SAMPLES:,} (about 30 times "
+            "the default run): lower --spp or --size, or drop the small footprints")
