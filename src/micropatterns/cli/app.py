@@ -23,7 +23,7 @@ from ..experiments.authors import AuthorsBaseline, summary_text as authors_summa
 from ..experiments.demo import run_demo
 from ..experiments.evaluate import DEFAULT_FOOTPRINTS, check_footprints, run_evaluate, summary_table
 from ..gl.authors_source import DEMO_ENV, demo_dir
-from ..io.atomic import atomic_write_text, check_output_directory
+from ..io.atomic import atomic_write_text, check_output_directory, check_output_file
 from ..io.budget import DEFAULT_MAX_MEMORY_GB, EVALUATE_BYTES_PER_PIXEL, MAX_REFERENCE_SAMPLES, check_evaluation
 from ..io.images import one_line
 from ..io.progress import stage
@@ -106,6 +106,11 @@ def cmd_bench(args) -> None:
         raise UsageError("--frontier-out names the file of --frontier: add --frontier")
     if args.frontier_out is None:
         args.frontier_out = FRONTIER_OUT
+    # Before the benchmark runs (minutes): an output that is a folder, or a file it would replace.
+    for option, path, given in (("--json", args.json, args.json is not None),
+                                ("--frontier-out", args.frontier_out, args.frontier)):
+        if given:
+            check_output_file(path, option, force=args.force)
     if getattr(args, "phasor", False):
         if args.backend != "gpu":
             raise UsageError("bench --phasor times the GLSL procedural route: add --backend gpu")
@@ -288,6 +293,9 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--authors-demo", metavar="DIR", default=None,
                     help=f"with --backend gpu: folder of the authors' demo shaders, timed next to ours (default "
                          f"${DEMO_ENV}, else ../shared/reference/authors-demo; absent: their rows are skipped)")
+    be.add_argument("--force", action="store_true",
+                    help="replace an existing --json or --frontier-out file (without it such a file is refused "
+                         "before the benchmark runs)")
     add_quiet_argument(be)
     be.set_defaults(run=cmd_bench)
     add_bake_parser(sub)
@@ -302,6 +310,9 @@ def _error(message: str) -> int:
 
 
 def _terminate(signum, frame):
+    # A second SIGTERM while the first unwinds would interrupt the cleanup itself (a
+    # traceback and exit -2, issue 29): the rest of this run ignores it; main restores it.
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     raise KeyboardInterrupt
 
 

@@ -37,15 +37,26 @@ PALETTE_FIELDS = ("keys", "smooth")
 PALETTE_DEPTH = 4
 
 
+def _finite(c, name: str) -> np.ndarray:
+    """``c`` as float64, or one error naming ``name``: NaN came back as NaN (issue 29)."""
+    try:
+        a = np.asarray(c, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise MicropatternsError(f"{name}: {c!r} is not an array of numbers") from None
+    if not np.all(np.isfinite(a)):
+        raise MicropatternsError(f"{name}: the colours hold NaN or inf: give finite values")
+    return a
+
+
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
     """IEC 61966-2-1 decoding, elementwise, ``[0, 1] -> [0, 1]``."""
-    c = np.asarray(c, dtype=np.float64)
+    c = _finite(c, "srgb_to_linear")
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 def linear_to_srgb(c: np.ndarray) -> np.ndarray:
     """IEC 61966-2-1 encoding, elementwise; input is clipped to ``[0, 1]`` first."""
-    c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
+    c = np.clip(_finite(c, "linear_to_srgb"), 0.0, 1.0)
     return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1 / 2.4) - 0.055)
 
 

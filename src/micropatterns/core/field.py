@@ -114,6 +114,8 @@ class NoiseField:
 
         if isinstance(arrays, np.ndarray) and arrays.ndim == 2:
             arrays = [arrays]
+        if not isinstance(arrays, (list, tuple, np.ndarray)):
+            raise MicropatternsError(f"arrays={arrays!r:.60}: give a 2D array or a list of 1 to 4 of them")
         arrays = list(arrays)
         if not 1 <= len(arrays) <= 4:
             raise MicropatternsError(f"a field takes 1 to 4 examples, not {len(arrays)}")

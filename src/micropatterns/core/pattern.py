@@ -99,6 +99,15 @@ class Pattern(HasEstimator):
         """
         name = self.colour_filter if colour_filter is None else check_filter(colour_filter)
         mean, cov = np.asarray(mean, np.float64), np.asarray(cov, np.float64)
+        k = self.field.k
+        try:
+            ok = mean.ndim >= 1 and mean.shape[-1] == k and cov.shape[-2:] == (k, k) \
+                and np.broadcast_shapes(mean.shape[:-1], cov.shape[:-2]) is not None
+        except ValueError:      # leading shapes that do not broadcast
+            ok = False
+        if not ok:
+            raise MicropatternsError(f"colour_of_moments: mean {mean.shape} and cov {cov.shape} must be (..., {k}) "
+                                     f"and (..., {k}, {k}) for this {k}-noise pattern")
         if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))):
             raise MicropatternsError("colour_of_moments: mean or cov holds NaN or inf: give finite moments")
         # Not chunked through map_points: it may run inside the pool already (the mixture

@@ -55,7 +55,7 @@ def strata(dx: np.ndarray, dy: np.ndarray, side: int, spp: int | None = None) ->
     if isinstance(spp, bool) or not isinstance(spp, (int, np.integer)) or spp < 1:
         raise MicropatternsError(f"spp={spp!r}: give a positive integer number of samples per pixel")
     n = max(1, int(round(np.sqrt(spp))))
-    if n > 256:
+    if spp > 65536 or n > 256:  # the bound as documented, not after rounding (65537 passed)
         raise MicropatternsError(f"spp {spp} is too many: at most 65536 samples per pixel")
     return n
 

@@ -116,6 +116,18 @@ MARKER = ".micropatterns-output.json"
 _MARKER_MAX_BYTES = 1 << 20
 
 
+def check_output_file(path: str | os.PathLike, option: str, *, force: bool = False) -> None:
+    """Before the work: refuse an output file ``path`` that is a directory, or that exists and
+    ``force`` is not given (a file is not marked like a folder, so the program cannot tell
+    it wrote it: it never replaces one unasked)."""
+    p = as_path(path, "output path")
+    label = path_label(path)
+    if p.is_dir():
+        raise MicropatternsError(f"{option} {label} is a directory: give a file name")
+    if (p.exists() or p.is_symlink()) and not force:
+        raise MicropatternsError(f"{option} {label} exists: choose another name, or add --force to replace it")
+
+
 def _read_marker(directory: Path) -> dict | None:
     """The marker of ``directory``, or None when it has none or an unreadable one."""
     try:
