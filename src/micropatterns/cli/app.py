@@ -311,7 +311,7 @@ def _error(message: str) -> int:
 
 def _terminate(signum, frame):
     # A second SIGTERM while the first unwinds would interrupt the cleanup itself (a
-    # traceback and exit -2, issue 29): the rest of this run ignores it; main restores it.
+    # traceback and exit -2, issue 29): the rest of this run ignores it.
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     raise KeyboardInterrupt
 
@@ -332,7 +332,9 @@ def main(argv=None) -> int:
     try:
         return _main(argv)
     finally:
-        if previous is not None:
+        # After a SIGTERM the handler is SIG_IGN and stays so: a second TERM arriving after
+        # the cleanup, before the process exits, would otherwise kill it (exit -15).
+        if previous is not None and signal.getsignal(signal.SIGTERM) is _terminate:
             signal.signal(signal.SIGTERM, previous)
 
 

@@ -49,8 +49,9 @@ def _finite(c, name: str) -> np.ndarray:
 
 
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
-    """IEC 61966-2-1 decoding, elementwise, ``[0, 1] -> [0, 1]``."""
-    c = _finite(c, "srgb_to_linear")
+    """IEC 61966-2-1 decoding, elementwise; input is clipped to ``[0, 1]`` first (as
+    :func:`linear_to_srgb`'s: a negative value's power warned, a huge one overflowed)."""
+    c = np.clip(_finite(c, "srgb_to_linear"), 0.0, 1.0)
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 

@@ -28,6 +28,7 @@ from ..export.bake import MANIFEST, write_bake
 from ..export.encodings import DEFAULT
 from ..export.load import load_bake
 from ..io.atomic import atomic_directory, pid_alive, remove_if_orphaned
+from ..io.pngdata import png_size
 from ..presets import PRESETS, preset_inputs, preset_pattern
 from .progress import BakeProgress
 
@@ -474,16 +475,26 @@ class Cache:
 
 def check_pixels(data, name: str, role: str) -> None:
     """Refuse an image of more than :data:`MAX_UPLOAD_PIXELS` from its header, undecoded."""
+    if isinstance(data, Path):
+        with open(data, "rb") as f:     # the staging folder's own file
+            head = f.read(24)
+    else:
+        head = bytes(data[:24])
+    size = png_size(head)   # a PNG's size from its header: Pillow's bomb check would hide it
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")     # a bomb warning: the size below says it
-            with Image.open(data if isinstance(data, Path) else io.BytesIO(data)) as im:
-                w, h = im.size
+        if size is None:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")     # a bomb warning: the size below says it
+                with Image.open(data if isinstance(data, Path) else io.BytesIO(data)) as im:
+                    size = im.size
+    except Image.DecompressionBombError:    # far past the bound (the loader said "at most 8192x8192")
+        size = None
     except Exception:   # not decodable: the loader says why, in its own words
         return
-    if w * h > MAX_UPLOAD_PIXELS:
+    if size is None or size[0] * size[1] > MAX_UPLOAD_PIXELS:
         side = int(MAX_UPLOAD_PIXELS ** 0.5)
-        raise ViewerError(f"{name} ({role}) is {w}x{h}: the viewer takes images of at most {side}x{side} "
+        what = "over Pillow's decompression-bomb limit" if size is None else f"{size[0]}x{size[1]}"
+        raise ViewerError(f"{name} ({role}) is {what}: the viewer takes images of at most {side}x{side} "
                           "pixels; resize it, or bake it with micropatterns bake and view the bake",
                           HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
 
