@@ -158,6 +158,19 @@ def test_17_bench_checks_its_outputs_before_it_runs(tmp_path, capsys, monkeypatc
     assert (tmp_path / "b.json").read_text() == "mine"
 
 
+def test_17_the_first_sigterm_disarms_the_second():
+    """The race of the issue's reproduction, made deterministic: once the first TERM has
+    become an interrupt, a second one is ignored (on main the handler stayed armed, so a
+    TERM during the cleanup raised inside it: a traceback and exit -2)."""
+    previous = signal.signal(signal.SIGTERM, cli._terminate)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            cli._terminate(signal.SIGTERM, None)
+        assert signal.getsignal(signal.SIGTERM) == signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def test_17_a_second_sigterm_is_no_traceback(tmp_path):
     """Main printed a traceback and exited -2 when the second TERM hit the first's cleanup."""
     proc = subprocess.Popen([sys.executable, "-m", "micropatterns.cli", "bake", "--preset", "camo",
