@@ -280,3 +280,54 @@ def test_colour_of_moments_still_broadcasts():
     p = mp.load_preset("camo", 16)
     assert isinstance(p, Pattern)
     assert p.colour_of_moments(np.zeros((3, 2)), np.eye(2) * 0.1).shape == (3, 3)
+
+
+@pytest.mark.parametrize("side", [60000, 65000])
+def test_17_a_huge_upload_names_the_viewers_bound(side):
+    """Main: Pillow's bomb error hid the header's size, so the loader answered "at most
+    8192x8192"; the bound is the viewer's 2048²."""
+    import io as _io
+
+    from PIL import Image
+    from conftest import patch_png_size
+
+    from micropatterns.viewer.cache import check_pixels
+
+    buf = _io.BytesIO()
+    Image.new("L", (4, 4)).save(buf, format="PNG")
+    with pytest.raises(MicropatternsError, match=f"{side}x{side}: the viewer takes images of at most 2048x2048"):
+        check_pixels(patch_png_size(buf.getvalue(), side, side), "n.png", "noise")
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.one_of(st.floats(), st.integers(-3, 3), st.booleans()),
+                          st.sampled_from(["#000000", "#ffffff", [0.5, 0.5, 0.5], [2, 0, 0], "red"])),
+                max_size=5),
+       st.one_of(st.integers(-2, 70000), st.floats(), st.booleans()), st.booleans())
+def test_fuzz_palettes_give_a_map_or_one_error(keys, resolution, smooth):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            cm = Colormap.from_palette([list(k) for k in keys], resolution=resolution, smooth=smooth)
+        except MicropatternsError as e:
+            assert "\n" not in str(e)
+            return
+    assert np.all(np.isfinite(cm.texels))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.one_of(st.integers(-2**40, 2**40), st.floats(), st.booleans(), st.none()),
+       st.one_of(st.integers(-5, 2**33), st.floats(), st.none()))
+def test_fuzz_load_preset_sizes_and_seeds(size, seed):
+    """Sizes past 64 are refused or, when in range, swapped for 16 (the fuzz is about the
+    checks, not about making big patterns)."""
+    if isinstance(size, int) and not isinstance(size, bool) and 16 < size <= 8192 and not size & (size - 1):
+        size = 16
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            p = mp.load_preset("green", size, seed)
+        except MicropatternsError as e:
+            assert "\n" not in str(e)
+            return
+    assert p.field.side == 16
