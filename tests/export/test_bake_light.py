@@ -199,7 +199,7 @@ def test_cli_formats_web_and_size_table(tmp_path, capsys):
     assert {p.suffix for p in (tmp_path / "k").iterdir() if not p.name.startswith(".")} == {".ktx2", ".json", ".glsl"}
     web = json.loads((tmp_path / "w" / "manifest.json").read_text())
     assert web["shaders"]["targets"] == ["es300"] and web["encodings"]["mantissa_bits"] == WEB.mantissa_bits
-    for bad, words in ((["--formats", "png"], "bake formats"), (["--table-first", "0"], "first sigma"),
+    for bad, words in ((["--formats", "png"], "bake formats"), (["--table-first", "0"], "--table-first: 0 is out of range"),
                        (["--web", "--full"], "not allowed with")):
         assert cli.main([*common, *bad, "-o", str(tmp_path / "x")]) == 2
         err = capsys.readouterr().err.strip().splitlines()
