@@ -270,7 +270,7 @@ def test_view_has_a_cache_size_option(capsys):
 
     assert build_parser().parse_args(["view", "--cache-size", "64"]).cache_size == 64
     assert cli.main(["view", "--cache-size", "0"]) == 2
-    assert "at least 16" in capsys.readouterr().err
+    assert "from 16 to 1,048,576" in capsys.readouterr().err
 
 
 def test_a_new_cache_sweeps_what_a_killed_server_left(tmp_path):

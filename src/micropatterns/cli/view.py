@@ -17,8 +17,13 @@ from ..errors import UsageError
 from ..viewer.cache import DEFAULT_CACHE_BYTES, Cache, default_cache_dir
 from ..viewer.designs import bake_design
 from ..viewer.server import ViewerServer
-from .options import PROG, add_pattern_arguments, add_quiet_argument, check_file_inputs, int_at_least
+from .numbers import Ranged, ranged_help
+from .options import PROG, add_pattern_arguments, add_quiet_argument, check_file_inputs
 from .shading import add_shading_arguments, lighting_from_args
+
+#: The documented ranges of --port and --cache-size (MB).
+PORT = Ranged(int, 0, 65535)
+CACHE_MB = Ranged(int, 16, 1 << 20)
 
 
 _VIEW_EXAMPLES = f"""\
@@ -69,15 +74,14 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
     # The first pattern is baked before the server starts: its progress is on stderr.
     add_quiet_argument(vp)
     se = vp.add_argument_group("server")
-    se.add_argument("--port", type=int_at_least(0, "0 (any free port) or more"), default=8765, metavar="P",
-                    help="port on 127.0.0.1 (default 8765; 0 = any free port)")
+    se.add_argument("--port", type=PORT, default=8765, metavar="P",
+                    help=ranged_help("port on 127.0.0.1 (default 8765; 0 = any free port)", PORT))
     se.add_argument("--no-browser", action="store_true", help="do not open a browser; print the URL")
     se.add_argument("--cache", metavar="DIR", default=None,
                     help="folder for bakes and uploads (default ~/.cache/micropatterns/view)")
-    se.add_argument("--cache-size", type=int_at_least(16, "at least 16 (MB)"),
-                    default=DEFAULT_CACHE_BYTES >> 20, metavar="MB",
-                    help=f"bound of the cache folder, least recently used patterns evicted first "
-                         f"(default {DEFAULT_CACHE_BYTES >> 20})"),
+    se.add_argument("--cache-size", type=CACHE_MB, default=DEFAULT_CACHE_BYTES >> 20, metavar="MB",
+                    help=ranged_help(f"bound of the cache folder, least recently used patterns evicted first "
+                                     f"(default {DEFAULT_CACHE_BYTES >> 20})", CACHE_MB))
     vp.set_defaults(run=cmd_view)
     return vp
 
