@@ -24,11 +24,13 @@ from ..experiments.authors import AuthorsBaseline, summary_text as authors_summa
 from ..experiments.demo import run_demo
 from ..experiments.evaluate import DEFAULT_FOOTPRINTS, check_footprints, run_evaluate, summary_table
 from ..gl.authors_source import DEMO_ENV, demo_dir
-from ..io.atomic import atomic_write_text, check_output_directory
+from ..io.atomic import atomic_write_text, check_output_directory, check_output_file
+from ..io.budget import DEFAULT_MAX_MEMORY_GB, EVALUATE_BYTES_PER_PIXEL, MAX_REFERENCE_SAMPLES, check_evaluation
 from ..io.images import one_line
 from ..io.progress import stage
 from ..presets import PRESET_NAMES
 from .bake import add_bake_parser
+from .numbers import Ranged, ranged_help
 from .options import (
     PROG,
     Parser,
@@ -36,9 +38,9 @@ from .options import (
     add_force_argument,
     add_pattern_arguments,
     add_quiet_argument,
+    FOOTPRINT,
     footprint_list,
     pattern_from_args,
-    positive_int,
 )
 from .phasor import add_phasor_arguments, evaluate_command as evaluate_phasor, wants_phasor
 from .render import add_render_parser
@@ -69,6 +71,7 @@ def cmd_evaluate(args) -> None:
     if wants_phasor(args):
         return evaluate_phasor(args)
     fps = check_footprints(args.size, args.footprints)  # before the slow loading
+    check_evaluation(args.size, fps, args.spp, args.max_memory)     # priced before any work (issue 29)
     pattern, inputs, cmap_name = pattern_from_args(args, estimator_settings(
         args, REALTIME if args.realtime else EstimatorSettings()))
     baseline = AuthorsBaseline(args.noise, args.colormap, demo=args.authors_demo) if args.baseline else None
@@ -106,6 +109,11 @@ def cmd_bench(args) -> None:
         args.frontier_out = FRONTIER_OUT
     if args.mesh and (args.backend != "gpu" or args.phasor or args.frontier):
         raise UsageError("bench --mesh times the GPU's mesh mappings: use it with --backend gpu, alone")
+    # Before the benchmark runs (minutes): an output that is a folder, or a file it would replace.
+    for option, path, given in (("--json", args.json, args.json is not None),
+                                ("--frontier-out", args.frontier_out, args.frontier)):
+        if given:
+            check_output_file(path, option, force=args.force)
     if args.mesh:
         result = run_mesh_bench(quick=args.quick, progress=_bench_lines(args))
         print(format_mesh_bench(result))
@@ -130,6 +138,11 @@ def cmd_bench(args) -> None:
 
 
 # ------------------------------------------------------------------------------ parser
+
+#: evaluate's documented ranges (--help, docs/cli.md); the pricing bounds the rest.
+EVALUATE_SIZE = Ranged(int, 1, 65536)
+SPP = Ranged(int, 1, 65536)
+MAX_MEMORY = Ranged(float, 0.1, 4096.0)
 
 #: Where ``bench --frontier`` writes its plot when --frontier-out is not given.
 FRONTIER_OUT = "out/bench/frontier.svg"
@@ -222,11 +235,18 @@ def build_parser() -> argparse.ArgumentParser:
     pa = add_pattern_arguments(ev, probes_default=None, probes_shown=f"{AUTO_PROBES}, automatic")
     ex = ev.add_argument_group("experiment")
     ex.add_argument("--footprints", type=footprint_list, default=DEFAULT_FOOTPRINTS, metavar="LIST",
-                    help="footprints in texels, comma-separated (default 1,2,4,...,128)")
-    ex.add_argument("--size", type=positive_int, default=1024, metavar="N",
-                    help="side of the evaluated region in texels, >= the largest footprint (default 1024)")
-    ex.add_argument("--spp", type=positive_int, default=None, metavar="N",
-                    help="reference samples per pixel (default: 64 to 4096, growing with the footprint)")
+                    help=ranged_help("footprints in texels, comma-separated (default 1,2,4,...,128); each",
+                                     FOOTPRINT))
+    ex.add_argument("--size", type=EVALUATE_SIZE, default=1024, metavar="N",
+                    help=ranged_help("side of the evaluated region in texels, >= the largest footprint (default "
+                                     "1024)", EVALUATE_SIZE))
+    ex.add_argument("--spp", type=SPP, default=None, metavar="N",
+                    help=ranged_help("reference samples per pixel (default: 64 to 4096, growing with the "
+                                     f"footprint; at most {MAX_REFERENCE_SAMPLES:,} samples in all)", SPP))
+    ex.add_argument("--max-memory", type=MAX_MEMORY, default=DEFAULT_MAX_MEMORY_GB, metavar="GB",
+                    help=ranged_help(f"refuse an evaluation whose pixels need more than GB gigabytes, priced before "
+                                     f"any work at {EVALUATE_BYTES_PER_PIXEL} bytes per pixel of the smallest "
+                                     f"footprint (default {DEFAULT_MAX_MEMORY_GB:g})", MAX_MEMORY))
     pa.add_argument("--realtime", action="store_true",
                     help="evaluate exactly the GPU default estimator on the CPU path (micropatterns.core."
                          f"settings.REALTIME: probes {REALTIME.probes}, aniso {REALTIME.max_aniso}, "
@@ -283,6 +303,9 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--authors-demo", metavar="DIR", default=None,
                     help=f"with --backend gpu: folder of the authors' demo shaders, timed next to ours (default "
                          f"${DEMO_ENV}, else ../shared/reference/authors-demo; absent: their rows are skipped)")
+    be.add_argument("--force", action="store_true",
+                    help="replace an existing --json or --frontier-out file (without it such a file is refused "
+                         "before the benchmark runs)")
     add_quiet_argument(be)
     be.set_defaults(run=cmd_bench)
     add_bake_parser(sub)
@@ -297,6 +320,9 @@ def _error(message: str) -> int:
 
 
 def _terminate(signum, frame):
+    # A second SIGTERM while the first unwinds would interrupt the cleanup itself (a
+    # traceback and exit -2, issue 29): the rest of this run ignores it.
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     raise KeyboardInterrupt
 
 
@@ -316,7 +342,9 @@ def main(argv=None) -> int:
     try:
         return _main(argv)
     finally:
-        if previous is not None:
+        # After a SIGTERM the handler is SIG_IGN and stays so: a second TERM arriving after
+        # the cleanup, before the process exits, would otherwise kill it (exit -15).
+        if previous is not None and signal.getsignal(signal.SIGTERM) is _terminate:
             signal.signal(signal.SIGTERM, previous)
 
 
