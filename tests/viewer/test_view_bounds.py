@@ -110,23 +110,17 @@ def test_idle_connections_hold_no_worker_and_the_longest_waiting_is_dropped(fast
 
 
 def test_requests_beyond_the_workers_get_503(fast):
-    """Bodies that never arrive hold workers (until the socket timeout); one request more
-    than MAX_CONNECTIONS is answered 503, and the workers free themselves."""
-    _, client = fast
-    head = _post(client.host, "Content-Length: 100\r\nContent-Type: application/json\r\n", b'{"na')
-    held = []
+    """One request more than MAX_CONNECTIONS being served is answered 503, and the page is
+    served again once the workers are free."""
+    server, client = fast
     for _ in range(viewer_server.MAX_CONNECTIONS):
-        s = socket.create_connection(("127.0.0.1", client.port))
-        s.sendall(head)
-        held.append(s)
+        server._slots.acquire()
     try:
-        time.sleep(0.2)
         answer = raw(client.port, f"GET /api/config HTTP/1.1\r\nHost: {client.host}\r\n\r\n".encode())
         assert answer.startswith(b"HTTP/1.1 503")
     finally:
-        for s in held:
-            s.close()
-    time.sleep(1.0)
+        for _ in range(viewer_server.MAX_CONNECTIONS):
+            server._slots.release()
     assert client.request("GET", "/api/config")[0] == 200
 
 
@@ -323,7 +317,10 @@ def test_any_request_gets_one_answer_or_a_close_and_the_server_lives(fast, metho
 def test_uploads_beyond_the_bound_get_503(fast):
     """While MAX_UPLOADS bodies are being received, another upload is refused at once."""
     server, client = fast
-    ctype, body = multipart(_files(5))
+    # Bodies past the gate's bound (a design's size), which the workers stream to files.
+    big = {**_files(5), "noise1": ("a.png", noise_png(640, 5))}
+    ctype, body = multipart(big)
+    assert len(body) > viewer_server.MAX_DESIGN_BYTES
     holders = []
     for _ in range(viewer_server.MAX_UPLOADS):
         s = socket.create_connection(("127.0.0.1", client.port))

@@ -47,6 +47,9 @@ UPLOAD_FIELDS = ("noise1", "noise2", "colormap")
 #: the page toggles the correlated colour filter, which reads it.
 VIEW_BAKE = DEFAULT.with_(covariance="always")
 
+#: The file of an entry that holds its bake as a zip (:func:`micropatterns.viewer.designs.bake_zip`).
+ZIP_NAME = "bake.zip"
+
 #: An entry's id, as the cache names it and as the server accepts it in a URL.
 ENTRY_ID = re.compile(r"^[a-z0-9][a-z0-9-]{0,95}$")
 _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,127}$")
@@ -179,6 +182,8 @@ class Cache:
             raise MicropatternsError(f"cache size {max_bytes!r}: give a positive number of bytes")
         self.max_bytes = int(max_bytes)
         self._lock = threading.Lock()          # one bake at a time
+        self.zip_lock = threading.Lock()       # one bake zip built at a time
+        self._evict_lock = threading.Lock()
         self._count_lock = threading.Lock()    # guards _waiting
         self._waiting = 0
         self._pinned: set[str] = set()
@@ -245,21 +250,30 @@ class Cache:
 
     def _evict(self, keep: str, incoming: int = 0) -> None:
         """Delete least recently used entries until the folder's entries, and ``incoming``
-        bytes about to be written, fit ``max_bytes``."""
-        entries = []
-        for d in self.root.iterdir():
-            if d.name.startswith(".") or not d.is_dir() or not (d / "entry.json").is_file():
-                continue
-            size = sum(f.stat().st_size for f in d.rglob("*") if f.is_file())
-            entries.append(((d / "entry.json").stat().st_mtime, d.name, size))
-        total = sum(e[2] for e in entries) + int(incoming)
-        for _, name, size in sorted(entries):
-            if total <= self.max_bytes:
-                break
-            if name == keep or name in self._pinned or name in self._external:
-                continue
-            shutil.rmtree(self.root / name, ignore_errors=True)
-            total -= size
+        bytes about to be written, fit ``max_bytes`` (one eviction at a time: a bake's and a
+        zip's; an entry deleted under the count is skipped)."""
+        with self._evict_lock:
+            entries = []
+            for d in self.root.iterdir():
+                try:
+                    if d.name.startswith(".") or not d.is_dir() or not (d / "entry.json").is_file():
+                        continue
+                    size = sum(f.stat().st_size for f in d.rglob("*") if f.is_file())
+                    entries.append(((d / "entry.json").stat().st_mtime, d.name, size))
+                except OSError:
+                    continue
+            total = sum(e[2] for e in entries) + int(incoming)
+            for _, name, size in sorted(entries):
+                if total <= self.max_bytes:
+                    break
+                if name == keep or name in self._pinned or name in self._external:
+                    continue
+                shutil.rmtree(self.root / name, ignore_errors=True)
+                total -= size
+
+    def reserve(self, keep: str, incoming: int) -> None:
+        """Make room for ``incoming`` bytes about to be written into entry ``keep``."""
+        self._evict(keep, incoming)
 
     # ---------------------------------------------------------------- paths
     def bake_dir(self, pid: str) -> Path:

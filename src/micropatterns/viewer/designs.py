@@ -1,14 +1,17 @@
 """The viewer's design side: bake a design into the cache, zip a bake for download, the
 preset gallery's thumbnails and palette import from an image. Every bake goes through the
 :class:`~micropatterns.viewer.cache.Cache` (its lock, queue bound and LRU bound); nothing
-here writes outside it (zips and thumbnails are made in memory)."""
+here writes outside it (a bake's zip is a file of its entry; thumbnails are made in memory)."""
 
 from __future__ import annotations
 
 import functools
 import io
+import os
+import shutil
 import zipfile
 from http import HTTPStatus
+from pathlib import Path
 from urllib.parse import parse_qs
 
 import numpy as np
@@ -23,7 +26,7 @@ from ..errors import MicropatternsError
 from ..figures.report import colormap_image, to_display
 from ..export.encodings import DEFAULT
 from ..presets import PRESETS, preset_inputs
-from .cache import VIEW_BAKE, Cache, ViewerError, check_pixels, image_kind, picture_files
+from .cache import VIEW_BAKE, ZIP_NAME, Cache, ViewerError, check_pixels, image_kind, picture_files
 
 #: Side of a design's noise pictures at most (the inputs panel).
 PICTURE_SIDE = 256
@@ -80,22 +83,46 @@ def _store(cache: Cache, pid: str, design: Design, settings: dict) -> None:
     cache.store(pid, label, pattern, picture_files(pictures), source, inputs={"noise": noises, "colormap": cmap_name})
 
 
-def bake_zip(cache: Cache, pid: str) -> tuple[str, bytes]:
-    """``(file name, zip bytes)`` of a cached bake: every file of its folder, sorted, stored
-    uncompressed (float texels barely compress) with a fixed date, so the same bake zips to
-    the same bytes. Bakes the cache only points at (``view DIR``) are not offered."""
+def bake_zip(cache: Cache, pid: str) -> tuple[str, Path]:
+    """``(file name, path)`` of a cached bake's zip, ``ID/bake.zip`` in the cache, built once
+    (the first download; later ones send the same file): every file of its bake folder,
+    sorted, stored uncompressed (float texels barely compress) with a fixed date, so the same
+    bake zips to the same bytes. The zip is written from the files in 1 MB pieces and served
+    from its file: 32 downloads of a 25.8 MB zip built in memory took the server to 1.42 GB.
+    Bakes the cache only points at (``view DIR``) are not offered; an entry evicted before or
+    while it is zipped is a 404."""
     cache.entry(pid)    # a 404 when it is not in the cache
     if pid in cache._external:
         raise ViewerError("this bake is a folder of yours: it is already on disk", HTTPStatus.NOT_FOUND)
-    root = cache.bake_dir(pid)
-    folder = pid
-    buf = io.BytesIO()
-    with zipfile.ZipFile(buf, "w", zipfile.ZIP_STORED) as z:
-        for path in sorted(p for p in root.rglob("*") if p.is_file()):
-            info = zipfile.ZipInfo(f"{folder}/{path.relative_to(root).as_posix()}", date_time=(1980, 1, 1, 0, 0, 0))
-            info.external_attr = 0o644 << 16
-            z.writestr(info, path.read_bytes())
-    return f"{folder}.zip", buf.getvalue()
+    target = cache.root / pid / ZIP_NAME
+    name = f"{pid}.zip"
+    if target.is_file():
+        return name, target
+    with cache.zip_lock:        # one build at a time: 32 first downloads make one zip
+        if target.is_file():
+            return name, target
+        stage = cache.new_stage()
+        try:
+            root = cache.bake_dir(pid)
+            files = sorted(p for p in root.rglob("*") if p.is_file())
+            cache.reserve(pid, sum(p.stat().st_size for p in files))
+            tmp = stage / ZIP_NAME
+            with zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED) as z:
+                for path in files:
+                    info = zipfile.ZipInfo(f"{pid}/{path.relative_to(root).as_posix()}",
+                                           date_time=(1980, 1, 1, 0, 0, 0))
+                    info.external_attr = 0o644 << 16
+                    info.file_size = path.stat().st_size    # as writestr sets it: the same bytes
+                    with open(path, "rb") as src, z.open(info, "w") as dst:
+                        shutil.copyfileobj(src, dst, 1 << 20)
+            os.replace(tmp, target)
+        except OSError:
+            # The entry was evicted under the zip (another bake needed the room).
+            raise ViewerError(f"pattern {pid} is not in the cache any more: load it again",
+                              HTTPStatus.NOT_FOUND) from None
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
+    return name, target
 
 
 @functools.lru_cache(maxsize=len(PRESETS) * 2)

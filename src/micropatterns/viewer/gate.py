@@ -2,13 +2,19 @@
 
 A thread per connection let 2,000 half-sent requests hold 2,000 threads, and a cap on
 connections let 32 silent sockets lock the page out. Here a connection gets a worker thread
-only once its whole header block has arrived; until then it is a socket and a buffer in
-:class:`Gate`:
+only once its whole request has arrived: its header block and, when it has a small body
+(at most ``max_body`` bytes: a design, a preset's name), the body too; 32 designs trickling
+one byte every 5 s held all 32 workers and the page answered 503. Until then it is a socket
+and a buffer in :class:`Gate`:
 
 * at most :data:`MAX_PENDING` wait at once; one more drops the one that has waited longest
   (a slow client loses its place, a new page request never waits behind it);
 * each has :data:`HEADER_TIMEOUT` seconds, from its connection or from its previous answer
-  (keep-alive), to send a whole header block of at most :data:`MAX_HEADER_BYTES`;
+  (keep-alive), to send a whole header block of at most :data:`MAX_HEADER_BYTES`, then
+  ``body_timeout`` seconds for a small body (past it: 408 and close);
+* a request line that is not ``METHOD TARGET HTTP/1.x`` is answered at once, without a
+  worker (:func:`start_problem`): 400 for HTTP/0.9, a TLS hello or any other bytes, 505
+  for another HTTP version (40 ``GET /`` lines without a version held 40 workers for 10 s);
 * a kept-alive connection goes back here between requests, with any bytes already read
   (:meth:`Prefixed.leftover`), so an idle browser holds no thread either.
 
@@ -20,6 +26,7 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import re
 import selectors
 import socket
 import threading
@@ -35,15 +42,53 @@ MAX_HEADER_BYTES = 65536
 
 _TOO_LARGE = (b"HTTP/1.1 431 Request Header Fields Too Large\r\nContent-Length: 0\r\n"
               b"Connection: close\r\n\r\n")
+#: A request line: a method token, a target without spaces or controls, HTTP/digit.digit.
+_REQUEST_LINE = re.compile(rb"[!#$%&'*+.^_`|~0-9A-Za-z-]+ [\x21-\x7e]+ HTTP/([0-9])\.[0-9]\r?\n")
+#: What may start a request line before its end has arrived (printable ASCII only: a TLS
+#: hello starts with 0x16).
+_LINE_PREFIX = re.compile(rb"[\x20-\x7e]*\r?")
+_CONTENT_LENGTH = re.compile(rb"(?im)^content-length[ \t]*:[ \t]*([0-9]{1,12})[ \t]*\r?$")
 
 
-def header_complete(data: bytes) -> bool:
-    """A whole request head: a blank line after the headers, or a request line without an
-    HTTP version (HTTP/0.9, which the handler refuses at once rather than wait for headers)."""
-    if b"\r\n\r\n" in data or b"\n\n" in data:
-        return True
+def answer(status: int, reason: str, message: str) -> bytes:
+    """A whole JSON error answer that closes the connection (the server's ``{"error"}`` form)."""
+    body = ('{"error": "%s"}' % message).encode("ascii")
+    return (f"HTTP/1.1 {status} {reason}\r\nContent-Type: application/json\r\nContent-Length: {len(body)}\r\n"
+            "Connection: close\r\n\r\n").encode("ascii") + body
+
+
+_NOT_HTTP = answer(400, "Bad Request", "not an HTTP/1.x request: send METHOD PATH HTTP/1.1 and headers")
+_VERSION = answer(505, "HTTP Version Not Supported", "this server speaks HTTP/1.0 and HTTP/1.1 only")
+_BODY_LATE = answer(408, "Request Timeout", "the request body did not arrive in time")
+
+
+def start_problem(data: bytes) -> bytes | None:
+    """The answer to send at once when ``data`` cannot start an HTTP/1.x request (its
+    request line so far), else None (it can, or its line has not ended yet)."""
     line, nl, _ = data.partition(b"\n")
-    return bool(nl) and len(line.split()) < 3
+    if not nl:
+        return None if _LINE_PREFIX.fullmatch(line) else _NOT_HTTP
+    m = _REQUEST_LINE.fullmatch(line + nl)
+    if m is None:
+        return _NOT_HTTP
+    return _VERSION if m.group(1) != b"1" else None
+
+
+def head_end(data: bytes) -> int:
+    """Where the header block of ``data`` ends (after its blank line), or -1."""
+    ends = [i + len(sep) for sep in (b"\r\n\r\n", b"\n\n") if (i := data.find(sep)) >= 0]
+    return min(ends) if ends else -1
+
+
+def body_length(head: bytes, limit: int) -> int:
+    """Bytes of body the gate waits for after ``head``: its one plain Content-Length when it
+    is at most ``limit``; else 0 (none, too large for the gate, or framing the handler
+    refuses: it answers, the gate does not wait)."""
+    lengths = _CONTENT_LENGTH.findall(head)
+    if len(lengths) != 1 or re.search(rb"(?im)^transfer-encoding[ \t]*:", head):
+        return 0
+    n = int(lengths[0])
+    return n if n <= limit else 0
 
 
 def drop(sock: socket.socket, answer: bytes = b"") -> None:
@@ -60,21 +105,43 @@ def drop(sock: socket.socket, answer: bytes = b"") -> None:
 class Prefixed:
     """The request's input: the bytes the gate read, then the socket's (the handler's ``rfile``).
 
+    :meth:`read` returns what is buffered or what one ``recv`` brings (at most ``n`` bytes;
+    its callers loop), so that a body trickling one byte a second meets its deadline: a read
+    that waited for all of ``n`` read a 75-byte body to its end in 75 s, past a 60 s bound.
+
     Parameters
     ----------
     sock : socket.socket
         In blocking mode with a timeout (each ``recv`` raises ``TimeoutError`` past it).
     data : bytes
         What was read from ``sock`` already.
+
+    Attributes
+    ----------
+    deadline : float or None
+        ``time.monotonic()`` past which a read raises ``TimeoutError`` (the body's bound;
+        each ``recv`` waits at most until then).
     """
 
     def __init__(self, sock: socket.socket, data: bytes):
         self._sock = sock
+        self._timeout = sock.gettimeout()
         self._buf = bytearray(data)
         self.closed = False
+        self.deadline: float | None = None
 
     def _fill(self) -> bool:
-        piece = self._sock.recv(1 << 16)
+        if self.deadline is None:
+            piece = self._sock.recv(1 << 16)
+        else:
+            left = self.deadline - time.monotonic()
+            if left <= 0:
+                raise TimeoutError("the request body is past its deadline")
+            self._sock.settimeout(left if self._timeout is None else min(self._timeout, left))
+            try:
+                piece = self._sock.recv(1 << 16)
+            finally:
+                self._sock.settimeout(self._timeout)
         self._buf += piece
         return bool(piece)
 
@@ -96,8 +163,8 @@ class Prefixed:
             while self._fill():
                 pass
             return self._take(len(self._buf))
-        while len(self._buf) < n and self._fill():
-            pass
+        if not self._buf and n > 0:
+            self._fill()
         return self._take(n)
 
     def leftover(self) -> bytes:
@@ -108,25 +175,42 @@ class Prefixed:
         self.closed = True
 
 
+class _Waiting:
+    """A connection in the gate: its bytes so far, its deadline, and the bytes its request
+    needs in all once its head is in (-1 until then)."""
+
+    __slots__ = ("buf", "deadline", "address", "need")
+
+    def __init__(self, data: bytes, deadline: float, address):
+        self.buf, self.deadline, self.address, self.need = bytearray(data), deadline, address, -1
+
+
 class Gate:
-    """The thread that holds connections until their header block is in, then ``dispatch``-es
-    them as ``dispatch(sock, address, data)`` (``sock`` back in blocking mode).
+    """The thread that holds connections until their request is in (the header block, and
+    a body of at most ``max_body`` bytes), then ``dispatch``-es them as
+    ``dispatch(sock, address, data)`` (``sock`` back in blocking mode).
 
     Parameters
     ----------
     dispatch : callable
         Called on the gate's thread; must not block (start a worker or refuse).
+    max_body : int
+        Largest body the gate reads itself; a larger one is the worker's to read (an upload,
+        streamed to files under its own bound), or to refuse.
+    body_timeout : float
+        Seconds a small body has, from the end of its header block.
     """
 
-    def __init__(self, dispatch):
+    def __init__(self, dispatch, *, max_body: int = 0, body_timeout: float = HEADER_TIMEOUT):
         self._dispatch = dispatch
+        self._max_body, self._body_timeout = int(max_body), float(body_timeout)
         self._sel = selectors.DefaultSelector()
         self._new: collections.deque = collections.deque()
         self._wake_r, self._wake_w = socket.socketpair()
         self._wake_r.setblocking(False)
         self._sel.register(self._wake_r, selectors.EVENT_READ)
         # Insertion order is waiting order: the first is the one to drop.
-        self._pending: dict[socket.socket, tuple[bytearray, float, object]] = {}
+        self._pending: dict[socket.socket, _Waiting] = {}
         self._closed = False
         self._thread = threading.Thread(target=self._run, name="micropatterns-view-gate", daemon=True)
         self._thread.start()
@@ -168,14 +252,15 @@ class Gate:
             while self._new:
                 self._enter(*self._new.popleft())
             now = time.monotonic()
-            for sock, (_, deadline, _) in list(self._pending.items()):
-                if now > deadline:
+            for sock, w in list(self._pending.items()):
+                if now > w.deadline:
                     self._forget(sock)
-                    drop(sock)
+                    drop(sock, _BODY_LATE if w.need >= 0 else b"")
 
     def _enter(self, sock, address, data: bytes) -> None:
-        if header_complete(data):
-            return self._hand_over(sock, address, data)
+        w = _Waiting(data, time.monotonic() + HEADER_TIMEOUT, address)
+        if self._done(w):
+            return self._finish(sock, w)
         while len(self._pending) >= MAX_PENDING:
             oldest = next(iter(self._pending))
             self._forget(oldest)
@@ -185,10 +270,10 @@ class Gate:
             self._sel.register(sock, selectors.EVENT_READ)
         except (OSError, ValueError):
             return drop(sock)
-        self._pending[sock] = (bytearray(data), time.monotonic() + HEADER_TIMEOUT, address)
+        self._pending[sock] = w
 
     def _read(self, sock) -> None:
-        buf, _, address = self._pending[sock]
+        w = self._pending[sock]
         try:
             piece = sock.recv(1 << 16)
         except BlockingIOError:
@@ -198,13 +283,31 @@ class Gate:
         if not piece:
             self._forget(sock)
             return drop(sock)
-        buf += piece
-        if header_complete(buf):
+        w.buf += piece
+        if self._done(w):
             self._forget(sock)
-            self._hand_over(sock, address, bytes(buf))
-        elif len(buf) > MAX_HEADER_BYTES:
-            self._forget(sock)
-            drop(sock, _TOO_LARGE)
+            self._finish(sock, w)
+
+    def _done(self, w: _Waiting) -> bool:
+        """Whether ``w`` is done with the gate: its request is in, or it is to be answered at
+        once (:attr:`_Waiting.need` is then -2: not HTTP/1.x, or a head too large)."""
+        if w.need < 0:
+            end = head_end(w.buf)
+            refused = start_problem(bytes(w.buf[:MAX_HEADER_BYTES])) is not None
+            if refused or (end < 0 and len(w.buf) > MAX_HEADER_BYTES):
+                w.need = -2
+                return True
+            if end < 0:
+                return False
+            w.need = end + body_length(bytes(w.buf[:end]), self._max_body)
+            w.deadline = time.monotonic() + self._body_timeout
+        return len(w.buf) >= w.need
+
+    def _finish(self, sock, w: _Waiting) -> None:
+        """Hand a whole request over, or answer one that is refused (out of the gate's books)."""
+        if w.need == -2:
+            return drop(sock, start_problem(bytes(w.buf[:MAX_HEADER_BYTES])) or _TOO_LARGE)
+        self._hand_over(sock, w.address, bytes(w.buf))
 
     def _forget(self, sock) -> None:
         self._pending.pop(sock, None)

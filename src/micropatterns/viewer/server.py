@@ -67,6 +67,7 @@ from . import designs, gate
 from .cache import ENTRY_ID, MAX_UPLOAD, Cache, ViewerError
 from .multipart import Body, boundary_of, receive
 from .page import config, page_pattern
+from .send import MAX_DOWNLOADS, send_file
 
 VIEWER_DIR = Path(__file__).with_name("static")
 HOST = "127.0.0.1"
@@ -149,12 +150,17 @@ class _Handler(BaseHTTPRequestHandler):
         if self.server.verbose:
             super().log_message(format, *args)
 
-    def _send(self, status: int, body: bytes, ctype: str, *, cache: bool = False, attachment: str | None = None):
+    answered = False     # whether the status line is out (a fault after it cannot be a 500)
+
+    def start_answer(self, status: int, ctype: str, length: int, *, cache: bool = False,
+                  attachment: str | None = None):
+        """The status line and the headers of every answer (``length`` bytes of body)."""
+        self.answered = True
         self.send_response(status)
         self.send_header("Content-Type", ctype)
         if attachment is not None:     # a name of ours ([a-z0-9-] and .zip): no quoting needed
             self.send_header("Content-Disposition", f'attachment; filename="{attachment}"')
-        self.send_header("Content-Length", str(len(body)))
+        self.send_header("Content-Length", str(length))
         self.send_header("X-Content-Type-Options", "nosniff")
         self.send_header("Cross-Origin-Resource-Policy", "same-origin")
         self.send_header("Cache-Control", "max-age=3600" if cache else "no-store")
@@ -162,6 +168,9 @@ class _Handler(BaseHTTPRequestHandler):
             self.send_header("Content-Security-Policy",
                              "default-src 'self'; img-src 'self' blob: data:; frame-ancestors 'none'")
         self.end_headers()
+
+    def _send(self, status: int, body: bytes, ctype: str, *, cache: bool = False, attachment: str | None = None):
+        self.start_answer(status, ctype, len(body), cache=cache, attachment=attachment)
         if self.command != "HEAD":
             self.wfile.write(body)
 
@@ -172,6 +181,20 @@ class _Handler(BaseHTTPRequestHandler):
         # The body of a refused request may be unread: never reuse the connection after it.
         self.close_connection = True
         self._json(e.status, {"error": " ".join(str(e).split())})
+
+    def _internal(self, e: Exception):
+        """A fault of ours, or a client gone mid-answer: one line on stderr (never a
+        traceback), and a 500 when the answer has not started."""
+        if isinstance(e, (ConnectionError, TimeoutError)):
+            self.close_connection = True
+            return self.server.handle_error(self.connection, self.client_address, e)
+        print(f"micropatterns view: internal error on {self.command} {self.path[:100]}: "
+              f"{type(e).__name__}: {' '.join(str(e).split())[:300]}", file=sys.stderr)
+        if self.answered:
+            self.close_connection = True
+        else:
+            self._error(ViewerError(f"internal error ({type(e).__name__}): please report it",
+                                    HTTPStatus.INTERNAL_SERVER_ERROR))
 
     def _check_origin(self):
         """Host and Origin must name this server (DNS rebinding, other sites' pages)."""
@@ -224,16 +247,25 @@ class _Handler(BaseHTTPRequestHandler):
             if segs[:1] == ["cache"] and segs[2:] == ["download", "bake.zip"] and len(segs) == 4:
                 if not ENTRY_ID.match(segs[1]):
                     raise ViewerError("not found", HTTPStatus.NOT_FOUND)
-                name, data = designs.bake_zip(self.server.cache, segs[1])
-                return self._send(200, data, "application/zip", attachment=name)
+                # A download takes its worker for as long as the client reads: a few at once.
+                if not self.server._downloads.acquire(blocking=False):
+                    raise ViewerError("the viewer is busy with other downloads: try again in a moment",
+                                      HTTPStatus.SERVICE_UNAVAILABLE)
+                try:
+                    name, path = designs.bake_zip(self.server.cache, segs[1])
+                    return send_file(self, path, "application/zip", attachment=name)
+                finally:
+                    self.server._downloads.release()
             if len(segs) == 4 and segs[0] == "cache":
                 path = self.server.cache.file(segs[1], segs[2], segs[3])
                 ctype = {".json": "application/json", ".png": "image/png", ".jpeg": "image/jpeg",
                          ".jpg": "image/jpeg"}.get(path.suffix, "application/octet-stream")
-                return self._send(200, path.read_bytes(), ctype, cache=True)
+                return send_file(self, path, ctype, cache=True)
             raise ViewerError("not found", HTTPStatus.NOT_FOUND)
         except ViewerError as e:
             self._error(e)
+        except Exception as e:     # noqa: BLE001 - a request never ends in a traceback
+            self._internal(e)
 
     do_HEAD = do_GET
 
@@ -247,8 +279,18 @@ class _Handler(BaseHTTPRequestHandler):
                               HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
         return n
 
+    def _media_type(self) -> str:
+        """The Content-Type's media type, without its parameters: matched whole, never by
+        prefix (``application/jsonx`` is not JSON)."""
+        return self.headers.get("Content-Type", "").split(";", 1)[0].strip().lower()
+
+    def _deadline(self) -> float:
+        """The body's deadline, on the reads of ``rfile`` too (each one waits until then at most)."""
+        self.rfile.deadline = time.monotonic() + BODY_TIMEOUT
+        return self.rfile.deadline
+
     def _body(self, limit: int) -> bytes:
-        body = Body(self.rfile, self._length(limit), time.monotonic() + BODY_TIMEOUT)
+        body = Body(self.rfile, self._length(limit), self._deadline())
         try:
             return b"".join(iter(body.read, b""))
         except (TimeoutError, OSError):
@@ -271,7 +313,7 @@ class _Handler(BaseHTTPRequestHandler):
                     raise ViewerError('send {"name": PRESET} as JSON') from None
                 entry = self.server.cache.preset(name)
             elif segs == ["api", "design"]:
-                if not self.headers.get("Content-Type", "").lower().startswith("application/json"):
+                if self._media_type() != "application/json":
                     raise ViewerError("send the design as application/json", HTTPStatus.UNSUPPORTED_MEDIA_TYPE)
                 entry = designs.bake_design(self.server.cache, self._body(MAX_DESIGN_BYTES))
             elif segs == ["api", "palette"]:
@@ -280,8 +322,7 @@ class _Handler(BaseHTTPRequestHandler):
                     raise ViewerError("the viewer is busy with other uploads: try again in a moment",
                                       HTTPStatus.SERVICE_UNAVAILABLE)
                 try:
-                    ctype = self.headers.get("Content-Type", "").split(";", 1)[0].strip().lower()
-                    if ctype not in ("image/png", "image/jpeg"):
+                    if self._media_type() not in ("image/png", "image/jpeg"):
                         raise ViewerError("send the palette image as image/png or image/jpeg",
                                           HTTPStatus.UNSUPPORTED_MEDIA_TYPE)
                     return self._json(200, designs.palette_import(self._body(designs.MAX_PALETTE_BYTES),
@@ -301,7 +342,7 @@ class _Handler(BaseHTTPRequestHandler):
                     stage = self.server.cache.new_stage()
                     try:
                         files = receive(self.rfile, self.headers.get("Content-Type", ""), n, stage,
-                                        deadline=time.monotonic() + BODY_TIMEOUT, max_parts=MAX_PARTS)
+                                        deadline=self._deadline(), max_parts=MAX_PARTS)
                     except (TimeoutError, OSError):
                         raise ViewerError("the request body did not arrive in time",
                                           HTTPStatus.REQUEST_TIMEOUT) from None
@@ -317,6 +358,8 @@ class _Handler(BaseHTTPRequestHandler):
             self._error(e)
         except MicropatternsError as e:
             self._error(ViewerError(str(e)))
+        except Exception as e:     # noqa: BLE001 - a request never ends in a traceback
+            self._internal(e)
 
     def do_PUT(self):
         self._error(ViewerError("method not allowed", HTTPStatus.METHOD_NOT_ALLOWED))
@@ -377,15 +420,16 @@ class ViewerServer(ThreadingHTTPServer):
         else:
             self.shutdown_request(sock)
 
-    def handle_error(self, request, client_address):
-        """A client that went away (reset, broken pipe, timeout) is one log line, not a
-        traceback; anything else keeps the stdlib's report."""
-        err = sys.exc_info()[1]
+    def handle_error(self, request, client_address, err: BaseException | None = None):
+        """A client that went away (reset, broken pipe, timeout) is one log line with
+        ``verbose``; anything else one line always: never a traceback (issue 29)."""
+        err = err or sys.exc_info()[1]
         if isinstance(err, (ConnectionError, TimeoutError)):
             if self.verbose:
                 print(f"micropatterns view: {client_address[0]} dropped: {type(err).__name__}", file=sys.stderr)
             return
-        super().handle_error(request, client_address)
+        print(f"micropatterns view: a request from {client_address[0]} failed: {type(err).__name__}: "
+              f"{' '.join(str(err).split())[:300]}", file=sys.stderr)
 
     def __init__(self, cache: Cache, initial: dict, *, port: int = 0, verbose: bool = False,
                  defaults: dict | None = None, lighting=None):
@@ -401,8 +445,11 @@ class ViewerServer(ThreadingHTTPServer):
         self._thread = None
         self._slots = threading.BoundedSemaphore(MAX_CONNECTIONS)
         self._uploads = threading.BoundedSemaphore(MAX_UPLOADS)
+        self._downloads = threading.BoundedSemaphore(MAX_DOWNLOADS)
         self._closing = False
-        self.gate = gate.Gate(self._dispatch)
+        # The gate reads designs and presets' names itself (a slow one holds no worker);
+        # uploads and palette images are the workers' to stream, two at a time.
+        self.gate = gate.Gate(self._dispatch, max_body=MAX_DESIGN_BYTES, body_timeout=BODY_TIMEOUT)
         try:
             super().__init__((HOST, int(port)), _Handler)
         except OSError as e:
