@@ -16,7 +16,6 @@ import warnings
 from http import HTTPStatus
 from pathlib import Path
 
-import numpy as np
 from PIL import Image
 
 from ..core.colormap import Colormap
@@ -28,7 +27,10 @@ from ..export.bake import MANIFEST, write_bake
 from ..export.encodings import DEFAULT
 from ..export.load import load_bake
 from ..io.atomic import atomic_directory, pid_alive, remove_if_orphaned
+from ..io.budget import estimated_peak_bytes, header_size
+from ..io.pngdata import png_size
 from ..presets import PRESETS, preset_inputs, preset_pattern
+from .pictures import bake_inputs, picture_files, png_bytes, preset_pictures
 from .progress import BakeProgress
 
 #: Largest request body accepted (an upload of two noises and a colour map).
@@ -107,48 +109,6 @@ def _digest(prefix: bytes, data) -> bytes:
 
 
 # ------------------------------------------------------------------------------ the cache
-
-def _png(img: np.ndarray) -> bytes:
-    """PNG bytes of a ``(H, W, 3)`` uint8 picture."""
-
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(img)).save(buf, format="PNG")
-    return buf.getvalue()
-
-
-def picture_files(items) -> list[tuple[str, str, str, bytes]]:
-    """``(role, label, uint8 picture)`` -> ``(role, label, file name, PNG bytes)``."""
-    return [(role, text, f"{role}.png", _png(img)) for role, text, img in items]
-
-
-def _preset_inputs(examples, cmap) -> list[tuple[str, str, np.ndarray]]:
-    """(role, label, uint8 picture) of each generated noise and the colour map."""
-
-    out = [(f"noise{i + 1}", f"noise {i + 1}", to_display(np.asarray(e), "grey")) for i, e in enumerate(examples)]
-    out.append(("colormap", f"colour map ({cmap.name})", colormap_image(cmap)))
-    return out
-
-
-def bake_inputs(manifest: dict, blobs: dict) -> list[tuple[str, str, np.ndarray]]:
-    """Pictures of a bake's inputs from its data: the centred level-0 means (the noises,
-    ±3σ) and the unblurred copy of the colour table."""
-
-    k = int(manifest["channels"])
-    std = manifest["noise"]["std"]
-    e0 = blobs["moments_l0"]
-    out = [(f"noise{c + 1}", f"noise {c + 1}", to_display(e0[..., c], "mean", sigma=float(std[c])))
-           for c in range(k)]
-    axes = manifest["colour_table"]["axes"]
-    ax, ay = axes[0], axes[-1]
-    atlas = blobs["colour_table"]
-    if k == 1:
-        copy0 = atlas[:1, ax["offsets"][0]: ax["offsets"][0] + ax["sizes"][0], :3]
-    else:
-        copy0 = atlas[ay["offsets"][0]: ay["offsets"][0] + ay["sizes"][0],
-                      ax["offsets"][0]: ax["offsets"][0] + ax["sizes"][0], :3]
-    out.append(("colormap", "colour table (unblurred copy)", to_display(copy0[::-1], "rgb")))
-    return out
-
 
 class Cache:
     """The server's folder: one directory per baked pattern, ``ID/bake`` (the bake),
@@ -341,7 +301,7 @@ class Cache:
             examples, cmap = preset_inputs(name, s["preset_size"], s["seed"])
             pattern = preset_pattern(name, examples, cmap, s["seed"], gaussianize_examples=s["gaussianize"],
                                      form=s["form"])
-            self.store(pid, label, pattern, picture_files(_preset_inputs(examples, cmap)), {"preset": name, **s})
+            self.store(pid, label, pattern, picture_files(preset_pictures(examples, cmap)), {"preset": name, **s})
 
         return self._once(pid, f"preset {label}", bake)
 
@@ -387,7 +347,7 @@ class Cache:
             else:
                 e = field.examples[i]      # (k, W, W), in field units: shown as ±3σ
                 img = to_display(e, "mean", mean=float(e.mean()), sigma=float(e.std()) or 1.0)
-            pictures.append((role, f"{text} ({p.name})", f"{role}.png", _png(img)))
+            pictures.append((role, f"{text} ({p.name})", f"{role}.png", png_bytes(img)))
         return self.store(pid, label, pattern, pictures, source)
 
     def upload(self, files: dict) -> dict:
@@ -486,20 +446,38 @@ class Cache:
         return path
 
 
-def check_pixels(data, name: str, role: str) -> None:
-    """Refuse an image of more than :data:`MAX_UPLOAD_PIXELS` from its header, undecoded."""
+def _pixels(data) -> tuple[int, int] | None:
+    """(width, height) from an upload's header, nothing decoded: the CLI's reader
+    (:func:`micropatterns.io.budget.header_size`) for a file, the PNG header itself for bytes
+    (Pillow gives no size past its bomb limit: a 60000² PNG was "cannot be decoded")."""
+    if isinstance(data, Path):
+        return header_size(data)
+    size = png_size(bytes(data[:24]))
+    if size is not None:
+        return size
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")     # a bomb warning: the size below says it
-            with Image.open(data if isinstance(data, Path) else io.BytesIO(data)) as im:
-                w, h = im.size
+            with Image.open(io.BytesIO(data)) as im:
+                return im.size
     except Exception:   # not decodable: the loader says why, in its own words
+        return None
+
+
+def check_pixels(data, name: str, role: str, *, cost=None) -> None:
+    """Refuse an image of more than :data:`MAX_UPLOAD_PIXELS` from its header, undecoded, with
+    what it would cost: ``cost(pixels)`` bytes (default: building a pattern of it, the CLI's
+    estimate :func:`micropatterns.io.budget.estimated_peak_bytes`)."""
+    wh = _pixels(data)
+    if wh is None:
         return
+    w, h = wh
     if w * h > MAX_UPLOAD_PIXELS:
         side = int(MAX_UPLOAD_PIXELS ** 0.5)
-        raise ViewerError(f"{name} ({role}) is {w}x{h}: the viewer takes images of at most {side}x{side} "
-                          "pixels; resize it, or bake it with micropatterns bake and view the bake",
-                          HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
+        need = (cost or (lambda n: estimated_peak_bytes([n])))(w * h)
+        raise ViewerError(f"{name} ({role}) is {w}x{h} ({w * h:,} pixels; about {need / 1e9:.1f} GB to read): "
+                          f"the viewer takes images of at most {side}x{side} pixels; resize it, or bake it "
+                          "with micropatterns bake and view the bake", HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
 
 
 def _safe_name(name: str, role: str) -> str:

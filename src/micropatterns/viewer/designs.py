@@ -8,6 +8,7 @@ from __future__ import annotations
 import functools
 import io
 import os
+import re
 import shutil
 import zipfile
 from http import HTTPStatus
@@ -25,8 +26,10 @@ from ..design.spec import Design, parse_design
 from ..errors import MicropatternsError
 from ..figures.report import colormap_image, to_display
 from ..export.encodings import DEFAULT
+from ..io.images import path_label, read_image
 from ..presets import PRESETS, preset_inputs
-from .cache import VIEW_BAKE, ZIP_NAME, Cache, ViewerError, check_pixels, image_kind, picture_files
+from .cache import MAX_UPLOAD_PIXELS, VIEW_BAKE, ZIP_NAME, Cache, ViewerError, check_pixels, image_kind
+from .pictures import picture_files
 
 #: Side of a design's noise pictures at most (the inputs panel).
 PICTURE_SIDE = 256
@@ -141,11 +144,13 @@ def thumbnail(name: str, seed: int = 0) -> bytes:
     return buf.getvalue()
 
 
-def palette_import(data: bytes, query: str) -> dict:
+def palette_import(cache: Cache, data: bytes, query: str) -> dict:
     """k-means of an image's colours (:mod:`micropatterns.design.palette`): ``data`` is the
     PNG/JPEG, ``query`` the request's ``kind=stops|keys&colours=N`` (stops: 2-16 colours,
     default 6; keys: the grid's side, 2-4, default 3). Returns ``{"stops": ...}`` or
-    ``{"keys": ...}``; nothing is written."""
+    ``{"keys": ...}``. The image is read by the CLI's reader
+    (:func:`micropatterns.io.images.read_image`: a truncated PNG, a bomb and a corrupt file
+    are refused in its words) from a staging file of ``cache``, removed after."""
     try:
         fields = parse_qs(query, keep_blank_values=True, strict_parsing=bool(query), max_num_fields=4)
     except ValueError:
@@ -158,17 +163,27 @@ def palette_import(data: bytes, query: str) -> dict:
         raise ViewerError(f"palette kind {kind[:20]!r}: use stops or keys")
     allowed = PALETTE_COLOURS if kind == "stops" else PALETTE_SIDES
     count_text = fields.get("colours", [str(6 if kind == "stops" else 3)])[0]
-    if not count_text.isdigit() or int(count_text) not in allowed:
+    # ASCII digits only: str.isdigit takes "²", which int() then refuses.
+    if not re.fullmatch(r"[0-9]{1,3}", count_text) or int(count_text) not in allowed:
         raise ViewerError(f"colours {count_text[:20]!r}: give {allowed.start} to {allowed.stop - 1} for {kind}")
-    if image_kind(data) is None:
+    image = image_kind(data)
+    if image is None:
         raise ViewerError("the palette image is not a PNG or JPEG image: convert it to PNG")
-    check_pixels(data, "the palette image", "palette")
+    # read_image decodes to float64: 8 bytes per channel of each pixel.
+    check_pixels(data, "the palette image", "palette", cost=lambda n: 32 * n)
+    stage = cache.new_stage()
     try:
-        with Image.open(io.BytesIO(data)) as im:
-            im = im.convert("RGB")
-            im.thumbnail((128, 128), Image.Resampling.BOX)
-            srgb = np.asarray(im, dtype=np.float64) / 255.0
-    except Exception:
-        raise ViewerError("the palette image cannot be decoded: save it again as PNG") from None
+        path = stage / f"palette.{'png' if image == 'png' else 'jpg'}"
+        path.write_bytes(data)
+        try:
+            img = read_image(path, max_side=int(MAX_UPLOAD_PIXELS ** 0.5))
+        except MicropatternsError as e:
+            raise ViewerError(str(e).replace(path_label(path), "the palette image")) from None
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    rgb = img[..., :3] if img.shape[2] >= 3 else np.repeat(img[..., :1], 3, axis=2)
+    im = Image.fromarray(np.round(rgb * 255.0).astype(np.uint8))
+    im.thumbnail((128, 128), Image.Resampling.BOX)
+    srgb = np.asarray(im, dtype=np.float64) / 255.0
     n = int(count_text)
     return {"stops": palette_stops(srgb, n)} if kind == "stops" else {"keys": palette_keys(srgb, n)}

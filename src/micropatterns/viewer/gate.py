@@ -42,11 +42,14 @@ MAX_HEADER_BYTES = 65536
 
 _TOO_LARGE = (b"HTTP/1.1 431 Request Header Fields Too Large\r\nContent-Length: 0\r\n"
               b"Connection: close\r\n\r\n")
-#: A request line: a method token, a target without spaces or controls, HTTP/digit.digit.
-_REQUEST_LINE = re.compile(rb"[!#$%&'*+.^_`|~0-9A-Za-z-]+ [\x21-\x7e]+ HTTP/([0-9])\.[0-9]\r?\n")
-#: What may start a request line before its end has arrived (printable ASCII only: a TLS
-#: hello starts with 0x16).
-_LINE_PREFIX = re.compile(rb"[\x20-\x7e]*\r?")
+_TOKEN = rb"[!#$%&'*+.^_`|~0-9A-Za-z-]"
+#: A request line: a method token, a target of printable ASCII, HTTP/digit.digit.
+_REQUEST_LINE = re.compile(_TOKEN + rb"+ [\x21-\x7e]+ HTTP/([0-9])\.[0-9]\r?\n")
+#: The same with any bytes in the target (refused with its own message: percent-encode).
+_RAW_TARGET = re.compile(_TOKEN + rb"+ [^ \r\n]+ HTTP/[0-9]\.[0-9]\r?\n")
+#: What may start a request line before its end has arrived: a method token (a TLS hello
+#: starts with 0x16), then anything up to the line's end.
+_LINE_PREFIX = re.compile(_TOKEN + rb"*(?: [^\n]*)?")
 _CONTENT_LENGTH = re.compile(rb"(?im)^content-length[ \t]*:[ \t]*([0-9]{1,12})[ \t]*\r?$")
 
 
@@ -58,6 +61,8 @@ def answer(status: int, reason: str, message: str) -> bytes:
 
 
 _NOT_HTTP = answer(400, "Bad Request", "not an HTTP/1.x request: send METHOD PATH HTTP/1.1 and headers")
+_NOT_ASCII = answer(400, "Bad Request", "the request path holds bytes that are not printable ASCII: "
+                                         "percent-encode them (encodeURIComponent)")
 _VERSION = answer(505, "HTTP Version Not Supported", "this server speaks HTTP/1.0 and HTTP/1.1 only")
 _BODY_LATE = answer(408, "Request Timeout", "the request body did not arrive in time")
 
@@ -70,7 +75,7 @@ def start_problem(data: bytes) -> bytes | None:
         return None if _LINE_PREFIX.fullmatch(line) else _NOT_HTTP
     m = _REQUEST_LINE.fullmatch(line + nl)
     if m is None:
-        return _NOT_HTTP
+        return _NOT_ASCII if _RAW_TARGET.fullmatch(line + nl) else _NOT_HTTP
     return _VERSION if m.group(1) != b"1" else None
 
 

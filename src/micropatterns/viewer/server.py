@@ -325,8 +325,8 @@ class _Handler(BaseHTTPRequestHandler):
                     if self._media_type() not in ("image/png", "image/jpeg"):
                         raise ViewerError("send the palette image as image/png or image/jpeg",
                                           HTTPStatus.UNSUPPORTED_MEDIA_TYPE)
-                    return self._json(200, designs.palette_import(self._body(designs.MAX_PALETTE_BYTES),
-                                                                  urlsplit(self.path).query))
+                    body = self._body(designs.MAX_PALETTE_BYTES)
+                    return self._json(200, designs.palette_import(self.server.cache, body, urlsplit(self.path).query))
                 finally:
                     self.server._uploads.release()
             elif segs == ["api", "upload"]:

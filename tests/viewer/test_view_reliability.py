@@ -1,0 +1,293 @@
+"""The viewer's items of issue 29: slow bodies wait in the gate, not on workers (10);
+malformed request lines are answered at once (11); no request prints a traceback, an
+evicted entry is a clean 404 (12); the palette import reads with the CLI's reader (13);
+media types are matched whole (14); bake zips are files of the cache, streamed (4)."""
+
+from __future__ import annotations
+
+import json
+import socket
+import threading
+import time
+import tracemalloc
+
+import numpy as np
+import pytest
+from conftest import patch_png_size
+from test_view_bounds import raw
+from test_view_design import DESIGN, post_design
+from test_view_server import PRESET_SIZE, Client, error_of, png_bytes
+
+from micropatterns.viewer import cache as viewer_cache, designs as viewer_designs, gate as viewer_gate, \
+    server as viewer_server
+
+
+@pytest.fixture()
+def fast(tmp_path, monkeypatch):
+    """A server with short timeouts and 4 workers, so the limits show in seconds."""
+    monkeypatch.setattr(viewer_server._Handler, "timeout", 0.5)
+    monkeypatch.setattr(viewer_server, "BODY_TIMEOUT", 1.0)
+    monkeypatch.setattr(viewer_server, "MAX_CONNECTIONS", 4)
+    monkeypatch.setattr(viewer_gate, "HEADER_TIMEOUT", 0.5)
+    cache = viewer_cache.Cache(tmp_path / "cache", preset_size=PRESET_SIZE)
+    server = viewer_server.ViewerServer(cache, cache.preset("green"), port=0).start()
+    try:
+        yield server, Client(server)
+    finally:
+        server.close()
+
+
+def _slow_design(port: int, host: str) -> socket.socket:
+    """A design POST whose head is in and whose body has barely started."""
+    body = json.dumps(DESIGN).encode()
+    s = socket.create_connection(("127.0.0.1", port))
+    s.sendall((f"POST /api/design HTTP/1.1\r\nHost: {host}\r\nContent-Type: application/json\r\n"
+               f"Content-Length: {len(body)}\r\n\r\n").encode() + body[:1])
+    return s
+
+
+# ------------------------------------------------------------------------------ 10: slow bodies
+
+def test_slow_bodies_hold_no_worker_and_end_at_their_deadline(fast):
+    """Eight times the workers in slow design bodies: the page and a cached preset are
+    served at once, and each slow body is answered 408 at BODY_TIMEOUT (not read to its end)."""
+    server, client = fast
+    slow = [_slow_design(client.port, client.host) for _ in range(8 * viewer_server.MAX_CONNECTIONS)]
+    try:
+        time.sleep(0.2)
+        t0 = time.monotonic()
+        assert client.request("GET", "/")[0] == 200
+        status, _, _ = client.request("POST", "/api/preset", b'{"name": "green"}', {"Content-Type": "application/json"})
+        assert status == 200 and time.monotonic() - t0 < 1.0
+        stop = threading.Event()
+
+        def trickle():      # one byte per 0.2 s: never silent for the socket timeout
+            while not stop.wait(0.2):
+                for s in slow:
+                    try:
+                        s.send(b" ")
+                    except OSError:
+                        pass
+        t = threading.Thread(target=trickle, daemon=True)
+        t.start()
+        slow[0].settimeout(5.0)
+        answer = b""
+        while piece := slow[0].recv(65536):
+            answer += piece
+        stop.set()
+        t.join()
+        assert answer.startswith(b"HTTP/1.1 408"), answer[:80]
+        assert time.monotonic() - t0 < viewer_server.BODY_TIMEOUT + 1.5
+    finally:
+        for s in slow:
+            s.close()
+
+
+def test_a_small_body_sent_whole_is_served_from_the_gate(fast):
+    """The gate hands the body over with the head: the design is baked as before."""
+    _, client = fast
+    status, _, body = post_design(client, DESIGN)
+    assert status == 200, body
+
+
+def test_an_upload_body_meets_its_deadline_byte_by_byte(fast):
+    """A body past the gate's bound goes to a worker, whose reads stop at the deadline: a
+    trickle of one byte per 0.1 s is answered 408 at BODY_TIMEOUT, not read to its end."""
+    _, client = fast
+    n = viewer_server.MAX_DESIGN_BYTES + 1000
+    with socket.create_connection(("127.0.0.1", client.port), timeout=5) as s:
+        s.sendall((f"POST /api/upload HTTP/1.1\r\nHost: {client.host}\r\n"
+                   f"Content-Type: multipart/form-data; boundary=b\r\nContent-Length: {n}\r\n\r\n").encode())
+        t0 = time.monotonic()
+        answer = b""
+        s.setblocking(False)
+        while time.monotonic() - t0 < 4.0:
+            try:
+                s.send(b"-")
+            except OSError:
+                break
+            try:
+                piece = s.recv(65536)
+            except BlockingIOError:
+                time.sleep(0.1)
+                continue
+            if not piece:
+                break
+            answer += piece
+    assert answer.startswith(b"HTTP/1.1 408"), answer[:80]
+    assert time.monotonic() - t0 < viewer_server.BODY_TIMEOUT + 1.0
+
+
+# ------------------------------------------------------------------------------ 11: malformed lines
+
+@pytest.mark.parametrize("data, status", [
+    (b"GET /\r\n", b"400"),                                     # HTTP/0.9, no blank line
+    (b"GET / HTTP/2.0\r\n", b"505"),                            # another version, head unfinished
+    (b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n", b"505"),              # HTTP/2 with prior knowledge
+    (b"\x16\x03\x01\x02\x00\x01\x00\x01\xfc\x03\x03", b"400"),  # a TLS client hello
+    (b"GET / HTTP/1.1 extra\r\n", b"400"),
+])
+def test_malformed_request_lines_are_answered_at_once(fast, data, status):
+    _, client = fast
+    t0 = time.monotonic()
+    answer = raw(client.port, data, timeout=5.0)
+    assert answer.startswith(b"HTTP/1.1 " + status), answer[:80]
+    assert time.monotonic() - t0 < 0.4      # before the gate's header timeout
+
+
+def test_malformed_request_lines_take_no_worker(fast):
+    """Ten times the workers in HTTP/0.9 lines at once: the page is still served."""
+    _, client = fast
+    socks = []
+    for _ in range(10 * viewer_server.MAX_CONNECTIONS):
+        s = socket.create_connection(("127.0.0.1", client.port))
+        s.sendall(b"GET /\r\n")
+        socks.append(s)
+    try:
+        assert client.request("GET", "/")[0] == 200
+        socks[-1].settimeout(2.0)
+        assert socks[-1].recv(12).startswith(b"HTTP/1.1 400")
+    finally:
+        for s in socks:
+            s.close()
+
+
+# ------------------------------------------------------------------------------ 12: no traceback
+
+def test_an_evicted_entry_is_a_clean_404(fast, capfd):
+    """A bake file and a zip asked for after their entry was evicted: 404, and nothing on
+    stderr (the zip's folder walk raised from pathlib)."""
+    server, client = fast
+    info = json.loads(post_design(client, {**DESIGN, "seed": 5})[2])
+    manifest = f"/cache/{info['id']}/bake/manifest.json"
+    assert client.request("GET", manifest)[0] == 200
+    # Evicted between the lookup and the read: the file is gone under the open.
+    real = server.cache.file
+    server.cache.file = lambda *a: _evicted(server.cache, info["id"], real(*a))
+    try:
+        assert client.request("GET", manifest)[0] == 404
+    finally:
+        server.cache.file = real
+    real_dir = server.cache.bake_dir
+    server.cache.bake_dir = lambda pid: _evicted(server.cache, pid, real_dir(pid))
+    try:
+        status, _, body = client.request("GET", info["download"])
+    finally:
+        server.cache.bake_dir = real_dir
+    assert status == 404 and "not in the cache" in error_of(body)
+    assert capfd.readouterr().err == ""
+
+
+def _evicted(cache, pid, path):
+    import shutil
+    shutil.rmtree(cache.root / pid)
+    return path
+
+
+def test_an_internal_fault_is_a_500_and_one_line(fast, capfd, monkeypatch):
+    _, client = fast
+
+    def broken(*a, **kw):
+        raise ValueError("n should be an integer")
+    monkeypatch.setattr(viewer_designs, "bake_design", broken)
+    status, _, body = post_design(client, DESIGN)
+    assert status == 500 and "ValueError" in error_of(body)
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert client.request("GET", "/api/config")[0] == 200
+
+
+# ------------------------------------------------------------------------------ 13: palette
+
+def _palette(client, data: bytes, query: str = "kind=stops&colours=2", ctype: str = "image/png"):
+    return client.request("POST", f"/api/palette?{query}", data,
+                          {"Content-Type": ctype, "Origin": f"http://{client.host}"})
+
+
+def _two_colours() -> np.ndarray:
+    img = np.zeros((20, 20, 3), np.uint8)
+    img[:, 10:] = (200, 60, 20)
+    return img
+
+
+def test_the_palette_image_is_read_by_the_clis_reader(fast):
+    _, client = fast
+    good = png_bytes(_two_colours())
+    assert _palette(client, good)[0] == 200
+    status, _, body = _palette(client, patch_png_size(good, 20, 40))        # the header lies about its rows
+    assert status == 400 and "truncated" in error_of(body) and "the palette image" in error_of(body)
+    status, _, body = _palette(client, patch_png_size(good, 60000, 60000))  # a header bomb, priced
+    msg = error_of(body)
+    assert status == 413 and "60000x60000" in msg and "GB" in msg and "2048x2048" in msg, msg
+    for colours in ("%C2%B2", "%D9%A3"):       # superscript two, Arabic-Indic three: str.isdigit
+        status, _, body = _palette(client, good, f"kind=stops&colours={colours}")
+        assert status == 400 and "2 to 16" in error_of(body)
+    answer = raw(client.port, f"POST /api/palette?colours=\u00b2 HTTP/1.1\r\nHost: {client.host}\r\n"
+                              f"Content-Type: image/png\r\nContent-Length: {len(good)}\r\n\r\n".encode() + good)
+    assert answer.startswith(b"HTTP/1.1 400") and b"percent-encode" in answer, answer[:200]
+
+
+def test_an_upload_header_bomb_names_the_viewers_bound(fast):
+    """A 60000² PNG header is refused from its header with the viewer's 2048² bound (it said
+    8192, the CLI's)."""
+    _, client = fast
+    bomb = patch_png_size(png_bytes(np.zeros((8, 8), np.uint8)), 60000, 60000)
+    status, _, body = client.upload({"noise1": ("a.png", bomb), "colormap": ("c.png", png_bytes(_two_colours()))})
+    assert status == 413 and "2048x2048" in error_of(body) and "8192" not in error_of(body)
+
+
+# ------------------------------------------------------------------------------ 14: media types
+
+@pytest.mark.parametrize("ctype, status", [
+    ("application/jsonx", 415), ("application/json-seq", 415), ("application/json5", 415),
+    ("application/json; charset=utf-8", 200), ("Application/JSON", 200)])
+def test_the_design_media_type_is_matched_whole(fast, ctype, status):
+    _, client = fast
+    assert post_design(client, DESIGN, ctype)[0] == status
+
+
+def test_the_palette_media_type_is_matched_whole(fast):
+    _, client = fast
+    assert _palette(client, png_bytes(_two_colours()), ctype="image/pngx")[0] == 415
+
+
+# ------------------------------------------------------------------------------ 4: zips
+
+def test_a_bake_zip_is_one_file_of_the_cache_streamed(fast):
+    """The zip is built once into its entry (ZIP_NAME) and sent from it in pieces: serving it
+    allocates a small fraction of its size (in memory, it was twice its size per download)."""
+    server, client = fast
+    info = json.loads(post_design(client, {**DESIGN, "size": 512})[2])
+    first = client.request("GET", info["download"])[2]
+    path = server.cache.root / info["id"] / viewer_cache.ZIP_NAME
+    assert path.read_bytes() == first and len(first) > 1_000_000
+    import http.client
+    tracemalloc.start()
+    try:
+        c = http.client.HTTPConnection("127.0.0.1", client.port, timeout=30)
+        c.request("GET", info["download"])
+        r = c.getresponse()
+        got = 0
+        while piece := r.read(1 << 16):
+            got += len(piece)
+        c.close()
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert r.status == 200 and got == len(first)
+    assert peak < len(first) / 4, f"serving a {len(first):,}-byte zip allocated {peak:,} bytes"
+
+
+def test_zip_downloads_beyond_the_bound_get_503(fast):
+    server, client = fast
+    info = json.loads(post_design(client, DESIGN)[2])
+    for _ in range(viewer_server.MAX_DOWNLOADS):
+        server._downloads.acquire()
+    try:
+        status, _, body = client.request("GET", info["download"])
+    finally:
+        for _ in range(viewer_server.MAX_DOWNLOADS):
+            server._downloads.release()
+    assert status == 503 and "downloads" in error_of(body)
+    assert client.request("GET", info["download"])[0] == 200
+
