@@ -291,3 +291,90 @@ def test_zip_downloads_beyond_the_bound_get_503(fast):
     assert status == 503 and "downloads" in error_of(body)
     assert client.request("GET", info["download"])[0] == 200
 
+
+
+# ------------------------------------------------------------------------------ 15: SIGTERM
+
+def test_sigterm_during_a_design_bake_leaves_no_temporary(tmp_path):
+    """``micropatterns view`` stopped by SIGTERM while it encodes a design: the bake is
+    cancelled at its next step and the cache holds no ``.design-*.tmp`` and no staged upload."""
+    import os
+    import re
+    import signal
+    import subprocess
+    import sys
+
+    cache = tmp_path / "cache"
+    proc = subprocess.Popen([sys.executable, "-m", "micropatterns.cli", "view", "--no-browser", "--port", "0",
+                             "--preset", "green", "--preset-size", "16", "--cache", str(cache)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    try:
+        port = int(re.search(r"127\.0\.0\.1:(\d+)/", proc.stdout.readline()).group(1))
+        body = json.dumps({**DESIGN, "size": 1024}).encode()
+        s = socket.create_connection(("127.0.0.1", port))
+        s.sendall((f"POST /api/design HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
+                   f"Content-Length: {len(body)}\r\n\r\n").encode() + body)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:     # until the bake is writing its temporary
+            if any(cache.glob(".design-*.tmp/bake")):
+                break
+            time.sleep(0.05)
+        assert any(cache.glob(".design-*.tmp")), "the bake never started"
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+        s.close()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert "Traceback" not in err, err
+    assert not list(cache.glob(".*.tmp")) and not list((cache / ".uploads").iterdir())
+
+
+# ------------------------------------------------------------------------------ 16: a design's price
+
+_KEYS = [["#303030", "#a0a0a0"], ["#7a3b1c", "#e0c0a0"]]
+
+
+@pytest.mark.parametrize("colormap, field", [
+    ({"keys": _KEYS, "resolution": 512}, "colormap.resolution"),          # 18 s in the CLI, 492 s under load
+    ({"keys": _KEYS, "resolution": 256, "paint": [[0.5, 0.5, 0.1, "#ffffff"]] * 4096}, "colormap.paint"),
+])
+def test_a_design_over_the_budget_is_refused_before_it_is_queued(fast, colormap, field):
+    server, client = fast
+    t0 = time.monotonic()
+    status, _, body = post_design(client, {**DESIGN, "colormap": colormap})
+    msg = error_of(body)
+    assert status == 413 and field in msg and "budget" in msg and "micropatterns bake --design" in msg, msg
+    # Parsing 4096 dabs takes a second or two on a loaded 2-core machine; their bake, minutes.
+    assert time.monotonic() - t0 < 10.0
+    assert server.cache.progress.snapshot()["baking"] is False and not list(server.cache.root.glob(".*.tmp"))
+
+
+def test_the_budget_takes_every_size_with_the_default_map_and_prices_what_grows():
+    from micropatterns.design.cost import design_cost
+    from micropatterns.design.spec import SIZES, parse_design
+
+    def cost(**kw):
+        doc = {**DESIGN, **{k: v for k, v in kw.items() if k != "colormap"}}
+        doc["colormap"] = {**DESIGN["colormap"], **kw.get("colormap", {})}
+        return design_cost(parse_design(json.dumps(doc)))
+
+    budget = viewer_designs.BUDGET
+    for size in SIZES:
+        c = cost(size=size, colormap={"resolution": 128, "paint": []})
+        assert c.seconds <= budget.seconds and c.bytes <= budget.bytes, (size, c)
+    by_res = [cost(colormap={"resolution": r}) for r in (16, 128, 256, 384, 448, 512)]
+    assert all(a.seconds < b.seconds and a.bytes < b.bytes for a, b in zip(by_res, by_res[1:]))
+    by_dabs = [cost(colormap={"paint": [[0.5, 0.5, 0.1, "#ffffff"]] * n}).seconds for n in (0, 64, 4096)]
+    assert by_dabs == sorted(by_dabs) and by_dabs[0] < by_dabs[-1]
+    assert cost(size=2048).bytes > cost(size=64).bytes
+    assert cost(colormap={"resolution": 512}).largest == "colormap.resolution"
+
+
+def test_a_design_the_builder_refuses_is_answered(fast):
+    """``"size": 64.0``: the connection was dropped. Now an answer, whatever the reader
+    decides (relcli's reader takes 64.0 as 64: a bake, 200): never a dropped connection."""
+    _, client = fast
+    status, _, body = post_design(client, {**DESIGN, "size": 64.0})
+    assert status == 200 or (status in (400, 500) and error_of(body)), body

@@ -95,7 +95,8 @@ def initial_entry(args, cache):
     if args.design is not None:
         if args.noise or args.colormap or args.preset:
             raise UsageError("--design makes its own inputs: drop --preset, --noise and --colormap")
-        return bake_design(cache, load_design(args.design).canonical())
+        # The user's own design: no request budget (it is baked before the server starts).
+        return bake_design(cache, load_design(args.design).canonical(), budget=None)
     if not args.noise and not args.colormap:
         return cache.preset(args.preset or "camo")
     if args.preset is None:

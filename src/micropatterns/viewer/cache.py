@@ -1,22 +1,19 @@
 """The viewer's bake cache: keyed by content, bounded in bytes (least recently used out),
-one bake at a time with a short queue, uploads capped in pixels before they are decoded."""
+one bake at a time with a short queue, uploads capped in pixels before they are decoded
+(:mod:`micropatterns.viewer.inputs`)."""
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
-import io
 import json
 import os
 import re
 import shutil
 import threading
 import uuid
-import warnings
 from http import HTTPStatus
 from pathlib import Path
-
-from PIL import Image
 
 from ..core.colormap import Colormap
 from ..core.field import NoiseField
@@ -26,18 +23,15 @@ from ..figures.report import colormap_image, to_display
 from ..export.bake import MANIFEST, write_bake
 from ..export.encodings import DEFAULT
 from ..export.load import load_bake
-from ..io.atomic import atomic_directory, pid_alive, remove_if_orphaned
-from ..io.budget import estimated_peak_bytes, header_size
-from ..io.pngdata import png_size
+from ..io.atomic import PARTIAL, atomic_directory, pid_alive, remove_if_orphaned
 from ..presets import PRESETS, preset_inputs, preset_pattern
+from .errors import ViewerError
+from .inputs import NAME, check_pixels, digest, head, image_kind, safe_name, size_of
 from .pictures import bake_inputs, picture_files, png_bytes, preset_pictures
 from .progress import BakeProgress
 
 #: Largest request body accepted (an upload of two noises and a colour map).
 MAX_UPLOAD = 32 * 1024 * 1024
-#: Most pixels of one uploaded image, read from its header before it is decoded: a bake of a
-#: 2048² pair holds ~40 MB; an 84 KB PNG of 8192² would take 1.4 GB of cache and 7.8 GB to bake.
-MAX_UPLOAD_PIXELS = 2048 * 2048
 #: Default bound of the cache folder (``view --cache-size``), least recently used entries first out.
 DEFAULT_CACHE_BYTES = 1 << 30
 #: Requests that may wait behind the bake in progress; more are answered 503 (busy).
@@ -54,58 +48,19 @@ ZIP_NAME = "bake.zip"
 
 #: An entry's id, as the cache names it and as the server accepts it in a URL.
 ENTRY_ID = re.compile(r"^[a-z0-9][a-z0-9-]{0,95}$")
-_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,127}$")
-_PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-_JPEG_MAGIC = b"\xff\xd8\xff"
 
 
-class ViewerError(MicropatternsError):
-    """A request the server refuses: ``status`` is the HTTP status, the message one line."""
-
-    def __init__(self, message: str, status: int = 400):
-        super().__init__(message)
-        self.status = int(status)
+def _owner(tmp: Path) -> int | None:
+    """The process id an :func:`atomic_directory` temporary records (None: not one)."""
+    with contextlib.suppress(OSError, ValueError, TypeError, KeyError):
+        return int(json.loads((tmp / PARTIAL).read_text(encoding="utf-8"))["pid"])
+    return None
 
 
 def default_cache_dir() -> Path:
     """``$XDG_CACHE_HOME/micropatterns/view`` (default ``~/.cache/micropatterns/view``)."""
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "micropatterns" / "view"
-
-
-# ------------------------------------------------------------------------------ page data
-
-def image_kind(data: bytes) -> str | None:
-    """``"png"`` or ``"jpeg"`` from the file signature, else None."""
-    if data.startswith(_PNG_MAGIC):
-        return "png"
-    if data.startswith(_JPEG_MAGIC):
-        return "jpeg"
-    return None
-
-
-def _head(data, n: int = 16) -> bytes:
-    """The first ``n`` bytes of an upload part: bytes, or a file the server streamed it to."""
-    if isinstance(data, Path):
-        with open(data, "rb") as f:
-            return f.read(n)
-    return bytes(data[:n])
-
-
-def _size(data) -> int:
-    return data.stat().st_size if isinstance(data, Path) else len(data)
-
-
-def _digest(prefix: bytes, data) -> bytes:
-    """SHA-256 of ``prefix`` + the part's content, read in pieces from a file."""
-    h = hashlib.sha256(prefix)
-    if isinstance(data, Path):
-        with open(data, "rb") as f:
-            for piece in iter(lambda: f.read(1 << 20), b""):
-                h.update(piece)
-    else:
-        h.update(data)
-    return h.digest()
 
 
 # ------------------------------------------------------------------------------ the cache
@@ -151,15 +106,33 @@ class Cache:
         self._external: dict[str, Path] = {}   # id -> a user's bake directory (read only)
         self._sweep()
 
-    def _sweep(self) -> None:
+    def _sweep(self, *, own: bool = False) -> None:
         """What a server killed mid-bake left in its folder (it is ours): orphaned temporaries
-        of :func:`atomic_directory` and staged uploads of a process that is gone."""
+        of :func:`atomic_directory` and staged uploads of a process that is gone; with
+        ``own``, this process's too (:meth:`close`)."""
+        me = os.getpid()
         for q in self.root.glob(".*.tmp"):
-            remove_if_orphaned(q)
+            if not (own and _owner(q) == me):
+                remove_if_orphaned(q)
+            elif q.is_dir() and not q.is_symlink():
+                shutil.rmtree(q, ignore_errors=True)
         for q in (self.root / ".uploads").iterdir():
             owner = q.name.split("-", 1)[0]
-            if q.is_dir() and not q.is_symlink() and owner.isdigit() and not pid_alive(int(owner)):
+            if q.is_dir() and not q.is_symlink() and owner.isdigit() and (
+                    not pid_alive(int(owner)) or (own and int(owner) == me)):
                 shutil.rmtree(q, ignore_errors=True)
+
+    def close(self, timeout: float = 5.0) -> None:
+        """The server stops: the bake in hand is cancelled at its next step (it unwinds and
+        its atomic writer deletes its temporary), waited for up to ``timeout`` seconds, and
+        what this process still has in the folder (temporaries, staged uploads) is deleted."""
+        self.progress.cancel()
+        got = self._lock.acquire(timeout=timeout)
+        try:
+            self._sweep(own=True)
+        finally:
+            if got:
+                self._lock.release()
 
     # ---------------------------------------------------------------- bounds
     def pin(self, pid: str) -> None:
@@ -316,7 +289,7 @@ class Cache:
         roles = [f"noise{i + 1}" for i in range(len(paths) - 1)] + ["colormap"]
         reading = json.dumps({"channel": channel, "resize": bool(resize)}, sort_keys=True).encode()
         pid = self._key_of_digests("files", [hashlib.sha256(reading).digest(),
-                                             *(_digest(r.encode() + b"\0", p) for r, p in zip(roles, paths))])
+                                             *(digest(r.encode() + b"\0", p) for r, p in zip(roles, paths))])
         label = " + ".join(p.name for p in paths)
         source = {"noise": [str(p) for p in paths[:-1]], "colormap": str(paths[-1])}
         return self._once(pid, label, lambda: self.pattern_files(pid, paths[:-1], paths[-1], label, source,
@@ -338,7 +311,7 @@ class Cache:
         for i, (role, text, p) in enumerate([*[(f"noise{i + 1}", f"noise {i + 1}", p) for i, p in enumerate(examples)],
                                              ("colormap", "colour map", colormap)]):
             p = Path(p)
-            kind = image_kind(_head(p))
+            kind = image_kind(head(p))
             if kind is not None:
                 pictures.append((role, f"{text} ({p.name})", f"{role}.{kind}", p))
                 continue
@@ -363,12 +336,12 @@ class Cache:
         roles = [r for r in UPLOAD_FIELDS if r in files]
         for role in roles:
             fname, data = files[role]
-            if not _size(data):
+            if not size_of(data):
                 raise ViewerError(f"{fname} ({role}) is empty: pick a PNG or JPEG image")
-            if image_kind(_head(data)) is None:
+            if image_kind(head(data)) is None:
                 raise ViewerError(f"{fname} ({role}) is not a PNG or JPEG image: convert it to PNG")
-        pid = self._key_of_digests("upload", [_digest(r.encode() + b"\0", files[r][1]) for r in roles])
-        names = {r: _safe_name(files[r][0], r) for r in roles}
+        pid = self._key_of_digests("upload", [digest(r.encode() + b"\0", files[r][1]) for r in roles])
+        names = {r: safe_name(files[r][0], r) for r in roles}
         label = " + ".join(names[r] for r in roles)
         cached = self._cached(pid)
         if cached is not None:
@@ -384,7 +357,7 @@ class Cache:
                 for r in roles:
                     # The suffix the loaders go by is the content's, whatever the name says.
                     data = files[r][1]
-                    ext = {"png": ".png", "jpeg": ".jpg"}[image_kind(_head(data))]
+                    ext = {"png": ".png", "jpeg": ".jpg"}[image_kind(head(data))]
                     paths[r] = stage / r / (Path(names[r]).stem + ext)
                     paths[r].parent.mkdir()
                     if isinstance(data, Path):
@@ -432,7 +405,7 @@ class Cache:
     def file(self, pid: str, sub: str, name: str) -> Path:
         """The path of a servable file, or :class:`ViewerError` (404): bake files named in
         the manifest, input pictures named in the entry."""
-        if not ENTRY_ID.match(pid) or not _NAME.match(name) or sub not in ("bake", "inputs"):
+        if not ENTRY_ID.match(pid) or not NAME.match(name) or sub not in ("bake", "inputs"):
             raise ViewerError("not found", HTTPStatus.NOT_FOUND)
         if sub == "bake":
             root = self.bake_dir(pid)
@@ -444,44 +417,3 @@ class Cache:
         if name not in allowed or path.parent != root.resolve() or not path.is_file():
             raise ViewerError("not found", HTTPStatus.NOT_FOUND)
         return path
-
-
-def _pixels(data) -> tuple[int, int] | None:
-    """(width, height) from an upload's header, nothing decoded: the CLI's reader
-    (:func:`micropatterns.io.budget.header_size`) for a file, the PNG header itself for bytes
-    (Pillow gives no size past its bomb limit: a 60000² PNG was "cannot be decoded")."""
-    if isinstance(data, Path):
-        return header_size(data)
-    size = png_size(bytes(data[:24]))
-    if size is not None:
-        return size
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")     # a bomb warning: the size below says it
-            with Image.open(io.BytesIO(data)) as im:
-                return im.size
-    except Exception:   # not decodable: the loader says why, in its own words
-        return None
-
-
-def check_pixels(data, name: str, role: str, *, cost=None) -> None:
-    """Refuse an image of more than :data:`MAX_UPLOAD_PIXELS` from its header, undecoded, with
-    what it would cost: ``cost(pixels)`` bytes (default: building a pattern of it, the CLI's
-    estimate :func:`micropatterns.io.budget.estimated_peak_bytes`)."""
-    wh = _pixels(data)
-    if wh is None:
-        return
-    w, h = wh
-    if w * h > MAX_UPLOAD_PIXELS:
-        side = int(MAX_UPLOAD_PIXELS ** 0.5)
-        need = (cost or (lambda n: estimated_peak_bytes([n])))(w * h)
-        raise ViewerError(f"{name} ({role}) is {w}x{h} ({w * h:,} pixels; about {need / 1e9:.1f} GB to read): "
-                          f"the viewer takes images of at most {side}x{side} pixels; resize it, or bake it "
-                          "with micropatterns bake and view the bake", HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
-
-
-def _safe_name(name: str, role: str) -> str:
-    """A plain file name for an uploaded file (for messages and the staging folder)."""
-    base = re.sub(r"[^A-Za-z0-9_.-]", "_", os.path.basename(str(name or "").replace("\\", "/")))[:100]
-    base = base.lstrip(".") or role
-    return base if _NAME.match(base) else role

@@ -21,6 +21,7 @@ from PIL import Image
 from ..core.colormap import linear_to_srgb
 from ..core.settings import REALTIME
 from ..design.build import design_colormap, design_examples, design_pattern, input_names
+from ..design.cost import Cost, design_cost
 from ..design.palette import palette_keys, palette_stops
 from ..design.spec import Design, parse_design
 from ..errors import MicropatternsError
@@ -28,7 +29,9 @@ from ..figures.report import colormap_image, to_display
 from ..export.encodings import DEFAULT
 from ..io.images import path_label, read_image
 from ..presets import PRESETS, preset_inputs
-from .cache import MAX_UPLOAD_PIXELS, VIEW_BAKE, ZIP_NAME, Cache, ViewerError, check_pixels, image_kind
+from .cache import VIEW_BAKE, ZIP_NAME, Cache
+from .errors import ViewerError
+from .inputs import MAX_UPLOAD_PIXELS, check_pixels, image_kind
 from .pictures import picture_files
 
 #: Side of a design's noise pictures at most (the inputs panel).
@@ -38,6 +41,11 @@ THUMBNAIL_SIDE = 96
 #: Colours a palette import may ask for (stops), and key grid sides (keys).
 PALETTE_COLOURS = range(2, 17)
 PALETTE_SIDES = range(2, 5)
+#: What one design may cost the viewer's bake worker (:func:`micropatterns.design.cost.design_cost`,
+#: CPU seconds and peak bytes on the reference machine): while it bakes, every other design
+#: and upload waits. 20 s takes every size with keys up to ~400 and 4096 dabs at 128; 0.9 GB
+#: keeps the server under 1 GB resident. ``micropatterns bake --design`` has no such bound.
+BUDGET = Cost(seconds=20.0, bytes=900_000_000)
 #: Bytes of a palette image at most (it is decoded to 128² at most).
 MAX_PALETTE_BYTES = 16 * 1024 * 1024
 
@@ -51,9 +59,12 @@ def command_line(settings: dict) -> str:
     return f"micropatterns bake --design design.json{form}{cov} -o out/design"
 
 
-def bake_design(cache: Cache, text) -> dict:
+def bake_design(cache: Cache, text, *, budget: Cost | None) -> dict:
     """Validate and bake a design document (``bytes`` or ``str``) into ``cache``; returns its
-    entry. A bad design raises :class:`ViewerError` with the validator's one line."""
+    entry. A bad design raises :class:`ViewerError` with the validator's one line; one not in
+    the cache whose :func:`~micropatterns.design.cost.design_cost` is over ``budget`` (the
+    server's :data:`BUDGET`; None: no bound, the command's own ``--design``) is refused before
+    it is queued (413)."""
     try:
         design = parse_design(text, "the design")
     except MicropatternsError as e:
@@ -63,6 +74,13 @@ def bake_design(cache: Cache, text) -> dict:
     cached = cache._cached(pid)
     if cached is not None:
         return cached
+    cost = design_cost(design)
+    if budget is not None and (cost.seconds > budget.seconds or cost.bytes > budget.bytes):
+        raise ViewerError(
+            f"the design would take about {cost.seconds:.0f} s and {cost.bytes / 1e9:.1f} GB to bake, over the "
+            f"viewer's budget of {budget.seconds:.0f} s and {budget.bytes / 1e9:.1f} GB a design: lower "
+            f"{cost.largest} (or the size), or bake it with micropatterns bake --design",
+            HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
     with cache._baking():
         if not (cache.root / pid / "entry.json").is_file():
             _store(cache, pid, design, s)

@@ -18,17 +18,37 @@ import contextlib
 import threading
 import time
 
+from ..errors import MicropatternsError
 from ..io.progress import progress
 
 
+class BakeCancelled(MicropatternsError):
+    """The server is stopping: the bake in hand unwinds from its next step (its atomic writer
+    deletes its temporary folder on the way out)."""
+
+
 class BakeProgress:
-    """The stage, steps done and total steps of the bake in hand (one at a time: the bake lock)."""
+    """The stage, steps done and total steps of the bake in hand (one at a time: the bake lock).
+
+    After :meth:`cancel`, the bake's next step (``update``, a new stage or total) raises
+    :class:`BakeCancelled`: a SIGTERM during a 2048² design's encoding left its
+    ``.design-*.tmp`` folder in the cache until the next start."""
 
     def __init__(self):
         self._lock = threading.Lock()
         self._state = {"baking": False, "stage": "", "done": 0, "total": 0}
         self._since = 0.0
         self._echo = None      # inside on_terminal: (the bar, the list of bake times)
+        self._cancelled = False
+
+    def cancel(self) -> None:
+        """Make the bake in hand, and any later one, stop at its next step."""
+        self._cancelled = True
+
+    def check(self) -> None:
+        """Raise :class:`BakeCancelled` once :meth:`cancel` was called."""
+        if self._cancelled:
+            raise BakeCancelled("the viewer is stopping: the bake was cancelled")
 
     @contextlib.contextmanager
     def on_terminal(self, enabled: bool = True):
@@ -45,6 +65,7 @@ class BakeProgress:
 
     # ---------------------------------------------------------------- the cache's side
     def start(self, stage: str = "building the pattern", what: str = "the pattern") -> None:
+        self.check()
         with self._lock:
             self._state = {"baking": True, "stage": stage, "done": 0, "total": 0}
             self._since = time.monotonic()
@@ -66,6 +87,7 @@ class BakeProgress:
 
     @total.setter
     def total(self, n: int) -> None:
+        self.check()
         with self._lock:
             self._state["total"] = int(n)
         if self._echo is not None:
@@ -76,12 +98,14 @@ class BakeProgress:
         pass
 
     def update(self, n: int = 1) -> None:
+        self.check()
         with self._lock:
             self._state["done"] += int(n)
         if self._echo is not None:
             self._echo[0].update(int(n))
 
     def set_postfix_str(self, stage: str) -> None:
+        self.check()
         with self._lock:
             self._state["stage"] = str(stage)
         if self._echo is not None:

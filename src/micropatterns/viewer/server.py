@@ -315,7 +315,7 @@ class _Handler(BaseHTTPRequestHandler):
             elif segs == ["api", "design"]:
                 if self._media_type() != "application/json":
                     raise ViewerError("send the design as application/json", HTTPStatus.UNSUPPORTED_MEDIA_TYPE)
-                entry = designs.bake_design(self.server.cache, self._body(MAX_DESIGN_BYTES))
+                entry = designs.bake_design(self.server.cache, self._body(MAX_DESIGN_BYTES), budget=designs.BUDGET)
             elif segs == ["api", "palette"]:
                 # The body is the image itself; counted with the uploads (one more body in memory).
                 if not self.server._uploads.acquire(blocking=False):
@@ -481,6 +481,8 @@ class ViewerServer(ThreadingHTTPServer):
         self.server_close()
 
     def server_close(self) -> None:
+        """Stop serving; the cache's bake in hand is cancelled and its temporaries deleted."""
         self._closing = True
         self.gate.close()
         super().server_close()
+        self.cache.close()
