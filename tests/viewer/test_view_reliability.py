@@ -311,7 +311,7 @@ def test_sigterm_during_a_design_bake_leaves_no_temporary(tmp_path):
                             env=dict(os.environ, PYTHONUNBUFFERED="1"))
     try:
         port = int(re.search(r"127\.0\.0\.1:(\d+)/", proc.stdout.readline()).group(1))
-        body = json.dumps({**DESIGN, "size": 1024}).encode()
+        body = json.dumps({**DESIGN, "size": 2048}).encode()
         s = socket.create_connection(("127.0.0.1", port))
         s.sendall((f"POST /api/design HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
                    f"Content-Length: {len(body)}\r\n\r\n").encode() + body)
