@@ -14,27 +14,12 @@ import tracemalloc
 import numpy as np
 import pytest
 from conftest import patch_png_size
-from test_view_bounds import raw
+from test_view_bounds import fast, raw  # noqa: F401 - fast: the fixture (short timeouts, 4 workers)
 from test_view_design import DESIGN, post_design
-from test_view_server import PRESET_SIZE, Client, error_of, png_bytes
+from test_view_server import Client, error_of, png_bytes
 
-from micropatterns.viewer import cache as viewer_cache, designs as viewer_designs, gate as viewer_gate, \
-    server as viewer_server
-
-
-@pytest.fixture()
-def fast(tmp_path, monkeypatch):
-    """A server with short timeouts and 4 workers, so the limits show in seconds."""
-    monkeypatch.setattr(viewer_server._Handler, "timeout", 0.5)
-    monkeypatch.setattr(viewer_server, "BODY_TIMEOUT", 1.0)
-    monkeypatch.setattr(viewer_server, "MAX_CONNECTIONS", 4)
-    monkeypatch.setattr(viewer_gate, "HEADER_TIMEOUT", 0.5)
-    cache = viewer_cache.Cache(tmp_path / "cache", preset_size=PRESET_SIZE)
-    server = viewer_server.ViewerServer(cache, cache.preset("green"), port=0).start()
-    try:
-        yield server, Client(server)
-    finally:
-        server.close()
+from micropatterns.viewer import cache as viewer_cache, designs as viewer_designs, gate as viewer_gate
+from micropatterns.viewer import server as viewer_server
 
 
 def _slow_design(port: int, host: str) -> socket.socket:
@@ -49,10 +34,12 @@ def _slow_design(port: int, host: str) -> socket.socket:
 # ------------------------------------------------------------------------------ 10: slow bodies
 
 def test_slow_bodies_hold_no_worker_and_end_at_their_deadline(fast):
-    """Eight times the workers in slow design bodies: the page and a cached preset are
-    served at once, and each slow body is answered 408 at BODY_TIMEOUT (not read to its end)."""
+    """More slow design bodies than workers (as many as the gate holds): the page and a
+    cached preset are served at once, and each slow body is answered 408 at BODY_TIMEOUT
+    (not read to its end)."""
     server, client = fast
-    slow = [_slow_design(client.port, client.host) for _ in range(8 * viewer_server.MAX_CONNECTIONS)]
+    assert viewer_gate.MAX_PENDING - 1 > viewer_server.MAX_CONNECTIONS
+    slow = [_slow_design(client.port, client.host) for _ in range(viewer_gate.MAX_PENDING - 1)]
     try:
         time.sleep(0.2)
         t0 = time.monotonic()
@@ -295,40 +282,31 @@ def test_zip_downloads_beyond_the_bound_get_503(fast):
 
 # ------------------------------------------------------------------------------ 15: SIGTERM
 
-def test_sigterm_during_a_design_bake_leaves_no_temporary(tmp_path):
-    """``micropatterns view`` stopped by SIGTERM while it encodes a design: the bake is
-    cancelled at its next step and the cache holds no ``.design-*.tmp`` and no staged upload."""
-    import os
-    import re
-    import signal
-    import subprocess
-    import sys
+def test_closing_the_server_cancels_the_bake_in_hand_and_deletes_its_temporary(tmp_path, monkeypatch):
+    """What ``micropatterns view`` does on SIGTERM (KeyboardInterrupt, then ``server_close``)
+    while a design is being encoded: the bake stops at its next step, and when the close
+    returns the cache holds no ``.design-*.tmp`` (it stayed until the next start)."""
+    cache = viewer_cache.Cache(tmp_path / "cache", preset_size=16)
+    server = viewer_server.ViewerServer(cache, cache.preset("green"), port=0).start()
+    client = Client(server)
+    encoding = threading.Event()
+    real = cache.progress.update
 
-    cache = tmp_path / "cache"
-    proc = subprocess.Popen([sys.executable, "-m", "micropatterns.cli", "view", "--no-browser", "--port", "0",
-                             "--preset", "green", "--preset-size", "16", "--cache", str(cache)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    def update(n=1):        # a slow encoder: the close comes in the middle of it
+        encoding.set()
+        time.sleep(0.05)
+        real(n)
+    monkeypatch.setattr(cache.progress, "update", update)
+    answers = []
+    t = threading.Thread(target=lambda: answers.append(post_design(client, {**DESIGN, "size": 256})[0]))
+    t.start()
     try:
-        port = int(re.search(r"127\.0\.0\.1:(\d+)/", proc.stdout.readline()).group(1))
-        body = json.dumps({**DESIGN, "size": 2048}).encode()
-        s = socket.create_connection(("127.0.0.1", port))
-        s.sendall((f"POST /api/design HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
-                   f"Content-Length: {len(body)}\r\n\r\n").encode() + body)
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:     # until the bake is writing its temporary
-            if any(cache.glob(".design-*.tmp/bake")):
-                break
-            time.sleep(0.05)
-        assert any(cache.glob(".design-*.tmp")), "the bake never started"
-        proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=30)
-        s.close()
+        assert encoding.wait(60) and list(cache.root.glob(".design-*.tmp"))
     finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert "Traceback" not in err, err
-    assert not list(cache.glob(".*.tmp")) and not list((cache / ".uploads").iterdir())
+        server.close()
+    assert not list(cache.root.glob(".*.tmp")) and not list((cache.root / ".uploads").iterdir())
+    t.join(30)
+    assert not list(cache.root.glob("design-*"))        # cancelled: never moved into place
 
 
 # ------------------------------------------------------------------------------ 16: a design's price

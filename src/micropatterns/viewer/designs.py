@@ -77,8 +77,8 @@ def bake_design(cache: Cache, text, *, budget: Cost | None) -> dict:
     cost = design_cost(design)
     if budget is not None and (cost.seconds > budget.seconds or cost.bytes > budget.bytes):
         raise ViewerError(
-            f"the design would take about {cost.seconds:.0f} s and {cost.bytes / 1e9:.1f} GB to bake, over the "
-            f"viewer's budget of {budget.seconds:.0f} s and {budget.bytes / 1e9:.1f} GB a design: lower "
+            f"the design would take about {cost.seconds:.0f} s and {cost.bytes / 1e9:.1f} GB to bake, over "
+            f"the viewer's budget of {budget.seconds:.0f} s and {budget.bytes / 1e9:.1f} GB a design: lower "
             f"{cost.largest} (or the size), or bake it with micropatterns bake --design",
             HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
     with cache._baking():
