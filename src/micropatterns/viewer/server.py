@@ -25,8 +25,9 @@ Routes (all JSON unless noted):
 * ``POST /api/palette?kind=stops|keys&colours=N`` (the body: a PNG or JPEG image) — k-means
   of its colours into stops or keys; bakes and writes nothing.
 * ``GET /api/thumbnail/NAME`` — a preset's gallery thumbnail (PNG, made in memory).
-* ``GET /cache/ID/download/bake.zip`` — a cached bake as a zip (made in memory; the same
-  bytes per file as ``micropatterns bake --design`` of the pattern's design).
+* ``GET /cache/ID/download/bake.zip`` — a cached bake as a zip (built once into its cache
+  entry and streamed from it, :func:`micropatterns.viewer.designs.bake_zip`; the same bytes per
+  file as ``micropatterns bake --design`` of the pattern's design).
 * ``GET /cache/ID/bake/FILE``, ``GET /cache/ID/inputs/FILE`` — a bake's files and the
   pictures of its inputs.
 
@@ -34,11 +35,13 @@ Safety (it is a local tool that any web page in another tab could call): it bind
 127.0.0.1 only; a request whose ``Host`` is not ``127.0.0.1:PORT`` / ``localhost:PORT``, or
 whose ``Origin`` (when sent) is not this server, is refused (DNS rebinding, cross-site
 requests); uploads are capped at :data:`MAX_UPLOAD` bytes and must be decodable PNG or
-JPEG of at most ``cache.MAX_UPLOAD_PIXELS``; connections waiting for their headers
-(:mod:`micropatterns.viewer.gate`: one thread holds them, with a deadline and a byte cap),
-requests served at once (:data:`MAX_CONNECTIONS`), their silence (:data:`SOCKET_TIMEOUT`), a
-body's time (:data:`BODY_TIMEOUT`), multipart parts
-(:data:`MAX_PARTS`) and nesting are bounded, and the framing is parsed strictly (see
+JPEG of at most ``inputs.MAX_UPLOAD_PIXELS``; connections waiting for their headers
+(:mod:`micropatterns.viewer.gate`: one thread holds them, with a deadline and a byte cap; a
+body of at most 256 KB is read there too, and a request line that is not HTTP/1.x is
+answered there at once), requests served at once (:data:`MAX_CONNECTIONS`), zip downloads
+(:data:`micropatterns.viewer.send.MAX_DOWNLOADS`), their silence (:data:`SOCKET_TIMEOUT`), a
+body's time (:data:`BODY_TIMEOUT`, at every read), a design's price
+(:data:`micropatterns.viewer.designs.BUDGET`), multipart parts (:data:`MAX_PARTS`) and nesting are bounded, and the framing is parsed strictly (see
 :meth:`_Handler.parse_request`); only the static files and the cache are served (``..``, absolute and encoded
 traversal are refused); nothing is written outside the cache folder, and every bake goes
 into it atomically (:func:`micropatterns.io.atomic.atomic_directory`).
@@ -153,7 +156,7 @@ class _Handler(BaseHTTPRequestHandler):
     answered = False     # whether the status line is out (a fault after it cannot be a 500)
 
     def start_answer(self, status: int, ctype: str, length: int, *, cache: bool = False,
-                  attachment: str | None = None):
+                     attachment: str | None = None):
         """The status line and the headers of every answer (``length`` bytes of body)."""
         self.answered = True
         self.send_response(status)
