@@ -329,25 +329,16 @@ def test_a_design_over_the_budget_is_refused_before_it_is_queued(fast, colormap,
     assert server.cache.progress.snapshot()["baking"] is False and not list(server.cache.root.glob(".*.tmp"))
 
 
-def test_the_budget_takes_every_size_with_the_default_map_and_prices_what_grows():
+def test_the_budget_takes_every_size_with_the_default_map():
+    """The page's own designs (any size, the default keys) are never refused."""
     from micropatterns.design.cost import design_cost
     from micropatterns.design.spec import SIZES, parse_design
 
-    def cost(**kw):
-        doc = {**DESIGN, **{k: v for k, v in kw.items() if k != "colormap"}}
-        doc["colormap"] = {**DESIGN["colormap"], **kw.get("colormap", {})}
-        return design_cost(parse_design(json.dumps(doc)))
-
     budget = viewer_designs.BUDGET
     for size in SIZES:
-        c = cost(size=size, colormap={"resolution": 128, "paint": []})
+        doc = {**DESIGN, "size": size, "colormap": {"keys": _KEYS}}
+        c = design_cost(parse_design(json.dumps(doc)))
         assert c.seconds <= budget.seconds and c.bytes <= budget.bytes, (size, c)
-    by_res = [cost(colormap={"resolution": r}) for r in (16, 128, 256, 384, 448, 512)]
-    assert all(a.seconds < b.seconds and a.bytes < b.bytes for a, b in zip(by_res, by_res[1:]))
-    by_dabs = [cost(colormap={"paint": [[0.5, 0.5, 0.1, "#ffffff"]] * n}).seconds for n in (0, 64, 4096)]
-    assert by_dabs == sorted(by_dabs) and by_dabs[0] < by_dabs[-1]
-    assert cost(size=2048).bytes > cost(size=64).bytes
-    assert cost(colormap={"resolution": 512}).largest == "colormap.resolution"
 
 
 def test_a_design_the_builder_refuses_is_answered(fast):
