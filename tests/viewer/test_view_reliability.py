@@ -221,6 +221,11 @@ def test_an_upload_header_bomb_names_the_viewers_bound(fast):
     bomb = patch_png_size(png_bytes(np.zeros((8, 8), np.uint8)), 60000, 60000)
     status, _, body = client.upload({"noise1": ("a.png", bomb), "colormap": ("c.png", png_bytes(_two_colours()))})
     assert status == 413 and "2048x2048" in error_of(body) and "8192" not in error_of(body)
+    jpeg = bytearray(png_bytes(np.zeros((8, 8), np.uint8), "JPEG"))
+    sof = jpeg.index(b"\xff\xc0")                  # baseline frame header: precision, height, width
+    jpeg[sof + 5:sof + 9] = (60000).to_bytes(2, "big") * 2
+    status, _, body = client.upload({"noise1": ("a.jpg", bytes(jpeg)), "colormap": ("c.png", png_bytes(_two_colours()))})
+    assert status == 413 and "2048x2048" in error_of(body) and "8192" not in error_of(body), body
 
 
 # ------------------------------------------------------------------------------ 14: media types

@@ -60,20 +60,28 @@ def digest(prefix: bytes, data) -> bytes:
     return h.digest()
 
 
+#: What :func:`_pixels` says of an image whose header is past Pillow's bomb limit, size untold.
+_PAST_BOMB = (-1, -1)
+
+
 def _pixels(data) -> tuple[int, int] | None:
     """(width, height) from an upload's header, nothing decoded: the CLI's reader
     (:func:`micropatterns.io.budget.header_size`) for a file, the PNG header itself for bytes
-    (Pillow gives no size past its bomb limit: a 60000² PNG was "cannot be decoded")."""
+    (Pillow gives no size past its bomb limit: a 60000² PNG was "cannot be decoded");
+    :data:`_PAST_BOMB` for another format past that limit; None when it cannot be read."""
     if isinstance(data, Path):
-        return header_size(data)
-    size = png_size(bytes(data[:24]))
+        size = header_size(data)
+    else:
+        size = png_size(bytes(data[:24]))
     if size is not None:
         return size
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")     # a bomb warning: the size below says it
-            with Image.open(io.BytesIO(data)) as im:
+            with Image.open(data if isinstance(data, Path) else io.BytesIO(data)) as im:
                 return im.size
+    except Image.DecompressionBombError:
+        return _PAST_BOMB
     except Exception:   # not decodable: the loader says why, in its own words
         return None
 
@@ -85,13 +93,18 @@ def check_pixels(data, name: str, role: str, *, cost=None) -> None:
     wh = _pixels(data)
     if wh is None:
         return
-    w, h = wh
-    if w * h > MAX_UPLOAD_PIXELS:
-        side = int(MAX_UPLOAD_PIXELS ** 0.5)
+    side = int(MAX_UPLOAD_PIXELS ** 0.5)
+    if wh == _PAST_BOMB:
+        what = f"past Pillow's decompression-bomb limit of {Image.MAX_IMAGE_PIXELS:,} pixels"
+    elif wh[0] * wh[1] > MAX_UPLOAD_PIXELS:
+        w, h = wh
         need = (cost or (lambda n: estimated_peak_bytes([n])))(w * h)
-        raise ViewerError(f"{name} ({role}) is {w}x{h} ({w * h:,} pixels; about {need / 1e9:.1f} GB to read): "
-                          f"the viewer takes images of at most {side}x{side} pixels; resize it, or bake it "
-                          "with micropatterns bake and view the bake", HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
+        what = f"{w}x{h} ({w * h:,} pixels; about {need / 1e9:.1f} GB to read)"
+    else:
+        return
+    raise ViewerError(f"{name} ({role}) is {what}: the viewer takes images of at most {side}x{side} pixels; "
+                      "resize it, or bake it with micropatterns bake and view the bake",
+                      HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
 
 
 def safe_name(name: str, role: str) -> str:
