@@ -1,23 +1,19 @@
 """The viewer's bake cache: keyed by content, bounded in bytes (least recently used out),
-one bake at a time with a short queue, uploads capped in pixels before they are decoded."""
+one bake at a time with a short queue, uploads capped in pixels before they are decoded
+(:mod:`micropatterns.viewer.inputs`)."""
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
-import io
 import json
 import os
 import re
 import shutil
 import threading
 import uuid
-import warnings
 from http import HTTPStatus
 from pathlib import Path
-
-import numpy as np
-from PIL import Image
 
 from ..core.colormap import Colormap
 from ..core.field import NoiseField
@@ -27,16 +23,15 @@ from ..figures.report import colormap_image, to_display
 from ..export.bake import MANIFEST, write_bake
 from ..export.encodings import DEFAULT
 from ..export.load import load_bake
-from ..io.atomic import atomic_directory, pid_alive, remove_if_orphaned
-from ..io.pngdata import png_size
+from ..io.atomic import PARTIAL, atomic_directory, pid_alive, remove_if_orphaned
 from ..presets import PRESETS, preset_inputs, preset_pattern
+from .errors import ViewerError
+from .inputs import NAME, check_pixels, digest, head, image_kind, safe_name, size_of
+from .pictures import bake_inputs, picture_files, png_bytes, preset_pictures
 from .progress import BakeProgress
 
 #: Largest request body accepted (an upload of two noises and a colour map).
 MAX_UPLOAD = 32 * 1024 * 1024
-#: Most pixels of one uploaded image, read from its header before it is decoded: a bake of a
-#: 2048² pair holds ~40 MB; an 84 KB PNG of 8192² would take 1.4 GB of cache and 7.8 GB to bake.
-MAX_UPLOAD_PIXELS = 2048 * 2048
 #: Default bound of the cache folder (``view --cache-size``), least recently used entries first out.
 DEFAULT_CACHE_BYTES = 1 << 30
 #: Requests that may wait behind the bake in progress; more are answered 503 (busy).
@@ -48,19 +43,18 @@ UPLOAD_FIELDS = ("noise1", "noise2", "colormap")
 #: the page toggles the correlated colour filter, which reads it.
 VIEW_BAKE = DEFAULT.with_(covariance="always")
 
+#: The file of an entry that holds its bake as a zip (:func:`micropatterns.viewer.designs.bake_zip`).
+ZIP_NAME = "bake.zip"
+
 #: An entry's id, as the cache names it and as the server accepts it in a URL.
 ENTRY_ID = re.compile(r"^[a-z0-9][a-z0-9-]{0,95}$")
-_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,127}$")
-_PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-_JPEG_MAGIC = b"\xff\xd8\xff"
 
 
-class ViewerError(MicropatternsError):
-    """A request the server refuses: ``status`` is the HTTP status, the message one line."""
-
-    def __init__(self, message: str, status: int = 400):
-        super().__init__(message)
-        self.status = int(status)
+def _owner(tmp: Path) -> int | None:
+    """The process id an :func:`atomic_directory` temporary records (None: not one)."""
+    with contextlib.suppress(OSError, ValueError, TypeError, KeyError):
+        return int(json.loads((tmp / PARTIAL).read_text(encoding="utf-8"))["pid"])
+    return None
 
 
 def default_cache_dir() -> Path:
@@ -69,84 +63,7 @@ def default_cache_dir() -> Path:
     return Path(base) / "micropatterns" / "view"
 
 
-# ------------------------------------------------------------------------------ page data
-
-def image_kind(data: bytes) -> str | None:
-    """``"png"`` or ``"jpeg"`` from the file signature, else None."""
-    if data.startswith(_PNG_MAGIC):
-        return "png"
-    if data.startswith(_JPEG_MAGIC):
-        return "jpeg"
-    return None
-
-
-def _head(data, n: int = 16) -> bytes:
-    """The first ``n`` bytes of an upload part: bytes, or a file the server streamed it to."""
-    if isinstance(data, Path):
-        with open(data, "rb") as f:
-            return f.read(n)
-    return bytes(data[:n])
-
-
-def _size(data) -> int:
-    return data.stat().st_size if isinstance(data, Path) else len(data)
-
-
-def _digest(prefix: bytes, data) -> bytes:
-    """SHA-256 of ``prefix`` + the part's content, read in pieces from a file."""
-    h = hashlib.sha256(prefix)
-    if isinstance(data, Path):
-        with open(data, "rb") as f:
-            for piece in iter(lambda: f.read(1 << 20), b""):
-                h.update(piece)
-    else:
-        h.update(data)
-    return h.digest()
-
-
 # ------------------------------------------------------------------------------ the cache
-
-def _png(img: np.ndarray) -> bytes:
-    """PNG bytes of a ``(H, W, 3)`` uint8 picture."""
-
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(img)).save(buf, format="PNG")
-    return buf.getvalue()
-
-
-def picture_files(items) -> list[tuple[str, str, str, bytes]]:
-    """``(role, label, uint8 picture)`` -> ``(role, label, file name, PNG bytes)``."""
-    return [(role, text, f"{role}.png", _png(img)) for role, text, img in items]
-
-
-def _preset_inputs(examples, cmap) -> list[tuple[str, str, np.ndarray]]:
-    """(role, label, uint8 picture) of each generated noise and the colour map."""
-
-    out = [(f"noise{i + 1}", f"noise {i + 1}", to_display(np.asarray(e), "grey")) for i, e in enumerate(examples)]
-    out.append(("colormap", f"colour map ({cmap.name})", colormap_image(cmap)))
-    return out
-
-
-def bake_inputs(manifest: dict, blobs: dict) -> list[tuple[str, str, np.ndarray]]:
-    """Pictures of a bake's inputs from its data: the centred level-0 means (the noises,
-    ±3σ) and the unblurred copy of the colour table."""
-
-    k = int(manifest["channels"])
-    std = manifest["noise"]["std"]
-    e0 = blobs["moments_l0"]
-    out = [(f"noise{c + 1}", f"noise {c + 1}", to_display(e0[..., c], "mean", sigma=float(std[c])))
-           for c in range(k)]
-    axes = manifest["colour_table"]["axes"]
-    ax, ay = axes[0], axes[-1]
-    atlas = blobs["colour_table"]
-    if k == 1:
-        copy0 = atlas[:1, ax["offsets"][0]: ax["offsets"][0] + ax["sizes"][0], :3]
-    else:
-        copy0 = atlas[ay["offsets"][0]: ay["offsets"][0] + ay["sizes"][0],
-                      ax["offsets"][0]: ax["offsets"][0] + ax["sizes"][0], :3]
-    out.append(("colormap", "colour table (unblurred copy)", to_display(copy0[::-1], "rgb")))
-    return out
-
 
 class Cache:
     """The server's folder: one directory per baked pattern, ``ID/bake`` (the bake),
@@ -180,6 +97,8 @@ class Cache:
             raise MicropatternsError(f"cache size {max_bytes!r}: give a positive number of bytes")
         self.max_bytes = int(max_bytes)
         self._lock = threading.Lock()          # one bake at a time
+        self.zip_lock = threading.Lock()       # one bake zip built at a time
+        self._evict_lock = threading.Lock()
         self._count_lock = threading.Lock()    # guards _waiting
         self._waiting = 0
         self._pinned: set[str] = set()
@@ -187,15 +106,33 @@ class Cache:
         self._external: dict[str, Path] = {}   # id -> a user's bake directory (read only)
         self._sweep()
 
-    def _sweep(self) -> None:
+    def _sweep(self, *, own: bool = False) -> None:
         """What a server killed mid-bake left in its folder (it is ours): orphaned temporaries
-        of :func:`atomic_directory` and staged uploads of a process that is gone."""
+        of :func:`atomic_directory` and staged uploads of a process that is gone; with
+        ``own``, this process's too (:meth:`close`)."""
+        me = os.getpid()
         for q in self.root.glob(".*.tmp"):
-            remove_if_orphaned(q)
+            if not (own and _owner(q) == me):
+                remove_if_orphaned(q)
+            elif q.is_dir() and not q.is_symlink():
+                shutil.rmtree(q, ignore_errors=True)
         for q in (self.root / ".uploads").iterdir():
             owner = q.name.split("-", 1)[0]
-            if q.is_dir() and not q.is_symlink() and owner.isdigit() and not pid_alive(int(owner)):
+            if q.is_dir() and not q.is_symlink() and owner.isdigit() and (
+                    not pid_alive(int(owner)) or (own and int(owner) == me)):
                 shutil.rmtree(q, ignore_errors=True)
+
+    def close(self, timeout: float = 5.0) -> None:
+        """The server stops: the bake in hand is cancelled at its next step (it unwinds and
+        its atomic writer deletes its temporary), waited for up to ``timeout`` seconds, and
+        what this process still has in the folder (temporaries, staged uploads) is deleted."""
+        self.progress.cancel()
+        got = self._lock.acquire(timeout=timeout)
+        try:
+            self._sweep(own=True)
+        finally:
+            if got:
+                self._lock.release()
 
     # ---------------------------------------------------------------- bounds
     def pin(self, pid: str) -> None:
@@ -246,21 +183,30 @@ class Cache:
 
     def _evict(self, keep: str, incoming: int = 0) -> None:
         """Delete least recently used entries until the folder's entries, and ``incoming``
-        bytes about to be written, fit ``max_bytes``."""
-        entries = []
-        for d in self.root.iterdir():
-            if d.name.startswith(".") or not d.is_dir() or not (d / "entry.json").is_file():
-                continue
-            size = sum(f.stat().st_size for f in d.rglob("*") if f.is_file())
-            entries.append(((d / "entry.json").stat().st_mtime, d.name, size))
-        total = sum(e[2] for e in entries) + int(incoming)
-        for _, name, size in sorted(entries):
-            if total <= self.max_bytes:
-                break
-            if name == keep or name in self._pinned or name in self._external:
-                continue
-            shutil.rmtree(self.root / name, ignore_errors=True)
-            total -= size
+        bytes about to be written, fit ``max_bytes`` (one eviction at a time: a bake's and a
+        zip's; an entry deleted under the count is skipped)."""
+        with self._evict_lock:
+            entries = []
+            for d in self.root.iterdir():
+                try:
+                    if d.name.startswith(".") or not d.is_dir() or not (d / "entry.json").is_file():
+                        continue
+                    size = sum(f.stat().st_size for f in d.rglob("*") if f.is_file())
+                    entries.append(((d / "entry.json").stat().st_mtime, d.name, size))
+                except OSError:
+                    continue
+            total = sum(e[2] for e in entries) + int(incoming)
+            for _, name, size in sorted(entries):
+                if total <= self.max_bytes:
+                    break
+                if name == keep or name in self._pinned or name in self._external:
+                    continue
+                shutil.rmtree(self.root / name, ignore_errors=True)
+                total -= size
+
+    def reserve(self, keep: str, incoming: int) -> None:
+        """Make room for ``incoming`` bytes about to be written into entry ``keep``."""
+        self._evict(keep, incoming)
 
     # ---------------------------------------------------------------- paths
     def bake_dir(self, pid: str) -> Path:
@@ -328,7 +274,7 @@ class Cache:
             examples, cmap = preset_inputs(name, s["preset_size"], s["seed"])
             pattern = preset_pattern(name, examples, cmap, s["seed"], gaussianize_examples=s["gaussianize"],
                                      form=s["form"])
-            self.store(pid, label, pattern, picture_files(_preset_inputs(examples, cmap)), {"preset": name, **s})
+            self.store(pid, label, pattern, picture_files(preset_pictures(examples, cmap)), {"preset": name, **s})
 
         return self._once(pid, f"preset {label}", bake)
 
@@ -343,7 +289,7 @@ class Cache:
         roles = [f"noise{i + 1}" for i in range(len(paths) - 1)] + ["colormap"]
         reading = json.dumps({"channel": channel, "resize": bool(resize)}, sort_keys=True).encode()
         pid = self._key_of_digests("files", [hashlib.sha256(reading).digest(),
-                                             *(_digest(r.encode() + b"\0", p) for r, p in zip(roles, paths))])
+                                             *(digest(r.encode() + b"\0", p) for r, p in zip(roles, paths))])
         label = " + ".join(p.name for p in paths)
         source = {"noise": [str(p) for p in paths[:-1]], "colormap": str(paths[-1])}
         return self._once(pid, label, lambda: self.pattern_files(pid, paths[:-1], paths[-1], label, source,
@@ -365,7 +311,7 @@ class Cache:
         for i, (role, text, p) in enumerate([*[(f"noise{i + 1}", f"noise {i + 1}", p) for i, p in enumerate(examples)],
                                              ("colormap", "colour map", colormap)]):
             p = Path(p)
-            kind = image_kind(_head(p))
+            kind = image_kind(head(p))
             if kind is not None:
                 pictures.append((role, f"{text} ({p.name})", f"{role}.{kind}", p))
                 continue
@@ -374,7 +320,7 @@ class Cache:
             else:
                 e = field.examples[i]      # (k, W, W), in field units: shown as ±3σ
                 img = to_display(e, "mean", mean=float(e.mean()), sigma=float(e.std()) or 1.0)
-            pictures.append((role, f"{text} ({p.name})", f"{role}.png", _png(img)))
+            pictures.append((role, f"{text} ({p.name})", f"{role}.png", png_bytes(img)))
         return self.store(pid, label, pattern, pictures, source)
 
     def upload(self, files: dict) -> dict:
@@ -390,12 +336,12 @@ class Cache:
         roles = [r for r in UPLOAD_FIELDS if r in files]
         for role in roles:
             fname, data = files[role]
-            if not _size(data):
+            if not size_of(data):
                 raise ViewerError(f"{fname} ({role}) is empty: pick a PNG or JPEG image")
-            if image_kind(_head(data)) is None:
+            if image_kind(head(data)) is None:
                 raise ViewerError(f"{fname} ({role}) is not a PNG or JPEG image: convert it to PNG")
-        pid = self._key_of_digests("upload", [_digest(r.encode() + b"\0", files[r][1]) for r in roles])
-        names = {r: _safe_name(files[r][0], r) for r in roles}
+        pid = self._key_of_digests("upload", [digest(r.encode() + b"\0", files[r][1]) for r in roles])
+        names = {r: safe_name(files[r][0], r) for r in roles}
         label = " + ".join(names[r] for r in roles)
         cached = self._cached(pid)
         if cached is not None:
@@ -411,7 +357,7 @@ class Cache:
                 for r in roles:
                     # The suffix the loaders go by is the content's, whatever the name says.
                     data = files[r][1]
-                    ext = {"png": ".png", "jpeg": ".jpg"}[image_kind(_head(data))]
+                    ext = {"png": ".png", "jpeg": ".jpg"}[image_kind(head(data))]
                     paths[r] = stage / r / (Path(names[r]).stem + ext)
                     paths[r].parent.mkdir()
                     if isinstance(data, Path):
@@ -459,7 +405,7 @@ class Cache:
     def file(self, pid: str, sub: str, name: str) -> Path:
         """The path of a servable file, or :class:`ViewerError` (404): bake files named in
         the manifest, input pictures named in the entry."""
-        if not ENTRY_ID.match(pid) or not _NAME.match(name) or sub not in ("bake", "inputs"):
+        if not ENTRY_ID.match(pid) or not NAME.match(name) or sub not in ("bake", "inputs"):
             raise ViewerError("not found", HTTPStatus.NOT_FOUND)
         if sub == "bake":
             root = self.bake_dir(pid)
@@ -471,36 +417,3 @@ class Cache:
         if name not in allowed or path.parent != root.resolve() or not path.is_file():
             raise ViewerError("not found", HTTPStatus.NOT_FOUND)
         return path
-
-
-def check_pixels(data, name: str, role: str) -> None:
-    """Refuse an image of more than :data:`MAX_UPLOAD_PIXELS` from its header, undecoded."""
-    if isinstance(data, Path):
-        with open(data, "rb") as f:     # the staging folder's own file
-            head = f.read(24)
-    else:
-        head = bytes(data[:24])
-    size = png_size(head)   # a PNG's size from its header: Pillow's bomb check would hide it
-    try:
-        if size is None:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")     # a bomb warning: the size below says it
-                with Image.open(data if isinstance(data, Path) else io.BytesIO(data)) as im:
-                    size = im.size
-    except Image.DecompressionBombError:    # far past the bound (the loader said "at most 8192x8192")
-        size = None
-    except Exception:   # not decodable: the loader says why, in its own words
-        return
-    if size is None or size[0] * size[1] > MAX_UPLOAD_PIXELS:
-        side = int(MAX_UPLOAD_PIXELS ** 0.5)
-        what = "over Pillow's decompression-bomb limit" if size is None else f"{size[0]}x{size[1]}"
-        raise ViewerError(f"{name} ({role}) is {what}: the viewer takes images of at most {side}x{side} "
-                          "pixels; resize it, or bake it with micropatterns bake and view the bake",
-                          HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
-
-
-def _safe_name(name: str, role: str) -> str:
-    """A plain file name for an uploaded file (for messages and the staging folder)."""
-    base = re.sub(r"[^A-Za-z0-9_.-]", "_", os.path.basename(str(name or "").replace("\\", "/")))[:100]
-    base = base.lstrip(".") or role
-    return base if _NAME.match(base) else role

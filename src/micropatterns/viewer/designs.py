@@ -1,14 +1,18 @@
 """The viewer's design side: bake a design into the cache, zip a bake for download, the
 preset gallery's thumbnails and palette import from an image. Every bake goes through the
 :class:`~micropatterns.viewer.cache.Cache` (its lock, queue bound and LRU bound); nothing
-here writes outside it (zips and thumbnails are made in memory)."""
+here writes outside it (a bake's zip is a file of its entry; thumbnails are made in memory)."""
 
 from __future__ import annotations
 
 import functools
 import io
+import os
+import re
+import shutil
 import zipfile
 from http import HTTPStatus
+from pathlib import Path
 from urllib.parse import parse_qs
 
 import numpy as np
@@ -17,13 +21,18 @@ from PIL import Image
 from ..core.colormap import linear_to_srgb
 from ..core.settings import REALTIME
 from ..design.build import design_colormap, design_examples, design_pattern, input_names
+from ..design.cost import Cost, design_cost
 from ..design.palette import palette_keys, palette_stops
 from ..design.spec import Design, parse_design
 from ..errors import MicropatternsError
 from ..figures.report import colormap_image, to_display
 from ..export.encodings import DEFAULT
+from ..io.images import path_label, read_image
 from ..presets import PRESETS, preset_inputs
-from .cache import VIEW_BAKE, Cache, ViewerError, check_pixels, image_kind, picture_files
+from .cache import VIEW_BAKE, ZIP_NAME, Cache
+from .errors import ViewerError
+from .inputs import MAX_UPLOAD_PIXELS, check_pixels, image_kind
+from .pictures import picture_files
 
 #: Side of a design's noise pictures at most (the inputs panel).
 PICTURE_SIDE = 256
@@ -32,6 +41,11 @@ THUMBNAIL_SIDE = 96
 #: Colours a palette import may ask for (stops), and key grid sides (keys).
 PALETTE_COLOURS = range(2, 17)
 PALETTE_SIDES = range(2, 5)
+#: What one design may cost the viewer's bake worker (:func:`micropatterns.design.cost.design_cost`,
+#: CPU seconds and peak bytes on the reference machine): while it bakes, every other design
+#: and upload waits. 20 s takes every size with keys up to ~400 and 4096 dabs at 128; 0.9 GB
+#: keeps the server under 1 GB resident. ``micropatterns bake --design`` has no such bound.
+BUDGET = Cost(seconds=20.0, bytes=900_000_000)
 #: Bytes of a palette image at most (it is decoded to 128² at most).
 MAX_PALETTE_BYTES = 16 * 1024 * 1024
 
@@ -45,9 +59,12 @@ def command_line(settings: dict) -> str:
     return f"micropatterns bake --design design.json{form}{cov} -o out/design"
 
 
-def bake_design(cache: Cache, text) -> dict:
+def bake_design(cache: Cache, text, *, budget: Cost | None) -> dict:
     """Validate and bake a design document (``bytes`` or ``str``) into ``cache``; returns its
-    entry. A bad design raises :class:`ViewerError` with the validator's one line."""
+    entry. A bad design raises :class:`ViewerError` with the validator's one line; one not in
+    the cache whose :func:`~micropatterns.design.cost.design_cost` is over ``budget`` (the
+    server's :data:`BUDGET`; None: no bound, the command's own ``--design``) is refused before
+    it is queued (413)."""
     try:
         design = parse_design(text, "the design")
     except MicropatternsError as e:
@@ -57,6 +74,13 @@ def bake_design(cache: Cache, text) -> dict:
     cached = cache._cached(pid)
     if cached is not None:
         return cached
+    cost = design_cost(design)
+    if budget is not None and (cost.seconds > budget.seconds or cost.bytes > budget.bytes):
+        raise ViewerError(
+            f"the design would take about {cost.seconds:.0f} s and {cost.bytes / 1e9:.1f} GB to bake, over "
+            f"the viewer's budget of {budget.seconds:.0f} s and {budget.bytes / 1e9:.1f} GB a design: lower "
+            f"{cost.largest} (or the size), or bake it with micropatterns bake --design",
+            HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
     with cache._baking():
         if not (cache.root / pid / "entry.json").is_file():
             _store(cache, pid, design, s)
@@ -80,22 +104,46 @@ def _store(cache: Cache, pid: str, design: Design, settings: dict) -> None:
     cache.store(pid, label, pattern, picture_files(pictures), source, inputs={"noise": noises, "colormap": cmap_name})
 
 
-def bake_zip(cache: Cache, pid: str) -> tuple[str, bytes]:
-    """``(file name, zip bytes)`` of a cached bake: every file of its folder, sorted, stored
-    uncompressed (float texels barely compress) with a fixed date, so the same bake zips to
-    the same bytes. Bakes the cache only points at (``view DIR``) are not offered."""
+def bake_zip(cache: Cache, pid: str) -> tuple[str, Path]:
+    """``(file name, path)`` of a cached bake's zip, ``ID/bake.zip`` in the cache, built once
+    (the first download; later ones send the same file): every file of its bake folder,
+    sorted, stored uncompressed (float texels barely compress) with a fixed date, so the same
+    bake zips to the same bytes. The zip is written from the files in 1 MB pieces and served
+    from its file: 32 downloads of a 25.8 MB zip built in memory took the server to 1.42 GB.
+    Bakes the cache only points at (``view DIR``) are not offered; an entry evicted before or
+    while it is zipped is a 404."""
     cache.entry(pid)    # a 404 when it is not in the cache
     if pid in cache._external:
         raise ViewerError("this bake is a folder of yours: it is already on disk", HTTPStatus.NOT_FOUND)
-    root = cache.bake_dir(pid)
-    folder = pid
-    buf = io.BytesIO()
-    with zipfile.ZipFile(buf, "w", zipfile.ZIP_STORED) as z:
-        for path in sorted(p for p in root.rglob("*") if p.is_file()):
-            info = zipfile.ZipInfo(f"{folder}/{path.relative_to(root).as_posix()}", date_time=(1980, 1, 1, 0, 0, 0))
-            info.external_attr = 0o644 << 16
-            z.writestr(info, path.read_bytes())
-    return f"{folder}.zip", buf.getvalue()
+    target = cache.root / pid / ZIP_NAME
+    name = f"{pid}.zip"
+    if target.is_file():
+        return name, target
+    with cache.zip_lock:        # one build at a time: 32 first downloads make one zip
+        if target.is_file():
+            return name, target
+        stage = cache.new_stage()
+        try:
+            root = cache.bake_dir(pid)
+            files = sorted(p for p in root.rglob("*") if p.is_file())
+            cache.reserve(pid, sum(p.stat().st_size for p in files))
+            tmp = stage / ZIP_NAME
+            with zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED) as z:
+                for path in files:
+                    info = zipfile.ZipInfo(f"{pid}/{path.relative_to(root).as_posix()}",
+                                           date_time=(1980, 1, 1, 0, 0, 0))
+                    info.external_attr = 0o644 << 16
+                    info.file_size = path.stat().st_size    # as writestr sets it: the same bytes
+                    with open(path, "rb") as src, z.open(info, "w") as dst:
+                        shutil.copyfileobj(src, dst, 1 << 20)
+            os.replace(tmp, target)
+        except OSError:
+            # The entry was evicted under the zip (another bake needed the room).
+            raise ViewerError(f"pattern {pid} is not in the cache any more: load it again",
+                              HTTPStatus.NOT_FOUND) from None
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
+    return name, target
 
 
 @functools.lru_cache(maxsize=len(PRESETS) * 2)
@@ -114,11 +162,13 @@ def thumbnail(name: str, seed: int = 0) -> bytes:
     return buf.getvalue()
 
 
-def palette_import(data: bytes, query: str) -> dict:
+def palette_import(cache: Cache, data: bytes, query: str) -> dict:
     """k-means of an image's colours (:mod:`micropatterns.design.palette`): ``data`` is the
     PNG/JPEG, ``query`` the request's ``kind=stops|keys&colours=N`` (stops: 2-16 colours,
     default 6; keys: the grid's side, 2-4, default 3). Returns ``{"stops": ...}`` or
-    ``{"keys": ...}``; nothing is written."""
+    ``{"keys": ...}``. The image is read by the CLI's reader
+    (:func:`micropatterns.io.images.read_image`: a truncated PNG, a bomb and a corrupt file
+    are refused in its words) from a staging file of ``cache``, removed after."""
     try:
         fields = parse_qs(query, keep_blank_values=True, strict_parsing=bool(query), max_num_fields=4)
     except ValueError:
@@ -131,17 +181,27 @@ def palette_import(data: bytes, query: str) -> dict:
         raise ViewerError(f"palette kind {kind[:20]!r}: use stops or keys")
     allowed = PALETTE_COLOURS if kind == "stops" else PALETTE_SIDES
     count_text = fields.get("colours", [str(6 if kind == "stops" else 3)])[0]
-    if not count_text.isdigit() or int(count_text) not in allowed:
+    # ASCII digits only: str.isdigit takes "²", which int() then refuses.
+    if not re.fullmatch(r"[0-9]{1,3}", count_text) or int(count_text) not in allowed:
         raise ViewerError(f"colours {count_text[:20]!r}: give {allowed.start} to {allowed.stop - 1} for {kind}")
-    if image_kind(data) is None:
+    image = image_kind(data)
+    if image is None:
         raise ViewerError("the palette image is not a PNG or JPEG image: convert it to PNG")
-    check_pixels(data, "the palette image", "palette")
+    # read_image decodes to float64: 8 bytes per channel of each pixel.
+    check_pixels(data, "the palette image", "palette", cost=lambda n: 32 * n)
+    stage = cache.new_stage()
     try:
-        with Image.open(io.BytesIO(data)) as im:
-            im = im.convert("RGB")
-            im.thumbnail((128, 128), Image.Resampling.BOX)
-            srgb = np.asarray(im, dtype=np.float64) / 255.0
-    except Exception:
-        raise ViewerError("the palette image cannot be decoded: save it again as PNG") from None
+        path = stage / f"palette.{'png' if image == 'png' else 'jpg'}"
+        path.write_bytes(data)
+        try:
+            img = read_image(path, max_side=int(MAX_UPLOAD_PIXELS ** 0.5))
+        except MicropatternsError as e:
+            raise ViewerError(str(e).replace(path_label(path), "the palette image")) from None
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    rgb = img[..., :3] if img.shape[2] >= 3 else np.repeat(img[..., :1], 3, axis=2)
+    im = Image.fromarray(np.round(rgb * 255.0).astype(np.uint8))
+    im.thumbnail((128, 128), Image.Resampling.BOX)
+    srgb = np.asarray(im, dtype=np.float64) / 255.0
     n = int(count_text)
     return {"stops": palette_stops(srgb, n)} if kind == "stops" else {"keys": palette_keys(srgb, n)}
