@@ -124,16 +124,19 @@ def three_js() -> Path:
     return npm_package("three", "the three.js test", "build/three.module.js")
 
 
+def three_site(root: Path, three_js: Path, page: str) -> Path:
+    """``root`` as a served site: ``bake/`` (camo, 128² examples, float16, as ``micropatterns
+    bake`` writes it), ``three/`` (the npm package) and ``page`` as index.html."""
+    assert cli.main(["bake", "--preset", "camo", "--preset-size", "128", "--quiet", "-o", str(root / "bake")]) == 0
+    (root / "three").symlink_to(three_js, target_is_directory=True)
+    (root / "index.html").write_text(page)
+    return root
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory, three_js):
-    """A served root: ``bake/`` (camo, 128² examples, float16, as ``micropatterns bake``
-    writes it), ``three/`` (the npm package) and the test page."""
-    root = tmp_path_factory.mktemp("three_site")
-    bake = root / "bake"
-    assert cli.main(["bake", "--preset", "camo", "--preset-size", "128", "--quiet", "-o", str(bake)]) == 0
-    (root / "three").symlink_to(three_js, target_is_directory=True)
-    (root / "index.html").write_text(PAGE)
-    return root
+    """The served root of the test page (three_site)."""
+    return three_site(tmp_path_factory.mktemp("three_site"), three_js, PAGE)
 
 
 @pytest.fixture(scope="module")
@@ -144,11 +147,16 @@ def reference(site):
     return view, render(baked, view, "filtered")
 
 
-def _frame(browser, page_url: str, view, **cfg) -> dict:
+def scene_cfg(view, **cfg) -> dict:
+    """The page's cfg for SCENE_JS's groundScene: ``view``'s camera (z-up) and image, and ``cfg``."""
     c = view.camera
     forward, _, up = c.basis()
-    cfg = dict(width=view.width, height=view.height, eye=[float(x) for x in c.eye], forward=forward.tolist(),
-               up=up.tolist(), fovDeg=float(np.degrees(c.fov_y)), far=float(view.far), sky=SKY_SRGB, **cfg)
+    return dict(width=view.width, height=view.height, eye=[float(x) for x in c.eye], forward=forward.tolist(),
+                up=up.tolist(), fovDeg=float(np.degrees(c.fov_y)), far=float(view.far), sky=SKY_SRGB, **cfg)
+
+
+def _frame(browser, page_url: str, view, **cfg) -> dict:
+    cfg = scene_cfg(view, **cfg)
     page = browser.new_page()
     try:
         page.goto(page_url)

@@ -19,11 +19,9 @@ import browser
 import numpy as np
 import pytest
 from browser import ARTIFACTS
-from test_bake_three import SCENE_JS, SIZE, three_js  # noqa: F401 (three_js: a fixture)
+from test_bake_three import SCENE_JS, SIZE, scene_cfg, three_js, three_site  # noqa: F401 (three_js: a fixture)
 
 from micropatterns.bench.browser import WEBGL_SWIFTSHADER_FLAGS
-from micropatterns.cli import app as cli
-from micropatterns.core.conventions import SKY_SRGB
 from micropatterns.core.metrics import psnr, srgb8
 from micropatterns.export.load import load_baked_pattern
 from micropatterns.render.dispatch import render
@@ -113,11 +111,7 @@ document.title = 'ready';
 @pytest.fixture(scope="module")
 def site(tmp_path_factory, three_js):  # noqa: F811 (the imported fixture)
     """``bake/`` (camo, 128² examples, float16), ``three/`` (the npm package) and the page."""
-    root = tmp_path_factory.mktemp("three_pipeline")
-    assert cli.main(["bake", "--preset", "camo", "--preset-size", "128", "--quiet", "-o", str(root / "bake")]) == 0
-    (root / "three").symlink_to(three_js, target_is_directory=True)
-    (root / "index.html").write_text(PAGE)
-    return root
+    return three_site(tmp_path_factory.mktemp("three_pipeline"), three_js, PAGE)
 
 
 @pytest.fixture(scope="module")
@@ -129,10 +123,7 @@ def reference(site):
 
 
 def _frames(chrome, url: str, view, **cfg) -> dict:
-    c = view.camera
-    forward, _, up = c.basis()
-    cfg = dict(width=view.width, height=view.height, eye=[float(x) for x in c.eye], forward=forward.tolist(),
-               up=up.tolist(), fovDeg=float(np.degrees(c.fov_y)), far=float(view.far), sky=SKY_SRGB, **cfg)
+    cfg = scene_cfg(view, **cfg)
     page = chrome.new_page()
     try:
         page.goto(url)

@@ -21,12 +21,12 @@ import numpy as np
 import pytest
 from browser import ARTIFACTS
 from test_bake_targets import _tool
-from test_bake_three import SCENE_JS, SIZE, THREE_VERSION, three_js  # noqa: F401 (three_js: a fixture)
+from test_bake_three_mesh import CASES, MESH_JS, mesh_cfg, mesh_pixels, mesh_view
+from test_bake_three import SCENE_JS, SIZE, THREE_VERSION, scene_cfg, three_js  # noqa: F401 (three_js: a fixture)
 from webgpu import assert_valid_wgsl
 
 from micropatterns.bench.browser import WEBGPU_FLAGS
 from micropatterns.cli import app as cli
-from micropatterns.core.conventions import SKY_SRGB
 from micropatterns.core.metrics import psnr_srgb8, srgb8
 from micropatterns.export.load import load_baked_pattern
 from micropatterns.export.resource_params import PARAMS, PARAMS_FILES
@@ -40,7 +40,7 @@ PAGE = """<!doctype html>
 <script type="module">
 import * as THREE from 'three';
 import { loadMicroPattern } from '/bake/three/micropatterns-three.js';
-""" + SCENE_JS + """const b64 = (bytes) => {
+""" + SCENE_JS + MESH_JS + """const b64 = (bytes) => {
   let s = '';
   for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode.apply(null, bytes.subarray(i, i + 0x8000));
   return btoa(s);
@@ -79,6 +79,25 @@ async function run(cfg) {
   return out;
 }
 window.mpRun = (cfg) => run(cfg).then((r) => ({ ok: r }), (e) => ({ error: String((e && e.stack) || e) }));
+// A mesh of micropatterns.mesh in the mapping cfg.mapping (createMaterial), linear RGB, float.
+async function mesh(cfg) {
+  const renderer = new THREE.WebGPURenderer({ canvas: document.createElement('canvas'), antialias: false });
+  renderer.setPixelRatio(1);
+  renderer.setSize(cfg.width, cfg.height, false);
+  await renderer.init();
+  const mp = await loadMicroPattern('/bake/', renderer);
+  const { scene, camera } = meshScene(THREE, cfg, mp.createMaterial({ mapping: cfg.mapping, scale: cfg.scale }));
+  scene.background = null;   // clear to 0: the test puts the sky where the render has it
+  const rt = new THREE.RenderTarget(cfg.width, cfg.height, { type: THREE.FloatType, depthBuffer: true });
+  renderer.setRenderTarget(rt);
+  renderer.render(scene, camera);
+  renderer.setRenderTarget(null);
+  const out = { linear: b64(new Uint8Array((await renderer.readRenderTargetPixelsAsync(rt, 0, 0, cfg.width, cfg.height)).buffer)) };
+  mp.dispose();
+  renderer.dispose();
+  return out;
+}
+window.mpMesh = (cfg) => mesh(cfg).then((r) => ({ ok: r }), (e) => ({ error: String((e && e.stack) || e) }));
 document.title = 'ready';
 </script>
 """
@@ -99,11 +118,7 @@ def site(tmp_path_factory, three_js):  # noqa: F811 (the imported fixture)
     return root
 
 
-def _webgpu(url, playwright, view) -> dict:
-    c = view.camera
-    forward, _, up = c.basis()
-    cfg = dict(width=view.width, height=view.height, eye=[float(x) for x in c.eye], forward=forward.tolist(),
-               up=up.tolist(), fovDeg=float(np.degrees(c.fov_y)), far=float(view.far), sky=SKY_SRGB)
+def _webgpu(url, playwright, cfg, call="mpRun") -> dict:
     chrome = playwright.chromium.launch(executable_path=browser.CHROMIUM, args=WEBGPU_FLAGS, headless=True)
     try:
         page = chrome.new_page()
@@ -111,7 +126,7 @@ def _webgpu(url, playwright, view) -> dict:
         page.on("console", lambda m: logs.append(f"{m.type}: {m.text}"[:2000]))
         page.goto(url)
         page.wait_for_function("document.title === 'ready'", timeout=60_000)
-        res = page.evaluate("(cfg) => mpRun(cfg)", cfg)
+        res = page.evaluate(f"(cfg) => {call}(cfg)", cfg)
     finally:
         chrome.close()
     assert "error" not in res, f"the WebGPU page failed:\n{res.get('error')}\n" + "\n".join(logs[-20:])
@@ -126,7 +141,7 @@ def test_three_webgpu_node_matches_render_bake(site, serve, playwright_session):
     baked = load_baked_pattern(site / "bake")
     view = make_view("grazing", SIZE, SIZE, side=baked.field.side)
     want = render(baked, view, "filtered")
-    res = _webgpu(f"{serve(site)}/index.html", playwright_session, view)
+    res = _webgpu(f"{serve(site)}/index.html", playwright_session, scene_cfg(view))
     assert res["backend"], "WebGPURenderer fell back to WebGL: the test needs WebGPU (SwiftShader)"
     assert res["revision"] == THREE_VERSION.split(".")[1]
     linear, nearest = (_image(res[k], np.float32, view) for k in ("linear", "nearest"))
@@ -156,3 +171,26 @@ def test_params_include_threads_every_resource(site, tmp_path, playwright_sessio
         assert f"fn {entry}({lead}, " in text, entry
     assert "fn mp_linear_to_srgb(colour: vec3<f32>)" in text   # reads no texture: unchanged
     assert_valid_wgsl(playwright_session, serve, tmp_path, {"params": text})
+
+
+@pytest.mark.parametrize(("name", "mapping", "coverage"), CASES)
+def test_three_webgpu_mappings_match_render_mesh_bake(name, mapping, coverage, site, serve, playwright_session):
+    """createMaterial({ mapping }) on WebGPURenderer: the params include's mp_ray_plane,
+    mp_uv_delta and mp_filtered_triplanar reach the wgslFn; against render --mesh --bake of the
+    same mesh, camera and mapping (the mesh's pixels less a one-pixel rim). The WGSL holds the
+    bake's estimator, gradient floor on, whose quad differences follow SwiftShader's own rule
+    (test_bake_three_mesh.py): the bar is the WebGPU ground's, 45 dB."""
+    baked = load_baked_pattern(site / "bake")
+    view = mesh_view(name, mapping, coverage)
+    want = render(baked, view, "filtered")
+    res = _webgpu(f"{serve(site)}/index.html", playwright_session, mesh_cfg(view), call="mpMesh")
+    got = _image(res["linear"], np.float32, view)
+    inside = mesh_pixels(want)
+    p = psnr_srgb8(got[inside], want[inside])
+    print(f"three WebGPURenderer {name} ({mapping}, coverage {coverage}): {p:.2f} dB against render --mesh --bake")
+    if p < BAR:
+        from PIL import Image
+
+        ARTIFACTS.mkdir(exist_ok=True)
+        Image.fromarray(np.concatenate([srgb8(got), srgb8(want)], axis=1)).save(ARTIFACTS / f"three_webgpu_{name}.png")
+    assert p >= BAR, f"WebGPU {name} {mapping}: {p:.1f} dB (see {ARTIFACTS})"
