@@ -71,6 +71,25 @@ import { loadMicroPattern, uvExpression } from '/bake/three/micropatterns-three.
 const fields = (t) => ({ min: t.minFilter, mag: t.magFilter, wrapS: t.wrapS, wrapT: t.wrapT, type: t.type,
   generateMipmaps: t.generateMipmaps, anisotropy: t.anisotropy, colorSpace: t.colorSpace, flipY: t.flipY,
   mipmaps: t.mipmaps.map((m) => [m.width, m.height]) });
+// A ShaderMaterial of your own, as docs/engine.md says: mp.chunk, mp.uniforms, mp.defines and a ray uniform.
+const ownMaterial = (mp) => {
+  const ray = mp.rayUniform();
+  const material = new THREE.ShaderMaterial({
+    glslVersion: THREE.GLSL3,
+    uniforms: { ...mp.uniforms, mp_ray: ray.uniform },
+    defines: mp.defines,
+    vertexShader: `out vec3 mp_world;
+      void main() {
+        vec4 w = modelMatrix * vec4(position, 1.0);
+        mp_world = w.xyz;
+        gl_Position = projectionMatrix * viewMatrix * w;
+      }`,
+    fragmentShader: mp.chunk + `out vec4 colour;
+      void main() { colour = vec4(mp_linear_to_srgb(mp_three()), 1.0); }`,
+  });
+  material.onBeforeRender = (renderer, scene, camera) => ray.update(renderer, camera);
+  return material;
+};
 // One frame: cfg holds the camera of micropatterns.scene (z-up) and the module's options.
 window.mpRender = async (cfg) => {
   const canvas = document.createElement('canvas');
@@ -80,7 +99,7 @@ window.mpRender = async (cfg) => {
   if (cfg.rendererLinear) renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
   const options = { ...cfg.options };
   const mp = await loadMicroPattern(cfg.url === undefined ? '/bake/' : cfg.url, renderer, options);   // null: the module's bake
-  const material = cfg.builtIn ? mp.addTo(new THREE.MeshBasicMaterial()) : mp.material;
+  const material = cfg.builtIn ? mp.addTo(new THREE.MeshBasicMaterial()) : cfg.own ? ownMaterial(mp) : mp.material;
   const { camera, scene } = groundScene(THREE, cfg, material);
   renderer.render(scene, camera);
   const gl = renderer.getContext(), pixels = new Uint8Array(cfg.width * cfg.height * 4);   // rows bottom-up
@@ -266,3 +285,15 @@ def test_three_add_to_a_built_in_material(browser, serve, site, reference):
     if p < 50.0:
         _save("built_in", res["image"], srgb8(want))
     assert p >= 50.0, f"addTo(MeshBasicMaterial): PSNR {p:.1f} dB"
+
+
+def test_three_own_shader_material(browser, serve, site, reference):
+    """A ShaderMaterial of the user's own from mp.chunk, mp.uniforms and mp.rayUniform() (the
+    recipe of docs/engine.md) draws what the ready material draws."""
+    view, want = reference
+    res = _frame(browser, f"{serve(site)}/index.html", view, own=True)
+    p = psnr(res["image"], srgb8(want))
+    print(f"own ShaderMaterial from mp.chunk: PSNR {p:.2f} dB")
+    if p < 50.0:
+        _save("own", res["image"], srgb8(want))
+    assert p >= 50.0, f"own ShaderMaterial: PSNR {p:.1f} dB"
