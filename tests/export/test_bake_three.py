@@ -275,25 +275,15 @@ def test_three_linear_output(browser, serve, site, reference):
     np.testing.assert_array_equal(follows["image"][ground], linear["image"][ground])
 
 
-def test_three_add_to_a_built_in_material(browser, serve, site, reference):
-    """addTo(MeshBasicMaterial): the pattern as the diffuse colour of three's own material,
-    whose output encoding is three's."""
+@pytest.mark.parametrize(("how", "what"), [("builtIn", "addTo(MeshBasicMaterial)"), ("own", "own ShaderMaterial")])
+def test_three_other_materials(how, what, browser, serve, site, reference):
+    """addTo(MeshBasicMaterial): the pattern as the diffuse colour of three's own material; and a
+    ShaderMaterial of the user's own from mp.chunk, mp.uniforms and mp.rayUniform() (the recipe
+    of docs/engine.md): each draws what the ready material draws."""
     view, want = reference
-    res = _frame(browser, f"{serve(site)}/index.html", view, builtIn=True)
+    res = _frame(browser, f"{serve(site)}/index.html", view, **{how: True})
     p = psnr(res["image"], srgb8(want))
-    print(f"addTo(MeshBasicMaterial): PSNR {p:.2f} dB")
+    print(f"{what}: PSNR {p:.2f} dB")
     if p < 50.0:
-        _save("built_in", res["image"], srgb8(want))
-    assert p >= 50.0, f"addTo(MeshBasicMaterial): PSNR {p:.1f} dB"
-
-
-def test_three_own_shader_material(browser, serve, site, reference):
-    """A ShaderMaterial of the user's own from mp.chunk, mp.uniforms and mp.rayUniform() (the
-    recipe of docs/engine.md) draws what the ready material draws."""
-    view, want = reference
-    res = _frame(browser, f"{serve(site)}/index.html", view, own=True)
-    p = psnr(res["image"], srgb8(want))
-    print(f"own ShaderMaterial from mp.chunk: PSNR {p:.2f} dB")
-    if p < 50.0:
-        _save("own", res["image"], srgb8(want))
-    assert p >= 50.0, f"own ShaderMaterial: PSNR {p:.1f} dB"
+        _save(how, res["image"], srgb8(want))
+    assert p >= 50.0, f"{what}: PSNR {p:.1f} dB"
