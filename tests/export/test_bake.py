@@ -25,6 +25,7 @@ from micropatterns.export.bake import bake_arrays, write_bake
 from micropatterns.export.encodings import FULL
 from micropatterns.export.ktx2 import VK_FORMATS, encode_ktx2
 from micropatterns.export.load import load_bake
+from micropatterns.export.three import THREE_FILES
 from micropatterns.io.atomic import MARKER
 from micropatterns.presets import load_preset
 
@@ -172,8 +173,8 @@ def test_bakes_are_byte_identical(camo, tmp_path, dtype):
     b = write_bake(again, tmp_path / "two" / "nested", dtype=dtype, inputs={"noise": ["x"], "colormap": "y"}, settings=FULL).path
     fa, fb = _files(a), _files(b)
     # .bin per level (moments, covariance) + table, 3 KTX2, manifest, 2 GLSL includes, example page,
-    # three.js module, .bin decoder, the output marker (its listing has no date: identical too)
-    assert fa == fb and len(fa) == 2 * 7 + 1 + 3 + 1 + 2 + 1 + 1 + 1 + 1
+    # three.js modules, .bin decoder, the output marker (its listing has no date: identical too)
+    assert fa == fb and len(fa) == 2 * 7 + 1 + 3 + 1 + 2 + 1 + len(THREE_FILES) + 1 + 1
 
 
 def test_other_seed_other_bake(tmp_path):
