@@ -71,6 +71,25 @@ import { loadMicroPattern, uvExpression } from '/bake/three/micropatterns-three.
 const fields = (t) => ({ min: t.minFilter, mag: t.magFilter, wrapS: t.wrapS, wrapT: t.wrapT, type: t.type,
   generateMipmaps: t.generateMipmaps, anisotropy: t.anisotropy, colorSpace: t.colorSpace, flipY: t.flipY,
   mipmaps: t.mipmaps.map((m) => [m.width, m.height]) });
+// A ShaderMaterial of your own, as docs/engine.md says: mp.chunk, mp.uniforms, mp.defines and a ray uniform.
+const ownMaterial = (mp) => {
+  const ray = mp.rayUniform();
+  const material = new THREE.ShaderMaterial({
+    glslVersion: THREE.GLSL3,
+    uniforms: { ...mp.uniforms, mp_ray: ray.uniform },
+    defines: mp.defines,
+    vertexShader: `out vec3 mp_world;
+      void main() {
+        vec4 w = modelMatrix * vec4(position, 1.0);
+        mp_world = w.xyz;
+        gl_Position = projectionMatrix * viewMatrix * w;
+      }`,
+    fragmentShader: mp.chunk + `out vec4 colour;
+      void main() { colour = vec4(mp_linear_to_srgb(mp_three()), 1.0); }`,
+  });
+  material.onBeforeRender = (renderer, scene, camera) => ray.update(renderer, camera);
+  return material;
+};
 // One frame: cfg holds the camera of micropatterns.scene (z-up) and the module's options.
 window.mpRender = async (cfg) => {
   const canvas = document.createElement('canvas');
@@ -80,7 +99,7 @@ window.mpRender = async (cfg) => {
   if (cfg.rendererLinear) renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
   const options = { ...cfg.options };
   const mp = await loadMicroPattern(cfg.url === undefined ? '/bake/' : cfg.url, renderer, options);   // null: the module's bake
-  const material = cfg.builtIn ? mp.addTo(new THREE.MeshBasicMaterial()) : mp.material;
+  const material = cfg.builtIn ? mp.addTo(new THREE.MeshBasicMaterial()) : cfg.own ? ownMaterial(mp) : mp.material;
   const { camera, scene } = groundScene(THREE, cfg, material);
   renderer.render(scene, camera);
   const gl = renderer.getContext(), pixels = new Uint8Array(cfg.width * cfg.height * 4);   // rows bottom-up
@@ -124,16 +143,19 @@ def three_js() -> Path:
     return npm_package("three", "the three.js test", "build/three.module.js")
 
 
+def three_site(root: Path, three_js: Path, page: str) -> Path:
+    """``root`` as a served site: ``bake/`` (camo, 128² examples, float16, as ``micropatterns
+    bake`` writes it), ``three/`` (the npm package) and ``page`` as index.html."""
+    assert cli.main(["bake", "--preset", "camo", "--preset-size", "128", "--quiet", "-o", str(root / "bake")]) == 0
+    (root / "three").symlink_to(three_js, target_is_directory=True)
+    (root / "index.html").write_text(page)
+    return root
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory, three_js):
-    """A served root: ``bake/`` (camo, 128² examples, float16, as ``micropatterns bake``
-    writes it), ``three/`` (the npm package) and the test page."""
-    root = tmp_path_factory.mktemp("three_site")
-    bake = root / "bake"
-    assert cli.main(["bake", "--preset", "camo", "--preset-size", "128", "--quiet", "-o", str(bake)]) == 0
-    (root / "three").symlink_to(three_js, target_is_directory=True)
-    (root / "index.html").write_text(PAGE)
-    return root
+    """The served root of the test page (three_site)."""
+    return three_site(tmp_path_factory.mktemp("three_site"), three_js, PAGE)
 
 
 @pytest.fixture(scope="module")
@@ -144,11 +166,16 @@ def reference(site):
     return view, render(baked, view, "filtered")
 
 
-def _frame(browser, page_url: str, view, **cfg) -> dict:
+def scene_cfg(view, **cfg) -> dict:
+    """The page's cfg for SCENE_JS's groundScene: ``view``'s camera (z-up) and image, and ``cfg``."""
     c = view.camera
     forward, _, up = c.basis()
-    cfg = dict(width=view.width, height=view.height, eye=[float(x) for x in c.eye], forward=forward.tolist(),
-               up=up.tolist(), fovDeg=float(np.degrees(c.fov_y)), far=float(view.far), sky=SKY_SRGB, **cfg)
+    return dict(width=view.width, height=view.height, eye=[float(x) for x in c.eye], forward=forward.tolist(),
+                up=up.tolist(), fovDeg=float(np.degrees(c.fov_y)), far=float(view.far), sky=SKY_SRGB, **cfg)
+
+
+def _frame(browser, page_url: str, view, **cfg) -> dict:
+    cfg = scene_cfg(view, **cfg)
     page = browser.new_page()
     try:
         page.goto(page_url)
@@ -248,13 +275,15 @@ def test_three_linear_output(browser, serve, site, reference):
     np.testing.assert_array_equal(follows["image"][ground], linear["image"][ground])
 
 
-def test_three_add_to_a_built_in_material(browser, serve, site, reference):
-    """addTo(MeshBasicMaterial): the pattern as the diffuse colour of three's own material,
-    whose output encoding is three's."""
+@pytest.mark.parametrize(("how", "what"), [("builtIn", "addTo(MeshBasicMaterial)"), ("own", "own ShaderMaterial")])
+def test_three_other_materials(how, what, browser, serve, site, reference):
+    """addTo(MeshBasicMaterial): the pattern as the diffuse colour of three's own material; and a
+    ShaderMaterial of the user's own from mp.chunk, mp.uniforms and mp.rayUniform() (the recipe
+    of docs/engine.md): each draws what the ready material draws."""
     view, want = reference
-    res = _frame(browser, f"{serve(site)}/index.html", view, builtIn=True)
+    res = _frame(browser, f"{serve(site)}/index.html", view, **{how: True})
     p = psnr(res["image"], srgb8(want))
-    print(f"addTo(MeshBasicMaterial): PSNR {p:.2f} dB")
+    print(f"{what}: PSNR {p:.2f} dB")
     if p < 50.0:
-        _save("built_in", res["image"], srgb8(want))
-    assert p >= 50.0, f"addTo(MeshBasicMaterial): PSNR {p:.1f} dB"
+        _save(how, res["image"], srgb8(want))
+    assert p >= 50.0, f"{what}: PSNR {p:.1f} dB"
