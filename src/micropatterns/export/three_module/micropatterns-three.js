@@ -10,6 +10,8 @@
 // One loaded pattern, any number of materials and mappings over the same textures:
 //   rock.material = mp.createMaterial({ mapping: 'triplanar', lit: true });
 //   mp.addTo(wallMaterial, { mapping: 'uv' });
+// A bake with a slope pair (shiny-stone, shiny-bark): its filtered normal and roughness (mp-shiny.js):
+//   floor.material = mp.addTo(new THREE.MeshStandardMaterial({ roughness: 0.3 }), { shiny: true });
 //
 // What it holds is read at load time from the bake, never copied here: manifest.json (shapes,
 // dtype, which textures to bind) and the include (the shader, this bake's values baked in).
@@ -26,6 +28,7 @@
 import * as THREE from 'three';
 import { OVERRIDES, readBake, readManifest } from './mp-bake.js';
 import { ENTRIES, MAPPINGS } from './mp-glsl.js';
+import { readSlopes } from './mp-shiny.js';
 import { webglPattern } from './mp-webgl.js';
 import { webgpuPattern } from './mp-webgpu.js';
 
@@ -67,7 +70,8 @@ export async function loadMicroPattern(url, renderer, options = {}) {
                     + 'bake with --dtype float16');
   for (const name of Object.keys(options.defines ?? {}))
     if (!OVERRIDES.includes(name)) throw new Error(`micropatterns: unknown define ${name}: use ${OVERRIDES.join(', ')}`);
-  return webglPattern({ manifest, ...(await readBake(base, manifest, manifest.shaders.es300)) }, options);
+  const [bake, slopes] = await Promise.all([readBake(base, manifest, manifest.shaders.es300), readSlopes(base, manifest)]);
+  return webglPattern({ manifest, ...bake, slopes }, options);
 }
 
 async function loadNode(base, manifest, renderer, options) {

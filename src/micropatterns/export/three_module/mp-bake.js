@@ -69,7 +69,7 @@ const TEXEL_TYPES = { float32: THREE.FloatType, float16: THREE.HalfFloatType, sr
 
 // One texture from the .bin files `names` (level 0 first), in the storage the manifest names:
 // float16 / float32, or (the colour table) srgb8, an sRGB texture the GPU decodes to linear.
-async function binTexture(base, manifest, names, kind) {
+export async function binTexture(base, manifest, names, kind) {
   const levels = await Promise.all(names.map(async (name) => {
     const file = manifest.files[name];
     const data = await texels(await get(new URL(file.bin, base), 'arrayBuffer'), file);

@@ -9,6 +9,7 @@
 
 import * as THREE from 'three';
 import { mappingGLSL, updateRay } from './mp-glsl.js';
+import { addShiny, prepareShiny, shinyMode } from './mp-shiny.js';
 
 /**
  * A pattern for WebGLRenderer over a loaded bake (loadMicroPattern returns it).
@@ -18,13 +19,14 @@ import { mappingGLSL, updateRay } from './mp-glsl.js';
  * @returns {object} { manifest, include, textures, uniforms, defines, material, chunk,
  *   createMaterial(options), addTo(material, options), rayUniform(), dispose() }
  */
-export function webglPattern({ manifest, include, textures }, defaults) {
+export function webglPattern({ manifest, include, textures, slopes }, defaults) {
   const { defines = {}, ...look } = defaults;
   const uniforms = {
     mp_moments: { value: textures.moments },
     mp_table: { value: textures.table },
     mp_covariance: { value: textures.covariance ?? textures.moments },   // declared by the include; read only when correlated
     mp_scale: { value: look.scale ?? 1 },
+    ...(slopes && { mp_slope_moments: { value: slopes.slope_moments }, mp_slope_covariance: { value: slopes.slope_covariance } }),
   };
   const made = new Set();   // the materials this pattern made (disposed with it)
 
@@ -32,12 +34,15 @@ export function webglPattern({ manifest, include, textures }, defaults) {
    * Add the pattern to a built-in material (MeshStandardMaterial, MeshBasicMaterial, ...): it
    * multiplies the diffuse colour, whose colour management, lighting and fog stay three's.
    * @param {THREE.Material} target
-   * @param {object} [options] - { mapping: 'world'|'uv'|'triplanar', scale, axes (world only) }.
+   * @param {object} [options] - { mapping: 'world'|'uv'|'triplanar', scale, axes (world only),
+   *   shiny (a bake with a slope pair, world mapping: the filtered normal and roughness, mp-shiny.js) }.
    * @returns {THREE.Material} target
    */
   function addTo(target, options = {}) {
     const how = { ...look, ...options };
     const glsl = mappingGLSL(include, how);
+    const shiny = shinyMode(how.shiny, how, manifest);
+    if (shiny) prepareShiny(target, shiny);
     // Each material its own scale (when it names one) and its own ray (set before each draw).
     const own = {
       mp_scale: options.scale === undefined ? uniforms.mp_scale : { value: options.scale },
@@ -54,13 +59,14 @@ export function webglPattern({ manifest, include, textures }, defaults) {
       shader.fragmentShader = shader.fragmentShader
         .replace('void main() {', `${glsl.fragmentHead}\nvoid main() {\n  vec3 mp_colour = mp_three();`)
         .replace('#include <map_fragment>', '#include <map_fragment>\n  diffuseColor.rgb *= mp_colour;');
+      if (shiny) addShiny(shader, target, shiny, how.axes ?? 'x,-z');
     };
     target.onBeforeRender = function (renderer, scene, camera, ...rest) {
       render.call(this, renderer, scene, camera, ...rest);
       updateRay(renderer, camera, own.mp_ray);
     };
     // Not the program of the same material without the pattern, nor of another mapping.
-    const key = `micropatterns:${manifest.format}:${glsl.key}:${JSON.stringify(defines)}`;
+    const key = `micropatterns:${manifest.format}:${glsl.key}:${shiny}:${JSON.stringify(defines)}`;
     target.customProgramCacheKey = () => key;
     target.needsUpdate = true;
     return target;
@@ -96,7 +102,7 @@ export function webglPattern({ manifest, include, textures }, defaults) {
     },
     dispose() {
       for (const m of made) m.dispose();
-      for (const t of Object.values(textures)) t.dispose();
+      for (const t of [...Object.values(textures), ...Object.values(slopes ?? {})]) t.dispose();
     },
   };
 }
