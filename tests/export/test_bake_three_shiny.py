@@ -12,10 +12,13 @@ JavaScript. Against it, over the ground pixels:
   most RATIO_BAR x the radiance RMSE of ``shiny: 'mean'`` (the filtered mean normal alone);
 * it keeps the far half's mean radiance (the highlight) within ENERGY_BAR of the truth's.
 
-The issue's acceptance asks for 0.3x and 5 %; the CPU study of the same GGX mapping
-(docs/shading.md) measured 0.35-0.48x. The bars below are what this page measures, with a
-margin (docs/engine.md, "Shiny patterns", has the numbers): the acceptance is NOT met, and the
-bars do not claim it.
+The same holds for MeshPhysicalMaterial with the anisotropic lobe. The issue's acceptance asks
+for 0.3x and 5 %. Measured (128², r0 = 0.3, llvmpipe and SwiftShader WebGL2 alike to 3 digits):
+RMSE ratio 0.220 (stone) and 0.210 (bark), physical 0.200 / 0.197: the 0.3x bar is met and
+asserted. The far half's energy is 0.845 (stone) and 0.982 (bark), physical 0.805 / 0.800 (the
+mean normal alone: 1.49 / 1.64): within 5 % on bark only. The energy bars below are the
+measured values with a stated margin, NOT the acceptance's 5 % where it is not met
+(docs/engine.md, "Shiny patterns").
 """
 
 from __future__ import annotations
@@ -32,8 +35,12 @@ from micropatterns.scene import make_view
 SIZE = 128
 FRAMES = 256           # 16 x 16 jittered sub-pixel offsets
 ROUGHNESS = 0.3        # the material's own (base) roughness, as the CPU study's r0
-RATIO_BAR = 9.0       # measured: see the module docstring (the acceptance's 0.3 is not met)
-ENERGY_BAR = 9.0      # measured: see the module docstring (the acceptance's 0.05 is not met)
+RATIO_BAR = 0.3        # the acceptance's: filtered RMSE / mean-normal RMSE (measured 0.20-0.22)
+# |far-half energy - 1|, per preset and material: the acceptance's 0.05 where it is met (bark,
+# MeshStandardMaterial: 0.018); elsewhere the measured value plus 0.03 (stone 0.155, physical
+# 0.195 / 0.200): NOT the acceptance.
+ENERGY_BAR = {("shiny-stone", "filtered"): 0.18, ("shiny-bark", "filtered"): 0.05,
+              ("shiny-stone", "physical"): 0.23, ("shiny-bark", "physical"): 0.23}
 
 PAGE = """<!doctype html>
 <meta charset="utf-8">
@@ -62,13 +69,12 @@ window.mpShiny = async (cfg) => {
   const n = cfg.width * cfg.height * 4, px = new Float32Array(n);
   let seed = 12345;
   const rand = () => ((seed = (Math.imul(seed, 1664525) + 1013904223) >>> 0) / 4294967296);
-  const out = { frames: {}, ms: {} };
+  const out = { frames: {} };
   for (const m of cfg.modes) {
     const base = m.physical ? new THREE.MeshPhysicalMaterial({ roughness: cfg.roughness, metalness: 0 })
       : new THREE.MeshStandardMaterial({ roughness: cfg.roughness, metalness: 0 });
     ground.material = mp.addTo(base, { shiny: m.shiny, filter: m.filter });
     const sum = new Float64Array(n), side = Math.round(Math.sqrt(m.frames));
-    const t0 = performance.now();
     for (let k = 0; k < m.frames; k++) {
       if (m.frames > 1) {   // stratum (k % side, k / side), a seeded offset inside it
         const jx = ((k % side) + rand()) / side - 0.5, jy = (Math.floor(k / side) + rand()) / side - 0.5;
@@ -79,7 +85,6 @@ window.mpShiny = async (cfg) => {
       renderer.readRenderTargetPixels(rt, 0, 0, cfg.width, cfg.height, px);
       for (let i = 0; i < n; i++) sum[i] += px[i];
     }
-    out.ms[m.name] = (performance.now() - t0) / m.frames;
     camera.clearViewOffset();
     out.frames[m.name] = Array.from(sum, (v) => v / m.frames);
     base.dispose();
@@ -164,9 +169,12 @@ def test_filtered_normal_and_roughness_against_supersampled(rasteriser, request,
           f"filtered {r['rmse']['filtered']:.4f} physical {r['rmse']['physical']:.4f} ratio {ratio:.3f} "
           f"(physical {r['rmse']['physical'] / r['rmse']['mean']:.3f}); far energy mean {r['energy']['mean']:.3f} "
           f"filtered {r['energy']['filtered']:.3f} physical {r['energy']['physical']:.3f}; "
-          f"reference far {r['ref_far']:.4f} near {r['ref_near']:.4f}; ms/frame {r['ms']}")
+          f"reference far {r['ref_far']:.4f} near {r['ref_near']:.4f}")
     # The highlight is in the far half (the light placed so), so the check can fail.
     assert r["ref_far"] > 1.5 * r["ref_near"], (r["ref_far"], r["ref_near"])
-    assert ratio <= RATIO_BAR, f"{preset}: filtered / mean-normal RMSE {ratio:.3f} > {RATIO_BAR}"
-    assert abs(r["energy"]["filtered"] - 1) <= ENERGY_BAR, f"{preset}: far-half energy {r['energy']['filtered']:.3f}"
+    for material in ("filtered", "physical"):
+        ratio = r["rmse"][material] / r["rmse"]["mean"]
+        assert ratio <= RATIO_BAR, f"{preset} {material}: RMSE / mean-normal RMSE {ratio:.3f} > {RATIO_BAR}"
+        energy, bar = r["energy"][material], ENERGY_BAR[preset, material]
+        assert abs(energy - 1) <= bar, f"{preset} {material}: far-half energy {energy:.3f}, not within {bar}"
     assert "mapping 'world'" in r["uv"] and "shiny \"bumpy\"" in r["bad"], (r["uv"], r["bad"])

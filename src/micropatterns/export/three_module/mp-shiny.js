@@ -66,7 +66,7 @@ function axisVector(axis) {
 // `normal` the view-space shading normal and `roughness` the material's (roughnessFactor).
 // The slope (bx, by) is the height's change along u and v, so the normal is N - bx T - by B
 // whatever the frame's handedness. Physical: also the lobe's anisotropy vector, in three's
-// tbn (set to this frame).
+// tbn (set to this frame, about the shading normal).
 function shinyFunctions(mode, axes, physical) {
   const [u, v] = String(axes).split(',').map((s) => s.trim());
   const slopes = mode === 'unfiltered'
@@ -86,8 +86,12 @@ void mp_three_shiny(inout vec3 n, inout float roughness, out mat3 frame) {
   ${slopes}
   vec3 t = normalize((viewMatrix * vec4(${axisVector(u)}, 0.0)).xyz);
   vec3 b = normalize((viewMatrix * vec4(${axisVector(v)}, 0.0)).xyz);
+  n = normalize(mat3(t, b, n) * mp_mean_normal(mean));
+  // three's anisotropic GGX (D and V) assumes tbn orthonormal about the SHADING normal: the
+  // slope frame's axes projected onto the tilted tangent plane (Gram-Schmidt, handedness kept).
+  t = normalize(t - n * dot(n, t));
+  b = normalize(b - n * dot(n, b) - t * dot(t, b));
   frame = mat3(t, b, n);
-  n = normalize(frame * mp_mean_normal(mean));
   ${lobe}
 }`;
 }

@@ -102,6 +102,8 @@ export function webgpuPattern({ manifest, include, textures, file }, defaults) {
    */
   function colorNodeFor(options = {}) {
     const how = { mapping: 'world', axes: 'x,-z', filter: 'filtered', ...defaults, ...options };
+    if (how.shiny) throw new Error('micropatterns: shiny is WebGLRenderer only in this module: on WebGPURenderer, '
+                                   + "call the params WGSL's mp_filtered_slopes from your own normalNode / roughnessNode");
     if (!MAPPINGS.includes(how.mapping)) throw new Error(`micropatterns: mapping ${how.mapping}: use ${MAPPINGS.join(', ')}`);
     if (!ENTRIES[how.filter]) throw new Error(`micropatterns: filter ${how.filter}: use ${Object.keys(ENTRIES).join(', ')}`);
     const fn = TSL.wgslFn(nodeWGSL(resources.join(', '), how, names), lib);
