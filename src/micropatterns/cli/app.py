@@ -17,6 +17,7 @@ from ..bench.frontier_plot import write_frontier_svg
 from ..bench.gpu import format_gpu_bench, run_gpu_bench
 from ..bench.mesh import format_mesh_bench, run_mesh_bench
 from ..bench.phasor import format_phasor_bench, run_phasor_bench
+from ..bench.three import format_three_bench, run_three_bench, three_version
 from ..core.estimate import AUTO_PROBES
 from ..core.settings import REALTIME, EstimatorSettings
 from ..errors import MicropatternsError, UsageError
@@ -109,12 +110,20 @@ def cmd_bench(args) -> None:
         args.frontier_out = FRONTIER_OUT
     if args.mesh and (args.backend != "gpu" or args.phasor or args.frontier):
         raise UsageError("bench --mesh times the GPU's mesh mappings: use it with --backend gpu, alone")
+    if args.three is not None:
+        if args.backend not in ("cpu", "browser") or args.mesh or args.phasor or args.frontier:
+            raise UsageError("bench --three times the three.js material in Chromium: use it without --backend gpu, "
+                             "--mesh, --phasor and --frontier")
+        three_version(args.three)   # a folder that is not three's npm package: one line, before any work
     # Before the benchmark runs (minutes): an output that is a folder, or a file it would replace.
     for option, path, given in (("--json", args.json, args.json is not None),
                                 ("--frontier-out", args.frontier_out, args.frontier)):
         if given:
             check_output_file(path, option, force=args.force)
-    if args.mesh:
+    if args.three is not None:
+        result = run_three_bench(args.three, quick=args.quick, progress=_bench_lines(args))
+        print(format_three_bench(result))
+    elif args.mesh:
         result = run_mesh_bench(quick=args.quick, progress=_bench_lines(args))
         print(format_mesh_bench(result))
     elif getattr(args, "phasor", False):
@@ -208,6 +217,7 @@ Examples:
   {PROG} bench --backend gpu --frontier --frontier-out frontier.svg   # + the cost-error plot
   {PROG} bench --backend browser
   {PROG} bench --backend gpu --mesh   # triplanar against world planar: fetches and ms per frame
+  {PROG} bench --three node_modules/three   # the three.js material's ms per frame (npm install three)
 
 --backend cpu (the default) measures the precomputation (field from two 1024x1024 examples,
 colour table of a 256x256 map), the throughput of sample / naive / filtered (probes 1, 2, 4
@@ -292,6 +302,10 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--mesh", action="store_true",
                     help="with --backend gpu: triplanar against world planar mapping on the rock and the UV sphere, "
                          "fetches per pixel and ms/frame")
+    be.add_argument("--three", metavar="DIR", default=None,
+                    help="ms/frame of the three.js material (plain MeshStandardMaterial, + the pattern's colour, "
+                         "triplanar, shiny, shiny MeshPhysicalMaterial) on the rock and the sphere in headless "
+                         "Chromium; DIR is a three npm package folder (npm install three: node_modules/three)")
     be.add_argument("--phasor", action="store_true",
                     help="with --backend gpu: procedural phasor noise, filtered against unfiltered ms/frame")
     be.add_argument("--frontier", action="store_true",
