@@ -168,7 +168,8 @@ def run_three_bench(three_dir, *, quick: bool = False, progress=print) -> dict:
 def format_three_bench(result: dict) -> str:
     """The result as a terminal report."""
     w, h = result["canvas"]
-    table = Table(["mesh", "setting", "frames", "ms/frame (median)", "ms/frame (min)", f"/ {BASELINE}", "mesh pixels"], [
+    head = ["mesh", "setting", "frames", "ms/frame (median)", "ms/frame (min)", f"/ {BASELINE}", "mesh pixels"]
+    table = Table(head, [
         [r["mesh"], r["setting"], r["frames"], f"{r['ms_median']:.2f}", f"{r['ms_min']:.2f}",
          f"{r['over_standard']:.2f}x", f"{100 * r['covered']:.0f} %"] for r in result["timings"]])
     return "\n".join([

@@ -290,9 +290,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_force_argument(de)
     de.set_defaults(run=cmd_demo)
 
-    be = sub.add_parser("bench", help="timings: the CPU path (default), the GPU renderer or the browser viewer",
+    be = sub.add_parser("bench", help="timings: the CPU path (default), the GPU renderer, the browser viewer or "
+                                      "the three.js material",
                         description="Time one backend (--backend): the numpy CPU path, the OpenGL "
-                                    "renderer or the WebGL2 viewer.",
+                                    "renderer or the WebGL2 viewer; or (--three DIR) the three.js material.",
                         epilog=_BENCH_EXAMPLES, formatter_class=raw)
     be.add_argument("--json", type=output_file("JSON", ".json"), metavar="FILE", help="also write the results as JSON")
     be.add_argument("--backend", default="cpu", metavar="NAME", help="cpu (the numpy path: precomputation, points/s, memory) or gpu (ms/frame on the "

@@ -54,7 +54,8 @@ window.mpBench = async (cfg) => {
     gl.readPixels(0, 0, cfg.width, cfg.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
     return performance.now() - t0;
   };
-  const ms = Object.fromEntries(cfg.meshes.map((m) => [m.name, Object.fromEntries(cfg.settings.map((st) => [st.name, []]))]));
+  const perSetting = (f) => Object.fromEntries(cfg.settings.map((st, i) => [st.name, f(st, i)]));
+  const ms = Object.fromEntries(cfg.meshes.map((m) => [m.name, perSetting(() => [])]));
   for (let r = 0; r < cfg.warmup + cfg.rounds; r++) {   // the first rounds compile and warm up, untimed
     scenes.forEach((s, j) => cfg.settings.forEach((st, i) => {
       const t = frame(s, i);
@@ -62,12 +63,12 @@ window.mpBench = async (cfg) => {
     }));
   }
   // The share of the canvas one more (untimed) frame of each setting covers (not the black background).
-  const covered = Object.fromEntries(cfg.meshes.map((m, j) => [m.name, Object.fromEntries(cfg.settings.map((st, i) => {
+  const covered = Object.fromEntries(cfg.meshes.map((m, j) => [m.name, perSetting((st, i) => {
     frame(scenes[j], i);
     let n = 0;
     for (let k = 0; k < px.length; k += 4) n += (px[k] | px[k + 1] | px[k + 2]) ? 1 : 0;
-    return [st.name, n / (cfg.width * cfg.height)];
-  }))]));
+    return n / (cfg.width * cfg.height);
+  })]));
   const info = gl.getExtension('WEBGL_debug_renderer_info');
   const out = { ms, covered, renderer: gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER) };
   materials.forEach((m) => m.dispose());
