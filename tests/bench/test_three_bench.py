@@ -6,6 +6,7 @@ in one line before any work."""
 import json
 import math
 
+import pytest
 from npm import npm_package
 
 from micropatterns.bench.three import MESHES, SETTINGS
@@ -30,7 +31,8 @@ def test_three_bench_quick(tmp_path, capsys):
     assert "/ standard" in text and all(s in text for s in SETTINGS)
 
 
-def test_three_bench_refuses_a_folder_that_is_not_three(tmp_path, capsys):
+def test_three_bench_refuses_a_folder_that_is_not_three(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(cli, "run_three_bench", lambda *a, **kw: pytest.fail("the benchmark ran"))
     (tmp_path / "build").mkdir()
     for folder in (tmp_path / "absent", tmp_path / "build"):
         assert cli.main(["bench", "--three", str(folder), "-q"]) == 2
@@ -41,3 +43,8 @@ def test_three_bench_refuses_a_folder_that_is_not_three(tmp_path, capsys):
     assert len(err) == 4 and all(line.startswith("micropatterns: error: --three") or "bench --three" in line
                                  for line in err), err
     assert sum("npm install three" in line for line in err) == 3
+    # A three package, and a --json file that the bench would replace: refused before the bench runs.
+    (tmp_path / "package.json").write_text('{"version": "0.187.0"}')
+    (tmp_path / "b.json").write_text("{}")
+    assert cli.main(["bench", "--three", str(tmp_path), "-q", "--json", str(tmp_path / "b.json")]) == 2
+    assert "--force" in capsys.readouterr().err
