@@ -42,13 +42,26 @@ RATIO_BAR = 0.3        # the acceptance's: filtered RMSE / mean-normal RMSE (mea
 ENERGY_BAR = {("shiny-stone", "filtered"): 0.18, ("shiny-bark", "filtered"): 0.05,
               ("shiny-stone", "physical"): 0.23, ("shiny-bark", "physical"): 0.23}
 
+# The light of both shiny pages (WebGL here, WebGPU in test_bake_three_webgpu_shiny.py): one
+# DirectionalLight from cfg.light (z-up), irradiance 1 on a surface facing it; a black sky.
+SUN_JS = """
+function addSun(THREE, scene, camera, cfg) {
+  scene.background = new THREE.Color(0, 0, 0);
+  const y_up = ([x, y, z]) => new THREE.Vector3(x, z, -y);
+  const sun = new THREE.DirectionalLight(0xffffff, 1.0);
+  sun.position.copy(camera.position).add(y_up(cfg.light).multiplyScalar(100));
+  sun.target.position.copy(camera.position);
+  scene.add(sun, sun.target);
+}
+"""
+
 PAGE = """<!doctype html>
 <meta charset="utf-8">
 <script type="importmap">{"imports": {"three": "/three/build/three.module.js"}}</script>
 <script type="module">
 import * as THREE from 'three';
 import { loadMicroPattern } from '/bake/three/micropatterns-three.js';
-""" + SCENE_JS + """
+""" + SCENE_JS + SUN_JS + """
 // Radiance frames of the ground (linear RGB, float target, rows bottom-up): one per cfg.modes
 // entry { name, shiny, filter, physical, frames }; frames > 1 accumulates that many jittered
 // sub-pixel views in the page.
@@ -59,12 +72,7 @@ window.mpShiny = async (cfg) => {
   renderer.setSize(cfg.width, cfg.height, false);
   const mp = await loadMicroPattern('/bake/', renderer);
   const { camera, scene, ground } = groundScene(THREE, cfg, null);
-  scene.background = new THREE.Color(0, 0, 0);
-  const y_up = ([x, y, z]) => new THREE.Vector3(x, z, -y);
-  const sun = new THREE.DirectionalLight(0xffffff, 1.0);   // irradiance 1 on a surface facing it
-  sun.position.copy(camera.position).add(y_up(cfg.light).multiplyScalar(100));
-  sun.target.position.copy(camera.position);
-  scene.add(sun, sun.target);
+  addSun(THREE, scene, camera, cfg);
   const rt = new THREE.WebGLRenderTarget(cfg.width, cfg.height, { type: THREE.FloatType });
   const n = cfg.width * cfg.height * 4, px = new Float32Array(n);
   let seed = 12345;

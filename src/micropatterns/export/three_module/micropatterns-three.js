@@ -12,6 +12,7 @@
 //   mp.addTo(wallMaterial, { mapping: 'uv' });
 // A bake with a slope pair (shiny-stone, shiny-bark): its filtered normal and roughness (mp-shiny.js):
 //   floor.material = mp.addTo(new THREE.MeshStandardMaterial({ roughness: 0.3 }), { shiny: true });
+// (WebGPURenderer: mp.createMaterial({ lit: true, shiny: true }), normalNode and roughnessNode: mp-webgpu-shiny.js.)
 //
 // What it holds is read at load time from the bake, never copied here: manifest.json (shapes,
 // dtype, which textures to bind) and the include (the shader, this bake's values baked in).
@@ -58,7 +59,7 @@ function checkOptions(options) {
  * @param {string} [options.filter='filtered'] - 'filtered', 'naive' (the naive MIP) or 'unfiltered'.
  * @returns {Promise<object>} the pattern: { manifest, include, textures: { moments, table, covariance? },
  *   uniforms, material, createMaterial(options), addTo(material, options) (WebGL), chunk (WebGL),
- *   colorNode and colorNodeFor(options) (WebGPU), dispose() }
+ *   colorNode, colorNodeFor(options) and shinyNodesFor(options) (WebGPU), dispose() }
  */
 export async function loadMicroPattern(url, renderer, options = {}) {
   checkOptions(options);
@@ -87,7 +88,8 @@ async function loadNode(base, manifest, renderer, options) {
   if (options.defines && Object.keys(options.defines).length)
     throw new Error('micropatterns: WebGPURenderer takes no defines (the WGSL holds the bake\'s estimator): '
                     + 'bake again with the values');
-  return webgpuPattern({ manifest, file, ...(await readBake(base, manifest, file)) }, options);
+  const [bake, slopes] = await Promise.all([readBake(base, manifest, file), readSlopes(base, manifest)]);
+  return webgpuPattern({ manifest, file, ...bake, slopes }, options);
 }
 
 /**

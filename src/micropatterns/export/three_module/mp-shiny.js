@@ -56,10 +56,19 @@ export function shinyMode(shiny, how, manifest) {
   return mode;
 }
 
-// A world axis of uvExpression's axes ('x', '-z', ...) as a GLSL vec3: the tangent frame's u or v.
+/**
+ * A world axis of uvExpression's axes ('x', '-z', ...) as a vector: the tangent frame's u or v
+ * (also mp-webgpu-shiny.js's).
+ * @param {string} axis
+ * @returns {number[]} [x, y, z]
+ */
+export function axisOf(axis) {
+  return { x: [1, 0, 0], y: [0, 1, 0], z: [0, 0, 1] }[axis.slice(-1)].map((c) => (axis[0] === '-' ? -c : c));
+}
+
+// axisOf as a GLSL vec3.
 function axisVector(axis) {
-  const v = { x: [1, 0, 0], y: [0, 1, 0], z: [0, 0, 1] }[axis.slice(-1)].map((c) => (axis[0] === '-' ? -c : c));
-  return `vec3(${v.map((c) => c.toFixed(1)).join(', ')})`;
+  return `vec3(${axisOf(axis).map((c) => c.toFixed(1)).join(', ')})`;
 }
 
 // mp_three_shiny(n, roughness): in three's fragment shader after normal_fragment_maps, with

@@ -11,6 +11,8 @@
 
 import * as THREE from 'three';
 import { ENTRIES, MAPPINGS, TRIPLANAR, uvExpression } from './mp-glsl.js';
+import { shinyMode } from './mp-shiny.js';
+import { shinyNodes, shinyWGSL } from './mp-webgpu-shiny.js';
 
 // mp_three_hit: mp-glsl.js's, the pixel's ray meeting its triangle's plane (mp_ray_plane), with
 // the ray D (scaled to depth 1) made from the fragment's position and the camera's matrices:
@@ -44,12 +46,15 @@ fn mp_three_hit(world: vec3<f32>, eye: vec3<f32>, coord: vec2<f32>, size: vec2<f
   return h;
 }`;
 
+// uvExpression(axes) in WGSL, of the vector `v`.
+const uvAt = (axes, v) => uvExpression(axes).replace(/^vec2/, 'vec2<f32>').replaceAll('p.', `${v}.`);
+
 // The wgslFn of one mapping: the hit, then the include's lookup (`names`: its resource
 // arguments) as mp-glsl.js's mp_three() of that mapping.
 function nodeWGSL(resources, how, names) {
   const look = (uv, dx, dy) => (how.filter === 'unfiltered' ? `${ENTRIES.unfiltered}(${names}, ${uv})`
     : `${ENTRIES[how.filter]}(${names}, ${uv}, ${dx}, ${dy})`);
-  const at = (v) => uvExpression(how.axes).replace(/^vec2/, 'vec2<f32>').replaceAll('p.', `${v}.`);
+  const at = (v) => uvAt(how.axes, v);
   const body = {
     world: () => `return ${look(`scale * ${at('h.p')}`, `scale * ${at('h.dpx')}`, `scale * ${at('h.dpy')}`)};`,
     uv: () => `let ux = dpdx(mesh_uv);
@@ -70,27 +75,33 @@ function nodeWGSL(resources, how, names) {
 /**
  * A pattern for WebGPURenderer over a loaded bake (loadMicroPattern returns it): TSL colour
  * nodes (linear RGB; three encodes them for renderer.outputColorSpace) and node materials.
- * @param {object} bake - { manifest, include (micropatterns_params.wgsl), textures, file }.
+ * @param {object} bake - { manifest, include (micropatterns_params.wgsl), textures, file, slopes
+ *   (the slope pair's textures, mp-shiny.js's readSlopes, or null) }.
  * @param {object} defaults - { scale, axes, filter, mapping } (no defines: the WGSL holds the
  *   bake's estimator).
  * @returns {object} { manifest, include, textures, uniforms: { mp_scale }, colorNode, material,
- *   colorNodeFor(options), createMaterial(options), dispose() }
+ *   colorNodeFor(options), shinyNodesFor(options), createMaterial(options), dispose() }
  */
-export function webgpuPattern({ manifest, include, textures, file }, defaults) {
+export function webgpuPattern({ manifest, include, textures, file, slopes }, defaults) {
   const TSL = THREE.TSL;
-  // The resource parameters, as the include declares them (mp_<name>_t, mp_<name>_s, ...).
-  const sig = include.match(/^fn mp_filtered_grad\((.*)\) ->/m);
-  const resources = sig && sig[1].split(',').map((s) => s.trim()).filter((s) => /:\s*(texture_2d<f32>|sampler)$/.test(s));
-  if (!resources?.length) throw new Error(`micropatterns: ${file} has no mp_filtered_grad with texture parameters`);
   const nodes = { mp_moments: TSL.texture(textures.moments), mp_table: TSL.texture(textures.table) };
   nodes.mp_covariance = textures.covariance ? TSL.texture(textures.covariance) : nodes.mp_moments;   // read only when correlated
-  const args = {};
-  for (const p of resources) {
-    const name = p.split(':')[0].trim(), m = name.match(/^(\w+)_([ts])$/);
-    if (!m || !nodes[m[1]]) throw new Error(`micropatterns: ${file} takes ${name}, which this module does not know`);
-    args[name] = m[2] === 't' ? nodes[m[1]] : TSL.sampler(nodes[m[1]]);
-  }
-  const names = resources.map((p) => p.split(':')[0].trim()).join(', ');
+  for (const [name, t] of Object.entries(slopes ?? {})) nodes[`mp_${name}`] = TSL.texture(t);
+  // The resource parameters of the include's function `fn`, as it declares them (mp_<name>_t,
+  // mp_<name>_s, ...): { resources (declarations), names (the call's arguments), args (nodes) }.
+  const bind = (fn) => {
+    const sig = include.match(new RegExp(`^fn ${fn}\\((.*)\\)(?: ->|\\s*\\{)`, 'm'));
+    const resources = sig && sig[1].split(',').map((s) => s.trim()).filter((s) => /:\s*(texture_2d<f32>|sampler)$/.test(s));
+    if (!resources?.length) throw new Error(`micropatterns: ${file} has no ${fn} with texture parameters`);
+    const args = {};
+    for (const p of resources) {
+      const name = p.split(':')[0].trim(), m = name.match(/^(\w+)_([ts])$/);
+      if (!m || !nodes[m[1]]) throw new Error(`micropatterns: ${file} takes ${name}, which this module does not know`);
+      args[name] = m[2] === 't' ? nodes[m[1]] : TSL.sampler(nodes[m[1]]);
+    }
+    return { resources: resources.join(', '), names: resources.map((p) => p.split(':')[0].trim()).join(', '), args };
+  };
+  const colour = bind('mp_filtered_grad');
   const lib = [TSL.wgsl(include), TSL.wgsl(HIT_WGSL)];
   const mpScale = TSL.uniform(defaults.scale ?? 1);
   const ortho = TSL.uniform(0).onRenderUpdate(({ camera }) => (camera?.isOrthographicCamera ? 1 : 0));
@@ -102,25 +113,50 @@ export function webgpuPattern({ manifest, include, textures, file }, defaults) {
    */
   function colorNodeFor(options = {}) {
     const how = { mapping: 'world', axes: 'x,-z', filter: 'filtered', ...defaults, ...options };
-    if (how.shiny) throw new Error('micropatterns: shiny is WebGLRenderer only in this module: on WebGPURenderer, '
-                                   + "call the params WGSL's mp_filtered_slopes from your own normalNode / roughnessNode");
+    if (options.shiny !== undefined)
+      throw new Error("micropatterns: shiny is the material's normal and roughness, not its colour: "
+                      + 'use createMaterial({ lit: true, shiny }) or shinyNodesFor(options)');
     if (!MAPPINGS.includes(how.mapping)) throw new Error(`micropatterns: mapping ${how.mapping}: use ${MAPPINGS.join(', ')}`);
     if (!ENTRIES[how.filter]) throw new Error(`micropatterns: filter ${how.filter}: use ${Object.keys(ENTRIES).join(', ')}`);
-    const fn = TSL.wgslFn(nodeWGSL(resources.join(', '), how, names), lib);
-    const scale = options.scale === undefined ? mpScale : TSL.uniform(options.scale);
-    return fn({ world: TSL.positionWorld, normal: TSL.normalWorld, mesh_uv: TSL.uv(), eye: TSL.cameraPosition, coord: TSL.viewportCoordinate,
-                size: TSL.viewportSize, proj_inv: TSL.cameraProjectionMatrixInverse,
-                cam_world: TSL.cameraWorldMatrix, ortho, scale, ...args });
+    const fn = TSL.wgslFn(nodeWGSL(colour.resources, how, colour.names), lib);
+    return fn({ normal: TSL.normalWorld, mesh_uv: TSL.uv(), ...view(options), ...colour.args });
+  }
+
+  // The inputs of mp_three_hit (and the scale) that every wgslFn here takes.
+  const view = (options) => ({
+    world: TSL.positionWorld, eye: TSL.cameraPosition, coord: TSL.viewportCoordinate, size: TSL.viewportSize,
+    proj_inv: TSL.cameraProjectionMatrixInverse, cam_world: TSL.cameraWorldMatrix, ortho,
+    scale: options.scale === undefined ? mpScale : TSL.uniform(options.scale),
+  });
+
+  /**
+   * The shiny pattern's normalNode and roughnessNode (a bake with a slope pair, the world
+   * mapping) for a MeshStandardNodeMaterial of your own: Object.assign(material, nodes).
+   * @param {object} [options] - { shiny: true|'filtered'|'mean'|'unfiltered' (default true), scale, axes }.
+   * @returns {{normalNode: object, roughnessNode: object}} view space; from the material's roughness
+   */
+  function shinyNodesFor(options = {}) {
+    const how = { mapping: 'world', axes: 'x,-z', ...defaults, shiny: true, ...options };
+    const mode = shinyMode(how.shiny, how, manifest);
+    if (!mode) throw new Error('micropatterns: shinyNodesFor with shiny false: leave normalNode and roughnessNode unset');
+    const slope = bind('mp_filtered_slopes');
+    const fn = TSL.wgslFn(shinyWGSL(mode, slope.resources, slope.names, (v) => `scale * ${uvAt(how.axes, v)}`), lib);
+    return shinyNodes(fn({ ...view(options), roughness: TSL.materialRoughness, ...slope.args }), how.axes);
   }
 
   /**
    * A new MeshBasicNodeMaterial (or, lit, MeshStandardNodeMaterial) with the pattern as its colour.
-   * @param {object} [options] - colorNodeFor's options and { lit: false }.
+   * @param {object} [options] - colorNodeFor's options and { lit: false, shiny (lit only: the
+   *   filtered normal and roughness, shinyNodesFor; the base roughness is material.roughness, 1) }.
    */
-  function createMaterial({ lit = false, ...options } = {}) {
+  function createMaterial({ lit = false, shiny = defaults.shiny, ...options } = {}) {
+    const shinyOn = shiny !== undefined && shiny !== false;
+    if (shinyOn && !lit)
+      throw new Error("micropatterns: shiny on an unlit material: it needs three's GGX, use createMaterial({ lit: true, shiny })");
     const material = lit ? new THREE.MeshStandardNodeMaterial({ roughness: 1, metalness: 0 })
       : new THREE.MeshBasicNodeMaterial();
     material.name = `micropatterns ${options.mapping ?? defaults.mapping ?? 'world'}`;
+    if (shinyOn) Object.assign(material, shinyNodesFor({ ...options, shiny }));
     material.colorNode = colorNodeFor(options);
     made.add(material);
     return material;
@@ -128,13 +164,13 @@ export function webgpuPattern({ manifest, include, textures, file }, defaults) {
 
   let material = null, colorNode = null;
   return {
-    manifest, include, textures, uniforms: { mp_scale: mpScale }, colorNodeFor, createMaterial,
+    manifest, include, textures, uniforms: { mp_scale: mpScale }, colorNodeFor, shinyNodesFor, createMaterial,
     /** The default colour node and material (the pattern's options; made on first use). */
     get colorNode() { return (colorNode ??= colorNodeFor()); },
     get material() { return (material ??= createMaterial()); },
     dispose() {
       for (const m of made) m.dispose();
-      for (const t of Object.values(textures)) t.dispose();
+      for (const t of [...Object.values(textures), ...Object.values(slopes ?? {})]) t.dispose();
     },
   };
 }

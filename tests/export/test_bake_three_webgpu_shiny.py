@@ -1,0 +1,191 @@
+"""The three.js module's shiny option on WebGPURenderer (mp-webgpu-shiny.js: TSL normalNode and
+roughnessNode from one wgslFn) against the same option on WebGLRenderer (mp-shiny.js).
+
+A shiny preset baked with ``--targets glsl,es300,wgsl`` at 128², the grazing camera at 128², the
+ground and the light of tests/export/test_bake_three_shiny.py (the highlight in the far half),
+``createMaterial({ lit: true, shiny })`` with roughness ROUGHNESS, one frame each into a float
+render target (radiance, linear RGB): WebGPU on SwiftShader (WEBGPU_FLAGS) and WebGL2 on
+SwiftShader (the same rasteriser). Over the ground pixels, as 8-bit sRGB:
+
+* the WebGPU shiny frame matches the WebGL shiny frame at >= BAR dB, and in radiance (which
+  8-bit sRGB clips in the highlight) within RADIANCE_BAR of the roughness's own effect;
+* the bar is meaningful: WebGPU shiny against WebGL ``shiny: 'mean'`` (the mean normal at the base
+  roughness: what a lost roughnessNode gives) and against the lit pattern without shiny (a lost
+  normalNode too) are both below it by more than MARGIN dB.
+
+The refusals (no shiny on an unlit material, on a mapping other than world, nor on colorNodeFor)
+are one line each.
+"""
+
+from __future__ import annotations
+
+import base64
+
+import browser
+import numpy as np
+import pytest
+from test_bake_targets import _tool
+from test_bake_three import SCENE_JS, three_js  # noqa: F401 (three_js: a fixture)
+from test_bake_three_pipeline import swiftshader  # noqa: F401 (a fixture)
+from test_bake_three_shiny import ROUGHNESS, SIZE, SUN_JS, _view_cfg
+
+from micropatterns.bench.browser import WEBGPU_FLAGS
+from micropatterns.cli import app as cli
+from micropatterns.core.metrics import psnr_srgb8
+from micropatterns.scene import make_view
+
+# WebGPU shiny against WebGL shiny, ground pixels, 8-bit sRGB. Measured (SwiftShader both, 128²):
+# 69.8 dB (stone) and 67.4 dB (bark), where the lit pattern WITHOUT shiny gives 69.0 / 66.7 dB:
+# three's two renderers' own difference. The bar sits 7 dB under it; a lost node is far below.
+BAR = 60.0
+MARGIN = 10.0    # dB below BAR that the frames of a lost node must be (measured 27-29 dB, 14 dB)
+# Radiance RMSE of WebGPU shiny against WebGL shiny, over that of WebGPU shiny against WebGL
+# 'mean' (the roughnessNode lost): 8-bit sRGB clips the highlight (radiance up to 17), this does
+# not. Measured 3e-5 (stone) and 6e-5 (bark): the bar is 1 % of what the roughness changes.
+RADIANCE_BAR = 0.01
+MODES = [{"name": "shiny", "shiny": True}, {"name": "mean", "shiny": "mean"}, {"name": "lit", "shiny": False}]
+
+# Both pages: the shiny frames of cfg.modes ({ name, shiny }) as base64 float32 RGBA, on `renderer`
+# with the float render target `rt`; read(rt) gives its pixels.
+FRAMES_JS = SCENE_JS + SUN_JS + """
+const b64 = (bytes) => {
+  let s = '';
+  for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode.apply(null, bytes.subarray(i, i + 0x8000));
+  return btoa(s);
+};
+async function shinyFrames(THREE, loadMicroPattern, renderer, rt, read, cfg) {
+  const mp = await loadMicroPattern('/bake/', renderer);
+  const { camera, scene, ground } = groundScene(THREE, cfg, null);
+  addSun(THREE, scene, camera, cfg);
+  const out = { frames: {}, refused: {} };
+  for (const m of cfg.modes) {
+    const material = mp.createMaterial({ lit: true, shiny: m.shiny });
+    material.roughness = cfg.roughness;
+    material.metalness = 0;
+    ground.material = material;
+    renderer.setRenderTarget(rt);
+    renderer.render(scene, camera);
+    renderer.setRenderTarget(null);
+    out.frames[m.name] = b64(new Uint8Array((await read(rt)).buffer));
+  }
+  const refusals = { unlit: () => mp.createMaterial({ shiny: true }), uv: () => mp.createMaterial({ lit: true, shiny: true, mapping: 'uv' }),
+                     bad: () => mp.createMaterial({ lit: true, shiny: 'bumpy' }), colour: () => mp.colorNodeFor?.({ shiny: true }) };
+  for (const [name, f] of Object.entries(refusals)) try { f(); } catch (e) { out.refused[name] = e.message; }
+  out.nodes = typeof mp.shinyNodesFor === 'function';
+  mp.dispose();
+  renderer.dispose();
+  return out;
+}
+"""
+
+PAGE = """<!doctype html>
+<meta charset="utf-8">
+<script type="importmap">{"imports": {"three": "/three/build/%(build)s"}}</script>
+<script type="module">
+import * as THREE from 'three';
+import { loadMicroPattern } from '/bake/three/micropatterns-three.js';
+""" + FRAMES_JS + """%(run)s
+window.mpFrames = (cfg) => run(cfg).then((r) => ({ ok: r }), (e) => ({ error: String((e && e.stack) || e) }));
+document.title = 'ready';
+</script>
+"""
+
+WEBGPU_RUN = """async function run(cfg) {
+  const renderer = new THREE.WebGPURenderer({ canvas: document.createElement('canvas'), antialias: false });
+  renderer.setPixelRatio(1);
+  renderer.setSize(cfg.width, cfg.height, false);
+  await renderer.init();
+  if (renderer.backend.isWebGPUBackend !== true) throw new Error('WebGPURenderer fell back to WebGL');
+  const rt = new THREE.RenderTarget(cfg.width, cfg.height, { type: THREE.FloatType, depthBuffer: true });
+  return shinyFrames(THREE, loadMicroPattern, renderer, rt,
+                     (t) => renderer.readRenderTargetPixelsAsync(t, 0, 0, cfg.width, cfg.height), cfg);
+}"""
+
+# WebGL's rows come bottom-up: flipped in Python.
+WEBGL_RUN = """async function run(cfg) {
+  const renderer = new THREE.WebGLRenderer({ canvas: document.createElement('canvas'), antialias: false });
+  renderer.setPixelRatio(1);
+  renderer.setSize(cfg.width, cfg.height, false);
+  const rt = new THREE.WebGLRenderTarget(cfg.width, cfg.height, { type: THREE.FloatType });
+  const read = async (t) => {
+    const px = new Float32Array(cfg.width * cfg.height * 4);
+    renderer.readRenderTargetPixels(t, 0, 0, cfg.width, cfg.height, px);
+    return px;
+  };
+  const out = await shinyFrames(THREE, loadMicroPattern, renderer, rt, read, cfg);
+  const gl = renderer.getContext(), info = gl.getExtension('WEBGL_debug_renderer_info');
+  out.renderer = gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER);
+  return out;
+}"""
+
+
+@pytest.fixture(scope="module", params=["shiny-stone", "shiny-bark"])
+def site(request, tmp_path_factory, three_js):  # noqa: F811 (the imported fixture)
+    """``bake/`` (the shiny preset, 128² examples, targets glsl, es300, wgsl), ``three/`` (the
+    npm package), ``webgpu.html`` and ``webgl.html``."""
+    for tool in ("glslangValidator", "naga"):
+        _tool(tool)
+    root = tmp_path_factory.mktemp(f"webgpu_{request.param}")
+    assert cli.main(["bake", "--preset", request.param, "--preset-size", "128", "--quiet", "--targets",
+                     "glsl,es300,wgsl", "-o", str(root / "bake")]) == 0
+    (root / "three").symlink_to(three_js, target_is_directory=True)
+    (root / "webgpu.html").write_text(PAGE % {"build": "three.webgpu.js", "run": WEBGPU_RUN})
+    (root / "webgl.html").write_text(PAGE % {"build": "three.module.js", "run": WEBGL_RUN})
+    return request.param, root
+
+
+def _frames(chrome, url: str, cfg: dict) -> dict:
+    page = chrome.new_page()
+    logs = []
+    page.on("console", lambda m: logs.append(f"{m.type}: {m.text}"[:2000]))
+    try:
+        page.goto(url)
+        page.wait_for_function("document.title === 'ready'", timeout=60_000)
+        res = page.evaluate("(cfg) => mpFrames(cfg)", cfg)
+    finally:
+        page.close()
+    assert "error" not in res, f"{url} failed:\n{res.get('error')}\n" + "\n".join(logs[-20:])
+    return res["ok"]
+
+
+def _images(res: dict, flip: bool) -> dict:
+    out = {}
+    for name, b64 in res["frames"].items():
+        img = np.frombuffer(base64.b64decode(b64), np.float32).reshape(SIZE, SIZE, 4)[..., :3].astype(np.float64)
+        out[name] = img[::-1] if flip else img
+    return out
+
+
+def test_webgpu_shiny_matches_webgl(site, serve, playwright_session, swiftshader):  # noqa: F811
+    """The bar: both frames are the same per-pixel normal and roughness (the same include's
+    slope functions, one in WGSL by naga, one in GLSL ES) lit by three's two GGX implementations,
+    so they differ by what those differ by (the lit pattern without shiny: the 'lit' mode)."""
+    preset, root = site
+    view = make_view("grazing", SIZE, SIZE)
+    cfg, ground, _ = _view_cfg(view)
+    cfg = {**cfg, "modes": MODES}
+    base = serve(root)
+    gl = _frames(swiftshader, f"{base}/webgl.html", cfg)
+    chrome = playwright_session.chromium.launch(executable_path=browser.CHROMIUM, args=WEBGPU_FLAGS, headless=True)
+    try:
+        gpu = _frames(chrome, f"{base}/webgpu.html", cfg)
+    finally:
+        chrome.close()
+    assert "swiftshader" in gl["renderer"].lower(), gl["renderer"]
+    a, b = _images(gpu, flip=False), _images(gl, flip=True)
+    p = {m: psnr_srgb8(a[m][ground], b[m][ground]) for m in a}
+    lost_roughness = psnr_srgb8(a["shiny"][ground], b["mean"][ground])
+    lost_both = psnr_srgb8(a["shiny"][ground], b["lit"][ground])
+    # Radiance itself (the highlight exceeds 1, which 8-bit sRGB clips).
+    rmse = {m: float(np.sqrt(np.mean((a["shiny"][ground] - b[m][ground]) ** 2))) for m in b}
+    print(f"three WebGPURenderer shiny {preset} grazing {SIZE}^2 r0={ROUGHNESS} (SwiftShader) against WebGL "
+          f"(SwiftShader): shiny {p['shiny']:.2f} dB, mean {p['mean']:.2f} dB, lit without shiny {p['lit']:.2f} dB; "
+          f"WebGPU shiny against WebGL mean {lost_roughness:.2f} dB, against WebGL lit {lost_both:.2f} dB; "
+          f"highlight max {a['shiny'][ground].max():.3f} / {b['shiny'][ground].max():.3f}; radiance RMSE of WebGPU "
+          f"shiny against WebGL shiny {rmse['shiny']:.5f}, mean {rmse['mean']:.4f}, lit {rmse['lit']:.4f}")
+    assert p["shiny"] >= BAR, f"{preset}: WebGPU shiny against WebGL shiny {p['shiny']:.1f} dB < {BAR}"
+    assert max(lost_roughness, lost_both) <= BAR - MARGIN, (lost_roughness, lost_both)
+    assert rmse["shiny"] <= RADIANCE_BAR * rmse["mean"], rmse
+    r = gpu["refused"]
+    assert gpu["nodes"] and "lit: true" in r["unlit"] and "mapping 'world'" in r["uv"] and 'shiny "bumpy"' in r["bad"], r
+    assert "createMaterial({ lit: true, shiny })" in r["colour"], r
