@@ -34,18 +34,20 @@ from micropatterns.render.dispatch import render
 from micropatterns.scene import make_view
 
 BAR = 45.0
+# Bytes as base64 (a float frame read back exactly), in the WebGPU pages.
+B64_JS = """const b64 = (bytes) => {
+  let s = '';
+  for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode.apply(null, bytes.subarray(i, i + 0x8000));
+  return btoa(s);
+};
+"""
 PAGE = """<!doctype html>
 <meta charset="utf-8">
 <script type="importmap">{"imports": {"three": "/three/build/three.webgpu.js"}}</script>
 <script type="module">
 import * as THREE from 'three';
 import { loadMicroPattern } from '/bake/three/micropatterns-three.js';
-""" + SCENE_JS + MESH_JS + """const b64 = (bytes) => {
-  let s = '';
-  for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode.apply(null, bytes.subarray(i, i + 0x8000));
-  return btoa(s);
-};
-async function run(cfg) {
+""" + SCENE_JS + MESH_JS + B64_JS + """async function run(cfg) {
   const canvas = document.createElement('canvas');
   const renderer = new THREE.WebGPURenderer({ canvas, antialias: false });
   renderer.setPixelRatio(1);

@@ -28,6 +28,7 @@ from test_bake_targets import _tool
 from test_bake_three import SCENE_JS, three_js  # noqa: F401 (three_js: a fixture)
 from test_bake_three_pipeline import swiftshader  # noqa: F401 (a fixture)
 from test_bake_three_shiny import ROUGHNESS, SIZE, SUN_JS, _view_cfg
+from test_bake_three_webgpu import B64_JS
 
 from micropatterns.bench.browser import WEBGPU_FLAGS
 from micropatterns.cli import app as cli
@@ -47,12 +48,7 @@ MODES = [{"name": "shiny", "shiny": True}, {"name": "mean", "shiny": "mean"}, {"
 
 # Both pages: the shiny frames of cfg.modes ({ name, shiny }) as base64 float32 RGBA, on `renderer`
 # with the float render target `rt`; read(rt) gives its pixels.
-FRAMES_JS = SCENE_JS + SUN_JS + """
-const b64 = (bytes) => {
-  let s = '';
-  for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode.apply(null, bytes.subarray(i, i + 0x8000));
-  return btoa(s);
-};
+FRAMES_JS = SCENE_JS + SUN_JS + B64_JS + """
 async function shinyFrames(THREE, loadMicroPattern, renderer, rt, read, cfg) {
   const mp = await loadMicroPattern('/bake/', renderer);
   const { camera, scene, ground } = groundScene(THREE, cfg, null);
