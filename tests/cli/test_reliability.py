@@ -295,7 +295,7 @@ def test_17_a_huge_upload_names_the_viewers_bound(side):
 
     buf = _io.BytesIO()
     Image.new("L", (4, 4)).save(buf, format="PNG")
-    with pytest.raises(MicropatternsError, match=f"{side}x{side}: the viewer takes images of at most 2048x2048"):
+    with pytest.raises(MicropatternsError, match=rf"{side}x{side} \(.*\): the viewer takes images of at most 2048x2048 pixels"):
         check_pixels(patch_png_size(buf.getvalue(), side, side), "n.png", "noise")
 
 
