@@ -351,6 +351,14 @@ def _hlsl_body(tmp: Path, manifest: dict) -> str:
     # Texture i at t<i>, its sampler at s<i> (the SPIR-V bindings were 2i, 2i + 1).
     body = re.sub(r"register\(t(\d+)\)", lambda r: f"register(t{int(r.group(1)) // 2})", body)
     body = re.sub(r"register\(s(\d+)\)", lambda r: f"register(s{int(r.group(1)) // 2})", body)
+    # spirv-cross writes an out parameter that is only written after a loop as inout
+    # (mp_filtered_slopes, since its probe walk became a counted loop); the GLSL says out, and
+    # an inout of an unset variable is a warning in D3D's compilers: give the entry points the
+    # GLSL's qualifiers back.
+    outs = [name for name, (params, _) in {**_GLSL_ENTRY_POINTS, **_GLSL_SLOPE_ENTRY_POINTS}.items()
+            if any(p.startswith("out ") for p in params)]
+    body = re.sub(rf"^(\w+ (?:{'|'.join(outs)})\(.*)$", lambda m: m.group(1).replace("inout ", "out "), body,
+                  flags=re.M)
     _check_signatures(body, "hlsl", "slopes" in manifest)
     return body
 
