@@ -173,10 +173,13 @@ def test_17_the_first_sigterm_disarms_the_second():
 
 def test_17_a_second_sigterm_is_no_traceback(tmp_path):
     """Main printed a traceback and exited -2 when the second TERM hit the first's cleanup."""
+    # 1024²: its files take seconds to write, so the TERMs land while it writes even when a
+    # loaded machine wakes this loop late (at 512² a bake could finish first: its handler put
+    # back, the TERM's exit is -15, and nothing was tested).
     proc = subprocess.Popen([sys.executable, "-m", "micropatterns.cli", "bake", "--preset", "camo",
-                             "--preset-size", "512", "-o", str(tmp_path / "out")],
+                             "--preset-size", "1024", "-o", str(tmp_path / "out")],
                             stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 90    # until the bake writes (the handler is installed by then)
+    deadline = time.monotonic() + 180   # until the bake writes (the handler is installed by then)
     while not list(tmp_path.iterdir()) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)

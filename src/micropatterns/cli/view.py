@@ -135,12 +135,14 @@ def cmd_view(args) -> None:
         defaults["probes"] = args.probes
     server = ViewerServer(cache, entry, port=args.port, defaults=defaults, lighting=lighting_from_args(args))
     fresh = f"; baked in {sum(baked):.1f} s, later starts reuse it" if baked else ""
-    print(f"{PROG} view: {entry['label']} at {server.url} (cache {cache.root}{fresh}); Ctrl-C stops",
-          flush=True)
-    if not args.no_browser:
-        if not webbrowser.open(server.url):
-            print(f"no browser found: open {server.url}", file=sys.stderr)
     try:
+        # Inside the try: a Ctrl-C (or SIGTERM) right after the URL line stops as one at any
+        # later moment does, not as an "interrupted" error.
+        print(f"{PROG} view: {entry['label']} at {server.url} (cache {cache.root}{fresh}); Ctrl-C stops",
+              flush=True)
+        if not args.no_browser:
+            if not webbrowser.open(server.url):
+                print(f"no browser found: open {server.url}", file=sys.stderr)
         server.serve_forever()
     except KeyboardInterrupt:
         print("stopped")
