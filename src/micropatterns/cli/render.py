@@ -13,10 +13,9 @@ from ..errors import UsageError
 from ..figures.report import grid
 from ..io.png import write_png
 from ..io.progress import progress
-from ..render.dispatch import render
+from ..render.dispatch import render, view_lookups
 from ..scene import CAMERA_NAMES, CAMERAS, adjusted_camera, camera_degrees, make_view
 from ..shading.lean import SHADING_ONLY
-from ..render.dispatch import view_lookups
 from .bake import bake_for_render
 from .mesh import MESH_HELP, add_mesh_arguments, mesh_view
 from .options import (
