@@ -23,6 +23,7 @@ from micropatterns.design.spec import parse_design
 from micropatterns.errors import MicropatternsError
 from micropatterns.export.encodings import BakeSettings
 from micropatterns.io.images import read_image
+from micropatterns.io.atomic import PARTIAL
 
 TINY = ["--preset", "green", "--preset-size", "64"]
 
@@ -179,9 +180,13 @@ def test_17_a_second_sigterm_is_no_traceback(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "micropatterns.cli", "bake", "--preset", "camo",
                              "--preset-size", "1024", "-o", str(tmp_path / "out")],
                             stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 180   # until the bake writes (the handler is installed by then)
-    while not list(tmp_path.iterdir()) and proc.poll() is None and time.monotonic() < deadline:
+    # Until the bake writes, in its own temporary folder (the handler is installed by then):
+    # that folder, not any entry of tmp_path, which in the full suite was not empty at once
+    # (a TERM during the imports: exit -15 and an empty stderr).
+    deadline = time.monotonic() + 180
+    while not list(tmp_path.glob(f".out.*.tmp/{PARTIAL}")) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
+    assert proc.poll() is None, f"the bake ended before it was signalled: {proc.stderr.read()}"
     proc.send_signal(signal.SIGTERM)
     time.sleep(0.01)
     proc.send_signal(signal.SIGTERM)
