@@ -33,11 +33,21 @@ def _slow_design(port: int, host: str) -> socket.socket:
 
 # ------------------------------------------------------------------------------ 10: slow bodies
 
-def test_slow_bodies_hold_no_worker_and_end_at_their_deadline(fast):
+def _idle_timeouts_past_the_trickle(monkeypatch):
+    """The fast fixture's 0.5 s idle timeouts, raised for the trickle tests: on a loaded
+    machine (the full suite) the trickle thread can stall past 0.5 s, and the socket's idle
+    timeout then closes the connection before the deadline under test answers 408 (seen as
+    an empty answer). The body deadline, 1 s, is what these tests measure."""
+    monkeypatch.setattr(viewer_server._Handler, "timeout", 3.0)
+    monkeypatch.setattr(viewer_gate, "HEADER_TIMEOUT", 3.0)
+
+
+def test_slow_bodies_hold_no_worker_and_end_at_their_deadline(fast, monkeypatch):
     """More slow design bodies than workers (as many as the gate holds): the page and a
     cached preset are served at once, and each slow body is answered 408 at BODY_TIMEOUT
     (not read to its end)."""
     server, client = fast
+    _idle_timeouts_past_the_trickle(monkeypatch)
     assert viewer_gate.MAX_PENDING - 1 > viewer_server.MAX_CONNECTIONS
     slow = [_slow_design(client.port, client.host) for _ in range(viewer_gate.MAX_PENDING - 1)]
     try:
@@ -77,10 +87,11 @@ def test_a_small_body_sent_whole_is_served_from_the_gate(fast):
     assert status == 200, body
 
 
-def test_an_upload_body_meets_its_deadline_byte_by_byte(fast):
+def test_an_upload_body_meets_its_deadline_byte_by_byte(fast, monkeypatch):
     """A body past the gate's bound goes to a worker, whose reads stop at the deadline: a
     trickle of one byte per 0.1 s is answered 408 at BODY_TIMEOUT, not read to its end."""
     _, client = fast
+    _idle_timeouts_past_the_trickle(monkeypatch)
     n = viewer_server.MAX_DESIGN_BYTES + 1000
     with socket.create_connection(("127.0.0.1", client.port), timeout=5) as s:
         s.sendall((f"POST /api/upload HTTP/1.1\r\nHost: {client.host}\r\n"
