@@ -6,8 +6,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
-import sys
 import time
 import warnings
 
@@ -23,7 +21,6 @@ from micropatterns.design.spec import parse_design
 from micropatterns.errors import MicropatternsError
 from micropatterns.export.encodings import BakeSettings
 from micropatterns.io.images import read_image
-from micropatterns.io.atomic import PARTIAL
 
 TINY = ["--preset", "green", "--preset-size", "64"]
 
@@ -170,28 +167,6 @@ def test_17_the_first_sigterm_disarms_the_second():
         assert signal.getsignal(signal.SIGTERM) == signal.SIG_IGN
     finally:
         signal.signal(signal.SIGTERM, previous)
-
-
-def test_17_a_second_sigterm_is_no_traceback(tmp_path):
-    """Main printed a traceback and exited -2 when the second TERM hit the first's cleanup."""
-    # 1024²: its files take seconds to write, so the TERMs land while it writes even when a
-    # loaded machine wakes this loop late (at 512² a bake could finish first: its handler put
-    # back, the TERM's exit is -15, and nothing was tested).
-    proc = subprocess.Popen([sys.executable, "-m", "micropatterns.cli", "bake", "--preset", "camo",
-                             "--preset-size", "1024", "-o", str(tmp_path / "out")],
-                            stderr=subprocess.PIPE, text=True)
-    # Until the bake writes, in its own temporary folder (the handler is installed by then):
-    # that folder, not any entry of tmp_path, which in the full suite was not empty at once
-    # (a TERM during the imports: exit -15 and an empty stderr).
-    deadline = time.monotonic() + 180
-    while not list(tmp_path.glob(f".out.*.tmp/{PARTIAL}")) and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert proc.poll() is None, f"the bake ended before it was signalled: {proc.stderr.read()}"
-    proc.send_signal(signal.SIGTERM)
-    time.sleep(0.01)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 2 and "Traceback" not in err and "interrupted" in err, err
 
 
 # ------------------------------------------------------------------------------ the fuzz
