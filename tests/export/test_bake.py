@@ -81,7 +81,8 @@ def test_bake_arrays_are_the_uploaded_data(camo, green):
     assert m["noise"]["moment_form"] == "centred" and m["noise"]["gaussianized"] is True
     assert set(m["estimator"]) == {"probes", "max_aniso", "auto_min_probes", "auto_cell_texels",
                                    "max_probes_per_pixel", "capped_probe_widths", "split", "gradient",
-                                   "split_cell_texels", "split_max_probes"}
+                                   "split_cell_texels", "split_max_probes", "shear_edge_ratio",
+                                   "sheared_probes"}
     ax = camo.table.axes[1]
     assert m["colour_table"]["axes"][1]["offsets"] == [int(o) for o in ax.offsets]
     assert m["colour_table"]["axes"][1]["sigmas"] == [float(s) for s in ax.sigmas]

@@ -73,20 +73,22 @@ def _edge_head(pattern, v):
     return err[valid & (f < 0.3)].mean(), err[valid & (f > 0.8)].mean()
 
 
-# The UV sphere seen whole fails this bar at the real-time setting (measured 128 px, llvmpipe:
-# edge-on 6.3x head-on at coverage 1, 3.4x at 1/4). Not mainly the cap (max_aniso 64 leaves
-# 5.5x, 2.5x): its silhouette's footprints are sheared parallelograms (short edge about 2x their
-# width) of cells one probe near level 0 cannot cover. K x K probes per cell where the
-# anisotropy exceeds 2 meets it (CPU, K = 4: 1.9x at coverage 1; K = 2: 1.5x at 1/4) at 5.5x
-# and 1.9x the image's probes, and 13x / 3.5x on the plane's grazing camera (docs/engine.md,
+# Measured (128 px, llvmpipe, edge-on / head-on): the UV sphere 3.2x, 1.7x, 0.9x at coverage 1,
+# 1/4, 1/16; the triplanar rock 0.9x, 0.6x, 0.5x. Its silhouette's footprints are sheared
+# parallelograms (short edge about 2x their width) whose cells reach beyond one probe: since
+# every footprint sheared past SHEAR_EDGE_RATIO gets 2 x 2 probes per cell (estimate.probe_layout;
+# 6.3x, 3.4x, 1.7x and the rock's 1.7x, 1.0x, 0.6x before) at 1.5x the sphere's probes and
+# none more on the plane's cameras. The sphere seen whole is still over the bar: K = 4 on the
+# sheared footprints leaves 2.4x (CPU) at 3.6x its probes, and K x K probes on every footprint more
+# anisotropic than 2 meets it at 5.5x, and 13x on the plane's grazing camera (docs/engine.md,
 # "Accuracy"): not the real-time setting's cost. strict: the test says so when that changes.
-_CAPPED = pytest.mark.xfail(strict=True, reason="sheared anisotropic silhouette footprints need K x K probes per "
-                            "cell, beyond the real-time estimator's cost")
+_CAPPED = pytest.mark.xfail(strict=True, reason="the sphere's edge-on footprints at coverage 1 need K x K probes "
+                            "per cell beyond the sheared ones', beyond the real-time estimator's cost")
 
 
 @pytest.mark.parametrize("name, mapping, coverage", [
-    pytest.param("sphere", "uv", 1.0, marks=_CAPPED), pytest.param("sphere", "uv", 0.25, marks=_CAPPED),
-    ("sphere", "uv", 0.0625), ("rock", "triplanar", 0.25), ("rock", "triplanar", 0.0625)])
+    pytest.param("sphere", "uv", 1.0, marks=_CAPPED), ("sphere", "uv", 0.25), ("sphere", "uv", 0.0625),
+    ("rock", "triplanar", 1.0), ("rock", "triplanar", 0.25), ("rock", "triplanar", 0.0625)])
 def test_faces_seen_edge_on_have_no_streaks(camo128, name, mapping, coverage):
     edge, head = _edge_head(camo128, _view(name, mapping, coverage, 128))
     assert edge <= 2.0 * head, (edge, head)

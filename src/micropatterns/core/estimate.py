@@ -40,6 +40,11 @@ CAPPED_PROBE_WIDTHS = 2.0
 #: :func:`probe_layout`).
 SPLIT_CELL_TEXELS = 2.0
 SPLIT_MAX_PROBES = 4
+#: A footprint whose edges meet at an angle of sine below ``1 / SHEAR_EDGE_RATIO`` (its short
+#: edge more than this many times its width across the long edge) gets at least
+#: :data:`SHEARED_PROBES` × :data:`SHEARED_PROBES` probes per cell (see :func:`probe_layout`).
+SHEAR_EDGE_RATIO = 1.5
+SHEARED_PROBES = 2
 
 
 @dataclass(frozen=True)
@@ -114,6 +119,17 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, settings):
     sub-texel and the elongated footprints of a perspective view — nearly all its pixels —
     keep one probe per cell and their cost.
 
+    A sheared footprint, ``|dx| · |dy| > SHEAR_EDGE_RATIO · |det J|`` (its short edge more than
+    ``SHEAR_EDGE_RATIO · h``: the silhouette of a curved mesh), gets at least
+    ``SHEARED_PROBES`` per side of a cell. Its cells are as sheared as it is and reach along
+    the short edge beyond one probe, which sits near level 0 and misses the noise there; more
+    variance for that one probe (its level from the cell's covariance, or the pyramid's
+    expected within-variance of the cell added) makes the error worse, not better. Measured
+    (CPU, UV sphere, camo at 128², 128 px, edge-on against head-on error): 6.9× → 3.6× at
+    coverage 1 and 3.6× → 1.7× at 1/4 for 1.5× and 1.6× the image's probes; the plane's
+    footprints stay under 1.15 (the cameras of ``docs/realtime.md``, 512²), so their layout and
+    cost do not change (``docs/engine.md``, "Accuracy").
+
     Parameters
     ----------
     dx, dy : (..., 2) float
@@ -151,6 +167,7 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, settings):
     if split > 1 and probes >= 1:
         finer = int(probes) * int(split)
         k = np.where((cell > SPLIT_CELL_TEXELS * probes) & (aniso * finer * finer <= SPLIT_MAX_PROBES), finer, k)
+    k = np.where(ex * ey > SHEAR_EDGE_RATIO * area, np.maximum(k, SHEARED_PROBES), k)
     width = np.where(h > 0, np.minimum(cell, CAPPED_PROBE_WIDTHS * h), cell)
     with np.errstate(divide="ignore"):
         lod = np.log2(np.maximum(width / k, 1e-30))

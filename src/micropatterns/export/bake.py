@@ -93,7 +93,9 @@ FORMAT = "micropatterns-bake"
 #: ``bin`` and ``ktx2`` are there only for the formats written, ``sha256`` is of the stored
 #: texels (before compression), ``bytes`` / ``gpu_bytes`` on disk / on the GPU; covariance only
 #: when the colour filter reads it (or ``encodings.covariance`` is ``always``).
-VERSION = 5
+#: 6: the estimator block records shear_edge_ratio and sheared_probes (sheared footprints
+#: changed then).
+VERSION = 6
 MANIFEST = "manifest.json"
 
 _TEXTURES = ("moments", "covariance", "colour_table")

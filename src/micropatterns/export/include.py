@@ -250,6 +250,8 @@ def _header(manifest: dict, target: str, defines: dict) -> list[str]:
 //   MP_MAX_ANISO n    cap on the cells along a long footprint; default here: {est['max_aniso']}, the bake's setting
 //   MP_SPLIT n        2 x 2 probes for near-square cells over {est['split_cell_texels']:g} texels (within {est['split_max_probes']} probes per pixel) when 2;
 //                     1 = off; default here: {est['split']}, the bake's setting
+//                     (every setting: a footprint sheared past |dx|*|dy| > {est['shear_edge_ratio']:g}*|det| gets at least
+//                     {est['sheared_probes']} probes per side of each cell)
 //   MP_GRADIENT 0|1   floor each probe's covariance by the noise's change between neighbouring pixels (dFdx/dFdy:
 //                     call mp_filtered in uniform control flow, for every pixel); default here: {int(est['gradient'])}
 //   MP_NO_DERIVATIVES leave out the dFdx/dFdy overloads and the gradient floor (vertex or compute stages)

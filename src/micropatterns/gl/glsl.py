@@ -14,6 +14,8 @@ from ..core.estimate import (
     AUTO_MIN_PROBES,
     CAPPED_PROBE_WIDTHS,
     MAX_PROBES_PER_PIXEL,
+    SHEAR_EDGE_RATIO,
+    SHEARED_PROBES,
     SPLIT_CELL_TEXELS,
     SPLIT_MAX_PROBES,
 )
@@ -39,6 +41,8 @@ ESTIMATOR_CONSTANTS = {
     "capped_probe_widths": ("MP_CAPPED_PROBE_WIDTHS", float(CAPPED_PROBE_WIDTHS)),
     "split_cell_texels": ("MP_SPLIT_CELL_TEXELS", float(SPLIT_CELL_TEXELS)),
     "split_max_probes": ("MP_SPLIT_MAX_PROBES", int(SPLIT_MAX_PROBES)),
+    "shear_edge_ratio": ("MP_SHEAR_EDGE_RATIO", float(SHEAR_EDGE_RATIO)),
+    "sheared_probes": ("MP_SHEARED_PROBES", int(SHEARED_PROBES)),
 }
 
 #: The mappings' constants (core/mapping.py): a bake manifest's ``mapping`` key -> the define

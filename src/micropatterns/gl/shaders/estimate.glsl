@@ -5,6 +5,7 @@
 //   MP_AUTO_MIN_PROBES, MP_AUTO_CELL_TEXELS, MP_MAX_PROBES_PER_PIXEL (automatic probes = 0),
 //   MP_CAPPED_PROBE_WIDTHS (widest probe of a capped footprint, in footprint widths),
 //   MP_SPLIT_CELL_TEXELS, MP_SPLIT_MAX_PROBES (the finer probes of wide cells, split > 1),
+//   MP_SHEAR_EDGE_RATIO, MP_SHEARED_PROBES (the probes per side of a sheared footprint's cells),
 //   MP_COVARIANCE (1: also estimate the covariance of the two noises; reads mp_covariance).
 
 #include "tiling.glsl"
@@ -14,6 +15,9 @@
 #endif
 #if !defined(MP_SPLIT_CELL_TEXELS) || !defined(MP_SPLIT_MAX_PROBES)
 #error "MP_SPLIT_CELL_TEXELS and MP_SPLIT_MAX_PROBES must come from the host"
+#endif
+#if !defined(MP_SHEAR_EDGE_RATIO) || !defined(MP_SHEARED_PROBES)
+#error "MP_SHEAR_EDGE_RATIO and MP_SHEARED_PROBES must come from the host"
 #endif
 
 uniform float mp_side;         // example side W in texels
@@ -72,6 +76,8 @@ int mp_floor_sqrt_ratio(int num, int den)
 //   max_aniso : cap on the number of cells along the long edge.
 //   split     : 1, or finer probes (K · split per side) for cells wider than
 //               MP_SPLIT_CELL_TEXELS · K texels, within MP_SPLIT_MAX_PROBES per pixel.
+// A sheared footprint (|dx| · |dy| > MP_SHEAR_EDGE_RATIO · |det J|) gets at least
+// MP_SHEARED_PROBES per side of a cell: see estimate.probe_layout.
 MpProbes mp_probe_layout(vec2 dx, vec2 dy, float side, int probes, int max_aniso, int split)
 {
     float ex = length(dx) * side;
@@ -92,6 +98,7 @@ MpProbes mp_probe_layout(vec2 dx, vec2 dy, float side, int probes, int max_aniso
         int finer = probes * split;
         if (cell > MP_SPLIT_CELL_TEXELS * float(probes) && aniso * finer * finer <= MP_SPLIT_MAX_PROBES) k = finer;
     }
+    if (ex * ey > MP_SHEAR_EDGE_RATIO * area) k = max(k, MP_SHEARED_PROBES);
     MpProbes P;
     // A capped footprint's probes stay at most MP_CAPPED_PROBE_WIDTHS · h wide.
     float width = h > 0.0 ? min(cell, MP_CAPPED_PROBE_WIDTHS * h) : cell;
