@@ -246,7 +246,7 @@ def _header(manifest: dict, target: str, defines: dict) -> list[str]:
 {slope_entries}//
 // OVERRIDES (#define before this file):
 //   MP_PROBES n       probes per footprint side; 0 = automatic (up to {est['max_probes_per_pixel']} per pixel), 1 = one probe
-//                     per cell (with MP_MAX_ANISO 1: the paper's estimator); default here: {est['probes']}, the bake's setting
+//                     per cell (with MP_MAX_ANISO 1, on unsheared footprints: the paper's estimator); default here: {est['probes']}, the bake's setting
 //   MP_MAX_ANISO n    cap on the cells along a long footprint; default here: {est['max_aniso']}, the bake's setting
 //   MP_SPLIT n        2 x 2 probes for near-square cells over {est['split_cell_texels']:g} texels (within {est['split_max_probes']} probes per pixel) when 2;
 //                     1 = off; default here: {est['split']}, the bake's setting
