@@ -126,9 +126,10 @@ def probe_layout(dx: np.ndarray, dy: np.ndarray, side: int, settings):
     variance for that one probe (its level from the cell's covariance, or the pyramid's
     expected within-variance of the cell added) makes the error worse, not better. Measured
     (CPU, UV sphere, camo at 128², 128 px, edge-on against head-on error): 6.9× → 3.6× at
-    coverage 1 and 3.6× → 1.7× at 1/4 for 1.5× and 1.6× the image's probes; the plane's
-    footprints stay under 1.15 (the cameras of ``docs/realtime.md``, 512²), so their layout and
-    cost do not change (``docs/engine.md``, "Accuracy").
+    coverage 1 and 3.6× → 1.7× at 1/4 for 1.5× and 1.6× the image's probes (the mesh bench's
+    world and triplanar views: 1.5–1.8× their fetches); the plane's footprints stay under 1.15
+    (the cameras of ``docs/realtime.md``), so their layout and cost do not change
+    (``docs/engine.md``, "Accuracy").
 
     Parameters
     ----------
