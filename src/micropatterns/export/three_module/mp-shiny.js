@@ -185,6 +185,37 @@ void mp_three_shiny(inout vec3 n, inout float roughness, out mat3 frame) {
 }`;
 }
 
+// three's BRDF_GGX with the visibility at the lobe's facet (docs/shading.md, "The visibility at
+// the facet"): the truth shades each unfiltered normal n_i with the base alpha0, and what it sums
+// is dot(n_i, l) V(alpha0; n_i) D(alpha0; n_i.h) over the footprint's normals; the widened lobe
+// stands for the sum of the D's, and the rest is taken at the normal where that sum peaks, the
+// product of the footprint's slope Gaussian and the base lobe: the mean slope moved towards h's by
+// w = 1 - alpha0^2 / alpha^2 per axis of the lobe. Without spread w = 0 (three's own BRDF_GGX).
+// dot(n*, l) / dot(n, l) swaps RE_Direct's irradiance cosine for the facet's.
+const FACET_GLSL = /* glsl */ `float mp_alpha0 = 1.0;
+float mp_facet_v(vec3 n, vec3 l, vec3 v, vec3 h, vec3 toward, float dotNL) {
+  vec3 f = normalize(n + toward / max(dot(n, h), 1e-4));
+  float fl = saturate(dot(f, l));
+  return V_GGX_SmithCorrelated(mp_alpha0, fl, saturate(dot(f, v))) * fl / max(dotNL, EPSILON);
+}
+`;
+const V_ISOTROPIC = 'V_GGX_SmithCorrelated( alpha, dotNL, dotNV )';
+const V_ANISOTROPIC = 'float V = V_GGX_SmithCorrelated_Anisotropic( alphaT, alpha, dotTV, dotBV, dotTL, dotBL, dotNV, dotNL );';
+const w = (a) => `max(1.0 - pow2(mp_alpha0 / ${a}), 0.0)`;
+
+// three's lights_physical_pars_fragment with BRDF_GGX's V at the facet (FACET_GLSL); the
+// clearcoat's BRDF, above it, has the same isotropic lines and keeps them.
+function facetChunk() {
+  const chunk = THREE.ShaderChunk.lights_physical_pars_fragment, at = chunk.indexOf('vec3 BRDF_GGX(');
+  const brdf = chunk.slice(at);
+  if (at < 0 || !brdf.includes(V_ISOTROPIC) || !brdf.includes(V_ANISOTROPIC))
+    throw new Error(`micropatterns: shiny: this three (r${THREE.REVISION}) has another BRDF_GGX; the module is written for three 0.187`);
+  return chunk.slice(0, at) + FACET_GLSL + brdf
+    .replace(V_ISOTROPIC, `mp_facet_v(normal, lightDir, viewDir, halfDir, ${w('alpha')} * (halfDir - dotNH * normal), dotNL)`)
+    .replace(V_ANISOTROPIC, `float V = mp_facet_v(normal, lightDir, viewDir, halfDir, ${w('alphaT')} * dotTH * material.anisotropyT
+      + ${w('alpha')} * dotBH * material.anisotropyB, dotNL);`);
+}
+
 /**
  * Put the shiny normal and roughness into a three material's shader (its onBeforeCompile).
  * @param {object} shader - three's shader (after the pattern's own edits: mp_three_uv is in it).
@@ -200,11 +231,16 @@ export function addShiny(shader, target, mode, how) {
   shader.fragmentShader = shader.fragmentShader
     .replace('void main() {', `${shinyFunctions(mode, how, physical)}\nvoid main() {`)
     .replace('#include <normal_fragment_maps>',
-             `#include <normal_fragment_maps>\n  ${physical ? '' : 'mat3 mp_frame;\n  '}mp_three_shiny(normal, roughnessFactor, ${frame});`);
+             `#include <normal_fragment_maps>\n  ${physical ? '' : 'mat3 mp_frame;\n  '}float mp_r0 = roughnessFactor;\n  mp_three_shiny(normal, roughnessFactor, ${frame});`);
+  if (mode !== 'filtered') return;
   // three's own anisotropy code, with the per-pixel vector instead of the material's uniform.
-  if (physical)
-    shader.fragmentShader = shader.fragmentShader.replace('#include <lights_physical_fragment>',
-      THREE.ShaderChunk.lights_physical_fragment.replace('vec2 anisotropyV = anisotropyVector;', 'vec2 anisotropyV = mp_aniso_v;'));
+  const physicalChunk = !physical ? '#include <lights_physical_fragment>'
+    : THREE.ShaderChunk.lights_physical_fragment.replace('vec2 anisotropyV = anisotropyVector;', 'vec2 anisotropyV = mp_aniso_v;');
+  // alpha0: the base roughness as three makes material.roughness of it (its minimum, the geometry's).
+  shader.fragmentShader = shader.fragmentShader
+    .replace('#include <lights_physical_pars_fragment>', facetChunk())
+    .replace('#include <lights_physical_fragment>', `${physicalChunk}
+  mp_alpha0 = pow2(min(max(mp_r0, 0.045) + geometryRoughness, 1.0));`);
 }
 
 /**
