@@ -138,11 +138,13 @@ export function shinyInputs() {
  * normalNode, roughnessNode (and, physical, anisotropyNode) from a call of shinyWGSL's function.
  * @param {object} shiny - The TSL mat4 node of the call.
  * @param {boolean} physical - The anisotropic lobe (a MeshPhysicalNodeMaterial's).
- * @returns {{normalNode: object, roughnessNode: object, anisotropyNode?: object}}
+ * @param {string} mode - One of mp-shiny.js's SHINY: 'filtered' also sets the lighting model.
+ * @returns {{normalNode: object, roughnessNode: object, anisotropyNode?: object, setupLightingModel?: function}}
  */
-export function shinyNodes(shiny, physical) {
+export function shinyNodes(shiny, physical, mode) {
   const TSL = THREE.TSL;
   const nodes = { normalNode: shiny.element(0).xyz, roughnessNode: shiny.element(3).x };
+  if (mode === 'filtered') nodes.setupLightingModel = facetLighting(physical);
   if (physical) {
     nodes.anisotropyNode = TSL.Fn(() => {
       TSL.TBNViewMatrix.assign(TSL.mat3(shiny.element(1).xyz, shiny.element(2).xyz, shiny.element(0).xyz));
@@ -150,4 +152,41 @@ export function shinyNodes(shiny, physical) {
     })();
   }
   return nodes;
+}
+
+// mp-shiny.js's FACET_GLSL on WebGPURenderer: the ratio of BRDF_GGX's visibility at the lobe's
+// facet (V at alpha0, at the mean normal moved towards h by w = 1 - alpha0^2 / alpha^2 per lobe
+// axis, with the facet's irradiance cosine) to three's V at the widened alpha; three's TSL
+// BRDF_GGX takes no V of its own, so the direct specular of each light is scaled by it.
+function facetRatio(physical) {
+  const TSL = THREE.TSL;
+  return TSL.Fn(([l]) => {
+    const n = TSL.normalView, v = TSL.positionViewDirection, h = l.add(v).normalize();
+    const alpha = TSL.roughness.max(0.045).pow2(), a0 = TSL.getRoughness({ roughness: TSL.materialRoughness }).pow2();
+    const dotNL = n.dot(l).clamp(), dotNV = n.dot(v).clamp(), dotNH = n.dot(h).clamp();
+    const w = (a) => a0.div(a).pow2().oneMinus().max(0.0);
+    const alphaT = TSL.alphaT.max(alpha), T = TSL.anisotropyT, B = TSL.anisotropyB;
+    const toward = physical ? T.mul(w(alphaT).mul(T.dot(h))).add(B.mul(w(alpha).mul(B.dot(h))))
+      : h.sub(n.mul(dotNH)).mul(w(alpha));
+    const f = n.add(toward.div(dotNH.max(1e-4))).normalize(), fl = f.dot(l).clamp();
+    const facet = TSL.V_GGX_SmithCorrelated({ alpha: a0, dotNL: fl, dotNV: f.dot(v).clamp() }).mul(fl).div(dotNL.max(1e-6));
+    const own = physical ? TSL.V_GGX_SmithCorrelated_Anisotropic({ alphaT, alphaB: alpha, dotTV: T.dot(v), dotBV: B.dot(v),
+      dotTL: T.dot(l), dotBL: B.dot(l), dotNV, dotNL }) : TSL.V_GGX_SmithCorrelated({ alpha, dotNL, dotNV });
+    return facet.div(own);
+  });
+}
+
+// A material's setupLightingModel: its own model (Standard's or Physical's), whose direct light
+// adds its specular scaled by facetRatio.
+function facetLighting(physical) {
+  const ratio = facetRatio(physical);
+  return function setupLightingModel(builder) {
+    const model = Object.getPrototypeOf(this).setupLightingModel.call(this, builder), direct = model.direct.bind(model);
+    model.direct = (input, b) => {
+      const specular = THREE.TSL.vec3(0.0).toVar();
+      direct({ ...input, reflectedLight: { ...input.reflectedLight, directSpecular: specular } }, b);
+      input.reflectedLight.directSpecular.addAssign(specular.mul(ratio(input.lightDirection)));
+    };
+    return model;
+  };
 }

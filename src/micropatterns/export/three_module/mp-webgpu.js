@@ -145,7 +145,7 @@ export function webgpuPattern({ manifest, include, textures, file, slopes }, def
     const slope = bind('mp_filtered_slopes');
     const physical = !!how.physical && mode === 'filtered';   // 'mean' and 'unfiltered' have no lobe
     const fn = TSL.wgslFn(shinyWGSL(mode, { ...how, physical }, slope.resources, slope.names, (v) => uvAt(how.axes, v)), lib);
-    return shinyNodes(fn({ ...view(options), ...shinyInputs(), ...slope.args }), physical);
+    return shinyNodes(fn({ ...view(options), ...shinyInputs(), ...slope.args }), physical, mode);
   }
 
   /**
