@@ -13,12 +13,13 @@ JavaScript. Against it, over the ground pixels:
 * it keeps the far half's mean radiance (the highlight) within ENERGY_BAR of the truth's.
 
 The same holds for MeshPhysicalMaterial with the anisotropic lobe. The issue's acceptance asks
-for 0.3x and 5 %. Measured (128², r0 = 0.3, llvmpipe and SwiftShader WebGL2 alike to 3 digits):
-RMSE ratio 0.220 (stone) and 0.210 (bark), physical 0.200 / 0.197: the 0.3x bar is met and
-asserted. The far half's energy is 0.845 (stone) and 0.982 (bark), physical 0.805 / 0.800 (the
-mean normal alone: 1.49 / 1.64): within 5 % on bark only. The energy bars below are the
-measured values with a stated margin, NOT the acceptance's 5 % where it is not met
-(docs/engine.md, "Shiny patterns").
+for 0.3x and 5 %. Both materials take BRDF_GGX's visibility at the lobe's facet (mp-shiny.js's
+FACET_GLSL; docs/shading.md, "The visibility at the facet"). Measured (128², r0 = 0.3, llvmpipe
+and SwiftShader WebGL2 alike to 3 digits): RMSE ratio 0.214 (stone) and 0.194 (bark), physical
+0.184 / 0.155: the 0.3x bar is met and asserted. The far half's energy is 0.941 (stone) and 1.037
+(bark), physical 0.908 / 0.919 (the mean normal alone: 1.49 / 1.64): within 5 % on bark's
+MeshStandardMaterial only, asserted there; the other three are strict xfails naming their
+measured value (docs/engine.md, "Shiny patterns").
 """
 
 from __future__ import annotations
@@ -34,12 +35,12 @@ from micropatterns.scene import make_view
 SIZE = 128
 FRAMES = 256           # 16 x 16 jittered sub-pixel offsets
 ROUGHNESS = 0.3        # the material's own (base) roughness, as the CPU study's r0
-RATIO_BAR = 0.3        # the acceptance's: filtered RMSE / mean-normal RMSE (measured 0.20-0.22)
-# |far-half energy - 1|, per preset and material: the acceptance's 0.05 where it is met (bark,
-# MeshStandardMaterial: 0.018); elsewhere the measured value plus 0.03 (stone 0.155, physical
-# 0.195 / 0.200): NOT the acceptance.
-ENERGY_BAR = {("shiny-stone", "filtered"): 0.18, ("shiny-bark", "filtered"): 0.05,
-              ("shiny-stone", "physical"): 0.23, ("shiny-bark", "physical"): 0.23}
+RATIO_BAR = 0.3        # the acceptance's: filtered RMSE / mean-normal RMSE (measured 0.16-0.21)
+ENERGY_BAR = 0.05      # the acceptance's: |far-half energy - 1|
+# Where the energy is NOT within ENERGY_BAR (strict xfails: they fail the day it is), the measured
+# value and the term that is short: GGX's shoulder at equal peak (docs/shading.md).
+ENERGY_SHORT = {("shiny-stone", "filtered"): 0.941, ("shiny-stone", "physical"): 0.908,
+                ("shiny-bark", "physical"): 0.919}
 
 # The light of both shiny pages (WebGL here, WebGPU in test_bake_three_webgpu_shiny.py): one
 # DirectionalLight from cfg.light (z-up), irradiance 1 on a surface facing it; a black sky.
@@ -175,23 +176,42 @@ def _measure(chrome, url: str) -> dict:
             "ref_near": float(ref[ground & ~far].mean())}
 
 
+_MEASURED: dict = {}   # (preset, rasteriser) -> _measure's result: the 256-frame truth once for both tests
+
+
+def _measured(rasteriser, request, serve, site) -> dict:
+    preset, root = site
+    if (preset, rasteriser) not in _MEASURED:
+        chrome = request.getfixturevalue("browser" if rasteriser == "llvmpipe" else "swiftshader")
+        r = _MEASURED[preset, rasteriser] = _measure(chrome, f"{serve(root)}/index.html")
+        print(f"shiny {preset} grazing {SIZE}^2 r0={ROUGHNESS} ({r['renderer']}): RMSE mean {r['rmse']['mean']:.4f} "
+              f"filtered {r['rmse']['filtered']:.4f} physical {r['rmse']['physical']:.4f} ratio "
+              f"{r['rmse']['filtered'] / r['rmse']['mean']:.3f} (physical {r['rmse']['physical'] / r['rmse']['mean']:.3f}); "
+              f"far energy mean {r['energy']['mean']:.3f} filtered {r['energy']['filtered']:.3f} physical "
+              f"{r['energy']['physical']:.3f}; reference far {r['ref_far']:.4f} near {r['ref_near']:.4f}")
+    return _MEASURED[preset, rasteriser]
+
+
 @pytest.mark.parametrize("rasteriser", ["llvmpipe", "swiftshader"])
 def test_filtered_normal_and_roughness_against_supersampled(rasteriser, request, serve, site):
-    preset, root = site
-    chrome = request.getfixturevalue("browser" if rasteriser == "llvmpipe" else "swiftshader")
-    r = _measure(chrome, f"{serve(root)}/index.html")
+    preset = site[0]
+    r = _measured(rasteriser, request, serve, site)
     assert rasteriser in r["renderer"].lower(), r["renderer"]
-    ratio = r["rmse"]["filtered"] / r["rmse"]["mean"]
-    print(f"shiny {preset} grazing {SIZE}^2 r0={ROUGHNESS} ({r['renderer']}): RMSE mean {r['rmse']['mean']:.4f} "
-          f"filtered {r['rmse']['filtered']:.4f} physical {r['rmse']['physical']:.4f} ratio {ratio:.3f} "
-          f"(physical {r['rmse']['physical'] / r['rmse']['mean']:.3f}); far energy mean {r['energy']['mean']:.3f} "
-          f"filtered {r['energy']['filtered']:.3f} physical {r['energy']['physical']:.3f}; "
-          f"reference far {r['ref_far']:.4f} near {r['ref_near']:.4f}")
     # The highlight is in the far half (the light placed so), so the check can fail.
     assert r["ref_far"] > 1.5 * r["ref_near"], (r["ref_far"], r["ref_near"])
     for material in ("filtered", "physical"):
         ratio = r["rmse"][material] / r["rmse"]["mean"]
         assert ratio <= RATIO_BAR, f"{preset} {material}: RMSE / mean-normal RMSE {ratio:.3f} > {RATIO_BAR}"
-        energy, bar = r["energy"][material], ENERGY_BAR[preset, material]
-        assert abs(energy - 1) <= bar, f"{preset} {material}: far-half energy {energy:.3f}, not within {bar}"
     assert "shiny \"bumpy\"" in r["bad"], r["bad"]   # uv and triplanar take shiny too: test_bake_three_shiny_mesh.py
+
+
+@pytest.mark.parametrize("material", ["filtered", "physical"])
+@pytest.mark.parametrize("rasteriser", ["llvmpipe", "swiftshader"])
+def test_far_half_highlight_energy(rasteriser, material, request, serve, site):
+    preset = site[0]
+    if (preset, material) in ENERGY_SHORT:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=(
+            f"{preset} {material}: far-half energy {ENERGY_SHORT[preset, material]} (measured, 2-core container), "
+            f"not within {ENERGY_BAR}: GGX's shoulder at equal peak (docs/shading.md)")))
+    energy = _measured(rasteriser, request, serve, site)["energy"][material]
+    assert abs(energy - 1) <= ENERGY_BAR, f"{preset} {material}: far-half energy {energy:.3f}, not within {ENERGY_BAR}"
