@@ -40,7 +40,7 @@ from micropatterns.core.metrics import psnr_srgb8
 from micropatterns.scene import make_view
 
 # WebGPU shiny against WebGL shiny, ground pixels, 8-bit sRGB. Measured (SwiftShader both, 128²):
-# 69.8 dB (stone) and 67.4 dB (bark), the anisotropic lobe 69.6 / 67.2 dB, where the lit pattern
+# 69.7 dB (stone) and 67.5 dB (bark), the anisotropic lobe 69.6 / 67.2 dB, where the lit pattern
 # WITHOUT shiny gives 69.0 / 66.7 dB: three's two renderers' own difference. The bar sits 7 dB under it; a lost node is far below.
 BAR = 60.0
 MARGIN = 10.0    # dB below BAR that the frames of a lost node must be (measured 27-29 dB, 14 dB; a lost lobe 22-26 dB)

@@ -35,8 +35,8 @@ from micropatterns.core.metrics import psnr_srgb8
 from micropatterns.mesh import MeshView, builtin_mesh, place_camera
 
 SIZE = 96   # small: the WebGPU frames are slow on SwiftShader on a loaded 2-core machine
-# WebGPU against WebGL, mesh pixels, 8-bit sRGB. Measured (SwiftShader both, 96²): sphere 70.9 /
-# 78.0 / 70.5 / 61.0 dB (shiny, mean, physical, colour), rock 69.5 / 73.0 / 70.6 / 65.9 dB; the
+# WebGPU against WebGL, mesh pixels, 8-bit sRGB. Measured (SwiftShader both, 96²): sphere 73.9 /
+# 78.0 / 71.7 / 60.9 dB (shiny, mean, physical, colour), rock 69.0 / 73.0 / 70.0 / 66.6 dB; the
 # bar sits 6 dB under the lowest (the lit colour, three's two renderers' own difference).
 BAR = 55.0
 # RMSE of a mode against its WebGL frame over RMSE of WebGPU shiny against WebGL 'mean' (what the
