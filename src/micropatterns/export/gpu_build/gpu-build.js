@@ -9,7 +9,7 @@
 //   rebuildTable(newTexels);   // a colour edit: only the table's passes run again
 
 import { passes } from './gpu-passes.js';
-import { colourTableBuilder } from './gpu-table.js';
+import { colourTableBuilder, TABLE_PASSES } from './gpu-table.js';
 import { buildPyramids, PYRAMID_PASSES } from './gpu-pyramid.js';
 import { texels } from './micropatterns-bin.js';
 
@@ -43,12 +43,17 @@ export function gpuBuild(gl, manifest, { examples, colormap }) {
   return { ...pyr, table, rebuildTable: (texels) => builder.build(texels), px };
 }
 
+// 2^(e − 25) for each float16 exponent field e (subnormals, e = 0, as 2^-24): a value is
+// then (m + 1024) or m (subnormal) times it, exact in float32; 2 ** x per texel was most of the
+// conversion (196,608 values for a 256² map).
+const HALF_SCALE = Float32Array.from({ length: 32 }, (_, e) => 2 ** ((e || 1) - 25));
+
 /** float16 bits -> float32 values. */
 export function halfToFloat(bits) {
   const out = new Float32Array(bits.length);
   for (let i = 0; i < bits.length; i++) {
-    const h = bits[i], e = (h >> 10) & 31, m = h & 1023, sign = h & 0x8000 ? -1 : 1;
-    out[i] = sign * (e === 0 ? m * 2 ** -24 : e === 31 ? (m ? NaN : Infinity) : (1 + m / 1024) * 2 ** (e - 15));
+    const h = bits[i], e = (h >> 10) & 31, m = h & 1023, v = e === 31 ? (m ? NaN : Infinity) : (e ? m + 1024 : m) * HALF_SCALE[e];
+    out[i] = h & 0x8000 ? -v : v;
   }
   return out;
 }
@@ -84,8 +89,9 @@ export function decodeExample(residual, entry) {
 export async function loadGpuBuild(gl, manifest, get) {
   const block = manifest.gpu_build;
   if (!block) throw new Error('this bake holds its textures: load its files, not a GPU build');
-  // The pyramid's programs compile in the GPU process while this thread fetches and decodes.
-  passes(gl).prepare(PYRAMID_PASSES);
+  // The pyramid's and the table's programs compile in the GPU process while this thread
+  // fetches and decodes.
+  passes(gl).prepare([...PYRAMID_PASSES, ...TABLE_PASSES]);
   const decode = async (entry) => texels(await get(entry.bin), entry);
   const [colormap, ...examples] = await Promise.all([decode(block.colormap), ...block.examples.map(decode)]);
   return gpuBuild(gl, manifest, {

@@ -109,33 +109,75 @@ export function axisWeights(axis, nIn) {
   return { weights, band, total };
 }
 
-// out(p) = Σ_n W(n, m) S(n along the axis), m = p's coordinate along the axis. The weights come
-// four to a texel (RGBA32F, a row padded with zeros to a multiple of 4): 1.25 fetches a tap,
-// not 2, which is what llvmpipe spends its time on. A block of four reads from the multiple of
-// 4 at or below the row's first weight, so a few weights below BAND join the sum; the padding
-// reads the last texel, times 0.
-const BLUR = `${HEAD}
+// The y blur (2D maps): along(x, m) = Σ_n W(m, n) map(x, n). The weights come four to a texel
+// (RGBA32F, a row padded with zeros to a multiple of 4): 1.25 fetches a tap, not 2, which is
+// what llvmpipe spends its time on. A block of four reads from the multiple of 4 at or below
+// the row's first weight, so a few weights below BAND join the sum; only a block that runs past
+// the map's last texel clamps its reads (its padding, times 0, reads the last texel).
+const BLUR_Y = `${HEAD}
 uniform sampler2D src;
 uniform sampler2D weights;
 uniform sampler2D band;
-uniform int axis;
 out vec4 colour;
-vec3 tap(ivec2 p, int n, int last) {
-  n = min(n, last);
-  return texelFetch(src, axis == 0 ? ivec2(n, p.y) : ivec2(p.x, n), 0).rgb;
-}
+vec3 tap(ivec2 p, int n) { return texelFetch(src, ivec2(p.x, n), 0).rgb; }
 void main() {
   ivec2 p = ivec2(gl_FragCoord.xy);
-  int m = axis == 0 ? p.x : p.y;
-  int last = (axis == 0 ? textureSize(src, 0).x : textureSize(src, 0).y) - 1;
-  vec2 b = texelFetch(band, ivec2(0, m), 0).xy;
+  int last = textureSize(src, 0).y - 1;
+  vec2 b = texelFetch(band, ivec2(0, p.y), 0).xy;
+  int n = int(b.x) / 4 * 4, end = int(b.y);
   vec3 acc = vec3(0.0);
-  for (int n = int(b.x) / 4 * 4; n <= int(b.y); n += 4) {
-    vec4 w = texelFetch(weights, ivec2(n / 4, m), 0);
-    acc += w.x * tap(p, n, last) + w.y * tap(p, n + 1, last) + w.z * tap(p, n + 2, last) + w.w * tap(p, n + 3, last);
+  for (; n <= end && n + 3 <= last; n += 4) {
+    vec4 w = texelFetch(weights, ivec2(n / 4, p.y), 0);
+    acc += w.x * tap(p, n) + w.y * tap(p, n + 1) + w.z * tap(p, n + 2) + w.w * tap(p, n + 3);
+  }
+  if (n <= end) {   // the row's last block past the map's edge
+    vec4 w = texelFetch(weights, ivec2(n / 4, p.y), 0);
+    acc += w.x * tap(p, n) + w.y * tap(p, min(n + 1, last)) + w.z * tap(p, min(n + 2, last)) + w.w * tap(p, last);
   }
   colour = vec4(acc, 1.0);
 }`;
+
+// The x blur, the costly pass (it writes the whole atlas: 760² texels for camo, most of the
+// table's taps), four atlas columns 4g..4g+3 a fragment: texel (n, g) of its weights holds
+// those four columns' weights of map texel n, so one weight fetch and one fetch of the source
+// serve four outputs (2 fetches per 4 taps, not 5). The four outputs' R, G and B go to three
+// planes (one RGBA texel: the four columns), which UNPACK turns into the RGBA atlas.
+const BLUR_X = `${HEAD}
+uniform sampler2D src;
+uniform sampler2D weights;
+uniform sampler2D band;
+layout(location = 0) out vec4 red;
+layout(location = 1) out vec4 green;
+layout(location = 2) out vec4 blue;
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  vec2 b = texelFetch(band, ivec2(0, p.x), 0).xy;
+  vec4 r = vec4(0.0), g = vec4(0.0), bl = vec4(0.0);
+  for (int n = int(b.x); n <= int(b.y); n++) {
+    vec4 w = texelFetch(weights, ivec2(n, p.x), 0);
+    vec3 c = texelFetch(src, ivec2(n, p.y), 0).rgb;
+    r += w * c.r;
+    g += w * c.g;
+    bl += w * c.b;
+  }
+  red = r;
+  green = g;
+  blue = bl;
+}`;
+
+const UNPACK = `${HEAD}
+uniform sampler2D red;
+uniform sampler2D green;
+uniform sampler2D blue;
+out vec4 colour;
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy), q = ivec2(p.x / 4, p.y);
+  int j = p.x % 4;
+  colour = vec4(texelFetch(red, q, 0)[j], texelFetch(green, q, 0)[j], texelFetch(blue, q, 0)[j], 1.0);
+}`;
+
+/** The table's programs: the y blur, the x blur, the planes into the atlas. */
+export const TABLE_PASSES = [BLUR_Y, BLUR_X, UNPACK];
 
 /** A (total, nIn) weight matrix as rows of RGBA texels: nIn padded with zeros to a multiple of 4. */
 function packWeights(weights, total, nIn) {
@@ -144,6 +186,26 @@ function packWeights(weights, total, nIn) {
   const out = new Float32Array(total * wide);
   for (let r = 0; r < total; r++) out.set(weights.subarray(r * nIn, (r + 1) * nIn), r * wide);
   return out;
+}
+
+/**
+ * BLUR_X's weights: texel (n, g) holds atlas texels 4g..4g+3's weights of map texel n (each
+ * within its own band, 0 elsewhere; past the atlas, 0), and group g's band is the union of its
+ * four: (ceil(total / 4), nIn) RGBA and (ceil(total / 4)) first, last.
+ */
+function groupWeights({ weights, band, total }, nIn) {
+  const groups = Math.ceil(total / 4);
+  const out = new Float32Array(groups * nIn * 4), union = new Float32Array(groups * 2);
+  for (let g = 0; g < groups; g++) { union[2 * g] = nIn; union[2 * g + 1] = -1; }
+  for (let r = 0; r < total; r++) {
+    const g = r >> 2, first = band[2 * r], last = band[2 * r + 1];
+    for (let n = first; n <= last; n++) out[(g * nIn + n) * 4 + (r & 3)] = weights[r * nIn + n];
+    if (last >= first) {
+      union[2 * g] = Math.min(union[2 * g], first);
+      union[2 * g + 1] = Math.max(union[2 * g + 1], last);
+    }
+  }
+  return { weights: out, band: union, groups };
 }
 
 /**
@@ -160,36 +222,38 @@ export function colourTableBuilder(px, table, resolution) {
   const { gl } = px;
   const rx = resolution[0], ry = table.ndim === 2 ? resolution[1] : 1;
   const [width, height] = table.atlas_size;
-  const axes = table.axes.map((axis, a) => {
-    const w = axisWeights(axis, resolution[a]);
-    return { ...w, weights: px.texture(gl.RGBA32F, Math.ceil(resolution[a] / 4), w.total,
-                                       { data: packWeights(w.weights, w.total, resolution[a]) }),
-             band: px.texture(gl.RG32F, 1, w.total, { data: w.band }) };
-  });
-  if (axes[0].total !== width || (axes[1]?.total ?? 1) !== height) {
+  const [wx, wy] = table.axes.map((axis, a) => axisWeights(axis, resolution[a]));
+  if (wx.total !== width || (wy?.total ?? 1) !== height) {
     throw new Error(`colour table atlas ${width}x${height} does not match its axes' copies`);
   }
-  const map = px.texture(gl.RGBA32F, rx, ry);
-  const along = axes[1] && px.texture(gl.RGBA32F, rx, height);
+  const gx = groupWeights(wx, rx);
+  const x = { weights: px.texture(gl.RGBA32F, rx, gx.groups, { data: gx.weights }),
+              band: px.texture(gl.RG32F, 1, gx.groups, { data: gx.band }) };
+  const y = wy && { weights: px.texture(gl.RGBA32F, Math.ceil(ry / 4), height, { data: packWeights(wy.weights, height, ry) }),
+                    band: px.texture(gl.RG32F, 1, height, { data: wy.band }) };
+  // The map is only read (texelFetch): RGB32F takes the texels as they come, no RGBA copy.
+  const map = px.texture(gl.RGB32F, rx, ry);
+  const along = y && px.texture(gl.RGBA32F, rx, height);
+  const planes = [0, 1, 2].map(() => px.texture(gl.RGBA32F, gx.groups, height));
   const texture = px.texture(px.linear32 ? gl.RGBA32F : gl.RGBA16F, width, height);
-  const rgba = new Float32Array(rx * ry * 4);
 
   function build(texels) {
     if (texels.length !== rx * ry * 3) throw new Error(`colour map has ${texels.length / 3} texels, not ${rx}x${ry}`);
-    for (let i = 0; i < rx * ry; i++) rgba.set([texels[3 * i], texels[3 * i + 1], texels[3 * i + 2], 1], 4 * i);
     gl.bindTexture(gl.TEXTURE_2D, map);
     gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
-    gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, rx, ry, gl.RGBA, gl.FLOAT, rgba);
+    gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, rx, ry, gl.RGB, gl.FLOAT, texels);
     let src = map;
-    if (along) {   // 2D: the y blur of every y copy first (Python's order), then the x blur
-      px.draw(BLUR, [along], { w: rx, h: height, inputs: { src: map, weights: axes[1].weights, band: axes[1].band }, ints: { axis: 1 } });
+    if (y) {   // 2D: the y blur of every y copy first (Python's order), then the x blur
+      px.draw(BLUR_Y, [along], { w: rx, h: height, inputs: { src: map, ...y } });
       src = along;
     }
-    px.draw(BLUR, [texture], { w: width, h: height, inputs: { src, weights: axes[0].weights, band: axes[0].band }, ints: { axis: 0 } });
+    px.draw(BLUR_X, planes, { w: gx.groups, h: height, inputs: { src, ...x } });
+    const [red, green, blue] = planes;
+    px.draw(UNPACK, [texture], { w: width, h: height, inputs: { red, green, blue } });
     return texture;
   }
   function dispose() {
-    for (const t of [map, along, texture, ...axes.flatMap((a) => [a.weights, a.band])]) if (t) gl.deleteTexture(t);
+    for (const t of [map, along, texture, ...planes, x.weights, x.band, y?.weights, y?.band]) if (t) gl.deleteTexture(t);
   }
   return { texture, width, height, build, dispose };
 }

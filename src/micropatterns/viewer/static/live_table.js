@@ -12,7 +12,6 @@ import { gl } from "./gl.js";
 import { S } from "./state.js";
 
 let px = null;          // gpu-table.js's passes, once per context
-const sync = new Uint8Array(4);   // drawLive's read back
 let live = null;        // { key, builder }: the builder of the last ladder and map resolution
 
 // JSON with sorted keys: the server's canonical design sorts them, the page's need not.
@@ -76,8 +75,10 @@ export function drawLive(cm) {
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
   if (S.gpu.table !== table) gl.deleteTexture(S.gpu.table);   // the server's table of this pattern
   S.gpu.table = table;
-  // Wait for the passes (one texel read back): the caller's timings then split table and frame.
-  gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, sync);
+  // Wait for the passes: one texel of the table itself read back. A read of the canvas would
+  // not wait for them (llvmpipe runs a pass when something reads its target), so their GPU
+  // time fell in the frame's; the caller's timings then split table and frame honestly.
+  px.read(table, 0, 1, 1);
 }
 
 /**
