@@ -5,8 +5,9 @@
 * A colour edit (a key, a brush stroke, a stop) is drawn on the GPU before the server answers;
   its live colour table matches the table of the server's bake of the same design (≥ 60 dB).
 * The time from the release to the new pattern drawn (median of several edits, a 1024×768
-  canvas at ½ resolution, 512² examples) goes to test-artifacts/design_live.json: a report,
-  not a timed assertion.
+  canvas at ½ resolution, 512² examples), its stages (the panel, the map's texels, the table's GPU
+  passes waited for, the frame) and the same view's frame drawn again unchanged go to
+  test-artifacts/design_live.json: a report, not a timed assertion.
 
 Never skips: without Chromium or Playwright the ``browser`` fixture fails with the fix.
 """
@@ -119,8 +120,11 @@ def test_colour_edits_are_drawn_live(live):
         db = _db(_live_table(page)[..., :3], _server_table(cache, page)[..., :3])
         worst = min(worst, db)
         assert db >= FLOOR_DB, f"{kind} edit: the live table is {db:.1f} dB from the server's"
+        # The same view drawn again, nothing changed: what any frame of this pattern costs.
+        plain = page.evaluate("mpViewer.bench(mpViewer.state.modeL, 1, 0)[0]")
         rows[kind].append({"live_ms": round(got["lastLiveMs"], 1), "server_ms": round(st["lastBakeMs"]),
-                           **{f"{k}_ms": round(v, 1) for k, v in got["liveStages"].items()}})
+                           **{f"{k}_ms": round(v, 1) for k, v in got["liveStages"].items()},
+                           "plain_frame_ms": round(plain, 1)})
 
     for colour in ("#00a0ff", "#ff2040", "#30c050", "#e0e0a0"):
         edit("key", lambda c=colour: page.fill("#d-key-1-1", c))
@@ -144,7 +148,7 @@ def test_colour_edits_are_drawn_live(live):
     report = {"canvas": f"{W}x{H}", "drawn": f"{res['width']}x{res['height']}", "examples": "512²",
               "renderer": page.evaluate("mpViewer.renderer"),
               **{f"median_{c}_ms": {k: statistics.median(r[f"{c}_ms"] for r in v) for k, v in rows.items()}
-                 for c in ("live", "table", "frame")},
+                 for c in ("live", "panel", "texels", "table", "frame", "plain_frame")},
               "worst_table_db": round(worst, 1), "edits": rows}
     chromium.ARTIFACTS.mkdir(exist_ok=True)
     (chromium.ARTIFACTS / "design_live.json").write_text(json.dumps(report, indent=1), encoding="utf-8")

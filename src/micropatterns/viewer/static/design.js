@@ -47,8 +47,12 @@ function starter() {
 function channels(d) { return d.noise.generator === "gabor" ? 2 : (d.noise.noise2 ? 2 : 1); }
 
 // ------------------------------------------------------------------ history and baking
+// When the edit was made: the release's event (its timeStamp is on performance.now()'s clock),
+// so the time to drawn counts the handlers' work before the commit too.
+const editTime = () => (window.event ? window.event.timeStamp : performance.now());
+
 function commit(edit) {
-  D.editAt = performance.now();
+  D.editAt = editTime();
   const d = clone(D.design);
   edit(d);
   D.history = D.history.slice(0, D.at + 1);
@@ -63,7 +67,7 @@ function commit(edit) {
 function step(by) {
   const at = D.at + by;
   if (at < 0 || at >= D.history.length) return;
-  D.editAt = performance.now();
+  D.editAt = editTime();
   D.at = at;
   D.design = JSON.parse(D.history[at]);
   render();
@@ -74,16 +78,16 @@ function step(by) {
 function drawn() {
   if (!canDrawLive(D.design)) return false;
   const t0 = performance.now();
-  let ms = 0;
+  let ms = 0, stages = null;
   try {
-    drawLive(D.design.colormap);
+    stages = drawLive(D.design.colormap);
     ms = frame(null);             // drawn and read back: llvmpipe has done the work
   } catch (e) {
     console.warn(`the colour edit waits for the server: ${e.message || e}`);
     return false;
   }
   D.lastLiveMs = performance.now() - D.editAt;
-  D.liveStages = { panel: t0 - D.editAt, table: performance.now() - t0 - ms, frame: ms };
+  D.liveStages = { panel: t0 - D.editAt, ...stages, frame: ms };
   D.lives++;
   return true;
 }

@@ -65,11 +65,14 @@ export function mapDiffers(design) { return canon(design.colormap) !== canon(S.p
  * Build the colour table of `cm` on the GPU and put it on the pattern on screen (call only
  * where canDrawLive). The caller draws the frame.
  * @param {object} cm - the design's colormap block
+ * @returns {{ texels: number, table: number }} milliseconds: the map's texels (JS), the table
+ *   (its upload and GPU passes, waited for)
  */
 export function drawLive(cm) {
-  const b = builder();
-  const texels = designTexels(cm, S.manifest.colormap.resolution);
-  const table = b.build(Float32Array.from(texels));
+  const t0 = performance.now();
+  const texels = Float32Array.from(designTexels(cm, S.manifest.colormap.resolution));
+  const t1 = performance.now();
+  const table = builder().build(texels);   // the builder's weights are made while the page is idle (prepareLive)
   gl.bindTexture(gl.TEXTURE_2D, table);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
@@ -79,6 +82,7 @@ export function drawLive(cm) {
   // not wait for them (llvmpipe runs a pass when something reads its target), so their GPU
   // time fell in the frame's; the caller's timings then split table and frame honestly.
   px.read(table, 0, 1, 1);
+  return { texels: t1 - t0, table: performance.now() - t1 };
 }
 
 /**
