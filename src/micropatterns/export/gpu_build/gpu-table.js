@@ -30,34 +30,47 @@ export function ndtr(x) {
 const psi = (z) => z * ndtr(z) + Math.exp(-0.5 * z * z - LOG_SQRT_2PI);
 
 /**
- * colorfilter.blur_matrix: row m of (nOut, nIn) holds E[C(X)]'s weights, X ~ N(μ_m, σ²).
- * @returns {Float64Array} nOut * nIn, row-major.
+ * The rows of colorfilter.blur_matrix (nOut, nIn), row m holding E[C(X)]'s weights, X ~ N(μ_m, σ²),
+ * each as each(m, first, last, weight): its weights above BAND lie in first..last (none: first
+ * nIn, last -1) and weight(n) gives them, valid until the next row. No matrix is made: a row is
+ * computed only within reach of its centre (the weights of a 1024-texel map's 3064 rows were
+ * 3 million numbers, most of them zeros, made, scanned and copied twice).
  */
-export function blurMatrix(nIn, lo, hi, sigma, nOut) {
-  const b = new Float64Array(nOut * nIn);
-  if (nIn === 1) return b.fill(1);
+export function blurRows(nIn, lo, hi, sigma, nOut, each) {
+  if (nIn === 1) {
+    for (let m = 0; m < nOut; m++) each(m, 0, 0, () => 1);
+    return;
+  }
   const h = (hi - lo) / nIn, dz = h / sigma, s = sigma / h;
   const grid = psiGrid(nIn, lo, hi, sigma, nOut);
   // Ψ at the texel centres -1 .. nIn: z ± dz of texel n is texel n ∓ 1's z, so each row needs
   // nIn + 2 values of Ψ, not 3 nIn (the same numbers to a few ulps of z).
-  const p = new Float64Array(nIn + 2);
+  const p = new Float64Array(nIn + 2), w = new Float64Array(nIn);
   // Past ±8.5 on both sides Ψ is 0 or z: the second difference is 0 (Python's is rounding
   // noise). z falls by dz a texel, so a row's other texels are within 8.5 / dz + 2 of its centre.
   const reach = Math.ceil(8.5 / dz) + 2;
   for (let m = 0; m < nOut; m++) {
-    const row = m * nIn, centre = Math.round((m + 0.5) * nIn / nOut - 0.5);
+    const centre = Math.round((m + 0.5) * nIn / nOut - 0.5);
     const n0 = Math.max(0, centre - reach), n1 = Math.min(nIn - 1, centre + reach);
     for (const k of [0, 1, nIn - 2, nIn - 1]) p[k + 1] = grid(m, k);
     for (let k = n0 - 1; k <= n1 + 1; k++) p[k + 1] = grid(m, k);
     for (let n = n0; n <= n1; n++) {
       const zn = grid.z(m, n);
-      b[row + n] = zn - dz > 8.5 || zn + dz < -8.5 ? 0 : s * (p[n] - 2.0 * p[n + 1] + p[n + 2]);
+      w[n] = zn - dz > 8.5 || zn + dz < -8.5 ? 0 : s * (p[n] - 2.0 * p[n + 1] + p[n + 2]);
     }
     // Edge texels extend to ±∞: one-sided ramps.
-    b[row] = 1.0 - s * p[1] + s * p[2];
-    b[row + nIn - 1] = s * (p[nIn - 1] - p[nIn]);
+    const e0 = 1.0 - s * p[1] + s * p[2], e1 = s * (p[nIn - 1] - p[nIn]);
+    const weight = (n) => (n === 0 ? e0 : n === nIn - 1 ? e1 : n >= n0 && n <= n1 ? w[n] : 0);
+    const big = (n) => Math.abs(weight(n)) > BAND;
+    // Outside the window only the edges can be non-zero.
+    const lo1 = Math.max(n0, 1), hi1 = Math.min(n1, nIn - 2);
+    let first = big(0) ? 0 : -1;
+    for (let n = lo1; first < 0 && n <= hi1; n++) if (big(n)) first = n;
+    if (first < 0 && big(nIn - 1)) first = nIn - 1;
+    let last = first < 0 ? -1 : big(nIn - 1) ? nIn - 1 : first;
+    if (first >= 0 && last !== nIn - 1) for (let n = hi1; n > first; n--) if (big(n)) { last = n; break; }
+    each(m, first < 0 ? nIn : first, last, weight);
   }
-  return b;
 }
 
 // Ψ(z) of output texel m and input texel k, z = (μ_m − c_k) / σ. Where nOut divides nIn (the
@@ -81,38 +94,27 @@ function psiGrid(nIn, lo, hi, sigma, nOut) {
 }
 
 /**
- * One value axis's weights for every atlas texel along it: (total, nIn) float32 and, per
- * row, the first and last input texel its sum reads.
+ * Every atlas texel's row of weights along one value axis, in atlas order, as
+ * each(r, first, last, weight) (blurRows; the σ = 0 copy is the identity).
  * @param {object} axis - manifest colour_table.axes[a] (lo, hi, sigmas, sizes, offsets).
  * @param {number} nIn - the map's texels along the axis.
  */
-export function axisWeights(axis, nIn) {
-  const total = axis.sizes.reduce((a, b) => a + b, 0);
-  const weights = new Float32Array(total * nIn), band = new Float32Array(total * 2);
+export function axisRows(axis, nIn, each) {
   axis.sigmas.forEach((sigma, c) => {
     const n = axis.sizes[c], at = axis.offsets[c];
-    if (sigma === 0 && n !== nIn) throw new Error(`colour table copy ${c} has σ = 0 but ${n} texels, not the map's ${nIn}`);
-    const m = sigma === 0 ? null : blurMatrix(nIn, axis.lo, axis.hi, sigma, n);
-    for (let r = 0; r < n; r++) {
-      const row = (at + r) * nIn;
-      const src = m ? m.subarray(r * nIn, (r + 1) * nIn) : null;
-      if (src) weights.set(src, row); else weights[row + r] = 1;
-      const w = src || weights.subarray(row, row + nIn);
-      let first = 0, last = nIn - 1;
-      while (first < nIn && !(Math.abs(w[first]) > BAND)) first++;
-      while (last >= first && !(Math.abs(w[last]) > BAND)) last--;
-      if (first === nIn) last = -1;   // no weight: an empty sum
-      band[(at + r) * 2] = first;
-      band[(at + r) * 2 + 1] = last;
+    if (sigma !== 0) {
+      blurRows(nIn, axis.lo, axis.hi, sigma, n, (m, first, last, weight) => each(at + m, first, last, weight));
+      return;
     }
+    if (n !== nIn) throw new Error(`colour table copy ${c} has σ = 0 but ${n} texels, not the map's ${nIn}`);
+    for (let r = 0; r < n; r++) each(at + r, r, r, () => 1);
   });
-  return { weights, band, total };
 }
 
 // The y blur (2D maps): along(x, m) = Σ_n W(m, n) map(x, n). The weights come four to a texel
 // (RGBA32F, a row padded with zeros to a multiple of 4): 1.25 fetches a tap, not 2, which is
 // what llvmpipe spends its time on. A block of four reads from the multiple of 4 at or below
-// the row's first weight, so a few weights below BAND join the sum; only a block that runs past
+// the row's first weight (the weights outside its band are 0); only a block that runs past
 // the map's last texel clamps its reads (its padding, times 0, reads the last texel).
 const BLUR_Y = `${HEAD}
 uniform sampler2D src;
@@ -179,13 +181,20 @@ void main() {
 /** The table's programs: the y blur, the x blur, the planes into the atlas. */
 export const TABLE_PASSES = [BLUR_Y, BLUR_X, UNPACK];
 
-/** A (total, nIn) weight matrix as rows of RGBA texels: nIn padded with zeros to a multiple of 4. */
-function packWeights(weights, total, nIn) {
-  const wide = Math.ceil(nIn / 4) * 4;
-  if (wide === nIn) return weights;
-  const out = new Float32Array(total * wide);
-  for (let r = 0; r < total; r++) out.set(weights.subarray(r * nIn, (r + 1) * nIn), r * wide);
-  return out;
+/**
+ * BLUR_Y's weights: row r of the atlas's texels along y as RGBA texels of four map texels each
+ * (nIn padded to a multiple of 4; 0 outside the row's band), and its band: (total, ceil(nIn / 4))
+ * RGBA and (total) first, last.
+ */
+function yWeights(axis, nIn) {
+  const wide = Math.ceil(nIn / 4) * 4, total = axis.sizes.reduce((a, b) => a + b, 0);
+  const weights = new Float32Array(total * wide), band = new Float32Array(total * 2);
+  axisRows(axis, nIn, (r, first, last, weight) => {
+    for (let n = first; n <= last; n++) weights[r * wide + n] = weight(n);
+    band[2 * r] = first;
+    band[2 * r + 1] = last;
+  });
+  return { weights, band, total };
 }
 
 /**
@@ -193,19 +202,19 @@ function packWeights(weights, total, nIn) {
  * within its own band, 0 elsewhere; past the atlas, 0), and group g's band is the union of its
  * four: (ceil(total / 4), nIn) RGBA and (ceil(total / 4)) first, last.
  */
-function groupWeights({ weights, band, total }, nIn) {
-  const groups = Math.ceil(total / 4);
-  const out = new Float32Array(groups * nIn * 4), union = new Float32Array(groups * 2);
-  for (let g = 0; g < groups; g++) { union[2 * g] = nIn; union[2 * g + 1] = -1; }
-  for (let r = 0; r < total; r++) {
-    const g = r >> 2, first = band[2 * r], last = band[2 * r + 1];
-    for (let n = first; n <= last; n++) out[(g * nIn + n) * 4 + (r & 3)] = weights[r * nIn + n];
+function xWeights(axis, nIn) {
+  const total = axis.sizes.reduce((a, b) => a + b, 0), groups = Math.ceil(total / 4);
+  const weights = new Float32Array(groups * nIn * 4), band = new Float32Array(groups * 2);
+  for (let g = 0; g < groups; g++) { band[2 * g] = nIn; band[2 * g + 1] = -1; }
+  axisRows(axis, nIn, (r, first, last, weight) => {
+    const g = r >> 2;
+    for (let n = first; n <= last; n++) weights[(g * nIn + n) * 4 + (r & 3)] = weight(n);
     if (last >= first) {
-      union[2 * g] = Math.min(union[2 * g], first);
-      union[2 * g + 1] = Math.max(union[2 * g + 1], last);
+      band[2 * g] = Math.min(band[2 * g], first);
+      band[2 * g + 1] = Math.max(band[2 * g + 1], last);
     }
-  }
-  return { weights: out, band: union, groups };
+  });
+  return { weights, band, total, groups };
 }
 
 /**
@@ -222,14 +231,13 @@ export function colourTableBuilder(px, table, resolution) {
   const { gl } = px;
   const rx = resolution[0], ry = table.ndim === 2 ? resolution[1] : 1;
   const [width, height] = table.atlas_size;
-  const [wx, wy] = table.axes.map((axis, a) => axisWeights(axis, resolution[a]));
-  if (wx.total !== width || (wy?.total ?? 1) !== height) {
+  const gx = xWeights(table.axes[0], rx), wy = table.axes[1] && yWeights(table.axes[1], ry);
+  if (gx.total !== width || (wy?.total ?? 1) !== height) {
     throw new Error(`colour table atlas ${width}x${height} does not match its axes' copies`);
   }
-  const gx = groupWeights(wx, rx);
   const x = { weights: px.texture(gl.RGBA32F, rx, gx.groups, { data: gx.weights }),
               band: px.texture(gl.RG32F, 1, gx.groups, { data: gx.band }) };
-  const y = wy && { weights: px.texture(gl.RGBA32F, Math.ceil(ry / 4), height, { data: packWeights(wy.weights, height, ry) }),
+  const y = wy && { weights: px.texture(gl.RGBA32F, Math.ceil(ry / 4), height, { data: wy.weights }),
                     band: px.texture(gl.RG32F, 1, height, { data: wy.band }) };
   // The map is only read (texelFetch): RGB32F takes the texels as they come, no RGBA copy.
   const map = px.texture(gl.RGB32F, rx, ry);
