@@ -47,12 +47,8 @@ function starter() {
 function channels(d) { return d.noise.generator === "gabor" ? 2 : (d.noise.noise2 ? 2 : 1); }
 
 // ------------------------------------------------------------------ history and baking
-// When the edit was made: the release's event (its timeStamp is on performance.now()'s clock),
-// so the time to drawn counts the handlers' work before the commit too.
-const editTime = () => (window.event ? window.event.timeStamp : performance.now());
-
 function commit(edit) {
-  D.editAt = editTime();
+  D.editAt = performance.now();
   const d = clone(D.design);
   edit(d);
   D.history = D.history.slice(0, D.at + 1);
@@ -67,7 +63,7 @@ function commit(edit) {
 function step(by) {
   const at = D.at + by;
   if (at < 0 || at >= D.history.length) return;
-  D.editAt = editTime();
+  D.editAt = performance.now();
   D.at = at;
   D.design = JSON.parse(D.history[at]);
   render();
