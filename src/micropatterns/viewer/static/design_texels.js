@@ -48,7 +48,11 @@ function keysTexels(cm) {
         const lo = g0[x0][a] * (1 - fx) + g0[x0 + 1][a] * fx, hi = g1[x0][a] * (1 - fx) + g1[x0 + 1][a] * fx;
         out[at + a] = lo * (1 - fy) + hi * fy;
       }
-      for (const [x, y, r, col] of dabs) {
+      for (let d = 0; d < dabs.length; d++) {
+        const [x, y, r, col] = dabs[d];
+        // Outside the dab's square its weight is 0: no hypot (a stroke's dabs cover a few texels
+        // of the map's 16,384, and a brush edit took 0.27 s here).
+        if (Math.abs(tx - x) >= r || Math.abs(ty - y) >= r) continue;
         const w = Math.min(1, Math.max(0, (r - Math.hypot(tx - x, ty - y)) / (0.3 * r)));
         if (w > 0) for (let a = 0; a < 3; a++) out[at + a] = out[at + a] * (1 - w) + col[a] * w;
       }
