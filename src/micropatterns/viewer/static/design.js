@@ -74,16 +74,16 @@ function step(by) {
 function drawn() {
   if (!canDrawLive(D.design)) return false;
   const t0 = performance.now();
-  let ms = 0;
+  let ms = 0, stages = null;
   try {
-    drawLive(D.design.colormap);
+    stages = drawLive(D.design.colormap);
     ms = frame(null);             // drawn and read back: llvmpipe has done the work
   } catch (e) {
     console.warn(`the colour edit waits for the server: ${e.message || e}`);
     return false;
   }
   D.lastLiveMs = performance.now() - D.editAt;
-  D.liveStages = { panel: t0 - D.editAt, table: performance.now() - t0 - ms, frame: ms };
+  D.liveStages = { panel: t0 - D.editAt, ...stages, frame: ms };
   D.lives++;
   return true;
 }
