@@ -149,3 +149,33 @@ def test_colour_edits_are_drawn_live(live):
     chromium.ARTIFACTS.mkdir(exist_ok=True)
     (chromium.ARTIFACTS / "design_live.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
     print(report)
+
+
+def test_noise_edit_parts(live):
+    """A noise edit (the second noise's scale) goes through the server: its parts from the
+    release to the new pattern's first frame (the request, the server's bake and page JSON,
+    the files, their decoding, the programs, the upload, the frame) at 512² and 1024² go to
+    test-artifacts/design_noise.json, a report, not a timed assertion."""
+    page, _ = live
+    page.click("#d-new")
+    st = settle(page, page.evaluate("mpDesign.state.bakes") + 1)
+    page.evaluate("mpViewer.set({camera: 'oblique', split: false, modeL: 2})")
+    report = {"canvas": f"{W}x{H}", "renderer": page.evaluate("mpViewer.renderer")}
+    for size in (512, 1024):
+        if st["design"]["size"] != size:
+            page.select_option("#d-size", str(size))
+            st = settle(page, st["bakes"] + 1)
+        rows = []
+        for _ in range(3):
+            old = page.evaluate("mpViewer.state.pattern")
+            page.focus("#d-noise2-scale")
+            page.keyboard.press("ArrowRight")
+            st = settle(page, st["bakes"] + 1)
+            assert page.evaluate("mpViewer.state.pattern") != old, "the noise edit drew the old pattern"
+            parts = st["bakeStages"]
+            assert parts["drawn"] >= parts["request"] > 0 and parts["server_bake"] > 0, parts
+            rows.append({k: round(v, 1) for k, v in parts.items()})
+        report[f"{size}"] = {"median": {k: statistics.median(r[k] for r in rows) for k in rows[0]}, "edits": rows}
+    chromium.ARTIFACTS.mkdir(exist_ok=True)
+    (chromium.ARTIFACTS / "design_noise.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
+    print(json.dumps({k: v["median"] for k, v in report.items() if isinstance(v, dict)}))

@@ -155,6 +155,7 @@ class _Handler(BaseHTTPRequestHandler):
             super().log_message(format, *args)
 
     answered = False     # whether the status line is out (a fault after it cannot be a 500)
+    timing = ""          # a Server-Timing value for the answer (a bake's parts, for the page's profile)
 
     def start_answer(self, status: int, ctype: str, length: int, *, cache: bool = False,
                      attachment: str | None = None):
@@ -168,6 +169,9 @@ class _Handler(BaseHTTPRequestHandler):
         self.send_header("X-Content-Type-Options", "nosniff")
         self.send_header("Cross-Origin-Resource-Policy", "same-origin")
         self.send_header("Cache-Control", "max-age=3600" if cache else "no-store")
+        if self.timing:
+            self.send_header("Server-Timing", self.timing)
+            self.timing = ""     # the connection's next answer has its own
         if ctype.startswith("text/html"):
             self.send_header("Content-Security-Policy",
                              "default-src 'self'; img-src 'self' blob: data:; frame-ancestors 'none'")
@@ -309,6 +313,7 @@ class _Handler(BaseHTTPRequestHandler):
             with contextlib.suppress(AttributeError, OSError):
                 os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 10)
             segs = self._path()
+            t0 = time.perf_counter()
             if segs == ["api", "preset"]:
                 body = self._body(4096)
                 try:
@@ -357,7 +362,10 @@ class _Handler(BaseHTTPRequestHandler):
                     self.server._uploads.release()
             else:
                 raise ViewerError("not found", HTTPStatus.NOT_FOUND)
-            self._json(200, page_pattern(self.server.cache, entry))
+            t1 = time.perf_counter()
+            info = page_pattern(self.server.cache, entry)
+            self.timing = f"bake;dur={(t1 - t0) * 1e3:.1f}, pattern;dur={(time.perf_counter() - t1) * 1e3:.1f}"
+            self._json(200, info)
         except ViewerError as e:
             self._error(e)
         except MicropatternsError as e:

@@ -11,7 +11,7 @@ import { drawPaint, fillPaletteColours, importPalette, renderKeys, renderStops, 
 import { noiseFields } from "./design_noise.js";
 import { canDrawLive, drawLive, liveTable, mapDiffers, prepareLive } from "./live_table.js";
 import { frame } from "./renderer.js";
-import { $, S, busy, el, error, fetchJSON, message } from "./state.js";
+import { $, S, busy, el, error, fetchAnswer, fetchJSON, message } from "./state.js";
 import { loadPattern } from "./upload.js";
 
 const clone = (x) => JSON.parse(JSON.stringify(x));
@@ -21,6 +21,7 @@ const D = {
   baking: false, queued: false, queuedLoud: false,
   lastBakeMs: null, lastServerMs: null, stagesSeen: [], bakes: 0, failures: 0,
   editAt: 0, lastLiveMs: null, liveStages: null, lives: 0,   // the last edit's time; the last live draw's cost from it
+  bakeStages: null,      // the last bake's parts, from the release to its first frame (ms)
   pattern: null,         // page_pattern JSON of the pattern on screen
   stop: 0,               // the selected gradient stop
 };
@@ -88,6 +89,13 @@ function drawn() {
   return true;
 }
 
+// The server's parts of an answer (its Server-Timing header: `name;dur=ms, ...`) by name.
+function serverTiming(headers) {
+  const out = {};
+  for (const m of (headers.get("Server-Timing") || "").matchAll(/([\w-]+);dur=([\d.]+)/g)) out[`server_${m[1]}`] = Number(m[2]);
+  return out;
+}
+
 // One bake at a time: edits made meanwhile are sent together once it is back (the last one).
 // A `quiet` bake (its edit is already drawn) shows no overlay.
 async function rebake(quiet = false) {
@@ -120,13 +128,18 @@ async function rebake(quiet = false) {
   const timer = setInterval(() => { if (ticks++ % 2 === 0) poll(); show(); }, 100);
   let failed = null;
   try {
-    const info = await fetchJSON("/api/design", { method: "POST", headers: { "Content-Type": "application/json" }, body });
+    const { body: info, headers } = await fetchAnswer("/api/design", { method: "POST", headers: { "Content-Type": "application/json" }, body });
     const t1 = performance.now();
     await loadPattern(info);
     // An older edit's bake: the controls' map, drawn live again, until its own bake comes.
     if (canDrawLive(D.design) && mapDiffers(D.design)) drawLive(D.design.colormap);
     D.lastServerMs = t1 - t0;
     D.lastBakeMs = performance.now() - t0;
+    // The pattern's first frame is the loop's (requested by loadPattern's onPattern, so it runs
+    // before this one): the edit's parts from its release to the frame drawn.
+    await new Promise(requestAnimationFrame);
+    D.bakeStages = { release: t0 - D.editAt, request: t1 - t0, ...serverTiming(headers), ...S.loadStages,
+                     frame: S.frameMs[S.frameMs.length - 1] ?? null, drawn: performance.now() - D.editAt };
     D.bakes++;
   } catch (e) {
     failed = String(e.message || e);
@@ -285,7 +298,8 @@ window.mpDesign = {
   get state() {
     return { design: D.design && clone(D.design), shown: shownDesign() && clone(shownDesign()), baking: D.baking,
              queued: D.queued, lastBakeMs: D.lastBakeMs, lastServerMs: D.lastServerMs, stagesSeen: D.stagesSeen.slice(), bakes: D.bakes,
-             failures: D.failures, history: D.history.length, at: D.at, lastLiveMs: D.lastLiveMs, liveStages: D.liveStages, lives: D.lives };
+             failures: D.failures, history: D.history.length, at: D.at, lastLiveMs: D.lastLiveMs, liveStages: D.liveStages, lives: D.lives,
+             bakeStages: D.bakeStages };
   },
   // The colour table drawn live, read back as base64 of RGBA float32 (null: the server's is drawn).
   liveTable() {

@@ -97,12 +97,20 @@ export function error(text) {
  * @param {RequestInit} [init]
  * @returns {Promise<any>}
  */
-export async function fetchJSON(url, init) {
+export async function fetchJSON(url, init) { return (await fetchAnswer(url, init)).body; }
+
+/**
+ * fetchJSON's body with the answer's headers (a bake's Server-Timing: its parts).
+ * @param {string} url
+ * @param {RequestInit} [init]
+ * @returns {Promise<{body: any, headers: Headers}>}
+ */
+export async function fetchAnswer(url, init) {
   const r = await fetch(url, init);
   let body = null;
   try { body = await r.json(); } catch (e) { body = null; }
   if (!r.ok) throw new Error((body && body.error) || `${url}: HTTP ${r.status}`);
-  return body;
+  return { body, headers: r.headers };
 }
 
 /**

@@ -68,7 +68,9 @@ function tableTexture(buf, dtype, nx, ny) {
  * @returns {Promise<void>}
  */
 export async function loadPattern(info) {
+  const t0 = performance.now();
   const manifest = await fetchJSON(info.manifest);
+  const tManifest = performance.now();
   const files = manifest.files;
   const nlev = manifest.levels;
   // Two noises: the covariance pyramid too (the correlated colour filter and lean read it).
@@ -77,7 +79,15 @@ export async function loadPattern(info) {
   for (let l = 0; l < nlev; l++) entries.push(files[`moments_l${l}`]);
   if (hasCov) for (let l = 0; l < nlev; l++) entries.push(files[`covariance_l${l}`]);
   entries.push(files.colour_table);
-  const bufs = await Promise.all(entries.map(async (f) => texels(await fetchBin(info.base + f.bin), f)));
+  let decodeMs = 0;
+  const bufs = await Promise.all(entries.map(async (f) => {
+    const bytes = await fetchBin(info.base + f.bin);
+    const t = performance.now();
+    const out = texels(bytes, f);
+    decodeMs += performance.now() - t;
+    return out;
+  }));
+  const tFiles = performance.now();
   const table = bufs.pop();
   const covBufs = hasCov ? bufs.splice(nlev, nlev) : [];
   const sh = info.shaders;
@@ -85,6 +95,7 @@ export async function loadPattern(info) {
   for (const m of Object.keys(sh.plane)) progs[m] = program(sh.vertex, sh.plane[m], `plane.frag (MP_MODE ${m})`);
   const present = program(sh.vertex, sh.present, "view_present.frag");
   const footprint = program(sh.vertex, sh.footprint, "view_footprint.frag");
+  const tCompiled = performance.now();
   const [ny, nx] = files.colour_table.shape;
   const next = {
     progs, present, footprint,
@@ -94,6 +105,7 @@ export async function loadPattern(info) {
     table: tableTexture(table, files.colour_table.dtype, nx, ny),
     vao: gl.createVertexArray(),
   };
+  const tUploaded = performance.now();
   const old = S.gpu;
   S.gpu = next;
   S.pattern = info;
@@ -109,4 +121,6 @@ export async function loadPattern(info) {
     gl.deleteVertexArray(old.vao);
   }
   for (const fn of shown) fn(info);
+  S.loadStages = { manifest: tManifest - t0, files: tFiles - tManifest, decode: decodeMs, fetched: entries.length,
+                   compile: tCompiled - tFiles, upload: tUploaded - tCompiled, shown: performance.now() - tUploaded };
 }
