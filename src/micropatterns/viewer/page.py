@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import functools
+from http import HTTPStatus
+from pathlib import Path
+
 import numpy as np
 
 from ..core.colorfilter import SigmaAxis
@@ -11,14 +15,14 @@ from ..core.noise import seed_mix
 from ..core.settings import REALTIME, SETTINGS
 from ..core.temporal import ACCUMULATION_WINDOW
 from ..design import spec
-from ..gl.glsl import manifest_defines, shader_source
+from ..gl.glsl import SHADER_DIR, manifest_defines, shader_source
 from ..gl.renderer import REFERENCE_PASS
 from ..gl.shading import shading_defines
 from ..gl.uniforms import pattern_uniforms as gpu_pattern_uniforms, table_uniforms
 from ..presets import PRESETS
 from ..scene import CAMERAS, PerspectiveView
 from ..shading.lean import MODES, MODES as SHADING_MODES, Lighting
-from .cache import MAX_UPLOAD, UPLOAD_FIELDS, Cache
+from .cache import MAX_UPLOAD, UPLOAD_FIELDS, Cache, ViewerError
 
 #: The plane.frag modes the page compiles (unfiltered, naive, ours, reference, temporal).
 PAGE_MODES = USER_MODES
@@ -30,8 +34,12 @@ def plane_defines(manifest: dict, mode: int, correlated: bool = False) -> dict:
     """The defines of ``plane.frag`` for a bake and a mode, as :class:`gl.renderer.GPURenderer`
     builds them for a float moment pyramid (mixture on); ``correlated``: the full-covariance
     colour filter (two noises only), which reads the covariance pyramid."""
+    return _plane_defines(manifest_defines(manifest), mode, correlated)
+
+
+def _plane_defines(pattern: dict, mode: int, correlated: bool = False) -> dict:
     return {
-        **manifest_defines(manifest),
+        **pattern,
         "MP_MODE": int(mode),
         "MP_MIXTURE": 1,
         "MP_COVARIANCE": int(bool(correlated)),
@@ -64,16 +72,26 @@ def page_shaders(manifest: dict) -> dict:
     per mode, the present pass and the footprint probe; for two noises also ``correlated``
     (plane.frag's ``ours`` with the correlated colour filter, :data:`CORRELATED_MODES`) and
     ``shading`` (shading.frag per mode of :data:`micropatterns.shading.lean.MODES`, the two
-    noises as slopes). The page compiles each program when it is first drawn."""
+    noises as slopes). The page compiles each program when it is first drawn.
 
-    base = plane_defines(manifest, 2)
-    two = int(manifest["channels"]) == 2
+    They depend on the bake only through its pattern defines and channels, so they are
+    assembled once per kind of bake and version of the library (56 ms, a tenth of a warm
+    noise edit's re-bake; an edited shader file is a new version)."""
+    pattern = manifest_defines(manifest)
+    stamp = tuple((p.name, p.stat().st_mtime_ns) for p in sorted(SHADER_DIR.iterdir()))
+    return _page_shaders(tuple(sorted(pattern.items())), int(manifest["channels"]) == 2, stamp)
+
+
+@functools.lru_cache(maxsize=16)
+def _page_shaders(pattern: tuple, two: bool, stamp: tuple) -> dict:
+    pattern = dict(pattern)
+    base = _plane_defines(pattern, 2)
     return {
         "vertex": shader_source("quad.vert", "es300", base),
-        "plane": {str(int(m)): shader_source("plane.frag", "es300", plane_defines(manifest, m)) for m in PAGE_MODES},
-        "correlated": {str(int(m)): shader_source("plane.frag", "es300", plane_defines(manifest, m, correlated=True))
+        "plane": {str(int(m)): shader_source("plane.frag", "es300", _plane_defines(pattern, m)) for m in PAGE_MODES},
+        "correlated": {str(int(m)): shader_source("plane.frag", "es300", _plane_defines(pattern, m, correlated=True))
                        for m in (CORRELATED_MODES if two else ())},
-        "shading": {m: shader_source("shading.frag", "es300", shading_defines(manifest_defines(manifest), m))
+        "shading": {m: shader_source("shading.frag", "es300", shading_defines(pattern, m))
                     for m in (MODES if two else ())},
         "present": shader_source("view_present.frag", "es300"),
         "footprint": shader_source("view_footprint.frag", "es300"),
@@ -123,12 +141,37 @@ def config(initial: dict | None = None, lighting=None) -> dict:
     }
 
 
+def texel_names(manifest: dict) -> list[str]:
+    """The bake files the page uploads, in the order of their bundle (``GET /cache/ID/texels``):
+    the moment pyramid level by level, the covariance pyramid's (two noises: the correlated
+    colour filter and lean read it), the colour table."""
+    files = manifest["files"]
+    levels = range(int(manifest["levels"]))
+    names = [f"moments_l{lv}" for lv in levels]
+    if int(manifest["channels"]) == 2 and "covariance_l0" in files:
+        names += [f"covariance_l{lv}" for lv in levels]
+    return [*names, "colour_table"]
+
+
+def texel_paths(cache: Cache, pid: str, manifest: dict | None = None) -> list[Path]:
+    """The paths of :func:`texel_names`'s files of a cached pattern, in that order."""
+    manifest = manifest or cache.manifest(pid)
+    root = cache.bake_dir(pid)
+    return [root / manifest["files"][name]["bin"] for name in texel_names(manifest)]
+
+
 def page_pattern(cache: Cache, entry: dict) -> dict:
-    """The JSON the page loads for a cached pattern: where its bake and pictures are, the
-    pattern uniforms and the assembled shaders."""
+    """The JSON the page loads for a cached pattern: where its bake and pictures are, its
+    manifest, the sizes of its texel files (fetched as one bundle: 23 requests took 0.9-2 s
+    on a loaded 2-core machine), the pattern uniforms and the assembled shaders."""
     pid = entry["id"]
     manifest = cache.manifest(pid)
     est = manifest.get("estimator", {})
+    try:
+        sizes = [p.stat().st_size for p in texel_paths(cache, pid, manifest)]
+    except OSError:
+        raise ViewerError("not found: the pattern is not in the cache any more; load it again",
+                          HTTPStatus.NOT_FOUND) from None
     return {
         "id": pid,
         "label": entry["label"],
@@ -136,6 +179,8 @@ def page_pattern(cache: Cache, entry: dict) -> dict:
         "side": int(manifest["example_side"]),
         "base": f"/cache/{pid}/bake/",
         "manifest": f"/cache/{pid}/bake/manifest.json",
+        "bake_manifest": manifest,
+        "texels": {"url": f"/cache/{pid}/texels", "names": texel_names(manifest), "bytes": sizes},
         "inputs": [{"role": p["role"], "label": p["label"], "url": f"/cache/{pid}/inputs/{p['file']}"}
                    for p in entry["inputs"]],
         "uniforms": pattern_uniforms(manifest),

@@ -9,6 +9,7 @@ connection is dropped.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from http import HTTPStatus
@@ -30,13 +31,20 @@ def send_file(handler, path, ctype: str, *, cache: bool = False, attachment: str
     up is a clean 404 (:class:`ViewerError`), and once open it is read to its end even if
     it is evicted meanwhile (the open file outlives its name). A reader slower than
     :data:`MIN_SEND_RATE` raises ``TimeoutError`` (the connection is dropped)."""
-    try:
-        f = open(path, "rb")
-    except OSError:
-        raise ViewerError("not found: the pattern is not in the cache any more; load it again",
-                          HTTPStatus.NOT_FOUND) from None
-    with f:
-        size = os.fstat(f.fileno()).st_size
+    send_files(handler, [path], ctype, cache=cache, attachment=attachment)
+
+
+def send_files(handler, paths, ctype: str, *, cache: bool = False, attachment: str | None = None) -> None:
+    """:func:`send_file` of the files at ``paths``, one after the other in one answer (a
+    pattern's texels: the page reads them in one request, not one each); every file is
+    opened before the status line."""
+    with contextlib.ExitStack() as stack:
+        try:
+            files = [stack.enter_context(open(p, "rb")) for p in paths]
+        except OSError:
+            raise ViewerError("not found: the pattern is not in the cache any more; load it again",
+                              HTTPStatus.NOT_FOUND) from None
+        size = sum(os.fstat(f.fileno()).st_size for f in files)
         handler.start_answer(200, ctype, size, cache=cache, attachment=attachment)
         if handler.command == "HEAD":
             return
@@ -44,11 +52,12 @@ def send_file(handler, path, ctype: str, *, cache: bool = False, attachment: str
         timeout = sock.gettimeout() or 10.0
         deadline = time.monotonic() + timeout + size / MIN_SEND_RATE
         try:
-            while piece := f.read(_CHUNK):
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise TimeoutError("the client takes the answer too slowly")
-                sock.settimeout(min(timeout, left))
-                sock.sendall(piece)
+            for f in files:
+                while piece := f.read(_CHUNK):
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        raise TimeoutError("the client takes the answer too slowly")
+                    sock.settimeout(min(timeout, left))
+                    sock.sendall(piece)
         finally:
             sock.settimeout(timeout)

@@ -31,6 +31,8 @@ Routes (all JSON unless noted):
   file as ``micropatterns bake --design`` of the pattern's design).
 * ``GET /cache/ID/bake/FILE``, ``GET /cache/ID/inputs/FILE`` — a bake's files and the
   pictures of its inputs.
+* ``GET /cache/ID/texels`` — the bake files the page uploads, one after the other
+  (:func:`micropatterns.viewer.page.texel_names`; their sizes are in the pattern's JSON).
 
 Safety (it is a local tool that any web page in another tab could call): it binds to
 127.0.0.1 only; a request whose ``Host`` is not ``127.0.0.1:PORT`` / ``localhost:PORT``, or
@@ -70,8 +72,8 @@ from ..export.web import BIN_JS, bin_js_path, gpu_build_paths
 from . import designs, gate
 from .cache import ENTRY_ID, MAX_UPLOAD, Cache, ViewerError
 from .multipart import Body, boundary_of, receive
-from .page import config, page_pattern
-from .send import MAX_DOWNLOADS, send_file
+from .page import config, page_pattern, texel_paths
+from .send import MAX_DOWNLOADS, send_file, send_files
 
 VIEWER_DIR = Path(__file__).with_name("static")
 HOST = "127.0.0.1"
@@ -264,6 +266,11 @@ class _Handler(BaseHTTPRequestHandler):
                     return send_file(self, path, "application/zip", attachment=name)
                 finally:
                     self.server._downloads.release()
+            if len(segs) == 3 and segs[0] == "cache" and segs[2] == "texels":
+                if not ENTRY_ID.match(segs[1]):
+                    raise ViewerError("not found", HTTPStatus.NOT_FOUND)
+                return send_files(self, texel_paths(self.server.cache, segs[1]), "application/octet-stream",
+                                  cache=True)
             if len(segs) == 4 and segs[0] == "cache":
                 path = self.server.cache.file(segs[1], segs[2], segs[3])
                 ctype = {".json": "application/json", ".png": "image/png", ".jpeg": "image/jpeg",

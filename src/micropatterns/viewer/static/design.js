@@ -9,10 +9,10 @@
 
 import { drawPaint, fillPaletteColours, importPalette, renderKeys, renderStops, setupMap } from "./design_map.js";
 import { noiseFields } from "./design_noise.js";
-import { canDrawLive, drawLive, liveTable, mapDiffers, prepareLive } from "./live_table.js";
+import { rebake } from "./design_bake.js";
+import { canDrawLive, drawLive, liveTable, prepareLive } from "./live_table.js";
 import { frame } from "./renderer.js";
-import { $, S, busy, el, error, fetchAnswer, fetchJSON, message } from "./state.js";
-import { loadPattern } from "./upload.js";
+import { $, S, el, message } from "./state.js";
 
 const clone = (x) => JSON.parse(JSON.stringify(x));
 const D = {
@@ -58,7 +58,7 @@ function commit(edit) {
   D.at = D.history.length - 1;
   D.design = d;
   render();
-  rebake(drawn());
+  rebake(D, drawn());
 }
 
 function step(by) {
@@ -68,7 +68,7 @@ function step(by) {
   D.at = at;
   D.design = JSON.parse(D.history[at]);
   render();
-  rebake(drawn());
+  rebake(D, drawn());
 }
 
 // A colour edit drawn now, in the page (live_table.js); false where the server must draw it.
@@ -87,76 +87,6 @@ function drawn() {
   D.liveStages = { panel: t0 - D.editAt, table: performance.now() - t0 - ms, frame: ms };
   D.lives++;
   return true;
-}
-
-// The server's parts of an answer (its Server-Timing header: `name;dur=ms, ...`) by name.
-function serverTiming(headers) {
-  const out = {};
-  for (const m of (headers.get("Server-Timing") || "").matchAll(/([\w-]+);dur=([\d.]+)/g)) out[`server_${m[1]}`] = Number(m[2]);
-  return out;
-}
-
-// One bake at a time: edits made meanwhile are sent together once it is back (the last one).
-// A `quiet` bake (its edit is already drawn) shows no overlay.
-async function rebake(quiet = false) {
-  if (D.baking) { D.queuedLoud = D.queuedLoud || !quiet; D.queued = true; return; }
-  D.baking = true;
-  const body = JSON.stringify(D.design);
-  const t0 = performance.now();
-  error("");
-  // The server's stage and steps (GET /api/progress), polled while the bake runs; the
-  // seconds count on in between.
-  let stage = "";
-  let polling = false;
-  D.stagesSeen = [];
-  const poll = async () => {
-    if (polling) return;
-    polling = true;
-    try {
-      const p = await fetchJSON("/api/progress");
-      if (p.baking && !D.stagesSeen.includes(p.stage)) D.stagesSeen.push(p.stage);
-      stage = p.baking ? `: ${p.stage}${p.total ? ` (${p.done}/${p.total})` : ""}` : "";
-    } catch (e) {
-      stage = "";
-    } finally {
-      polling = false;
-    }
-  };
-  const show = () => { if (!quiet) busy(`baking the design${stage}… ${((performance.now() - t0) / 1000).toFixed(1)} s`); };
-  show();
-  let ticks = 0;
-  const timer = setInterval(() => { if (ticks++ % 2 === 0) poll(); show(); }, 100);
-  let failed = null;
-  try {
-    const { body: info, headers } = await fetchAnswer("/api/design", { method: "POST", headers: { "Content-Type": "application/json" }, body });
-    const t1 = performance.now();
-    await loadPattern(info);
-    // An older edit's bake: the controls' map, drawn live again, until its own bake comes.
-    if (canDrawLive(D.design) && mapDiffers(D.design)) drawLive(D.design.colormap);
-    D.lastServerMs = t1 - t0;
-    D.lastBakeMs = performance.now() - t0;
-    // The pattern's first frame is the loop's (requested by loadPattern's onPattern, so it runs
-    // before this one): the edit's parts from its release to the frame drawn.
-    await new Promise(requestAnimationFrame);
-    D.bakeStages = { release: t0 - D.editAt, request: t1 - t0, ...serverTiming(headers), ...S.loadStages,
-                     frame: S.frameMs[S.frameMs.length - 1] ?? null, drawn: performance.now() - D.editAt };
-    D.bakes++;
-  } catch (e) {
-    failed = String(e.message || e);
-    D.failures++;
-  } finally {
-    clearInterval(timer);
-    busy("");
-    D.baking = false;
-  }
-  if (failed) error(failed);
-  else message(`design baked and drawn in ${Math.round(D.lastBakeMs)} ms (bake ${Math.round(D.lastServerMs)} ms)`);
-  if (D.queued) {
-    const loud = D.queuedLoud;
-    D.queued = false;
-    D.queuedLoud = false;
-    rebake(!loud);
-  }
 }
 
 // ------------------------------------------------------------------ controls
@@ -231,7 +161,7 @@ function setupPanel() {
   const lim = S.config.design_limits;
   for (const s of lim.sizes) $("d-size").append(el("option", { value: s, textContent: `${s}²` }));
   for (const p of lim.profiles) $("d-profile").append(el("option", { value: p, textContent: p }));
-  $("d-new").addEventListener("click", () => { start(starter()); rebake(); });
+  $("d-new").addEventListener("click", () => { start(starter()); rebake(D); });
   $("d-undo").addEventListener("click", () => step(-1));
   $("d-redo").addEventListener("click", () => step(1));
   $("d-size").addEventListener("change", () => commit((d) => {

@@ -62,6 +62,35 @@ export function program(vsrc, fsrc, what) {
   return { p, uniforms };
 }
 
+const programs = new Map();   // vertex + "\0" + fragment text -> program (cachedProgram)
+
+/**
+ * program(), compiled once per pair of texts: a pattern of the same kind (a noise edit, the
+ * same channels and moment form) draws with the last one's programs. Every draw sets all of
+ * a program's uniforms, so nothing of the last pattern stays in it.
+ * @param {string} vsrc
+ * @param {string} fsrc
+ * @param {string} what
+ */
+export function cachedProgram(vsrc, fsrc, what) {
+  const key = `${vsrc}\0${fsrc}`;
+  if (!programs.has(key)) programs.set(key, program(vsrc, fsrc, what));
+  return programs.get(key);
+}
+
+/**
+ * Delete the cached programs that are not of `vsrc` with one of `fsrcs` (the sources of the
+ * pattern now on screen).
+ * @param {string} vsrc
+ * @param {string[]} fsrcs
+ */
+export function keepPrograms(vsrc, fsrcs) {
+  const keep = new Set(fsrcs.map((f) => `${vsrc}\0${f}`));
+  for (const [key, p] of programs) {
+    if (!keep.has(key)) { gl.deleteProgram(p.p); programs.delete(key); }
+  }
+}
+
 /**
  * Set uniforms of `prog` (the one in use) from `values`: numbers or (nested) arrays by name.
  * Uniform values arrive as numbers or (nested) arrays; the active uniform's type picks

@@ -4,7 +4,7 @@
 // micropatterns.gl.renderer.GPURenderer does. The footprint probe reads scene.glsl's footprint.
 
 import { viewUniforms } from "./camera.js";
-import { ensureAccum, ensureTarget, gl, program, setUniforms, target } from "./gl.js";
+import { cachedProgram, ensureAccum, ensureTarget, gl, setUniforms, target } from "./gl.js";
 import { $, S } from "./state.js";
 
 /**
@@ -18,17 +18,12 @@ export function specular() { return S.shading === "specular" && twoNoises(); }
 export function correlated() { return S.colourFilter === "correlated" && twoNoises(); }
 
 // A program of the server's variants (kind "correlated" by plane.frag mode, "shading" by
-// shading mode), compiled on first use.
+// shading mode), compiled on first use (and kept for the next pattern of the same text).
 function variant(kind, key) {
-  const g = S.gpu;
-  const id = `${kind}:${key}`;
-  if (!g.variants[id]) {
-    const src = S.pattern.shaders[kind][key];
-    if (!src) throw new Error(`the server sent no ${kind} shader for ${key}`);
-    g.variants[id] = program(S.pattern.shaders.vertex, src,
-                             kind === "shading" ? `shading.frag (${key})` : `plane.frag (MP_MODE ${key}, correlated)`);
-  }
-  return g.variants[id];
+  const src = S.pattern.shaders[kind][key];
+  if (!src) throw new Error(`the server sent no ${kind} shader for ${key}`);
+  return cachedProgram(S.pattern.shaders.vertex, src,
+                       kind === "shading" ? `shading.frag (${key})` : `plane.frag (MP_MODE ${key}, correlated)`);
 }
 
 function bindTextures() {

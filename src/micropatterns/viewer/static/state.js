@@ -2,7 +2,8 @@
 // the view on screen and its settings; every module of the page reads and writes it (the page
 // shows one view). The other modules: gl.js (programs, uniforms, targets), upload.js (a bake's
 // textures), camera.js, interaction.js, renderer.js, loop.js, resolution.js, ui.js, files.js,
-// design.js, design_map.js, gallery.js; viewer.js starts them.
+// design.js, design_bake.js (a design baked by the server), design_map.js, gallery.js; viewer.js
+// starts them.
 
 /**
  * The element of the page with id `id`.

@@ -3,9 +3,9 @@
 // uploaded level by level as stored; its programs are compiled from the server's sources.
 
 import { texels } from "/micropatterns-bin.js";
-import { gl, program } from "./gl.js";
+import { cachedProgram, gl, keepPrograms } from "./gl.js";
 import { isLiveTable } from "./live_table.js";
-import { S, fetchBin, fetchJSON } from "./state.js";
+import { S, fetchBin } from "./state.js";
 
 const shown = [];       // what to call after each pattern is loaded (onPattern)
 
@@ -62,44 +62,41 @@ function tableTexture(buf, dtype, nx, ny) {
 }
 
 /**
- * Load the pattern `info` (a page_pattern JSON of the server): its manifest, textures and
- * programs replace those on screen, then the onPattern functions run.
+ * Load the pattern `info` (a page_pattern JSON of the server): its textures and programs
+ * replace those on screen, then the onPattern functions run.
  * @param {object} info
  * @returns {Promise<void>}
  */
 export async function loadPattern(info) {
   const t0 = performance.now();
-  const manifest = await fetchJSON(info.manifest);
-  const tManifest = performance.now();
+  const manifest = info.bake_manifest;
   const files = manifest.files;
   const nlev = manifest.levels;
-  // Two noises: the covariance pyramid too (the correlated colour filter and lean read it).
-  const hasCov = info.channels === 2 && !!files.covariance_l0;
-  const entries = [];
-  for (let l = 0; l < nlev; l++) entries.push(files[`moments_l${l}`]);
-  if (hasCov) for (let l = 0; l < nlev; l++) entries.push(files[`covariance_l${l}`]);
-  entries.push(files.colour_table);
-  let decodeMs = 0;
-  const bufs = await Promise.all(entries.map(async (f) => {
-    const bytes = await fetchBin(info.base + f.bin);
-    const t = performance.now();
-    const out = texels(bytes, f);
-    decodeMs += performance.now() - t;
-    return out;
-  }));
+  // The texels the server lists (page.texel_names: moments, the covariance of two noises, the
+  // table), fetched in one request and cut at the sizes it gives.
+  const all = await fetchBin(info.texels.url);
   const tFiles = performance.now();
+  let at = 0;
+  const bufs = await Promise.all(info.texels.names.map((name, i) => {
+    const part = all.slice(at, at + info.texels.bytes[i]);
+    at += info.texels.bytes[i];
+    return texels(part, files[name]);
+  }));
+  const tDecoded = performance.now();
+  const hasCov = info.texels.names.includes("covariance_l0");
   const table = bufs.pop();
   const covBufs = hasCov ? bufs.splice(nlev, nlev) : [];
+  // The programs, by their text: a noise edit's are the last pattern's (compiling them again
+  // on llvmpipe took 1.4-1.6 s).
   const sh = info.shaders;
   const progs = {};
-  for (const m of Object.keys(sh.plane)) progs[m] = program(sh.vertex, sh.plane[m], `plane.frag (MP_MODE ${m})`);
-  const present = program(sh.vertex, sh.present, "view_present.frag");
-  const footprint = program(sh.vertex, sh.footprint, "view_footprint.frag");
+  for (const m of Object.keys(sh.plane)) progs[m] = cachedProgram(sh.vertex, sh.plane[m], `plane.frag (MP_MODE ${m})`);
+  const present = cachedProgram(sh.vertex, sh.present, "view_present.frag");
+  const footprint = cachedProgram(sh.vertex, sh.footprint, "view_footprint.frag");
   const tCompiled = performance.now();
   const [ny, nx] = files.colour_table.shape;
   const next = {
     progs, present, footprint,
-    variants: {},       // correlated / shading programs, compiled when first drawn
     moments: mipTexture(bufs, files.moments_l0.dtype, manifest.example_side),
     covariance: hasCov ? mipTexture(covBufs, files.covariance_l0.dtype, manifest.example_side, 1) : null,
     table: tableTexture(table, files.colour_table.dtype, nx, ny),
@@ -111,16 +108,15 @@ export async function loadPattern(info) {
   S.pattern = info;
   S.manifest = manifest;
   S.frameMs = [];
+  keepPrograms(sh.vertex, [...Object.values(sh.plane), ...Object.values(sh.correlated), ...Object.values(sh.shading),
+                           sh.present, sh.footprint]);
   if (old) {
-    for (const p of [...Object.values(old.progs), ...Object.values(old.variants), old.present, old.footprint]) {
-      gl.deleteProgram(p.p);
-    }
     gl.deleteTexture(old.moments);
     if (old.covariance) gl.deleteTexture(old.covariance);
     if (!isLiveTable(old.table)) gl.deleteTexture(old.table);   // live_table.js's builder keeps its own
     gl.deleteVertexArray(old.vao);
   }
   for (const fn of shown) fn(info);
-  S.loadStages = { manifest: tManifest - t0, files: tFiles - tManifest, decode: decodeMs, fetched: entries.length,
-                   compile: tCompiled - tFiles, upload: tUploaded - tCompiled, shown: performance.now() - tUploaded };
+  S.loadStages = { files: tFiles - t0, decode: tDecoded - tFiles, compile: tCompiled - tDecoded,
+                   upload: tUploaded - tCompiled, shown: performance.now() - tUploaded };
 }
