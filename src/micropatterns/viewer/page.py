@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import functools
+import hashlib
+import json
 from http import HTTPStatus
 from pathlib import Path
 
@@ -72,19 +74,28 @@ def page_shaders(manifest: dict) -> dict:
     per mode, the present pass and the footprint probe; for two noises also ``correlated``
     (plane.frag's ``ours`` with the correlated colour filter, :data:`CORRELATED_MODES`) and
     ``shading`` (shading.frag per mode of :data:`micropatterns.shading.lean.MODES`, the two
-    noises as slopes). The page compiles each program when it is first drawn.
+    noises as slopes). The page compiles each program when it is first drawn."""
+    return shader_set(manifest)[0]
 
-    They depend on the bake only through its pattern defines and channels, so they are
-    assembled once per kind of bake and version of the library (56 ms, a tenth of a warm
-    noise edit's re-bake; an edited shader file is a new version)."""
+
+def shader_set(manifest: dict) -> tuple[dict, str]:
+    """:func:`page_shaders` and a digest of them: a page that holds them sends it
+    (``X-Page-Shaders``) and its next pattern's JSON leaves them out when they are the same
+    (450 kB for two noises). They depend on the bake only through its pattern defines and
+    channels, so they are assembled once per kind of bake and version of the library (56 ms,
+    a tenth of a warm noise edit's re-bake; an edited shader file is a new version)."""
     pattern = manifest_defines(manifest)
     stamp = tuple((p.name, p.stat().st_mtime_ns) for p in sorted(SHADER_DIR.iterdir()))
-    return _page_shaders(tuple(sorted(pattern.items())), int(manifest["channels"]) == 2, stamp)
+    return _shader_set(tuple(sorted(pattern.items())), int(manifest["channels"]) == 2, stamp)
 
 
 @functools.lru_cache(maxsize=16)
-def _page_shaders(pattern: tuple, two: bool, stamp: tuple) -> dict:
-    pattern = dict(pattern)
+def _shader_set(pattern: tuple, two: bool, stamp: tuple) -> tuple[dict, str]:
+    shaders = _assemble(dict(pattern), two)
+    return shaders, hashlib.sha256(json.dumps(shaders, sort_keys=True).encode()).hexdigest()[:32]
+
+
+def _assemble(pattern: dict, two: bool) -> dict:
     base = _plane_defines(pattern, 2)
     return {
         "vertex": shader_source("quad.vert", "es300", base),
@@ -153,22 +164,30 @@ def texel_names(manifest: dict) -> list[str]:
     return [*names, "colour_table"]
 
 
-def texel_paths(cache: Cache, pid: str, manifest: dict | None = None) -> list[Path]:
-    """The paths of :func:`texel_names`'s files of a cached pattern, in that order."""
+def texel_paths(cache: Cache, pid: str, manifest: dict | None = None, *, table: bool = True) -> list[Path]:
+    """The paths of :func:`texel_names`'s files of a cached pattern, in that order; without
+    the colour table where ``table`` is false (the page holds it: a noise edit's table is
+    often the last one's, a quarter of a 512² pattern's bytes)."""
     manifest = manifest or cache.manifest(pid)
     root = cache.bake_dir(pid)
-    return [root / manifest["files"][name]["bin"] for name in texel_names(manifest)]
+    return [root / manifest["files"][name]["bin"] for name in texel_names(manifest)
+            if table or name != "colour_table"]
 
 
-def page_pattern(cache: Cache, entry: dict) -> dict:
+def page_pattern(cache: Cache, entry: dict, shaders_held: str | None = None) -> dict:
     """The JSON the page loads for a cached pattern: where its bake and pictures are, its
     manifest, the sizes of its texel files (fetched as one bundle: 23 requests took 0.9-2 s
-    on a loaded 2-core machine), the pattern uniforms and the assembled shaders."""
+    on a loaded 2-core machine), the pattern uniforms and the assembled shaders with their
+    digest (``shaders`` null where it is ``shaders_held``, the digest of those the page holds)."""
     pid = entry["id"]
     manifest = cache.manifest(pid)
     est = manifest.get("estimator", {})
+    shaders, digest = shader_set(manifest)
+    paths = texel_paths(cache, pid, manifest)
     try:
-        sizes = [p.stat().st_size for p in texel_paths(cache, pid, manifest)]
+        sizes = [p.stat().st_size for p in paths]
+        entry_json = json.dumps(manifest["files"]["colour_table"], sort_keys=True).encode()
+        table = hashlib.sha256(entry_json + paths[-1].read_bytes()).hexdigest()[:32]
     except OSError:
         raise ViewerError("not found: the pattern is not in the cache any more; load it again",
                           HTTPStatus.NOT_FOUND) from None
@@ -180,11 +199,13 @@ def page_pattern(cache: Cache, entry: dict) -> dict:
         "base": f"/cache/{pid}/bake/",
         "manifest": f"/cache/{pid}/bake/manifest.json",
         "bake_manifest": manifest,
-        "texels": {"url": f"/cache/{pid}/texels", "names": texel_names(manifest), "bytes": sizes},
+        # ``url?table=0``: all but the colour table, for a page that holds the table of digest ``table``.
+        "texels": {"url": f"/cache/{pid}/texels", "names": texel_names(manifest), "bytes": sizes, "table": table},
         "inputs": [{"role": p["role"], "label": p["label"], "url": f"/cache/{pid}/inputs/{p['file']}"}
                    for p in entry["inputs"]],
         "uniforms": pattern_uniforms(manifest),
-        "shaders": page_shaders(manifest),
+        "shaders": None if digest == shaders_held else shaders,
+        "shaders_id": digest,
         "estimator": {"probes": int(est.get("probes", 0)), "max_aniso": int(est.get("max_aniso", 16))},
         **design_fields(entry),
     }

@@ -31,8 +31,9 @@ Routes (all JSON unless noted):
   file as ``micropatterns bake --design`` of the pattern's design).
 * ``GET /cache/ID/bake/FILE``, ``GET /cache/ID/inputs/FILE`` — a bake's files and the
   pictures of its inputs.
-* ``GET /cache/ID/texels`` — the bake files the page uploads, one after the other
-  (:func:`micropatterns.viewer.page.texel_names`; their sizes are in the pattern's JSON).
+* ``GET /cache/ID/texels[?table=0]`` — the bake files the page uploads, one after the other
+  (:func:`micropatterns.viewer.page.texel_names`; their sizes are in the pattern's JSON),
+  without the colour table with ``table=0``.
 
 Safety (it is a local tool that any web page in another tab could call): it binds to
 127.0.0.1 only; a request whose ``Host`` is not ``127.0.0.1:PORT`` / ``localhost:PORT``, or
@@ -64,7 +65,7 @@ import time
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
-from urllib.parse import unquote, urlsplit
+from urllib.parse import parse_qs, unquote, urlsplit
 
 from ..design.spec import MAX_DESIGN_BYTES
 from ..errors import MicropatternsError
@@ -269,8 +270,9 @@ class _Handler(BaseHTTPRequestHandler):
             if len(segs) == 3 and segs[0] == "cache" and segs[2] == "texels":
                 if not ENTRY_ID.match(segs[1]):
                     raise ViewerError("not found", HTTPStatus.NOT_FOUND)
-                return send_files(self, texel_paths(self.server.cache, segs[1]), "application/octet-stream",
-                                  cache=True)
+                table = parse_qs(urlsplit(self.path).query).get("table") != ["0"]
+                return send_files(self, texel_paths(self.server.cache, segs[1], table=table),
+                                  "application/octet-stream", cache=True)
             if len(segs) == 4 and segs[0] == "cache":
                 path = self.server.cache.file(segs[1], segs[2], segs[3])
                 ctype = {".json": "application/json", ".png": "image/png", ".jpeg": "image/jpeg",
@@ -370,7 +372,7 @@ class _Handler(BaseHTTPRequestHandler):
             else:
                 raise ViewerError("not found", HTTPStatus.NOT_FOUND)
             t1 = time.perf_counter()
-            info = page_pattern(self.server.cache, entry)
+            info = page_pattern(self.server.cache, entry, self.headers.get("X-Page-Shaders"))
             self.timing = f"bake;dur={(t1 - t0) * 1e3:.1f}, pattern;dur={(time.perf_counter() - t1) * 1e3:.1f}"
             self._json(200, info)
         except ViewerError as e:

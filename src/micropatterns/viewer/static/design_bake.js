@@ -50,7 +50,14 @@ export async function rebake(D, quiet = false) {
   const timer = setInterval(() => { if (ticks++ % 2 === 0) poll(); show(); }, 100);
   let failed = null;
   try {
-    const { body: info, headers } = await fetchAnswer("/api/design", { method: "POST", headers: { "Content-Type": "application/json" }, body });
+    // The shaders the page holds, by their digest: the answer leaves them out when the new
+    // pattern's are the same (a noise edit's always are).
+    // (The pattern of the request's time: another may be shown by the answer's.)
+    const had = S.pattern;
+    const held = had ? { "X-Page-Shaders": had.shaders_id } : {};
+    const { body: info, headers } = await fetchAnswer("/api/design", {
+      method: "POST", headers: { "Content-Type": "application/json", ...held }, body });
+    if (info.shaders === null) info.shaders = had.shaders;
     const t1 = performance.now();
     await loadPattern(info);
     // An older edit's bake: the controls' map, drawn live again, until its own bake comes.

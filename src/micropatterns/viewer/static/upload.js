@@ -73,18 +73,24 @@ export async function loadPattern(info) {
   const files = manifest.files;
   const nlev = manifest.levels;
   // The texels the server lists (page.texel_names: moments, the covariance of two noises, the
-  // table), fetched in one request and cut at the sizes it gives.
-  const all = await fetchBin(info.texels.url);
+  // table), fetched in one request and cut at the sizes it gives; the table on screen is kept
+  // where it is the server's of the same digest (not one drawn live).
+  const was = S.gpu;
+  const keepTable = !!was && was.tableDigest === info.texels.table && !isLiveTable(was.table);
+  const names = keepTable ? info.texels.names.slice(0, -1) : info.texels.names;
+  const all = await fetchBin(keepTable ? `${info.texels.url}?table=0` : info.texels.url);
+  // Another pattern came meanwhile (its load deleted the table kept): fetch it all.
+  if (keepTable && S.gpu !== was) return loadPattern(info);
   const tFiles = performance.now();
   let at = 0;
-  const bufs = await Promise.all(info.texels.names.map((name, i) => {
+  const bufs = await Promise.all(names.map((name, i) => {
     const part = all.slice(at, at + info.texels.bytes[i]);
     at += info.texels.bytes[i];
     return texels(part, files[name]);
   }));
   const tDecoded = performance.now();
-  const hasCov = info.texels.names.includes("covariance_l0");
-  const table = bufs.pop();
+  const hasCov = names.includes("covariance_l0");
+  const table = keepTable ? null : bufs.pop();
   const covBufs = hasCov ? bufs.splice(nlev, nlev) : [];
   // The programs, by their text: a noise edit's are the last pattern's (compiling them again
   // on llvmpipe took 1.4-1.6 s).
@@ -99,7 +105,8 @@ export async function loadPattern(info) {
     progs, present, footprint,
     moments: mipTexture(bufs, files.moments_l0.dtype, manifest.example_side),
     covariance: hasCov ? mipTexture(covBufs, files.covariance_l0.dtype, manifest.example_side, 1) : null,
-    table: tableTexture(table, files.colour_table.dtype, nx, ny),
+    table: keepTable ? was.table : tableTexture(table, files.colour_table.dtype, nx, ny),
+    tableDigest: info.texels.table,
     vao: gl.createVertexArray(),
   };
   const tUploaded = performance.now();
@@ -113,10 +120,11 @@ export async function loadPattern(info) {
   if (old) {
     gl.deleteTexture(old.moments);
     if (old.covariance) gl.deleteTexture(old.covariance);
-    if (!isLiveTable(old.table)) gl.deleteTexture(old.table);   // live_table.js's builder keeps its own
+    // live_table.js's builder keeps its own; a table kept is the new pattern's.
+    if (!isLiveTable(old.table) && old.table !== next.table) gl.deleteTexture(old.table);
     gl.deleteVertexArray(old.vao);
   }
   for (const fn of shown) fn(info);
-  S.loadStages = { files: tFiles - t0, decode: tDecoded - tFiles, compile: tCompiled - tDecoded,
+  S.loadStages = { bytes: all.byteLength, files: tFiles - t0, decode: tDecoded - tFiles, compile: tCompiled - tDecoded,
                    upload: tUploaded - tCompiled, shown: performance.now() - tUploaded };
 }
