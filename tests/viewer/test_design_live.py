@@ -7,6 +7,9 @@
 * The time from the release to the new pattern drawn (median of several edits, a 1024×768
   canvas at ½ resolution, 512² examples) goes to test-artifacts/design_live.json: a report,
   not a timed assertion.
+* A noise edit (the server's bake) compiles no program and fetches no colour table (the last
+  pattern's are the same); its parts, from the release to the first frame, at 512² and 1024²
+  go to test-artifacts/design_noise.json.
 
 Never skips: without Chromium or Playwright the ``browser`` fixture fails with the fix.
 """
@@ -25,6 +28,7 @@ from test_design_browser import open_designer
 from micropatterns.design.build import design_colormap
 from micropatterns.design.spec import parse_design
 from micropatterns.export.load import load_bake
+from micropatterns.viewer.page import texel_paths
 
 FLOOR_DB = 60.0
 W, H = 1024, 768
@@ -156,7 +160,7 @@ def test_noise_edit_parts(live):
     release to the new pattern's first frame (the request, the server's bake and page JSON,
     the files, their decoding, the programs, the upload, the frame) at 512² and 1024² go to
     test-artifacts/design_noise.json, a report, not a timed assertion."""
-    page, _ = live
+    page, cache = live
     page.click("#d-new")
     st = settle(page, page.evaluate("mpDesign.state.bakes") + 1)
     page.evaluate("mpViewer.set({camera: 'oblique', split: false, modeL: 2})")
@@ -174,6 +178,10 @@ def test_noise_edit_parts(live):
             assert page.evaluate("mpViewer.state.pattern") != old, "the noise edit drew the old pattern"
             parts = st["bakeStages"]
             assert parts["drawn"] >= parts["request"] > 0 and parts["server_bake"] > 0, parts
+            # The last pattern's programs, and its colour table (the map did not change).
+            assert parts["compiled"] == 0, parts
+            pid = page.evaluate("mpViewer.state.pattern")
+            assert parts["bytes"] == sum(p.stat().st_size for p in texel_paths(cache, pid, table=False)), parts
             rows.append({k: round(v, 1) for k, v in parts.items()})
         report[f"{size}"] = {"median": {k: statistics.median(r[k] for r in rows) for k in rows[0]}, "edits": rows}
     chromium.ARTIFACTS.mkdir(exist_ok=True)

@@ -322,7 +322,7 @@ class _Handler(BaseHTTPRequestHandler):
             with contextlib.suppress(AttributeError, OSError):
                 os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 10)
             segs = self._path()
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             if segs == ["api", "preset"]:
                 body = self._body(4096)
                 try:
@@ -371,9 +371,12 @@ class _Handler(BaseHTTPRequestHandler):
                     self.server._uploads.release()
             else:
                 raise ViewerError("not found", HTTPStatus.NOT_FOUND)
-            t1 = time.perf_counter()
+            t1, c1 = time.perf_counter(), time.process_time()
             info = page_pattern(self.server.cache, entry, self.headers.get("X-Page-Shaders"))
-            self.timing = f"bake;dur={(t1 - t0) * 1e3:.1f}, pattern;dur={(time.perf_counter() - t1) * 1e3:.1f}"
+            # The bake's wall time, the process's CPU time meanwhile (its threads; on a loaded
+            # machine the nice-10 worker waits for a core), and the pattern's JSON.
+            self.timing = (f"bake;dur={(t1 - t0) * 1e3:.1f}, cpu;dur={(c1 - c0) * 1e3:.1f}, "
+                           f"pattern;dur={(time.perf_counter() - t1) * 1e3:.1f}")
             self._json(200, info)
         except ViewerError as e:
             self._error(e)

@@ -63,6 +63,10 @@ export function program(vsrc, fsrc, what) {
 }
 
 const programs = new Map();   // vertex + "\0" + fragment text -> program (cachedProgram)
+let compiled = 0;             // programs cachedProgram compiled, ever
+
+/** How many programs cachedProgram has compiled so far (the tests' check that a noise edit compiles none). */
+export function programsCompiled() { return compiled; }
 
 /**
  * program(), compiled once per pair of texts: a pattern of the same kind (a noise edit, the
@@ -74,7 +78,7 @@ const programs = new Map();   // vertex + "\0" + fragment text -> program (cache
  */
 export function cachedProgram(vsrc, fsrc, what) {
   const key = `${vsrc}\0${fsrc}`;
-  if (!programs.has(key)) programs.set(key, program(vsrc, fsrc, what));
+  if (!programs.has(key)) { programs.set(key, program(vsrc, fsrc, what)); compiled++; }
   return programs.get(key);
 }
 

@@ -3,7 +3,7 @@
 // uploaded level by level as stored; its programs are compiled from the server's sources.
 
 import { texels } from "/micropatterns-bin.js";
-import { cachedProgram, gl, keepPrograms } from "./gl.js";
+import { cachedProgram, gl, keepPrograms, programsCompiled } from "./gl.js";
 import { isLiveTable } from "./live_table.js";
 import { S, fetchBin } from "./state.js";
 
@@ -95,6 +95,7 @@ export async function loadPattern(info) {
   // The programs, by their text: a noise edit's are the last pattern's (compiling them again
   // on llvmpipe took 1.4-1.6 s).
   const sh = info.shaders;
+  const compiled = programsCompiled();
   const progs = {};
   for (const m of Object.keys(sh.plane)) progs[m] = cachedProgram(sh.vertex, sh.plane[m], `plane.frag (MP_MODE ${m})`);
   const present = cachedProgram(sh.vertex, sh.present, "view_present.frag");
@@ -125,6 +126,6 @@ export async function loadPattern(info) {
     gl.deleteVertexArray(old.vao);
   }
   for (const fn of shown) fn(info);
-  S.loadStages = { bytes: all.byteLength, files: tFiles - t0, decode: tDecoded - tFiles, compile: tCompiled - tDecoded,
+  S.loadStages = { bytes: all.byteLength, files: tFiles - t0, decode: tDecoded - tFiles, compile: tCompiled - tDecoded, compiled: programsCompiled() - compiled,
                    upload: tUploaded - tCompiled, shown: performance.now() - tUploaded };
 }
