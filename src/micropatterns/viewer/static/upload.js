@@ -1,6 +1,7 @@
-// micropatterns viewer: a pattern's bake onto the GPU. Its .bin files are decoded by the bake's
-// own decoder (micropatterns.export's bin_texels.js, served at /micropatterns-bin.js) and
-// uploaded level by level as stored; its programs are compiled from the server's sources.
+// micropatterns viewer: a pattern's bake onto the GPU. Its .bin files come in one answer
+// (GET /cache/ID/texels), are decoded by the bake's own decoder (micropatterns.export's
+// bin_texels.js, served at /micropatterns-bin.js) and uploaded level by level as stored; its
+// programs are compiled from the server's sources, once per text (gl.js's cachedProgram).
 
 import { texels } from "/micropatterns-bin.js";
 import { cachedProgram, gl, keepPrograms, programsCompiled } from "./gl.js";
