@@ -107,6 +107,15 @@ def drop(sock: socket.socket, answer: bytes = b"") -> None:
         sock.close()
 
 
+class Conn:
+    """What a worker gets from the gate: the socket, the bytes read so far; and what it gives
+    back: whether the connection is kept alive, with the bytes read past its request."""
+
+    def __init__(self, sock, data: bytes):
+        self.sock, self.data = sock, data
+        self.keep, self.leftover = False, b""
+
+
 class Prefixed:
     """The request's input: the bytes the gate read, then the socket's (the handler's ``rfile``).
 

@@ -31,9 +31,8 @@ Routes (all JSON unless noted):
   file as ``micropatterns bake --design`` of the pattern's design).
 * ``GET /cache/ID/bake/FILE``, ``GET /cache/ID/inputs/FILE`` — a bake's files and the
   pictures of its inputs.
-* ``GET /cache/ID/texels[?table=0]`` — the bake files the page uploads, one after the other
-  (:func:`micropatterns.viewer.page.texel_names`; their sizes are in the pattern's JSON),
-  without the colour table with ``table=0``.
+* ``GET /cache/ID/texels[?table=0]`` — the bake files the page uploads one after the other
+  (:func:`micropatterns.viewer.page.texel_names`), without the colour table with ``table=0``.
 
 Safety (it is a local tool that any web page in another tab could call): it binds to
 127.0.0.1 only; a request whose ``Host`` is not ``127.0.0.1:PORT`` / ``localhost:PORT``, or
@@ -97,15 +96,6 @@ _DIGITS = re.compile(r"^[0-9]{1,12}$")
 
 # ------------------------------------------------------------------------------ HTTP
 
-class _Conn:
-    """What a worker gets from the gate: the socket, the bytes read so far; and what it gives
-    back: whether the connection is kept alive, with the bytes read past its request."""
-
-    def __init__(self, sock, data: bytes):
-        self.sock, self.data = sock, data
-        self.keep, self.leftover = False, b""
-
-
 class _Handler(BaseHTTPRequestHandler):
     server_version = "micropatterns-view"
     protocol_version = "HTTP/1.1"
@@ -158,7 +148,7 @@ class _Handler(BaseHTTPRequestHandler):
             super().log_message(format, *args)
 
     answered = False     # whether the status line is out (a fault after it cannot be a 500)
-    timing = ""          # a Server-Timing value for the answer (a bake's parts, for the page's profile)
+    timing = ""          # a Server-Timing value for the answer (a bake's parts; a handler a request)
 
     def start_answer(self, status: int, ctype: str, length: int, *, cache: bool = False,
                      attachment: str | None = None):
@@ -174,7 +164,6 @@ class _Handler(BaseHTTPRequestHandler):
         self.send_header("Cache-Control", "max-age=3600" if cache else "no-store")
         if self.timing:
             self.send_header("Server-Timing", self.timing)
-            self.timing = ""     # the connection's next answer has its own
         if ctype.startswith("text/html"):
             self.send_header("Content-Security-Policy",
                              "default-src 'self'; img-src 'self' blob: data:; frame-ancestors 'none'")
@@ -267,9 +256,7 @@ class _Handler(BaseHTTPRequestHandler):
                     return send_file(self, path, "application/zip", attachment=name)
                 finally:
                     self.server._downloads.release()
-            if len(segs) == 3 and segs[0] == "cache" and segs[2] == "texels":
-                if not ENTRY_ID.match(segs[1]):
-                    raise ViewerError("not found", HTTPStatus.NOT_FOUND)
+            if len(segs) == 3 and segs[0] == "cache" and segs[2] == "texels" and ENTRY_ID.match(segs[1]):
                 table = parse_qs(urlsplit(self.path).query).get("table") != ["0"]
                 return send_files(self, texel_paths(self.server.cache, segs[1], table=table),
                                   "application/octet-stream", cache=True)
@@ -373,8 +360,7 @@ class _Handler(BaseHTTPRequestHandler):
                 raise ViewerError("not found", HTTPStatus.NOT_FOUND)
             t1, c1 = time.perf_counter(), time.process_time()
             info = page_pattern(self.server.cache, entry, self.headers.get("X-Page-Shaders"))
-            # The bake's wall time, the process's CPU time meanwhile (its threads; on a loaded
-            # machine the nice-10 worker waits for a core), and the pattern's JSON.
+            # The bake's wall and CPU time (the process's; the nice-10 worker waits for a core).
             self.timing = (f"bake;dur={(t1 - t0) * 1e3:.1f}, cpu;dur={(c1 - c0) * 1e3:.1f}, "
                            f"pattern;dur={(time.perf_counter() - t1) * 1e3:.1f}")
             self._json(200, info)
@@ -431,7 +417,7 @@ class ViewerServer(ThreadingHTTPServer):
         threading.Thread(target=self._work, args=(sock, client_address, data), daemon=True).start()
 
     def _work(self, sock, client_address, data: bytes):
-        conn = _Conn(sock, data)
+        conn = gate.Conn(sock, data)
         try:
             self.finish_request(conn, client_address)
         except Exception:
