@@ -8,6 +8,9 @@
   canvas at ½ resolution, 512² examples), its stages (the panel, the map's texels, the table's GPU
   passes waited for, the frame) and the same view's frame drawn again unchanged go to
   test-artifacts/design_live.json: a report, not a timed assertion.
+* A noise edit (the server's bake) compiles no program and fetches no colour table (the last
+  pattern's are the same); its parts, from the release to the first frame, at 512² and 1024²
+  go to test-artifacts/design_noise.json.
 
 Never skips: without Chromium or Playwright the ``browser`` fixture fails with the fix.
 """
@@ -26,6 +29,7 @@ from test_design_browser import open_designer
 from micropatterns.design.build import design_colormap
 from micropatterns.design.spec import parse_design
 from micropatterns.export.load import load_bake
+from micropatterns.viewer.page import texel_paths
 
 FLOOR_DB = 60.0
 W, H = 1024, 768
@@ -153,3 +157,37 @@ def test_colour_edits_are_drawn_live(live):
     chromium.ARTIFACTS.mkdir(exist_ok=True)
     (chromium.ARTIFACTS / "design_live.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
     print(report)
+
+
+def test_noise_edit_parts(live):
+    """A noise edit (the second noise's scale) goes through the server: its parts from the
+    release to the new pattern's first frame (the request, the server's bake and page JSON,
+    the files, their decoding, the programs, the upload, the frame) at 512² and 1024² go to
+    test-artifacts/design_noise.json, a report, not a timed assertion."""
+    page, cache = live
+    page.click("#d-new")
+    st = settle(page, page.evaluate("mpDesign.state.bakes") + 1)
+    page.evaluate("mpViewer.set({camera: 'oblique', split: false, modeL: 2})")
+    report = {"canvas": f"{W}x{H}", "renderer": page.evaluate("mpViewer.renderer")}
+    for size in (512, 1024):
+        if st["design"]["size"] != size:
+            page.select_option("#d-size", str(size))
+            st = settle(page, st["bakes"] + 1)
+        rows = []
+        for _ in range(3):
+            old = page.evaluate("mpViewer.state.pattern")
+            page.focus("#d-noise2-scale")
+            page.keyboard.press("ArrowRight")
+            st = settle(page, st["bakes"] + 1)
+            assert page.evaluate("mpViewer.state.pattern") != old, "the noise edit drew the old pattern"
+            parts = st["bakeStages"]
+            assert parts["drawn"] >= parts["request"] > 0 and parts["server_bake"] > 0, parts
+            # The last pattern's programs, and its colour table (the map did not change).
+            assert parts["compiled"] == 0, parts
+            pid = page.evaluate("mpViewer.state.pattern")
+            assert parts["bytes"] == sum(p.stat().st_size for p in texel_paths(cache, pid, table=False)), parts
+            rows.append({k: round(v, 1) for k, v in parts.items()})
+        report[f"{size}"] = {"median": {k: statistics.median(r[k] for r in rows) for k in rows[0]}, "edits": rows}
+    chromium.ARTIFACTS.mkdir(exist_ok=True)
+    (chromium.ARTIFACTS / "design_noise.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
+    print(json.dumps({k: v["median"] for k, v in report.items() if isinstance(v, dict)}))

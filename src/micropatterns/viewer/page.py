@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import json
+from http import HTTPStatus
+from pathlib import Path
+
 import numpy as np
 
 from ..core.colorfilter import SigmaAxis
@@ -11,14 +17,14 @@ from ..core.noise import seed_mix
 from ..core.settings import REALTIME, SETTINGS
 from ..core.temporal import ACCUMULATION_WINDOW
 from ..design import spec
-from ..gl.glsl import manifest_defines, shader_source
+from ..gl.glsl import SHADER_DIR, manifest_defines, shader_source
 from ..gl.renderer import REFERENCE_PASS
 from ..gl.shading import shading_defines
 from ..gl.uniforms import pattern_uniforms as gpu_pattern_uniforms, table_uniforms
 from ..presets import PRESETS
 from ..scene import CAMERAS, PerspectiveView
 from ..shading.lean import MODES, MODES as SHADING_MODES, Lighting
-from .cache import MAX_UPLOAD, UPLOAD_FIELDS, Cache
+from .cache import MAX_UPLOAD, UPLOAD_FIELDS, Cache, ViewerError
 
 #: The plane.frag modes the page compiles (unfiltered, naive, ours, reference, temporal).
 PAGE_MODES = USER_MODES
@@ -30,8 +36,12 @@ def plane_defines(manifest: dict, mode: int, correlated: bool = False) -> dict:
     """The defines of ``plane.frag`` for a bake and a mode, as :class:`gl.renderer.GPURenderer`
     builds them for a float moment pyramid (mixture on); ``correlated``: the full-covariance
     colour filter (two noises only), which reads the covariance pyramid."""
+    return _plane_defines(manifest_defines(manifest), mode, correlated)
+
+
+def _plane_defines(pattern: dict, mode: int, correlated: bool = False) -> dict:
     return {
-        **manifest_defines(manifest),
+        **pattern,
         "MP_MODE": int(mode),
         "MP_MIXTURE": 1,
         "MP_COVARIANCE": int(bool(correlated)),
@@ -65,15 +75,34 @@ def page_shaders(manifest: dict) -> dict:
     (plane.frag's ``ours`` with the correlated colour filter, :data:`CORRELATED_MODES`) and
     ``shading`` (shading.frag per mode of :data:`micropatterns.shading.lean.MODES`, the two
     noises as slopes). The page compiles each program when it is first drawn."""
+    return shader_set(manifest)[0]
 
-    base = plane_defines(manifest, 2)
-    two = int(manifest["channels"]) == 2
+
+def shader_set(manifest: dict) -> tuple[dict, str]:
+    """:func:`page_shaders` and a digest of them: a page that holds them sends it
+    (``X-Page-Shaders``) and its next pattern's JSON leaves them out when they are the same
+    (450 kB for two noises). They depend on the bake only through its pattern defines and
+    channels, so they are assembled once per kind of bake and version of the library (56 ms,
+    a tenth of a warm noise edit's re-bake; an edited shader file is a new version)."""
+    pattern = manifest_defines(manifest)
+    stamp = tuple((p.name, p.stat().st_mtime_ns) for p in sorted(SHADER_DIR.iterdir()))
+    return _shader_set(tuple(sorted(pattern.items())), int(manifest["channels"]) == 2, stamp)
+
+
+@functools.lru_cache(maxsize=16)
+def _shader_set(pattern: tuple, two: bool, stamp: tuple) -> tuple[dict, str]:
+    shaders = _assemble(dict(pattern), two)
+    return shaders, hashlib.sha256(json.dumps(shaders, sort_keys=True).encode()).hexdigest()[:32]
+
+
+def _assemble(pattern: dict, two: bool) -> dict:
+    base = _plane_defines(pattern, 2)
     return {
         "vertex": shader_source("quad.vert", "es300", base),
-        "plane": {str(int(m)): shader_source("plane.frag", "es300", plane_defines(manifest, m)) for m in PAGE_MODES},
-        "correlated": {str(int(m)): shader_source("plane.frag", "es300", plane_defines(manifest, m, correlated=True))
+        "plane": {str(int(m)): shader_source("plane.frag", "es300", _plane_defines(pattern, m)) for m in PAGE_MODES},
+        "correlated": {str(int(m)): shader_source("plane.frag", "es300", _plane_defines(pattern, m, correlated=True))
                        for m in (CORRELATED_MODES if two else ())},
-        "shading": {m: shader_source("shading.frag", "es300", shading_defines(manifest_defines(manifest), m))
+        "shading": {m: shader_source("shading.frag", "es300", shading_defines(pattern, m))
                     for m in (MODES if two else ())},
         "present": shader_source("view_present.frag", "es300"),
         "footprint": shader_source("view_footprint.frag", "es300"),
@@ -123,12 +152,45 @@ def config(initial: dict | None = None, lighting=None) -> dict:
     }
 
 
-def page_pattern(cache: Cache, entry: dict) -> dict:
-    """The JSON the page loads for a cached pattern: where its bake and pictures are, the
-    pattern uniforms and the assembled shaders."""
+def texel_names(manifest: dict) -> list[str]:
+    """The bake files the page uploads, in the order of their bundle (``GET /cache/ID/texels``):
+    the moment pyramid level by level, the covariance pyramid's (two noises: the correlated
+    colour filter and lean read it), the colour table."""
+    files = manifest["files"]
+    levels = range(int(manifest["levels"]))
+    names = [f"moments_l{lv}" for lv in levels]
+    if int(manifest["channels"]) == 2 and "covariance_l0" in files:
+        names += [f"covariance_l{lv}" for lv in levels]
+    return [*names, "colour_table"]
+
+
+def texel_paths(cache: Cache, pid: str, manifest: dict | None = None, *, table: bool = True) -> list[Path]:
+    """The paths of :func:`texel_names`'s files of a cached pattern, in that order; without
+    the colour table where ``table`` is false (the page holds it: a noise edit's table is
+    often the last one's, a quarter of a 512² pattern's bytes)."""
+    manifest = manifest or cache.manifest(pid)
+    root = cache.bake_dir(pid)
+    return [root / manifest["files"][name]["bin"] for name in texel_names(manifest)
+            if table or name != "colour_table"]
+
+
+def page_pattern(cache: Cache, entry: dict, shaders_held: str | None = None) -> dict:
+    """The JSON the page loads for a cached pattern: where its bake and pictures are, its
+    manifest, the sizes of its texel files (fetched as one bundle: 23 requests took 0.9-2 s
+    on a loaded 2-core machine), the pattern uniforms and the assembled shaders with their
+    digest (``shaders`` null where it is ``shaders_held``, the digest of those the page holds)."""
     pid = entry["id"]
     manifest = cache.manifest(pid)
     est = manifest.get("estimator", {})
+    shaders, digest = shader_set(manifest)
+    paths = texel_paths(cache, pid, manifest)
+    try:
+        sizes = [p.stat().st_size for p in paths]
+        entry_json = json.dumps(manifest["files"]["colour_table"], sort_keys=True).encode()
+        table = hashlib.sha256(entry_json + paths[-1].read_bytes()).hexdigest()[:32]
+    except OSError:
+        raise ViewerError("not found: the pattern is not in the cache any more; load it again",
+                          HTTPStatus.NOT_FOUND) from None
     return {
         "id": pid,
         "label": entry["label"],
@@ -136,10 +198,14 @@ def page_pattern(cache: Cache, entry: dict) -> dict:
         "side": int(manifest["example_side"]),
         "base": f"/cache/{pid}/bake/",
         "manifest": f"/cache/{pid}/bake/manifest.json",
+        "bake_manifest": manifest,
+        # ``url?table=0``: all but the colour table, for a page that holds the table of digest ``table``.
+        "texels": {"url": f"/cache/{pid}/texels", "names": texel_names(manifest), "bytes": sizes, "table": table},
         "inputs": [{"role": p["role"], "label": p["label"], "url": f"/cache/{pid}/inputs/{p['file']}"}
                    for p in entry["inputs"]],
         "uniforms": pattern_uniforms(manifest),
-        "shaders": page_shaders(manifest),
+        "shaders": None if digest == shaders_held else shaders,
+        "shaders_id": digest,
         "estimator": {"probes": int(est.get("probes", 0)), "max_aniso": int(est.get("max_aniso", 16))},
         **design_fields(entry),
     }

@@ -31,6 +31,8 @@ Routes (all JSON unless noted):
   file as ``micropatterns bake --design`` of the pattern's design).
 * ``GET /cache/ID/bake/FILE``, ``GET /cache/ID/inputs/FILE`` — a bake's files and the
   pictures of its inputs.
+* ``GET /cache/ID/texels[?table=0]`` — the bake files the page uploads one after the other
+  (:func:`micropatterns.viewer.page.texel_names`), without the colour table with ``table=0``.
 
 Safety (it is a local tool that any web page in another tab could call): it binds to
 127.0.0.1 only; a request whose ``Host`` is not ``127.0.0.1:PORT`` / ``localhost:PORT``, or
@@ -62,7 +64,7 @@ import time
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
-from urllib.parse import unquote, urlsplit
+from urllib.parse import parse_qs, unquote, urlsplit
 
 from ..design.spec import MAX_DESIGN_BYTES
 from ..errors import MicropatternsError
@@ -70,8 +72,8 @@ from ..export.web import BIN_JS, bin_js_path, gpu_build_paths
 from . import designs, gate
 from .cache import ENTRY_ID, MAX_UPLOAD, Cache, ViewerError
 from .multipart import Body, boundary_of, receive
-from .page import config, page_pattern
-from .send import MAX_DOWNLOADS, send_file
+from .page import config, page_pattern, texel_paths
+from .send import MAX_DOWNLOADS, send_file, send_files
 
 VIEWER_DIR = Path(__file__).with_name("static")
 HOST = "127.0.0.1"
@@ -93,15 +95,6 @@ _DIGITS = re.compile(r"^[0-9]{1,12}$")
 
 
 # ------------------------------------------------------------------------------ HTTP
-
-class _Conn:
-    """What a worker gets from the gate: the socket, the bytes read so far; and what it gives
-    back: whether the connection is kept alive, with the bytes read past its request."""
-
-    def __init__(self, sock, data: bytes):
-        self.sock, self.data = sock, data
-        self.keep, self.leftover = False, b""
-
 
 class _Handler(BaseHTTPRequestHandler):
     server_version = "micropatterns-view"
@@ -155,6 +148,7 @@ class _Handler(BaseHTTPRequestHandler):
             super().log_message(format, *args)
 
     answered = False     # whether the status line is out (a fault after it cannot be a 500)
+    timing = ""          # a Server-Timing value for the answer (a bake's parts; a handler a request)
 
     def start_answer(self, status: int, ctype: str, length: int, *, cache: bool = False,
                      attachment: str | None = None):
@@ -168,6 +162,8 @@ class _Handler(BaseHTTPRequestHandler):
         self.send_header("X-Content-Type-Options", "nosniff")
         self.send_header("Cross-Origin-Resource-Policy", "same-origin")
         self.send_header("Cache-Control", "max-age=3600" if cache else "no-store")
+        if self.timing:
+            self.send_header("Server-Timing", self.timing)
         if ctype.startswith("text/html"):
             self.send_header("Content-Security-Policy",
                              "default-src 'self'; img-src 'self' blob: data:; frame-ancestors 'none'")
@@ -260,6 +256,10 @@ class _Handler(BaseHTTPRequestHandler):
                     return send_file(self, path, "application/zip", attachment=name)
                 finally:
                     self.server._downloads.release()
+            if len(segs) == 3 and segs[0] == "cache" and segs[2] == "texels" and ENTRY_ID.match(segs[1]):
+                table = parse_qs(urlsplit(self.path).query).get("table") != ["0"]
+                return send_files(self, texel_paths(self.server.cache, segs[1], table=table),
+                                  "application/octet-stream", cache=True)
             if len(segs) == 4 and segs[0] == "cache":
                 path = self.server.cache.file(segs[1], segs[2], segs[3])
                 ctype = {".json": "application/json", ".png": "image/png", ".jpeg": "image/jpeg",
@@ -309,6 +309,7 @@ class _Handler(BaseHTTPRequestHandler):
             with contextlib.suppress(AttributeError, OSError):
                 os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 10)
             segs = self._path()
+            t0, c0 = time.perf_counter(), time.process_time()
             if segs == ["api", "preset"]:
                 body = self._body(4096)
                 try:
@@ -357,7 +358,12 @@ class _Handler(BaseHTTPRequestHandler):
                     self.server._uploads.release()
             else:
                 raise ViewerError("not found", HTTPStatus.NOT_FOUND)
-            self._json(200, page_pattern(self.server.cache, entry))
+            t1, c1 = time.perf_counter(), time.process_time()
+            info = page_pattern(self.server.cache, entry, self.headers.get("X-Page-Shaders"))
+            # The bake's wall and CPU time (the process's; the nice-10 worker waits for a core).
+            self.timing = (f"bake;dur={(t1 - t0) * 1e3:.1f}, cpu;dur={(c1 - c0) * 1e3:.1f}, "
+                           f"pattern;dur={(time.perf_counter() - t1) * 1e3:.1f}")
+            self._json(200, info)
         except ViewerError as e:
             self._error(e)
         except MicropatternsError as e:
@@ -411,7 +417,7 @@ class ViewerServer(ThreadingHTTPServer):
         threading.Thread(target=self._work, args=(sock, client_address, data), daemon=True).start()
 
     def _work(self, sock, client_address, data: bytes):
-        conn = _Conn(sock, data)
+        conn = gate.Conn(sock, data)
         try:
             self.finish_request(conn, client_address)
         except Exception:

@@ -9,10 +9,10 @@
 
 import { drawPaint, fillPaletteColours, importPalette, renderKeys, renderStops, setupMap } from "./design_map.js";
 import { noiseFields } from "./design_noise.js";
-import { canDrawLive, drawLive, liveTable, mapDiffers, prepareLive } from "./live_table.js";
+import { rebake } from "./design_bake.js";
+import { canDrawLive, drawLive, liveTable, prepareLive } from "./live_table.js";
 import { frame } from "./renderer.js";
-import { $, S, busy, el, error, fetchJSON, message } from "./state.js";
-import { loadPattern } from "./upload.js";
+import { $, S, el, message } from "./state.js";
 
 const clone = (x) => JSON.parse(JSON.stringify(x));
 const D = {
@@ -21,6 +21,7 @@ const D = {
   baking: false, queued: false, queuedLoud: false,
   lastBakeMs: null, lastServerMs: null, stagesSeen: [], bakes: 0, failures: 0,
   editAt: 0, lastLiveMs: null, liveStages: null, lives: 0,   // the last edit's time; the last live draw's cost from it
+  bakeStages: null,      // the last bake's parts, from the release to its first frame (ms)
   pattern: null,         // page_pattern JSON of the pattern on screen
   stop: 0,               // the selected gradient stop
 };
@@ -57,7 +58,7 @@ function commit(edit) {
   D.at = D.history.length - 1;
   D.design = d;
   render();
-  rebake(drawn());
+  rebake(D, drawn());
 }
 
 function step(by) {
@@ -67,7 +68,7 @@ function step(by) {
   D.at = at;
   D.design = JSON.parse(D.history[at]);
   render();
-  rebake(drawn());
+  rebake(D, drawn());
 }
 
 // A colour edit drawn now, in the page (live_table.js); false where the server must draw it.
@@ -86,64 +87,6 @@ function drawn() {
   D.liveStages = { panel: t0 - D.editAt, ...stages, frame: ms };
   D.lives++;
   return true;
-}
-
-// One bake at a time: edits made meanwhile are sent together once it is back (the last one).
-// A `quiet` bake (its edit is already drawn) shows no overlay.
-async function rebake(quiet = false) {
-  if (D.baking) { D.queuedLoud = D.queuedLoud || !quiet; D.queued = true; return; }
-  D.baking = true;
-  const body = JSON.stringify(D.design);
-  const t0 = performance.now();
-  error("");
-  // The server's stage and steps (GET /api/progress), polled while the bake runs; the
-  // seconds count on in between.
-  let stage = "";
-  let polling = false;
-  D.stagesSeen = [];
-  const poll = async () => {
-    if (polling) return;
-    polling = true;
-    try {
-      const p = await fetchJSON("/api/progress");
-      if (p.baking && !D.stagesSeen.includes(p.stage)) D.stagesSeen.push(p.stage);
-      stage = p.baking ? `: ${p.stage}${p.total ? ` (${p.done}/${p.total})` : ""}` : "";
-    } catch (e) {
-      stage = "";
-    } finally {
-      polling = false;
-    }
-  };
-  const show = () => { if (!quiet) busy(`baking the design${stage}… ${((performance.now() - t0) / 1000).toFixed(1)} s`); };
-  show();
-  let ticks = 0;
-  const timer = setInterval(() => { if (ticks++ % 2 === 0) poll(); show(); }, 100);
-  let failed = null;
-  try {
-    const info = await fetchJSON("/api/design", { method: "POST", headers: { "Content-Type": "application/json" }, body });
-    const t1 = performance.now();
-    await loadPattern(info);
-    // An older edit's bake: the controls' map, drawn live again, until its own bake comes.
-    if (canDrawLive(D.design) && mapDiffers(D.design)) drawLive(D.design.colormap);
-    D.lastServerMs = t1 - t0;
-    D.lastBakeMs = performance.now() - t0;
-    D.bakes++;
-  } catch (e) {
-    failed = String(e.message || e);
-    D.failures++;
-  } finally {
-    clearInterval(timer);
-    busy("");
-    D.baking = false;
-  }
-  if (failed) error(failed);
-  else message(`design baked and drawn in ${Math.round(D.lastBakeMs)} ms (bake ${Math.round(D.lastServerMs)} ms)`);
-  if (D.queued) {
-    const loud = D.queuedLoud;
-    D.queued = false;
-    D.queuedLoud = false;
-    rebake(!loud);
-  }
 }
 
 // ------------------------------------------------------------------ controls
@@ -218,7 +161,7 @@ function setupPanel() {
   const lim = S.config.design_limits;
   for (const s of lim.sizes) $("d-size").append(el("option", { value: s, textContent: `${s}²` }));
   for (const p of lim.profiles) $("d-profile").append(el("option", { value: p, textContent: p }));
-  $("d-new").addEventListener("click", () => { start(starter()); rebake(); });
+  $("d-new").addEventListener("click", () => { start(starter()); rebake(D); });
   $("d-undo").addEventListener("click", () => step(-1));
   $("d-redo").addEventListener("click", () => step(1));
   $("d-size").addEventListener("change", () => commit((d) => {
@@ -285,7 +228,8 @@ window.mpDesign = {
   get state() {
     return { design: D.design && clone(D.design), shown: shownDesign() && clone(shownDesign()), baking: D.baking,
              queued: D.queued, lastBakeMs: D.lastBakeMs, lastServerMs: D.lastServerMs, stagesSeen: D.stagesSeen.slice(), bakes: D.bakes,
-             failures: D.failures, history: D.history.length, at: D.at, lastLiveMs: D.lastLiveMs, liveStages: D.liveStages, lives: D.lives };
+             failures: D.failures, history: D.history.length, at: D.at, lastLiveMs: D.lastLiveMs, liveStages: D.liveStages, lives: D.lives,
+             bakeStages: D.bakeStages };
   },
   // The colour table drawn live, read back as base64 of RGBA float32 (null: the server's is drawn).
   liveTable() {

@@ -2,7 +2,8 @@
 // the view on screen and its settings; every module of the page reads and writes it (the page
 // shows one view). The other modules: gl.js (programs, uniforms, targets), upload.js (a bake's
 // textures), camera.js, interaction.js, renderer.js, loop.js, resolution.js, ui.js, files.js,
-// design.js, design_map.js, gallery.js; viewer.js starts them.
+// design.js, design_bake.js (a design baked by the server), design_map.js, gallery.js; viewer.js
+// starts them.
 
 /**
  * The element of the page with id `id`.
@@ -97,12 +98,20 @@ export function error(text) {
  * @param {RequestInit} [init]
  * @returns {Promise<any>}
  */
-export async function fetchJSON(url, init) {
+export async function fetchJSON(url, init) { return (await fetchAnswer(url, init)).body; }
+
+/**
+ * fetchJSON's body with the answer's headers (a bake's Server-Timing: its parts).
+ * @param {string} url
+ * @param {RequestInit} [init]
+ * @returns {Promise<{body: any, headers: Headers}>}
+ */
+export async function fetchAnswer(url, init) {
   const r = await fetch(url, init);
   let body = null;
   try { body = await r.json(); } catch (e) { body = null; }
   if (!r.ok) throw new Error((body && body.error) || `${url}: HTTP ${r.status}`);
-  return body;
+  return { body, headers: r.headers };
 }
 
 /**

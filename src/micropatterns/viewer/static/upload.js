@@ -1,11 +1,12 @@
-// micropatterns viewer: a pattern's bake onto the GPU. Its .bin files are decoded by the bake's
-// own decoder (micropatterns.export's bin_texels.js, served at /micropatterns-bin.js) and
-// uploaded level by level as stored; its programs are compiled from the server's sources.
+// micropatterns viewer: a pattern's bake onto the GPU. Its .bin files come in one answer
+// (GET /cache/ID/texels), are decoded by the bake's own decoder (micropatterns.export's
+// bin_texels.js, served at /micropatterns-bin.js) and uploaded level by level as stored; its
+// programs are compiled from the server's sources, once per text (gl.js's cachedProgram).
 
 import { texels } from "/micropatterns-bin.js";
-import { gl, program } from "./gl.js";
+import { cachedProgram, gl, keepPrograms, programsCompiled } from "./gl.js";
 import { isLiveTable } from "./live_table.js";
-import { S, fetchBin, fetchJSON } from "./state.js";
+import { S, fetchBin } from "./state.js";
 
 const shown = [];       // what to call after each pattern is loaded (onPattern)
 
@@ -62,51 +63,70 @@ function tableTexture(buf, dtype, nx, ny) {
 }
 
 /**
- * Load the pattern `info` (a page_pattern JSON of the server): its manifest, textures and
- * programs replace those on screen, then the onPattern functions run.
+ * Load the pattern `info` (a page_pattern JSON of the server): its textures and programs
+ * replace those on screen, then the onPattern functions run.
  * @param {object} info
  * @returns {Promise<void>}
  */
 export async function loadPattern(info) {
-  const manifest = await fetchJSON(info.manifest);
+  const t0 = performance.now();
+  const manifest = info.bake_manifest;
   const files = manifest.files;
   const nlev = manifest.levels;
-  // Two noises: the covariance pyramid too (the correlated colour filter and lean read it).
-  const hasCov = info.channels === 2 && !!files.covariance_l0;
-  const entries = [];
-  for (let l = 0; l < nlev; l++) entries.push(files[`moments_l${l}`]);
-  if (hasCov) for (let l = 0; l < nlev; l++) entries.push(files[`covariance_l${l}`]);
-  entries.push(files.colour_table);
-  const bufs = await Promise.all(entries.map(async (f) => texels(await fetchBin(info.base + f.bin), f)));
-  const table = bufs.pop();
+  // The texels the server lists (page.texel_names: moments, the covariance of two noises, the
+  // table), fetched in one request and cut at the sizes it gives; the table on screen is kept
+  // where it is the server's of the same digest (not one drawn live).
+  const was = S.gpu;
+  const keepTable = !!was && was.tableDigest === info.texels.table && !isLiveTable(was.table);
+  const names = keepTable ? info.texels.names.slice(0, -1) : info.texels.names;
+  const all = await fetchBin(keepTable ? `${info.texels.url}?table=0` : info.texels.url);
+  // Another pattern came meanwhile (its load deleted the table kept): fetch it all.
+  if (keepTable && S.gpu !== was) return loadPattern(info);
+  const tFiles = performance.now();
+  let at = 0;
+  const bufs = await Promise.all(names.map((name, i) => {
+    const part = all.slice(at, at + info.texels.bytes[i]);
+    at += info.texels.bytes[i];
+    return texels(part, files[name]);
+  }));
+  const tDecoded = performance.now();
+  const hasCov = names.includes("covariance_l0");
+  const table = keepTable ? null : bufs.pop();
   const covBufs = hasCov ? bufs.splice(nlev, nlev) : [];
+  // The programs, by their text: a noise edit's are the last pattern's (compiling them again
+  // on llvmpipe took 1.4-1.6 s).
   const sh = info.shaders;
+  const compiled = programsCompiled();
   const progs = {};
-  for (const m of Object.keys(sh.plane)) progs[m] = program(sh.vertex, sh.plane[m], `plane.frag (MP_MODE ${m})`);
-  const present = program(sh.vertex, sh.present, "view_present.frag");
-  const footprint = program(sh.vertex, sh.footprint, "view_footprint.frag");
+  for (const m of Object.keys(sh.plane)) progs[m] = cachedProgram(sh.vertex, sh.plane[m], `plane.frag (MP_MODE ${m})`);
+  const present = cachedProgram(sh.vertex, sh.present, "view_present.frag");
+  const footprint = cachedProgram(sh.vertex, sh.footprint, "view_footprint.frag");
+  const tCompiled = performance.now();
   const [ny, nx] = files.colour_table.shape;
   const next = {
     progs, present, footprint,
-    variants: {},       // correlated / shading programs, compiled when first drawn
     moments: mipTexture(bufs, files.moments_l0.dtype, manifest.example_side),
     covariance: hasCov ? mipTexture(covBufs, files.covariance_l0.dtype, manifest.example_side, 1) : null,
-    table: tableTexture(table, files.colour_table.dtype, nx, ny),
+    table: keepTable ? was.table : tableTexture(table, files.colour_table.dtype, nx, ny),
+    tableDigest: info.texels.table,
     vao: gl.createVertexArray(),
   };
+  const tUploaded = performance.now();
   const old = S.gpu;
   S.gpu = next;
   S.pattern = info;
   S.manifest = manifest;
   S.frameMs = [];
+  keepPrograms(sh.vertex, [...Object.values(sh.plane), ...Object.values(sh.correlated), ...Object.values(sh.shading),
+                           sh.present, sh.footprint]);
   if (old) {
-    for (const p of [...Object.values(old.progs), ...Object.values(old.variants), old.present, old.footprint]) {
-      gl.deleteProgram(p.p);
-    }
     gl.deleteTexture(old.moments);
     if (old.covariance) gl.deleteTexture(old.covariance);
-    if (!isLiveTable(old.table)) gl.deleteTexture(old.table);   // live_table.js's builder keeps its own
+    // live_table.js's builder keeps its own; a table kept is the new pattern's.
+    if (!isLiveTable(old.table) && old.table !== next.table) gl.deleteTexture(old.table);
     gl.deleteVertexArray(old.vao);
   }
   for (const fn of shown) fn(info);
+  S.loadStages = { bytes: all.byteLength, files: tFiles - t0, decode: tDecoded - tFiles, compile: tCompiled - tDecoded, compiled: programsCompiled() - compiled,
+                   upload: tUploaded - tCompiled, shown: performance.now() - tUploaded };
 }
