@@ -1,5 +1,5 @@
 // check_ktx2.mjs — read .ktx2 files with ktx-parse (an independent KTX 2.0 reader) and
-// print what tests/export/test_bake.py compares with the arrays: one JSON object, keyed by path.
+// print what tests/export/test_bake_ktx2_readers.py compares with the arrays: one JSON object, keyed by path.
 //
 //   node tests/js/check_ktx2.mjs FILE.ktx2 [FILE.ktx2 ...]
 //
