@@ -142,7 +142,7 @@ def add_pattern_arguments(parser, *, probes_default=AUTO_PROBES, colour_filter: 
     shown = probes_shown or ("the renderer's quality setting" if probes_default is None else probes_default)
     pa.add_argument("--probes", type=PROBES, default=probes_default, metavar="K",
                     help=ranged_help(f"estimator probes per footprint side, 0 = automatic, 1 = the paper's estimator "
-                                     f"(default {shown})", PROBES))
+                                     f"(2 on a sheared footprint: a curved mesh's silhouette) (default {shown})", PROBES))
     if colour_filter:
         pa.add_argument("--colour-filter", choices=FILTERS, default="diagonal",
                         help="colour filter S(mu, Sigma): diagonal uses the variances only, correlated the full "
