@@ -295,11 +295,17 @@ def guard_warnings(metrics: dict) -> list[str]:
     bad = [f"footprint {p['footprint']} ({p['pixels']} pixels: {p['ratio']:.2f}x ours, "
            f"standard error {p['ratio_se']:.2f})" for p in failing]
     # A larger region only helps where the miss is within chance: camo at f = 1 misses by 0.17
-    # on 1 048 576 pixels (standard error 0.004), a real difference that more pixels keep.
+    # on 1 048 576 pixels (standard error 0.004), a real difference that more pixels keep. At one
+    # texel per pixel a naive error measures how sharp the map is at its own texel scale, and the two
+    # patterns smooth their maps there by design: their layer 0 is the map blurred by one texel, ours
+    # the map folded onto 256 texels of Gaussian units (docs/authors-baseline.md, the guard).
     chance = all(abs(p["ratio"] - 1.0) <= 2.0 * p["ratio_se"] for p in failing)
+    one = any(p["footprint"] == 1 and abs(p["ratio"] - 1.0) > 2.0 * p["ratio_se"] for p in failing)
     why = ("with few pixels the two differ by chance: a larger --size gives more" if chance else
-           "more than 2 standard errors from 1: the two naive estimators differ there, a larger --size "
-           "would not change that")
+           "more than 2 standard errors from 1: the two patterns differ there, a larger --size "
+           "would not change that" + ("; at footprint 1 each scheme's map is smoothed at the texel scale "
+                                      "by its own design (their layer 0 blurred by one texel, ours folded "
+                                      "onto Gaussian units), see docs/authors-baseline.md" if one else ""))
     return [f"warning: authors guard: their naive RMSE is outside 1 +- {g['tolerance']:g} of ours at "
             f"{', '.join(bad)}; {why}"]
 
