@@ -30,7 +30,10 @@ one probe (:func:`equal_cost_setting`: 7 fetches on a square footprint, theirs 5
 The guard (:func:`guard`): their naive and ours measure the same thing (the colour of
 the mean) on the same inputs and footprints, so their sRGB errors should agree; a ratio
 outside ``1 ± GUARD_TOLERANCE`` at any footprint means the harnesses differ somewhere,
-or that the footprint has too few pixels for two independent tilings to agree.
+or that the footprint has too few pixels for two independent tilings to agree, or, at one
+texel per pixel, that the two patterns smooth their colour maps differently at the texel
+scale (their layer 0 is blurred by σ = 1 texel, ours folded onto Gaussian units: camo's 0.83
+at f = 1, ``docs/authors-baseline.md``).
 """
 
 from __future__ import annotations
