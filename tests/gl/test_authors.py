@@ -278,8 +278,8 @@ def test_the_guard_warning_says_chance_only_within_two_standard_errors():
     assert "by chance" in warn(0.80, 0.15) and "larger --size gives more" in warn(0.80, 0.15)
     assert "by chance" not in warn(0.83, 0.004) and "would not change" in warn(0.83, 0.004)
     # The footprint-1 note names the cause (docs/authors-baseline.md): only where f = 1 is a real miss.
-    assert "at footprint 1 each scheme's map is smoothed" in warn(0.83, 0.004)
-    assert "map is smoothed" not in warn(0.80, 0.15)
+    assert "at footprint 1 the naive errors also measure each scheme's own smoothing" in warn(0.83, 0.004)
+    assert "own smoothing" not in warn(0.80, 0.15)
 
 
 def test_missing_demo_folder_is_one_error_line(tmp_path, capsys):

@@ -306,9 +306,10 @@ def guard_warnings(metrics: dict) -> list[str]:
     one = any(p["footprint"] == 1 and abs(p["ratio"] - 1.0) > 2.0 * p["ratio_se"] for p in failing)
     why = ("with few pixels the two differ by chance: a larger --size gives more" if chance else
            "more than 2 standard errors from 1: the two patterns differ there, a larger --size "
-           "would not change that" + ("; at footprint 1 each scheme's map is smoothed at the texel scale "
-                                      "by its own design (their layer 0 blurred by one texel, ours folded "
-                                      "onto Gaussian units), see docs/authors-baseline.md" if one else ""))
+           "would not change that" + ("; at footprint 1 the naive errors also measure each scheme's own "
+                                      "smoothing of its map at the texel scale (their layer 0 blurred by one "
+                                      "texel, ours folded onto Gaussian units), see docs/authors-baseline.md"
+                                      if one else ""))
     return [f"warning: authors guard: their naive RMSE is outside 1 +- {g['tolerance']:g} of ours at "
             f"{', '.join(bad)}; {why}"]
 
