@@ -126,7 +126,9 @@ def test_colour_edits_are_drawn_live(live):
         assert db >= FLOOR_DB, f"{kind} edit: the live table is {db:.1f} dB from the server's"
         # The same view drawn again, nothing changed: what any frame of this pattern costs.
         plain = page.evaluate("mpViewer.bench(mpViewer.state.modeL, 1, 0)[0]")
-        rows[kind].append({"live_ms": round(got["lastLiveMs"], 1), "server_ms": round(st["lastBakeMs"]),
+        # Whether the edit is the first of its kind: the first key and the first stop edit are
+        # the first live tables their patterns' programs sample.
+        rows[kind].append({"first": not rows[kind], "live_ms": round(got["lastLiveMs"], 1), "server_ms": round(st["lastBakeMs"]),
                            **{f"{k}_ms": round(v, 1) for k, v in got["liveStages"].items()},
                            "plain_frame_ms": round(plain, 1)})
 
@@ -153,6 +155,7 @@ def test_colour_edits_are_drawn_live(live):
               "renderer": page.evaluate("mpViewer.renderer"),
               **{f"median_{c}_ms": {k: statistics.median(r[f"{c}_ms"] for r in v) for k, v in rows.items()}
                  for c in ("live", "panel", "texels", "table", "frame", "plain_frame")},
+              **{f"first_{c}_ms": {k: v[0][f"{c}_ms"] for k, v in rows.items()} for c in ("live", "frame")},
               "worst_table_db": round(worst, 1), "edits": rows}
     chromium.ARTIFACTS.mkdir(exist_ok=True)
     (chromium.ARTIFACTS / "design_live.json").write_text(json.dumps(report, indent=1), encoding="utf-8")

@@ -35,15 +35,40 @@ export function canDrawLive(design) {
   return rest(design) === rest(shown) && kind(design.colormap) === kind(shown.colormap);
 }
 
-// The builder of the pattern on screen: kept while its ladder and map resolution stay (the
-// server's bake of a colour edit has the same ones), so its weights are made once.
+// The format of the live table: the server's table's where it is a float one (px.read reads
+// it back; an sRGB8 table would not), so the first frame of an edit samples a texture of the
+// kind its programs were drawn with. llvmpipe compiles a shader variant per texture format: a
+// float32 table under programs drawn with the server's float16 one made the first edit of a
+// pattern compile plane.frag again in its frame (0.6 s of its 0.64-0.79 s).
+function liveFormat() {
+  const f = S.gpu.tableFormat;
+  return f === gl.RGBA16F || f === gl.RGBA32F ? f : undefined;
+}
+
+// The builder of the pattern on screen: kept while its ladder, map resolution and format stay
+// (the server's bake of a colour edit has the same ones), so its weights are made once.
 function builder() {
-  const key = canon([S.manifest.colour_table, S.manifest.colormap.resolution]);
+  const internal = liveFormat();
+  const key = canon([S.manifest.colour_table, S.manifest.colormap.resolution, internal ?? null]);
   if (live && live.key === key) return live.builder;
   if (live) live.builder.dispose();
   px = px || passes(gl);
-  live = { key, builder: colourTableBuilder(px, S.manifest.colour_table, S.manifest.colormap.resolution) };
+  live = { key, builder: colourTableBuilder(px, S.manifest.colour_table, S.manifest.colormap.resolution, { internal }),
+           drawn: false };
   return live.builder;
+}
+
+// The new builder's passes run once on a map of zeros, and one texel of its table is read back,
+// after the next frame (the pattern's first is not delayed): llvmpipe compiles each pass's
+// variant for its targets' formats at its first draw, and Mesa its read of a float16 table as
+// float32 at the first read, which the first colour edit paid in its table (0.3-0.5 s). Its
+// table is on no screen yet (a server's table is).
+function warm(b) {
+  requestAnimationFrame(() => setTimeout(() => {
+    if (!live || live.builder !== b || live.drawn) return;
+    const texels = S.manifest.colormap.resolution.slice(0, S.manifest.colour_table.ndim).reduce((a, n) => a * n, 1);
+    px.read(b.build(new Float32Array(texels * 3)), 0, 1, 1);
+  }, 0));
 }
 
 /**
@@ -78,6 +103,7 @@ export function drawLive(cm) {
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
   if (S.gpu.table !== table) gl.deleteTexture(S.gpu.table);   // the server's table of this pattern
   S.gpu.table = table;
+  live.drawn = true;
   // Wait for the passes: one texel of the table itself read back. A read of the canvas would
   // not wait for them (llvmpipe runs a pass when something reads its target), so their GPU
   // time fell in the frame's; the caller's timings then split table and frame honestly.
@@ -91,7 +117,7 @@ export function drawLive(cm) {
  * @returns {{ width: number, height: number, texels: Float32Array }|null}
  */
 export function liveTable() {
-  if (!live) return null;
+  if (!live || !live.drawn) return null;
   const { texture, width, height } = live.builder;
   return { width, height, texels: px.read(texture, 0, width, height) };
 }
@@ -100,5 +126,9 @@ export function liveTable() {
 export function prepareLive() {
   const id = S.pattern && S.pattern.id;
   if (!S.pattern || !S.pattern.design || S.manifest.colormap.folded) return;
-  setTimeout(() => { if (S.pattern && S.pattern.id === id) builder(); }, 0);
+  setTimeout(() => {
+    if (!S.pattern || S.pattern.id !== id) return;
+    const was = live && live.builder, b = builder();
+    if (b !== was) warm(b);
+  }, 0);
 }
