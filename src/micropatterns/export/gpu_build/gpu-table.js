@@ -223,14 +223,11 @@ function xWeights(axis, nIn) {
  * @param {object} px - passes(gl) (gpu-passes.js).
  * @param {object} table - the manifest's colour_table block (ndim, atlas_size, axes).
  * @param {number[]} resolution - the folded map's texels per axis, x first (manifest colormap.resolution).
- * @param {{ internal?: number }} [options] - internal: the table's format (a float one), where a
- *   page samples it in place of a texture of that format (a new format is a new shader variant
- *   on llvmpipe, compiled at the first draw: the viewer's first colour edit took 0.6 s more).
  * @returns {{ texture, width, height, build(texels), dispose() }} texels: Float32Array of the map's
- *   linear RGB, (ry, rx, 3) row-major (1D: (rx, 3)); texture: `internal`, else RGBA32F (RGBA16F
- *   without filterable float32); dispose() deletes the builder's textures, the table's included.
+ *   linear RGB, (ry, rx, 3) row-major (1D: (rx, 3)); texture: RGBA32F (RGBA16F without filterable
+ *   float32); dispose() deletes the builder's textures, the table's included.
  */
-export function colourTableBuilder(px, table, resolution, { internal } = {}) {
+export function colourTableBuilder(px, table, resolution) {
   const { gl } = px;
   const rx = resolution[0], ry = table.ndim === 2 ? resolution[1] : 1;
   const [width, height] = table.atlas_size;
@@ -246,7 +243,7 @@ export function colourTableBuilder(px, table, resolution, { internal } = {}) {
   const map = px.texture(gl.RGB32F, rx, ry);
   const along = y && px.texture(gl.RGBA32F, rx, height);
   const planes = [0, 1, 2].map(() => px.texture(gl.RGBA32F, gx.groups, height));
-  const texture = px.texture(internal ?? (px.linear32 ? gl.RGBA32F : gl.RGBA16F), width, height);
+  const texture = px.texture(px.linear32 ? gl.RGBA32F : gl.RGBA16F, width, height);
 
   function build(texels) {
     if (texels.length !== rx * ry * 3) throw new Error(`colour map has ${texels.length / 3} texels, not ${rx}x${ry}`);

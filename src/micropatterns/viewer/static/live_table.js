@@ -35,34 +35,23 @@ export function canDrawLive(design) {
   return rest(design) === rest(shown) && kind(design.colormap) === kind(shown.colormap);
 }
 
-// The format of the live table: the server's table's where it is a float one (px.read reads
-// it back; an sRGB8 table would not), so the first frame of an edit samples a texture of the
-// kind its programs were drawn with. llvmpipe compiles a shader variant per texture format: a
-// float32 table under programs drawn with the server's float16 one made the first edit of a
-// pattern compile plane.frag again in its frame (0.6 s of its 0.64-0.79 s).
-function liveFormat() {
-  const f = S.gpu.tableFormat;
-  return f === gl.RGBA16F || f === gl.RGBA32F ? f : undefined;
-}
-
-// The builder of the pattern on screen: kept while its ladder, map resolution and format stay
-// (the server's bake of a colour edit has the same ones), so its weights are made once.
+// The builder of the pattern on screen: kept while its ladder and map resolution stay (the
+// server's bake of a colour edit has the same ones), so its weights are made once.
 function builder() {
-  const internal = liveFormat();
-  const key = canon([S.manifest.colour_table, S.manifest.colormap.resolution, internal ?? null]);
+  const key = canon([S.manifest.colour_table, S.manifest.colormap.resolution]);
   if (live && live.key === key) return live.builder;
   if (live) live.builder.dispose();
   px = px || passes(gl);
-  live = { key, builder: colourTableBuilder(px, S.manifest.colour_table, S.manifest.colormap.resolution, { internal }),
+  live = { key, builder: colourTableBuilder(px, S.manifest.colour_table, S.manifest.colormap.resolution),
            drawn: false };
   return live.builder;
 }
 
 // The new builder's passes run once on a map of zeros, and one texel of its table is read back,
-// after the next frame (the pattern's first is not delayed): llvmpipe compiles each pass's
-// variant for its targets' formats at its first draw, and Mesa its read of a float16 table as
-// float32 at the first read, which the first colour edit paid in its table (0.3-0.5 s). Its
-// table is on no screen yet (a server's table is).
+// after the next frame (the pattern's first is not delayed): the first run of the table's
+// programs in a page cost the first colour edit up to 0.6 s (in its table or its frame, where
+// the GPU process caught up), not the texture's format (a new float16 or float32 table, drawn
+// into or not, costs a frame nothing). Its table is on no screen yet (a server's table is).
 function warm(b) {
   requestAnimationFrame(() => setTimeout(() => {
     if (!live || live.builder !== b || live.drawn) return;

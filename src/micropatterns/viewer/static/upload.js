@@ -109,9 +109,6 @@ export async function loadPattern(info) {
     covariance: hasCov ? mipTexture(covBufs, files.covariance_l0.dtype, manifest.example_side, 1) : null,
     table: keepTable ? was.table : tableTexture(table, files.colour_table.dtype, nx, ny),
     tableDigest: info.texels.table,
-    // live_table.js builds its tables in this format: the programs then sample a table of the
-    // kind they were first drawn with (another format is another variant for llvmpipe to compile).
-    tableFormat: texelData(null, files.colour_table.dtype, 4).internal,
     vao: gl.createVertexArray(),
   };
   const tUploaded = performance.now();
