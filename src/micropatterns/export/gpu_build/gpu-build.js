@@ -36,7 +36,11 @@ export function gpuBuild(gl, manifest, { examples, colormap }) {
   const noise = manifest.noise;
   const pyr = buildPyramids(px, examples, { side: manifest.example_side, form: noise.moment_form, sharpen: noise.sharpened });
   const builder = colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution);
-  const table = builder.build(colormap);
+  return withSamplers(gl, pyr, builder.build(colormap), builder, px);
+}
+
+// The built textures with the manifest's samplers, and the table's rebuild.
+function withSamplers(gl, pyr, table, builder, px) {
   sampler(gl, pyr.moments, gl.LINEAR_MIPMAP_LINEAR, gl.REPEAT);
   if (pyr.covariance) sampler(gl, pyr.covariance, gl.LINEAR_MIPMAP_LINEAR, gl.REPEAT);
   sampler(gl, table, gl.LINEAR, gl.CLAMP_TO_EDGE);
@@ -89,14 +93,27 @@ export function decodeExample(residual, entry) {
 export async function loadGpuBuild(gl, manifest, get) {
   const block = manifest.gpu_build;
   if (!block) throw new Error('this bake holds its textures: load its files, not a GPU build');
-  // The pyramid's and the table's programs compile in the GPU process while this thread
-  // fetches and decodes.
-  passes(gl).prepare([...PYRAMID_PASSES, ...TABLE_PASSES]);
+  const px = passes(gl), all = [...TABLE_PASSES, ...PYRAMID_PASSES];
+  // The programs compile in the GPU process while this thread fetches and decodes.
+  px.prepare(all);
+  // Every file is asked for at once; the map (small) comes in first. The table depends only
+  // on it and the pyramids only on the examples, so the table's passes are issued as soon as
+  // the map is in and the GPU process draws them while this thread inflates and decodes the
+  // examples (on llvmpipe the table is most of the build; drawn after the examples, nothing
+  // overlapped it).
   const decode = async (entry) => texels(await get(entry.bin), entry);
-  const [colormap, ...examples] = await Promise.all([decode(block.colormap), ...block.examples.map(decode)]);
-  return gpuBuild(gl, manifest, {
-    examples: examples.map((r, a) => decodeExample(r, block.examples[a])), colormap: halfToFloat(colormap),
-  });
+  const colormap = decode(block.colormap);
+  const examples = block.examples.map(async (entry) => decodeExample(await decode(entry), entry));
+  // The table's weights (JavaScript) are made while the files download; the programs' status
+  // is asked once, now, so that no later call waits on the GPU process's queue (the table's passes).
+  const builder = colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution);
+  all.forEach(px.program);
+  const table = builder.build(halfToFloat(await colormap));
+  gl.flush();
+  const noise = manifest.noise;
+  const pyr = buildPyramids(px, await Promise.all(examples),
+    { side: manifest.example_side, form: noise.moment_form, sharpen: noise.sharpened });
+  return withSamplers(gl, pyr, table, builder, px);
 }
 
 /**
