@@ -33,11 +33,16 @@ function sampler(gl, t, min, wrap) {
  */
 export function gpuBuild(gl, manifest, { examples, colormap }) {
   const px = passes(gl);
-  const noise = manifest.noise;
-  const pyr = buildPyramids(px, examples, { side: manifest.example_side, form: noise.moment_form, sharpen: noise.sharpened });
-  const builder = colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution);
+  const pyr = pyramidsOf(px, manifest, examples);
+  const builder = tableBuilderOf(px, manifest);
   return withSamplers(gl, pyr, builder.build(colormap), builder, px);
 }
+
+// The manifest's pyramids of the examples, and its colour table's builder (gpuBuild and
+// loadGpuBuild read the manifest alike).
+const pyramidsOf = (px, manifest, examples) => buildPyramids(px, examples,
+  { side: manifest.example_side, form: manifest.noise.moment_form, sharpen: manifest.noise.sharpened });
+const tableBuilderOf = (px, manifest) => colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution);
 
 // The built textures with the manifest's samplers, and the table's rebuild.
 function withSamplers(gl, pyr, table, builder, px) {
@@ -106,13 +111,11 @@ export async function loadGpuBuild(gl, manifest, get) {
   const examples = block.examples.map(async (entry) => decodeExample(await decode(entry), entry));
   // The table's weights (JavaScript) are made while the files download; the programs' status
   // is asked once, now, so that no later call waits on the GPU process's queue (the table's passes).
-  const builder = colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution);
-  all.forEach(px.program);
+  const builder = tableBuilderOf(px, manifest);
+  all.forEach((source) => px.program(source));
   const table = builder.build(halfToFloat(await colormap));
   gl.flush();
-  const noise = manifest.noise;
-  const pyr = buildPyramids(px, await Promise.all(examples),
-    { side: manifest.example_side, form: noise.moment_form, sharpen: noise.sharpened });
+  const pyr = pyramidsOf(px, manifest, await Promise.all(examples));
   return withSamplers(gl, pyr, table, builder, px);
 }
 
