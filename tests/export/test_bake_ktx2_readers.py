@@ -17,6 +17,7 @@ import subprocess
 import numpy as np
 import pytest
 from npm import JS_DIR, npm_package
+from test_bake import camo, green  # noqa: F401 (fixtures)
 
 from micropatterns.errors import MicropatternsError
 from micropatterns.export import bake
@@ -24,17 +25,6 @@ from micropatterns.export.bake import write_bake
 from micropatterns.export.encodings import FULL
 from micropatterns.export.ktx2 import VK_FORMATS, encode_ktx2
 from micropatterns.export.load import load_bake
-from micropatterns.presets import load_preset
-
-
-@pytest.fixture(scope="module")
-def camo():
-    return load_preset("camo", 64)
-
-
-@pytest.fixture(scope="module")
-def green():
-    return load_preset("green", 64)
 
 
 @pytest.fixture(scope="session")
