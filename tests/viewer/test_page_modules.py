@@ -98,7 +98,10 @@ def test_served_as_javascript(server):
         c.request("GET", f"/{name}")
         r = c.getresponse()
         body = r.read()
-        assert r.status == 200 and re.match(r"(text|application)/javascript", r.getheader("Content-Type")), name
+        # The GPU build's shaders are text that gpu-sources.js fetches, not modules.
+        js = not name.endswith((".frag", ".vert", ".glsl"))
+        assert r.status == 200, name
+        assert not js or re.match(r"(text|application)/javascript", r.getheader("Content-Type")), name
         if name in gpu_build_paths():
             assert body == gpu_build_paths()[name].read_bytes()
         elif name != viewer_server.BIN_JS:

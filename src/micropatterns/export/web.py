@@ -13,7 +13,10 @@
   decoder for every browser reader.
 * ``gpu-build.js`` and the ``gpu-*.js`` modules it imports (package data ``gpu_build/``,
   :func:`gpu_build_files`) — the GPU build of a pattern's textures in WebGL2 from its
-  examples and folded colour map, for the same three readers.
+  examples and folded colour map, for the same three readers — and the GLSL ES files of its
+  passes (``gpu-*.frag``, ``gpu-*.vert``, ``gpu-*.glsl``), which ``gpu-sources.js`` reads
+  beside it and from which a bake with the wgsl target derives their WGSL
+  (:mod:`micropatterns.export.gpu_wgsl`).
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ __all__ = ["BIN_JS", "GPU_BUILD_JS", "bin_js_path", "bin_js", "example_page", "g
 BIN_JS = "micropatterns-bin.js"
 #: The GPU build's entry module (it imports the other ``gpu-*.js`` files beside it).
 GPU_BUILD_JS = "gpu-build.js"
+#: The kinds of file of the GPU build: its ES modules and its passes' GLSL ES.
+GPU_BUILD_SUFFIXES = (".js", ".frag", ".vert", ".glsl")
 
 
 def bin_js_path() -> Path:
@@ -51,10 +56,11 @@ def webgpu_page() -> bytes:
 
 
 def gpu_build_paths() -> dict[str, Path]:
-    """The GPU build's ES modules (package data ``gpu_build/``), file name -> path, sorted:
-    :data:`GPU_BUILD_JS` and the modules it imports, to be served from one folder."""
+    """The GPU build's files (package data ``gpu_build/``), file name -> path, sorted:
+    :data:`GPU_BUILD_JS`, the modules it imports and the GLSL ES files of their passes, to be
+    served from one folder (``gpu-sources.js`` fetches the shaders beside itself)."""
     folder = Path(__file__).with_name("gpu_build")
-    return {p.name: p for p in sorted(folder.glob("gpu-*.js"))}
+    return {p.name: p for p in sorted(folder.glob("gpu-*")) if p.suffix in GPU_BUILD_SUFFIXES}
 
 
 def gpu_build_files() -> dict[str, bytes]:

@@ -1,23 +1,12 @@
 // gpu-passes.js — the WebGL2 plumbing of the GPU build (gpu-build.js): float textures, one
-// full-screen pass into a texture level, and reading a level back. No dependency.
+// full-screen pass into a texture level, and reading a level back. The shaders are
+// gpu-sources.js's.
 //
 // Why float render targets: the build writes the bake's float textures (moments, covariance,
 // colour table) as Python computes them, so every pass renders into RGBA32F / R32F, which
 // WebGL2 allows only with EXT_color_buffer_float.
 
-// One triangle over the viewport from gl_VertexID alone: no buffer, no attribute.
-const VERTEX = `#version 300 es
-void main() {
-  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
-  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
-}`;
-
-/** The fragment shader head every pass shares: full precision, integer texel fetches. */
-export const HEAD = `#version 300 es
-precision highp float;
-precision highp int;
-precision highp sampler2D;
-`;
+import { VERTEX } from './gpu-sources.js';
 
 const contexts = new WeakMap();
 
@@ -88,12 +77,16 @@ function newPasses(gl) {
     gl.texStorage2D(gl.TEXTURE_2D, levels, internal, w, h);
     for (const [k, v] of [[gl.TEXTURE_MIN_FILTER, gl.NEAREST], [gl.TEXTURE_MAG_FILTER, gl.NEAREST],
       [gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE], [gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE]]) gl.texParameteri(gl.TEXTURE_2D, k, v);
-    if (data) {
-      const format = { [gl.RGBA32F]: gl.RGBA, [gl.RG32F]: gl.RG, [gl.R32F]: gl.RED }[internal];
-      gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
-      gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, w, h, format, gl.FLOAT, data);
-    }
+    if (data) upload(t, internal, w, h, data);
     return t;
+  }
+
+  /** Fill level 0 (w x h) of float texture `t` of format `internal` with `data`. */
+  function upload(t, internal, w, h, data) {
+    const format = { [gl.RGBA32F]: gl.RGBA, [gl.RGB32F]: gl.RGB, [gl.RG32F]: gl.RG, [gl.R32F]: gl.RED }[internal];
+    gl.bindTexture(gl.TEXTURE_2D, t);
+    gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+    gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, w, h, format, gl.FLOAT, data);
   }
 
   /**
@@ -138,5 +131,6 @@ function newPasses(gl) {
     return out;
   }
 
-  return { gl, linear32, program, prepare, texture, draw, read };
+  // formats: the builders' texture formats by WebGL2's names (the context holds them).
+  return { gl, formats: gl, linear32, program, prepare, texture, upload, remove: (t) => gl.deleteTexture(t), draw, read };
 }
