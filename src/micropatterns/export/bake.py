@@ -77,6 +77,7 @@ from .containers import CONTAINERS, encode_containers, mantissa_bits, texel_of
 from .engine_files import importer_files, shaders_block
 from .godot import godot_loader
 from .gpu_inputs import BUILT, add_gpu_inputs, gpu_build_pattern, input_entries
+from .gpu_wgsl import WGSL_FILE, wgsl_file
 from .include import DEFAULT_TARGETS
 from .mtlx import fallback_images
 from .osl import blender_addon, osl_textures
@@ -313,6 +314,8 @@ def _bake(pattern, settings: BakeSettings, bar=None, targets=DEFAULT_TARGETS):
     manifest["files"] = files
     if settings.gpu_build:
         add_gpu_inputs(pattern, codes, manifest, encoded)
+        if "wgsl" in manifest["shaders"]["targets"]:   # the WebGPU build's passes (gpu_wgsl.py)
+            manifest["gpu_build"]["wgsl"] = WGSL_FILE
     return manifest, blobs, encoded
 
 
@@ -476,6 +479,8 @@ def _plan(manifest: dict, targets, containers: dict, encoded: dict, blobs: dict)
     if "gpu_build" in manifest:   # the GPU build's modules, and the decoder of their inputs
         plan.update(gpu_build_files())
         plan[BIN_JS] = bin_js()
+        if "wgsl" in manifest["gpu_build"]:
+            plan[WGSL_FILE] = wgsl_file()
     if "example" in shaders:
         plan[shaders["example"]] = example_page()
         plan.update(three_files(FORMAT, VERSION, MANIFEST))

@@ -257,11 +257,11 @@ def vulkan_glsl(manifest: dict, *, named_constants: bool = False) -> str:
     return "\n".join(lines) + "\n" + _MAIN.replace("@SLOPES@", calls)
 
 
-def _preprocessed(tmp: Path, source: str) -> Path:
-    src = tmp / "library.frag"
+def _preprocessed(tmp: Path, source: str, stage: str = "frag") -> Path:
+    src = tmp / f"library.{stage}"
     src.write_text(source, encoding="ascii")
-    out = tmp / "pre.frag"
-    out.write_text(_run(["glslangValidator", "-E", "-S", "frag", str(src)], "preprocessing the library"),
+    out = tmp / f"pre.{stage}"
+    out.write_text(_run(["glslangValidator", "-E", "-S", stage, str(src)], "preprocessing the library"),
                    encoding="ascii")
     return out
 
