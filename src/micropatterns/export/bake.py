@@ -77,7 +77,7 @@ from .containers import CONTAINERS, encode_containers, mantissa_bits, texel_of
 from .engine_files import importer_files, shaders_block
 from .godot import godot_loader
 from .gpu_inputs import BUILT, add_gpu_inputs, gpu_build_pattern, input_entries
-from .gpu_wgsl import WGSL_FILE, wgsl_file
+from .gpu_wgsl import WEBGPU_MODULE, WGSL_FILE, wgsl_file
 from .include import DEFAULT_TARGETS
 from .mtlx import fallback_images
 from .osl import blender_addon, osl_textures
@@ -315,7 +315,7 @@ def _bake(pattern, settings: BakeSettings, bar=None, targets=DEFAULT_TARGETS):
     if settings.gpu_build:
         add_gpu_inputs(pattern, codes, manifest, encoded)
         if "wgsl" in manifest["shaders"]["targets"]:   # the WebGPU build's passes (gpu_wgsl.py)
-            manifest["gpu_build"]["wgsl"] = WGSL_FILE
+            manifest["gpu_build"].update(wgsl=WGSL_FILE, webgpu_module=WEBGPU_MODULE)
     return manifest, blobs, encoded
 
 

@@ -32,7 +32,7 @@ from ..errors import MicropatternsError
 from .target_text import items, join_items
 from .targets import _preprocessed, _run, tool_versions
 
-__all__ = ["PASSES", "WGSL_FILE", "pass_source", "vulkan_pass", "wgsl_passes", "wgsl_file"]
+__all__ = ["PASSES", "WEBGPU_MODULE", "WGSL_FILE", "pass_source", "vulkan_pass", "wgsl_passes", "wgsl_file"]
 
 #: The passes, by the name of their file ``gpu-<name>.frag`` (gpu-sources.js's PASSES).
 PASSES = ("first", "half-ex", "half", "store", "blur-y", "blur-x", "unpack")
@@ -40,6 +40,8 @@ PASSES = ("first", "half-ex", "half", "store", "blur-y", "blur-x", "unpack")
 VERTEX = "fullscreen"
 #: The bake's file of the passes' WGSL (beside ``manifest.json``).
 WGSL_FILE = "gpu-build-wgsl.json"
+#: The WebGPU build's entry module (package data ``gpu_build/``, beside ``gpu-build.js``).
+WEBGPU_MODULE = "gpu-build-webgpu.js"
 
 _FOLDER = Path(__file__).with_name("gpu_build")
 _INCLUDE = re.compile(r'^#include "([\w.-]+)"$', re.M)

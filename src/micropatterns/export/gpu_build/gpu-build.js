@@ -38,11 +38,11 @@ export function gpuBuild(gl, manifest, { examples, colormap }) {
   return withSamplers(gl, pyr, builder.build(colormap), builder, px);
 }
 
-// The manifest's pyramids of the examples, and its colour table's builder (gpuBuild and
-// loadGpuBuild read the manifest alike).
-const pyramidsOf = (px, manifest, examples) => buildPyramids(px, examples,
+/** The manifest's pyramids of the examples (gpuBuild, loadGpuBuild and the WebGPU build read the manifest alike). */
+export const pyramidsOf = (px, manifest, examples) => buildPyramids(px, examples,
   { side: manifest.example_side, form: manifest.noise.moment_form, sharpen: manifest.noise.sharpened });
-const tableBuilderOf = (px, manifest) => colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution);
+/** The manifest's colour table builder. */
+export const tableBuilderOf = (px, manifest) => colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution);
 
 // The built textures with the manifest's samplers, and the table's rebuild.
 function withSamplers(gl, pyr, table, builder, px) {
@@ -96,27 +96,35 @@ export function decodeExample(residual, entry) {
  * @param {function(string): Promise<ArrayBuffer>} get - a file of the bake by its path beside the manifest.
  */
 export async function loadGpuBuild(gl, manifest, get) {
-  const block = manifest.gpu_build;
-  if (!block) throw new Error('this bake holds its textures: load its files, not a GPU build');
   const px = passes(gl), all = [...TABLE_PASSES, ...PYRAMID_PASSES];
   // The programs compile in the GPU process while this thread fetches and decodes.
   px.prepare(all);
-  // Every file is asked for at once; the map (small) comes in first. The table depends only
-  // on it and the pyramids only on the examples, so the table's passes are issued as soon as
-  // the map is in and the GPU process draws them while this thread inflates and decodes the
-  // examples (on llvmpipe the table is most of the build; drawn after the examples, nothing
-  // overlapped it).
-  const decode = async (entry) => texels(await get(entry.bin), entry);
-  const colormap = decode(block.colormap);
-  const examples = block.examples.map(async (entry) => decodeExample(await decode(entry), entry));
+  const { colormap, examples } = gpuInputs(manifest, get);
   // The table's weights (JavaScript) are made while the files download; the programs' status
   // is asked once, now, so that no later call waits on the GPU process's queue (the table's passes).
   const builder = tableBuilderOf(px, manifest);
   all.forEach((source) => px.program(source));
-  const table = builder.build(halfToFloat(await colormap));
+  const table = builder.build(await colormap);
   gl.flush();
-  const pyr = pyramidsOf(px, manifest, await Promise.all(examples));
+  const pyr = pyramidsOf(px, manifest, await examples);
   return withSamplers(gl, pyr, table, builder, px);
+}
+
+/**
+ * A GPU-build bake's inputs (manifest.gpu_build), every file asked for at once: the map (small)
+ * comes in first. The table depends only on it and the pyramids only on the examples, so a
+ * build issues the table's passes as soon as the map is in and the GPU draws them while this
+ * thread inflates and decodes the examples (on llvmpipe the table is most of the build; drawn
+ * after the examples, nothing overlapped it).
+ * @returns {{ colormap: Promise<Float32Array>, examples: Promise<Float32Array[]> }} as gpuBuild takes them.
+ */
+export function gpuInputs(manifest, get) {
+  const block = manifest.gpu_build;
+  if (!block) throw new Error('this bake holds its textures: load its files, not a GPU build');
+  const decode = async (entry) => texels(await get(entry.bin), entry);
+  const colormap = decode(block.colormap).then(halfToFloat);
+  const examples = Promise.all(block.examples.map(async (entry) => decodeExample(await decode(entry), entry)));
+  return { colormap, examples };
 }
 
 /**
