@@ -30,7 +30,7 @@ from pathlib import Path
 
 from ..errors import MicropatternsError
 from .target_text import items, join_items
-from .targets import _preprocessed, _run, tool_versions
+from .targets import preprocessed, run_tool, tool_versions
 
 __all__ = ["PASSES", "WEBGPU_MODULE", "WGSL_FILE", "pass_source", "vulkan_pass", "wgsl_passes", "wgsl_file"]
 
@@ -94,9 +94,9 @@ def vulkan_pass(source: str) -> tuple[str, list[str], list[str]]:
 
 def _translate(tmp: Path, source: str, stage: str) -> str:
     glsl, textures, _ = vulkan_pass(source)
-    pre = _preprocessed(tmp, glsl, stage)
+    pre = preprocessed(tmp, glsl, stage)
     out = tmp / "out.wgsl"
-    _run(["naga", "--input-kind", "glsl", "--shader-stage", stage, str(pre), str(out)],
+    run_tool(["naga", "--input-kind", "glsl", "--shader-stage", stage, str(pre), str(out)],
          "translating a GPU build pass to WGSL")
     kept = [it for it in items(out.read_text(encoding="utf-8")) if it.name != _SAMPLER]
     text = join_items(kept)

@@ -43,8 +43,8 @@ from .mtlx import MTLX_DOCUMENT, mtlx_files
 from .osl import osl_body, osl_shader
 from .target_text import Item, header_lines, items, join_items, split_params
 
-__all__ = ["TOOLS", "NAGA_VERSION", "check_targets", "missing_tools", "parse_targets", "target_source",
-           "target_files", "tool_versions", "vulkan_glsl"]
+__all__ = ["TOOLS", "NAGA_VERSION", "check_targets", "missing_tools", "parse_targets", "preprocessed", "run_tool",
+           "target_source", "target_files", "tool_versions", "vulkan_glsl"]
 
 #: The naga release whose names the WGSL renaming expects (it renames overloads ``name_1``).
 NAGA_VERSION = "30.0.1"
@@ -177,7 +177,9 @@ def check_targets(targets) -> tuple[str, ...]:
     return targets
 
 
-def _run(args: list[str], what: str) -> str:
+def run_tool(args: list[str], what: str) -> str:
+    """The stdout of an external tool (:data:`TOOLS`); one line naming the tool, ``what`` it was
+    doing and its first message when it is missing, runs over 300 s or fails."""
     try:
         r = subprocess.run(args, capture_output=True, text=True, timeout=300)
     except FileNotFoundError:
@@ -203,10 +205,10 @@ def tool_versions(target: str) -> dict:
     out = {}
     for tool in _NEEDS.get(target, ()):
         if tool == "glslangValidator":
-            text = _run([tool, "--version"], "to report its version")
+            text = run_tool([tool, "--version"], "to report its version")
             out[tool] = re.search(r"Glslang Version:\s*(\S+)", text).group(1)
         elif tool == "naga":
-            out[tool] = _run([tool, "--version"], "to report its version").strip().split()[-1]
+            out[tool] = run_tool([tool, "--version"], "to report its version").strip().split()[-1]
             if out[tool] != NAGA_VERSION:
                 raise MicropatternsError(f"the wgsl target needs naga {NAGA_VERSION}, found {out[tool]}: "
                                          f"{TOOLS['naga']}")
@@ -257,11 +259,12 @@ def vulkan_glsl(manifest: dict, *, named_constants: bool = False) -> str:
     return "\n".join(lines) + "\n" + _MAIN.replace("@SLOPES@", calls)
 
 
-def _preprocessed(tmp: Path, source: str, stage: str = "frag") -> Path:
+def preprocessed(tmp: Path, source: str, stage: str = "frag") -> Path:
+    """``source`` (a ``stage`` shader) through ``glslangValidator -E``, as a file in ``tmp``."""
     src = tmp / f"library.{stage}"
     src.write_text(source, encoding="ascii")
     out = tmp / f"pre.{stage}"
-    out.write_text(_run(["glslangValidator", "-E", "-S", stage, str(src)], "preprocessing the library"),
+    out.write_text(run_tool(["glslangValidator", "-E", "-S", stage, str(src)], "preprocessing the library"),
                    encoding="ascii")
     return out
 
@@ -303,9 +306,9 @@ def _check_signatures(text: str, target: str, slopes: bool = False) -> None:
 
 
 def _wgsl_body(tmp: Path, manifest: dict) -> str:
-    pre = _preprocessed(tmp, vulkan_glsl(manifest))
+    pre = preprocessed(tmp, vulkan_glsl(manifest))
     out = tmp / "out.wgsl"
-    _run(["naga", "--input-kind", "glsl", "--shader-stage", "frag", str(pre), str(out)], "translating to WGSL")
+    run_tool(["naga", "--input-kind", "glsl", "--shader-stage", "frag", str(pre), str(out)], "translating to WGSL")
     kept = []
     for item in items(out.read_text(encoding="utf-8")):
         # The throwaway main, its output struct and its private stage globals.
@@ -321,11 +324,11 @@ def _wgsl_body(tmp: Path, manifest: dict) -> str:
 # ------------------------------------------------------------------------------ HLSL
 
 def _hlsl_body(tmp: Path, manifest: dict) -> str:
-    pre = _preprocessed(tmp, vulkan_glsl(manifest, named_constants=True))
+    pre = preprocessed(tmp, vulkan_glsl(manifest, named_constants=True))
     spv = tmp / "library.spv"
-    _run(["glslangValidator", "-V", "--target-env", "vulkan1.0", "-S", "frag", str(pre), "-o", str(spv)],
+    run_tool(["glslangValidator", "-V", "--target-env", "vulkan1.0", "-S", "frag", str(pre), "-o", str(spv)],
          "compiling the library to SPIR-V")
-    text = _run(["spirv-cross", str(spv), "--hlsl", "--shader-model", "50"], "translating to HLSL")
+    text = run_tool(["spirv-cross", str(spv), "--hlsl", "--shader-model", "50"], "translating to HLSL")
     parts = items(text)
     byname = {it.name: it for it in parts}
     # glslang stores the globals' initial values at the top of main: read them back.
@@ -433,6 +436,6 @@ def _mtlx_files(manifest: dict) -> dict:
     tool_versions("mtlx")
     source = "#version 330 core\n" + include_source(manifest, "glsl").encode("ascii", "replace").decode("ascii")
     with tempfile.TemporaryDirectory(prefix="micropatterns-target-") as tmp:
-        pre = _preprocessed(Path(tmp), source).read_text(encoding="ascii")
+        pre = preprocessed(Path(tmp), source).read_text(encoding="ascii")
     osl = osl_body(manifest)[0] if "osl" in manifest.get("shaders", {}).get("targets", ()) else None
     return mtlx_files(manifest, pre, osl)
