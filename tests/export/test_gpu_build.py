@@ -86,6 +86,32 @@ def _bin(bake: Path, entry: dict) -> np.ndarray:
     return np.fromfile(bake / entry["bin"], np.float32).reshape(entry["shape"])
 
 
+def assert_matches_the_bake(res: dict, bake: Path, name: str, worst: dict) -> None:
+    """A page's built textures (``res``: base64 float32 RGBA levels, as the pages here read
+    them back) against the reference bake's ``.bin`` files, each level >= FLOOR_DB; ``worst``
+    gets the lowest dB per (preset, texture)."""
+    manifest = json.loads((bake / "manifest.json").read_text())
+    files = manifest["files"]
+    # The page's examples are float32: ē to their rounding, against the noise's spread.
+    np.testing.assert_allclose(res["mean"], manifest["noise"]["mean"], rtol=0,
+                               atol=1e-6 * max(manifest["noise"]["std"]))
+    for tex in ("moments", "covariance"):
+        want = [_bin(bake, files[f"{tex}_l{lv}"]) for lv in range(manifest["levels"]) if f"{tex}_l{lv}" in files]
+        assert len(res[tex]) == len(want), (name, tex)
+        if not want:   # one noise: no covariance
+            continue
+        peak = max(float(np.abs(w).max()) for w in want)
+        for lv, (text, w) in enumerate(zip(res[tex], want)):
+            s = w.shape[0]
+            db = _db(_texels(text, (s, s, 4))[..., : w.shape[-1]], w, peak)
+            worst[(name, tex)] = min(worst.get((name, tex), np.inf), db)
+            assert db >= FLOOR_DB, f"{name} {tex} level {lv}: {db:.1f} dB"
+    want = _bin(bake, files["colour_table"])
+    db = _db(_texels(res["table"], want.shape), want, float(np.abs(want).max()))
+    worst[(name, "colour_table")] = db
+    assert db >= FLOOR_DB, f"{name} colour table: {db:.1f} dB"
+
+
 @pytest.mark.parametrize("rasteriser", ["llvmpipe", "swiftshader"])
 def test_gpu_build_matches_the_bake(rasteriser, request, serve, site):
     chrome = request.getfixturevalue("browser" if rasteriser == "llvmpipe" else "swiftshader")
@@ -97,29 +123,7 @@ def test_gpu_build_matches_the_bake(rasteriser, request, serve, site):
         for name in PRESET_NAMES:
             res = page.evaluate("(n) => window.build(n)", name)
             assert rasteriser in res["renderer"].lower(), res["renderer"]
-            bake = site / name / "bake"
-            manifest = json.loads((bake / "manifest.json").read_text())
-            files = manifest["files"]
-            # The page's examples are float32: ē to their rounding, against the noise's spread.
-            np.testing.assert_allclose(res["mean"], manifest["noise"]["mean"], rtol=0,
-                                       atol=1e-6 * max(manifest["noise"]["std"]))
-            for tex in ("moments", "covariance"):
-                want = [_bin(bake, files[f"{tex}_l{lv}"]) for lv in range(manifest["levels"])
-                        if f"{tex}_l{lv}" in files]
-                assert len(res[tex]) == len(want), (name, tex)
-                if not want:   # one noise: no covariance
-                    continue
-                peak = max(float(np.abs(w).max()) for w in want)
-                for lv, (text, w) in enumerate(zip(res[tex], want)):
-                    s = w.shape[0]
-                    got = _texels(text, (s, s, 4))[..., : w.shape[-1]]
-                    db = _db(got, w, peak)
-                    worst[(name, tex)] = min(worst.get((name, tex), np.inf), db)
-                    assert db >= FLOOR_DB, f"{name} {tex} level {lv}: {db:.1f} dB"
-            want = _bin(bake, files["colour_table"])
-            db = _db(_texels(res["table"], want.shape), want, float(np.abs(want).max()))
-            worst[(name, "colour_table")] = db
-            assert db >= FLOOR_DB, f"{name} colour table: {db:.1f} dB"
+            assert_matches_the_bake(res, site / name / "bake", name, worst)
         print(f"GPU build on {rasteriser}, {SIDE}² examples, worst level per texture (dB): "
               + ", ".join(f"{n}/{t} {d:.1f}" for (n, t), d in worst.items()))
     finally:

@@ -18,7 +18,7 @@ import pytest
 from test_bake_example_page import _query
 from test_bake_targets import _tool
 from test_bake_webgpu_page import _open
-from test_gpu_build import FLOOR_DB, GPU, SETTINGS, SIDE, _bin, _db, _texels
+from test_gpu_build import GPU, SETTINGS, SIDE, assert_matches_the_bake
 from webgpu import assert_valid_wgsl
 
 from micropatterns.bench.browser import WEBGPU_FLAGS
@@ -124,28 +124,7 @@ def test_webgpu_build_matches_the_bake(playwright_session, serve, site):
             assert gpu["gpu_build"]["wgsl"] == gpu_wgsl.WGSL_FILE
             res = page.evaluate("(n) => window.build(n)", name)
             assert res["error"] is None, f"{name}: WebGPU validation: {res['error']}"
-            bake = site / name / "bake"
-            manifest = json.loads((bake / "manifest.json").read_text())
-            files = manifest["files"]
-            np.testing.assert_allclose(res["mean"], manifest["noise"]["mean"], rtol=0,
-                                       atol=1e-6 * max(manifest["noise"]["std"]))
-            for tex in ("moments", "covariance"):
-                want = [_bin(bake, files[f"{tex}_l{lv}"]) for lv in range(manifest["levels"])
-                        if f"{tex}_l{lv}" in files]
-                assert len(res[tex]) == len(want), (name, tex)
-                if not want:   # one noise: no covariance
-                    continue
-                peak = max(float(np.abs(w).max()) for w in want)
-                for lv, (text, w) in enumerate(zip(res[tex], want)):
-                    s = w.shape[0]
-                    got = _texels(text, (s, s, 4))[..., : w.shape[-1]]
-                    db = _db(got, w, peak)
-                    worst[(name, tex)] = min(worst.get((name, tex), np.inf), db)
-                    assert db >= FLOOR_DB, f"{name} {tex} level {lv}: {db:.1f} dB"
-            want = _bin(bake, files["colour_table"])
-            db = _db(_texels(res["table"], want.shape), want, float(np.abs(want).max()))
-            worst[(name, "colour_table")] = db
-            assert db >= FLOOR_DB, f"{name} colour table: {db:.1f} dB"
+            assert_matches_the_bake(res, site / name / "bake", name, worst)
         print(f"GPU build on WebGPU ({res['adapter']}), {SIDE}² examples, worst level per texture (dB): "
               + ", ".join(f"{n}/{t} {d:.1f}" for (n, t), d in worst.items()))
     finally:
