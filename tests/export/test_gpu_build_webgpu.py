@@ -132,9 +132,11 @@ def test_webgpu_build_matches_the_bake(playwright_session, serve, site):
 
 
 def test_a_bake_without_wgsl_has_no_webgpu_passes(tmp_path):
-    """Without the wgsl target the GPU-build bake names no WGSL (the runner says to add it)."""
+    """Without the wgsl target the GPU-build bake names no WGSL and holds no WebGPU modules
+    (the WebGPU page says to add the target)."""
     out = write_bake(load_preset("green", 16), tmp_path / "g", settings=GPU)
     assert "wgsl" not in out.manifest["gpu_build"] and gpu_wgsl.WGSL_FILE not in out.files
+    assert gpu_wgsl.WEBGPU_MODULE not in out.files and "gpu-sources.js" in out.files
 
 
 @pytest.mark.parametrize("preset,colour_filter", [("green", "diagonal"), ("camo", "correlated")])

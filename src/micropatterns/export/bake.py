@@ -477,9 +477,10 @@ def _plan(manifest: dict, targets, containers: dict, encoded: dict, blobs: dict)
     if "example_webgpu" in shaders:
         plan[shaders["example_webgpu"]] = webgpu_page()
     if "gpu_build" in manifest:   # the GPU build's modules, and the decoder of their inputs
-        plan.update(gpu_build_files())
+        webgpu = "wgsl" in manifest["gpu_build"]   # the WebGPU build's modules only with its WGSL
+        plan.update((n, b) for n, b in gpu_build_files().items() if webgpu or "webgpu" not in n)
         plan[BIN_JS] = bin_js()
-        if "wgsl" in manifest["gpu_build"]:
+        if webgpu:
             plan[WGSL_FILE] = wgsl_file()
     if "example" in shaders:
         plan[shaders["example"]] = example_page()
