@@ -8,6 +8,9 @@
   canvas at ½ resolution, 512² examples), its stages (the panel, the map's texels, the table's GPU
   passes waited for, the frame) and the same view's frame drawn again unchanged go to
   test-artifacts/design_live.json: a report, not a timed assertion.
+* A colour edit's frame redraws only the colour lookups, on the probe moments the page kept of
+  the view (colour_pass.js): the same image as the one-pass frame (≥ 60 dB, float target),
+  for a 2D and a 1D map and with more probes a pixel than it keeps.
 * A noise edit (the server's bake) compiles no program and fetches no colour table (the last
   pattern's are the same); its parts, from the release to the first frame, at 512² and 1024²
   go to test-artifacts/design_noise.json.
@@ -115,10 +118,14 @@ def test_colour_edits_are_drawn_live(live):
     def edit(kind, action):
         nonlocal st, worst
         lives, bakes = st["lives"], st["bakes"]
+        # A user's edit follows a still view: the page has kept its probes (colour_pass.js).
+        page.wait_for_function("() => mpViewer.colourPass.ready", timeout=10_000)
+        drawn = page.evaluate("mpViewer.colourPass.drawn")
         action()
         page.wait_for_function("(n) => mpDesign.state.lives > n", arg=lives, timeout=10_000)
         got = page.evaluate("mpDesign.state")
         assert got["baking"] or got["bakes"] == bakes, "the live draw came after the server's bake"
+        assert page.evaluate("mpViewer.colourPass.drawn") == drawn + 1, f"{kind} edit: not drawn from the kept probes"
         st = settle(page, bakes + 1)
         assert st["shown"]["colormap"] == st["design"]["colormap"]
         db = _db(_live_table(page)[..., :3], _server_table(cache, page)[..., :3])
@@ -159,6 +166,60 @@ def test_colour_edits_are_drawn_live(live):
               "worst_table_db": round(worst, 1), "edits": rows}
     chromium.ARTIFACTS.mkdir(exist_ok=True)
     (chromium.ARTIFACTS / "design_live.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
+    print(report)
+
+
+# The float target after a colour-only frame (from the kept probes) and after the one-pass
+# frame of the same view, and how many frames the kept probes drew meanwhile.
+_TWO_FRAMES = """async () => {
+    const r = await import('/renderer.js'), g = await import('/gl.js');
+    const gl = g.gl;
+    const read = () => {
+        const t = g.target, a = new Float32Array(t.w * t.h * 4);
+        gl.bindFramebuffer(gl.FRAMEBUFFER, t.fbo);
+        gl.readPixels(0, 0, t.w, t.h, gl.RGBA, gl.FLOAT, a);
+        gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+        const u = new Uint8Array(a.buffer); let s = '';
+        for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode(...u.subarray(i, i + 0x8000));
+        return btoa(s);
+    };
+    const n = mpViewer.colourPass.drawn;
+    r.frame(null, true);
+    const kept = read(), used = mpViewer.colourPass.drawn - n;
+    r.frame(null, false);
+    return { used, kept, full: read(), w: g.target.w, h: g.target.h };
+}"""
+
+
+def test_colour_pass_draws_the_full_frame(live):
+    """A colour-only frame (colour_pass.frag's lookups on the kept probe moments) is the
+    one-pass frame's image: a 2D map (keys), the same with 2 probes a cell (up to 16 a pixel,
+    more than the 4 kept: those pixels walk their probes) and a 1D map (stops)."""
+    page, _ = live
+    page.click("#d-new")
+    st = settle(page, page.evaluate("mpDesign.state.bakes") + 1)
+    report = {}
+
+    def check(name):
+        page.wait_for_function("() => mpViewer.colourPass.ready", timeout=10_000)
+        got = page.evaluate(_TWO_FRAMES)
+        assert got["used"] == 1, f"{name}: the colour-only frame did not draw from the kept probes"
+        shape = (got["h"], got["w"], 4)
+        kept = np.frombuffer(base64.b64decode(got["kept"]), np.float32).reshape(shape)[..., :3]
+        full = np.frombuffer(base64.b64decode(got["full"]), np.float32).reshape(shape)[..., :3]
+        db = _db(kept, full.astype(np.float64))
+        report[name] = {"db": round(db, 1) if np.isfinite(db) else "equal",
+                        "max_abs": float(np.abs(kept - full).max())}
+        assert db >= FLOOR_DB, f"{name}: the colour-only frame is {db:.1f} dB from the full frame"
+
+    page.evaluate("mpViewer.set({camera: 'oblique', split: false, modeL: 2})")
+    check("keys, oblique")
+    page.evaluate("mpViewer.set({probes: 2})")
+    check("keys, oblique, probes 2")
+    page.evaluate("mpViewer.set({probes: 1})")
+    page.select_option("#d-count", "1")
+    settle(page, st["bakes"] + 1)
+    check("stops, oblique")
     print(report)
 
 

@@ -71,7 +71,8 @@ def pattern_uniforms(manifest: dict) -> dict:
 
 def page_shaders(manifest: dict) -> dict:
     """Every GLSL ES 3.00 source the page compiles for a bake: the vertex stage, plane.frag
-    per mode, the present pass and the footprint probe; for two noises also ``correlated``
+    per mode, ours in two passes (``colour_pass``: colour_pass.frag's MP_PASS 0 and 1, what a
+    colour edit redraws), the present pass and the footprint probe; for two noises also ``correlated``
     (plane.frag's ``ours`` with the correlated colour filter, :data:`CORRELATED_MODES`) and
     ``shading`` (shading.frag per mode of :data:`micropatterns.shading.lean.MODES`, the two
     noises as slopes). The page compiles each program when it is first drawn."""
@@ -104,6 +105,9 @@ def _assemble(pattern: dict, two: bool) -> dict:
                        for m in (CORRELATED_MODES if two else ())},
         "shading": {m: shader_source("shading.frag", "es300", shading_defines(pattern, m))
                     for m in (MODES if two else ())},
+        # ours in two passes (colour_pass.frag), for the colour edits: the probes' moments, then
+        # their colours; the diagonal colour filter only (the correlated one needs each probe's Σ12).
+        "colour_pass": {str(p): shader_source("colour_pass.frag", "es300", {**base, "MP_PASS": p}) for p in (0, 1)},
         "present": shader_source("view_present.frag", "es300"),
         "footprint": shader_source("view_footprint.frag", "es300"),
     }

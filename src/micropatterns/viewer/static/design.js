@@ -78,7 +78,7 @@ function drawn() {
   let ms = 0, stages = null;
   try {
     stages = drawLive(D.design.colormap);
-    ms = frame(null);             // drawn and read back: llvmpipe has done the work
+    ms = frame(null, true);       // drawn and read back: llvmpipe has done the work
   } catch (e) {
     console.warn(`the colour edit waits for the server: ${e.message || e}`);
     return false;

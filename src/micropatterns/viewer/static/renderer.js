@@ -4,6 +4,7 @@
 // micropatterns.gl.renderer.GPURenderer does. The footprint probe reads scene.glsl's footprint.
 
 import { viewUniforms } from "./camera.js";
+import { drawFromProbes, framesFromProbes, keepProbesLater, probesKept } from "./colour_pass.js";
 import { cachedProgram, ensureAccum, ensureTarget, gl, setUniforms, target } from "./gl.js";
 import { $, S } from "./state.js";
 
@@ -28,6 +29,7 @@ function variant(kind, key) {
 
 function bindTextures() {
   const g = S.gpu;
+  gl.bindVertexArray(g.vao);
   gl.activeTexture(gl.TEXTURE0);
   gl.bindTexture(gl.TEXTURE_2D, g.moments);
   gl.activeTexture(gl.TEXTURE1);
@@ -64,6 +66,24 @@ function drawSide(left, x0, w, h, view) {
 function estimatorUniforms() {
   const value = { probes: S.probes, max_aniso: S.aniso, split: S.probeSplit };
   return Object.fromEntries(Object.entries(S.config.estimator_uniforms).map(([k, u]) => [u, value[k]]));
+}
+
+// Whether the screen is one side of ours with the diagonal filter on a design (whose colour
+// edits colour_pass.js redraws from the probes it keeps), and that draw's uniforms.
+function probeView(w, h) {
+  if (!S.pattern || !S.pattern.design || S.split || specular() || correlated()) return null;
+  if (S.modeL !== S.config.modes.filtered) return null;
+  const view = viewUniforms(w, h);
+  return { uniforms: { ...S.pattern.uniforms, ...view, mp_sky: S.config.sky, ...estimatorUniforms() }, w, h };
+}
+
+/**
+ * Whether a colour edit now would be drawn from kept probes (`ready`), and how many frames were.
+ * @returns {{ready: boolean, drawn: number}}
+ */
+export function colourPassState() {
+  const c = $("view"), v = S.gpu && probeView(c.width, c.height);
+  return { ready: !!v && probesKept(v.uniforms, v.w, v.h), drawn: framesFromProbes() };
 }
 
 function drawMode(mode, x0, w, h, view) {
@@ -126,17 +146,22 @@ function drawTemporal(prog, x0, w, h) {
 /** The divider's canvas column at a width of `w` pixels. @param {number} w */
 export function splitPixel(w) { return Math.round(S.splitX * w); }
 
-function draw() {
+function draw(colourOnly) {
   const canvas = $("view");
   const w = canvas.width, h = canvas.height;
   const t = ensureTarget(w, h);
   const view = viewUniforms(w, h);
+  const kept = colourOnly ? probeView(w, h) : null;
   gl.bindVertexArray(S.gpu.vao);
   gl.bindFramebuffer(gl.FRAMEBUFFER, t.fbo);
   gl.viewport(0, 0, w, h);
   gl.enable(gl.SCISSOR_TEST);
   const sx = splitPixel(w);
-  if (S.split) {
+  if (kept && probesKept(kept.uniforms, w, h)) {
+    bindTextures();
+    gl.scissor(0, 0, w, h);
+    drawFromProbes(kept.uniforms);
+  } else if (S.split) {
     if (sx > 0) drawSide(true, 0, sx, h, view);
     if (sx < w) drawSide(false, sx, w - sx, h, view);
   } else {
@@ -170,13 +195,16 @@ const syncPixel = new Uint8Array(4);
  * Draw one frame; `readAll`, if given, receives the whole canvas.
  * One frame, timed to completion: llvmpipe (and any GPU) runs the draw only when a result
  * is needed, so the timed frame ends with a read back of the canvas.
+ * `colourOnly`: only the colour table changed since the last frame of this view (a colour
+ * edit), so the probes colour_pass.js kept of it, if it kept them, are drawn again.
  * @param {Uint8Array|null} readAll
+ * @param {boolean} [colourOnly]
  * @returns {number} the frame's milliseconds (also kept in S.frameMs)
  */
-export function frame(readAll) {
+export function frame(readAll, colourOnly = false) {
   const canvas = $("view");
   const t0 = performance.now();
-  draw();
+  draw(colourOnly);
   if (readAll) {
     const buf = readAll;
     gl.readPixels(0, 0, canvas.width, canvas.height, gl.RGBA, gl.UNSIGNED_BYTE, buf);
@@ -184,6 +212,7 @@ export function frame(readAll) {
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, syncPixel);
   }
   const ms = performance.now() - t0;
+  keepProbesLater(() => probeView(canvas.width, canvas.height), bindTextures);
   S.frameMs.push(ms);
   if (S.frameMs.length > 30) S.frameMs.shift();
   return ms;

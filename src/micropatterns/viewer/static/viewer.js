@@ -10,7 +10,7 @@ import { galleryShown, setupGallery } from "./gallery.js";
 import { setContext } from "./gl.js";
 import { setupInteraction } from "./interaction.js";
 import { requestRender } from "./loop.js";
-import { correlated, frame, probeFootprint, specular } from "./renderer.js";
+import { colourPassState, correlated, frame, probeFootprint, specular } from "./renderer.js";
 import { isAuto, resolutionState, setResolution, sizeCanvas } from "./resolution.js";
 import { $, S, busy, error, fetchJSON, overlay, params } from "./state.js";
 import { choosePreset, setupControls, showPattern, syncPatternControls } from "./ui.js";
@@ -83,6 +83,7 @@ async function main() {
 window.mpViewer = {
   get ready() { return !!S.ready; },
   get renderer() { return S.renderer; },
+  get colourPass() { return colourPassState(); },
   get state() {
     return { cam: { ...S.cam }, scale: S.scale, modeL: S.modeL, modeR: S.modeR, split: S.split, splitX: S.splitX,
              probes: S.probes, aniso: S.aniso, spp: S.spp, pattern: S.pattern && S.pattern.id,

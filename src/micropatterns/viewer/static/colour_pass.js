@@ -1,0 +1,117 @@
+// micropatterns viewer: a colour edit's frame without the noise's estimate. A colour edit
+// changes the colour table only, so each pixel's probe moments stay those of the last frame of
+// the same view: colour_pass.frag's first pass keeps them in four RGBA32F targets (while the
+// page is idle, once the view has stood still), and a colour edit's frame runs only its second
+// pass, the colour-table lookups, on them. The image is the one-pass frame's
+// (tests/viewer/test_design_live.py compares them).
+
+import { cachedProgram, gl, setUniforms } from "./gl.js";
+import { S } from "./state.js";
+
+// Texture units of the kept slots: after the pattern's moments, covariance and table (0-2).
+const SLOT_UNIT = 3;
+const SLOTS = 4;
+// The view must stand still this long before its probes are kept: a drag's frames pay nothing.
+const STILL_MS = 250;
+
+let kept = null;        // { w, h, fbo, tex: [], key, moments }: the slots and what they were drawn for
+let timer = 0;
+let drawn = 0;          // frames drawn from kept probes (the tests read it)
+
+const source = (pass) => S.pattern.shaders.colour_pass && S.pattern.shaders.colour_pass[String(pass)];
+const passProgram = (pass) => cachedProgram(S.pattern.shaders.vertex, source(pass), `colour_pass.frag (MP_PASS ${pass})`);
+
+// What the kept moments depend on besides the moments texture: every uniform of the draw (the
+// view, the estimator, the pattern's), the canvas size and the program's text.
+const keyOf = (uniforms, w, h) => `${w}x${h}\0${source(0)}\0${JSON.stringify(uniforms)}`;
+
+function slots(w, h) {
+  if (kept && kept.w === w && kept.h === h) return kept;
+  if (kept) { gl.deleteFramebuffer(kept.fbo); kept.tex.forEach((t) => gl.deleteTexture(t)); }
+  const fbo = gl.createFramebuffer();
+  gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+  const tex = [];
+  for (let i = 0; i < SLOTS; i++) {
+    const t = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, t);
+    // Float32: the kept moments are the shader's own values, so the lookups see what the
+    // one-pass frame's see.
+    gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA32F, w, h);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0 + i, gl.TEXTURE_2D, t, 0);
+    tex.push(t);
+  }
+  gl.drawBuffers(tex.map((_, i) => gl.COLOR_ATTACHMENT0 + i));
+  if (gl.checkFramebufferStatus(gl.FRAMEBUFFER) !== gl.FRAMEBUFFER_COMPLETE) {
+    throw new Error("four RGBA32F render targets are not supported by this WebGL2");
+  }
+  kept = { w, h, fbo, tex, key: null, moments: null };
+  return kept;
+}
+
+/**
+ * Keep the probes of the view now on screen once it has stood still (call after each frame
+ * that a colour edit could follow). `current()` gives the draw's uniforms, width and height
+ * then, or null where the view does not qualify any more; `bind()` binds the pattern's
+ * textures and vertex array.
+ * @param {function(): ({uniforms: object, w: number, h: number}|null)} current
+ * @param {function(): void} bind
+ */
+export function keepProbesLater(current, bind) {
+  clearTimeout(timer);
+  if (!source(0)) return;
+  timer = setTimeout(() => {
+    const c = S.gpu && current();
+    if (!c || probesKept(c.uniforms, c.w, c.h)) return;
+    const k = slots(c.w, c.h);
+    const prog = passProgram(0);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, k.fbo);
+    gl.viewport(0, 0, c.w, c.h);
+    gl.useProgram(prog.p);
+    bind();
+    setUniforms(prog, c.uniforms);
+    gl.disable(gl.BLEND);
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    // Run the pass now, in the idle time (llvmpipe runs a pass when its target is read), not
+    // in the colour edit's frame.
+    gl.readBuffer(gl.COLOR_ATTACHMENT0);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    k.key = keyOf(c.uniforms, c.w, c.h);
+    k.moments = S.gpu.moments;
+  }, STILL_MS);
+}
+
+/**
+ * Whether the probes kept are those of a draw with `uniforms` at `w` × `h` on the pattern on screen.
+ * @param {object} uniforms
+ * @param {number} w
+ * @param {number} h
+ */
+export function probesKept(uniforms, w, h) {
+  return !!kept && kept.moments === S.gpu.moments && kept.key === keyOf(uniforms, w, h);
+}
+
+/**
+ * The colours of the kept probes into the bound target (the caller binds the pattern's
+ * textures and the target, and checks probesKept).
+ * @param {object} uniforms - the draw's uniforms, as keepProbesLater's
+ */
+export function drawFromProbes(uniforms) {
+  const prog = passProgram(1);
+  gl.useProgram(prog.p);
+  kept.tex.forEach((t, i) => {
+    gl.activeTexture(gl.TEXTURE0 + SLOT_UNIT + i);
+    gl.bindTexture(gl.TEXTURE_2D, t);
+  });
+  setUniforms(prog, uniforms);
+  setUniforms(prog, Object.fromEntries(kept.tex.map((_, i) => [`mp_probe_slot${i}`, SLOT_UNIT + i])));
+  gl.disable(gl.BLEND);
+  gl.drawArrays(gl.TRIANGLES, 0, 3);
+  gl.activeTexture(gl.TEXTURE0);
+  drawn++;
+}
+
+/** How many frames were drawn from kept probes so far. */
+export function framesFromProbes() { return drawn; }
