@@ -28,6 +28,10 @@ PLANE_VARIANTS = (
     + [dict(MP_K=1, MP_MODE=4, MP_RAW_MOMENTS=1, MP_MOMENT_AFFINE=1)]
     + [dict(MP_K=2, MP_MODE=2, MP_SCREEN_DERIVATIVES=1)]
 )
+# colour_pass.frag (the viewer's ours in two passes): both passes for both k, with and
+# without the gradient floor.
+COLOUR_PASS_VARIANTS = [dict(MP_K=k, MP_MODE=2, MP_MIXTURE=1, MP_PASS=p, MP_GRADIENT=g)
+                        for k in (1, 2) for p in (0, 1) for g in (0, 1)]
 
 
 def _validator() -> str:
@@ -63,6 +67,8 @@ def test_stages_validate(tmp_path, target):
         text = gl_glsl.shader_source("plane.frag", target, d)
         assert text.splitlines()[0] == gl_glsl.PRELUDES[target].splitlines()[0]
         _validate(tmp_path, text, f"{target}_plane_{i}", ".frag")
+    for i, d in enumerate(COLOUR_PASS_VARIANTS):
+        _validate(tmp_path, gl_glsl.shader_source("colour_pass.frag", target, d), f"{target}_colour_pass_{i}", ".frag")
 
 
 @pytest.mark.parametrize("target", TARGETS)
@@ -71,6 +77,8 @@ def test_programs_link_in_gl(ctx, target):
         prog = gl_context.build_program(ctx, "plane.frag", "quad.vert", target=target, defines=d)
         assert "mp_view_size" in [m for m in prog]
         prog.release()
+    for d in COLOUR_PASS_VARIANTS:
+        gl_context.build_program(ctx, "colour_pass.frag", "quad.vert", target=target, defines=d).release()
     for name in LIBRARY:
         gl_context.build_program(ctx, fragment_source=_stage_wrapper(name), name=f"check_{name}",
                           target=target).release()

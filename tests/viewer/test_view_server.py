@@ -177,6 +177,10 @@ def test_pattern_uniforms_are_gpupatterns(ctx, tmp_path):
         assert list(shaders["shading"]) == list(SHADING_MODES)
         for mode, src in shaders["shading"].items():
             assert src == gl_glsl.shader_source("shading.frag", "es300", shading_defines(gp.defines, mode)), mode
+        # Ours in two passes (colour edits): the filtered mode's defines, the pass its own.
+        assert shaders["colour_pass"] == {str(p): gl_glsl.shader_source("colour_pass.frag", "es300", dict(
+            gp.defines, MP_MODE=int(RenderMode.FILTERED), MP_MIXTURE=1, MP_COVARIANCE=0, MP_CORRELATED=0,
+            MP_SCREEN_DERIVATIVES=0, MP_GRADIENT=int(REALTIME.gradient), MP_PASS=p)) for p in (0, 1)}
         assert "#define MP_CORRELATED 1" in shaders["correlated"]["2"]
         assert "#define MP_COVARIANCE 1" in shaders["shading"]["lean"]
         assert "#define MP_COVARIANCE 0" in shaders["shading"]["mean"]
@@ -216,8 +220,8 @@ def test_viewer_shaders_validate(served, tmp_path):
     # Every ES 3.00 program the page may compile for a two-noise pattern, variants included.
     shaders = json.loads(served[1].request("GET", "/api/config")[2])["initial"]["shaders"]
     sources = [("plane", m, src) for m, src in shaders["plane"].items()]
-    sources += [(kind, m, src) for kind in ("correlated", "shading") for m, src in shaders[kind].items()]
-    assert len(sources) == 5 + 2 + 5     # plane modes, correlated variants, shading modes
+    sources += [(kind, m, src) for kind in ("correlated", "shading", "colour_pass") for m, src in shaders[kind].items()]
+    assert len(sources) == 5 + 2 + 5 + 2     # plane modes, correlated variants, shading modes, ours' two passes
     for kind, m, src in sources:
         path = tmp_path / f"{kind}_{m}.frag"
         path.write_text(src)
