@@ -10,7 +10,8 @@
   test-artifacts/design_live.json: a report, not a timed assertion.
 * A colour edit's frame redraws only the colour lookups, on the probe moments the page kept of
   the view (colour_pass.js): the same image as the one-pass frame (≥ 60 dB, float target),
-  for a 2D and a 1D map and with more probes a pixel than it keeps.
+  for a 2D and a 1D map and with more probes a pixel than it keeps; both frames' times,
+  alternating, go to test-artifacts/design_colour_pass.json.
 * A noise edit (the server's bake) compiles no program and fetches no colour table (the last
   pattern's are the same); its parts, from the release to the first frame, at 512² and 1024²
   go to test-artifacts/design_noise.json.
@@ -187,7 +188,13 @@ _TWO_FRAMES = """async () => {
     r.frame(null, true);
     const kept = read(), used = mpViewer.colourPass.drawn - n;
     r.frame(null, false);
-    return { used, kept, full: read(), w: g.target.w, h: g.target.h };
+    const full = read(), ms = { colour_pass: [], full: [] };
+    // Their times, alternating: what a colour edit's frame costs, and what it cost before.
+    for (let i = 0; i < 5; i++) {
+        ms.colour_pass.push(r.frame(null, true));
+        ms.full.push(r.frame(null, false));
+    }
+    return { used, kept, full, w: g.target.w, h: g.target.h, ms };
 }"""
 
 
@@ -209,7 +216,9 @@ def test_colour_pass_draws_the_full_frame(live):
         full = np.frombuffer(base64.b64decode(got["full"]), np.float32).reshape(shape)[..., :3]
         db = _db(kept, full.astype(np.float64))
         report[name] = {"db": round(db, 1) if np.isfinite(db) else "equal",
-                        "max_abs": float(np.abs(kept - full).max())}
+                        "max_abs": float(np.abs(kept - full).max()),
+                        **{f"{k}_ms": [round(x, 1) for x in v] for k, v in got["ms"].items()},
+                        **{f"median_{k}_ms": round(statistics.median(v), 1) for k, v in got["ms"].items()}}
         assert db >= FLOOR_DB, f"{name}: the colour-only frame is {db:.1f} dB from the full frame"
 
     page.evaluate("mpViewer.set({camera: 'oblique', split: false, modeL: 2})")
@@ -220,6 +229,8 @@ def test_colour_pass_draws_the_full_frame(live):
     page.select_option("#d-count", "1")
     settle(page, st["bakes"] + 1)
     check("stops, oblique")
+    chromium.ARTIFACTS.mkdir(exist_ok=True)
+    (chromium.ARTIFACTS / "design_colour_pass.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
     print(report)
 
 

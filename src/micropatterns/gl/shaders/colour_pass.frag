@@ -9,8 +9,10 @@
 //   k < n probes: vec4(mean, var) of probe k (row by row, as mp_filtered_masked walks them),
 //                 floored by the gradient floor, its variance clamped at 0;
 //   k ≥ n:        MP_NO_PROBE (var.x < 0); a sky pixel has no probe in slot 0;
-//   n > MP_SLOTS: the last slot holds MP_MORE_PROBES and slot 0 the cell covariance
-//                 (var.xy, cov) of the floor; MP_PASS 1 then walks the probes itself.
+//   n > MP_SLOTS: slot 0 holds MP_MORE_PROBES and slot 1 the cell covariance (var.xy, cov)
+//                 of the floor; MP_PASS 1 then walks the probes itself.
+// So MP_PASS 1 reads a slot only where the one before it held a probe (a group of pixels of
+// two probes, most of a perspective view's, reads three of the four targets).
 // A plane seen in perspective gets at most 4 probes a pixel with the real-time estimator
 // (probes 1, split 2 within SPLIT_MAX_PROBES = 4); more come from other settings or sheared
 // footprints.
@@ -73,10 +75,10 @@ void main()
 #endif
     int n = G.ns * G.nt;
     if (n > MP_SLOTS) {
+        mp_slot0 = MP_MORE_PROBES;
 #if MP_GRADIENT
-        mp_slot0 = vec4(cell.var, cell.cov, 0.0);
+        mp_slot1 = vec4(cell.var, cell.cov, 0.0);
 #endif
-        mp_slot3 = MP_MORE_PROBES;
         return;
     }
     vec4 slot[MP_SLOTS];
@@ -122,7 +124,7 @@ vec3 mp_slot_colour(vec4 s)
 }
 
 // mp_walk_probes — more probes than slots: the estimate of mp_filtered_masked, floored by the
-// cell covariance kept in slot 0.
+// cell covariance kept in slot 1.
 vec3 mp_walk_probes(vec4 cell_slot)
 {
     vec2 uv, dx, dy;
@@ -148,24 +150,33 @@ vec3 mp_walk_probes(vec4 cell_slot)
 void main()
 {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    vec4 s0 = texelFetch(mp_probe_slot0, p, 0);
-    vec4 s3 = texelFetch(mp_probe_slot3, p, 0);
-    if (s3.z == MP_MORE_PROBES.z) {
-        mp_frag = vec4(mp_walk_probes(s0), 1.0);
+    vec4 s = texelFetch(mp_probe_slot0, p, 0);
+    if (s.z == MP_MORE_PROBES.z) {
+        mp_frag = vec4(mp_walk_probes(texelFetch(mp_probe_slot1, p, 0)), 1.0);
         return;
     }
-    if (s0.z < 0.0) {
+    if (s.z < 0.0) {
         mp_frag = vec4(mp_sky, 1.0);
         return;
     }
     // The sum in the probes' order, as the one-pass frame adds them.
-    vec3 sum = mp_slot_colour(s0);
+    vec3 sum = mp_slot_colour(s);
     float n = 1.0;
-    vec4 s1 = texelFetch(mp_probe_slot1, p, 0);
-    if (s1.z >= 0.0) { sum += mp_slot_colour(s1); n += 1.0; }
-    vec4 s2 = texelFetch(mp_probe_slot2, p, 0);
-    if (s2.z >= 0.0) { sum += mp_slot_colour(s2); n += 1.0; }
-    if (s3.z >= 0.0) { sum += mp_slot_colour(s3); n += 1.0; }
+    s = texelFetch(mp_probe_slot1, p, 0);
+    if (s.z >= 0.0) {
+        sum += mp_slot_colour(s);
+        n += 1.0;
+        s = texelFetch(mp_probe_slot2, p, 0);
+        if (s.z >= 0.0) {
+            sum += mp_slot_colour(s);
+            n += 1.0;
+            s = texelFetch(mp_probe_slot3, p, 0);
+            if (s.z >= 0.0) {
+                sum += mp_slot_colour(s);
+                n += 1.0;
+            }
+        }
+    }
     mp_frag = vec4(sum / n, 1.0);
 }
 #endif

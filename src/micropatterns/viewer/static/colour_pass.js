@@ -15,6 +15,8 @@ const SLOTS = 4;
 const STILL_MS = 250;
 
 let kept = null;        // { w, h, fbo, tex: [], key, moments }: the slots and what they were drawn for
+let warmTarget = null;  // a 1×1 float target for warm() (the slots cannot be drawn into while read)
+const warmed = new WeakSet();   // the colour passes' programs warm() ran
 let timer = 0;
 let drawn = 0;          // frames drawn from kept probes (the tests read it)
 
@@ -50,6 +52,28 @@ function slots(w, h) {
   return kept;
 }
 
+// The colour pass compiled and run once on one pixel, in the idle time: its first draw compiles
+// it and llvmpipe builds its code on its first run (9.5 s in a colour edit's frame at a load of
+// 15, measured), which the next colour edit would otherwise pay.
+function warm(uniforms) {
+  const prog = passProgram(1);
+  if (warmed.has(prog)) return;
+  if (!warmTarget) {
+    const tex = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, tex);
+    gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA32F, 1, 1);
+    const fbo = gl.createFramebuffer();
+    gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+    warmTarget = { tex, fbo };
+  }
+  gl.bindFramebuffer(gl.FRAMEBUFFER, warmTarget.fbo);
+  gl.viewport(0, 0, 1, 1);
+  colourDraw(uniforms);
+  gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+  warmed.add(prog);
+}
+
 /**
  * Keep the probes of the view now on screen once it has stood still (call after each frame
  * that a colour edit could follow). `current()` gives the draw's uniforms, width and height
@@ -77,9 +101,10 @@ export function keepProbesLater(current, bind) {
     // in the colour edit's frame.
     gl.readBuffer(gl.COLOR_ATTACHMENT0);
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     k.key = keyOf(c.uniforms, c.w, c.h);
     k.moments = S.gpu.moments;
+    warm(c.uniforms);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   }, STILL_MS);
 }
 
@@ -99,6 +124,11 @@ export function probesKept(uniforms, w, h) {
  * @param {object} uniforms - the draw's uniforms, as keepProbesLater's
  */
 export function drawFromProbes(uniforms) {
+  colourDraw(uniforms);
+  drawn++;
+}
+
+function colourDraw(uniforms) {
   const prog = passProgram(1);
   gl.useProgram(prog.p);
   kept.tex.forEach((t, i) => {
@@ -110,7 +140,6 @@ export function drawFromProbes(uniforms) {
   gl.disable(gl.BLEND);
   gl.drawArrays(gl.TRIANGLES, 0, 3);
   gl.activeTexture(gl.TEXTURE0);
-  drawn++;
 }
 
 /** How many frames were drawn from kept probes so far. */
