@@ -6,6 +6,7 @@
 // (tests/viewer/test_design_live.py compares them).
 
 import { cachedProgram, gl, setUniforms } from "./gl.js";
+import { liveTexture } from "./live_table.js";
 import { S } from "./state.js";
 
 // Texture units of the kept slots: after the pattern's moments, covariance and table (0-2).
@@ -16,7 +17,7 @@ const STILL_MS = 250;
 
 let kept = null;        // { w, h, fbo, tex: [], key, moments }: the slots and what they were drawn for
 let warmTarget = null;  // a 1×1 float target for warm() (the slots cannot be drawn into while read)
-const warmed = new WeakSet();   // the colour passes' programs warm() ran
+const warmed = new WeakMap();   // colour pass program -> the tables warm() ran it with
 let timer = 0;
 let drawn = 0;          // frames drawn from kept probes (the tests read it)
 
@@ -52,12 +53,16 @@ function slots(w, h) {
   return kept;
 }
 
-// The colour pass compiled and run once on one pixel, in the idle time: its first draw compiles
-// it and llvmpipe builds its code on its first run (9.5 s in a colour edit's frame at a load of
-// 15, measured), which the next colour edit would otherwise pay.
+// The colour pass compiled and run once on one pixel with each table it may read, in the idle
+// time: its first draw compiles it, and llvmpipe builds its code again for each format of the
+// textures it samples (the server's float16 table, the live one's float32): a colour edit's
+// frame paid 6-10 s for that at a load of 15-25, measured.
 function warm(uniforms) {
   const prog = passProgram(1);
-  if (warmed.has(prog)) return;
+  if (!warmed.has(prog)) warmed.set(prog, new WeakSet());
+  const done = warmed.get(prog);
+  const tables = [S.gpu.table, liveTexture()].filter((t) => t && !done.has(t));
+  if (!tables.length) return;
   if (!warmTarget) {
     const tex = gl.createTexture();
     gl.bindTexture(gl.TEXTURE_2D, tex);
@@ -69,9 +74,39 @@ function warm(uniforms) {
   }
   gl.bindFramebuffer(gl.FRAMEBUFFER, warmTarget.fbo);
   gl.viewport(0, 0, 1, 1);
-  colourDraw(uniforms);
+  for (const t of tables) {
+    gl.activeTexture(gl.TEXTURE2);   // the table's unit (mp_table)
+    gl.bindTexture(gl.TEXTURE_2D, t);
+    // Sampled as drawLive sets the live table (the code is built per sampler state too).
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+    colourDraw(uniforms);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+    done.add(t);
+  }
+  gl.activeTexture(gl.TEXTURE2);
+  gl.bindTexture(gl.TEXTURE_2D, S.gpu.table);
+  gl.activeTexture(gl.TEXTURE0);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+}
+
+// colour_pass.frag's first pass into the slots, run now (llvmpipe runs a pass when its target
+// is read), in the idle time, not in the colour edit's frame.
+function keep(c, bind) {
+  const k = slots(c.w, c.h);
+  const prog = passProgram(0);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, k.fbo);
+  gl.viewport(0, 0, c.w, c.h);
+  gl.useProgram(prog.p);
+  bind();
+  setUniforms(prog, c.uniforms);
+  gl.disable(gl.BLEND);
+  gl.drawArrays(gl.TRIANGLES, 0, 3);
+  gl.readBuffer(gl.COLOR_ATTACHMENT0);
   gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
-  warmed.add(prog);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  k.key = keyOf(c.uniforms, c.w, c.h);
+  k.moments = S.gpu.moments;
 }
 
 /**
@@ -87,24 +122,9 @@ export function keepProbesLater(current, bind) {
   if (!source(0)) return;
   timer = setTimeout(() => {
     const c = S.gpu && current();
-    if (!c || probesKept(c.uniforms, c.w, c.h)) return;
-    const k = slots(c.w, c.h);
-    const prog = passProgram(0);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, k.fbo);
-    gl.viewport(0, 0, c.w, c.h);
-    gl.useProgram(prog.p);
-    bind();
-    setUniforms(prog, c.uniforms);
-    gl.disable(gl.BLEND);
-    gl.drawArrays(gl.TRIANGLES, 0, 3);
-    // Run the pass now, in the idle time (llvmpipe runs a pass when its target is read), not
-    // in the colour edit's frame.
-    gl.readBuffer(gl.COLOR_ATTACHMENT0);
-    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
-    k.key = keyOf(c.uniforms, c.w, c.h);
-    k.moments = S.gpu.moments;
-    warm(c.uniforms);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    if (!c) return;
+    if (!probesKept(c.uniforms, c.w, c.h)) keep(c, bind);
+    if (kept && kept.key) { bind(); warm(c.uniforms); }
   }, STILL_MS);
 }
 

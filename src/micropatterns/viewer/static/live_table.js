@@ -61,6 +61,13 @@ function warm(b) {
 }
 
 /**
+ * The texture a colour edit of the pattern on screen is built into (the builder's, made while
+ * the page is idle: prepareLive), or null before it.
+ * @returns {WebGLTexture|null}
+ */
+export function liveTexture() { return live ? live.builder.texture : null; }
+
+/**
  * Whether `texture` is the live table (upload.js leaves it to its builder when a pattern goes).
  * @param {WebGLTexture} texture
  * @returns {boolean}

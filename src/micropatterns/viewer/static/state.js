@@ -1,7 +1,7 @@
 // micropatterns viewer: the page's state, its messages and its requests. One object, S, holds
 // the view on screen and its settings; every module of the page reads and writes it (the page
 // shows one view). The other modules: gl.js (programs, uniforms, targets), upload.js (a bake's
-// textures), camera.js, interaction.js, renderer.js, loop.js, resolution.js, ui.js, files.js,
+// textures), camera.js, interaction.js, renderer.js (colour_pass.js: a colour edit's frame), loop.js, resolution.js, ui.js, files.js,
 // design.js, design_bake.js (a design baked by the server), design_map.js, gallery.js; viewer.js
 // starts them.
 
