@@ -118,7 +118,7 @@ export async function loadPattern(info) {
   S.manifest = manifest;
   S.frameMs = [];
   keepPrograms(sh.vertex, [...Object.values(sh.plane), ...Object.values(sh.correlated), ...Object.values(sh.shading),
-                           sh.present, sh.footprint]);
+                           ...Object.values(sh.colour_pass), sh.present, sh.footprint]);
   if (old) {
     gl.deleteTexture(old.moments);
     if (old.covariance) gl.deleteTexture(old.covariance);
