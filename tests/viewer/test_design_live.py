@@ -188,6 +188,7 @@ def test_noise_edit_parts(live):
             # The last pattern's programs, and its colour table (the map did not change).
             assert parts["compiled"] == 0, parts
             pid = page.evaluate("mpViewer.state.pattern")
+            cache.live.settle(pid)      # the page drew it from memory; its entry is written after
             assert parts["bytes"] == sum(p.stat().st_size for p in texel_paths(cache, pid, table=False)), parts
             rows.append({k: round(v, 1) for k, v in parts.items()})
         report[f"{size}"] = {"median": {k: statistics.median(r[k] for r in rows) for k in rows[0]}, "edits": rows}

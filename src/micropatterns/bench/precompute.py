@@ -15,7 +15,8 @@ before each repeat (a first build, as ``micropatterns bake`` makes it):
 
 And the viewer's noise edit: :func:`micropatterns.viewer.designs.bake_design` of a 512² design
 (two band noises through a key grid) after its first bake, each repeat with another noise
-scale, as the design panel's slider sends them (its caches warm, as in the server).
+scale, as the design panel's slider sends them (its caches warm, as in the server), until its
+entry is written, and until its answer (what the page draws; the entry is written after it).
 """
 
 from __future__ import annotations
@@ -98,9 +99,11 @@ def _noise_edits(repeats: int, size: int, tmp: Path) -> list[float]:
     for i in range(repeats + 1):
         design["noise"]["noise1"]["scale"] = DESIGN["noise"]["noise1"]["scale"] + 0.5 * i
         t0 = _clock()
-        bake_design(cache, json.dumps(design), budget=None)
+        entry = bake_design(cache, json.dumps(design), budget=None)
+        t1 = _clock()
+        cache.live.settle(entry["id"])      # its entry, written after the answer
         if i:                       # the first bake is the design's own, not an edit
-            out.append(tuple(b - a for a, b in zip(t0, _clock())))
+            out.append((*(b - a for a, b in zip(t0, _clock())), t1[0] - t0[0]))
     return out
 
 
@@ -126,7 +129,8 @@ def run_precompute_bench(*, quick: bool = False, progress: bool = True) -> dict:
         "runs": [r[0] for r in runs],
         "noise_edit": {"design_size": design_size, "seconds": [e[0] for e in edits],
                        "median_s": statistics.median(e[0] for e in edits),
-                       "median_cpu_s": statistics.median(e[1] for e in edits)},
+                       "median_cpu_s": statistics.median(e[1] for e in edits),
+                       "median_answer_s": statistics.median(e[2] for e in edits)},
         "load": {"before": list(load), "after": list(os.getloadavg())},
         "machine": machine(),
     }
@@ -149,5 +153,6 @@ def format_precompute_bench(result: dict) -> str:
         text_table(Table(["stage", "seconds", "CPU seconds"], [[labels[s], st[s], cpu[s]] for s in STAGES])),
         "",
         f"the viewer's re-bake of a noise edit ({edit['design_size']}² design, two noises, key grid at 128): "
-        f"median {edit['median_s']:.3f} s ({edit['median_cpu_s']:.3f} CPU seconds) of {len(edit['seconds'])}",
+        f"median {edit['median_s']:.3f} s ({edit['median_cpu_s']:.3f} CPU seconds) of {len(edit['seconds'])}, "
+        f"its answer (the textures in memory, before the entry is written) {edit['median_answer_s']:.3f} s",
     ])

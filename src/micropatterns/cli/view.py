@@ -100,7 +100,9 @@ def initial_entry(args, cache):
         if args.noise or args.colormap or args.preset:
             raise UsageError("--design makes its own inputs: drop --preset, --noise and --colormap")
         # The user's own design: no request budget (it is baked before the server starts).
-        return bake_design(cache, load_design(args.design).canonical(), budget=None)
+        entry = bake_design(cache, load_design(args.design).canonical(), budget=None)
+        cache.live.settle(entry["id"])      # its entry written before the server starts
+        return entry
     if not args.noise and not args.colormap:
         return cache.preset(args.preset or "camo")
     if args.preset is None:

@@ -73,6 +73,7 @@ from ..io.atomic import atomic_directory
 from ..io.progress import add_work, progress as progress_bar
 from .encodings import DEFAULT, FULL, TEXELS, BakeSettings, compress, encode_texels, sha256_hex
 from .bake_slopes import add_slope_blobs, add_slope_manifest
+from .bake_layout import layout_block
 from .containers import CONTAINERS, encode_containers, mantissa_bits, texel_of
 from .engine_files import importer_files, shaders_block
 from .godot import godot_loader
@@ -172,39 +173,7 @@ def _arrays(pattern, targets=DEFAULT_TARGETS, settings: BakeSettings = FULL):
     blobs = {n: blobs[n] for n in order}
 
     main, cov = _moment_channels(k, pyr.form)
-    layout = {
-        "moments": {
-            "texture": "moments.ktx2",
-            "channels": main,
-            "values": "centred: moments of E0 - noise.mean (add noise.mean back to the blended mean)",
-        },
-        "colour_table": {
-            "texture": "colour_table.ktx2",
-            "channels": ["R", "G", "B", "A"],
-            "values": "linear RGB, alpha = 1 (srgb8: sRGB-encoded, upload as SRGB8_ALPHA8: the GPU "
-                      "decodes to linear before filtering)",
-        },
-        "rows": "row-major, row 0 first; row 0 = v low (y low); texel (i, j) = column i, row j; "
-                "channels interleaved",
-        "texel_centre": "texel (i, j) of a level of side s is centred at uv = ((i + 0.5) / s, (j + 0.5) / s)",
-        "orientation": "no flip: upload rows in file order, texture coordinate = uv (KTXorientation 'ru')",
-        "levels": "level l is (side >> l) x (side >> l), down to 1x1; every level is stored: upload each, "
-                  "never generate mipmaps",
-        "moments_sampler": {"wrap": "REPEAT", "min_filter": "LINEAR_MIPMAP_LINEAR", "mag_filter": "LINEAR",
-                            "filter": "trilinear"},
-        "table_sampler": {"wrap": "CLAMP_TO_EDGE", "min_filter": "LINEAR", "mag_filter": "LINEAR",
-                          "filter": "bilinear inside each copy", "mipmaps": "none"},
-        "table_lookup": "per axis: u = (x - lo) / (hi - lo); copy k below sigma "
-                        "(k = 0 if sigma < sigmas[1] else floor(log2(sigma / sigmas[1]) / log2(ratio)) + 1, "
-                        "clamped to [0, n - 2]); blend copies k and k + 1 with "
-                        "t = clamp((sigma^2 - sigmas[k]^2) / (sigmas[k+1]^2 - sigmas[k]^2), 0, 1); "
-                        "inside copy c the atlas texel coordinate is offsets[c] + clamp(u * sizes[c], 0.5, "
-                        "sizes[c] - 0.5), divided by atlas_size for the sampler; 2D: the 2 x 2 copies "
-                        "(x copy, y copy) blended bilinearly in (tx, ty)",
-    }
-    if with_cov:
-        layout["covariance"] = {"texture": "covariance.ktx2", "channels": cov,
-                                "values": "centred cross moment of the two noises"}
+    layout = layout_block(main, cov if with_cov else None)
     fcm = pattern.field_cmap
     manifest = {
         "format": FORMAT,
@@ -428,6 +397,28 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
         ``out_dir`` as ``path``, the manifest, and the files written with their sizes.
     """
 
+    prepared = prepare_bake(pattern, dtype=dtype, inputs=inputs, progress=progress, targets=targets,
+                            settings=settings)
+    return write_prepared(prepared, out_dir, progress=progress, force=force, reserve=reserve)
+
+
+@dataclass(frozen=True)
+class PreparedBake:
+    """A bake in memory, before any file (:func:`prepare_bake`): its manifest, float32 blobs,
+    ``.bin`` files' bytes (by blob name) and container files, and the targets to write. The
+    viewer draws a design's edit from it and writes its cache entry after the answer."""
+
+    manifest: dict
+    blobs: dict
+    encoded: dict
+    containers: dict
+    targets: tuple
+
+
+def prepare_bake(pattern, *, dtype: str | None = None, inputs=None, progress=None, targets=DEFAULT_TARGETS,
+                 settings: BakeSettings | None = None) -> PreparedBake:
+    """What :func:`write_bake` (same parameters) writes, in memory: the textures encoded and the
+    manifest complete; the shader includes, pages and files are :func:`write_prepared`'s."""
     # Before the encoding: an unknown target or a missing tool is the only line, at once.
     targets = check_targets(targets)
     bar = progress_bar(enabled=False) if progress is None else progress  # a silent one: no checks below
@@ -441,7 +432,15 @@ def write_bake(pattern, out_dir, *, dtype: str | None = None, inputs=None, progr
     manifest["ktx2"] = blocks.get("ktx2", {})
     if "dds" in blocks:   # a bake without DDS files keeps the manifest it had before they existed
         manifest["dds"] = blocks["dds"]
-    plan = _plan(manifest, targets, containers, encoded, blobs)
+    return PreparedBake(manifest, blobs, encoded, containers, tuple(targets))
+
+
+def write_prepared(prepared: PreparedBake, out_dir, *, progress=None, force: bool = False,
+                   reserve=None) -> WrittenBake:
+    """Write a :func:`prepare_bake` into ``out_dir`` as :func:`write_bake` does (its parameters)."""
+    bar = progress_bar(enabled=False) if progress is None else progress
+    manifest = prepared.manifest
+    plan = _plan(manifest, prepared.targets, prepared.containers, prepared.encoded, prepared.blobs)
     out = Path(os.fspath(out_dir))
     add_work(bar, len(plan))
     bar.set_postfix_str("write files")

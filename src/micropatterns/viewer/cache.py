@@ -5,6 +5,7 @@ one bake at a time with a short queue, uploads capped in pixels before they are 
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import os
@@ -20,12 +21,13 @@ from ..core.field import NoiseField
 from ..core.pattern import Pattern
 from ..errors import MicropatternsError
 from ..figures.report import colormap_image, to_display
-from ..export.bake import MANIFEST, write_bake
+from ..export.bake import MANIFEST, PreparedBake, write_bake, write_prepared
 from ..export.encodings import DEFAULT
 from ..export.load import load_bake
 from ..io.atomic import PARTIAL, atomic_directory, pid_alive, remove_if_orphaned
 from ..presets import PRESETS, preset_inputs, preset_pattern
 from .errors import ViewerError
+from .live import Live, LiveBakes
 from .inputs import NAME, check_pixels, digest, head, image_kind, safe_name, size_of
 from .pictures import bake_inputs, picture_files, png_bytes, preset_pictures
 from .progress import BakeProgress
@@ -60,6 +62,13 @@ def _owner(tmp: Path) -> int | None:
     with contextlib.suppress(OSError, ValueError, TypeError, KeyError):
         return int(json.loads((tmp / PARTIAL).read_text(encoding="utf-8"))["pid"])
     return None
+
+
+def entry_of(pid: str, label: str, source: dict, pictures) -> dict:
+    """An entry's ``entry.json``: its id, label, source and the ``(role, label, file name)``
+    of each input picture."""
+    return {"id": pid, "label": label, "source": source,
+            "inputs": [{"role": r, "label": t, "file": n} for r, t, n in pictures]}
 
 
 def default_cache_dir() -> Path:
@@ -108,6 +117,7 @@ class Cache:
         self._waiting = 0
         self._pinned: set[str] = set()
         self.progress = BakeProgress()     # the bake in hand (GET /api/progress)
+        self.live = LiveBakes()            # bakes answered from memory while their entry is written
         self._external: dict[str, Path] = {}   # id -> a user's bake directory (read only)
         self._sizes: dict[tuple[str, bool], int] = {}   # (id, zip there) -> bytes (_size)
         self._sweep()
@@ -133,6 +143,7 @@ class Cache:
         its atomic writer deletes its temporary), waited for up to ``timeout`` seconds, and
         what this process still has in the folder (temporaries, staged uploads) is deleted."""
         self.progress.cancel()
+        self.live.hurry()
         got = self._lock.acquire(timeout=timeout)
         try:
             self._sweep(own=True)
@@ -163,6 +174,7 @@ class Cache:
                 raise ViewerError("the viewer is busy baking other patterns: try again in a moment",
                                   HTTPStatus.SERVICE_UNAVAILABLE)
             self._waiting += 1
+        self.live.hurry()      # a live bake's writer holds the lock: it need not wait for its page
         try:
             self._lock.acquire()
         finally:
@@ -186,6 +198,26 @@ class Cache:
             if not (self.root / pid / "entry.json").is_file():
                 bake()
             return self.entry(pid)
+
+    def bake_live(self, pid: str, prepare) -> dict:
+        """The entry of ``pid``, baked if it is not in the cache: under the bake lock,
+        ``prepare()`` returns ``(Live, write)``; the entry is answered from memory
+        (:mod:`micropatterns.viewer.live`) while a thread calls ``write()``, which stores
+        it, and releases the lock after."""
+        with contextlib.ExitStack() as stack:
+            stack.enter_context(self._baking())
+            if (self.root / pid / "entry.json").is_file():
+                return self.entry(pid)
+            live, write = prepare()
+            self.live.add(pid, live)
+            held = stack.pop_all()      # the writer's now: released once the entry is written
+        threading.Thread(target=self._write_live, args=(pid, live, write, held), daemon=True).start()
+        return live.entry
+
+    def _write_live(self, pid: str, live: Live, write, held: contextlib.ExitStack) -> None:
+        with held, contextlib.suppress(MicropatternsError, OSError):
+            # Not written (the server stops, the disk is full): the next request bakes again.
+            self.live.write(pid, live, write)
 
     def _evict(self, keep: str, incoming: int = 0) -> None:
         """Delete least recently used entries until the folder's entries, and ``incoming``
@@ -259,24 +291,25 @@ class Cache:
 
     # ---------------------------------------------------------------- baking
     def store(self, pid: str, label: str, pattern, pictures, source: dict, inputs=None) -> dict:
-        """Write ``ID/`` atomically: the bake of ``pattern`` (None: the bake is elsewhere),
-        the input ``pictures`` ``(role, label, file name, bytes or a path to copy)`` and the entry;
+        """Write ``ID/`` atomically: the bake of ``pattern`` (None: the bake is elsewhere; a
+        :class:`PreparedBake`: that bake, its manifest's ``inputs`` recorded), the input ``pictures`` ``(role, label, file name, bytes or a path to copy)`` and the entry;
         the bake's manifest records ``inputs`` (default ``source``)."""
 
         # The cache owns its hashed entries (ID = kind + content hash): a rewrite replaces its own.
         with atomic_directory(self.root / pid, kind="view", force=True) as tmp:
-            if pattern is not None:
+            reserve = functools.partial(self._evict, pid)     # (keep, incoming bytes)
+            if isinstance(pattern, PreparedBake):    # a live bake's (its inputs recorded already)
+                write_prepared(pattern, tmp / "bake", progress=self.progress, reserve=reserve)
+            elif pattern is not None:
                 write_bake(pattern, tmp / "bake", settings=VIEW_BAKE, inputs=source if inputs is None else inputs,
-                           progress=self.progress,
-                           reserve=lambda n: self._evict(keep=pid, incoming=n))
+                           progress=self.progress, reserve=reserve)
             (tmp / "inputs").mkdir()
             for _, _, name, data in pictures:
                 if isinstance(data, Path):
                     shutil.copyfile(data, tmp / "inputs" / name)
                 else:
                     (tmp / "inputs" / name).write_bytes(data)
-            entry = {"id": pid, "label": label, "source": source,
-                     "inputs": [{"role": r, "label": t, "file": n} for r, t, n, _ in pictures]}
+            entry = entry_of(pid, label, source, [p[:3] for p in pictures])
             (tmp / "entry.json").write_text(json.dumps(entry, sort_keys=True), encoding="utf-8")
         self._forget(pid)
         self._evict(keep=pid)
@@ -429,6 +462,7 @@ class Cache:
         the manifest, input pictures named in the entry."""
         if not ENTRY_ID.match(pid) or not NAME.match(name) or sub not in ("bake", "inputs"):
             raise ViewerError("not found", HTTPStatus.NOT_FOUND)
+        self.live.settle(pid)      # a live bake's files: once its writer has put them on disk
         if sub == "bake":
             root = self.bake_dir(pid)
             allowed = {MANIFEST} | {f["bin"] for f in self.manifest(pid).get("files", {}).values() if f.get("bin")}

@@ -14,6 +14,7 @@ import shutil
 import zipfile
 from http import HTTPStatus
 from pathlib import Path, PurePosixPath
+from typing import Callable
 from urllib.parse import parse_qs
 
 import numpy as np
@@ -21,21 +22,22 @@ from PIL import Image
 
 from ..core.colormap import linear_to_srgb
 from ..core.settings import REALTIME
-from ..design.build import design_colormap, design_examples, design_pattern, input_names
+from ..design.build import design_examples, design_pattern, input_names
 from ..design.cost import Cost, design_cost
 from ..design.palette import palette_keys, palette_stops
 from ..design.spec import Design, parse_design
 from ..errors import MicropatternsError
 from ..figures.report import colormap_image, to_display
-from ..export.bake import MANIFEST, bin_name, manifest_text
+from ..export.bake import MANIFEST, bin_name, manifest_text, prepare_bake
 from ..export.encodings import DEFAULT, TEXELS, compress
 from ..io.atomic import MARKER, marker_text
 from ..io.images import path_label, read_image
 from ..presets import PRESETS, preset_inputs
-from .cache import DOWNLOAD_BAKE, ZIP_NAME, Cache
+from .cache import DOWNLOAD_BAKE, VIEW_BAKE, ZIP_NAME, Cache, entry_of
 from .errors import ViewerError
 from .inputs import MAX_UPLOAD_PIXELS, check_pixels, image_kind
-from .pictures import picture_files
+from .live import Live
+from .pictures import picture_files, picture_name
 
 #: Side of a design's noise pictures at most (the inputs panel).
 PICTURE_SIDE = 256
@@ -84,27 +86,34 @@ def bake_design(cache: Cache, text, *, budget: Cost | None) -> dict:
             f"the viewer's budget of {budget.seconds:.0f} s and {budget.bytes / 1e9:.1f} GB a design: lower "
             f"{cost.largest} (or the size), or bake it with micropatterns bake --design",
             HTTPStatus.REQUEST_ENTITY_TOO_LARGE)
-    with cache._baking():
-        if not (cache.root / pid / "entry.json").is_file():
-            _store(cache, pid, design, s)
-        return cache.entry(pid)
+    return cache.bake_live(pid, lambda: _prepare(cache, pid, design, s))
 
 
-def _store(cache: Cache, pid: str, design: Design, settings: dict) -> None:
+def _prepare(cache: Cache, pid: str, design: Design, settings: dict) -> tuple[Live, Callable[[], dict]]:
+    """The design's bake in memory and its entry (what the page draws), and the call that
+    writes its cache entry (after the answer: the pictures, the includes, the files)."""
     cache.progress.set_postfix_str("generating the noises")
     examples = design_examples(design)
     cache.progress.set_postfix_str("building the pattern (moments, colour table)")
     # What `micropatterns bake` records: the real-time estimator and the inputs' names.
     pattern = design_pattern(design, examples, form=settings["form"], estimator=REALTIME)
     noises, cmap_name = input_names(design)
-    # The panel shows 84 px pictures and their histograms: 256² at most is plenty, and a
-    # 512² PNG each would be a fifth of the re-bake.
-    step = max(1, design.size // PICTURE_SIDE)
-    pictures = [(f"noise{i + 1}", f"noise {i + 1}", to_display(e[::step, ::step], "grey")) for i, e in enumerate(examples)]
-    pictures.append(("colormap", "colour map", colormap_image(design_colormap(design))))
+    prepared = prepare_bake(pattern, settings=VIEW_BAKE, inputs={"noise": noises, "colormap": cmap_name},
+                            progress=cache.progress)
     source = {"design": design.to_dict(), "command": command_line(settings)}
     label = f"design {design.digest()[:8]} ({design.size}², {design.channels} noise{'s' * (design.channels > 1)})"
-    cache.store(pid, label, pattern, picture_files(pictures), source, inputs={"noise": noises, "colormap": cmap_name})
+    roles = [(f"noise{i + 1}", f"noise {i + 1}") for i in range(len(examples))] + [("colormap", "colour map")]
+    entry = entry_of(pid, label, source, [(r, t, picture_name(r)) for r, t in roles])
+
+    def write() -> dict:
+        # The panel shows 84 px pictures and their histograms: 256² at most is plenty, and a
+        # 512² PNG each would be a fifth of the re-bake.
+        step = max(1, design.size // PICTURE_SIDE)
+        pictures = [to_display(e[::step, ::step], "grey") for e in examples] + [colormap_image(pattern.cmap)]
+        return cache.store(pid, label, prepared, picture_files([(r, t, p) for (r, t), p in zip(roles, pictures)]),
+                           source)
+
+    return Live(prepared, entry), write
 
 
 def bake_zip(cache: Cache, pid: str) -> tuple[str, Path]:
@@ -116,6 +125,7 @@ def bake_zip(cache: Cache, pid: str) -> tuple[str, Path]:
     from its file: 32 downloads of a 25.8 MB zip built in memory took the server to 1.42 GB.
     Bakes the cache only points at (``view DIR``) are not offered; an entry evicted before or
     while it is zipped is a 404."""
+    cache.live.settle(pid)      # a design answered from memory: once its entry is written
     cache.entry(pid)    # a 404 when it is not in the cache
     if pid in cache._external:
         raise ViewerError("this bake is a folder of yours: it is already on disk", HTTPStatus.NOT_FOUND)

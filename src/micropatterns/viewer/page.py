@@ -174,23 +174,43 @@ def texel_paths(cache: Cache, pid: str, manifest: dict | None = None, *, table: 
             if table or name != "colour_table"]
 
 
+def texel_parts(cache: Cache, pid: str, *, table: bool = True) -> list:
+    """What ``GET /cache/ID/texels`` sends: the bytes of :func:`texel_paths`'s files while the
+    pattern is a live bake (:mod:`micropatterns.viewer.live`: the page has them, so its entry
+    may be written now), else their paths."""
+    parts = cache.live.texels(pid, lambda m: [n for n in texel_names(m) if table or n != "colour_table"])
+    return parts if parts is not None else texel_paths(cache, pid, table=table)
+
+
+def texel_sizes(cache: Cache, pid: str) -> tuple[dict, list[int], bytes]:
+    """The manifest of a cached pattern, the sizes of its :func:`texel_names` files and the
+    colour table's bytes: from memory while its entry is written (a live bake,
+    :mod:`micropatterns.viewer.live`), else from its files."""
+    live = cache.live.get(pid)
+    if live is not None:
+        manifest = live.prepared.manifest
+        blobs = [live.prepared.encoded[name] for name in texel_names(manifest)]
+        return manifest, [len(b) for b in blobs], blobs[-1]
+    manifest = cache.manifest(pid)
+    paths = texel_paths(cache, pid, manifest)
+    try:
+        return manifest, [p.stat().st_size for p in paths], paths[-1].read_bytes()
+    except OSError:
+        raise ViewerError("not found: the pattern is not in the cache any more; load it again",
+                          HTTPStatus.NOT_FOUND) from None
+
+
 def page_pattern(cache: Cache, entry: dict, shaders_held: str | None = None) -> dict:
     """The JSON the page loads for a cached pattern: where its bake and pictures are, its
     manifest, the sizes of its texel files (fetched as one bundle: 23 requests took 0.9-2 s
     on a loaded 2-core machine), the pattern uniforms and the assembled shaders with their
     digest (``shaders`` null where it is ``shaders_held``, the digest of those the page holds)."""
     pid = entry["id"]
-    manifest = cache.manifest(pid)
+    manifest, sizes, table_bytes = texel_sizes(cache, pid)
     est = manifest.get("estimator", {})
     shaders, digest = shader_set(manifest)
-    paths = texel_paths(cache, pid, manifest)
-    try:
-        sizes = [p.stat().st_size for p in paths]
-        entry_json = json.dumps(manifest["files"]["colour_table"], sort_keys=True).encode()
-        table = hashlib.sha256(entry_json + paths[-1].read_bytes()).hexdigest()[:32]
-    except OSError:
-        raise ViewerError("not found: the pattern is not in the cache any more; load it again",
-                          HTTPStatus.NOT_FOUND) from None
+    entry_json = json.dumps(manifest["files"]["colour_table"], sort_keys=True).encode()
+    table = hashlib.sha256(entry_json + table_bytes).hexdigest()[:32]
     return {
         "id": pid,
         "label": entry["label"],

@@ -24,9 +24,14 @@ def png_bytes(img: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
+def picture_name(role: str) -> str:
+    """The file of the picture of input ``role`` (``noise1``, ``colormap``) in an entry."""
+    return f"{role}.png"
+
+
 def picture_files(items) -> list[tuple[str, str, str, bytes]]:
     """``(role, label, uint8 picture)`` -> ``(role, label, file name, PNG bytes)``."""
-    return [(role, text, f"{role}.png", png_bytes(img)) for role, text, img in items]
+    return [(role, text, picture_name(role), png_bytes(img)) for role, text, img in items]
 
 
 def preset_pictures(examples, cmap) -> list[tuple[str, str, np.ndarray]]:

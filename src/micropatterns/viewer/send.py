@@ -10,6 +10,7 @@ connection is dropped.
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import time
 from http import HTTPStatus
@@ -37,14 +38,15 @@ def send_file(handler, path, ctype: str, *, cache: bool = False, attachment: str
 def send_files(handler, paths, ctype: str, *, cache: bool = False, attachment: str | None = None) -> None:
     """:func:`send_file` of the files at ``paths``, one after the other in one answer (a
     pattern's texels: the page reads them in one request, not one each); every file is
-    opened before the status line."""
+    opened before the status line. A ``bytes`` item is sent as it is (a live bake's file,
+    :mod:`micropatterns.viewer.live`)."""
     with contextlib.ExitStack() as stack:
         try:
-            files = [stack.enter_context(open(p, "rb")) for p in paths]
+            files = [stack.enter_context(io.BytesIO(p) if isinstance(p, bytes) else open(p, "rb")) for p in paths]
         except OSError:
             raise ViewerError("not found: the pattern is not in the cache any more; load it again",
                               HTTPStatus.NOT_FOUND) from None
-        size = sum(os.fstat(f.fileno()).st_size for f in files)
+        size = sum(len(p) if isinstance(p, bytes) else os.fstat(f.fileno()).st_size for p, f in zip(paths, files))
         handler.start_answer(200, ctype, size, cache=cache, attachment=attachment)
         if handler.command == "HEAD":
             return

@@ -72,7 +72,7 @@ from ..export.web import BIN_JS, bin_js_path, gpu_build_paths
 from . import designs, gate
 from .cache import ENTRY_ID, MAX_UPLOAD, Cache, ViewerError
 from .multipart import Body, boundary_of, receive
-from .page import config, page_pattern, texel_paths
+from .page import config, page_pattern, texel_parts
 from .send import MAX_DOWNLOADS, send_file, send_files
 
 VIEWER_DIR = Path(__file__).with_name("static")
@@ -258,7 +258,7 @@ class _Handler(BaseHTTPRequestHandler):
                     self.server._downloads.release()
             if len(segs) == 3 and segs[0] == "cache" and segs[2] == "texels" and ENTRY_ID.match(segs[1]):
                 table = parse_qs(urlsplit(self.path).query).get("table") != ["0"]
-                return send_files(self, texel_paths(self.server.cache, segs[1], table=table),
+                return send_files(self, texel_parts(self.server.cache, segs[1], table=table),
                                   "application/octet-stream", cache=True)
             if len(segs) == 4 and segs[0] == "cache":
                 path = self.server.cache.file(segs[1], segs[2], segs[3])
