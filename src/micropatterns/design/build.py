@@ -99,7 +99,17 @@ def design_colormap(design: Design) -> Colormap:
         return Colormap.from_palette([list(s) for s in cm.stops], name="design", smooth=cm.smooth)
     if isinstance(cm, Phasor):
         return phasor_map(cm.profile, resolution=KEYS_RESOLUTION, name=f"phasor-{cm.profile}")
-    return Colormap(keys_texels(cm), ((0.0, 1.0),) * 2, "design")
+    return Colormap(_cached_keys_texels(cm), ((0.0, 1.0),) * 2, "design")
+
+
+def _make_keys_texels(keys: Keys) -> np.ndarray:
+    tex = keys_texels(keys)
+    tex.flags.writeable = False
+    return tex
+
+
+#: A noise edit keeps its map: its texels (16-23 ms of a 512² re-bake) are the last ones.
+_cached_keys_texels = functools.lru_cache(maxsize=4)(_make_keys_texels)
 
 
 def input_names(design: Design) -> tuple[list[str], str]:
