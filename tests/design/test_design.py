@@ -174,13 +174,17 @@ def test_a_noise_edit_reuses_the_other_noise_as_it_was_made():
     cache: the same bytes), and nobody can write into it."""
     from micropatterns.design import build
 
+    def cold_cache():
+        build._cached_spectral.cache_clear()
+        build._cached_noise.cache_clear()
+
     d = doc(size=128)
-    build._cached_spectral.cache_clear()
+    cold_cache()
     cold = design_examples(parse_design(text(d)))
     d["noise"]["noise1"]["scale"] = 9
     edited = design_examples(parse_design(text(d)))
-    hits = build._cached_spectral.cache_info().hits
-    build._cached_spectral.cache_clear()
+    hits = build._cached_noise.cache_info().hits
+    cold_cache()
     fresh = design_examples(parse_design(text(d)))
     assert hits == 1                                            # noise 2, unchanged
     np.testing.assert_array_equal(edited[1], cold[1])
@@ -189,6 +193,8 @@ def test_a_noise_edit_reuses_the_other_noise_as_it_was_made():
     noise2 = parse_design(text(d)).noises[1]
     with pytest.raises(ValueError):
         build._spectral(noise2, 128, 5 + build.SECOND_SEED)[0, 0] = 1.0
+    with pytest.raises(ValueError):
+        build._noise(noise2, 128, 5 + build.SECOND_SEED, "standard")[0, 0] = 1.0
 
 
 # ------------------------------------------------------------------------------ palette import

@@ -164,6 +164,26 @@ def _grids(size: int):
     return _cached_grids(size) if size <= CACHED_SIDE else _make_grids(size)
 
 
+def _lobe(size: int, angle: float, anisotropy: float) -> np.ndarray:
+    """The oriented spectrum's angular lobe ``exp(-anisotropy sin²(θ - angle))``, read-only
+    (the last 2 kept up to :data:`CACHED_SIDE`: a noise's scale edit keeps its orientation, and
+    the sine was a third of generating it)."""
+    if size <= CACHED_SIDE:
+        return _cached_lobe(size, float(angle), float(anisotropy))
+    return _make_lobe(size, angle, anisotropy)
+
+
+def _make_lobe(size: int, angle: float, anisotropy: float) -> np.ndarray:
+    theta = _grids(size)[3] - angle
+    # cos² of the angle difference folds ±θ together: a real noise has a symmetric spectrum.
+    lobe = np.exp(-anisotropy * np.sin(theta) ** 2)
+    lobe.flags.writeable = False
+    return lobe
+
+
+_cached_lobe = functools.lru_cache(maxsize=2)(_make_lobe)
+
+
 def _make_grids(size: int):
     f = np.fft.fftfreq(size, d=1.0 / size)
     fx, fy = np.meshgrid(f, f, indexing="xy")
@@ -177,8 +197,9 @@ _cached_grids = functools.lru_cache(maxsize=2)(_make_grids)
 
 
 def clear_caches() -> None:
-    """Forget the kept frequency grids, phases and quantile tables (a benchmark's first build)."""
+    """Forget the kept frequency grids, lobes, phases and quantile tables (a benchmark's first build)."""
     _cached_grids.cache_clear()
+    _cached_lobe.cache_clear()
     _cached_phases.cache_clear()
     _cached_quantiles.cache_clear()
 
@@ -256,10 +277,7 @@ def spectral_gaussian(size: int = 256, *, kind: str = "bandpass", frequency: flo
     if kind == "bandpass":
         amp = np.exp(-0.5 * ((r - frequency) / (bandwidth * frequency)) ** 2)
     elif kind == "oriented":
-        theta = direction - angle
-        # cos² of the angle difference folds ±θ together: a real noise has a symmetric spectrum.
-        lobe = np.exp(-anisotropy * np.sin(theta) ** 2)
-        amp = np.exp(-0.5 * ((r - frequency) / (bandwidth * frequency)) ** 2) * lobe
+        amp = np.exp(-0.5 * ((r - frequency) / (bandwidth * frequency)) ** 2) * _lobe(size, angle, anisotropy)
     elif kind == "power":
         amp = np.where(r > 0, np.maximum(r, 1.0) ** (-beta / 2.0), 0.0)
     else:

@@ -58,12 +58,33 @@ def design_examples(design: Design) -> list[np.ndarray]:
         re, im = gabor_pair(n, frequency=n / g.scale, angle=math.radians(g.orientation + 90.0), bandwidth=g.spread,
                             seed=seed)
         return [re, im]
-    fields = [_spectral(s, n, seed + SECOND_SEED * i) for i, s in enumerate(design.noises)]
-    if len(fields) == 2 and design.correlation != 0.0:
-        g1, g2 = ((f - f.mean()) / f.std() for f in fields)
+    noises = [(s, n, seed + SECOND_SEED * i) for i, s in enumerate(design.noises)]
+    if len(noises) == 2 and design.correlation != 0.0:
+        g1, g2 = (_noise(*s, "standard") for s in noises)
         rho = design.correlation
-        fields = [g1, rho * g1 + math.sqrt(1.0 - rho * rho) * g2]
-    return [to_unit_range(f) for f in fields]
+        return [_noise(*noises[0], "unit standard"), to_unit_range(rho * g1 + math.sqrt(1.0 - rho * rho) * g2)]
+    return [_noise(*s, "unit") for s in noises]
+
+
+def _noise(spec: SpectralNoise, size: int, seed: int, form: str) -> np.ndarray:
+    """Noise ``spec``'s field standardised (``standard``), as an example (``unit``) or both
+    (``unit standard``), read-only; kept as :func:`_spectral` keeps the field: a noise edit's
+    other noise is these passes over it again (a tenth of a 512² edit's examples)."""
+    if size > CACHED_SIDE:
+        return _make_noise(spec, size, seed, form)
+    return _cached_noise(spec, size, seed, form)
+
+
+def _make_noise(spec: SpectralNoise, size: int, seed: int, form: str) -> np.ndarray:
+    f = _spectral(spec, size, seed)
+    if form != "unit":
+        f = (f - f.mean()) / f.std()
+    out = to_unit_range(f) if form.startswith("unit") else f
+    out.flags.writeable = False
+    return out
+
+
+_cached_noise = functools.lru_cache(maxsize=4)(_make_noise)
 
 
 def keys_texels(keys: Keys) -> np.ndarray:
