@@ -12,10 +12,10 @@ import time
 import pytest
 from test_view_design import DESIGN, post_design, served  # noqa: F401 - the module's server fixture
 
-from micropatterns.export.bake import MANIFEST, write_bake
+from micropatterns.core.settings import REALTIME
 from micropatterns.design.build import design_examples, design_pattern
 from micropatterns.design.spec import parse_design
-from micropatterns.core.settings import REALTIME
+from micropatterns.export.bake import MANIFEST, write_bake
 from micropatterns.viewer import cache as viewer_cache, live as viewer_live
 from micropatterns.viewer.designs import bake_design
 from micropatterns.viewer.page import page_pattern, texel_parts
@@ -84,3 +84,21 @@ def test_a_cancelled_write_leaves_nothing(tmp_path, slow_writer):
     cache.live.settle(entry["id"])
     assert cache.live.get(entry["id"]) is None
     assert not (cache.root / entry["id"]).exists() and not list(cache.root.glob(".*.tmp"))
+
+
+def test_a_failed_write_is_one_line_and_the_design_bakes_again(tmp_path, slow_writer, monkeypatch, capsys):
+    cache = viewer_cache.Cache(tmp_path / "c", preset_size=32)
+    real = cache.store
+
+    def full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(cache, "store", full)
+    entry = bake_design(cache, _design(9), budget=None)
+    cache.live.settle(entry["id"])
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "was not written to the cache" in err and "Traceback" not in err, err
+    assert cache.live.get(entry["id"]) is None and not (cache.root / entry["id"]).exists()
+    monkeypatch.setattr(cache, "store", real)
+    again = bake_design(cache, _design(9), budget=None)
+    cache.live.settle(again["id"])
+    assert cache.entry(again["id"]) == entry

@@ -11,6 +11,7 @@ import json
 import os
 import re
 import shutil
+import sys
 import threading
 import uuid
 from http import HTTPStatus
@@ -27,10 +28,10 @@ from ..export.load import load_bake
 from ..io.atomic import PARTIAL, atomic_directory, pid_alive, remove_if_orphaned
 from ..presets import PRESETS, preset_inputs, preset_pattern
 from .errors import ViewerError
-from .live import Live, LiveBakes
 from .inputs import NAME, check_pixels, digest, head, image_kind, safe_name, size_of
+from .live import Live, LiveBakes
 from .pictures import bake_inputs, picture_files, png_bytes, preset_pictures
-from .progress import BakeProgress
+from .progress import BakeCancelled, BakeProgress
 
 #: Largest request body accepted (an upload of two noises and a colour map).
 MAX_UPLOAD = 32 * 1024 * 1024
@@ -215,9 +216,14 @@ class Cache:
         return live.entry
 
     def _write_live(self, pid: str, live: Live, write, held: contextlib.ExitStack) -> None:
-        with held, contextlib.suppress(MicropatternsError, OSError):
-            # Not written (the server stops, the disk is full): the next request bakes again.
-            self.live.write(pid, live, write)
+        # Not written (the server stops, the disk is full): the next request bakes it again.
+        with held:
+            try:
+                self.live.write(pid, live, write)
+            except BakeCancelled:
+                pass
+            except Exception as e:     # noqa: BLE001 - a thread of the server never ends in a traceback
+                print(f"micropatterns view: pattern {pid} was not written to the cache: {e}", file=sys.stderr)
 
     def _evict(self, keep: str, incoming: int = 0) -> None:
         """Delete least recently used entries until the folder's entries, and ``incoming``
