@@ -81,7 +81,12 @@ def _edge_head(pattern, v):
 # none more on the plane's cameras. The sphere seen whole is still over the bar: K = 4 on the
 # sheared footprints leaves 2.4x (CPU) at 3.6x its probes, and K x K probes on every footprint more
 # anisotropic than 2 meets it at 5.5x, and 13x on the plane's grazing camera (docs/engine.md,
-# "Accuracy"): not the real-time setting's cost. strict: the test says so when that changes.
+# "Accuracy"): not the real-time setting's cost. Nor is it the footprint's shape: the exact
+# projective preimage on the hit triangle's plane is 0.14/255 from the parallelogram on these
+# pixels, against the filter's 0.6 (scripts/silhouette_study.py). Against the sub-rays cast on
+# the mesh itself (curvature) the parallelogram reference is 1.2 off there, and no single
+# footprint, not even one with the true sub-ray uv's covariance, comes near 2x (5.6x).
+# strict: the test says so when that changes.
 _CAPPED = pytest.mark.xfail(strict=True, reason="the sphere's edge-on footprints at coverage 1 need K x K probes "
                             "per cell beyond the sheared ones', beyond the real-time estimator's cost")
 
