@@ -158,7 +158,10 @@ def study(pattern, mesh, mapping, coverage, n):
         img["plane"] = hit_mean(colours(pattern, puv), ok)
         img["ours(corners)"] = render(pattern, replaced(lk, lk.uv[0][valid], *corner_footprint(view, lk)),
                                       "ours", backend="cpu")[valid]
-        oracle = oracle_footprint(blocks(big.uv[0], valid, n), hit)
+        buv = blocks(big.uv[0], valid, n)
+        oracle = oracle_footprint(buv, hit)
+        far = np.where(hit[..., None], buv, np.nan)
+        seam = ((np.nanmax(far, 1) - np.nanmin(far, 1)) > 1.0).any(1)
         img["ours(oracle)"] = render(pattern, replaced(lk, *oracle), "ours", backend="cpu")[valid]
         img["par(oracle)"] = supersample(pattern, *oracle, spp=256).colour
         rows += [("ours", "plane"), ("par", "plane"), ("plane", "true"), ("ours(corners)", "true"),
@@ -179,6 +182,10 @@ def study(pattern, mesh, mapping, coverage, n):
         print(f"  {a:>14s} vs {b:<7s} edge-on {e[edge].mean():6.3f}  head-on {e[head].mean():6.3f}  "
               f"ratio {e[edge].mean() / e[head].mean():7.2f}")
     e = np.sqrt(np.mean((srgb["par"] - srgb["true"]) ** 2, -1))
+    if mapping == "uv":
+        # A pixel whose sub-rays' uv are a period apart straddles the uv seam (or a pole).
+        print(f"  edge-on pixels across the uv seam: {(edge & seam).sum()}; par vs true without them "
+              f"{e[edge & ~seam].mean():.3f}")
     for lo, hi in ((0.0, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.3)):
         band = (facing >= lo) & (facing < hi)
         print(f"  |n.v| {lo:.2f}-{hi:.2f}: {band.sum():5d} pixels, par vs true {e[band].mean():.2f}")
