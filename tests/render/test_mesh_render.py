@@ -57,7 +57,7 @@ def test_filtered_beats_naive_at_three_distances(camo128, name, mapping):
     for coverage in COVERAGES:
         v = _view(name, mapping, coverage, 128)
         valid = v.lookups().valid
-        ref = render(camo128, v, "reference", spp=256)
+        ref = render(camo128, v, "footprint", spp=256)
         err = {m: rmse_srgb(render(camo128, v, m)[valid], ref[valid]) for m in ("naive", "ours")}
         ratios.append(err["ours"] / err["naive"])
     # Measured (llvmpipe, 160 px): sphere uv 0.23, 0.26, 0.27; rock triplanar 0.25, 0.30, 0.37.
@@ -65,9 +65,9 @@ def test_filtered_beats_naive_at_three_distances(camo128, name, mapping):
 
 
 def _edge_head(pattern, v):
-    """Mean 8-bit sRGB error against the reference on pixels seeing their face edge-on
-    (|n.v| < 0.3) and head-on (|n.v| > 0.8)."""
-    ref = srgb8(render(pattern, v, "reference", spp=256)).astype(np.float64)
+    """Mean 8-bit sRGB error against the texture-space reference on pixels seeing their face
+    edge-on (|n.v| < 0.3) and head-on (|n.v| > 0.8)."""
+    ref = srgb8(render(pattern, v, "footprint", spp=256)).astype(np.float64)
     err = np.sqrt(np.mean((srgb8(render(pattern, v, "ours")) - ref) ** 2, axis=-1))
     f, valid = v.facing(), v.lookups().valid
     return err[valid & (f < 0.3)].mean(), err[valid & (f > 0.8)].mean()
@@ -115,7 +115,7 @@ def test_every_mode_draws_the_mesh_on_both_backends(camo, name, mapping):
     # worst pixel is at its pole, seen edge-on, where float32 solves the uv Jacobian of a
     # sliver); the reference 52.1 / 48.0 dB (each backend jitters its 64 strata its own way);
     # temporal 62.5 / 74.8 dB.
-    for mode, kw, bar in (("naive", {}, 40.0), ("reference", {"spp": 64}, 44.0), ("temporal", {"frames": 4}, 55.0)):
+    for mode, kw, bar in (("naive", {}, 40.0), ("footprint", {"spp": 64}, 44.0), ("temporal", {"frames": 4}, 55.0)):
         c, g = (render(camo, v, mode, backend=b, **kw) for b in ("cpu", "gpu"))
         both = v.lookups().valid & ~np.all(g == np.float32(SKY), axis=-1)
         assert both.mean() > 0.2 and psnr(srgb8(c[both]), srgb8(g[both])) >= bar, mode

@@ -235,6 +235,20 @@ class GPURenderer:
             return np.ascontiguousarray(composite_sky(rgba))
         return np.ascontiguousarray(rgba[..., :3])
 
+    def mesh_samples(self, view):
+        """A mesh view's unfiltered frame, not composited over the sky: colour ``(H, W, 3)``
+        and coverage ``(H, W)`` (1 where the pixel centre meets the mesh, else 0), the samples
+        that the sub-ray truth (:mod:`micropatterns.render.truth`) box-filters."""
+        dims = self.ctx.info["GL_MAX_VIEWPORT_DIMS"]
+        if view.width > dims[0] or view.height > dims[1]:
+            raise MicropatternsError(f"{view.width}x{view.height} sub-rays are more than this GPU's largest frame "
+                                     f"({dims[0]}x{dims[1]}): use a smaller --size or --spp, or --backend cpu")
+        draw, fbo, w, h = self._frame(view, RenderMode.UNFILTERED, self.settings())
+        draw()
+        rgba = self._read(fbo, w, h)
+        self.release_meshes()
+        return np.ascontiguousarray(rgba[..., :3]), np.ascontiguousarray(rgba[..., 3])
+
     def moments(self, view, estimator=None, *, covariance: bool = False):
         """Debug path: the estimated footprint moments per pixel (Pattern's
         ``field.moments``) with ``estimator`` (default the pattern's; :meth:`settings`): mean

@@ -160,12 +160,15 @@ class MeshView:
         out[tri >= 0] = np.abs(np.sum(n * d, -1)) / (np.linalg.norm(n, axis=-1) * np.linalg.norm(d, axis=-1))
         return out
 
-    def lookups(self) -> Lookups:
-        """The weighted lookups of every pixel (see the module docstring)."""
+    def lookups(self, rows: slice = slice(None)) -> Lookups:
+        """The weighted lookups of every pixel (see the module docstring), or of the image
+        rows ``rows`` only (a band: the sub-ray truth walks a fine view band by band to
+        bound its memory)."""
         d, ddx, ddy = self.plane_view.rays()
+        d = d[rows]
         eye = np.asarray(self.camera.eye, np.float64)
         corners = self.mesh.corners()
-        tri, _, b1, b2 = self.hits
+        tri, _, b1, b2 = (a[rows] for a in self.hits)
         valid = tri >= 0
         k = tri[valid]
         c = corners[k]
@@ -187,7 +190,7 @@ class MeshView:
             slots = [(w[:, a], s * mp.triplanar_project(hit, a), s * mp.triplanar_project(dpx, a),
                       s * mp.triplanar_project(dpy, a)) for a in range(3)]
         n = len(slots)
-        out = [np.zeros((n, self.height, self.width) + tail) for tail in ((), (2,), (2,), (2,))]
+        out = [np.zeros((n,) + valid.shape + tail) for tail in ((), (2,), (2,), (2,))]
         for i, slot in enumerate(slots):
             for arr, v in zip(out, slot):
                 arr[i][valid] = v

@@ -11,13 +11,17 @@ to :data:`SKY`. Encode with :func:`micropatterns.core.colormap.linear_to_srgb` f
 
 Meshes (:class:`micropatterns.mesh.MeshView`) give each pixel up to three weighted lookups (a
 triplanar mapping's projections), each a footprint of its own: every mode runs per lookup and
-the colours are summed by weight; ``"reference"`` is then the supersampling of each lookup over
-its footprint parallelogram, as the plane's reference is of its one.
+the colours are summed by weight. Their ``"reference"`` is the truth of :mod:`.truth`, the
+``spp`` sub-rays of each pixel cast on the mesh itself (its image: the mesh over the sky by
+coverage); ``"footprint"`` is the texture-space reference, each lookup's footprint
+parallelogram supersampled, as the plane's reference is of its one: what a texture filter can
+reach, blind to the surface's curvature within the pixel.
 
 Modes: ``"unfiltered"`` (Pattern.sample), ``"naive"`` (Pattern.naive), ``"filtered"`` or
-``"ours"`` (Pattern.filtered), ``"reference"`` (Pattern.reference), ``"temporal"`` (the
-average of ``frames`` frames of :mod:`micropatterns.core.temporal`), or their numbers 0–3
-and 6 (the shader's ``MP_MODE``).
+``"ours"`` (Pattern.filtered), ``"reference"`` (Pattern.reference; a mesh's sub-ray truth),
+``"temporal"`` (the average of ``frames`` frames of :mod:`micropatterns.core.temporal`),
+``"footprint"`` (Pattern.reference, on a mesh too), or their numbers 0–3 and 6 (the shader's
+``MP_MODE``) and 7.
 """
 
 from __future__ import annotations
@@ -29,9 +33,11 @@ from ..core.reference import supersample
 from ..core.temporal import DEFAULT_FRAMES, temporal_average, window_pixels
 from ..errors import MicropatternsError
 from ..gl.cache import renderer
+from ..gl.mesh import is_mesh_view
 from ..gl.renderer import GPURenderer
 from ..io.progress import add_work
 from ..mesh.view import plane_lookups
+from .truth import mesh_truth
 
 
 def render_cpu(pattern, view, mode, *, estimator=None, probes: int | None = None, max_aniso: int | None = None,
@@ -70,6 +76,8 @@ def render_cpu(pattern, view, mode, *, estimator=None, probes: int | None = None
     """
 
     m = mode_id(mode)
+    if m == RenderMode.REFERENCE and is_mesh_view(view):
+        return mesh_truth(pattern, view, spp, "cpu", progress).image()
     s = (pattern.estimator if estimator is None else estimator).with_(
         probes=probes, max_aniso=max_aniso, mixture=mixture, colour_filter=colour_filter, split=split,
         gradient=gradient)
@@ -101,7 +109,7 @@ def _shade(pattern, m, s, uv, dx, dy, valid, *, spp, seed, frames, first_frame, 
     neighbouring pixels as the GPU's quads do)."""
     u, a, b = uv[valid], dx[valid], dy[valid]
     n = u.shape[0]
-    if m == RenderMode.REFERENCE:
+    if m in (RenderMode.REFERENCE, RenderMode.FOOTPRINT):
         # The reference ticks per chunk of its own; its jitter is drawn chunk after chunk,
         # so it must see all pixels in one call (same image as Pattern.reference).
         return supersample(pattern, u, a, b, spp=spp, seed=seed, progress=tick).colour
@@ -151,14 +159,19 @@ def render(pattern, view, mode, backend: str = "gpu", **kw) -> np.ndarray:
 
     ``kw`` are the settings of :func:`render_cpu` / :meth:`GPURenderer.render`
     (``estimator`` and its overrides ``probes``, ``max_aniso``, ``mixture``, ``colour_filter``, ``split``,
-    ``gradient``; ``spp``, ``seed``, ``progress``). Returns ``(H, W, 3)``
+    ``gradient``; ``spp``, ``seed``, ``progress``: a mesh's truth takes ``spp`` and
+    ``progress`` only, the sub-grid being the same on both backends). Returns ``(H, W, 3)``
     float32 linear RGB, rows top to bottom.
     """
-    if mode_id(mode) == RenderMode.TEMPORAL and not hasattr(pattern.field, "pyramid"):
+    m = mode_id(mode)
+    if m == RenderMode.TEMPORAL and not hasattr(pattern.field, "pyramid"):
         raise MicropatternsError("the temporal mode probes a moment pyramid, which procedural noise has not: "
                                  "use --route example, or another --filter")
     if backend == "cpu":
         return render_cpu(pattern, view, mode, **kw)
     if backend == "gpu":
-        return gpu_renderer(pattern).render(view, mode, **kw)
+        if m == RenderMode.REFERENCE and is_mesh_view(view):
+            return mesh_truth(pattern, view, kw.get("spp", 256), "gpu", kw.get("progress")).image()
+        # The GPU's own reference mode is the texture-space one.
+        return gpu_renderer(pattern).render(view, RenderMode.REFERENCE if m == RenderMode.FOOTPRINT else m, **kw)
     raise MicropatternsError(f"unknown backend {backend!r}: use gpu or cpu")
