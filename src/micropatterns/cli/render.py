@@ -63,6 +63,8 @@ Examples:
   {PROG} render --preset camo --mesh sphere --mapping uv --scale 2 -o sphere.png
   {PROG} render --preset camo --mesh rock --mapping triplanar --coverage 0.25 -o rock.png
   {PROG} render --preset camo --mesh rock --mapping triplanar --filter reference --backend cpu -o rock-ref.png
+  # its texture-space reference (each lookup's footprint supersampled, blind to the curvature)
+  {PROG} render --preset camo --mesh rock --mapping triplanar --filter footprint -o rock-footprint.png
 
   # the grazing camera moved: another eye, 20 degrees below the horizon, a 45-degree lens
   {PROG} render --preset camo --camera grazing --eye 1,2,0.4 --pitch 20 --fov 45 -o moved.png
@@ -142,14 +144,18 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
     fl = re.add_argument_group("filtering")
     fl.add_argument("--filter", choices=MODE_NAMES + ("ours",) + SHADING_ONLY, default=None,
                     help="unfiltered, naive (colour map of the mean), ours (the method), reference "
-                         "(supersampled) or temporal (one jittered probe per frame, --frames of them "
-                         "averaged: a static camera under TAA) (default ours); with --shading specular: "
+                         "(supersampled; on a --mesh, the pixel's sub-rays cast on the mesh), temporal "
+                         "(one jittered probe per frame, --frames of them averaged: a static camera under "
+                         "TAA) or footprint (each lookup's footprint supersampled: a mesh's texture-space "
+                         "reference, what a texture filter can reach; the plane's reference) (default "
+                         "ours); with --shading specular: "
                          "unfiltered, mean, lean-diag, lean or reference (default lean)")
     fl.add_argument("--aniso", type=positive_int, default=None, metavar="K",
                     help="cap on anisotropic probes along the long footprint edge (default: the "
                          "renderer's quality setting, micropatterns.core.settings.REALTIME)")
     fl.add_argument("--spp", type=positive_int, default=256, metavar="N",
-                    help="samples per pixel of --filter reference (default 256, at most 1024 on the GPU)")
+                    help="samples per pixel of --filter reference or footprint (default 256, at most 1024 on "
+                         "the GPU; a square on a --mesh)")
     fl.add_argument("--frames", type=positive_int, default=None, metavar="N",
                     help=f"frames averaged by --filter temporal (default {DEFAULT_FRAMES}, at most {MAX_FRAMES})")
     fl.add_argument("--collapse", action="store_true",
