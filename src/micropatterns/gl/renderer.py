@@ -208,7 +208,8 @@ class GPURenderer:
         """Render ``view`` (PerspectiveView, SweepView or a mesh's MeshView): ``(H, W, 3)``
         float32 linear RGB.
 
-        ``mode``: unfiltered, naive, filtered (ours), reference or temporal (or 0–3, 6);
+        ``mode``: unfiltered, naive, filtered (ours), reference (each lookup's footprint
+        supersampled; ``footprint`` the same) or temporal (or 0–3, 6, 7);
         temporal is the average of ``frames`` frames from ``first_frame`` (one pass each,
         jittered by ``seed``; :mod:`micropatterns.core.temporal`). ``estimator`` (an
         :class:`~micropatterns.core.settings.EstimatorSettings`) defaults to the pattern's;
@@ -225,7 +226,10 @@ class GPURenderer:
 
         s = self.settings(estimator, probes=probes, max_aniso=max_aniso, mixture=mixture,
                           colour_filter=colour_filter, split=split, gradient=gradient)
-        draw, fbo, w, h = self._frame(view, mode_id(mode), s, spp=spp, seed=seed,
+        m = mode_id(mode)
+        # The GPU's reference is the texture-space one (a mesh's sub-ray truth: render/truth.py).
+        m = RenderMode.REFERENCE if m == RenderMode.FOOTPRINT else m
+        draw, fbo, w, h = self._frame(view, m, s, spp=spp, seed=seed,
                                       screen_derivatives=screen_derivatives, frames=frames, first_frame=first_frame)
         add_work(progress, draw.passes)
         draw(None if progress is None else progress.update)

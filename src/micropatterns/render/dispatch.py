@@ -172,6 +172,5 @@ def render(pattern, view, mode, backend: str = "gpu", **kw) -> np.ndarray:
     if backend == "gpu":
         if m == RenderMode.REFERENCE and is_mesh_view(view):
             return mesh_truth(pattern, view, kw.get("spp", 256), "gpu", kw.get("progress")).image()
-        # The GPU's own reference mode is the texture-space one.
-        return gpu_renderer(pattern).render(view, RenderMode.REFERENCE if m == RenderMode.FOOTPRINT else m, **kw)
+        return gpu_renderer(pattern).render(view, m, **kw)
     raise MicropatternsError(f"unknown backend {backend!r}: use gpu or cpu")
