@@ -13,28 +13,12 @@ import pytest
 
 from micropatterns import cli
 from micropatterns.core.metrics import psnr, rmse_srgb, srgb8
-from micropatterns.core.settings import REALTIME
 from micropatterns.errors import MicropatternsError
 from micropatterns.mesh import COVERAGES, MeshView, builtin_mesh, place_camera
-from micropatterns.presets import load_preset
 from micropatterns.render import SKY, render
 from micropatterns.render.truth import mesh_truth
 from micropatterns.scene import CAMERAS, PerspectiveView
-
-
-@pytest.fixture(scope="module")
-def camo(ctx):
-    return load_preset("camo", 64, estimator=REALTIME)
-
-
-@pytest.fixture(scope="module")
-def camo128(ctx):
-    return load_preset("camo", 128, estimator=REALTIME)
-
-
-def _view(name, mapping, coverage, size):
-    m = builtin_mesh(name)
-    return MeshView(m, place_camera(m, coverage), size, size, 2.0, mapping)
+from test_mesh_render import _view, camo, camo128  # noqa: F401 (fixtures)
 
 
 @pytest.mark.parametrize("name, mapping", [("sphere", "uv"), ("sphere", "world"), ("rock", "triplanar")])
