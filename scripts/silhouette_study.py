@@ -4,7 +4,7 @@ Per pixel of a mesh view (128 px, camo at 128², scale 2, the real-time setting,
 the unfiltered pattern averaged over the same regular N × N sub-pixel positions in four ways:
 
 * ``par``: over the parallelogram ``uv + s·dx + t·dy`` of the view's footprint (what
-  ``render --filter reference`` supersamples, jittered; ``ref256`` is that, 256 spp);
+  ``render --filter footprint`` supersamples, jittered; ``ref256`` is that, 256 spp);
 * ``plane``: the sub-rays met with the plane of the centre's hit triangle, the exact
   projective preimage of the pixel square (uv mapping: uv is affine on the triangle);
 * ``true``: the sub-rays cast against the mesh itself, each sub-ray's own lookups, averaged
@@ -143,7 +143,7 @@ def study(pattern, mesh, mapping, coverage, n):
     true = sum(blocks(w, valid, n)[..., None] * colours(pattern, blocks(uv, valid, n))
                for w, uv in zip(big.weight, big.uv))
     img = {"ours": render(pattern, view, "ours", backend="cpu")[valid],
-           "ref256": render(pattern, view, "reference", backend="cpu", spp=256)[valid],
+           "ref256": render(pattern, view, "footprint", backend="cpu", spp=256)[valid],
            "true": hit_mean(true, hit)}
     off = (np.arange(n) + 0.5) / n - 0.5
     s, t = (a.ravel()[None, :, None] for a in np.meshgrid(off, off, indexing="xy"))

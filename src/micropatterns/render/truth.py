@@ -64,15 +64,17 @@ def fine_view(view, n: int):
 def mesh_truth(pattern, view, spp: int = 256, backend: str = "gpu", progress=None) -> MeshTruth:
     """The sub-ray truth of the mesh view ``view`` (:class:`micropatterns.mesh.MeshView`) of
     ``pattern``: ``spp`` = n² sub-rays per pixel, with ``backend`` ``"cpu"`` or ``"gpu"``.
-    ``progress`` grows by the image's rows and ticks as they are done."""
+    ``progress`` grows by the image's pixels (CPU) or by its one draw pass (GPU), as the
+    other modes' bars do, and ticks as they are done."""
     n = sub_grid(spp)
     fine = fine_view(view, n)
-    add_work(progress, view.height)
     if backend == "gpu":
+        add_work(progress, 1)
         colour, hit = renderer(pattern, GPURenderer).mesh_samples(fine)
         if progress is not None:
-            progress.update(view.height)
+            progress.update(1)
         return _box(colour, hit, n)
+    add_work(progress, view.height * view.width)
     rows = max(1, SUBRAYS_PER_BAND // (fine.width * n))  # image rows per band
     colour = np.empty((view.height, view.width, 3))
     coverage = np.empty((view.height, view.width))
@@ -86,7 +88,7 @@ def mesh_truth(pattern, view, spp: int = 256, backend: str = "gpu", progress=Non
         part = _box(c, lk.valid.astype(np.float64), n)
         colour[j:j + rows], coverage[j:j + rows] = part
         if progress is not None:
-            progress.update(part.coverage.shape[0])
+            progress.update(part.coverage.size)
     return MeshTruth(colour.astype(np.float32), coverage.astype(np.float32))
 
 
