@@ -57,7 +57,7 @@ def test_filtered_beats_naive_at_three_distances(camo128, name, mapping):
     for coverage in COVERAGES:
         v = _view(name, mapping, coverage, 128)
         valid = v.lookups().valid
-        ref = render(camo128, v, "reference", spp=256)
+        ref = render(camo128, v, "footprint", spp=256)
         err = {m: rmse_srgb(render(camo128, v, m)[valid], ref[valid]) for m in ("naive", "ours")}
         ratios.append(err["ours"] / err["naive"])
     # Measured (llvmpipe, 160 px): sphere uv 0.23, 0.26, 0.27; rock triplanar 0.25, 0.30, 0.37.
@@ -65,9 +65,9 @@ def test_filtered_beats_naive_at_three_distances(camo128, name, mapping):
 
 
 def _edge_head(pattern, v):
-    """Mean 8-bit sRGB error against the reference on pixels seeing their face edge-on
-    (|n.v| < 0.3) and head-on (|n.v| > 0.8)."""
-    ref = srgb8(render(pattern, v, "reference", spp=256)).astype(np.float64)
+    """Mean 8-bit sRGB error against the texture-space reference on pixels seeing their face
+    edge-on (|n.v| < 0.3) and head-on (|n.v| > 0.8)."""
+    ref = srgb8(render(pattern, v, "footprint", spp=256)).astype(np.float64)
     err = np.sqrt(np.mean((srgb8(render(pattern, v, "ours")) - ref) ** 2, axis=-1))
     f, valid = v.facing(), v.lookups().valid
     return err[valid & (f < 0.3)].mean(), err[valid & (f > 0.8)].mean()
@@ -81,7 +81,12 @@ def _edge_head(pattern, v):
 # none more on the plane's cameras. The sphere seen whole is still over the bar: K = 4 on the
 # sheared footprints leaves 2.4x (CPU) at 3.6x its probes, and K x K probes on every footprint more
 # anisotropic than 2 meets it at 5.5x, and 13x on the plane's grazing camera (docs/engine.md,
-# "Accuracy"): not the real-time setting's cost. strict: the test says so when that changes.
+# "Accuracy"): not the real-time setting's cost. Nor is it the footprint's shape: the exact
+# projective preimage on the hit triangle's plane is 0.14/255 from the parallelogram on these
+# pixels, against the filter's 0.6 (scripts/silhouette_study.py). Against the sub-rays cast on
+# the mesh itself (curvature) the parallelogram reference is 1.2 off there, and no single
+# footprint, not even one with the true sub-ray uv's covariance, comes near 2x (5.6x).
+# strict: the test says so when that changes.
 _CAPPED = pytest.mark.xfail(strict=True, reason="the sphere's edge-on footprints at coverage 1 need K x K probes "
                             "per cell beyond the sheared ones', beyond the real-time estimator's cost")
 
@@ -110,7 +115,7 @@ def test_every_mode_draws_the_mesh_on_both_backends(camo, name, mapping):
     # worst pixel is at its pole, seen edge-on, where float32 solves the uv Jacobian of a
     # sliver); the reference 52.1 / 48.0 dB (each backend jitters its 64 strata its own way);
     # temporal 62.5 / 74.8 dB.
-    for mode, kw, bar in (("naive", {}, 40.0), ("reference", {"spp": 64}, 44.0), ("temporal", {"frames": 4}, 55.0)):
+    for mode, kw, bar in (("naive", {}, 40.0), ("footprint", {"spp": 64}, 44.0), ("temporal", {"frames": 4}, 55.0)):
         c, g = (render(camo, v, mode, backend=b, **kw) for b in ("cpu", "gpu"))
         both = v.lookups().valid & ~np.all(g == np.float32(SKY), axis=-1)
         assert both.mean() > 0.2 and psnr(srgb8(c[both]), srgb8(g[both])) >= bar, mode

@@ -208,7 +208,8 @@ class GPURenderer:
         """Render ``view`` (PerspectiveView, SweepView or a mesh's MeshView): ``(H, W, 3)``
         float32 linear RGB.
 
-        ``mode``: unfiltered, naive, filtered (ours), reference or temporal (or 0–3, 6);
+        ``mode``: unfiltered, naive, filtered (ours), reference (each lookup's footprint
+        supersampled; ``footprint`` the same) or temporal (or 0–3, 6, 7);
         temporal is the average of ``frames`` frames from ``first_frame`` (one pass each,
         jittered by ``seed``; :mod:`micropatterns.core.temporal`). ``estimator`` (an
         :class:`~micropatterns.core.settings.EstimatorSettings`) defaults to the pattern's;
@@ -225,7 +226,10 @@ class GPURenderer:
 
         s = self.settings(estimator, probes=probes, max_aniso=max_aniso, mixture=mixture,
                           colour_filter=colour_filter, split=split, gradient=gradient)
-        draw, fbo, w, h = self._frame(view, mode_id(mode), s, spp=spp, seed=seed,
+        m = mode_id(mode)
+        # The GPU's reference is the texture-space one (a mesh's sub-ray truth: render/truth.py).
+        m = RenderMode.REFERENCE if m == RenderMode.FOOTPRINT else m
+        draw, fbo, w, h = self._frame(view, m, s, spp=spp, seed=seed,
                                       screen_derivatives=screen_derivatives, frames=frames, first_frame=first_frame)
         add_work(progress, draw.passes)
         draw(None if progress is None else progress.update)
@@ -234,6 +238,20 @@ class GPURenderer:
             self.release_meshes()
             return np.ascontiguousarray(composite_sky(rgba))
         return np.ascontiguousarray(rgba[..., :3])
+
+    def mesh_samples(self, view):
+        """A mesh view's unfiltered frame, not composited over the sky: colour ``(H, W, 3)``
+        and coverage ``(H, W)`` (1 where the pixel centre meets the mesh, else 0), the samples
+        that the sub-ray truth (:mod:`micropatterns.render.truth`) box-filters."""
+        dims = self.ctx.info["GL_MAX_VIEWPORT_DIMS"]
+        if view.width > dims[0] or view.height > dims[1]:
+            raise MicropatternsError(f"{view.width}x{view.height} sub-rays are more than this GPU's largest frame "
+                                     f"({dims[0]}x{dims[1]}): use a smaller --size or --spp, or --backend cpu")
+        draw, fbo, w, h = self._frame(view, RenderMode.UNFILTERED, self.settings())
+        draw()
+        rgba = self._read(fbo, w, h)
+        self.release_meshes()
+        return np.ascontiguousarray(rgba[..., :3]), np.ascontiguousarray(rgba[..., 3])
 
     def moments(self, view, estimator=None, *, covariance: bool = False):
         """Debug path: the estimated footprint moments per pixel (Pattern's
