@@ -10,6 +10,7 @@
 
 import { passes } from './gpu-passes.js';
 import { colourTableBuilder, TABLE_PASSES } from './gpu-table.js';
+import { tableWeights } from './gpu-weights.js';
 import { buildPyramids, PYRAMID_PASSES } from './gpu-pyramid.js';
 import { texels } from './micropatterns-bin.js';
 
@@ -42,7 +43,7 @@ export function gpuBuild(gl, manifest, { examples, colormap }) {
 // loadGpuBuild read the manifest alike).
 const pyramidsOf = (px, manifest, examples) => buildPyramids(px, examples,
   { side: manifest.example_side, form: manifest.noise.moment_form, sharpen: manifest.noise.sharpened });
-const tableBuilderOf = (px, manifest) => colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution);
+const tableBuilderOf = (px, manifest, weights) => colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution, weights);
 
 // The built textures with the manifest's samplers, and the table's rebuild.
 function withSamplers(gl, pyr, table, builder, px) {
@@ -89,6 +90,45 @@ export function decodeExample(residual, entry) {
   return x;
 }
 
+// The weights' worker (gpu-weights-worker.js, beside this module) starts when this module is
+// imported: the example page imports it while it fetches the include and the manifest, so the
+// worker's start and its modules' fetch and compile are done when loadGpuBuild asks for the
+// weights. One worker serves one request; the next request starts a new one.
+const startWorker = () => {
+  try {
+    return typeof Worker === 'undefined' ? null : new Worker(new URL('./gpu-weights-worker.js', import.meta.url), { type: 'module' });
+  } catch {
+    return null;
+  }
+};
+let spare = startWorker();
+
+/**
+ * The colour table's blur weights (tableWeights, gpu-weights.js) made in a module worker, so
+ * that this thread is free meanwhile; made here where workers are not available (or the
+ * worker fails to load).
+ * @returns {Promise<object>} tableWeights(table, resolution)
+ */
+export function tableWeightsOffThread(table, resolution) {
+  const worker = spare || startWorker();
+  spare = null;
+  if (!worker) return Promise.resolve(tableWeights(table, resolution));
+  return new Promise((resolve, reject) => {
+    worker.onmessage = ({ data }) => {
+      worker.terminate();
+      if (data.error) reject(new Error(data.error));
+      else resolve(data.weights);
+    };
+    // A worker that cannot load (a page served without the module, a strict CSP): the weights here.
+    worker.onerror = (event) => {
+      event.preventDefault();
+      worker.terminate();
+      resolve(tableWeights(table, resolution));
+    };
+    worker.postMessage({ table, resolution });
+  });
+}
+
 /**
  * Fetch a GPU-build bake's inputs (manifest.gpu_build) and build its textures.
  * @param {WebGL2RenderingContext} gl
@@ -98,24 +138,35 @@ export function decodeExample(residual, entry) {
 export async function loadGpuBuild(gl, manifest, get) {
   const block = manifest.gpu_build;
   if (!block) throw new Error('this bake holds its textures: load its files, not a GPU build');
+  // The table's weights (JavaScript, 0.3-0.6 s of this thread under load when made here) are
+  // made in a worker while this thread fetches, inflates and decodes.
+  const weights = tableWeightsOffThread(manifest.colour_table, manifest.colormap.resolution);
   const px = passes(gl), all = [...TABLE_PASSES, ...PYRAMID_PASSES];
   // The programs compile in the GPU process while this thread fetches and decodes.
   px.prepare(all);
   // Every file is asked for at once; the map (small) comes in first. The table depends only
-  // on it and the pyramids only on the examples, so the table's passes are issued as soon as
-  // the map is in and the GPU process draws them while this thread inflates and decodes the
-  // examples (on llvmpipe the table is most of the build; drawn after the examples, nothing
-  // overlapped it).
+  // on the map and its weights and the pyramids only on the examples, so each's passes are
+  // issued as soon as its inputs are in, whichever comes first, and the GPU process draws
+  // them while this thread decodes the rest (on llvmpipe the table is most of the build).
   const decode = async (entry) => texels(await get(entry.bin), entry);
   const colormap = decode(block.colormap);
   const examples = block.examples.map(async (entry) => decodeExample(await decode(entry), entry));
-  // The table's weights (JavaScript) are made while the files download; the programs' status
-  // is asked once, now, so that no later call waits on the GPU process's queue (the table's passes).
-  const builder = tableBuilderOf(px, manifest);
-  all.forEach((source) => px.program(source));
-  const table = builder.build(halfToFloat(await colormap));
-  gl.flush();
-  const pyr = pyramidsOf(px, manifest, await Promise.all(examples));
+  // Every program's status is asked once, before the first draw, so that no later call waits
+  // on the GPU process's queue (the other build's passes).
+  let checked = false;
+  const issue = (draw) => (inputs) => {
+    if (!checked) all.forEach((source) => px.program(source));
+    checked = true;
+    const out = draw(inputs);
+    gl.flush();
+    return out;
+  };
+  const tableBuilt = Promise.all([weights, colormap]).then(issue(([w, map]) => {
+    const builder = tableBuilderOf(px, manifest, w);
+    return { builder, table: builder.build(halfToFloat(map)) };
+  }));
+  const pyrBuilt = Promise.all(examples).then(issue((ex) => pyramidsOf(px, manifest, ex)));
+  const [{ builder, table }, pyr] = await Promise.all([tableBuilt, pyrBuilt]);
   return withSamplers(gl, pyr, table, builder, px);
 }
 
