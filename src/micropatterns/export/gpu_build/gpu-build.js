@@ -90,45 +90,6 @@ export function decodeExample(residual, entry) {
   return x;
 }
 
-// The weights' worker (gpu-weights-worker.js, beside this module) starts when this module is
-// imported: the example page imports it while it fetches the include and the manifest, so the
-// worker's start and its modules' fetch and compile are done when loadGpuBuild asks for the
-// weights. One worker serves one request; the next request starts a new one.
-const startWorker = () => {
-  try {
-    return typeof Worker === 'undefined' ? null : new Worker(new URL('./gpu-weights-worker.js', import.meta.url), { type: 'module' });
-  } catch {
-    return null;
-  }
-};
-let spare = startWorker();
-
-/**
- * The colour table's blur weights (tableWeights, gpu-weights.js) made in a module worker, so
- * that this thread is free meanwhile; made here where workers are not available (or the
- * worker fails to load).
- * @returns {Promise<object>} tableWeights(table, resolution)
- */
-export function tableWeightsOffThread(table, resolution) {
-  const worker = spare || startWorker();
-  spare = null;
-  if (!worker) return Promise.resolve(tableWeights(table, resolution));
-  return new Promise((resolve, reject) => {
-    worker.onmessage = ({ data }) => {
-      worker.terminate();
-      if (data.error) reject(new Error(data.error));
-      else resolve(data.weights);
-    };
-    // A worker that cannot load (a page served without the module, a strict CSP): the weights here.
-    worker.onerror = (event) => {
-      event.preventDefault();
-      worker.terminate();
-      resolve(tableWeights(table, resolution));
-    };
-    worker.postMessage({ table, resolution });
-  });
-}
-
 /**
  * Fetch a GPU-build bake's inputs (manifest.gpu_build) and build its textures.
  * @param {WebGL2RenderingContext} gl
@@ -138,19 +99,20 @@ export function tableWeightsOffThread(table, resolution) {
 export async function loadGpuBuild(gl, manifest, get) {
   const block = manifest.gpu_build;
   if (!block) throw new Error('this bake holds its textures: load its files, not a GPU build');
-  // The table's weights (JavaScript, 0.3-0.6 s of this thread under load when made here) are
-  // made in a worker while this thread fetches, inflates and decodes.
-  const weights = tableWeightsOffThread(manifest.colour_table, manifest.colormap.resolution);
   const px = passes(gl), all = [...TABLE_PASSES, ...PYRAMID_PASSES];
   // The programs compile in the GPU process while this thread fetches and decodes.
   px.prepare(all);
   // Every file is asked for at once; the map (small) comes in first. The table depends only
-  // on the map and its weights and the pyramids only on the examples, so each's passes are
+  // on the map (and its weights) and the pyramids only on the examples, so each's passes are
   // issued as soon as its inputs are in, whichever comes first, and the GPU process draws
   // them while this thread decodes the rest (on llvmpipe the table is most of the build).
   const decode = async (entry) => texels(await get(entry.bin), entry);
   const colormap = decode(block.colormap);
   const examples = block.examples.map(async (entry) => decodeExample(await decode(entry), entry));
+  // The table's weights (JavaScript) are made while the files download. Not in a worker: on
+  // this project's 2 cores a module worker brought green's first frame in later, camo's not
+  // sooner above the noise (docs/engine.md, "The table's weights off the page's thread").
+  const weights = tableWeights(manifest.colour_table, manifest.colormap.resolution);
   // Every program's status is asked once, before the first draw, so that no later call waits
   // on the GPU process's queue (the other build's passes).
   let checked = false;
@@ -161,8 +123,8 @@ export async function loadGpuBuild(gl, manifest, get) {
     gl.flush();
     return out;
   };
-  const tableBuilt = Promise.all([weights, colormap]).then(issue(([w, map]) => {
-    const builder = tableBuilderOf(px, manifest, w);
+  const tableBuilt = colormap.then(issue((map) => {
+    const builder = tableBuilderOf(px, manifest, weights);
     return { builder, table: builder.build(halfToFloat(map)) };
   }));
   const pyrBuilt = Promise.all(examples).then(issue((ex) => pyramidsOf(px, manifest, ex)));

@@ -1,6 +1,5 @@
 // gpu-weights.js — the colour table's blur weights (gpu-table.js's passes read them), as the
-// passes' float32 layouts. Pure JavaScript, no WebGL: gpu-weights-worker.js runs it off the
-// page's thread.
+// passes' float32 layouts. Pure JavaScript, no WebGL.
 //
 // Each copy is the exact Gaussian blur of the clamped piecewise-linear map (colorfilter's
 // blur_matrix, through Ψ(z) = zΦ(z) + φ(z)). The weights are computed in float64 with the same
