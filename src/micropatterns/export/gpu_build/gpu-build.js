@@ -10,6 +10,7 @@
 
 import { passes } from './gpu-passes.js';
 import { colourTableBuilder, TABLE_PASSES } from './gpu-table.js';
+import { tableWeights } from './gpu-weights.js';
 import { buildPyramids, PYRAMID_PASSES } from './gpu-pyramid.js';
 import { texels } from './micropatterns-bin.js';
 
@@ -41,8 +42,8 @@ export function gpuBuild(gl, manifest, { examples, colormap }) {
 /** The manifest's pyramids of the examples (gpuBuild, loadGpuBuild and the WebGPU build read the manifest alike). */
 export const pyramidsOf = (px, manifest, examples) => buildPyramids(px, examples,
   { side: manifest.example_side, form: manifest.noise.moment_form, sharpen: manifest.noise.sharpened });
-/** The manifest's colour table builder. */
-export const tableBuilderOf = (px, manifest) => colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution);
+/** The manifest's colour table builder (its weights made here unless given: gpu-weights.js's tableWeights). */
+export const tableBuilderOf = (px, manifest, weights) => colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution, weights);
 
 // The built textures with the manifest's samplers, and the table's rebuild.
 function withSamplers(gl, pyr, table, builder, px) {
@@ -99,14 +100,31 @@ export async function loadGpuBuild(gl, manifest, get) {
   const px = passes(gl), all = [...TABLE_PASSES, ...PYRAMID_PASSES];
   // The programs compile in the GPU process while this thread fetches and decodes.
   px.prepare(all);
+  // Every file is asked for at once; the map (small) comes in first. The table depends only
+  // on the map (and its weights) and the pyramids only on the examples, so each's passes are
+  // issued as soon as its inputs are in, whichever comes first, and the GPU process draws
+  // them while this thread decodes the rest (on llvmpipe the table is most of the build).
   const { colormap, examples } = gpuInputs(manifest, get);
-  // The table's weights (JavaScript) are made while the files download; the programs' status
-  // is asked once, now, so that no later call waits on the GPU process's queue (the table's passes).
-  const builder = tableBuilderOf(px, manifest);
-  all.forEach((source) => px.program(source));
-  const table = builder.build(await colormap);
-  gl.flush();
-  const pyr = pyramidsOf(px, manifest, await examples);
+  // The table's weights (JavaScript) are made while the files download. Not in a worker: on
+  // this project's 2 cores a module worker brought green's first frame in later, camo's not
+  // sooner above the noise (docs/engine.md, "The table's weights off the page's thread").
+  const weights = tableWeights(manifest.colour_table, manifest.colormap.resolution);
+  // Every program's status is asked once, before the first draw, so that no later call waits
+  // on the GPU process's queue (the other build's passes).
+  let checked = false;
+  const issue = (draw) => (inputs) => {
+    if (!checked) all.forEach((source) => px.program(source));
+    checked = true;
+    const out = draw(inputs);
+    gl.flush();
+    return out;
+  };
+  const tableBuilt = colormap.then(issue((map) => {
+    const builder = tableBuilderOf(px, manifest, weights);
+    return { builder, table: builder.build(map) };
+  }));
+  const pyrBuilt = examples.then(issue((ex) => pyramidsOf(px, manifest, ex)));
+  const [{ builder, table }, pyr] = await Promise.all([tableBuilt, pyrBuilt]);
   return withSamplers(gl, pyr, table, builder, px);
 }
 
