@@ -19,7 +19,13 @@ and SwiftShader WebGL2 alike to 3 digits): RMSE ratio 0.214 (stone) and 0.194 (b
 0.184 / 0.155: the 0.3x bar is met and asserted. The far half's energy is 0.941 (stone) and 1.037
 (bark), physical 0.908 / 0.919 (the mean normal alone: 1.49 / 1.64): within 5 % on bark's
 MeshStandardMaterial only, asserted there; the other three are strict xfails naming their
-measured value (docs/engine.md, "Shiny patterns").
+measured value (docs/engine.md, "Shiny patterns"). Evaluating the convolution of D(alpha0) with
+the footprint's slope spread instead of the widened lobe (quadratures of 1 to 144 nodes) was
+measured and not adopted: with V at the facet it keeps 0.943 on stone, so D's shape is not the
+short term; it is the one lobe's V and cosine over the footprint's light-tailed (near uniform,
+not Gaussian) spread of normals. V at each of 36-64 Gauss-Legendre nodes (the box's uniform
+spread) converges within 5 % on both inputs; it is not in the material yet (docs/shading.md,
+"The convolved lobe, tried").
 """
 
 from __future__ import annotations
@@ -38,7 +44,8 @@ ROUGHNESS = 0.3        # the material's own (base) roughness, as the CPU study's
 RATIO_BAR = 0.3        # the acceptance's: filtered RMSE / mean-normal RMSE (measured 0.16-0.21)
 ENERGY_BAR = 0.05      # the acceptance's: |far-half energy - 1|
 # Where the energy is NOT within ENERGY_BAR (strict xfails: they fail the day it is), the measured
-# value and the term that is short: GGX's shoulder at equal peak (docs/shading.md).
+# value and the term that is short: the one lobe's V and cosine over the footprint's light-tailed
+# spread of normals (docs/shading.md, "The convolved lobe, tried").
 ENERGY_SHORT = {("shiny-stone", "filtered"): 0.941, ("shiny-stone", "physical"): 0.908,
                 ("shiny-bark", "physical"): 0.919}
 
@@ -212,6 +219,7 @@ def test_far_half_highlight_energy(rasteriser, material, request, serve, site):
     if (preset, material) in ENERGY_SHORT:
         request.applymarker(pytest.mark.xfail(strict=True, reason=(
             f"{preset} {material}: far-half energy {ENERGY_SHORT[preset, material]} (measured, 2-core container), "
-            f"not within {ENERGY_BAR}: GGX's shoulder at equal peak (docs/shading.md)")))
+            f"not within {ENERGY_BAR}: the one lobe's V and cosine over a light-tailed spread of normals "
+            f"(docs/shading.md, \"The convolved lobe, tried\")")))
     energy = _measured(rasteriser, request, serve, site)["energy"][material]
     assert abs(energy - 1) <= ENERGY_BAR, f"{preset} {material}: far-half energy {energy:.3f}, not within {ENERGY_BAR}"
