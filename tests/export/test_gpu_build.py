@@ -112,6 +112,18 @@ def assert_matches_the_bake(res: dict, bake: Path, name: str, worst: dict) -> No
     assert db >= FLOOR_DB, f"{name} colour table: {db:.1f} dB"
 
 
+
+def every_preset_matches_the_bake(page, site, label: str, check) -> None:
+    """Every preset built by the page's ``window.build`` against its bake (assert_matches_the_bake),
+    after ``check(name, res)``; prints the worst level per texture under ``label``."""
+    worst = {}
+    for name in PRESET_NAMES:
+        res = page.evaluate("(n) => window.build(n)", name)
+        check(name, res)
+        assert_matches_the_bake(res, site / name / "bake", name, worst)
+    print(f"GPU build on {label}, {SIDE}² examples, worst level per texture (dB): "
+          + ", ".join(f"{n}/{t} {d:.1f}" for (n, t), d in worst.items()))
+
 @pytest.mark.parametrize("rasteriser", ["llvmpipe", "swiftshader"])
 def test_gpu_build_matches_the_bake(rasteriser, request, serve, site):
     chrome = request.getfixturevalue("browser" if rasteriser == "llvmpipe" else "swiftshader")
@@ -119,13 +131,10 @@ def test_gpu_build_matches_the_bake(rasteriser, request, serve, site):
     try:
         page.goto(f"{serve(site)}/index.html")
         page.wait_for_function("window.ready === true")
-        worst = {}
-        for name in PRESET_NAMES:
-            res = page.evaluate("(n) => window.build(n)", name)
+        def on_this_rasteriser(name, res):
             assert rasteriser in res["renderer"].lower(), res["renderer"]
-            assert_matches_the_bake(res, site / name / "bake", name, worst)
-        print(f"GPU build on {rasteriser}, {SIDE}² examples, worst level per texture (dB): "
-              + ", ".join(f"{n}/{t} {d:.1f}" for (n, t), d in worst.items()))
+
+        every_preset_matches_the_bake(page, site, rasteriser, on_this_rasteriser)
     finally:
         page.close()
 

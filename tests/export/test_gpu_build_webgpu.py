@@ -18,7 +18,7 @@ import pytest
 from test_bake_example_page import _query
 from test_bake_targets import _tool
 from test_bake_webgpu_page import _open
-from test_gpu_build import GPU, SETTINGS, SIDE, assert_matches_the_bake
+from test_gpu_build import GPU, SETTINGS, SIDE, every_preset_matches_the_bake
 from webgpu import assert_valid_wgsl
 
 from micropatterns.bench.browser import WEBGPU_FLAGS
@@ -118,15 +118,12 @@ def test_webgpu_build_matches_the_bake(playwright_session, serve, site):
         page = chrome.new_page()
         page.goto(f"{serve(site)}/index.html")
         page.wait_for_function("window.ready === true", timeout=120_000)
-        worst = {}
-        for name in PRESET_NAMES:
+        def valid_webgpu(name, res):
             gpu = json.loads((site / name / "gpu" / "manifest.json").read_text())
             assert gpu["gpu_build"]["wgsl"] == gpu_wgsl.WGSL_FILE
-            res = page.evaluate("(n) => window.build(n)", name)
             assert res["error"] is None, f"{name}: WebGPU validation: {res['error']}"
-            assert_matches_the_bake(res, site / name / "bake", name, worst)
-        print(f"GPU build on WebGPU ({res['adapter']}), {SIDE}² examples, worst level per texture (dB): "
-              + ", ".join(f"{n}/{t} {d:.1f}" for (n, t), d in worst.items()))
+
+        every_preset_matches_the_bake(page, site, "WebGPU", valid_webgpu)
     finally:
         chrome.close()
 
