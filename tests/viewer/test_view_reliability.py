@@ -314,8 +314,9 @@ def test_zip_downloads_beyond_the_bound_get_503(fast):
 
 def test_closing_the_server_cancels_the_bake_in_hand_and_deletes_its_temporary(tmp_path, monkeypatch):
     """What ``micropatterns view`` does on SIGTERM (KeyboardInterrupt, then ``server_close``)
-    while a design is being encoded: the bake stops at its next step, and when the close
-    returns the cache holds no ``.design-*.tmp`` (it stayed until the next start)."""
+    while a design's entry is being written (after its answer from memory): the write stops at
+    its next step, and when the close returns the cache holds no ``.design-*.tmp`` (it stayed
+    until the next start) and no entry."""
     cache = viewer_cache.Cache(tmp_path / "cache", preset_size=16)
     server = viewer_server.ViewerServer(cache, cache.preset("green"), port=0).start()
     client = Client(server)
@@ -331,7 +332,13 @@ def test_closing_the_server_cancels_the_bake_in_hand_and_deletes_its_temporary(t
     t = threading.Thread(target=lambda: answers.append(post_design(client, {**DESIGN, "size": 256})[0]))
     t.start()
     try:
-        assert encoding.wait(60) and list(cache.root.glob(".design-*.tmp"))
+        # The textures are encoded in memory (the page's answer), then the entry is written
+        # (viewer/live.py): the close comes while its temporary folder is being filled.
+        assert encoding.wait(60)
+        deadline = time.monotonic() + 60
+        while not list(cache.root.glob(".design-*.tmp")) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert list(cache.root.glob(".design-*.tmp"))
     finally:
         server.close()
     assert not list(cache.root.glob(".*.tmp")) and not list((cache.root / ".uploads").iterdir())
