@@ -92,8 +92,9 @@ def vulkan_pass(source: str) -> tuple[str, list[str], list[str]]:
     return "\n".join(out) + "\n", textures, ints
 
 
-def _translate(tmp: Path, source: str, stage: str) -> str:
-    glsl, textures, _ = vulkan_pass(source)
+def _translate(tmp: Path, vulkan: tuple[str, list[str], list[str]], stage: str) -> str:
+    """The WGSL of a pass's :func:`vulkan_pass` ``(glsl, textures, ints)``."""
+    glsl, textures, _ = vulkan
     pre = preprocessed(tmp, glsl, stage)
     out = tmp / "out.wgsl"
     run_tool(["naga", "--input-kind", "glsl", "--shader-stage", stage, str(pre), str(out)],
@@ -130,11 +131,11 @@ def wgsl_passes() -> dict:
     tools = tool_versions("wgsl")
     passes = {}
     with tempfile.TemporaryDirectory(prefix="micropatterns-gpu-wgsl-") as tmp:
-        vertex = _translate(Path(tmp), pass_source(VERTEX, "vert"), "vert")
+        vertex = _translate(Path(tmp), vulkan_pass(pass_source(VERTEX, "vert")), "vert")
         for name in PASSES:
-            source = pass_source(name)
-            _, textures, ints = vulkan_pass(source)
-            wgsl = _translate(Path(tmp), source, "frag")
+            vulkan = vulkan_pass(pass_source(name))
+            _, textures, ints = vulkan
+            wgsl = _translate(Path(tmp), vulkan, "frag")
             outputs = len(re.findall(r"^\s+@location\(\d+\) \w+: vec4<f32>,$", wgsl, re.M))
             passes[name] = {"wgsl": wgsl, "textures": textures, "ints": ints, "targets": outputs}
     return {"tools": tools, "vertex": vertex, "passes": passes}

@@ -156,16 +156,17 @@ def config(initial: dict | None = None, lighting=None) -> dict:
     }
 
 
-def texel_names(manifest: dict) -> list[str]:
+def texel_names(manifest: dict, *, table: bool = True) -> list[str]:
     """The bake files the page uploads, in the order of their bundle (``GET /cache/ID/texels``):
     the moment pyramid level by level, the covariance pyramid's (two noises: the correlated
-    colour filter and lean read it), the colour table."""
+    colour filter and lean read it), the colour table (not where ``table`` is false: the page
+    holds it)."""
     files = manifest["files"]
     levels = range(int(manifest["levels"]))
     names = [f"moments_l{lv}" for lv in levels]
     if int(manifest["channels"]) == 2 and "covariance_l0" in files:
         names += [f"covariance_l{lv}" for lv in levels]
-    return [*names, "colour_table"]
+    return [*names, "colour_table"] if table else names
 
 
 def texel_paths(cache: Cache, pid: str, manifest: dict | None = None, *, table: bool = True) -> list[Path]:
@@ -174,15 +175,14 @@ def texel_paths(cache: Cache, pid: str, manifest: dict | None = None, *, table: 
     often the last one's, a quarter of a 512² pattern's bytes)."""
     manifest = manifest or cache.manifest(pid)
     root = cache.bake_dir(pid)
-    return [root / manifest["files"][name]["bin"] for name in texel_names(manifest)
-            if table or name != "colour_table"]
+    return [root / manifest["files"][name]["bin"] for name in texel_names(manifest, table=table)]
 
 
 def texel_parts(cache: Cache, pid: str, *, table: bool = True) -> list:
     """What ``GET /cache/ID/texels`` sends: the bytes of :func:`texel_paths`'s files while the
     pattern is a live bake (:mod:`micropatterns.viewer.live`: the page has them, so its entry
     may be written now), else their paths."""
-    parts = cache.live.texels(pid, lambda m: [n for n in texel_names(m) if table or n != "colour_table"])
+    parts = cache.live.texels(pid, lambda m: texel_names(m, table=table))
     return parts if parts is not None else texel_paths(cache, pid, table=table)
 
 
