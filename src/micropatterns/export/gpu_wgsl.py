@@ -30,7 +30,7 @@ from pathlib import Path
 
 from ..errors import MicropatternsError
 from .target_text import items, join_items
-from .targets import preprocessed, run_tool, tool_versions
+from .targets import naga_wgsl, tool_versions
 
 __all__ = ["PASSES", "WEBGPU_MODULE", "WGSL_FILE", "pass_source", "vulkan_pass", "wgsl_passes", "wgsl_file"]
 
@@ -95,11 +95,8 @@ def vulkan_pass(source: str) -> tuple[str, list[str], list[str]]:
 def _translate(tmp: Path, vulkan: tuple[str, list[str], list[str]], stage: str) -> str:
     """The WGSL of a pass's :func:`vulkan_pass` ``(glsl, textures, ints)``."""
     glsl, textures, _ = vulkan
-    pre = preprocessed(tmp, glsl, stage)
-    out = tmp / "out.wgsl"
-    run_tool(["naga", "--input-kind", "glsl", "--shader-stage", stage, str(pre), str(out)],
-         "translating a GPU build pass to WGSL")
-    kept = [it for it in items(out.read_text(encoding="utf-8")) if it.name != _SAMPLER]
+    kept = [it for it in items(naga_wgsl(tmp, glsl, stage, "translating a GPU build pass to WGSL"))
+            if it.name != _SAMPLER]
     text = join_items(kept)
     entry = "@fragment" if stage == "frag" else "@vertex"
     lost = [f"texture {t} at binding {i}" for i, t in enumerate(textures)

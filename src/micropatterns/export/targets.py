@@ -269,6 +269,15 @@ def preprocessed(tmp: Path, source: str, stage: str = "frag") -> Path:
     return out
 
 
+def naga_wgsl(tmp: Path, source: str, stage: str, doing: str) -> str:
+    """The WGSL naga writes for ``source`` (a Vulkan GLSL ``stage`` shader), preprocessed first:
+    the one naga command line of the library's and the GPU build's translations."""
+    out = tmp / "out.wgsl"
+    run_tool(["naga", "--input-kind", "glsl", "--shader-stage", stage, str(preprocessed(tmp, source, stage)),
+              str(out)], doing)
+    return out.read_text(encoding="utf-8")
+
+
 # ------------------------------------------------------------------------------ WGSL
 
 def _wgsl_rename(text: str) -> str:
@@ -306,11 +315,8 @@ def _check_signatures(text: str, target: str, slopes: bool = False) -> None:
 
 
 def _wgsl_body(tmp: Path, manifest: dict) -> str:
-    pre = preprocessed(tmp, vulkan_glsl(manifest))
-    out = tmp / "out.wgsl"
-    run_tool(["naga", "--input-kind", "glsl", "--shader-stage", "frag", str(pre), str(out)], "translating to WGSL")
     kept = []
-    for item in items(out.read_text(encoding="utf-8")):
+    for item in items(naga_wgsl(tmp, vulkan_glsl(manifest), "frag", "translating to WGSL")):
         # The throwaway main, its output struct and its private stage globals.
         if item.name in ("main", "main_1", "FragmentOutput") or re.search(
                 rf"\bvar<private> ({_IN}|{_OUT})\w*:", item.text):
