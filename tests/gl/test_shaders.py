@@ -28,10 +28,10 @@ PLANE_VARIANTS = (
     + [dict(MP_K=1, MP_MODE=4, MP_RAW_MOMENTS=1, MP_MOMENT_AFFINE=1)]
     + [dict(MP_K=2, MP_MODE=2, MP_SCREEN_DERIVATIVES=1)]
 )
-# colour_pass.frag (the viewer's ours in two passes): both passes for both k, with and
-# without the gradient floor.
+# colour_pass.frag (the viewer's ours in two passes, and a key edit's pass): every pass for
+# both k, with and without the gradient floor.
 COLOUR_PASS_VARIANTS = [dict(MP_K=k, MP_MODE=2, MP_MIXTURE=1, MP_PASS=p, MP_GRADIENT=g)
-                        for k in (1, 2) for p in (0, 1) for g in (0, 1)]
+                        for k in (1, 2) for p in (0, 1, 2) for g in (0, 1)]
 
 
 def _validator() -> str:

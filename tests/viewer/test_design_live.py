@@ -126,6 +126,9 @@ def test_colour_edits_are_drawn_live(live):
         page.wait_for_function("(n) => mpDesign.state.lives > n", arg=lives, timeout=10_000)
         got = page.evaluate("mpDesign.state")
         assert got["baking"] or got["bakes"] == bakes, "the live draw came after the server's bake"
+        # A key edit drawn from the keys' responses builds its table after its frame.
+        page.wait_for_function("() => mpDesign.state.liveStages.table !== null", timeout=10_000)
+        got["liveStages"] = page.evaluate("mpDesign.state.liveStages")
         assert page.evaluate("mpViewer.colourPass.drawn") == drawn + 1, f"{kind} edit: not drawn from the kept probes"
         st = settle(page, bakes + 1)
         assert st["shown"]["colormap"] == st["design"]["colormap"]
@@ -136,7 +139,8 @@ def test_colour_edits_are_drawn_live(live):
         plain = page.evaluate("mpViewer.bench(mpViewer.state.modeL, 1, 0)[0]")
         # Whether the edit is the first of its kind: the first key and the first stop edit are
         # the first live tables their patterns' programs sample.
-        rows[kind].append({"first": not rows[kind], "live_ms": round(got["lastLiveMs"], 1), "server_ms": round(st["lastBakeMs"]),
+        rows[kind].append({"first": not rows[kind], "from_keys": got["lastLiveFromKeys"],
+                           "live_ms": round(got["lastLiveMs"], 1), "server_ms": round(st["lastBakeMs"]),
                            **{f"{k}_ms": round(v, 1) for k, v in got["liveStages"].items()},
                            "plain_frame_ms": round(plain, 1)})
 
@@ -159,6 +163,9 @@ def test_colour_edits_are_drawn_live(live):
         edit("stop", lambda c=colour: page.fill("#d-stop-colour", c))
 
     res = page.evaluate("mpViewer.state.resolution")
+    # A key edit finds its keys' responses kept (key_edit.js); a brush stroke or a stop does not.
+    assert all(r["from_keys"] for r in rows["key"]), rows["key"]
+    assert not any(r["from_keys"] for r in rows["brush"] + rows["stop"])
     report = {"canvas": f"{W}x{H}", "drawn": f"{res['width']}x{res['height']}", "examples": "512²",
               "renderer": page.evaluate("mpViewer.renderer"),
               **{f"median_{c}_ms": {k: statistics.median(r[f"{c}_ms"] for r in v) for k, v in rows.items()}
@@ -198,6 +205,41 @@ _TWO_FRAMES = """async () => {
 }"""
 
 
+# A key edit's frame from the keys' responses (key_edit.js) and the one-pass frame of the same
+# edit's table, then both frames' times alternating; the map on screen is drawn back after.
+_KEY_EDIT = """async ([row, col, colour]) => {
+    const r = await import('/renderer.js'), g = await import('/gl.js');
+    const k = await import('/key_edit.js'), lt = await import('/live_table.js');
+    const gl = g.gl;
+    const read = () => {
+        const t = g.target, a = new Float32Array(t.w * t.h * 4);
+        gl.bindFramebuffer(gl.FRAMEBUFFER, t.fbo);
+        gl.readPixels(0, 0, t.w, t.h, gl.RGBA, gl.FLOAT, a);
+        gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+        const u = new Uint8Array(a.buffer); let s = '';
+        for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode(...u.subarray(i, i + 0x8000));
+        return btoa(s);
+    };
+    const was = JSON.parse(JSON.stringify(lt.mapOnScreen())), cm = JSON.parse(JSON.stringify(was));
+    cm.keys[row][col] = colour;
+    const edit = k.keyEdit(cm);
+    if (!edit) return null;
+    const n = mpViewer.colourPass.drawn;
+    r.frame(null, edit);
+    const kept = read(), used = mpViewer.colourPass.drawn - n;
+    lt.drawLive(cm);
+    r.frame(null, false);
+    const full = read(), ms = { key_edit: [], colour_pass: [] };
+    for (let i = 0; i < 5; i++) {
+        ms.key_edit.push(r.frame(null, edit));
+        ms.colour_pass.push(r.frame(null, true));
+    }
+    lt.drawLive(was);
+    r.frame(null, false);
+    return { used, kept, full, w: g.target.w, h: g.target.h, ms };
+}"""
+
+
 def test_colour_pass_draws_the_full_frame(live):
     """A colour-only frame (colour_pass.frag's lookups on the kept probe moments) is the
     one-pass frame's image: a 2D map (keys), the same with 2 probes a cell (up to 16 a pixel,
@@ -207,9 +249,10 @@ def test_colour_pass_draws_the_full_frame(live):
     st = settle(page, page.evaluate("mpDesign.state.bakes") + 1)
     report = {}
 
-    def check(name):
+    def check(name, script=_TWO_FRAMES, arg=None):
         page.wait_for_function("() => mpViewer.colourPass.ready", timeout=10_000)
-        got = page.evaluate(_TWO_FRAMES)
+        got = page.evaluate(script, arg)
+        assert got is not None, f"{name}: the key edit was not drawn from the keys' responses"
         assert got["used"] == 1, f"{name}: the colour-only frame did not draw from the kept probes"
         shape = (got["h"], got["w"], 4)
         kept = np.frombuffer(base64.b64decode(got["kept"]), np.float32).reshape(shape)[..., :3]
@@ -223,6 +266,10 @@ def test_colour_pass_draws_the_full_frame(live):
 
     page.evaluate("mpViewer.set({camera: 'oblique', split: false, modeL: 2})")
     check("keys, oblique")
+    # A key edit drawn from the keys' responses: the one-pass frame of its table, to float
+    # rounding; two keys, of the first and the second target of responses (three keys each).
+    for row, col, colour in ((1, 0, "#20d0f0"), (1, 1, "#f02060")):
+        check(f"key [{row}][{col}] edit, oblique", _KEY_EDIT, [row, col, colour])
     page.evaluate("mpViewer.set({probes: 2})")
     check("keys, oblique, probes 2")
     page.evaluate("mpViewer.set({probes: 1})")
@@ -243,6 +290,9 @@ def test_noise_edit_parts(live):
     page.click("#d-new")
     st = settle(page, page.evaluate("mpDesign.state.bakes") + 1)
     page.evaluate("mpViewer.set({camera: 'oblique', split: false, modeL: 2})")
+    # A key edit finds its keys' responses kept (key_edit.js); a brush stroke or a stop does not.
+    assert all(r["from_keys"] for r in rows["key"]), rows["key"]
+    assert not any(r["from_keys"] for r in rows["brush"] + rows["stop"])
     report = {"canvas": f"{W}x{H}", "renderer": page.evaluate("mpViewer.renderer")}
     for size in (512, 1024):
         if st["design"]["size"] != size:

@@ -17,8 +17,16 @@
 // (probes 1, split 2 within SPLIT_MAX_PROBES = 4); more come from other settings or sheared
 // footprints.
 //
-// Defines: MP_PASS (0: the probes' moments, 1: their colours), and plane.frag's MP_MODE 2
-// defines (MP_MIXTURE 1, MP_CORRELATED 0).
+// A key edit of a 2D map (MP_PASS 2): the frame is linear in the colour table, the table in the
+// map and the map in each key's colour (keys bilinear, dabs blended over: micropatterns.design
+// .build), so a key's change Δc changes the frame by R·Δc, where R is MP_PASS 1 drawn on the
+// table of that key's weight alone (its map with the key white, the other keys and the dabs
+// black, the sky black). The page keeps R of every key (three keys a target, one a channel) and
+// the frame of the map on screen, and draws a key edit as that frame plus R·Δc: one pass of two
+// fetches a pixel instead of the lookups; the same image to float rounding (the test measures it).
+//
+// Defines: MP_PASS (0: the probes' moments, 1: their colours, 2: a key edit's frame), and
+// plane.frag's MP_MODE 2 defines (MP_MIXTURE 1, MP_CORRELATED 0).
 
 #include "scene.glsl"
 #include "pattern.glsl"
@@ -103,6 +111,21 @@ void main()
     mp_slot1 = slot[1];
     mp_slot2 = slot[2];
     mp_slot3 = slot[3];
+}
+
+#elif MP_PASS == 2
+uniform sampler2D mp_frame_kept;    // MP_PASS 1's frame of the map on screen
+uniform sampler2D mp_key_response;  // MP_PASS 1 on three keys' weight tables, one a channel
+uniform vec3 mp_key_pick;           // the edited key's channel (one-hot: the dot is exact)
+uniform vec3 mp_key_delta;          // its new colour minus its old one, linear RGB
+
+out vec4 mp_frag;
+
+void main()
+{
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    float r = dot(texelFetch(mp_key_response, p, 0).rgb, mp_key_pick);
+    mp_frag = vec4(texelFetch(mp_frame_kept, p, 0).rgb + r * mp_key_delta, 1.0);
 }
 
 #else

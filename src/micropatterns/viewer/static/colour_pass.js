@@ -53,16 +53,7 @@ function slots(w, h) {
   return kept;
 }
 
-// The colour pass compiled and run once on one pixel with each table it may read, in the idle
-// time: its first draw compiles it, and llvmpipe builds its code again for each format of the
-// textures it samples (the server's float16 table, the live one's float32): a colour edit's
-// frame paid 6-10 s for that at a load of 15-25, measured.
-function warm(uniforms) {
-  const prog = passProgram(1);
-  if (!warmed.has(prog)) warmed.set(prog, new WeakSet());
-  const done = warmed.get(prog);
-  const tables = [S.gpu.table, liveTexture()].filter((t) => t && !done.has(t));
-  if (!tables.length) return;
+function bindWarmTarget() {
   if (!warmTarget) {
     const tex = gl.createTexture();
     gl.bindTexture(gl.TEXTURE_2D, tex);
@@ -74,6 +65,19 @@ function warm(uniforms) {
   }
   gl.bindFramebuffer(gl.FRAMEBUFFER, warmTarget.fbo);
   gl.viewport(0, 0, 1, 1);
+}
+
+// The colour pass compiled and run once on one pixel with each table it may read, in the idle
+// time: its first draw compiles it, and llvmpipe builds its code again for each format of the
+// textures it samples (the server's float16 table, the live one's float32): a colour edit's
+// frame paid 6-10 s for that at a load of 15-25, measured.
+function warm(uniforms) {
+  const prog = passProgram(1);
+  if (!warmed.has(prog)) warmed.set(prog, new WeakSet());
+  const done = warmed.get(prog);
+  const tables = [S.gpu.table, liveTexture()].filter((t) => t && !done.has(t));
+  if (!tables.length) return;
+  bindWarmTarget();
   for (const t of tables) {
     gl.activeTexture(gl.TEXTURE2);   // the table's unit (mp_table)
     gl.bindTexture(gl.TEXTURE_2D, t);
@@ -116,15 +120,16 @@ function keep(c, bind) {
  * textures and vertex array.
  * @param {function(): ({uniforms: object, w: number, h: number}|null)} current
  * @param {function(): void} bind
+ * @param {function({uniforms: object, w: number, h: number}): void} then - run once they are kept
  */
-export function keepProbesLater(current, bind) {
+export function keepProbesLater(current, bind, then) {
   clearTimeout(timer);
   if (!source(0)) return;
   timer = setTimeout(() => {
     const c = S.gpu && current();
     if (!c) return;
     if (!probesKept(c.uniforms, c.w, c.h)) keep(c, bind);
-    if (kept && kept.key) { bind(); warm(c.uniforms); }
+    if (kept && kept.key) { bind(); warm(c.uniforms); then(c); }
   }, STILL_MS);
 }
 
@@ -140,12 +145,68 @@ export function probesKept(uniforms, w, h) {
 
 /**
  * The colours of the kept probes into the bound target (the caller binds the pattern's
- * textures and the target, and checks probesKept).
+ * textures and the target, and checks probesKept); with `edit` (key_edit.js's keyEdit), a key
+ * edit's frame from the kept frame and the key's response instead of the lookups.
  * @param {object} uniforms - the draw's uniforms, as keepProbesLater's
+ * @param {object|null} [edit]
  */
-export function drawFromProbes(uniforms) {
-  colourDraw(uniforms);
+export function drawFromProbes(uniforms, edit = null) {
+  if (edit) keyEditDraw(edit);
+  else colourDraw(uniforms);
   drawn++;
+}
+
+/**
+ * What the kept probes were drawn for (compare before reusing what was drawn from them), or null.
+ * @returns {{key: string, moments: object}|null}
+ */
+export function keptView() { return kept && kept.key ? { key: kept.key, moments: kept.moments } : null; }
+
+/**
+ * The colours of the kept probes with `table` as the colour table and `sky` for the sky, into
+ * `fbo` (the kept view's size): a key's response or the frame of the map on screen
+ * (key_edit.js). The caller binds the pattern's textures and checks probesKept.
+ * @param {WebGLFramebuffer} fbo
+ * @param {object} uniforms - the draw's uniforms, as keepProbesLater's
+ * @param {WebGLTexture} table
+ * @param {number[]} sky - linear RGB
+ */
+export function coloursInto(fbo, uniforms, table, sky) {
+  gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+  gl.viewport(0, 0, kept.w, kept.h);
+  gl.activeTexture(gl.TEXTURE2);   // the table's unit (mp_table)
+  gl.bindTexture(gl.TEXTURE_2D, table);
+  colourDraw({ ...uniforms, mp_sky: sky });
+  gl.activeTexture(gl.TEXTURE2);
+  gl.bindTexture(gl.TEXTURE_2D, S.gpu.table);
+  gl.activeTexture(gl.TEXTURE0);
+}
+
+/**
+ * A key edit's pass (colour_pass.frag MP_PASS 2) compiled and run once on one pixel, in the
+ * idle time: its first draw compiles it.
+ * @param {{frame: WebGLTexture, response: WebGLTexture, pick: number[], delta: number[]}} edit
+ */
+export function warmKeyEdit(edit) {
+  bindWarmTarget();
+  keyEditDraw(edit);
+  gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+}
+
+// A key edit's frame into the bound target: the kept frame plus the key's response times Δc.
+function keyEditDraw(edit) {
+  const prog = passProgram(2);
+  gl.useProgram(prog.p);
+  [edit.frame, edit.response].forEach((t, i) => {
+    gl.activeTexture(gl.TEXTURE0 + SLOT_UNIT + i);
+    gl.bindTexture(gl.TEXTURE_2D, t);
+  });
+  setUniforms(prog, { mp_frame_kept: SLOT_UNIT, mp_key_response: SLOT_UNIT + 1,
+                      mp_key_pick: edit.pick, mp_key_delta: edit.delta });
+  gl.disable(gl.BLEND);
+  gl.drawArrays(gl.TRIANGLES, 0, 3);
+  gl.activeTexture(gl.TEXTURE0);
 }
 
 function colourDraw(uniforms) {

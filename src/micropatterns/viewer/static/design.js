@@ -10,8 +10,9 @@
 import { drawPaint, fillPaletteColours, importPalette, renderKeys, renderStops, setupMap } from "./design_map.js";
 import { noiseFields } from "./design_noise.js";
 import { rebake } from "./design_bake.js";
-import { canDrawLive, drawLive, liveTable, prepareLive } from "./live_table.js";
-import { frame } from "./renderer.js";
+import { keyEdit } from "./key_edit.js";
+import { canDrawLive, drawLive, drawLiveLater, liveTable, prepareLive } from "./live_table.js";
+import { colourPassState, frame } from "./renderer.js";
 import { $, S, el, message } from "./state.js";
 
 const clone = (x) => JSON.parse(JSON.stringify(x));
@@ -21,6 +22,7 @@ const D = {
   baking: false, queued: false, queuedLoud: false,
   lastBakeMs: null, lastServerMs: null, stagesSeen: [], bakes: 0, failures: 0,
   editAt: 0, lastLiveMs: null, liveStages: null, lives: 0,   // the last edit's time; the last live draw's cost from it
+  lastLiveFromKeys: false,   // whether it was a key edit drawn from the keys' responses (its table after its frame)
   bakeStages: null,      // the last bake's parts, from the release to its first frame (ms)
   pattern: null,         // page_pattern JSON of the pattern on screen
   stop: 0,               // the selected gradient stop
@@ -75,16 +77,30 @@ function step(by) {
 function drawn() {
   if (!canDrawLive(D.design)) return false;
   const t0 = performance.now();
-  let ms = 0, stages = null;
+  let ms = 0, stages = null, at = 0;
+  const edit = colourPassState().ready ? keyEdit(D.design.colormap) : null;
   try {
-    stages = drawLive(D.design.colormap);
-    ms = frame(null, true);       // drawn and read back: llvmpipe has done the work
+    if (edit) {
+      // A key edit: its frame from the keys' responses, then its table for the next frames, in
+      // a task of its own, so that the page shows the frame first.
+      ms = frame(null, edit);     // drawn and read back: llvmpipe has done the work
+      at = performance.now();
+      stages = { texels: null, table: null };
+      drawLiveLater(() => (canDrawLive(D.design) ? D.design.colormap : null), (done) => {
+        if (D.lastLiveFromKeys) D.liveStages = { ...D.liveStages, ...done };
+      });
+    } else {
+      stages = drawLive(D.design.colormap);
+      ms = frame(null, true);
+      at = performance.now();
+    }
   } catch (e) {
     console.warn(`the colour edit waits for the server: ${e.message || e}`);
     return false;
   }
-  D.lastLiveMs = performance.now() - D.editAt;
+  D.lastLiveMs = at - D.editAt;
   D.liveStages = { panel: t0 - D.editAt, ...stages, frame: ms };
+  D.lastLiveFromKeys = !!edit;
   D.lives++;
   return true;
 }
@@ -228,7 +244,7 @@ window.mpDesign = {
   get state() {
     return { design: D.design && clone(D.design), shown: shownDesign() && clone(shownDesign()), baking: D.baking,
              queued: D.queued, lastBakeMs: D.lastBakeMs, lastServerMs: D.lastServerMs, stagesSeen: D.stagesSeen.slice(), bakes: D.bakes,
-             failures: D.failures, history: D.history.length, at: D.at, lastLiveMs: D.lastLiveMs, liveStages: D.liveStages, lives: D.lives,
+             failures: D.failures, history: D.history.length, at: D.at, lastLiveMs: D.lastLiveMs, liveStages: D.liveStages, lastLiveFromKeys: D.lastLiveFromKeys, lives: D.lives,
              bakeStages: D.bakeStages };
   },
   // The colour table drawn live, read back as base64 of RGBA float32 (null: the server's is drawn).

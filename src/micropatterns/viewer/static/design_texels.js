@@ -4,8 +4,8 @@
 // stays the server's); tests/viewer/test_design_live.py checks it against Python on random
 // designs, so the two cannot drift.
 
-/** "#rrggbb" -> linear RGB (micropatterns.core.colormap.parse_colour, IEC 61966-2-1 decoding). */
-function linear(hex) {
+/** "#rrggbb" -> linear RGB (micropatterns.core.colormap.parse_colour, IEC 61966-2-1 decoding). @param {string} hex */
+export function linear(hex) {
   return [1, 3, 5].map((i) => {
     const c = parseInt(hex.slice(i, i + 2), 16) / 255;
     return c <= 0.04045 ? c / 12.92 : ((c + 0.055) / 1.055) ** 2.4;

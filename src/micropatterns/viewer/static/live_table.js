@@ -7,12 +7,14 @@
 
 import { passes } from "/gpu-passes.js";
 import { colourTableBuilder } from "/gpu-table.js";
+import { tableWeights } from "/gpu-weights.js";
 import { designTexels } from "./design_texels.js";
 import { gl } from "./gl.js";
 import { S } from "./state.js";
 
 let px = null;          // gpu-table.js's passes, once per context
-let live = null;        // { key, builder }: the builder of the last ladder and map resolution
+let pending = null;     // { map, done }: drawLiveLater's table, not built yet
+let live = null;        // { key, builder, weights, basis, drawnMap }: the builder of the last ladder and map resolution
 
 // JSON with sorted keys: the server's canonical design sorts them, the page's need not.
 const canon = (x) => (Array.isArray(x) ? `[${x.map(canon).join(",")}]`
@@ -40,11 +42,40 @@ export function canDrawLive(design) {
 function builder() {
   const key = canon([S.manifest.colour_table, S.manifest.colormap.resolution]);
   if (live && live.key === key) return live.builder;
-  if (live) live.builder.dispose();
+  if (live) { live.builder.dispose(); if (live.basis) live.basis.dispose(); }
   px = px || passes(gl);
-  live = { key, builder: colourTableBuilder(px, S.manifest.colour_table, S.manifest.colormap.resolution),
-           drawn: false };
+  const weights = tableWeights(S.manifest.colour_table, S.manifest.colormap.resolution);
+  live = { key, weights, builder: colourTableBuilder(px, S.manifest.colour_table, S.manifest.colormap.resolution, weights),
+           basis: null, drawn: false, drawnMap: null };
   return live.builder;
+}
+
+/**
+ * The colour table of `texels` (a map of the pattern on screen's resolution) built into a
+ * second texture, not the one on screen: key_edit.js's tables of each key's weight. Its
+ * builder shares the live one's weights; the texture is sampled as the live table is.
+ * @param {Float32Array} texels
+ * @returns {WebGLTexture}
+ */
+export function basisTable(texels) {
+  builder();
+  if (!live.basis) {
+    live.basis = colourTableBuilder(px, S.manifest.colour_table, S.manifest.colormap.resolution, live.weights);
+    gl.bindTexture(gl.TEXTURE_2D, live.basis.texture);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+  }
+  return live.basis.build(texels);
+}
+
+/**
+ * The colour map whose table is on screen: the one last drawn live while its table is shown,
+ * else the server's pattern's.
+ * @returns {object|null} the design's colormap block
+ */
+export function mapOnScreen() {
+  if (live && live.drawnMap && S.gpu && S.gpu.table === live.builder.texture) return live.drawnMap;
+  return S.pattern && S.pattern.design ? S.pattern.design.colormap : null;
 }
 
 // The new builder's passes run once on a map of zeros, and one texel of its table is read back,
@@ -90,6 +121,7 @@ export function mapDiffers(design) { return canon(design.colormap) !== canon(S.p
  *   (its upload and GPU passes, waited for)
  */
 export function drawLive(cm) {
+  pending = null;
   const t0 = performance.now();
   const texels = Float32Array.from(designTexels(cm, S.manifest.colormap.resolution));
   const t1 = performance.now();
@@ -100,6 +132,7 @@ export function drawLive(cm) {
   if (S.gpu.table !== table) gl.deleteTexture(S.gpu.table);   // the server's table of this pattern
   S.gpu.table = table;
   live.drawn = true;
+  live.drawnMap = JSON.parse(JSON.stringify(cm));
   // Wait for the passes: one texel of the table itself read back. A read of the canvas would
   // not wait for them (llvmpipe runs a pass when something reads its target), so their GPU
   // time fell in the frame's; the caller's timings then split table and frame honestly.
@@ -127,4 +160,23 @@ export function prepareLive() {
     const was = live && live.builder, b = builder();
     if (b !== was) warm(b);
   }, 0);
+}
+
+/**
+ * Build a colour table in a task of its own, after the frame on screen (a key edit drawn from
+ * its keys' responses, key_edit.js), or before the next frame (flushLive), whichever comes first.
+ * @param {function(): (object|null)} map - the colormap to build then, or null for none
+ * @param {function({texels: number, table: number}): void} done - receives drawLive's times
+ */
+export function drawLiveLater(map, done) {
+  pending = { map, done };
+  setTimeout(flushLive, 0);
+}
+
+/** Build the table drawLiveLater left, if any (call before a frame that samples the table). */
+export function flushLive() {
+  if (!pending) return;
+  const p = pending, cm = p.map();
+  pending = null;
+  if (cm) p.done(drawLive(cm));
 }

@@ -6,6 +6,8 @@
 import { viewUniforms } from "./camera.js";
 import { drawFromProbes, framesFromProbes, keepProbesLater, probesKept } from "./colour_pass.js";
 import { cachedProgram, ensureAccum, ensureTarget, gl, setUniforms, target } from "./gl.js";
+import { keyEditsReady, prepareKeyEdits } from "./key_edit.js";
+import { flushLive } from "./live_table.js";
 import { $, S } from "./state.js";
 
 /**
@@ -83,7 +85,8 @@ function probeView(w, h) {
  */
 export function colourPassState() {
   const c = $("view"), v = S.gpu && probeView(c.width, c.height);
-  return { ready: !!v && probesKept(v.uniforms, v.w, v.h), drawn: framesFromProbes() };
+  // A key map's edits also need its keys' responses (key_edit.js), kept after the probes.
+  return { ready: !!v && probesKept(v.uniforms, v.w, v.h) && keyEditsReady(), drawn: framesFromProbes() };
 }
 
 function drawMode(mode, x0, w, h, view) {
@@ -160,7 +163,7 @@ function draw(colourOnly) {
   if (kept && probesKept(kept.uniforms, w, h)) {
     bindTextures();
     gl.scissor(0, 0, w, h);
-    drawFromProbes(kept.uniforms);
+    drawFromProbes(kept.uniforms, colourOnly === true ? null : colourOnly);
   } else if (S.split) {
     if (sx > 0) drawSide(true, 0, sx, h, view);
     if (sx < w) drawSide(false, sx, w - sx, h, view);
@@ -196,13 +199,15 @@ const syncPixel = new Uint8Array(4);
  * One frame, timed to completion: llvmpipe (and any GPU) runs the draw only when a result
  * is needed, so the timed frame ends with a read back of the canvas.
  * `colourOnly`: only the colour table changed since the last frame of this view (a colour
- * edit), so the probes colour_pass.js kept of it, if it kept them, are drawn again.
+ * edit), so the probes colour_pass.js kept of it, if it kept them, are drawn again; a key
+ * edit (key_edit.js's keyEdit, where the probes are kept) is drawn from the keys' responses.
  * @param {Uint8Array|null} readAll
- * @param {boolean} [colourOnly]
+ * @param {boolean|object} [colourOnly]
  * @returns {number} the frame's milliseconds (also kept in S.frameMs)
  */
 export function frame(readAll, colourOnly = false) {
   const canvas = $("view");
+  if (!(colourOnly && typeof colourOnly === "object")) flushLive();   // a key edit's table, if still to build
   const t0 = performance.now();
   draw(colourOnly);
   if (readAll) {
@@ -212,7 +217,7 @@ export function frame(readAll, colourOnly = false) {
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, syncPixel);
   }
   const ms = performance.now() - t0;
-  keepProbesLater(() => probeView(canvas.width, canvas.height), bindTextures);
+  keepProbesLater(() => probeView(canvas.width, canvas.height), bindTextures, (c) => prepareKeyEdits(c, bindTextures));
   S.frameMs.push(ms);
   if (S.frameMs.length > 30) S.frameMs.shift();
   return ms;
