@@ -37,23 +37,32 @@ function keysTexels(cm) {
   const grid = cm.keys.map((row) => row.map(linear));
   const res = cm.resolution, ky = grid.length, kx = grid[0].length;
   const tap = (t, n) => { const x = t * (n - 1), i = Math.min(Math.floor(x), n - 2); return [i, x - i]; };
-  const dabs = cm.paint.map(([x, y, r, c]) => [x, y, r, linear(c)]);
   const out = new Float64Array(res * res * 3);
   const xs = Array.from({ length: res }, (_, i) => tap((i + 0.5) / res, kx));
   for (let j = 0; j < res; j++) {
     const ty = (j + 0.5) / res, [y0, fy] = tap(ty, ky), g0 = grid[y0], g1 = grid[y0 + 1];
     for (let i = 0; i < res; i++) {
-      const tx = (i + 0.5) / res, [x0, fx] = xs[i], at = 3 * (j * res + i);
+      const [x0, fx] = xs[i], at = 3 * (j * res + i);
       for (let a = 0; a < 3; a++) {   // Python's order: along x first, then y
         const lo = g0[x0][a] * (1 - fx) + g0[x0 + 1][a] * fx, hi = g1[x0][a] * (1 - fx) + g1[x0 + 1][a] * fx;
         out[at + a] = lo * (1 - fy) + hi * fy;
       }
-      for (let d = 0; d < dabs.length; d++) {
-        const [x, y, r, col] = dabs[d];
-        // Outside the dab's square its weight is 0: no hypot (a stroke's dabs cover a few texels
-        // of the map's 16,384, and a brush edit took 0.27 s here).
-        if (Math.abs(tx - x) >= r || Math.abs(ty - y) >= r) continue;
+    }
+  }
+  // Dab by dab over the texels of its square only (its weight is 0 outside): each texel still
+  // takes the dabs in order, so the texels are the same; a brush edit took 34 ms on a quiet
+  // machine walking every dab at every texel.
+  const span = (c, r) => [Math.max(0, Math.floor((c - r) * res - 0.5)), Math.min(res - 1, Math.ceil((c + r) * res - 0.5))];
+  for (const [x, y, r, hex] of cm.paint) {
+    const col = linear(hex), [i0, i1] = span(x, r), [j0, j1] = span(y, r);
+    for (let j = j0; j <= j1; j++) {
+      const ty = (j + 0.5) / res;
+      if (Math.abs(ty - y) >= r) continue;
+      for (let i = i0; i <= i1; i++) {
+        const tx = (i + 0.5) / res;
+        if (Math.abs(tx - x) >= r) continue;
         const w = Math.min(1, Math.max(0, (r - Math.hypot(tx - x, ty - y)) / (0.3 * r)));
+        const at = 3 * (j * res + i);
         if (w > 0) for (let a = 0; a < 3; a++) out[at + a] = out[at + a] * (1 - w) + col[a] * w;
       }
     }
