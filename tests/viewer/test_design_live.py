@@ -163,9 +163,10 @@ def test_colour_edits_are_drawn_live(live):
         edit("stop", lambda c=colour: page.fill("#d-stop-colour", c))
 
     res = page.evaluate("mpViewer.state.resolution")
-    # A key edit finds its keys' responses kept (key_edit.js); a brush stroke or a stop does not.
-    assert all(r["from_keys"] for r in rows["key"]), rows["key"]
-    assert not any(r["from_keys"] for r in rows["brush"] + rows["stop"])
+    # A key or stop edit finds the responses of its map's colours kept (key_edit.js); a brush
+    # stroke (new dabs: new responses) does not.
+    assert all(r["from_keys"] for r in rows["key"] + rows["stop"]), rows
+    assert not any(r["from_keys"] for r in rows["brush"])
     report = {"canvas": f"{W}x{H}", "drawn": f"{res['width']}x{res['height']}", "examples": "512²",
               "renderer": page.evaluate("mpViewer.renderer"),
               **{f"median_{c}_ms": {k: statistics.median(r[f"{c}_ms"] for r in v) for k, v in rows.items()}
@@ -207,7 +208,7 @@ _TWO_FRAMES = """async () => {
 
 # A key edit's frame from the keys' responses (key_edit.js) and the one-pass frame of the same
 # edit's table, then both frames' times alternating; the map on screen is drawn back after.
-_KEY_EDIT = """async ([row, col, colour]) => {
+_KEY_EDIT = """async ([key, colour]) => {
     const r = await import('/renderer.js'), g = await import('/gl.js');
     const k = await import('/key_edit.js'), lt = await import('/live_table.js');
     const gl = g.gl;
@@ -221,7 +222,8 @@ _KEY_EDIT = """async ([row, col, colour]) => {
         return btoa(s);
     };
     const was = JSON.parse(JSON.stringify(lt.mapOnScreen())), cm = JSON.parse(JSON.stringify(was));
-    cm.keys[row][col] = colour;
+    if (cm.keys) cm.keys[Math.floor(key / cm.keys[0].length)][key % cm.keys[0].length] = colour;
+    else cm.stops[key][1] = colour;
     const edit = k.keyEdit(cm);
     if (!edit) return null;
     const n = mpViewer.colourPass.drawn;
@@ -268,14 +270,15 @@ def test_colour_pass_draws_the_full_frame(live):
     check("keys, oblique")
     # A key edit drawn from the keys' responses: the one-pass frame of its table, to float
     # rounding; two keys, of the first and the second target of responses (three keys each).
-    for row, col, colour in ((1, 0, "#20d0f0"), (1, 1, "#f02060")):
-        check(f"key [{row}][{col}] edit, oblique", _KEY_EDIT, [row, col, colour])
+    for k, colour in ((2, "#20d0f0"), (3, "#f02060")):
+        check(f"key {k} edit, oblique", _KEY_EDIT, [k, colour])
     page.evaluate("mpViewer.set({probes: 2})")
     check("keys, oblique, probes 2")
     page.evaluate("mpViewer.set({probes: 1})")
     page.select_option("#d-count", "1")
     settle(page, st["bakes"] + 1)
     check("stops, oblique")
+    check("stop 1 edit, oblique", _KEY_EDIT, [1, "#30f080"])
     chromium.ARTIFACTS.mkdir(exist_ok=True)
     (chromium.ARTIFACTS / "design_colour_pass.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
     print(report)
@@ -290,9 +293,10 @@ def test_noise_edit_parts(live):
     page.click("#d-new")
     st = settle(page, page.evaluate("mpDesign.state.bakes") + 1)
     page.evaluate("mpViewer.set({camera: 'oblique', split: false, modeL: 2})")
-    # A key edit finds its keys' responses kept (key_edit.js); a brush stroke or a stop does not.
-    assert all(r["from_keys"] for r in rows["key"]), rows["key"]
-    assert not any(r["from_keys"] for r in rows["brush"] + rows["stop"])
+    # A key or stop edit finds the responses of its map's colours kept (key_edit.js); a brush
+    # stroke (new dabs: new responses) does not.
+    assert all(r["from_keys"] for r in rows["key"] + rows["stop"]), rows
+    assert not any(r["from_keys"] for r in rows["brush"])
     report = {"canvas": f"{W}x{H}", "renderer": page.evaluate("mpViewer.renderer")}
     for size in (512, 1024):
         if st["design"]["size"] != size:

@@ -177,10 +177,10 @@ def test_pattern_uniforms_are_gpupatterns(ctx, tmp_path):
         assert list(shaders["shading"]) == list(SHADING_MODES)
         for mode, src in shaders["shading"].items():
             assert src == gl_glsl.shader_source("shading.frag", "es300", shading_defines(gp.defines, mode)), mode
-        # Ours in two passes (colour edits): the filtered mode's defines, the pass its own.
+        # Ours in two passes (colour edits) and a key edit's pass: the filtered mode's defines, the pass its own.
         assert shaders["colour_pass"] == {str(p): gl_glsl.shader_source("colour_pass.frag", "es300", dict(
             gp.defines, MP_MODE=int(RenderMode.FILTERED), MP_MIXTURE=1, MP_COVARIANCE=0, MP_CORRELATED=0,
-            MP_SCREEN_DERIVATIVES=0, MP_GRADIENT=int(REALTIME.gradient), MP_PASS=p)) for p in (0, 1)}
+            MP_SCREEN_DERIVATIVES=0, MP_GRADIENT=int(REALTIME.gradient), MP_PASS=p)) for p in (0, 1, 2)}
         assert "#define MP_CORRELATED 1" in shaders["correlated"]["2"]
         assert "#define MP_COVARIANCE 1" in shaders["shading"]["lean"]
         assert "#define MP_COVARIANCE 0" in shaders["shading"]["mean"]

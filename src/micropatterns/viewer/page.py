@@ -107,9 +107,8 @@ def _assemble(pattern: dict, two: bool) -> dict:
                     for m in (MODES if two else ())},
         # ours in two passes (colour_pass.frag), for the colour edits: the probes' moments, then
         # their colours; the diagonal colour filter only (the correlated one needs each probe's Σ12);
-        # and a 2D map's key edit, from the frame and each key's response kept (MP_PASS 2).
-        "colour_pass": {str(p): shader_source("colour_pass.frag", "es300", {**base, "MP_PASS": p})
-                        for p in (0, 1, 2) if p < 2 or two},
+        # and the edit of one key's or stop's colour, from the frame and its response kept (MP_PASS 2).
+        "colour_pass": {str(p): shader_source("colour_pass.frag", "es300", {**base, "MP_PASS": p}) for p in (0, 1, 2)},
         "present": shader_source("view_present.frag", "es300"),
         "footprint": shader_source("view_footprint.frag", "es300"),
     }
