@@ -10,8 +10,10 @@
   test-artifacts/design_live.json: a report, not a timed assertion.
 * A colour edit's frame redraws only the colour lookups, on the probe moments the page kept of
   the view (colour_pass.js): the same image as the one-pass frame (≥ 60 dB, float target),
-  for a 2D and a 1D map and with more probes a pixel than it keeps; both frames' times,
-  alternating, go to test-artifacts/design_colour_pass.json.
+  for a 2D and a 1D map and with more probes a pixel than it keeps; a key's or a stop's colour
+  edit is drawn from the frame and its key's response kept (key_edit.js), the one-pass frame of
+  its table to float rounding (≥ 60 dB); the frames' times, alternating, go to
+  test-artifacts/design_colour_pass.json.
 * A noise edit (the server's bake) compiles no program and fetches no colour table (the last
   pattern's are the same); its parts, from the release to the first frame, at 512² and 1024²
   go to test-artifacts/design_noise.json.
@@ -178,11 +180,9 @@ def test_colour_edits_are_drawn_live(live):
     print(report)
 
 
-# The float target after a colour-only frame (from the kept probes) and after the one-pass
-# frame of the same view, and how many frames the kept probes drew meanwhile.
-_TWO_FRAMES = """async () => {
-    const r = await import('/renderer.js'), g = await import('/gl.js');
-    const gl = g.gl;
+# The page's float target read back as base64 of RGBA float32 (read(), in the scripts below).
+_READ_TARGET = """
+    const g = await import('/gl.js'), gl = g.gl;
     const read = () => {
         const t = g.target, a = new Float32Array(t.w * t.h * 4);
         gl.bindFramebuffer(gl.FRAMEBUFFER, t.fbo);
@@ -191,7 +191,12 @@ _TWO_FRAMES = """async () => {
         const u = new Uint8Array(a.buffer); let s = '';
         for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode(...u.subarray(i, i + 0x8000));
         return btoa(s);
-    };
+    };"""
+
+# The float target after a colour-only frame (from the kept probes) and after the one-pass
+# frame of the same view, and how many frames the kept probes drew meanwhile.
+_TWO_FRAMES = """async () => {""" + _READ_TARGET + """
+    const r = await import('/renderer.js');
     const n = mpViewer.colourPass.drawn;
     r.frame(null, true);
     const kept = read(), used = mpViewer.colourPass.drawn - n;
@@ -208,19 +213,9 @@ _TWO_FRAMES = """async () => {
 
 # A key edit's frame from the keys' responses (key_edit.js) and the one-pass frame of the same
 # edit's table, then both frames' times alternating; the map on screen is drawn back after.
-_KEY_EDIT = """async ([key, colour]) => {
-    const r = await import('/renderer.js'), g = await import('/gl.js');
+_KEY_EDIT = """async ([key, colour]) => {""" + _READ_TARGET + """
+    const r = await import('/renderer.js');
     const k = await import('/key_edit.js'), lt = await import('/live_table.js');
-    const gl = g.gl;
-    const read = () => {
-        const t = g.target, a = new Float32Array(t.w * t.h * 4);
-        gl.bindFramebuffer(gl.FRAMEBUFFER, t.fbo);
-        gl.readPixels(0, 0, t.w, t.h, gl.RGBA, gl.FLOAT, a);
-        gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-        const u = new Uint8Array(a.buffer); let s = '';
-        for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode(...u.subarray(i, i + 0x8000));
-        return btoa(s);
-    };
     const was = JSON.parse(JSON.stringify(lt.mapOnScreen())), cm = JSON.parse(JSON.stringify(was));
     if (cm.keys) cm.keys[Math.floor(key / cm.keys[0].length)][key % cm.keys[0].length] = colour;
     else cm.stops[key][1] = colour;

@@ -1,7 +1,7 @@
 """The viewer's page is ES modules without a build step: index.html loads one module,
 viewer.js, whose imports reach every script of the folder (and the bakes' .bin decoder at
-/micropatterns-bin.js, and the GPU build's colour table modules at /gpu-table.js and
-/gpu-passes.js); each module is at most 300 lines, imports only names its source
+/micropatterns-bin.js, and the GPU build's colour table modules at /gpu-table.js,
+/gpu-passes.js and /gpu-weights.js); each module is at most 300 lines, imports only names its source
 exports, the imports form no cycle, every export has its JSDoc, and the server sends each with
 a JavaScript type (a browser refuses a module script of another type)."""
 
@@ -53,10 +53,10 @@ def test_imports_reach_every_module_without_cycles():
 
     visit("viewer.js", [])
     assert seen == set(mods), f"not imported by the page: {set(mods) - seen}"
-    # The bake's own decoder and the GPU build's colour table (live_table.js), served from the
-    # package's files at the root, are the imports from outside.
+    # The bake's own decoder and the GPU build's colour table (live_table.js: its weights made
+    # once for two builders), served from the package's files at the root, are the imports from outside.
     outside = {src for text in mods.values() for src, _ in imports(text) if not src.startswith("./")}
-    assert outside == {f"/{viewer_server.BIN_JS}", "/gpu-passes.js", "/gpu-table.js"}
+    assert outside == {f"/{viewer_server.BIN_JS}", "/gpu-passes.js", "/gpu-table.js", "/gpu-weights.js"}
 
 
 def test_each_module_is_small_and_imports_what_its_source_exports():
