@@ -221,7 +221,7 @@ def test_viewer_shaders_validate(served, tmp_path):
     shaders = json.loads(served[1].request("GET", "/api/config")[2])["initial"]["shaders"]
     sources = [("plane", m, src) for m, src in shaders["plane"].items()]
     sources += [(kind, m, src) for kind in ("correlated", "shading", "colour_pass") for m, src in shaders[kind].items()]
-    assert len(sources) == 5 + 2 + 5 + 2     # plane modes, correlated variants, shading modes, ours' two passes
+    assert len(sources) == 5 + 2 + 5 + 3     # plane modes, correlated variants, shading modes, ours' two passes and a key edit's
     for kind, m, src in sources:
         path = tmp_path / f"{kind}_{m}.frag"
         path.write_text(src)
