@@ -22,6 +22,7 @@ const MAX_KEYS = 16;
 const ONE_HOT = ["#ff0000", "#00ff00", "#0000ff"];   // linear() of these is exactly 1 and 0
 
 let resp = null;    // { view, moments, basis, targets: [{fbo, tex}] }: R of every key, three a target
+let pool = [];      // the targets of the responses, drawn into again by the next ones
 let kept = null;    // { view, moments, table, map, fbo, tex }: the frame of the map on screen
 let job = 0;        // the idle work in progress (a newer call abandons an older one)
 
@@ -82,10 +83,10 @@ export function prepareKeyEdits(c, bind) {
   if (!cm || !v) return;
   const basis = basisKey(cm), groups = Math.ceil(coloursOf(cm).length / 3);
   if (!(sameView(resp, v) && resp.basis === basis && resp.targets.length === groups)) {
-    const old = resp ? resp.targets : [];
     resp = null;
-    const targets = Array.from({ length: groups }, (_, g) => target(c.w, c.h, old[g]));
-    old.slice(groups).forEach((t) => { gl.deleteFramebuffer(t.fbo); gl.deleteTexture(t.tex); });
+    const targets = Array.from({ length: groups }, (_, g) => target(c.w, c.h, pool[g]));
+    pool.slice(groups).forEach((t) => { gl.deleteFramebuffer(t.fbo); gl.deleteTexture(t.tex); });
+    pool = targets;
     targets.forEach((t, g) => steps.push(() => {
       const table = basisTable(weightTexels(cm, g));
       bind();
