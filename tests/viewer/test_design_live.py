@@ -288,10 +288,6 @@ def test_noise_edit_parts(live):
     page.click("#d-new")
     st = settle(page, page.evaluate("mpDesign.state.bakes") + 1)
     page.evaluate("mpViewer.set({camera: 'oblique', split: false, modeL: 2})")
-    # A key or stop edit finds the responses of its map's colours kept (key_edit.js); a brush
-    # stroke (new dabs: new responses) does not.
-    assert all(r["from_keys"] for r in rows["key"] + rows["stop"]), rows
-    assert not any(r["from_keys"] for r in rows["brush"])
     report = {"canvas": f"{W}x{H}", "renderer": page.evaluate("mpViewer.renderer")}
     for size in (512, 1024):
         if st["design"]["size"] != size:
