@@ -10,8 +10,10 @@
   test-artifacts/design_live.json: a report, not a timed assertion.
 * A colour edit's frame redraws only the colour lookups, on the probe moments the page kept of
   the view (colour_pass.js): the same image as the one-pass frame (≥ 60 dB, float target),
-  for a 2D and a 1D map and with more probes a pixel than it keeps; both frames' times,
-  alternating, go to test-artifacts/design_colour_pass.json.
+  for a 2D and a 1D map and with more probes a pixel than it keeps; a key's or a stop's colour
+  edit is drawn from the frame and its key's response kept (key_edit.js), the one-pass frame of
+  its table to float rounding (≥ 60 dB); the frames' times, alternating, go to
+  test-artifacts/design_colour_pass.json.
 * A noise edit (the server's bake) compiles no program and fetches no colour table (the last
   pattern's are the same); its parts, from the release to the first frame, at 512² and 1024²
   go to test-artifacts/design_noise.json.
@@ -126,6 +128,9 @@ def test_colour_edits_are_drawn_live(live):
         page.wait_for_function("(n) => mpDesign.state.lives > n", arg=lives, timeout=10_000)
         got = page.evaluate("mpDesign.state")
         assert got["baking"] or got["bakes"] == bakes, "the live draw came after the server's bake"
+        # A key edit drawn from the keys' responses builds its table after its frame.
+        page.wait_for_function("() => mpDesign.state.liveStages.table !== null", timeout=10_000)
+        got["liveStages"] = page.evaluate("mpDesign.state.liveStages")
         assert page.evaluate("mpViewer.colourPass.drawn") == drawn + 1, f"{kind} edit: not drawn from the kept probes"
         st = settle(page, bakes + 1)
         assert st["shown"]["colormap"] == st["design"]["colormap"]
@@ -136,7 +141,8 @@ def test_colour_edits_are_drawn_live(live):
         plain = page.evaluate("mpViewer.bench(mpViewer.state.modeL, 1, 0)[0]")
         # Whether the edit is the first of its kind: the first key and the first stop edit are
         # the first live tables their patterns' programs sample.
-        rows[kind].append({"first": not rows[kind], "live_ms": round(got["lastLiveMs"], 1), "server_ms": round(st["lastBakeMs"]),
+        rows[kind].append({"first": not rows[kind], "from_keys": got["lastLiveFromKeys"],
+                           "live_ms": round(got["lastLiveMs"], 1), "server_ms": round(st["lastBakeMs"]),
                            **{f"{k}_ms": round(v, 1) for k, v in got["liveStages"].items()},
                            "plain_frame_ms": round(plain, 1)})
 
@@ -159,6 +165,10 @@ def test_colour_edits_are_drawn_live(live):
         edit("stop", lambda c=colour: page.fill("#d-stop-colour", c))
 
     res = page.evaluate("mpViewer.state.resolution")
+    # A key or stop edit finds the responses of its map's colours kept (key_edit.js); a brush
+    # stroke (new dabs: new responses) does not.
+    assert all(r["from_keys"] for r in rows["key"] + rows["stop"]), rows
+    assert not any(r["from_keys"] for r in rows["brush"])
     report = {"canvas": f"{W}x{H}", "drawn": f"{res['width']}x{res['height']}", "examples": "512²",
               "renderer": page.evaluate("mpViewer.renderer"),
               **{f"median_{c}_ms": {k: statistics.median(r[f"{c}_ms"] for r in v) for k, v in rows.items()}
@@ -170,11 +180,9 @@ def test_colour_edits_are_drawn_live(live):
     print(report)
 
 
-# The float target after a colour-only frame (from the kept probes) and after the one-pass
-# frame of the same view, and how many frames the kept probes drew meanwhile.
-_TWO_FRAMES = """async () => {
-    const r = await import('/renderer.js'), g = await import('/gl.js');
-    const gl = g.gl;
+# The page's float target read back as base64 of RGBA float32 (read(), in the scripts below).
+_READ_TARGET = """
+    const g = await import('/gl.js'), gl = g.gl;
     const read = () => {
         const t = g.target, a = new Float32Array(t.w * t.h * 4);
         gl.bindFramebuffer(gl.FRAMEBUFFER, t.fbo);
@@ -183,7 +191,12 @@ _TWO_FRAMES = """async () => {
         const u = new Uint8Array(a.buffer); let s = '';
         for (let i = 0; i < u.length; i += 0x8000) s += String.fromCharCode(...u.subarray(i, i + 0x8000));
         return btoa(s);
-    };
+    };"""
+
+# The float target after a colour-only frame (from the kept probes) and after the one-pass
+# frame of the same view, and how many frames the kept probes drew meanwhile.
+_TWO_FRAMES = """async () => {""" + _READ_TARGET + """
+    const r = await import('/renderer.js');
     const n = mpViewer.colourPass.drawn;
     r.frame(null, true);
     const kept = read(), used = mpViewer.colourPass.drawn - n;
@@ -198,6 +211,32 @@ _TWO_FRAMES = """async () => {
 }"""
 
 
+# A key edit's frame from the keys' responses (key_edit.js) and the one-pass frame of the same
+# edit's table, then both frames' times alternating; the map on screen is drawn back after.
+_KEY_EDIT = """async ([key, colour]) => {""" + _READ_TARGET + """
+    const r = await import('/renderer.js');
+    const k = await import('/key_edit.js'), lt = await import('/live_table.js');
+    const was = JSON.parse(JSON.stringify(lt.mapOnScreen())), cm = JSON.parse(JSON.stringify(was));
+    if (cm.keys) cm.keys[Math.floor(key / cm.keys[0].length)][key % cm.keys[0].length] = colour;
+    else cm.stops[key][1] = colour;
+    const edit = k.keyEdit(cm);
+    if (!edit) return null;
+    const n = mpViewer.colourPass.drawn;
+    r.frame(null, edit);
+    const kept = read(), used = mpViewer.colourPass.drawn - n;
+    lt.drawLive(cm);
+    r.frame(null, false);
+    const full = read(), ms = { key_edit: [], colour_pass: [] };
+    for (let i = 0; i < 5; i++) {
+        ms.key_edit.push(r.frame(null, edit));
+        ms.colour_pass.push(r.frame(null, true));
+    }
+    lt.drawLive(was);
+    r.frame(null, false);
+    return { used, kept, full, w: g.target.w, h: g.target.h, ms };
+}"""
+
+
 def test_colour_pass_draws_the_full_frame(live):
     """A colour-only frame (colour_pass.frag's lookups on the kept probe moments) is the
     one-pass frame's image: a 2D map (keys), the same with 2 probes a cell (up to 16 a pixel,
@@ -207,9 +246,10 @@ def test_colour_pass_draws_the_full_frame(live):
     st = settle(page, page.evaluate("mpDesign.state.bakes") + 1)
     report = {}
 
-    def check(name):
+    def check(name, script=_TWO_FRAMES, arg=None):
         page.wait_for_function("() => mpViewer.colourPass.ready", timeout=10_000)
-        got = page.evaluate(_TWO_FRAMES)
+        got = page.evaluate(script, arg)
+        assert got is not None, f"{name}: the key edit was not drawn from the keys' responses"
         assert got["used"] == 1, f"{name}: the colour-only frame did not draw from the kept probes"
         shape = (got["h"], got["w"], 4)
         kept = np.frombuffer(base64.b64decode(got["kept"]), np.float32).reshape(shape)[..., :3]
@@ -223,12 +263,17 @@ def test_colour_pass_draws_the_full_frame(live):
 
     page.evaluate("mpViewer.set({camera: 'oblique', split: false, modeL: 2})")
     check("keys, oblique")
+    # A key edit drawn from the keys' responses: the one-pass frame of its table, to float
+    # rounding; two keys, of the first and the second target of responses (three keys each).
+    for k, colour in ((2, "#20d0f0"), (3, "#f02060")):
+        check(f"key {k} edit, oblique", _KEY_EDIT, [k, colour])
     page.evaluate("mpViewer.set({probes: 2})")
     check("keys, oblique, probes 2")
     page.evaluate("mpViewer.set({probes: 1})")
     page.select_option("#d-count", "1")
     settle(page, st["bakes"] + 1)
     check("stops, oblique")
+    check("stop 1 edit, oblique", _KEY_EDIT, [1, "#30f080"])
     chromium.ARTIFACTS.mkdir(exist_ok=True)
     (chromium.ARTIFACTS / "design_colour_pass.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
     print(report)
