@@ -33,7 +33,8 @@ from test_design_browser import open_designer
 from micropatterns.design.build import design_colormap
 from micropatterns.design.spec import parse_design
 from micropatterns.export.load import load_bake
-from micropatterns.viewer.page import texel_paths
+from micropatterns.viewer.bundle import trim
+from micropatterns.viewer.page import texel_names, texel_paths
 
 FLOOR_DB = 60.0
 W, H = 1024, 768
@@ -261,9 +262,43 @@ def test_noise_edit_parts(live):
             assert parts["compiled"] == 0, parts
             pid = page.evaluate("mpViewer.state.pattern")
             cache.live.settle(pid)      # the page drew it from memory; its entry is written after
-            assert parts["bytes"] == sum(p.stat().st_size for p in texel_paths(cache, pid, table=False)), parts
+            # The texels came with the answer, each file without its trailing zero channels.
+            manifest = cache.manifest(pid)
+            sent = [trim(p.read_bytes(), manifest["files"][n])[0]
+                    for n, p in zip(texel_names(manifest, table=False), texel_paths(cache, pid, table=False))]
+            assert parts["bundled"] and parts["bytes"] == sum(map(len, sent)), parts
             rows.append({k: round(v, 1) for k, v in parts.items()})
         report[f"{size}"] = {"median": {k: statistics.median(r[k] for r in rows) for k in rows[0]}, "edits": rows}
     chromium.ARTIFACTS.mkdir(exist_ok=True)
     (chromium.ARTIFACTS / "design_noise.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
     print(json.dumps({k: v["median"] for k, v in report.items() if isinstance(v, dict)}))
+
+
+def test_a_design_answer_gives_the_page_the_bake_files(live):
+    """The texels of a design's answer (micropatterns.viewer.bundle), with upload.js's zeros put
+    back: every file's SHA-256 is its manifest's (the files of the cache entry, byte for byte)."""
+    page, _ = live
+    if page.evaluate("mpDesign.state.design") is None:
+        page.click("#d-new")
+        settle(page, page.evaluate("mpDesign.state.bakes") + 1)
+    got = page.evaluate("""async () => {
+      const { withZeros } = await import('/upload.js');
+      const { fetchAnswer } = await import('/state.js');
+      const design = structuredClone(mpDesign.state.design);
+      design.noise.noise2.scale += 0.25;
+      const { body: info } = await fetchAnswer('/api/design', { method: 'POST', body: JSON.stringify(design),
+        headers: { 'Content-Type': 'application/json', 'X-Page-Texels': '' } });
+      const b = info.bundle, out = {};
+      let at = b.at;
+      for (const [i, name] of b.names.entries()) {
+        const full = withZeros(b.data.slice(at, at + b.bytes[i]), info.bake_manifest.files[name], b.sent[i]);
+        at += b.bytes[i];
+        const digest = new Uint8Array(await crypto.subtle.digest('SHA-256', full));
+        out[name] = [b.sent[i], Array.from(digest, (x) => x.toString(16).padStart(2, '0')).join('')];
+      }
+      return { out, files: info.bake_manifest.files };
+    }""")
+    assert set(got["out"]) >= {"moments_l0", "covariance_l0", "colour_table"}
+    for name, (sent, digest) in got["out"].items():
+        assert digest == got["files"][name]["sha256"], name
+    assert got["out"]["moments_l0"][0] == 2 and got["out"]["covariance_l0"][0] == 0

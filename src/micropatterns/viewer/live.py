@@ -61,6 +61,12 @@ class LiveBakes:
         live.go.set()
         return [live.prepared.encoded[n] for n in names(live.prepared.manifest)]
 
+    def start(self, pid: str) -> None:
+        """The page has the texels of ``pid`` (if it is live): its writer may start."""
+        live = self.get(pid)
+        if live is not None:
+            live.go.set()
+
     def hurry(self) -> None:
         """Start every writer now (another bake waits for the lock)."""
         with self._lock:

@@ -12,8 +12,7 @@ Routes (all JSON unless noted):
 * ``GET /``, ``GET /viewer.js`` ... — the viewer's static files (only those), and
   ``/micropatterns-bin.js``, the bakes' ``.bin`` decoder (:data:`micropatterns.export.web.BIN_JS`),
   and the GPU build's modules (``/gpu-table.js`` ...: :func:`micropatterns.export.web.gpu_build_paths`).
-* ``GET /api/progress`` — the bake in hand: ``{"baking", "stage", "done", "total",
-  "seconds"}`` (:class:`micropatterns.viewer.progress.BakeProgress`).
+* ``GET /api/progress`` — the bake in hand: ``{"baking", "stage", "done", "total", "seconds"}``.
 * ``GET /api/config`` — presets, camera presets (:data:`micropatterns.scene.CAMERAS`),
   modes, colour filters, shading modes and their lighting (:class:`micropatterns.shading.
   Lighting`), sky colour, defaults and the initial pattern.
@@ -22,15 +21,15 @@ Routes (all JSON unless noted):
   ``colormap``) — validate and bake uploaded PNG/JPEG files; returns the pattern.
 * ``POST /api/design`` (a design document, ``application/json``, at most
   :data:`micropatterns.design.spec.MAX_DESIGN_BYTES`) — validate and bake a design
-  (:mod:`micropatterns.viewer.designs`); returns the pattern, with its design and command line.
+  (:mod:`micropatterns.viewer.designs`); returns the pattern, with its design and command line
+  (with ``X-Page-Texels``, and its texels while it is live: :mod:`micropatterns.viewer.bundle`).
 * ``POST /api/palette?kind=stops|keys&colours=N`` (the body: a PNG or JPEG image) — k-means
   of its colours into stops or keys; bakes and writes nothing.
 * ``GET /api/thumbnail/NAME`` — a preset's gallery thumbnail (PNG, made in memory).
 * ``GET /cache/ID/download/bake.zip`` — a cached bake as a zip (built once into its cache
   entry and streamed from it, :func:`micropatterns.viewer.designs.bake_zip`; the same bytes per
   file as ``micropatterns bake --design`` of the pattern's design).
-* ``GET /cache/ID/bake/FILE``, ``GET /cache/ID/inputs/FILE`` — a bake's files and the
-  pictures of its inputs.
+* ``GET /cache/ID/bake/FILE``, ``GET /cache/ID/inputs/FILE`` — a bake's files, its inputs' pictures.
 * ``GET /cache/ID/texels[?table=0]`` — the bake files the page uploads one after the other
   (:func:`micropatterns.viewer.page.texel_names`), without the colour table with ``table=0``.
 
@@ -70,6 +69,7 @@ from ..design.spec import MAX_DESIGN_BYTES
 from ..errors import MicropatternsError
 from ..export.web import BIN_JS, bin_js_path, gpu_build_paths
 from . import designs, gate
+from .bundle import send_pattern
 from .cache import ENTRY_ID, MAX_UPLOAD, Cache, ViewerError
 from .multipart import Body, boundary_of, receive
 from .page import config, page_pattern, texel_parts
@@ -363,7 +363,7 @@ class _Handler(BaseHTTPRequestHandler):
             # The bake's wall and CPU time (the process's; the nice-10 worker waits for a core).
             self.timing = (f"bake;dur={(t1 - t0) * 1e3:.1f}, cpu;dur={(c1 - c0) * 1e3:.1f}, "
                            f"pattern;dur={(time.perf_counter() - t1) * 1e3:.1f}")
-            self._json(200, info)
+            send_pattern(self, self.server.cache, info, self.headers.get("X-Page-Texels"))
         except ViewerError as e:
             self._error(e)
         except MicropatternsError as e:

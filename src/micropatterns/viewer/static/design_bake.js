@@ -2,7 +2,7 @@
 // time, with the server's stage on the overlay meanwhile (GET /api/progress) and the parts
 // of its time, from the release to its first frame, in the panel's state (bakeStages).
 
-import { canDrawLive, drawLive, mapDiffers } from "./live_table.js";
+import { canDrawLive, drawLive, isLiveTable, mapDiffers } from "./live_table.js";
 import { S, busy, error, fetchAnswer, fetchJSON, message } from "./state.js";
 import { loadPattern } from "./upload.js";
 
@@ -55,8 +55,11 @@ export async function rebake(D, quiet = false) {
     // (The pattern of the request's time: another may be shown by the answer's.)
     const had = S.pattern;
     const held = had ? { "X-Page-Shaders": had.shaders_id } : {};
+    // The texels come with the answer (micropatterns.viewer.bundle), without the colour table
+    // when it is the server's one on screen (not one drawn live): a design's noise edit keeps it.
+    const table = S.gpu && !isLiveTable(S.gpu.table) ? S.gpu.tableDigest : "";
     const { body: info, headers } = await fetchAnswer("/api/design", {
-      method: "POST", headers: { "Content-Type": "application/json", ...held }, body });
+      method: "POST", headers: { "Content-Type": "application/json", ...held, "X-Page-Texels": table }, body });
     if (info.shaders === null) info.shaders = had.shaders;
     const t1 = performance.now();
     await loadPattern(info);

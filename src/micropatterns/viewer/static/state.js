@@ -108,10 +108,23 @@ export async function fetchJSON(url, init) { return (await fetchAnswer(url, init
  */
 export async function fetchAnswer(url, init) {
   const r = await fetch(url, init);
+  if (r.ok && r.headers.get("Content-Type") === BUNDLE) return { body: bundled(await r.arrayBuffer()), headers: r.headers };
   let body = null;
   try { body = await r.json(); } catch (e) { body = null; }
   if (!r.ok) throw new Error((body && body.error) || `${url}: HTTP ${r.status}`);
   return { body, headers: r.headers };
+}
+
+// A design's answer with its texels (micropatterns.viewer.bundle.MEDIA_TYPE): a 4-byte
+// little-endian length, the pattern's JSON, its texel files; the JSON's bundle block gets the
+// answer's bytes and where the files start (upload.js reads them).
+const BUNDLE = "application/x-micropatterns-pattern";
+
+function bundled(buf) {
+  const n = new DataView(buf).getUint32(0, true);
+  const info = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+  Object.assign(info.bundle, { data: buf, at: 4 + n });
+  return info;
 }
 
 /**

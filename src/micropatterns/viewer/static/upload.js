@@ -3,7 +3,7 @@
 // bin_texels.js, served at /micropatterns-bin.js) and uploaded level by level as stored; its
 // programs are compiled from the server's sources, once per text (gl.js's cachedProgram).
 
-import { texels } from "/micropatterns-bin.js";
+import { TEXEL_BYTES, texels } from "/micropatterns-bin.js";
 import { cachedProgram, gl, keepPrograms, programsCompiled } from "./gl.js";
 import { isLiveTable } from "./live_table.js";
 import { S, fetchBin } from "./state.js";
@@ -63,6 +63,23 @@ function tableTexture(buf, dtype, nx, ny) {
 }
 
 /**
+ * A file sent with only its first `sent` channels (the others zero: bundle.trim), as stored.
+ * @param {ArrayBuffer} part
+ * @param {object} file - its manifest entry (shape, dtype)
+ * @param {number} sent
+ * @returns {ArrayBuffer}
+ */
+export function withZeros(part, file, sent) {
+  const ch = file.shape[2];
+  if (sent === ch) return part;
+  const n = file.shape[0] * file.shape[1];
+  const T = { 1: Uint8Array, 2: Uint16Array, 4: Uint32Array }[TEXEL_BYTES[file.dtype]];
+  const src = new T(part), out = new T(n * ch);
+  for (let i = 0, j = 0, o = 0; i < n; i++, o += ch) for (let c = 0; c < sent; c++) out[o + c] = src[j++];
+  return out.buffer;
+}
+
+/**
  * Load the pattern `info` (a page_pattern JSON of the server): its textures and programs
  * replace those on screen, then the onPattern functions run.
  * @param {object} info
@@ -77,19 +94,33 @@ export async function loadPattern(info) {
   // table), fetched in one request and cut at the sizes it gives; the table on screen is kept
   // where it is the server's of the same digest (not one drawn live).
   const was = S.gpu;
-  const keepTable = !!was && was.tableDigest === info.texels.table && !isLiveTable(was.table);
-  const names = keepTable ? info.texels.names.slice(0, -1) : info.texels.names;
-  const all = await fetchBin(keepTable ? `${info.texels.url}?table=0` : info.texels.url);
+  const holds = !!was && was.tableDigest === info.texels.table && !isLiveTable(was.table);
+  // A design's answer may carry its texels (micropatterns.viewer.bundle: without the table
+  // where the page held it when it asked, each file without its trailing zero channels).
+  const b = info.bundle;
+  if (b && !b.names.includes("colour_table") && !holds) {
+    // The table on screen is not the one it left out any more (a colour edit drawn meanwhile).
+    delete info.bundle;
+    return loadPattern(info);
+  }
+  const keepTable = b ? !b.names.includes("colour_table") : holds;
+  const names = b ? b.names : keepTable ? info.texels.names.slice(0, -1) : info.texels.names;
+  const sizes = b ? b.bytes : info.texels.bytes;
+  const all = b ? b.data : await fetchBin(keepTable ? `${info.texels.url}?table=0` : info.texels.url);
   // Another pattern came meanwhile (its load deleted the table kept): fetch it all.
-  if (keepTable && S.gpu !== was) return loadPattern(info);
+  if (keepTable && S.gpu !== was) {
+    delete info.bundle;
+    return loadPattern(info);
+  }
   const tFiles = performance.now();
-  let at = 0;
+  let at = b ? b.at : 0;
   const bufs = await Promise.all(names.map((name, i) => {
-    const part = all.slice(at, at + info.texels.bytes[i]);
-    at += info.texels.bytes[i];
-    return texels(part, files[name]);
+    const part = all.slice(at, at + sizes[i]);
+    at += sizes[i];
+    return texels(b ? withZeros(part, files[name], b.sent[i]) : part, files[name]);
   }));
   const tDecoded = performance.now();
+  delete info.bundle;     // its bytes are the textures' now
   const hasCov = names.includes("covariance_l0");
   const table = keepTable ? null : bufs.pop();
   const covBufs = hasCov ? bufs.splice(nlev, nlev) : [];
@@ -127,6 +158,6 @@ export async function loadPattern(info) {
     gl.deleteVertexArray(old.vao);
   }
   for (const fn of shown) fn(info);
-  S.loadStages = { bytes: all.byteLength, files: tFiles - t0, decode: tDecoded - tFiles, compile: tCompiled - tDecoded, compiled: programsCompiled() - compiled,
+  S.loadStages = { bytes: at - (b ? b.at : 0), bundled: !!b, files: tFiles - t0, decode: tDecoded - tFiles, compile: tCompiled - tDecoded, compiled: programsCompiled() - compiled,
                    upload: tUploaded - tCompiled, shown: performance.now() - tUploaded };
 }
