@@ -331,6 +331,16 @@ def test_cli_bake_files_and_usage(tmp_path, capsys):
         parser.parse_args(["bake", "--dtype", "float64"])
 
 
+def test_float16_texels_are_checked_by_their_bits():
+    """encode_texels' float16 check (the exponent's bits) is np.isfinite on every bit pattern."""
+    from micropatterns.export.encodings import _finite
+
+    every = np.arange(1 << 16, dtype=np.uint32).astype("<u2").view("<f2")
+    for bits, v in zip(range(1 << 16), every):
+        assert _finite(np.array([0.5, v], "<f2")) == bool(np.isfinite(v)), hex(bits)
+    assert _finite(np.zeros(0, "<f2")) and not _finite(np.array([np.inf], "<f4"))
+
+
 @pytest.mark.parametrize("dtype, fix", [("float16", "--dtype float32"), ("float32", "drop --no-gaussianize")])
 def test_overflow_names_a_fix_not_already_in_use(dtype, fix):
     """float16 overflow suggests float32; float32 overflow does not suggest float32 again."""

@@ -199,6 +199,15 @@ def sha256_hex(data: bytes) -> str:
 SRGB8_DECODE = srgb_to_linear(np.arange(256) / 255.0).astype(np.float32)
 
 
+def _finite(e: np.ndarray) -> bool:
+    """Whether every value of ``e`` (contiguous float16 or float32) is finite; float16 by its
+    bits, an exponent field below all ones (``np.isfinite`` on float16 took 6 ms a million
+    values here, the bits' maximum 0.2 ms: a tenth of a 512² noise edit's re-bake)."""
+    if e.dtype.itemsize == 2:
+        return e.size == 0 or int((e.view("<u2") & 0x7FFF).max()) < 0x7C00
+    return bool(np.all(np.isfinite(e)))
+
+
 def encode_texels(name: str, a: np.ndarray, texel: str, mantissa_bits: int = 10) -> np.ndarray:
     """``a`` (float32, ``(h, w, c)``) in the storage of ``texel``, C order, little-endian.
 
@@ -215,7 +224,7 @@ def encode_texels(name: str, a: np.ndarray, texel: str, mantissa_bits: int = 10)
     le = {"float16": "<f2", "float32": "<f4"}[texel]
     with np.errstate(over="ignore", invalid="ignore"):
         e = np.ascontiguousarray(a, dtype=le)
-    if not np.all(np.isfinite(e)):
+    if not _finite(e):
         fix = ("bake with --dtype float32" if texel == "float16" else
                "rescale the noise examples to a smaller range, or let them be Gaussianised (drop --no-gaussianize)")
         with np.errstate(invalid="ignore"):
