@@ -302,3 +302,14 @@ def test_a_design_answer_gives_the_page_the_bake_files(live):
     for name, (sent, digest) in got["out"].items():
         assert digest == got["files"][name]["sha256"], name
     assert got["out"]["moments_l0"][0] == 2 and got["out"]["covariance_l0"][0] == 0
+    # Channels that share no word (3 of 4 float16, 1 of 3 float32, 3 of 4 sRGB8): byte by byte.
+    for dtype, ch, sent in (("float16", 4, 3), ("float32", 3, 1), ("srgb8", 4, 3)):
+        item = {"float16": 2, "float32": 4, "srgb8": 1}[dtype]
+        full = np.arange(5 * 3 * ch * item, dtype=np.uint8).reshape(15, ch * item)
+        full[:, sent * item:] = 0
+        part = full[:, :sent * item].tobytes()
+        back = page.evaluate("""async ([part, file, sent]) => {
+          const { withZeros } = await import('/upload.js');
+          return Array.from(new Uint8Array(withZeros(new Uint8Array(part).buffer, file, sent)));
+        }""", [list(part), {"shape": [5, 3, ch], "dtype": dtype}, sent])
+        assert bytes(back) == full.tobytes(), (dtype, ch, sent)

@@ -66,7 +66,7 @@ def send_pattern(handler, cache, info: dict, held: str | None) -> None:
     writer starts once they are out."""
     found = None if held is None else bundle(cache, info, held)
     if found is None:
-        return handler._json(200, info)
+        return send_files(handler, [json.dumps(info, allow_nan=False).encode("utf-8")], "application/json")
     block, parts = found
     head = json.dumps({**info, "bundle": block}, allow_nan=False).encode("utf-8")
     try:

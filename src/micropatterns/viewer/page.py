@@ -186,19 +186,18 @@ def texel_parts(cache: Cache, pid: str, *, table: bool = True) -> list:
     return parts if parts is not None else texel_paths(cache, pid, table=table)
 
 
-def texel_sizes(cache: Cache, pid: str) -> tuple[dict, list[int], bytes]:
-    """The manifest of a cached pattern, the sizes of its :func:`texel_names` files and the
-    colour table's bytes: from memory while its entry is written (a live bake,
-    :mod:`micropatterns.viewer.live`), else from its files."""
+def texel_sizes(cache: Cache, pid: str) -> tuple[dict, list[int]]:
+    """The manifest of a cached pattern and the sizes of its :func:`texel_names` files: from
+    memory while its entry is written (a live bake, :mod:`micropatterns.viewer.live`), else
+    from its files."""
     live = cache.live.get(pid)
     if live is not None:
         manifest = live.prepared.manifest
-        blobs = [live.prepared.encoded[name] for name in texel_names(manifest)]
-        return manifest, [len(b) for b in blobs], blobs[-1]
+        return manifest, [len(live.prepared.encoded[name]) for name in texel_names(manifest)]
     manifest = cache.manifest(pid)
     paths = texel_paths(cache, pid, manifest)
     try:
-        return manifest, [p.stat().st_size for p in paths], paths[-1].read_bytes()
+        return manifest, [p.stat().st_size for p in paths]
     except OSError:
         raise ViewerError("not found: the pattern is not in the cache any more; load it again",
                           HTTPStatus.NOT_FOUND) from None
@@ -210,11 +209,12 @@ def page_pattern(cache: Cache, entry: dict, shaders_held: str | None = None) -> 
     on a loaded 2-core machine), the pattern uniforms and the assembled shaders with their
     digest (``shaders`` null where it is ``shaders_held``, the digest of those the page holds)."""
     pid = entry["id"]
-    manifest, sizes, table_bytes = texel_sizes(cache, pid)
+    manifest, sizes = texel_sizes(cache, pid)
     est = manifest.get("estimator", {})
     shaders, digest = shader_set(manifest)
-    entry_json = json.dumps(manifest["files"]["colour_table"], sort_keys=True).encode()
-    table = hashlib.sha256(entry_json + table_bytes).hexdigest()[:32]
+    # The table's entry holds the SHA-256 of its texels: its digest names them (hashing the
+    # 1.1 MB again was a few ms an answer, and a read of the file for an entry on disk).
+    table = hashlib.sha256(json.dumps(manifest["files"]["colour_table"], sort_keys=True).encode()).hexdigest()[:32]
     return {
         "id": pid,
         "label": entry["label"],

@@ -72,8 +72,17 @@ function tableTexture(buf, dtype, nx, ny) {
 export function withZeros(part, file, sent) {
   const ch = file.shape[2];
   if (sent === ch) return part;
-  const n = file.shape[0] * file.shape[1];
-  const T = { 1: Uint8Array, 2: Uint16Array, 4: Uint32Array }[TEXEL_BYTES[file.dtype]];
+  const n = file.shape[0] * file.shape[1], item = TEXEL_BYTES[file.dtype];
+  if (sent === 0) return new ArrayBuffer(n * ch * item);
+  // A texel's channels sent as one word where they fit one (moments_l0: two float16, one
+  // Uint32 a texel): one copy a texel, not one a channel.
+  const word = { 1: Uint8Array, 2: Uint16Array, 4: Uint32Array }[sent * item];
+  if (word && (ch * item) % (sent * item) === 0) {
+    const src = new word(part), out = new word((n * ch * item) / (sent * item)), step = ch / sent;
+    for (let i = 0; i < n; i++) out[i * step] = src[i];
+    return out.buffer;
+  }
+  const T = { 1: Uint8Array, 2: Uint16Array, 4: Uint32Array }[item];
   const src = new T(part), out = new T(n * ch);
   for (let i = 0, j = 0, o = 0; i < n; i++, o += ch) for (let c = 0; c < sent; c++) out[o + c] = src[j++];
   return out.buffer;
