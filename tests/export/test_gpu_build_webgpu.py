@@ -28,7 +28,6 @@ from micropatterns.errors import MicropatternsError
 from micropatterns.export import gpu_wgsl
 from micropatterns.export.bake import write_bake
 from micropatterns.export.gpu_inputs import gpu_build_pattern
-from micropatterns.export.web import gpu_build_paths
 from micropatterns.presets import PRESET_NAMES, load_preset
 from micropatterns.scene import make_view
 
@@ -96,15 +95,6 @@ def test_every_pass_translates_and_tint_compiles_it(playwright_session, serve, t
     assert derived["passes"]["blur-x"]["targets"] == 3 and derived["passes"]["store"]["ints"] == ["sharpen", "k", "centred"]
     assert_valid_wgsl(playwright_session, serve, tmp_path,
                       {"vertex": derived["vertex"], **{n: p["wgsl"] for n, p in derived["passes"].items()}})
-
-
-def test_gpu_sources_lists_every_pass_file():
-    """gpu-sources.js's PASSES and gpu_wgsl.PASSES name the same .frag files, all there are."""
-    paths = gpu_build_paths()
-    text = paths["gpu-sources.js"].read_text(encoding="utf-8")
-    listed = json.loads(text.split("export const PASSES = ", 1)[1].split(";", 1)[0].replace("'", '"'))
-    files = sorted(n.removeprefix("gpu-").removesuffix(".frag") for n in paths if n.endswith(".frag"))
-    assert listed == list(gpu_wgsl.PASSES) and sorted(listed) == files
 
 
 def test_unknown_pass_says_which_there_are():

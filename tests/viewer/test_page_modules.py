@@ -11,7 +11,7 @@ import re
 
 import pytest
 
-from micropatterns.export.web import gpu_build_paths
+from micropatterns.export.web import gpu_build_files
 from micropatterns.viewer import cache as viewer_cache, server as viewer_server
 
 STATIC = viewer_server.VIEWER_DIR
@@ -93,16 +93,16 @@ def server(tmp_path_factory):
 def test_served_as_javascript(server):
     import http.client
 
-    for name in [*modules(), viewer_server.BIN_JS, *gpu_build_paths()]:
+    gpu = gpu_build_files()   # with the generated gpu-sources.js: the bytes a bake holds
+    assert "gpu-sources.js" in gpu
+    for name in [*modules(), viewer_server.BIN_JS, *gpu]:
         c = http.client.HTTPConnection("127.0.0.1", server.server_address[1], timeout=30)
         c.request("GET", f"/{name}")
         r = c.getresponse()
         body = r.read()
-        # The GPU build's shaders are text that gpu-sources.js fetches, not modules.
-        js = not name.endswith((".frag", ".vert", ".glsl"))
         assert r.status == 200, name
-        assert not js or re.match(r"(text|application)/javascript", r.getheader("Content-Type")), name
-        if name in gpu_build_paths():
-            assert body == gpu_build_paths()[name].read_bytes()
+        assert re.match(r"(text|application)/javascript", r.getheader("Content-Type")), name
+        if name in gpu:
+            assert body == gpu[name]
         elif name != viewer_server.BIN_JS:
             assert body == (STATIC / name).read_bytes()

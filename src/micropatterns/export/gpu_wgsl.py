@@ -2,11 +2,13 @@
 
 The passes of the GPU build (package data ``gpu_build/``: ``gpu-<pass>.frag``, the full-screen
 triangle ``gpu-fullscreen.vert`` and the ``gpu-*.glsl`` parts they ``#include``) are written once,
-in GLSL ES 3.00; WebGL2 compiles them as they are (``gpu-sources.js``) and WebGPU draws their
+in GLSL ES 3.00; WebGL2 compiles them as they are (the generated ``gpu-sources.js``:
+:mod:`micropatterns.export.gpu_sources`) and WebGPU draws their
 WGSL, translated here as :mod:`micropatterns.export.targets` translates the library, never
 written by hand:
 
-1. the includes are put in place (one level, as ``gpu-sources.js`` does) and the pass becomes
+1. the includes are put in place (:func:`~micropatterns.export.gpu_sources.pass_source`, the
+   text WebGL2 compiles) and the pass becomes
    Vulkan GLSL: ``#version 450``, each ``uniform sampler2D X`` a ``texture2D X_t`` at binding
    ``i`` (``#define X sampler2D(X_t, ...)`` with one throwaway sampler keeps ``texelFetch`` and
    ``textureSize`` as they are), the ``uniform int`` values one uniform block after the
@@ -29,36 +31,21 @@ import tempfile
 from pathlib import Path
 
 from ..errors import MicropatternsError
+from .gpu_sources import PASSES, VERTEX, pass_source
 from .target_text import items, join_items
 from .targets import preprocessed, run_tool, tool_versions
 
 __all__ = ["PASSES", "WEBGPU_MODULE", "WGSL_FILE", "pass_source", "vulkan_pass", "wgsl_passes", "wgsl_file"]
 
-#: The passes, by the name of their file ``gpu-<name>.frag`` (gpu-sources.js's PASSES).
-PASSES = ("first", "half-ex", "half", "store", "blur-y", "blur-x", "unpack")
-#: The full-screen triangle every pass draws (``gpu-<name>.vert``).
-VERTEX = "fullscreen"
 #: The bake's file of the passes' WGSL (beside ``manifest.json``).
 WGSL_FILE = "gpu-build-wgsl.json"
 #: The WebGPU build's entry module (package data ``gpu_build/``, beside ``gpu-build.js``).
 WEBGPU_MODULE = "gpu-build-webgpu.js"
 
-_FOLDER = Path(__file__).with_name("gpu_build")
-_INCLUDE = re.compile(r'^#include "([\w.-]+)"$', re.M)
 _TEXTURE = re.compile(r"^uniform sampler2D (\w+);$")
 _INT = re.compile(r"^uniform int (\w+);$")
 #: The throwaway sampler of ``sampler2D(X_t, ...)`` (cut from the WGSL).
 _SAMPLER = "mp_build_sampler"
-
-
-def pass_source(name: str, stage: str = "frag") -> str:
-    """The GLSL ES text WebGL2 compiles for pass ``name``: its file with each ``#include``
-    line replaced by the file it names."""
-    path = _FOLDER / f"gpu-{name}.{stage}"
-    if not path.is_file():
-        raise MicropatternsError(f"the GPU build has no pass {name!r}: use one of {', '.join(PASSES)}")
-    return _INCLUDE.sub(lambda m: (_FOLDER / m.group(1)).read_text(encoding="ascii").rstrip("\n"),
-                        path.read_text(encoding="ascii"))
 
 
 def vulkan_pass(source: str) -> tuple[str, list[str], list[str]]:

@@ -13,25 +13,26 @@
   decoder for every browser reader.
 * ``gpu-build.js`` and the ``gpu-*.js`` modules it imports (package data ``gpu_build/``,
   :func:`gpu_build_files`) — the GPU build of a pattern's textures in WebGL2 from its
-  examples and folded colour map, for the same three readers — and the GLSL ES files of its
-  passes (``gpu-*.frag``, ``gpu-*.vert``, ``gpu-*.glsl``), which ``gpu-sources.js`` reads
-  beside it and from which a bake with the wgsl target derives their WGSL
-  (:mod:`micropatterns.export.gpu_wgsl`).
+  examples and folded colour map, for the same three readers — with ``gpu-sources.js``, the
+  GLSL ES of its passes generated from the folder's ``gpu-*.frag``, ``gpu-*.vert`` and
+  ``gpu-*.glsl`` files (:mod:`micropatterns.export.gpu_sources`; a bake with the wgsl target
+  derives their WGSL from the same files, :mod:`micropatterns.export.gpu_wgsl`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["BIN_JS", "GPU_BUILD_JS", "bin_js_path", "bin_js", "example_page", "gpu_build_files", "gpu_build_paths",
+from .gpu_sources import SOURCES_JS, gpu_sources_js
+
+__all__ = ["BIN_JS", "GPU_BUILD_JS", "bin_js_path", "bin_js", "example_page", "gpu_build_files", "gpu_build_readers",
            "webgpu_page"]
 
 #: The decoder's file name in a bake (beside ``manifest.json``) and in the viewer.
 BIN_JS = "micropatterns-bin.js"
 #: The GPU build's entry module (it imports the other ``gpu-*.js`` files beside it).
 GPU_BUILD_JS = "gpu-build.js"
-#: The kinds of file of the GPU build: its ES modules and its passes' GLSL ES.
-GPU_BUILD_SUFFIXES = (".js", ".frag", ".vert", ".glsl")
 
 
 def bin_js_path() -> Path:
@@ -55,14 +56,17 @@ def webgpu_page() -> bytes:
     return example_page("webgpu.html")
 
 
-def gpu_build_paths() -> dict[str, Path]:
-    """The GPU build's files (package data ``gpu_build/``), file name -> path, sorted:
-    :data:`GPU_BUILD_JS`, the modules it imports and the GLSL ES files of their passes, to be
-    served from one folder (``gpu-sources.js`` fetches the shaders beside itself)."""
+def gpu_build_readers() -> dict[str, Callable[[], bytes]]:
+    """The GPU build's modules, file name -> a function giving their bytes now, sorted, to be
+    served from one folder: :data:`GPU_BUILD_JS` and the modules it imports (package data
+    ``gpu_build/*.js``), and the generated :data:`~.gpu_sources.SOURCES_JS` (the passes' GLSL
+    ES; their files are not served: the page needs only the module)."""
     folder = Path(__file__).with_name("gpu_build")
-    return {p.name: p for p in sorted(folder.glob("gpu-*")) if p.suffix in GPU_BUILD_SUFFIXES}
+    readers = {p.name: p.read_bytes for p in folder.glob("gpu-*.js")}
+    readers[SOURCES_JS] = gpu_sources_js
+    return dict(sorted(readers.items()))
 
 
 def gpu_build_files() -> dict[str, bytes]:
-    """The bytes of :func:`gpu_build_paths`' modules, by file name."""
-    return {name: p.read_bytes() for name, p in gpu_build_paths().items()}
+    """The bytes of :func:`gpu_build_readers`' modules, by file name."""
+    return {name: read() for name, read in gpu_build_readers().items()}

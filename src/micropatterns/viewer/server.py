@@ -11,7 +11,7 @@ Routes (all JSON unless noted):
 
 * ``GET /``, ``GET /viewer.js`` ... — the viewer's static files (only those), and
   ``/micropatterns-bin.js``, the bakes' ``.bin`` decoder (:data:`micropatterns.export.web.BIN_JS`),
-  and the GPU build's modules (``/gpu-table.js`` ...: :func:`micropatterns.export.web.gpu_build_paths`).
+  and the GPU build's modules (``/gpu-table.js`` ...: :func:`micropatterns.export.web.gpu_build_readers`).
 * ``GET /api/progress`` — the bake in hand: ``{"baking", "stage", "done", "total",
   "seconds"}`` (:class:`micropatterns.viewer.progress.BakeProgress`).
 * ``GET /api/config`` — presets, camera presets (:data:`micropatterns.scene.CAMERAS`),
@@ -68,7 +68,7 @@ from urllib.parse import parse_qs, unquote, urlsplit
 
 from ..design.spec import MAX_DESIGN_BYTES
 from ..errors import MicropatternsError
-from ..export.web import BIN_JS, bin_js_path, gpu_build_paths
+from ..export.web import BIN_JS, bin_js_path, gpu_build_readers
 from . import designs, gate
 from .cache import ENTRY_ID, MAX_UPLOAD, Cache, ViewerError
 from .multipart import Body, boundary_of, receive
@@ -232,11 +232,10 @@ class _Handler(BaseHTTPRequestHandler):
             if segs == [""]:
                 segs = ["index.html"]
             if len(segs) == 1 and segs[0] in self.server.static:
-                path = self.server.static[segs[0]]
-                ctype = mimetypes.guess_type(path.name)[0] or "application/octet-stream"
+                ctype = mimetypes.guess_type(segs[0])[0] or "application/octet-stream"
                 if ctype.startswith("text/") or ctype.endswith("javascript"):
                     ctype += "; charset=utf-8"
-                return self._send(200, path.read_bytes(), ctype)
+                return self._send(200, self.server.static[segs[0]](), ctype)
             if segs == ["api", "config"]:
                 return self._json(200, self.server.config())
             if segs == ["api", "progress"]:
@@ -450,9 +449,10 @@ class ViewerServer(ThreadingHTTPServer):
         self.verbose = verbose
         self.defaults = dict(defaults or {})
         self.lighting = lighting
-        self.static = {p.name: p for p in VIEWER_DIR.iterdir() if p.is_file() and not p.name.startswith(".")}
-        self.static[BIN_JS] = bin_js_path()   # the bakes' .bin decoder, the same file a bake holds
-        self.static.update(gpu_build_paths())   # the GPU build's modules: a colour edit's table (live_table.js)
+        # Each static file by name: a function giving its bytes now (a file, or a generated module).
+        self.static = {p.name: p.read_bytes for p in VIEWER_DIR.iterdir() if p.is_file() and not p.name.startswith(".")}
+        self.static[BIN_JS] = bin_js_path().read_bytes   # the bakes' .bin decoder, the same file a bake holds
+        self.static.update(gpu_build_readers())   # the GPU build's modules: a colour edit's table (live_table.js)
         self._thread = None
         self._slots = threading.BoundedSemaphore(MAX_CONNECTIONS)
         self._uploads = threading.BoundedSemaphore(MAX_UPLOADS)
