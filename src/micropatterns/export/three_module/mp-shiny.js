@@ -170,17 +170,20 @@ function shinyFunctions(mode, how, physical) {
   mp_aniso_v = a.y * vec2(cos(a.z), sin(a.z));`
       : 'roughness = mp_engine_roughness(mp_ggx_isotropic(cov, roughness));';
   return /* glsl */ `vec2 mp_aniso_v = vec2(0.0);
+${mode === 'filtered' ? spreadGLSL(how.cells) : ''}
 ${SLOPE_GLSL[how.mapping ?? 'world'](mode, how.axes ?? 'x,-z')}
 void mp_three_shiny(inout vec3 n, inout float roughness, out mat3 frame) {
   vec2 mean;
   vec3 cov, t, b;
   mp_three_slopes(n, mean, cov, t, b);
+  vec3 n0 = n, t0 = t, b0 = b;
   n = normalize(mat3(t, b, n) * mp_mean_normal(mean));
   // three's anisotropic GGX (D and V) assumes tbn orthonormal about the SHADING normal: the
   // slope frame's axes projected onto the tilted tangent plane (Gram-Schmidt, handedness kept).
   t = normalize(t - n * dot(n, t));
   b = normalize(b - n * dot(n, b) - t * dot(t, b));
   frame = mat3(t, b, n);
+  ${mode === 'filtered' && how.cells ? 'mp_cell_spread(n0, mean, cov, t0, b0);' : ''}
   ${lobe}
 }`;
 }
@@ -199,17 +202,66 @@ float mp_facet_v(vec3 n, vec3 l, vec3 v, vec3 h, vec3 toward, float dotNL) {
   return V_GGX_SmithCorrelated(mp_alpha0, fl, saturate(dot(f, v))) * fl / max(dotNL, EPSILON);
 }
 `;
+const spreadGLSL = (cells) => !cells ? '' : `void mp_cell_spread(vec3 n, vec2 mean, vec3 cov, vec3 t, vec3 b) {
+  vec3 a = mp_slope_lobe(cov, 0.0);
+  float m = 0.5 * (a.x + a.y), d = 0.5 * (a.x - a.y), r = sqrt(d * d + a.z * a.z);
+  float l1 = m + r, l2 = max(m - r, 0.0);
+  float theta = (a.z == 0.0 && a.x == a.y) ? 0.0 : 0.5 * atan(2.0 * a.z, a.x - a.y);
+  vec2 e1 = vec2(cos(theta), sin(theta)), e2 = vec2(-e1.y, e1.x);
+  mp_cell_n = n; mp_cell_t = t; mp_cell_b = b; mp_cell_mean = mean;
+  mp_cell_d1 = sqrt(3.0 * l1) * e1;
+  mp_cell_d2 = sqrt(3.0 * l2) * e2;
+  mp_cell_var = vec2(l1, l2) / float(${cells.k * cells.k});
+}
+`;
+// EXPERIMENT: the k x k cells of the footprint's uniform slope spread.
+function cellsGLSL(cells) {
+  if (!cells) return '';
+  return /* glsl */ `vec3 mp_cell_n, mp_cell_t, mp_cell_b;
+vec2 mp_cell_mean, mp_cell_d1, mp_cell_d2, mp_cell_var;
+float mp_cells_vd(vec3 l, vec3 v, vec3 h, float dotNL) {
+  const int K = ${cells.k};
+  float sum = 0.0, a02 = pow2(mp_alpha0);
+  for (int i = 0; i < K; ++i) for (int j = 0; j < K; ++j) {
+    vec2 z = (2.0 * vec2(float(i), float(j)) + 1.0 - float(K)) / float(K);
+    vec2 s = mp_cell_mean + z.x * mp_cell_d1 + z.y * mp_cell_d2;
+    vec3 n = normalize(mp_cell_n - s.x * mp_cell_t - s.y * mp_cell_b);
+    float nh = saturate(dot(n, h));
+#ifdef USE_ANISOTROPY
+    vec3 e = normalize(mp_cell_d1.x * mp_cell_t + mp_cell_d1.y * mp_cell_b + 1e-12 * mp_cell_t);
+    vec3 T = normalize(e - n * dot(n, e)), B = cross(n, T);
+    float at = sqrt(a02 + 2.0 * mp_cell_var.x), ab = sqrt(a02 + 2.0 * mp_cell_var.y);
+    float D = D_GGX_Anisotropic(at, ab, nh, dot(T, h), dot(B, h));
+    vec3 toward = (1.0 - a02 / (at * at)) * dot(T, h) * T + (1.0 - a02 / (ab * ab)) * dot(B, h) * B;
+#else
+    float ac = sqrt(a02 + mp_cell_var.x + mp_cell_var.y);
+    float D = D_GGX(ac, nh);
+    vec3 toward = (1.0 - a02 / (ac * ac)) * (h - nh * n);
+#endif
+    vec3 f = ${cells.facet ? 'normalize(n + toward / max(nh, 1e-4))' : 'n'};
+    float fl = saturate(dot(f, l));
+    sum += fl * V_GGX_SmithCorrelated(${cells.va ? 'ac' : 'mp_alpha0'}, fl, saturate(dot(f, v))) * D;
+  }
+  return sum / float(K * K) / max(dotNL, EPSILON);
+}
+`;
+}
 const V_ISOTROPIC = 'V_GGX_SmithCorrelated( alpha, dotNL, dotNV )';
 const V_ANISOTROPIC = 'float V = V_GGX_SmithCorrelated_Anisotropic( alphaT, alpha, dotTV, dotBV, dotTL, dotBL, dotNV, dotNL );';
 const w = (a) => `max(1.0 - pow2(mp_alpha0 / ${a}), 0.0)`;
 
 // three's lights_physical_pars_fragment with BRDF_GGX's V at the facet (FACET_GLSL); the
 // clearcoat's BRDF, above it, has the same isotropic lines and keeps them.
-function facetChunk() {
+function facetChunk(cells) {
   const chunk = THREE.ShaderChunk.lights_physical_pars_fragment, at = chunk.indexOf('vec3 BRDF_GGX(');
   const brdf = chunk.slice(at);
   if (at < 0 || !brdf.includes(V_ISOTROPIC) || !brdf.includes(V_ANISOTROPIC))
     throw new Error(`micropatterns: shiny: this three (r${THREE.REVISION}) has another BRDF_GGX; the module is written for three 0.187`);
+  if (cells) return chunk.slice(0, at) + FACET_GLSL + cellsGLSL(cells) + brdf
+    .replace('float D = D_GGX_Anisotropic( alphaT, alpha, dotNH, dotTH, dotBH );', 'float D = 1.0;')
+    .replace('float D = D_GGX( alpha, dotNH );', 'float D = 1.0;')
+    .replace(V_ISOTROPIC, 'mp_cells_vd(lightDir, viewDir, halfDir, dotNL)')
+    .replace(V_ANISOTROPIC, 'float V = mp_cells_vd(lightDir, viewDir, halfDir, dotNL);');
   return chunk.slice(0, at) + FACET_GLSL + brdf
     .replace(V_ISOTROPIC, `mp_facet_v(normal, lightDir, viewDir, halfDir, ${w('alpha')} * (halfDir - dotNH * normal), dotNL)`)
     .replace(V_ANISOTROPIC, `float V = mp_facet_v(normal, lightDir, viewDir, halfDir, ${w('alphaT')} * dotTH * material.anisotropyT
@@ -238,7 +290,7 @@ export function addShiny(shader, target, mode, how) {
     : THREE.ShaderChunk.lights_physical_fragment.replace('vec2 anisotropyV = anisotropyVector;', 'vec2 anisotropyV = mp_aniso_v;');
   // alpha0: the base roughness as three makes material.roughness of it (its minimum, the geometry's).
   shader.fragmentShader = shader.fragmentShader
-    .replace('#include <lights_physical_pars_fragment>', facetChunk())
+    .replace('#include <lights_physical_pars_fragment>', facetChunk(how.cells))
     .replace('#include <lights_physical_fragment>', `${physicalChunk}
   mp_alpha0 = pow2(min(max(mp_r0, 0.045) + geometryRoughness, 1.0));`);
 }
