@@ -19,6 +19,10 @@
 import * as THREE from 'three';
 import { binTexture } from './mp-bake.js';
 
+/** The cells per axis of the footprint's slope spread that BRDF_GGX sums (CELLS_GLSL; also
+ * mp-webgpu-shiny.js's): 3 x 3 = 9 lobes per light and pixel; 1 would be the one widened lobe. */
+export const SHINY_CELLS = 3;
+
 /** The values of the shiny option: true ('filtered'), 'mean' (the filtered mean normal at the
  * base roughness: no covariance) and 'unfiltered' (the slope at the point, base roughness: the
  * surface a supersampled reference averages). */
@@ -158,6 +162,16 @@ const SLOPE_GLSL = {
 }`,
 };
 
+// mp_cell_spread(cov, P): the footprint's slope covariance carried into the filtered normal's
+// frame (to first order: P is the slope frame's axes on that frame's, over |N - mean|) and taken
+// as what a pixel's box gives a locally linear slope field, a uniform spread: its half-widths
+// sqrt(3 lambda) e1 and e2 along the eigen-axes (mp_ggx_anisotropic's alpha is sqrt(2 lambda)).
+const SPREAD_GLSL = /* glsl */ `vec4 mp_cell_spread(vec3 cov, mat2 P) {
+  mat2 c = P * mat2(cov.x, cov.z, cov.z, cov.y) * transpose(P);
+  vec4 a = mp_ggx_anisotropic(vec3(c[0][0], c[1][1], c[0][1]), 0.0);
+  return sqrt(1.5) * vec4(a.x * a.zw, a.y * vec2(-a.w, a.z));
+}`;
+
 // mp_three_shiny(n, roughness): in three's fragment shader after normal_fragment_maps, with
 // `normal` the view-space shading normal and `roughness` the material's (roughnessFactor).
 // The slope (bx, by) is the height's change along t and b, so the normal is N - bx t - by b
@@ -170,102 +184,84 @@ function shinyFunctions(mode, how, physical) {
   mp_aniso_v = a.y * vec2(cos(a.z), sin(a.z));`
       : 'roughness = mp_engine_roughness(mp_ggx_isotropic(cov, roughness));';
   return /* glsl */ `vec2 mp_aniso_v = vec2(0.0);
-${mode === 'filtered' ? spreadGLSL(how.cells) : ''}
+${mode === 'filtered' ? SPREAD_GLSL : ''}
 ${SLOPE_GLSL[how.mapping ?? 'world'](mode, how.axes ?? 'x,-z')}
 void mp_three_shiny(inout vec3 n, inout float roughness, out mat3 frame) {
   vec2 mean;
   vec3 cov, t, b;
   mp_three_slopes(n, mean, cov, t, b);
-  vec3 n0 = n, t0 = t, b0 = b;
-  n = normalize(mat3(t, b, n) * mp_mean_normal(mean));
+  vec3 m = mat3(t, b, n) * vec3(-mean, 1.0);
+  n = normalize(m);
   // three's anisotropic GGX (D and V) assumes tbn orthonormal about the SHADING normal: the
   // slope frame's axes projected onto the tilted tangent plane (Gram-Schmidt, handedness kept).
-  t = normalize(t - n * dot(n, t));
-  b = normalize(b - n * dot(n, b) - t * dot(t, b));
-  frame = mat3(t, b, n);
-  ${mode === 'filtered' && how.cells ? 'mp_cell_spread(n0, mean, cov, t0, b0);' : ''}
+  vec3 ts = normalize(t - n * dot(n, t));
+  vec3 bs = normalize(b - n * dot(n, b) - ts * dot(ts, b));
+  frame = mat3(ts, bs, n);${mode !== 'filtered' ? '' : `
+  mp_cells = frame;
+  mp_spread = mp_cell_spread(cov, mat2(dot(t, ts), dot(t, bs), dot(b, ts), dot(b, bs)) / length(m));`}
   ${lobe}
 }`;
 }
 
-// three's BRDF_GGX with the visibility at the lobe's facet (docs/shading.md, "The visibility at
-// the facet"): the truth shades each unfiltered normal n_i with the base alpha0, and what it sums
-// is dot(n_i, l) V(alpha0; n_i) D(alpha0; n_i.h) over the footprint's normals; the widened lobe
-// stands for the sum of the D's, and the rest is taken at the normal where that sum peaks, the
-// product of the footprint's slope Gaussian and the base lobe: the mean slope moved towards h's by
-// w = 1 - alpha0^2 / alpha^2 per axis of the lobe. Without spread w = 0 (three's own BRDF_GGX).
-// dot(n*, l) / dot(n, l) swaps RE_Direct's irradiance cosine for the facet's.
+// three's BRDF_GGX over the footprint's slope spread (docs/shading.md, "The cells"): the truth
+// shades each unfiltered normal n_i with the base alpha0 and sums dot(n_i, l) V(alpha0; n_i)
+// D(alpha0; n_i.h) over the footprint. Its normals are near uniform (a pixel's box over a locally
+// linear slope field), so BRDF_GGX sums SHINY_CELLS^2 equal cells of that uniform spread, each at
+// its centre's normal with the widened lobe of its own spread (a cell of width 2 sqrt(3) sigma / k
+// has variance sigma^2 / k^2 per axis: D stays smooth however narrow alpha0 is), and V with the
+// irradiance cosine at the cell's facet (mp_facet_v): the cell's normal moved towards h by
+// w = 1 - alpha0^2 / alpha^2 per lobe axis, where the product of the cell's spread and the base
+// lobe peaks. dot(n*, l) / dot(n, l) swaps RE_Direct's irradiance cosine for the facet's. Fresnel
+// depends on v.h alone, the same for every cell. Physical: each cell's lobe anisotropic.
 const FACET_GLSL = /* glsl */ `float mp_alpha0 = 1.0;
 float mp_facet_v(vec3 n, vec3 l, vec3 v, vec3 h, vec3 toward, float dotNL) {
   vec3 f = normalize(n + toward / max(dot(n, h), 1e-4));
   float fl = saturate(dot(f, l));
   return V_GGX_SmithCorrelated(mp_alpha0, fl, saturate(dot(f, v))) * fl / max(dotNL, EPSILON);
 }
-`;
-const spreadGLSL = (cells) => !cells ? '' : `void mp_cell_spread(vec3 n, vec2 mean, vec3 cov, vec3 t, vec3 b) {
-  vec3 a = mp_slope_lobe(cov, 0.0);
-  float m = 0.5 * (a.x + a.y), d = 0.5 * (a.x - a.y), r = sqrt(d * d + a.z * a.z);
-  float l1 = m + r, l2 = max(m - r, 0.0);
-  float theta = (a.z == 0.0 && a.x == a.y) ? 0.0 : 0.5 * atan(2.0 * a.z, a.x - a.y);
-  vec2 e1 = vec2(cos(theta), sin(theta)), e2 = vec2(-e1.y, e1.x);
-  mp_cell_n = n; mp_cell_t = t; mp_cell_b = b; mp_cell_mean = mean;
-  mp_cell_d1 = sqrt(3.0 * l1) * e1;
-  mp_cell_d2 = sqrt(3.0 * l2) * e2;
-  mp_cell_var = vec2(l1, l2) / float(${cells.k * cells.k});
-}
-`;
-// EXPERIMENT: the k x k cells of the footprint's uniform slope spread.
-function cellsGLSL(cells) {
-  if (!cells) return '';
-  return /* glsl */ `vec3 mp_cell_n, mp_cell_t, mp_cell_b;
-vec2 mp_cell_mean, mp_cell_d1, mp_cell_d2, mp_cell_var;
+mat3 mp_cells;    // the filtered normal's frame (t, b, n), view space (mp_three_shiny)
+vec4 mp_spread;   // the slope spread in it: uniform within +-xy and +-zw (mp_cell_spread)
 float mp_cells_vd(vec3 l, vec3 v, vec3 h, float dotNL) {
-  const int K = ${cells.k};
-  float sum = 0.0, a02 = pow2(mp_alpha0);
+  const int K = ${SHINY_CELLS};
+  float a02 = pow2(mp_alpha0), sum = 0.0;
+  vec2 own = vec2(dot(mp_spread.xy, mp_spread.xy), dot(mp_spread.zw, mp_spread.zw)) / float(3 * K * K);
+  vec3 e = mp_cells * vec3(own.x > 0.0 ? normalize(mp_spread.xy) : vec2(1.0, 0.0), 0.0);
   for (int i = 0; i < K; ++i) for (int j = 0; j < K; ++j) {
-    vec2 z = (2.0 * vec2(float(i), float(j)) + 1.0 - float(K)) / float(K);
-    vec2 s = mp_cell_mean + z.x * mp_cell_d1 + z.y * mp_cell_d2;
-    vec3 n = normalize(mp_cell_n - s.x * mp_cell_t - s.y * mp_cell_b);
+    vec2 z = (2.0 * vec2(float(i), float(j)) + 1.0) / float(K) - 1.0;   // the cell's centre
+    vec3 n = normalize(mp_cells * vec3(-(z.x * mp_spread.xy + z.y * mp_spread.zw), 1.0));
     float nh = saturate(dot(n, h));
 #ifdef USE_ANISOTROPY
-    vec3 e = normalize(mp_cell_d1.x * mp_cell_t + mp_cell_d1.y * mp_cell_b + 1e-12 * mp_cell_t);
     vec3 T = normalize(e - n * dot(n, e)), B = cross(n, T);
-    float at = sqrt(a02 + 2.0 * mp_cell_var.x), ab = sqrt(a02 + 2.0 * mp_cell_var.y);
+    float at = sqrt(a02 + 2.0 * own.x), ab = sqrt(a02 + 2.0 * own.y);
     float D = D_GGX_Anisotropic(at, ab, nh, dot(T, h), dot(B, h));
     vec3 toward = (1.0 - a02 / (at * at)) * dot(T, h) * T + (1.0 - a02 / (ab * ab)) * dot(B, h) * B;
 #else
-    float ac = sqrt(a02 + mp_cell_var.x + mp_cell_var.y);
-    float D = D_GGX(ac, nh);
-    vec3 toward = (1.0 - a02 / (ac * ac)) * (h - nh * n);
+    float a = sqrt(a02 + own.x + own.y);
+    float D = D_GGX(a, nh);
+    vec3 toward = (1.0 - a02 / (a * a)) * (h - nh * n);
 #endif
-    vec3 f = ${cells.facet ? 'normalize(n + toward / max(nh, 1e-4))' : 'n'};
-    float fl = saturate(dot(f, l));
-    sum += fl * V_GGX_SmithCorrelated(${cells.va ? 'ac' : 'mp_alpha0'}, fl, saturate(dot(f, v))) * D;
+    sum += D * mp_facet_v(n, l, v, h, toward, dotNL);
   }
-  return sum / float(K * K) / max(dotNL, EPSILON);
+  return sum / float(K * K);
 }
 `;
-}
 const V_ISOTROPIC = 'V_GGX_SmithCorrelated( alpha, dotNL, dotNV )';
 const V_ANISOTROPIC = 'float V = V_GGX_SmithCorrelated_Anisotropic( alphaT, alpha, dotTV, dotBV, dotTL, dotBL, dotNV, dotNL );';
-const w = (a) => `max(1.0 - pow2(mp_alpha0 / ${a}), 0.0)`;
+const D_ISOTROPIC = 'float D = D_GGX( alpha, dotNH );';
+const D_ANISOTROPIC = 'float D = D_GGX_Anisotropic( alphaT, alpha, dotNH, dotTH, dotBH );';
 
-// three's lights_physical_pars_fragment with BRDF_GGX's V at the facet (FACET_GLSL); the
+// three's lights_physical_pars_fragment with BRDF_GGX's V * D the cells' sum (FACET_GLSL); the
 // clearcoat's BRDF, above it, has the same isotropic lines and keeps them.
-function facetChunk(cells) {
+function facetChunk() {
   const chunk = THREE.ShaderChunk.lights_physical_pars_fragment, at = chunk.indexOf('vec3 BRDF_GGX(');
   const brdf = chunk.slice(at);
-  if (at < 0 || !brdf.includes(V_ISOTROPIC) || !brdf.includes(V_ANISOTROPIC))
+  if (at < 0 || ![V_ISOTROPIC, V_ANISOTROPIC, D_ISOTROPIC, D_ANISOTROPIC].every((line) => brdf.includes(line)))
     throw new Error(`micropatterns: shiny: this three (r${THREE.REVISION}) has another BRDF_GGX; the module is written for three 0.187`);
-  if (cells) return chunk.slice(0, at) + FACET_GLSL + cellsGLSL(cells) + brdf
-    .replace('float D = D_GGX_Anisotropic( alphaT, alpha, dotNH, dotTH, dotBH );', 'float D = 1.0;')
-    .replace('float D = D_GGX( alpha, dotNH );', 'float D = 1.0;')
-    .replace(V_ISOTROPIC, 'mp_cells_vd(lightDir, viewDir, halfDir, dotNL)')
-    .replace(V_ANISOTROPIC, 'float V = mp_cells_vd(lightDir, viewDir, halfDir, dotNL);');
   return chunk.slice(0, at) + FACET_GLSL + brdf
-    .replace(V_ISOTROPIC, `mp_facet_v(normal, lightDir, viewDir, halfDir, ${w('alpha')} * (halfDir - dotNH * normal), dotNL)`)
-    .replace(V_ANISOTROPIC, `float V = mp_facet_v(normal, lightDir, viewDir, halfDir, ${w('alphaT')} * dotTH * material.anisotropyT
-      + ${w('alpha')} * dotBH * material.anisotropyB, dotNL);`);
+    .replace(V_ISOTROPIC, 'mp_cells_vd(lightDir, viewDir, halfDir, dotNL)')
+    .replace(V_ANISOTROPIC, 'float V = mp_cells_vd(lightDir, viewDir, halfDir, dotNL);')
+    .replace(D_ISOTROPIC, 'float D = 1.0;')
+    .replace(D_ANISOTROPIC, 'float D = 1.0;');
 }
 
 /**
@@ -290,7 +286,7 @@ export function addShiny(shader, target, mode, how) {
     : THREE.ShaderChunk.lights_physical_fragment.replace('vec2 anisotropyV = anisotropyVector;', 'vec2 anisotropyV = mp_aniso_v;');
   // alpha0: the base roughness as three makes material.roughness of it (its minimum, the geometry's).
   shader.fragmentShader = shader.fragmentShader
-    .replace('#include <lights_physical_pars_fragment>', facetChunk(how.cells))
+    .replace('#include <lights_physical_pars_fragment>', facetChunk())
     .replace('#include <lights_physical_fragment>', `${physicalChunk}
   mp_alpha0 = pow2(min(max(mp_r0, 0.045) + geometryRoughness, 1.0));`);
 }

@@ -66,7 +66,7 @@ export function webglPattern({ manifest, include, textures, slopes }, defaults) 
       updateRay(renderer, camera, own.mp_ray);
     };
     // Not the program of the same material without the pattern, nor of another mapping.
-    const key = `micropatterns:${manifest.format}:${glsl.key}:${shiny}:${JSON.stringify(how.cells ?? null)}:${JSON.stringify(defines)}`;
+    const key = `micropatterns:${manifest.format}:${glsl.key}:${shiny}:${JSON.stringify(defines)}`;
     target.customProgramCacheKey = () => key;
     target.needsUpdate = true;
     return target;
