@@ -19,7 +19,7 @@
 // WebGL's tbn in mp-shiny.js, it is set to the slope frame about the shading normal first.
 
 import * as THREE from 'three';
-import { axisOf } from './mp-shiny.js';
+import { axisOf, SHINY_CELLS } from './mp-shiny.js';
 
 // WGSL vec3 of one world axis ('x', '-z', ...).
 const axisWGSL = (a) => `vec3<f32>(${axisOf(a).map((c) => c.toFixed(1)).join(', ')})`;
@@ -96,7 +96,8 @@ const SLOPE_WGSL = {
 
 /**
  * The wgslFn source of one shiny mode and mapping: mat4x4(shading normal, its frame's tangent
- * and bitangent (view space), vec4(perceptual roughness, anisotropy vector in that frame, 0)).
+ * and bitangent (view space), vec4(perceptual roughness, anisotropy vector in that frame)), and
+ * in the four w, the footprint's uniform slope spread in that frame ('filtered': mp_cell_spread).
  * @param {string} mode - One of mp-shiny.js's SHINY.
  * @param {object} how - { mapping, axes, physical }: physical, the anisotropic lobe ('filtered' only).
  * @param {string} resources - The slope pair's parameters, as the include declares them.
@@ -116,11 +117,17 @@ export function shinyWGSL(mode, how, resources, names, at) {
   ${SLOPE_WGSL[how.mapping](mode, names, at, how.axes)}
   // The slope (bx, by) is the height's change along t and b: the normal N - bx t - by b. Then
   // the frame about it (Gram-Schmidt, handedness kept), which three's anisotropic GGX assumes.
-  let ns = normalize(mat3x3<f32>(t, b, n) * mp_mean_normal(mean));
+  let m = mat3x3<f32>(t, b, n) * vec3<f32>(-mean, 1.0);
+  let ns = normalize(m);
   let ts = normalize(t - ns * dot(ns, t));
   let bs = normalize(b - ns * dot(ns, b) - ts * dot(ts, b));
   ${lobe}
-  return mat4x4<f32>(vec4<f32>(ns, 0.0), vec4<f32>(ts, 0.0), vec4<f32>(bs, 0.0), lobe);
+  ${mode !== 'filtered' ? 'let d = vec4<f32>(0.0);' : `// mp-shiny.js's mp_cell_spread: the uniform spread's half-widths in that frame.
+  let P = mat2x2<f32>(dot(t, ts), dot(t, bs), dot(b, ts), dot(b, bs)) * (1.0 / length(m));
+  let c = P * mat2x2<f32>(cov.x, cov.z, cov.z, cov.y) * transpose(P);
+  let e = mp_ggx_anisotropic(vec3<f32>(c[0][0], c[1][1], c[0][1]), 0.0);
+  let d = sqrt(1.5) * vec4<f32>(e.x * e.zw, e.y * vec2<f32>(-e.w, e.z));`}
+  return mat4x4<f32>(vec4<f32>(ns, d.x), vec4<f32>(ts, d.y), vec4<f32>(bs, d.z), vec4<f32>(lobe.xyz, d.w));
 }`;
 }
 
@@ -144,7 +151,7 @@ export function shinyInputs() {
 export function shinyNodes(shiny, physical, mode) {
   const TSL = THREE.TSL;
   const nodes = { normalNode: shiny.element(0).xyz, roughnessNode: shiny.element(3).x };
-  if (mode === 'filtered') nodes.setupLightingModel = facetLighting(physical);
+  if (mode === 'filtered') nodes.setupLightingModel = cellsLighting(cellsRatio(physical, shiny));
   if (physical) {
     nodes.anisotropyNode = TSL.Fn(() => {
       TSL.TBNViewMatrix.assign(TSL.mat3(shiny.element(1).xyz, shiny.element(2).xyz, shiny.element(0).xyz));
@@ -154,32 +161,52 @@ export function shinyNodes(shiny, physical, mode) {
   return nodes;
 }
 
-// mp-shiny.js's FACET_GLSL on WebGPURenderer: the ratio of BRDF_GGX's visibility at the lobe's
-// facet (V at alpha0, at the mean normal moved towards h by w = 1 - alpha0^2 / alpha^2 per lobe
-// axis, with the facet's irradiance cosine) to three's V at the widened alpha; three's TSL
-// BRDF_GGX takes no V of its own, so the direct specular of each light is scaled by it.
-function facetRatio(physical) {
-  const TSL = THREE.TSL;
+// mp-shiny.js's FACET_GLSL on WebGPURenderer: the ratio of its cells' sum (SHINY_CELLS^2 cells
+// of the footprint's uniform slope spread, each its own widened lobe and the visibility and
+// irradiance cosine at its facet) to three's V * D at the filtered normal and widened alpha;
+// three's TSL BRDF_GGX takes no V or D of its own, so the direct specular of each light is
+// scaled by it. The cells are unrolled here (K^2 node trees; the shader gets them as written).
+function cellsRatio(physical, shiny) {
+  const TSL = THREE.TSL, K = SHINY_CELLS;
+  const frame = TSL.mat3(shiny.element(1).xyz, shiny.element(2).xyz, shiny.element(0).xyz);
+  const d1 = TSL.vec2(shiny.element(0).w, shiny.element(1).w), d2 = TSL.vec2(shiny.element(2).w, shiny.element(3).w);
   return TSL.Fn(([l]) => {
     const n = TSL.normalView, v = TSL.positionViewDirection, h = l.add(v).normalize();
     const alpha = TSL.roughness.max(0.045).pow2(), a0 = TSL.getRoughness({ roughness: TSL.materialRoughness }).pow2();
-    const dotNL = n.dot(l).clamp(), dotNV = n.dot(v).clamp(), dotNH = n.dot(h).clamp();
-    const w = (a) => a0.div(a).pow2().oneMinus().max(0.0);
+    const dotNL = n.dot(l).clamp(), dotNV = n.dot(v).clamp(), dotNH = n.dot(h).clamp(), a02 = a0.pow2();
+    const own = TSL.vec2(d1.dot(d1), d2.dot(d2)).div(3 * K * K).toVar();
+    const e = frame.mul(TSL.vec3(TSL.select(own.x.greaterThan(0.0), d1.normalize(), TSL.vec2(1.0, 0.0)), 0.0)).toVar();
+    const w = (a) => a02.div(a.pow2()).oneMinus();
+    const at = a02.add(own.x.mul(2.0)).sqrt(), ab = a02.add(own.y.mul(2.0)).sqrt(), a = a02.add(own.x).add(own.y).sqrt();
+    let sum = TSL.float(0.0);
+    for (let i = 0; i < K; i++) {
+      for (let j = 0; j < K; j++) {
+        const zx = (2 * i + 1) / K - 1, zy = (2 * j + 1) / K - 1;   // the cell's centre
+        const c = frame.mul(TSL.vec3(d1.mul(-zx).sub(d2.mul(zy)), 1.0)).normalize().toVar(), nh = c.dot(h).clamp();
+        let D, toward;
+        if (physical) {
+          const T = e.sub(c.mul(c.dot(e))).normalize(), B = c.cross(T);
+          D = TSL.D_GGX_Anisotropic({ alphaT: at, alphaB: ab, dotNH: nh, dotTH: T.dot(h), dotBH: B.dot(h) });
+          toward = T.mul(w(at).mul(T.dot(h))).add(B.mul(w(ab).mul(B.dot(h))));
+        } else {
+          D = TSL.D_GGX({ alpha: a, dotNH: nh });
+          toward = h.sub(c.mul(nh)).mul(w(a));
+        }
+        const f = c.add(toward.div(nh.max(1e-4))).normalize(), fl = f.dot(l).clamp();
+        sum = sum.add(D.mul(TSL.V_GGX_SmithCorrelated({ alpha: a0, dotNL: fl, dotNV: f.dot(v).clamp() }).mul(fl)));
+      }
+    }
     const alphaT = TSL.alphaT.max(alpha), T = TSL.anisotropyT, B = TSL.anisotropyB;
-    const toward = physical ? T.mul(w(alphaT).mul(T.dot(h))).add(B.mul(w(alpha).mul(B.dot(h))))
-      : h.sub(n.mul(dotNH)).mul(w(alpha));
-    const f = n.add(toward.div(dotNH.max(1e-4))).normalize(), fl = f.dot(l).clamp();
-    const facet = TSL.V_GGX_SmithCorrelated({ alpha: a0, dotNL: fl, dotNV: f.dot(v).clamp() }).mul(fl).div(dotNL.max(1e-6));
-    const own = physical ? TSL.V_GGX_SmithCorrelated_Anisotropic({ alphaT, alphaB: alpha, dotTV: T.dot(v), dotBV: B.dot(v),
-      dotTL: T.dot(l), dotBL: B.dot(l), dotNV, dotNL }) : TSL.V_GGX_SmithCorrelated({ alpha, dotNL, dotNV });
-    return facet.div(own);
+    const vd = physical ? TSL.V_GGX_SmithCorrelated_Anisotropic({ alphaT, alphaB: alpha, dotTV: T.dot(v), dotBV: B.dot(v),
+      dotTL: T.dot(l), dotBL: B.dot(l), dotNV, dotNL }).mul(TSL.D_GGX_Anisotropic({ alphaT, alphaB: alpha, dotNH, dotTH: T.dot(h), dotBH: B.dot(h) }))
+      : TSL.V_GGX_SmithCorrelated({ alpha, dotNL, dotNV }).mul(TSL.D_GGX({ alpha, dotNH }));
+    return sum.div(K * K).div(dotNL.max(1e-6).mul(vd));
   });
 }
 
 // A material's setupLightingModel: its own model (Standard's or Physical's), whose direct light
-// adds its specular scaled by facetRatio.
-function facetLighting(physical) {
-  const ratio = facetRatio(physical);
+// adds its specular scaled by ratio (cellsRatio).
+function cellsLighting(ratio) {
   return function setupLightingModel(builder) {
     const model = Object.getPrototypeOf(this).setupLightingModel.call(this, builder), direct = model.direct.bind(model);
     model.direct = (input, b) => {
