@@ -13,19 +13,13 @@ JavaScript. Against it, over the ground pixels:
 * it keeps the far half's mean radiance (the highlight) within ENERGY_BAR of the truth's.
 
 The same holds for MeshPhysicalMaterial with the anisotropic lobe. The issue's acceptance asks
-for 0.3x and 5 %. Both materials take BRDF_GGX's visibility at the lobe's facet (mp-shiny.js's
-FACET_GLSL; docs/shading.md, "The visibility at the facet"). Measured (128², r0 = 0.3, llvmpipe
-and SwiftShader WebGL2 alike to 3 digits): RMSE ratio 0.214 (stone) and 0.194 (bark), physical
-0.184 / 0.155: the 0.3x bar is met and asserted. The far half's energy is 0.941 (stone) and 1.037
-(bark), physical 0.908 / 0.919 (the mean normal alone: 1.49 / 1.64): within 5 % on bark's
-MeshStandardMaterial only, asserted there; the other three are strict xfails naming their
-measured value (docs/engine.md, "Shiny patterns"). Evaluating the convolution of D(alpha0) with
-the footprint's slope spread instead of the widened lobe (quadratures of 1 to 144 nodes) was
-measured and not adopted: with V at the facet it keeps 0.943 on stone, so D's shape is not the
-short term; it is the one lobe's V and cosine over the footprint's light-tailed (near uniform,
-not Gaussian) spread of normals. V at each of 36-64 Gauss-Legendre nodes (the box's uniform
-spread) converges within 5 % on both inputs; it is not in the material yet (docs/shading.md,
-"The convolved lobe, tried").
+for 0.3x and 5 %. Both materials replace BRDF_GGX's V * D by the sum over 3 x 3 cells of the
+footprint's uniform slope spread, each cell its own widened lobe with the visibility at its facet
+(mp-shiny.js's FACET_GLSL; docs/shading.md, "The cells"). Measured (128², r0 = 0.3, llvmpipe and
+SwiftShader WebGL2 alike to 3 digits): RMSE ratio 0.156 (stone) and 0.146 (bark), physical
+0.152 / 0.129; far-half energy 0.996 (stone) and 0.989 (bark), physical 0.991 / 0.970 (the mean
+normal alone: 1.49 / 1.64; the one widened lobe before the cells: 0.941 / 1.037, physical
+0.908 / 0.919). Both bars are met and asserted on every cell.
 """
 
 from __future__ import annotations
@@ -41,13 +35,8 @@ from micropatterns.scene import make_view
 SIZE = 128
 FRAMES = 256           # 16 x 16 jittered sub-pixel offsets
 ROUGHNESS = 0.3        # the material's own (base) roughness, as the CPU study's r0
-RATIO_BAR = 0.3        # the acceptance's: filtered RMSE / mean-normal RMSE (measured 0.16-0.21)
-ENERGY_BAR = 0.05      # the acceptance's: |far-half energy - 1|
-# Where the energy is NOT within ENERGY_BAR (strict xfails: they fail the day it is), the measured
-# value and the term that is short: the one lobe's V and cosine over the footprint's light-tailed
-# spread of normals (docs/shading.md, "The convolved lobe, tried").
-ENERGY_SHORT = {("shiny-stone", "filtered"): 0.941, ("shiny-stone", "physical"): 0.908,
-                ("shiny-bark", "physical"): 0.919}
+RATIO_BAR = 0.3        # the acceptance's: filtered RMSE / mean-normal RMSE (measured 0.13-0.16)
+ENERGY_BAR = 0.05      # the acceptance's: |far-half energy - 1| (measured 0.970-0.996)
 
 # The light of both shiny pages (WebGL here, WebGPU in test_bake_three_webgpu_shiny.py): one
 # DirectionalLight from cfg.light (z-up), irradiance 1 on a surface facing it; a black sky.
@@ -216,10 +205,5 @@ def test_filtered_normal_and_roughness_against_supersampled(rasteriser, request,
 @pytest.mark.parametrize("rasteriser", ["llvmpipe", "swiftshader"])
 def test_far_half_highlight_energy(rasteriser, material, request, serve, site):
     preset = site[0]
-    if (preset, material) in ENERGY_SHORT:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=(
-            f"{preset} {material}: far-half energy {ENERGY_SHORT[preset, material]} (measured, 2-core container), "
-            f"not within {ENERGY_BAR}: the one lobe's V and cosine over a light-tailed spread of normals "
-            f"(docs/shading.md, \"The convolved lobe, tried\")")))
     energy = _measured(rasteriser, request, serve, site)["energy"][material]
     assert abs(energy - 1) <= ENERGY_BAR, f"{preset} {material}: far-half energy {energy:.3f}, not within {ENERGY_BAR}"

@@ -40,14 +40,14 @@ from micropatterns.core.metrics import psnr_srgb8
 from micropatterns.scene import make_view
 
 # WebGPU shiny against WebGL shiny, ground pixels, 8-bit sRGB. Measured (SwiftShader both, 128²):
-# 69.7 dB (stone) and 67.5 dB (bark), the anisotropic lobe 69.6 / 67.2 dB, where the lit pattern
+# 69.8 dB (stone) and 67.5 dB (bark), the anisotropic lobe 69.4 / 67.3 dB, where the lit pattern
 # WITHOUT shiny gives 69.0 / 66.7 dB: three's two renderers' own difference. The bar sits 7 dB under it; a lost node is far below.
 BAR = 60.0
-MARGIN = 10.0    # dB below BAR that the frames of a lost node must be (measured 27-29 dB, 14 dB; a lost lobe 22-26 dB)
+MARGIN = 10.0    # dB below BAR that the frames of a lost node must be (measured 26-32 dB, 14-15 dB; a lost lobe 34-35 dB)
 # Radiance RMSE of WebGPU shiny against WebGL shiny, over that of WebGPU shiny against WebGL
 # 'mean' (the roughnessNode lost): 8-bit sRGB clips the highlight (radiance up to 17), this does
-# not. Measured 3e-5 (stone) and 6e-5 (bark): the bar is 1 % of what the roughness changes. The
-# anisotropic lobe, against what it changes (WebGL's isotropic fold): 3e-5 / 0.120, 7e-5 / 0.173.
+# not. Measured 4e-5 (stone) and 7e-5 (bark): the bar is 1 % of what the roughness changes. The
+# anisotropic lobe, against what it changes (WebGL's isotropic cells): 3e-5 / 0.031, 7e-5 / 0.055.
 RADIANCE_BAR = 0.01
 MODES = [{"name": "shiny", "shiny": True}, {"name": "mean", "shiny": "mean"}, {"name": "lit", "shiny": False},
          {"name": "physical", "shiny": True, "physical": True}]
