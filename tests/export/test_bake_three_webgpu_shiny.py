@@ -14,8 +14,10 @@ SwiftShader (the same rasteriser). Over the ground pixels, as 8-bit sRGB:
   MeshPhysicalMaterial), within RADIANCE_BAR of what the lobe changes (WebGL's isotropic fold);
 * the bar is meaningful: WebGPU shiny against WebGL ``shiny: 'mean'`` (the mean normal at the base
   roughness: what a lost roughnessNode gives) and against the lit pattern without shiny (a lost
-  normalNode too), and WebGPU physical against WebGL's isotropic shiny (a lost anisotropyNode),
-  are all below it by more than MARGIN dB.
+  normalNode too), and WebGPU physical against WebGL's isotropic shiny (the cells' isotropic
+  lobes: the direct light sums the footprint's cells, each its own lobe, so three's anisotropyNode
+  is divided out of it and shapes only the environment's light), are all below it by more than
+  MARGIN dB.
 
 The refusals (no shiny on an unlit material, on a mapping that is not world, uv or triplanar,
 no physical without shiny, no shiny on colorNodeFor) are one line each. The meshes:

@@ -14,8 +14,10 @@ Over the mesh's pixels less a one-pixel rim, as 8-bit sRGB:
 
 * each WebGPU frame matches the WebGL frame of its mode at >= BAR dB, and in radiance within
   RADIANCE_BAR of what the roughness changes (WebGPU shiny against WebGL 'mean');
-* the bar is meaningful: WebGPU shiny against WebGL 'mean' (a lost roughnessNode) and WebGPU
-  physical against WebGL shiny (a lost anisotropyNode) are below it by more than MARGIN dB.
+* the bar is meaningful: WebGPU shiny against WebGL 'mean' (a lost roughnessNode) is below it by
+  more than MARGIN dB. (WebGPU physical against WebGL shiny is printed, not asserted: the direct
+  light sums the footprint's cells, whose own lobes are all that the anisotropic lobe changes
+  there, 51 dB on the sphere at coverage 1; the ground's test, wider footprints, asserts it.)
 """
 
 from __future__ import annotations
@@ -117,4 +119,4 @@ def test_webgpu_shiny_mesh_matches_webgl(name, mapping, coverage, scale, site, s
     for m in p:
         assert p[m] >= BAR, f"{name} {mapping} {m}: WebGPU against WebGL {p[m]:.1f} dB < {BAR}"
         assert rmse[m] <= RADIANCE_BAR * span, (m, rmse[m], span)
-    assert max(lost_roughness, lost_lobe) <= BAR - MARGIN, (lost_roughness, lost_lobe)
+    assert lost_roughness <= BAR - MARGIN, lost_roughness
