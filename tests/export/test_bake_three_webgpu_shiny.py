@@ -193,7 +193,7 @@ def test_webgpu_shiny_matches_webgl(site, serve, playwright_session, swiftshader
     lost_roughness = psnr_srgb8(a["shiny"][ground], b["mean"][ground])
     lost_both = psnr_srgb8(a["shiny"][ground], b["lit"][ground])
     # The anisotropic lobe: WebGPU physical against WebGL physical, and against WebGL's isotropic
-    # fold (what an anisotropyNode that three ignored would give).
+    # cells (what a physical branch lost in the cells would give).
     lost_lobe = psnr_srgb8(a["physical"][ground], b["shiny"][ground])
     rmse_physical = {m: float(np.sqrt(np.mean((a["physical"][ground] - b[m][ground]) ** 2))) for m in ("physical", "shiny")}
     print(f"three WebGPURenderer physical {preset}: against WebGL physical {p['physical']:.2f} dB, against WebGL "
