@@ -17,7 +17,7 @@ Over the mesh's pixels less a one-pixel rim, as 8-bit sRGB:
 * the bar is meaningful: WebGPU shiny against WebGL 'mean' (a lost roughnessNode) is below it by
   more than MARGIN dB. (WebGPU physical against WebGL shiny is printed, not asserted: the direct
   light sums the footprint's cells, whose own lobes are all that the anisotropic lobe changes
-  there, 51 dB on the sphere at coverage 1; the ground's test, wider footprints, asserts it.)
+  there, 51 and 53 dB on the sphere and the rock; the ground's test, wider footprints, asserts it.)
 """
 
 from __future__ import annotations

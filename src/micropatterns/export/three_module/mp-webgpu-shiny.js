@@ -123,10 +123,11 @@ export function shinyWGSL(mode, how, resources, names, at) {
   let bs = normalize(b - ns * dot(ns, b) - ts * dot(ts, b));
   ${lobe}
   ${mode !== 'filtered' ? 'let d = vec4<f32>(0.0);' : `// mp-shiny.js's mp_cell_spread: the uniform spread's half-widths in that frame.
-  let P = mat2x2<f32>(dot(t, ts), dot(t, bs), dot(b, ts), dot(b, bs)) * (1.0 / length(m));
-  let c = P * mat2x2<f32>(cov.x, cov.z, cov.z, cov.y) * transpose(P);
-  let e = mp_ggx_anisotropic(vec3<f32>(c[0][0], c[1][1], c[0][1]), 0.0);
-  let d = sqrt(1.5) * vec4<f32>(e.x * e.zw, e.y * vec2<f32>(-e.w, e.z));`}
+  // (Names of their own: the mapping's WGSL above declares c, e, s and w in this scope.)
+  let spread_p = mat2x2<f32>(dot(t, ts), dot(t, bs), dot(b, ts), dot(b, bs)) * (1.0 / length(m));
+  let spread_c = spread_p * mat2x2<f32>(cov.x, cov.z, cov.z, cov.y) * transpose(spread_p);
+  let spread_a = mp_ggx_anisotropic(vec3<f32>(spread_c[0][0], spread_c[1][1], spread_c[0][1]), 0.0);
+  let d = sqrt(1.5) * vec4<f32>(spread_a.x * spread_a.zw, spread_a.y * vec2<f32>(-spread_a.w, spread_a.z));`}
   return mat4x4<f32>(vec4<f32>(ns, d.x), vec4<f32>(ts, d.y), vec4<f32>(bs, d.z), vec4<f32>(lobe.xyz, d.w));
 }`;
 }
