@@ -6,7 +6,8 @@
 // at a distance (a pixel sees many bumps, one sample) or, mipmapped, loses the highlight (the
 // averaged normal is smoother than the surface). mp_filtered_slopes gives the footprint's mean
 // slope and slope covariance over the colour noises' own tiles and probes (LEAN, §6.5): the mean
-// is the normal, the covariance widens the GGX lobe (docs/shading.md, "GGX mapping").
+// is the normal, the covariance widens the GGX lobe (docs/shading.md, "GGX mapping"), and three's
+// direct light sums the footprint's cells of that spread (FACET_GLSL; docs/shading.md, "The cells").
 // * MeshStandardMaterial: the mean normal, and roughness = the isotropic fold of the covariance
 //   from the material's own roughness (mp_filtered_roughness's mapping);
 // * MeshPhysicalMaterial: the anisotropic lobe (mp_three_anisotropy: roughness, anisotropy and
@@ -19,7 +20,7 @@
 import * as THREE from 'three';
 import { binTexture } from './mp-bake.js';
 
-/** The cells per axis of the footprint's slope spread that BRDF_GGX sums (CELLS_GLSL; also
+/** The cells per axis of the footprint's slope spread that BRDF_GGX sums (FACET_GLSL; also
  * mp-webgpu-shiny.js's): 3 x 3 = 9 lobes per light and pixel; 1 would be the one widened lobe. */
 export const SHINY_CELLS = 3;
 
