@@ -32,9 +32,10 @@ from micropatterns.render import render
 
 FRAMES = 256           # 16 x 16 jittered sub-pixel offsets
 ROUGHNESS = 0.3        # the material's own (base) roughness, as test_bake_three_shiny.py's
-# filtered RMSE / mean-normal RMSE. Measured on llvmpipe: sphere (uv) 0.452, physical 0.397; rock
-# (triplanar) 0.419, physical 0.396. NOT the 0.3 (met at the ground's grazing view,
-# test_bake_three_shiny.py: 0.21): this light's highlight is near normal incidence, where the
+# filtered RMSE / mean-normal RMSE. Measured on llvmpipe, with the shiny cells: sphere (uv) 0.369,
+# physical 0.367; rock (triplanar) 0.331, physical 0.332 (one widened lobe: 0.452 / 0.397, 0.419 /
+# 0.396). NOT the 0.3 (met at the ground's grazing view,
+# test_bake_three_shiny.py: 0.16): this light's highlight is near normal incidence, where the
 # mean normal alone errs less. The world mapping's filter, proven on the ground, measures 0.72
 # (sphere) and 0.57 (rock) in this very set-up, so the bar is the measured value plus a margin.
 RATIO_BAR = 0.5
@@ -42,7 +43,7 @@ RATIO_BAR = 0.5
 # covers several bumps (about 5-10 texels across), where filtering the normals matters.
 CASES = [("sphere", "uv", 1.0, 16.0), ("rock", "triplanar", 0.25, 4.0)]
 # Each case on llvmpipe; on SwiftShader the rock only: its 256 frames of the sphere took 11 min on
-# this loaded 2-core container, and both rasterisers agree to 3 digits (rock 0.419 / 0.421).
+# this loaded 2-core container, and both rasterisers agree to 3 digits (rock 0.331 / 0.334).
 RUNS = [(*case, "llvmpipe") for case in CASES] + [(*CASES[1], "swiftshader")]
 
 # MESH_JS's mesh on black, lit by one DirectionalLight from cfg.light (z-up), no material yet.
