@@ -14,8 +14,10 @@ SwiftShader (the same rasteriser). Over the ground pixels, as 8-bit sRGB:
   MeshPhysicalMaterial), within RADIANCE_BAR of what the lobe changes (WebGL's isotropic fold);
 * the bar is meaningful: WebGPU shiny against WebGL ``shiny: 'mean'`` (the mean normal at the base
   roughness: what a lost roughnessNode gives) and against the lit pattern without shiny (a lost
-  normalNode too), and WebGPU physical against WebGL's isotropic shiny (a lost anisotropyNode),
-  are all below it by more than MARGIN dB.
+  normalNode too), and WebGPU physical against WebGL's isotropic shiny (the cells' isotropic
+  lobes: the direct light sums the footprint's cells, each its own lobe, so three's anisotropyNode
+  is divided out of it and shapes only the environment's light), are all below it by more than
+  MARGIN dB.
 
 The refusals (no shiny on an unlit material, on a mapping that is not world, uv or triplanar,
 no physical without shiny, no shiny on colorNodeFor) are one line each. The meshes:
@@ -40,14 +42,14 @@ from micropatterns.core.metrics import psnr_srgb8
 from micropatterns.scene import make_view
 
 # WebGPU shiny against WebGL shiny, ground pixels, 8-bit sRGB. Measured (SwiftShader both, 128²):
-# 69.7 dB (stone) and 67.5 dB (bark), the anisotropic lobe 69.6 / 67.2 dB, where the lit pattern
+# 69.8 dB (stone) and 67.5 dB (bark), the anisotropic lobe 69.4 / 67.3 dB, where the lit pattern
 # WITHOUT shiny gives 69.0 / 66.7 dB: three's two renderers' own difference. The bar sits 7 dB under it; a lost node is far below.
 BAR = 60.0
-MARGIN = 10.0    # dB below BAR that the frames of a lost node must be (measured 27-29 dB, 14 dB; a lost lobe 22-26 dB)
+MARGIN = 10.0    # dB below BAR that the frames of a lost node must be (measured 26-32 dB, 14-15 dB; a lost lobe 34-35 dB)
 # Radiance RMSE of WebGPU shiny against WebGL shiny, over that of WebGPU shiny against WebGL
 # 'mean' (the roughnessNode lost): 8-bit sRGB clips the highlight (radiance up to 17), this does
-# not. Measured 3e-5 (stone) and 6e-5 (bark): the bar is 1 % of what the roughness changes. The
-# anisotropic lobe, against what it changes (WebGL's isotropic fold): 3e-5 / 0.120, 7e-5 / 0.173.
+# not. Measured 4e-5 (stone) and 7e-5 (bark): the bar is 1 % of what the roughness changes. The
+# anisotropic lobe, against what it changes (WebGL's isotropic cells): 3e-5 / 0.031, 7e-5 / 0.055.
 RADIANCE_BAR = 0.01
 MODES = [{"name": "shiny", "shiny": True}, {"name": "mean", "shiny": "mean"}, {"name": "lit", "shiny": False},
          {"name": "physical", "shiny": True, "physical": True}]
@@ -191,7 +193,7 @@ def test_webgpu_shiny_matches_webgl(site, serve, playwright_session, swiftshader
     lost_roughness = psnr_srgb8(a["shiny"][ground], b["mean"][ground])
     lost_both = psnr_srgb8(a["shiny"][ground], b["lit"][ground])
     # The anisotropic lobe: WebGPU physical against WebGL physical, and against WebGL's isotropic
-    # fold (what an anisotropyNode that three ignored would give).
+    # cells (what a physical branch lost in the cells would give).
     lost_lobe = psnr_srgb8(a["physical"][ground], b["shiny"][ground])
     rmse_physical = {m: float(np.sqrt(np.mean((a["physical"][ground] - b[m][ground]) ** 2))) for m in ("physical", "shiny")}
     print(f"three WebGPURenderer physical {preset}: against WebGL physical {p['physical']:.2f} dB, against WebGL "
