@@ -358,3 +358,64 @@ def test_a_design_answer_gives_the_page_the_bake_files(live):
           return Array.from(new Uint8Array(withZeros(new Uint8Array(part).buffer, file, sent)));
         }""", [list(part), {"shape": [5, 3, ch], "dtype": dtype}, sent])
         assert bytes(back) == full.tobytes(), (dtype, ch, sent)
+
+
+# The table of a map built again after a brush stroke, only where the stroke's change reaches
+# (gpu-table.js's rectangles), against a table built whole; then both builds' times, alternating.
+_STROKE_TABLE = """async (strokes) => {
+    const { passes } = await import('/gpu-passes.js');
+    const { colourTableBuilder } = await import('/gpu-table.js');
+    const { tableWeights } = await import('/gpu-weights.js');
+    const { designTexels } = await import('/design_texels.js');
+    const { gl } = await import('/gl.js');
+    const { S } = await import('/state.js');
+    const px = passes(gl), whole = { ...px, rects: false };
+    const table = S.manifest.colour_table, res = S.manifest.colormap.resolution;
+    const weights = tableWeights(table, res);
+    const cm = structuredClone(mpDesign.state.design.colormap);
+    const maps = [Float32Array.from(designTexels(cm, res))];
+    for (const s of strokes) { cm.paint.push(...s); maps.push(Float32Array.from(designTexels(cm, res))); }
+    const part = colourTableBuilder(px, table, res, weights), full = colourTableBuilder(whole, table, res, weights);
+    const read = (b) => px.read(b.texture, 0, b.width, b.height);
+    const diffs = [];
+    part.build(maps[0]);
+    for (const m of maps.slice(1)) {
+        part.build(m);
+        full.build(m);
+        const a = read(part), b = read(full);
+        diffs.push(a.reduce((d, v, i) => Math.max(d, Math.abs(v - b[i])), 0));
+    }
+    const again = read(part);
+    part.build(maps[maps.length - 1]);   // the same map: nothing drawn
+    const same = read(part).every((v, i) => v === again[i]);
+    const ms = { part: [], full: [] };
+    const time = (b, m) => { const t0 = performance.now(); b.build(m); px.read(b.texture, 0, 1, 1); return performance.now() - t0; };
+    for (let i = 0; i < 5; i++) {
+        const m = maps[i % 2 ? maps.length - 1 : maps.length - 2];
+        ms.part.push(time(part, m));
+        ms.full.push(time(full, m));
+    }
+    part.dispose(); full.dispose();
+    return { diffs, same, ms };
+}"""
+
+
+def test_brush_stroke_redraws_the_table_where_it_reaches(live):
+    """A brush stroke's table is redrawn only in the rows and columns whose blur reads its
+    dabs' texels (gpu-table.js), and it is the table built whole, bit for bit; the times of both
+    builds, alternating, go to test-artifacts/design_stroke_table.json."""
+    page, _ = live
+    if page.evaluate("mpDesign.state.design") is None:
+        page.click("#d-new")
+        settle(page, page.evaluate("mpDesign.state.bakes") + 1)
+    # Strokes as the test above paints them (a default radius of 0.06), and one at the map's edge.
+    line = lambda y, r: [[round(0.1 + 0.08 * i, 3), y, r, "#ffd000"] for i in range(6)]  # noqa: E731
+    strokes = [line(0.85, 0.06), line(0.6, 0.06), [[0.99, 0.02, 0.1, "#2040ff"]]]
+    got = page.evaluate(_STROKE_TABLE, strokes)
+    assert got["diffs"] == [0.0, 0.0, 0.0], got["diffs"]
+    assert got["same"]
+    report = {"renderer": page.evaluate("mpViewer.renderer"), "strokes": strokes,
+              **{f"median_{k}_ms": statistics.median(v) for k, v in got["ms"].items()}, "ms": got["ms"]}
+    chromium.ARTIFACTS.mkdir(exist_ok=True)
+    (chromium.ARTIFACTS / "design_stroke_table.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
+    print(report)

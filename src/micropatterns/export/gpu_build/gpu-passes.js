@@ -92,9 +92,10 @@ function newPasses(gl) {
   /**
    * Draw `source` over w x h of each of `targets` (one colour attachment each: a texture, at
    * level `level`, or [texture, its level]), with `inputs` bound to texture units in order and
-   * the integer uniforms `ints` set.
+   * the integer uniforms `ints` set; with `rects` ([x, y, w, h] each), only inside those, the
+   * rest of the targets kept (an edit's table redraws only what its change reaches).
    */
-  function draw(source, targets, { level = 0, w, h, inputs = {}, ints = {} }) {
+  function draw(source, targets, { level = 0, w, h, inputs = {}, ints = {}, rects = null }) {
     const p = program(source);
     gl.useProgram(p);
     gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
@@ -110,9 +111,15 @@ function newPasses(gl) {
     gl.viewport(0, 0, w, h);
     gl.disable(gl.BLEND);
     gl.disable(gl.DEPTH_TEST);
-    gl.disable(gl.SCISSOR_TEST);
     gl.bindVertexArray(vao);
-    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    if (rects) {
+      gl.enable(gl.SCISSOR_TEST);
+      for (const r of rects) {
+        gl.scissor(...r);
+        gl.drawArrays(gl.TRIANGLES, 0, 3);
+      }
+    } else gl.drawArrays(gl.TRIANGLES, 0, 3);
+    gl.disable(gl.SCISSOR_TEST);
     gl.bindVertexArray(null);
     // Detach, so a later pass may sample these textures without a feedback loop.
     targets.forEach((_, i) => gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0 + i, gl.TEXTURE_2D, null, 0));
@@ -132,5 +139,6 @@ function newPasses(gl) {
   }
 
   // formats: the builders' texture formats by WebGL2's names (the context holds them).
-  return { gl, formats: gl, linear32, program, prepare, texture, upload, remove: (t) => gl.deleteTexture(t), draw, read };
+  // rects: draw() can keep its targets outside rectangles (gpu-table.js's edits).
+  return { gl, formats: gl, linear32, rects: true, program, prepare, texture, upload, remove: (t) => gl.deleteTexture(t), draw, read };
 }

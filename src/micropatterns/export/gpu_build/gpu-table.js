@@ -46,21 +46,63 @@ export function colourTableBuilder(px, table, resolution, weights = tableWeights
   const planes = [0, 1, 2].map(() => px.texture(gl.RGBA32F, gx.groups, height));
   const texture = px.texture(px.linear32 ? gl.RGBA32F : gl.RGBA16F, width, height);
 
+  let built = null;   // the texels of the last build, where px.draw keeps what a rectangle leaves
   function build(texels) {
     if (texels.length !== rx * ry * 3) throw new Error(`colour map has ${texels.length / 3} texels, not ${rx}x${ry}`);
+    const box = built && changedBox(built, texels, rx, ry);
+    if (built && !box) return texture;   // the same map: the same table
+    // A blur is linear, so the table changes only where a copy's rows read the changed
+    // texels (their bands): rectangles of those rows by those columns (a brush stroke's dabs).
+    // (The y blur reads from the multiple of 4 at or below a row's first weight.)
+    const rowsY = y && box && reach(wy.band, box[2], box[3], (n) => n - n % 4);
+    const groups = box && reach(gx.band, box[0], box[1]);
+    const rows = rowsY || [[0, 1]];
+    const rects = (cols, rs, scale, end) => (box ? cols.flatMap(([c0, c1]) => rs.map(([r0, r1]) =>
+      [c0 * scale, r0, Math.min(c1 * scale, end) - c0 * scale, r1 - r0])) : null);
     px.upload(map, gl.RGB32F, rx, ry, texels);
     let src = map;
     if (y) {   // 2D: the y blur of every y copy first (Python's order), then the x blur
-      px.draw(BLUR_Y, [along], { w: rx, h: height, inputs: { src: map, ...y } });
+      px.draw(BLUR_Y, [along], { w: rx, h: height, inputs: { src: map, ...y },
+                                 rects: rects([box && [box[0], box[1] + 1]], rowsY, 1, rx) });
       src = along;
     }
-    px.draw(BLUR_X, planes, { w: gx.groups, h: height, inputs: { src, ...x } });
+    px.draw(BLUR_X, planes, { w: gx.groups, h: height, inputs: { src, ...x }, rects: rects(groups, rows, 1, gx.groups) });
     const [red, green, blue] = planes;
-    px.draw(UNPACK, [texture], { w: width, h: height, inputs: { red, green, blue } });
+    px.draw(UNPACK, [texture], { w: width, h: height, inputs: { red, green, blue }, rects: rects(groups, rows, 4, width) });
+    if (px.rects) built = Float32Array.from(texels);
     return texture;
   }
   function dispose() {
     for (const t of [map, along, texture, ...planes, x.weights, x.band, y?.weights, y?.band]) if (t) px.remove(t);
   }
   return { texture, width, height, build, dispose };
+}
+
+// The texels' box that differs between two maps, [x0, x1, y0, y1] inclusive, or null where
+// they are the same.
+function changedBox(a, b, rx, ry) {
+  let x0 = rx, x1 = -1, y0 = ry, y1 = -1;
+  for (let j = 0; j < ry; j++) {
+    for (let i = 0, at = 3 * j * rx; i < rx; i++, at += 3) {
+      if (a[at] !== b[at] || a[at + 1] !== b[at + 1] || a[at + 2] !== b[at + 2]) {
+        if (i < x0) x0 = i;
+        if (i > x1) x1 = i;
+        if (j < y0) y0 = j;
+        y1 = j;
+      }
+    }
+  }
+  return x1 < 0 ? null : [x0, x1, y0, y1];
+}
+
+// The runs [start, end) of a pass's rows whose band (first, last: band[2r], band[2r + 1]; the
+// pass reads from start(first)) meets the map's texels lo..hi.
+function reach(band, lo, hi, start = (n) => n) {
+  const runs = [];
+  for (let r = 0; r < band.length / 2; r++) {
+    if (band[2 * r + 1] < 0 || start(band[2 * r]) > hi || band[2 * r + 1] < lo) continue;
+    const last = runs[runs.length - 1];
+    if (last && last[1] === r) last[1] = r + 1; else runs.push([r, r + 1]);
+  }
+  return runs;
 }
