@@ -111,6 +111,7 @@ function newPasses(gl) {
     gl.viewport(0, 0, w, h);
     gl.disable(gl.BLEND);
     gl.disable(gl.DEPTH_TEST);
+    gl.disable(gl.SCISSOR_TEST);
     gl.bindVertexArray(vao);
     if (rects) {
       gl.enable(gl.SCISSOR_TEST);
@@ -118,8 +119,8 @@ function newPasses(gl) {
         gl.scissor(...r);
         gl.drawArrays(gl.TRIANGLES, 0, 3);
       }
+      gl.disable(gl.SCISSOR_TEST);
     } else gl.drawArrays(gl.TRIANGLES, 0, 3);
-    gl.disable(gl.SCISSOR_TEST);
     gl.bindVertexArray(null);
     // Detach, so a later pass may sample these textures without a feedback loop.
     targets.forEach((_, i) => gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0 + i, gl.TEXTURE_2D, null, 0));
