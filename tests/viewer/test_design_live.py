@@ -361,7 +361,8 @@ def test_a_design_answer_gives_the_page_the_bake_files(live):
 
 
 # The table of a map built again after a brush stroke, only where the stroke's change reaches
-# (gpu-table.js's rectangles), against a table built whole; then both builds' times, alternating.
+# (gpu-table.js's rectangles), against a table built whole; then both builds' times, alternating,
+# for the first stroke.
 _STROKE_TABLE = """async (strokes) => {
     const { passes } = await import('/gpu-passes.js');
     const { colourTableBuilder } = await import('/gpu-table.js');
@@ -391,7 +392,7 @@ _STROKE_TABLE = """async (strokes) => {
     const ms = { part: [], full: [] };
     const time = (b, m) => { const t0 = performance.now(); b.build(m); px.read(b.texture, 0, 1, 1); return performance.now() - t0; };
     for (let i = 0; i < 5; i++) {
-        const m = maps[i % 2 ? maps.length - 1 : maps.length - 2];
+        const m = maps[i % 2];   // the first stroke painted, then taken off
         ms.part.push(time(part, m));
         ms.full.push(time(full, m));
     }
@@ -408,9 +409,10 @@ def test_brush_stroke_redraws_the_table_where_it_reaches(live):
     if page.evaluate("mpDesign.state.design") is None:
         page.click("#d-new")
         settle(page, page.evaluate("mpDesign.state.bakes") + 1)
-    # Strokes as the test above paints them (a default radius of 0.06), and one at the map's edge.
-    line = lambda y, r: [[round(0.1 + 0.08 * i, 3), y, r, "#ffd000"] for i in range(6)]  # noqa: E731
-    strokes = [line(0.85, 0.06), line(0.6, 0.06), [[0.99, 0.02, 0.1, "#2040ff"]]]
+    # The first stroke of the test above (its dabs as the page commits them), one lower down,
+    # and one dab at the map's corner.
+    line = lambda y: [[round(0.154 + 0.123 * i, 3), round(y - 0.0155 * i, 3), 0.06, "#ffd000"] for i in range(6)]  # noqa: E731
+    strokes = [line(0.769), line(0.4), [[0.99, 0.02, 0.1, "#2040ff"]]]
     got = page.evaluate(_STROKE_TABLE, strokes)
     assert got["diffs"] == [0.0, 0.0, 0.0], got["diffs"]
     assert got["same"]
