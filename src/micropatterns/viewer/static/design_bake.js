@@ -6,6 +6,10 @@ import { canDrawLive, drawLive, isLiveTable, mapDiffers } from "./live_table.js"
 import { S, busy, error, fetchAnswer, fetchJSON, message } from "./state.js";
 import { loadPattern } from "./upload.js";
 
+// Milliseconds a design's bake runs before the overlay shows it: a 512² noise edit was drawn
+// 100-310 ms sooner (test_noise_edit_parts, three pairs) (docs/viewer.md, "A noise edit, from the release to the frame").
+const SHOW_AFTER_MS = 300;
+
 // The server's parts of an answer (its Server-Timing header: `name;dur=ms, ...`) by name.
 function serverTiming(headers) {
   const out = {};
@@ -44,8 +48,12 @@ export async function rebake(D, quiet = false) {
       polling = false;
     }
   };
-  const show = () => { if (!quiet) busy(`baking the design${stage}… ${((performance.now() - t0) / 1000).toFixed(1)} s`); };
-  show();
+  // The overlay only once the bake has taken SHOW_AFTER_MS: its spinner is an animation over the
+  // canvas, and on llvmpipe its frames share the cores with the bake and the new pattern's frame.
+  const show = () => {
+    const s = (performance.now() - t0) / 1000;
+    if (!quiet && s * 1000 >= SHOW_AFTER_MS) busy(`baking the design${stage}… ${s.toFixed(1)} s`);
+  };
   let ticks = 0;
   const timer = setInterval(() => { if (ticks++ % 2 === 0) poll(); show(); }, 100);
   let failed = null;
