@@ -128,7 +128,9 @@ def test_colour_edits_are_drawn_live(live):
         action()
         page.wait_for_function("(n) => mpDesign.state.lives > n", arg=lives, timeout=10_000)
         got = page.evaluate("mpDesign.state")
-        assert got["baking"] or got["bakes"] == bakes, "the live draw came after the server's bake"
+        # The bakes the page had shown when it drew the edit (not when this test asks: under
+        # load the server's bake may answer between the page's draw and the test's question).
+        assert got["liveBakes"] == bakes, "the live draw came after the server's bake"
         # A key edit drawn from the keys' responses builds its table after its frame.
         page.wait_for_function("() => mpDesign.state.liveStages.table !== null", timeout=10_000)
         got["liveStages"] = page.evaluate("mpDesign.state.liveStages")

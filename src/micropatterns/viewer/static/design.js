@@ -21,7 +21,7 @@ const D = {
   history: [], at: -1,   // undo/redo: JSON texts of the designs, `at` is the current one
   baking: false, queued: false, queuedLoud: false,
   lastBakeMs: null, lastServerMs: null, stagesSeen: [], bakes: 0, failures: 0,
-  editAt: 0, lastLiveMs: null, liveStages: null, lives: 0,   // the last edit's time; the last live draw's cost from it
+  editAt: 0, lastLiveMs: null, liveStages: null, lives: 0, liveBakes: 0,   // the last edit's time; the last live draw's cost from it
   lastLiveFromKeys: false,   // whether it was a key edit drawn from the keys' responses (its table after its frame)
   bakeStages: null,      // the last bake's parts, from the release to its first frame (ms)
   pattern: null,         // page_pattern JSON of the pattern on screen
@@ -102,6 +102,7 @@ function drawn() {
   D.liveStages = { panel: t0 - D.editAt, ...stages, frame: ms };
   D.lastLiveFromKeys = !!edit;
   D.lives++;
+  D.liveBakes = D.bakes;   // the server's bakes shown by then: the live draw came before its own
   return true;
 }
 
@@ -244,7 +245,7 @@ window.mpDesign = {
   get state() {
     return { design: D.design && clone(D.design), shown: shownDesign() && clone(shownDesign()), baking: D.baking,
              queued: D.queued, lastBakeMs: D.lastBakeMs, lastServerMs: D.lastServerMs, stagesSeen: D.stagesSeen.slice(), bakes: D.bakes,
-             failures: D.failures, history: D.history.length, at: D.at, lastLiveMs: D.lastLiveMs, liveStages: D.liveStages, lastLiveFromKeys: D.lastLiveFromKeys, lives: D.lives,
+             failures: D.failures, history: D.history.length, at: D.at, lastLiveMs: D.lastLiveMs, liveStages: D.liveStages, lastLiveFromKeys: D.lastLiveFromKeys, lives: D.lives, liveBakes: D.liveBakes,
              bakeStages: D.bakeStages };
   },
   // The colour table drawn live, read back as base64 of RGBA float32 (null: the server's is drawn).
