@@ -10,7 +10,7 @@
 
 import { passes } from './gpu-passes.js';
 import { colourTableBuilder, TABLE_PASSES } from './gpu-table.js';
-import { tableShape, tableWeights } from './gpu-weights.js';
+import { tableWeights } from './gpu-weights.js';
 import { buildPyramids, PYRAMID_PASSES } from './gpu-pyramid.js';
 import { texels } from './micropatterns-bin.js';
 
@@ -98,10 +98,8 @@ export function decodeExample(residual, entry) {
  */
 export async function loadGpuBuild(gl, manifest, get) {
   const px = passes(gl), all = [...TABLE_PASSES, ...PYRAMID_PASSES];
-  // The programs compile in the GPU process while this thread fetches and decodes, and each
-  // pass is drawn once on tiny textures (warmUp), so that their draw-time compile happens then too.
+  // The programs compile in the GPU process while this thread fetches and decodes.
   px.prepare(all);
-  warmUp(px, manifest);
   // Every file is asked for at once; the map (small) comes in first. The table depends only
   // on the map (and its weights) and the pyramids only on the examples, so each's passes are
   // issued as soon as its inputs are in, whichever comes first, and the GPU process draws
@@ -128,28 +126,6 @@ export async function loadGpuBuild(gl, manifest, get) {
   const pyrBuilt = examples.then(issue((ex) => pyramidsOf(px, manifest, ex)));
   const [{ builder, table }, pyr] = await Promise.all([tableBuilt, pyrBuilt]);
   return withSamplers(gl, pyr, table, builder, px);
-}
-
-/**
- * Draw every pass of the build once on tiny textures of the real formats, then delete them.
- * Why: llvmpipe (Mesa) compiles a fragment shader to machine code at its first draw, for the
- * formats and sampler state bound then, not at link; warmed, the real passes reuse that code
- * when the inputs come in, instead of compiling on the first frame's critical path. The
- * variants are keyed on each texture's format and on whether its sides are powers of two, so
- * a tiny texture keeps that of the real one (1 or 3 texels a side). Outputs are untouched.
- */
-function warmUp(px, manifest) {
-  const tiny = { ...px, upload() {}, texture: (internal, w, h) => px.texture(internal, w & (w - 1) ? 3 : 1, h & (h - 1) ? 3 : 1),
-                 draw: (source, targets, opts) => px.draw(source, targets, { ...opts, w: 1, h: 1 }) };
-  const { colour_table: table, colormap: { resolution } } = manifest;
-  const builder = colourTableBuilder(tiny, table, resolution, tableShape(table));
-  builder.build(new Float32Array(resolution[0] * (table.ndim === 2 ? resolution[1] : 1) * 3));
-  builder.dispose();
-  // A pyramid of 4² zero examples (as many as the bake's) draws each of its passes (levels 0-2).
-  const zeros = manifest.gpu_build.examples.map(() => new Float32Array(16));
-  const { moments, covariance } = buildPyramids(px, zeros, { side: 4, form: manifest.noise.moment_form, sharpen: manifest.noise.sharpened });
-  [moments, covariance].forEach((t) => t && px.remove(t));
-  px.gl.flush();
 }
 
 /**

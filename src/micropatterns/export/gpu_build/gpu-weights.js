@@ -119,16 +119,6 @@ function axisWeights(axis, nIn, { weights, band, shift, mask, rowStride, stride 
 const totalOf = (axis) => axis.sizes.reduce((a, b) => a + b, 0);
 
 /**
- * The sizes of tableWeights's layouts without the weights (no arithmetic): x's total (the atlas's
- * columns) and groups (of four columns), y's total (its rows; null for a 1D map).
- * @param {object} table - the manifest's colour_table block (ndim, axes).
- */
-export function tableShape(table) {
-  const total = totalOf(table.axes[0]);
-  return { x: { total, groups: Math.ceil(total / 4) }, y: table.ndim === 2 ? { total: totalOf(table.axes[1]) } : null };
-}
-
-/**
  * The blur weights of a bake's colour table, as gpu-table.js's passes read them.
  *
  * x: texel (n, g) of `weights` holds atlas columns 4g..4g+3's weights of map texel n (each within
@@ -141,12 +131,12 @@ export function tableShape(table) {
  * @returns {{ x: { weights, band, total, groups }, y: { weights, band, total } | null }}
  */
 export function tableWeights(table, resolution) {
-  const rx = resolution[0], ax = table.axes[0], { x: { total, groups }, y: shapeY } = tableShape(table);
+  const rx = resolution[0], ax = table.axes[0], total = totalOf(ax), groups = Math.ceil(total / 4);
   const x = { weights: new Float32Array(groups * rx * 4), band: new Float32Array(groups * 2), total, groups };
   emptyBands(x.band, rx);
   axisWeights(ax, rx, { weights: x.weights, band: x.band, shift: 2, mask: 3, rowStride: rx * 4, stride: 4 });
-  if (!shapeY) return { x, y: null };
-  const ry = resolution[1], ay = table.axes[1], wide = Math.ceil(ry / 4) * 4, height = shapeY.total;
+  if (table.ndim !== 2) return { x, y: null };
+  const ry = resolution[1], ay = table.axes[1], wide = Math.ceil(ry / 4) * 4, height = totalOf(ay);
   const y = { weights: new Float32Array(height * wide), band: new Float32Array(height * 2), total: height };
   emptyBands(y.band, ry);
   axisWeights(ay, ry, { weights: y.weights, band: y.band, shift: 0, mask: 0, rowStride: wide, stride: 1 });
