@@ -133,6 +133,9 @@ export function keepProbesLater(current, bind, then) {
   }, STILL_MS);
 }
 
+/** Cancel the probes' keeping that a still view has scheduled (key_edit.js's holdIdleWork). */
+export function cancelKeepProbes() { clearTimeout(timer); }
+
 /**
  * Whether the probes kept are those of a draw with `uniforms` at `w` × `h` on the pattern on screen.
  * @param {object} uniforms

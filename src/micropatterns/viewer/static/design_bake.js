@@ -2,6 +2,7 @@
 // time, with the server's stage on the overlay meanwhile (GET /api/progress) and the parts
 // of its time, from the release to its first frame, in the panel's state (bakeStages).
 
+import { holdIdleWork } from "./key_edit.js";
 import { canDrawLive, drawLive, isLiveTable, mapDiffers } from "./live_table.js";
 import { S, busy, error, fetchAnswer, fetchJSON, message } from "./state.js";
 import { loadPattern } from "./upload.js";
@@ -27,6 +28,7 @@ function serverTiming(headers) {
 export async function rebake(D, quiet = false) {
   if (D.baking) { D.queuedLoud = D.queuedLoud || !quiet; D.queued = true; return; }
   D.baking = true;
+  if (!quiet) holdIdleWork();
   const body = JSON.stringify(D.design);
   const t0 = performance.now();
   error("");

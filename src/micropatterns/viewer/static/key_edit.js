@@ -10,7 +10,7 @@
 // MP_PASS 2), and the edit's table is built after its frame is drawn. The image is the
 // lookups' to float rounding (tests/viewer/test_design_live.py measures it).
 
-import { coloursInto, keptView, warmKeyEdit } from "./colour_pass.js";
+import { cancelKeepProbes, coloursInto, keptView, warmKeyEdit } from "./colour_pass.js";
 import { designTexels, linear } from "./design_texels.js";
 import { gl } from "./gl.js";
 import { basisTable, mapOnScreen } from "./live_table.js";
@@ -114,6 +114,17 @@ export function prepareKeyEdits(c, bind) {
     if (steps.length) setTimeout(run, 0);
   };
   setTimeout(run, 0);
+}
+
+/**
+ * Stop the idle work (the probes' keeping, the responses) while the server bakes a design the
+ * page cannot draw itself: each step holds the page's thread on a read-back and the 2 cores
+ * the bake needs, and the new pattern's still view starts it again (a 512² noise edit drawn
+ * sooner: docs/viewer.md, "A noise edit, from the release to the frame").
+ */
+export function holdIdleWork() {
+  job++;
+  cancelKeepProbes();
 }
 
 // Whether the frame kept is that of the view kept and the table and map on screen.
