@@ -5,7 +5,7 @@
 // pass, the colour-table lookups, on them. The image is the one-pass frame's
 // (tests/viewer/test_design_live.py compares them).
 
-import { cachedProgram, gl, setUniforms } from "./gl.js";
+import { cachedProgram, finishTarget, gl, setUniforms } from "./gl.js";
 import { liveTexture } from "./live_table.js";
 import { S } from "./state.js";
 
@@ -85,7 +85,7 @@ function warm(uniforms) {
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR);
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
     colourDraw(uniforms);
-    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+    finishTarget();
     done.add(t);
   }
   gl.activeTexture(gl.TEXTURE2);
@@ -107,7 +107,7 @@ function keep(c, bind) {
   gl.disable(gl.BLEND);
   gl.drawArrays(gl.TRIANGLES, 0, 3);
   gl.readBuffer(gl.COLOR_ATTACHMENT0);
-  gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+  finishTarget();
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   k.key = keyOf(c.uniforms, c.w, c.h);
   k.moments = S.gpu.moments;
@@ -193,7 +193,7 @@ export function coloursInto(fbo, uniforms, table, sky) {
 export function warmKeyEdit(edit) {
   bindWarmTarget();
   keyEditDraw(edit);
-  gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+  finishTarget();
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
 }
 

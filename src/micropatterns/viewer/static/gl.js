@@ -12,6 +12,14 @@ let targetFormat = null;
 let accum = null;       // the temporal mode's running average, same format: { fbo, tex, w, h }
 
 /**
+ * Read one texel of the bound float target: it waits for the passes drawn into it (llvmpipe
+ * runs a pass when its target is read), so idle work finishes in its own task.
+ */
+export function finishTarget() {
+  gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+}
+
+/**
  * Use `ctx` from now on, with float targets of `format` (RGBA32F where float blending works).
  * @param {WebGL2RenderingContext} ctx
  * @param {number} format

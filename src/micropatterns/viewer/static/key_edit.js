@@ -12,7 +12,7 @@
 
 import { cancelKeepProbes, coloursInto, keptView, warmKeyEdit } from "./colour_pass.js";
 import { designTexels, linear } from "./design_texels.js";
-import { gl } from "./gl.js";
+import { finishTarget, gl } from "./gl.js";
 import { basisTable, mapOnScreen } from "./live_table.js";
 import { S } from "./state.js";
 
@@ -68,8 +68,6 @@ function weightTexels(cm, g) {
   return Float32Array.from(designTexels(weights, S.manifest.colormap.resolution));
 }
 
-const sync = () => gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
-
 /**
  * Keep what a key edit of the view `c` needs, in steps of the idle time (call once
  * colour_pass.js has kept its probes); each step gives way to the page's events.
@@ -91,7 +89,7 @@ export function prepareKeyEdits(c, bind) {
       const table = basisTable(weightTexels(cm, g));
       bind();
       coloursInto(t.fbo, c.uniforms, table, [0, 0, 0]);
-      sync();
+      finishTarget();
     }));
     steps.push(() => { resp = { view: v.key, moments: v.moments, basis, targets }; });
   }
@@ -101,7 +99,7 @@ export function prepareKeyEdits(c, bind) {
     kept = null;
     bind();
     coloursInto(t.fbo, c.uniforms, S.gpu.table, c.uniforms.mp_sky);
-    sync();
+    finishTarget();
     kept = { ...t, view: v.key, moments: v.moments, table: S.gpu.table, map: JSON.stringify(mapOnScreen()) };
     bind();
     warmKeyEdit({ frame: kept.tex, response: resp.targets[0].tex, pick: [1, 0, 0], delta: [0, 0, 0] });
