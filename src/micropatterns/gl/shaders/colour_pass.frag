@@ -17,13 +17,14 @@
 // (probes 1, split 2 within SPLIT_MAX_PROBES = 4); more come from other settings or sheared
 // footprints.
 //
-// A key edit of a 2D map (MP_PASS 2): the frame is linear in the colour table, the table in the
-// map and the map in each key's colour (keys bilinear, dabs blended over: micropatterns.design
-// .build), so a key's change Δc changes the frame by R·Δc, where R is MP_PASS 1 drawn on the
-// table of that key's weight alone (its map with the key white, the other keys and the dabs
-// black, the sky black). The page keeps R of every key (three keys a target, one a channel) and
-// the frame of the map on screen, and draws a key edit as that frame plus R·Δc: one pass of two
-// fetches a pixel instead of the lookups; the same image to float rounding (the test measures it).
+// A key edit (MP_PASS 2: a 2D map's key or a 1D map's stop): the frame is linear in the colour
+// table, the table in the map and the map in each key's colour (keys bilinear, dabs blended over,
+// stops interpolated or held: micropatterns.design.build), so a key's change Δc changes the
+// frame by R·Δc, where R is MP_PASS 1 drawn on the table of that key's weight alone (its map
+// with the key white, the other keys and the dabs black, the sky black). The page keeps R of
+// every key (three keys a target, one a channel) and the frame of the map on screen, and draws
+// a key edit as that frame plus R·Δc: one pass of two fetches a pixel instead of the lookups;
+// the same image to float rounding (the test measures it).
 //
 // Defines: MP_PASS (0: the probes' moments, 1: their colours, 2: a key edit's frame), and
 // plane.frag's MP_MODE 2 defines (MP_MIXTURE 1, MP_CORRELATED 0).

@@ -117,10 +117,8 @@ export async function loadPattern(info) {
   const sizes = b ? b.bytes : info.texels.bytes;
   const all = b ? b.data : await fetchBin(keepTable ? `${info.texels.url}?table=0` : info.texels.url);
   // Another pattern came meanwhile (its load deleted the table kept): fetch it all.
-  if (keepTable && S.gpu !== was) {
-    delete info.bundle;
-    return loadPattern(info);
-  }
+  // (Only after the fetch: with a bundle nothing was awaited since `was`.)
+  if (keepTable && S.gpu !== was) return loadPattern(info);
   const tFiles = performance.now();
   let at = b ? b.at : 0;
   const bufs = await Promise.all(names.map((name, i) => {
