@@ -12,6 +12,8 @@
 import { gpuInputs, pyramidsOf, tableBuilderOf } from './gpu-build.js';
 import { ATTACHMENT_BYTES, webgpuPasses } from './gpu-passes-webgpu.js';
 
+export { ATTACHMENT_BYTES };
+
 /**
  * A device for the GPU build: 'float32-filterable' where the adapter has it, and the colour
  * attachment bytes of the x blur's three rgba32float targets (48 per sample; WebGPU's default

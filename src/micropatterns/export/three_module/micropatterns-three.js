@@ -89,7 +89,9 @@ async function loadNode(base, manifest, renderer, options) {
   if (options.defines && Object.keys(options.defines).length)
     throw new Error('micropatterns: WebGPURenderer takes no defines (the WGSL holds the bake\'s estimator): '
                     + 'bake again with the values');
-  const [bake, slopes] = await Promise.all([readBake(base, manifest, file), readSlopes(base, manifest)]);
+  // A --gpu-build bake is built on the renderer's device; on the WebGL2 fallback backend, in a context of its own.
+  const device = renderer.backend?.isWebGPUBackend ? renderer.backend.device : null;
+  const [bake, slopes] = await Promise.all([readBake(base, manifest, file, device), readSlopes(base, manifest)]);
   return webgpuPattern({ manifest, file, ...bake, slopes }, options);
 }
 

@@ -104,14 +104,17 @@ export async function readManifest(url) {
  * @param {URL} base - The bake directory.
  * @param {object} manifest - Its manifest (readManifest).
  * @param {string} file - The include's path in the bake (manifest.shaders.es300 or .wgsl_params).
+ * @param {GPUDevice|null} [device] - A WebGPURenderer's device (renderer.backend.device): a --gpu-build
+ *   bake's textures are built on it and bound as ExternalTextures; null: DataTextures.
  * @returns {Promise<{include: string, textures: {moments: THREE.DataTexture, table: THREE.DataTexture,
  *   covariance?: THREE.DataTexture}}>}
  */
-export async function readBake(base, manifest, file) {
+export async function readBake(base, manifest, file, device = null) {
   const levels = (name) => Array.from({ length: manifest.levels }, (_, l) => `${name}_l${l}`);
   const correlated = manifest.colour_table.filter === 'correlated' && manifest.channels === 2;
   if (manifest.gpu_build) {
-    const [include, textures] = await Promise.all([get(new URL(file, base), 'text'), gpuTextures(base, manifest, correlated)]);
+    const built = device ? deviceTextures(base, manifest, correlated, device) : gpuTextures(base, manifest, correlated);
+    const [include, textures] = await Promise.all([get(new URL(file, base), 'text'), built]);
     return { include, textures };
   }
   const [include, moments, table, covariance] = await Promise.all([
@@ -125,7 +128,7 @@ export async function readBake(base, manifest, file) {
 
 // A --gpu-build bake (examples and folded map only): its gpu-build.js builds the textures in a
 // WebGL2 context of its own and gives their texels, which become float32 DataTextures here,
-// for the WebGL and the WebGPU renderer alike.
+// for the WebGL renderer (and WebGPURenderer's WebGL2 fallback backend).
 async function gpuTextures(base, manifest, correlated) {
   const { buildTexels } = await import(new URL(manifest.gpu_build.module, base).href);
   const built = await buildTexels(manifest, (name) => get(new URL(name, base), 'arrayBuffer'));
@@ -141,5 +144,31 @@ async function gpuTextures(base, manifest, correlated) {
   };
   const textures = { moments: texture(built.moments, 'moments', false), table: texture(built.table, 'table', false) };
   if (correlated) textures.covariance = texture(built.covariance, 'covariance', true);
+  return textures;
+}
+
+// A --gpu-build bake on WebGPURenderer's own device: the bake's gpu-build-webgpu.js draws the
+// textures there (no WebGL2 context, no read-back) and three binds those GPUTextures as
+// ExternalTextures, which it neither uploads nor destroys: their dispose() destroys them here.
+async function deviceTextures(base, manifest, correlated, device) {
+  const { ATTACHMENT_BYTES, loadGpuBuildWebGPU } = await import(new URL(manifest.gpu_build.webgpu_module, base).href);
+  const has = device.limits.maxColorAttachmentBytesPerSample;
+  if (has < ATTACHMENT_BYTES)
+    throw new Error(`micropatterns: a --gpu-build bake is built on the renderer's device, whose maxColorAttachmentBytesPerSample `
+                    + `is ${has} (the passes need ${ATTACHMENT_BYTES}): make it with new THREE.WebGPURenderer({ requiredLimits: `
+                    + `{ maxColorAttachmentBytesPerSample: ${ATTACHMENT_BYTES} } }) (an adapter without it: bake with --web)`);
+  const built = await loadGpuBuildWebGPU(device, manifest, (name) => get(new URL(name, base), 'arrayBuffer'));
+  const texture = (gpu, kind) => {
+    const tex = new THREE.ExternalTexture(gpu);
+    tex.image = { width: gpu.width, height: gpu.height };
+    tex.format = gpu.format.startsWith('rgba') ? THREE.RGBAFormat : THREE.RedFormat;
+    // The bind group's sample type: FloatType is 'float' only with 'float32-filterable' (then the build is float32).
+    tex.type = gpu.format.endsWith('32float') ? THREE.FloatType : THREE.HalfFloatType;
+    tex.name = `micropatterns ${kind}`;
+    tex.addEventListener('dispose', () => gpu.destroy());
+    return setSamplers(tex, kind);
+  };
+  const textures = { moments: texture(built.moments, 'moments'), table: texture(built.table, 'table') };
+  if (correlated) textures.covariance = texture(built.covariance, 'covariance');
   return textures;
 }
