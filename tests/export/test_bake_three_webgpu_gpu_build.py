@@ -19,6 +19,7 @@ from test_bake_targets import _tool
 from test_bake_three import SCENE_JS, scene_cfg, three_js  # noqa: F401 (three_js: a fixture)
 from test_bake_three_webgpu import B64_JS, _image, _webgpu
 from test_gpu_build import GPU
+from test_gpu_build_webgpu import TARGETS
 
 from micropatterns.core.metrics import psnr_srgb8, srgb8
 from micropatterns.core.settings import EstimatorSettings
@@ -27,7 +28,6 @@ from micropatterns.export.gpu_inputs import gpu_build_pattern
 from micropatterns.presets import load_preset
 from micropatterns.scene import make_view
 
-TARGETS = ("glsl", "es300", "wgsl")
 # The GPU-built textures match Python's at >= 136 dB (test_gpu_build_webgpu.py); the frames
 # differ by the float32 build's rounding only, through the same WGSL on the same rasteriser.
 BAR = 60.0

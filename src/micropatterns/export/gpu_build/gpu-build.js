@@ -147,7 +147,8 @@ export function gpuInputs(manifest, get) {
 
 /**
  * A GPU-build bake's textures as texels, built in a WebGL2 context of their own and read back:
- * for renderers that upload texels themselves (three.js's WebGL and WebGPU renderers).
+ * for renderers that upload texels themselves (three.js's WebGLRenderer; its WebGPURenderer
+ * builds on its own device with gpu-build-webgpu.js).
  * @returns {Promise<{ moments: Float32Array[], covariance: Float32Array[]|null, table: Float32Array }>}
  *   moments and table RGBA, covariance one channel, level 0 first, rows in file order.
  */

@@ -73,8 +73,12 @@ export function webgpuPasses(device, wgsl) {
     device.queue.writeTexture({ texture: t }, texels, { bytesPerRow: w * n * 4, rowsPerImage: h }, [w, h]);
   }
 
-  /** Record `source`'s pass (a GLSL of gpu-sources.js) into each of `targets` (a texture at `level`, or [texture, level]). */
-  function draw(source, targets, { level = 0, inputs = {}, ints = {} }) {
+  /**
+   * Record `source`'s pass (a GLSL of gpu-sources.js) into each of `targets` (a texture at
+   * `level`, or [texture, level]); with `rects` ([x, y, w, h] each, texels from row 0, as
+   * gpu-passes.js's scissor), only inside those, the rest of the targets kept (loaded, not cleared).
+   */
+  function draw(source, targets, { level = 0, inputs = {}, ints = {}, rects = null }) {
     const name = byGlsl.get(source);
     if (!name) throw new Error('the GPU build drew a pass that is not one of gpu-sources.js');
     const info = wgsl.passes[name];
@@ -95,11 +99,16 @@ export function webgpuPasses(device, wgsl) {
     encoder ??= device.createCommandEncoder();
     const pass = encoder.beginRenderPass({
       colorAttachments: views.map(([t, l]) => ({ view: t.createView({ baseMipLevel: l, mipLevelCount: 1 }),
-                                                 loadOp: 'clear', clearValue: [0, 0, 0, 0], storeOp: 'store' })),
+                                                 loadOp: rects ? 'load' : 'clear', clearValue: [0, 0, 0, 0],
+                                                 storeOp: 'store' })),
     });
     pass.setPipeline(p);
     pass.setBindGroup(0, device.createBindGroup({ layout: p.getBindGroupLayout(0), entries }));
-    pass.draw(3);
+    // The scissor's y counts from framebuffer row 0, which is texture row 0 (WebGL2's too).
+    for (const r of rects ?? [null]) {
+      if (r) pass.setScissorRect(...r);
+      pass.draw(3);
+    }
     pass.end();
   }
 
@@ -131,6 +140,7 @@ export function webgpuPasses(device, wgsl) {
     return out;
   }
 
-  return { device, formats: FORMATS, linear32: device.features.has('float32-filterable'), texture, upload,
+  // rects: draw() can keep its targets outside rectangles (gpu-table.js's edits).
+  return { device, formats: FORMATS, linear32: device.features.has('float32-filterable'), rects: true, texture, upload,
            remove: (t) => spent.push(t), draw, submit, read };
 }

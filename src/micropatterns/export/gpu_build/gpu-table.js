@@ -5,7 +5,7 @@
 // (i, j) = B_j C B_iᵀ. The blur weights depend only on the ladder and the map's resolution, so
 // they are computed once, in float64 on the CPU (gpu-weights.js); the GPU does the two matrix
 // products, which are what costs (a 256² map: ~10⁸ multiply-adds), and a colour edit reruns
-// only those, and only where its change of the map reaches (WebGL2: px.rects).
+// only those, and only where its change of the map reaches (px.rects).
 
 import { GLSL } from './gpu-sources.js';
 import { tableWeights } from './gpu-weights.js';
