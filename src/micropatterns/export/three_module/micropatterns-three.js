@@ -51,7 +51,9 @@ function checkOptions(options) {
  *
  * @param {string|URL|null} url - The bake directory (relative to the page); null: the one this module is in.
  * @param {THREE.WebGLRenderer|object} [renderer] - A float32 bake checks it can filter float
- *   textures; a WebGPURenderer gets TSL nodes (the bake needs --targets ...,wgsl).
+ *   textures; a WebGPURenderer gets TSL nodes (the bake needs --targets ...,wgsl), and builds a
+ *   --gpu-build bake on its own device: make it with
+ *   { requiredLimits: { maxColorAttachmentBytesPerSample: 48 } } (the passes' colour targets).
  * @param {object} [options] - The pattern's defaults (each material's options override them):
  * @param {string} [options.mapping='world'] - 'world' (a world plane), 'uv' (the mesh's uv) or 'triplanar'.
  * @param {number} [options.scale=1] - Example periods per world (uv) unit (also mp.uniforms.mp_scale.value later).
