@@ -285,12 +285,15 @@ def interleaved_build(ex: np.ndarray, form: str, sharpen: bool) -> np.ndarray:
 
 @pytest.mark.parametrize("k", [1, 2, 3])
 @pytest.mark.parametrize("kind", ["normal", "signs"])
-def test_the_planar_build_has_the_bits_of_the_plain_expressions(k, kind):
+@pytest.mark.parametrize("threads", ["1", "2", "3"])
+def test_the_planar_build_has_the_bits_of_the_plain_expressions(k, kind, threads, monkeypatch):
     """Same float32 bits, level by level, as the interleaved arithmetic, for both forms with and
     without sharpening; "signs" holds exact zeros, whose products are -0.0 (a 2×2 block of them
-    must still sum to +0.0, as numpy's mean does)."""
+    must still sum to +0.0, as numpy's mean does). From 64² the levels are built in row bands,
+    one per thread (three: uneven bands), each band's Laplacian reading its neighbours' rows."""
+    monkeypatch.setenv("MICROPATTERNS_THREADS", threads)
     rng = np.random.default_rng(k)
-    for w in (1, 2, 8, 32):
+    for w in (1, 2, 8, 32, 64, 128):
         if kind == "normal":
             ex = 0.7 + 3.0 * rng.normal(size=(k, w, w))
         else:

@@ -8,7 +8,7 @@ import pytest
 from scipy.special import ndtri
 
 from micropatterns.core import example as example_module
-from micropatterns.core.example import GaussianTransform, clear_caches, gaussianize, spectral_noise
+from micropatterns.core.example import GaussianTransform, clear_caches, gaussianize, spectral_gaussian, spectral_noise
 from micropatterns.core.field import NoiseField
 from micropatterns.core.noise import GRID_SCALE, pcg2d, tile_offsets, tiling_and_blending, triangle_grid
 from micropatterns.core.texture import MipChain, fetch_bilinear
@@ -96,6 +96,30 @@ def test_kept_grids_and_phases_give_the_same_noise():
     clear_caches()
     assert again.tobytes() == first.tobytes() and spectral_noise(64, **kw).tobytes() == first.tobytes()
     assert other.tobytes() == spectral_noise(64, **{**kw, "angle": 1.1}).tobytes() != first.tobytes()
+
+
+@pytest.mark.parametrize("threads", ["1", "2", "3"])
+def test_the_banded_fft_has_the_bits_of_numpy_s(threads, monkeypatch):
+    """From 128² a noise's spectrum and FFT are made in row bands on the pool's threads (three:
+    uneven bands): the bits of the whole-array expressions and of ``np.fft.ifft2``."""
+    monkeypatch.setenv("MICROPATTERNS_THREADS", threads)
+    clear_caches()
+    for n in (64, 128, 256):
+        phases = example_module._phases(n, 5)
+        r, theta = example_module._grids(n)[2:]
+        f, bw, angle, aniso = n / 9.5, 0.4, 0.7, 6.0
+        for kind in ("bandpass", "oriented", "power"):
+            if kind == "power":
+                amp = np.where(r > 0, np.maximum(r, 1.0) ** (-2.3 / 2.0), 0.0)
+            else:
+                amp = np.exp(-0.5 * ((r - f) / (bw * f)) ** 2)
+                if kind == "oriented":
+                    amp = amp * np.exp(-aniso * np.sin(theta - angle) ** 2)
+            amp[0, 0] = 0.0
+            want = np.real(np.fft.ifft2(amp * phases))
+            got = spectral_gaussian(n, kind=kind, frequency=f, bandwidth=bw, angle=angle, anisotropy=aniso,
+                                    beta=2.3, seed=5)
+            assert got.tobytes() == want.tobytes(), (n, kind)
 
 
 # --------------------------------------------------------------------------- PCG2D

@@ -50,6 +50,17 @@ def map_points(fn, *arrays, chunk: int = CHUNK):
     return np.concatenate(parts)
 
 
+def row_bands(rows: int, smallest: int) -> list[tuple[int, int]]:
+    """``rows`` cut into bands ``(r0, r1)`` for :func:`map_tasks`, one per thread, each an even
+    number of rows (a pyramid's band halves into its own rows of the next level) from
+    ``smallest`` rows up; below it one band (a task would cost more than it saves)."""
+    n = min(workers(), rows // 2) if rows >= smallest else 1
+    if n <= 1:
+        return [(0, rows)]
+    cuts = [2 * ((rows // 2) * i // n) for i in range(n)] + [rows]
+    return list(zip(cuts, cuts[1:]))
+
+
 def map_tasks(fn, items) -> list:
     """``[fn(item) for item in items]`` on the pool's threads (for independent tasks whose
     work lets go of the GIL: zlib, hashlib, numpy's loops), in order. Called from one of the

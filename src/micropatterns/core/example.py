@@ -23,6 +23,7 @@ from scipy.special import ndtri
 
 from ..errors import MicropatternsError
 from ..io.images import MAX_SIDE, MIN_SIDE
+from .batch import map_tasks, row_bands
 from .ranks import distinct
 
 
@@ -151,6 +152,8 @@ def check_generator(size, **numbers) -> int:
 #: (:func:`_grids`, :func:`_phases`): a design's noise edit keeps its size and seeds, and these
 #: were two thirds of generating a 512² noise. 16 MB of phases at 1024²; larger sides are not kept.
 CACHED_SIDE = 1024
+#: The smallest side whose spectrum and FFT are made in row bands on the pool's threads.
+FFT_BAND_SIDE = 128
 
 
 def _frequencies(size: int):
@@ -273,17 +276,44 @@ def spectral_gaussian(size: int = 256, *, kind: str = "bandpass", frequency: flo
     size = check_generator(size, frequency=(frequency, 0.0, inf, True), bandwidth=(bandwidth, 0.0, inf, True),
                            angle=(angle, -inf, inf, False), anisotropy=(anisotropy, 0.0, inf, False),
                            beta=(beta, -inf, inf, False))
-    fx, fy, r, direction = _grids(size)
-    if kind == "bandpass":
-        amp = np.exp(-0.5 * ((r - frequency) / (bandwidth * frequency)) ** 2)
-    elif kind == "oriented":
-        amp = np.exp(-0.5 * ((r - frequency) / (bandwidth * frequency)) ** 2) * _lobe(size, angle, anisotropy)
-    elif kind == "power":
-        amp = np.where(r > 0, np.maximum(r, 1.0) ** (-beta / 2.0), 0.0)
-    else:
+    r = _grids(size)[2]
+    if kind not in ("bandpass", "oriented", "power"):
         raise MicropatternsError(f"unknown spectrum kind {kind!r}: use bandpass, oriented or power")
-    amp[0, 0] = 0.0
-    return np.real(np.fft.ifft2(amp * _phases(size, seed)))
+    lobe = _lobe(size, angle, anisotropy) if kind == "oriented" else None
+    phases = _phases(size, seed)
+
+    def spectrum(r0, r1):       # rows r0:r1 of the random-phase spectrum
+        rows = r[r0:r1]
+        if kind == "power":
+            amp = np.where(rows > 0, np.maximum(rows, 1.0) ** (-beta / 2.0), 0.0)
+        else:
+            amp = np.exp(-0.5 * ((rows - frequency) / (bandwidth * frequency)) ** 2)
+            if lobe is not None:
+                amp *= lobe[r0:r1]
+        if r0 == 0:
+            amp[0, 0] = 0.0
+        return amp * phases[r0:r1]
+
+    return np.real(inverse_fft2(spectrum, size))
+
+
+def inverse_fft2(spectrum, size: int) -> np.ndarray:
+    """``np.fft.ifft2`` of the ``(size, size)`` spectrum whose rows ``r0:r1`` ``spectrum(r0, r1)``
+    makes: the rows made and transformed in bands on the pool's threads, then the columns
+    (numpy's FFT lets go of the GIL; each 1-D transform is the one ``ifft2`` makes, so are its
+    bits). A noise edit's field was one thread's FFT and spectrum."""
+    out = np.empty((size, size), np.complex128)
+    bands = row_bands(size, FFT_BAND_SIDE)
+
+    def rows(band):
+        out[band[0]:band[1]] = np.fft.ifft(spectrum(*band), axis=1)
+
+    def columns(band):
+        out[:, band[0]:band[1]] = np.fft.ifft(out[:, band[0]:band[1]], axis=0)
+
+    map_tasks(rows, bands)
+    map_tasks(columns, bands)
+    return out
 
 
 def gabor_pair(
@@ -310,5 +340,6 @@ def gabor_pair(
     fx, fy = _frequencies(size)
     cx, cy = frequency * np.cos(angle), frequency * np.sin(angle)
     amp = np.exp(-0.5 * ((fx - cx) ** 2 + (fy - cy) ** 2) / (bandwidth * frequency) ** 2)
-    z = np.fft.ifft2(amp * _phases(size, seed))
+    phases = _phases(size, seed)
+    z = inverse_fft2(lambda r0, r1: amp[r0:r1] * phases[r0:r1], size)
     return to_unit_range(z.real), to_unit_range(z.imag)

@@ -40,9 +40,13 @@ from itertools import combinations
 import numpy as np
 
 from ..errors import MicropatternsError
+from .batch import map_tasks, row_bands
 from .texture import MipChain
 
 FORMS = ("centred", "raw")
+#: The smallest level side built in row bands on the pool's threads (below it the level whole:
+#: a 64² level's passes take about as long as handing them to a thread).
+BAND_SIDE = 64
 
 
 def channel_pairs(k: int) -> list[tuple[int, int]]:
@@ -50,13 +54,14 @@ def channel_pairs(k: int) -> list[tuple[int, int]]:
     return list(combinations(range(k), 2))
 
 
-def half(x: np.ndarray) -> np.ndarray:
-    """The next level of a box pyramid: the mean over 2×2 blocks of planes ``(c, W, W)``.
+def half(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """The next level of a box pyramid: the mean over 2×2 blocks of planes ``(c, W, W)``
+    (into ``out``, ``(c, W/2, W/2)``, when given).
 
     Summed as ``((0 + a00) + a01) + a10 + a11``, then divided by 4: the order (and the zero it
     starts from) of numpy's ``x.reshape(s, 2, s, 2, c).mean(axis=(1, 3))`` over C-ordered
     interleaved ``(W, W, c)`` texels, which the pyramids were built with; so are their bits."""
-    r = x[:, 0::2, 0::2] + x[:, 0::2, 1::2]
+    r = np.add(x[:, 0::2, 0::2], x[:, 0::2, 1::2], out=out)
     r += x[:, 1::2, 0::2]
     r += x[:, 1::2, 1::2]
     r += 0.0            # a block of -0.0 sums to +0.0 from numpy's zero start
@@ -64,14 +69,18 @@ def half(x: np.ndarray) -> np.ndarray:
     return r
 
 
-def laplacian(x: np.ndarray) -> np.ndarray:
+def laplacian(x: np.ndarray, rows: tuple[int, int] | None = None) -> np.ndarray:
     """5-point periodic Laplacian of planes ``(c, S, S)``: ``x[i−1] + x[i+1] + x[j−1] + x[j+1] − 4x``
-    in that order (that of the ``np.roll`` sum it replaces), from one wrapped copy."""
-    p = np.pad(x, ((0, 0), (1, 1), (1, 1)), mode="wrap")
+    in that order (that of the ``np.roll`` sum it replaces), from one wrapped copy; of the rows
+    ``rows = (r0, r1)`` only, when given (their neighbours wrapped in: the same values)."""
+    s = x.shape[1]
+    r0, r1 = (0, s) if rows is None else rows
+    band = x[:, np.arange(r0 - 1, r1 + 1) % s]
+    p = np.pad(band, ((0, 0), (0, 0), (1, 1)), mode="wrap")
     out = p[:, :-2, 1:-1] + p[:, 2:, 1:-1]
     out += p[:, 1:-1, :-2]
     out += p[:, 1:-1, 2:]
-    out -= 4.0 * x
+    out -= 4.0 * x[:, r0:r1]
     return out
 
 
@@ -130,35 +139,53 @@ class MomentPyramid:
         # The channels are planes (channel-major, each level a contiguous (c, s, s) array):
         # every step is then a contiguous pass, where the interleaved texels made each channel a
         # strided one. The arithmetic is the same expressions, element by element (so the same
-        # bits); each level goes into the chain's float32 texels (the chain's own cast) as soon
-        # as it is made, so at most two levels of float64 planes are alive (a viewer upload
-        # bakes in the server's process: a 2048² pair's five planes are 160 MB a level).
+        # bits).
         sides = w >> np.arange(nlev)
         offset = np.concatenate([[0], np.cumsum(sides * sides)[:-1]]).astype(np.int64)
         data = np.empty((int((sides * sides).sum()), nch), np.float32)
         m = np.empty((nch, w, w))
-        c = m[:k]
-        np.subtract(ex, mean[:, None, None], out=c)         # centred examples
-        np.multiply(c, c, out=m[k:2 * k])
-        for j, (a, b) in enumerate(pairs):
-            np.multiply(c[a], c[b], out=m[2 * k + j])
-        del c
-        for lev in range(nlev):
-            # The next level's raw moments first; then this level becomes its stored moments
-            # in place (the same arithmetic as new arrays, and no second level-sized array).
-            nxt = half(m) if lev + 1 < nlev else None
+        n = k if form == "centred" else nch       # the channels sharpened
+
+        # Every step below is element by element within a level's rows, but for the Laplacian,
+        # which reads one row either side: so each level is built in row bands on the pool's
+        # threads (numpy lets go of the GIL in its loops), the same expressions on the same
+        # elements (the same bits), with the sharpening after every band's Laplacian is read.
+        def start(rows):          # level 0's raw moments: the centred examples, their products
+            c = m[:k, rows[0]:rows[1]]
+            np.subtract(ex[:, rows[0]:rows[1]], mean[:, None, None], out=c)
+            np.multiply(c, c, out=m[k:2 * k, rows[0]:rows[1]])
+            for j, (a, b) in enumerate(pairs):
+                np.multiply(c[a], c[b], out=m[2 * k + j, rows[0]:rows[1]])
+
+        def moments(rows):        # the next level's raw moments, then this level's stored ones
+            r0, r1 = rows
+            if nxt is not None:
+                half(m[:, r0:r1], out=nxt[:, r0 // 2:r1 // 2])
             if form == "centred":
-                e = m[:k]
-                m[k:2 * k] -= e * e
-                np.maximum(m[k:2 * k], 0.0, out=m[k:2 * k])
+                e = m[:k, r0:r1]
+                m[k:2 * k, r0:r1] -= e * e
+                np.maximum(m[k:2 * k, r0:r1], 0.0, out=m[k:2 * k, r0:r1])
                 for j, (a, b) in enumerate(pairs):
-                    m[2 * k + j] -= e[a] * e[b]
-                del e
-            if sharpen and lev > 0:
-                n = k if form == "centred" else nch
-                m[:n] -= laplacian(m[:n]) / 12.0
-            o, s = int(offset[lev]), int(sides[lev])
-            data[o:o + s * s] = m.reshape(nch, s * s).T
+                    m[2 * k + j, r0:r1] -= e[a] * e[b]
+            return laplacian(m[:n], rows) if sharpen and lev > 0 else None
+
+        def store(rows, lap):     # the sharpened means, into the chain's float32 texels
+            r0, r1 = rows
+            if lap is not None:
+                m[:n, r0:r1] -= lap / 12.0
+            o = int(offset[lev]) + r0 * s
+            data[o:o + (r1 - r0) * s] = m[:, r0:r1].reshape(nch, (r1 - r0) * s).T
+
+        map_tasks(start, row_bands(w, BAND_SIDE))
+        for lev in range(nlev):
+            # Each level goes into the chain's float32 texels (the chain's own cast) as soon as
+            # it is made, so at most two levels of float64 planes are alive (a viewer upload
+            # bakes in the server's process: a 2048² pair's five planes are 160 MB a level).
+            s = int(sides[lev])
+            nxt = np.empty((nch, s // 2, s // 2)) if lev + 1 < nlev else None
+            bands = row_bands(s, BAND_SIDE)
+            laps = map_tasks(moments, bands)
+            map_tasks(lambda band: store(*band), list(zip(bands, laps)))
             m = nxt
         chain = MipChain(data, offset, sides.astype(np.int64))
         return cls(chain, mean, std, k, form, bool(sharpen))
