@@ -36,11 +36,17 @@ def trim(data: bytes, entry: dict) -> tuple[bytes, int]:
     channels = int(entry["shape"][2])
     if entry.get("compression", "none") != "none":
         return data, channels
-    texels = np.frombuffer(data, f"<u{TEXELS[entry['dtype']]}").reshape(-1, channels)
+    item = TEXELS[entry["dtype"]]
+    texels = np.frombuffer(data, f"<u{item}").reshape(-1, channels)
     kept = channels
     while kept and not texels[:, kept - 1].any():
         kept -= 1
-    return (data, kept) if kept == channels else (texels[:, :kept].tobytes(), kept)
+    if kept in (0, channels):
+        return (data if kept else b""), kept
+    # Each texel's kept channels as one opaque item: a 512² level 0's two channels copied as
+    # 4-byte items in 0.3 ms, where copied channel by channel they took 3-4 ms of the answer.
+    rows = np.dtype({"names": ["kept"], "formats": [f"V{kept * item}"], "itemsize": channels * item})
+    return np.frombuffer(data, rows)["kept"].tobytes(), kept
 
 
 def bundle(cache, info: dict, held: str) -> tuple[dict, list[bytes]] | None:
