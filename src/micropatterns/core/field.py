@@ -7,6 +7,7 @@ moment pyramids built from them once.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field as dc_field
 from pathlib import Path
 
@@ -102,7 +103,6 @@ class NoiseField:
         ex = np.asarray(self.examples, dtype=np.float64)
         self.examples = ex
         self.pyramid = MomentPyramid.build(ex, self.form, self.sharpen)
-        self._level0 = MipChain.from_levels([self.pyramid.chain.level(0)[..., : self.k]])
         self.geometry = Geometry(int(self.seed), float(self.tile_scale))
 
     # ------------------------------------------------------------------ constructors
@@ -191,11 +191,18 @@ class NoiseField:
         return self.pyramid.std
 
     # ------------------------------------------------------------------ evaluation
+    @functools.cached_property
+    def _level0(self) -> MipChain:
+        """Level 0's means alone, the noise :meth:`sample` blends: made when first sampled (a
+        bake never samples; the copy was 4-8 ms of a viewer's 512² noise edit)."""
+        return MipChain.from_levels([self.pyramid.chain.level(0)[..., : self.k]])
+
     def sample(self, uv) -> np.ndarray:
         """The noise at ``uv`` (``(..., 2)`` example periods) -> ``(..., k)`` field units."""
         uv = check_uv("uv", uv)
         flat = uv.reshape(-1, 2)
-        out = map_points(lambda p: tiling_and_blending(self._level0, self.mean, p, self.seed, self.tile_scale), flat)
+        level0 = self._level0       # here, not in each of the pool's threads
+        out = map_points(lambda p: tiling_and_blending(level0, self.mean, p, self.seed, self.tile_scale), flat)
         return out.reshape(uv.shape[:-1] + (self.k,))
 
     def texel_moments(self, uv, lod):

@@ -59,6 +59,7 @@ def variant_pattern(pattern, settings: BakeSettings):
     the diagonal filter does not read the former, the reference reads the latter)."""
     manifest, blobs = stored(pattern, settings)
     p = copy.copy(pattern)
+    pattern.field._level0     # made now (it is made when first sampled), so the copy keeps the pattern's
     p.field = copy.copy(pattern.field)
     pyr = pattern.field.pyramid
     chain = dataclasses.replace(pyr.chain, data=pyr.chain.data.copy())
