@@ -120,7 +120,9 @@ class NoiseField:
         if not 1 <= len(arrays) <= 4:
             raise MicropatternsError(f"a field takes 1 to 4 examples, not {len(arrays)}")
         names = list(names) if names else [f"noise{i + 1}" for i in range(len(arrays))]
-        arrays = [check_example(a, n, resize=resize) for a, n in zip(arrays, names)]
+        # Each example's checks (a copy, its finiteness, its range) on the pool's threads, the
+        # first failing one's message raised as before (a noise edit's two: 5 ms of one thread).
+        arrays = map_tasks(lambda an: check_example(*an, resize=resize), list(zip(arrays, names)))
         shapes = {a.shape for a in arrays}
         if len(shapes) > 1:
             desc = " but ".join(f"{n} is {a.shape[1]}x{a.shape[0]}" for n, a in zip(names, arrays))
@@ -132,17 +134,19 @@ class NoiseField:
             ex = np.stack([p[0] for p in pairs])
             transforms = [p[1] for p in pairs]
         else:
-            for a, n in zip(arrays, names):
+            def spread(a):      # the std only below the bound: above it, it overflows (a warning)
+                top = float(np.max(np.abs(a)))
+                return top, float(np.std(a)) if top <= MAX_RAW_VALUE else None
+
+            for n, (top, sd) in zip(names, map_tasks(spread, arrays)):
                 # In example units the moments square the values (and their products): past this
                 # they overflow the float32 chains into inf and warnings.
-                top = float(np.max(np.abs(a)))
                 if top > MAX_RAW_VALUE:
                     raise MicropatternsError(
                         f"{n} holds values up to {top:.3g}: without Gaussianisation the moment pyramids "
                         f"square them and overflow; rescale it to |x| <= {MAX_RAW_VALUE:.0e}, or drop "
                         "--no-gaussianize")
                 # ... and below this their variance underflows float32 (a constant-looking bake).
-                sd = float(np.std(a))
                 if sd < MIN_RAW_STD:
                     raise MicropatternsError(
                         f"{n} has a standard deviation of {sd:.3g}: without Gaussianisation the moment "
