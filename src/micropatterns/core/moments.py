@@ -44,8 +44,8 @@ from .batch import map_tasks, row_bands
 from .texture import MipChain
 
 FORMS = ("centred", "raw")
-#: The smallest level side built in row bands on the pool's threads (below it the level whole:
-#: a 64² level's passes take about as long as handing them to a thread).
+#: The smallest level side built in row bands on the pool's threads; smaller levels (a 1/256th
+#: of level 0's work and less, at 512²) are built whole on the calling thread.
 BAND_SIDE = 64
 
 
@@ -71,8 +71,8 @@ def half(x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
 
 def laplacian(x: np.ndarray, rows: tuple[int, int] | None = None) -> np.ndarray:
     """5-point periodic Laplacian of planes ``(c, S, S)``: ``x[i−1] + x[i+1] + x[j−1] + x[j+1] − 4x``
-    in that order (that of the ``np.roll`` sum it replaces), from one wrapped copy; of the rows
-    ``rows = (r0, r1)`` only, when given (their neighbours wrapped in: the same values)."""
+    in that order (that of the ``np.roll`` sum it replaces), from a wrapped copy of the rows it
+    reads; of the rows ``rows = (r0, r1)`` only, when given (the same values as the whole's)."""
     s = x.shape[1]
     r0, r1 = (0, s) if rows is None else rows
     band = x[:, np.arange(r0 - 1, r1 + 1) % s]
