@@ -7,6 +7,7 @@ moment pyramids built from them once.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field as dc_field
 from pathlib import Path
 
@@ -102,7 +103,6 @@ class NoiseField:
         ex = np.asarray(self.examples, dtype=np.float64)
         self.examples = ex
         self.pyramid = MomentPyramid.build(ex, self.form, self.sharpen)
-        self._level0 = MipChain.from_levels([self.pyramid.chain.level(0)[..., : self.k]])
         self.geometry = Geometry(int(self.seed), float(self.tile_scale))
 
     # ------------------------------------------------------------------ constructors
@@ -120,7 +120,9 @@ class NoiseField:
         if not 1 <= len(arrays) <= 4:
             raise MicropatternsError(f"a field takes 1 to 4 examples, not {len(arrays)}")
         names = list(names) if names else [f"noise{i + 1}" for i in range(len(arrays))]
-        arrays = [check_example(a, n, resize=resize) for a, n in zip(arrays, names)]
+        # Each example's checks (a copy, its finiteness, its range) on the pool's threads, the
+        # first failing one's message raised as before (a noise edit's two: 5 ms of one thread).
+        arrays = map_tasks(lambda an: check_example(*an, resize=resize), list(zip(arrays, names)))
         shapes = {a.shape for a in arrays}
         if len(shapes) > 1:
             desc = " but ".join(f"{n} is {a.shape[1]}x{a.shape[0]}" for n, a in zip(names, arrays))
@@ -132,17 +134,19 @@ class NoiseField:
             ex = np.stack([p[0] for p in pairs])
             transforms = [p[1] for p in pairs]
         else:
-            for a, n in zip(arrays, names):
+            def spread(a):      # the std only below the bound: above it, it overflows (a warning)
+                top = float(np.max(np.abs(a)))
+                return top, float(np.std(a)) if top <= MAX_RAW_VALUE else None
+
+            for n, (top, sd) in zip(names, map_tasks(spread, arrays)):
                 # In example units the moments square the values (and their products): past this
                 # they overflow the float32 chains into inf and warnings.
-                top = float(np.max(np.abs(a)))
                 if top > MAX_RAW_VALUE:
                     raise MicropatternsError(
                         f"{n} holds values up to {top:.3g}: without Gaussianisation the moment pyramids "
                         f"square them and overflow; rescale it to |x| <= {MAX_RAW_VALUE:.0e}, or drop "
                         "--no-gaussianize")
                 # ... and below this their variance underflows float32 (a constant-looking bake).
-                sd = float(np.std(a))
                 if sd < MIN_RAW_STD:
                     raise MicropatternsError(
                         f"{n} has a standard deviation of {sd:.3g}: without Gaussianisation the moment "
@@ -191,11 +195,18 @@ class NoiseField:
         return self.pyramid.std
 
     # ------------------------------------------------------------------ evaluation
+    @functools.cached_property
+    def _level0(self) -> MipChain:
+        """Level 0's means alone, the noise :meth:`sample` blends: made when first sampled (a
+        bake never samples; the copy was 4-8 ms of a viewer's 512² noise edit)."""
+        return MipChain.from_levels([self.pyramid.chain.level(0)[..., : self.k]])
+
     def sample(self, uv) -> np.ndarray:
         """The noise at ``uv`` (``(..., 2)`` example periods) -> ``(..., k)`` field units."""
         uv = check_uv("uv", uv)
         flat = uv.reshape(-1, 2)
-        out = map_points(lambda p: tiling_and_blending(self._level0, self.mean, p, self.seed, self.tile_scale), flat)
+        level0 = self._level0       # here, not in each of the pool's threads
+        out = map_points(lambda p: tiling_and_blending(level0, self.mean, p, self.seed, self.tile_scale), flat)
         return out.reshape(uv.shape[:-1] + (self.k,))
 
     def texel_moments(self, uv, lod):
