@@ -7,7 +7,10 @@
 * The time from the release to the new pattern drawn (median of several edits, a 1024×768
   canvas at ½ resolution, 512² examples), its stages (the panel, the map's texels, the table's GPU
   passes waited for, the frame) and the same view's frame drawn again unchanged go to
-  test-artifacts/design_live.json: a report, not a timed assertion.
+  test-artifacts/design_live.json: a report, not a timed assertion. A brush stroke is drawn
+  twice over: its moves back to back (the worst case) and paced as a pointer's events come,
+  16 ms apart and the release 16 ms after the last move; for both, the release and the last dab
+  to the stroke drawn. The frame counted is the one whose table is the committed map's.
 * A colour edit's frame redraws only the colour lookups, on the probe moments the page kept of
   the view (colour_pass.js): the same image as the one-pass frame (≥ 60 dB, float target),
   for a 2D and a 1D map and with more probes a pixel than it keeps; a key's or a stop's colour
@@ -26,6 +29,7 @@ from __future__ import annotations
 import base64
 import json
 import statistics
+import time
 
 import browser as chromium
 import numpy as np
@@ -40,6 +44,7 @@ from micropatterns.viewer.page import texel_names, texel_paths
 
 FLOOR_DB = 60.0
 W, H = 1024, 768
+POINTER_S = 0.016   # a pointer's events at 60 Hz: the paced stroke's moves and its release
 
 
 @pytest.fixture(scope="module")
@@ -116,12 +121,13 @@ def test_colour_edits_are_drawn_live(live):
     page.click("#d-new")
     st = settle(page, 1)
     page.evaluate("mpViewer.set({camera: 'oblique', split: false, modeL: 2})")
-    rows = {"key": [], "brush": [], "stop": []}
+    rows = {"key": [], "brush": [], "brush_paced": [], "stop": []}
+    gaps = []   # the paced strokes' event intervals as sent (s)
     worst = np.inf
 
     def edit(kind, action):
         nonlocal st, worst
-        lives, bakes = st["lives"], st["bakes"]
+        lives, bakes, ahead = st["lives"], st["bakes"], st["ahead"]
         # A user's edit follows a still view: the page has kept its probes (colour_pass.js).
         page.wait_for_function("() => mpViewer.colourPass.ready", timeout=10_000)
         drawn = page.evaluate("mpViewer.colourPass.drawn")
@@ -136,6 +142,13 @@ def test_colour_edits_are_drawn_live(live):
         got["liveStages"] = page.evaluate("mpDesign.state.liveStages")
         assert page.evaluate("mpViewer.colourPass.drawn") == drawn + 1, f"{kind} edit: not drawn from the kept probes"
         st = settle(page, bakes + 1)
+        # The frame counted sampled the table of the map committed, not a stroke's dabs so far.
+        assert got["liveMap"] == st["design"]["colormap"], f"{kind} edit: its frame is not the committed map's"
+        extra = {}
+        if kind.startswith("brush"):
+            extra = {"last_dab_ms": round(got["lastDabMs"], 1),
+                     "builds_before_release": got["ahead"]["builds"] - ahead["builds"],
+                     "build_ms_before_release": round(got["ahead"]["ms"] - ahead["ms"], 1)}
         assert st["shown"]["colormap"] == st["design"]["colormap"]
         db = _db(_live_table(page)[..., :3], _server_table(cache, page)[..., :3])
         worst = min(worst, db)
@@ -147,7 +160,7 @@ def test_colour_edits_are_drawn_live(live):
         rows[kind].append({"first": not rows[kind], "from_keys": got["lastLiveFromKeys"],
                            "live_ms": round(got["lastLiveMs"], 1), "server_ms": round(st["lastBakeMs"]),
                            **{f"{k}_ms": round(v, 1) for k, v in got["liveStages"].items()},
-                           "plain_frame_ms": round(plain, 1)})
+                           "plain_frame_ms": round(plain, 1), **extra})
 
     for colour in ("#00a0ff", "#ff2040", "#30c050", "#e0e0a0"):
         edit("key", lambda c=colour: page.fill("#d-key-1-1", c))
@@ -161,6 +174,26 @@ def test_colour_edits_are_drawn_live(live):
             page.mouse.move(box["x"] + 100, box["y"] + dy + 10, steps=5)
             page.mouse.up()
         edit("brush", stroke)
+    for dy in (55, 105):
+        def paced(dy=dy):
+            # The same stroke's five moves and its release, each POINTER_S after the one before
+            # (on a clock: a late event does not delay the next ones).
+            page.fill("#d-brush-colour", "#40ff80")
+            page.mouse.move(box["x"] + 20, box["y"] + dy)
+            page.mouse.down()
+            t = sent = time.perf_counter()
+            for i in range(1, 7):
+                t += POINTER_S
+                time.sleep(max(0.0, t - time.perf_counter()))
+                gaps.append(time.perf_counter() - sent)
+                sent = time.perf_counter()
+                if i < 6:
+                    page.mouse.move(box["x"] + 20 + 16 * i, box["y"] + dy + 2 * i)
+                else:
+                    page.mouse.up()
+        edit("brush_paced", paced)
+    # Each paced stroke's table was built, dab by dab, before its release (stroke_ahead.js).
+    assert all(r["builds_before_release"] >= 1 for r in rows["brush_paced"]), rows["brush_paced"]
     page.select_option("#d-count", "1")       # a noise edit: the server draws it
     st = settle(page, st["bakes"] + 1)
     page.click("#d-bar .stop >> nth=1")
@@ -171,16 +204,50 @@ def test_colour_edits_are_drawn_live(live):
     # A key or stop edit finds the responses of its map's colours kept (key_edit.js); a brush
     # stroke (new dabs: new responses) does not.
     assert all(r["from_keys"] for r in rows["key"] + rows["stop"]), rows
-    assert not any(r["from_keys"] for r in rows["brush"])
+    assert not any(r["from_keys"] for r in rows["brush"] + rows["brush_paced"])
     report = {"canvas": f"{W}x{H}", "drawn": f"{res['width']}x{res['height']}", "examples": "512²",
               "renderer": page.evaluate("mpViewer.renderer"),
               **{f"median_{c}_ms": {k: statistics.median(r[f"{c}_ms"] for r in v) for k, v in rows.items()}
                  for c in ("live", "panel", "texels", "table", "frame", "plain_frame")},
               **{f"first_{c}_ms": {k: v[0][f"{c}_ms"] for k, v in rows.items()} for c in ("live", "frame")},
+              "median_last_dab_ms": {k: statistics.median(r["last_dab_ms"] for r in rows[k]) for k in ("brush", "brush_paced")},
+              "paced_gap_ms": [round(1000 * min(gaps), 1), round(1000 * statistics.median(gaps), 1), round(1000 * max(gaps), 1)],
               "worst_table_db": round(worst, 1), "edits": rows}
     chromium.ARTIFACTS.mkdir(exist_ok=True)
     (chromium.ARTIFACTS / "design_live.json").write_text(json.dumps(report, indent=1), encoding="utf-8")
     print(report)
+
+
+def test_cancelled_stroke_leaves_the_table(live):
+    """A stroke's table built while it is drawn (stroke_ahead.js) goes back to the design's map
+    when the stroke is cancelled: no commit, the same table bit for bit, its map on screen."""
+    page, _ = live
+    design = page.evaluate("mpDesign.state.design")
+    if design is None or "keys" not in design["colormap"] or page.evaluate("mpDesign.liveTable()") is None:
+        page.click("#d-new")
+        settle(page, page.evaluate("mpDesign.state.bakes") + 1)
+        page.fill("#d-key-1-1", "#2080c0")      # a live table on screen
+        settle(page, page.evaluate("mpDesign.state.bakes") + 1)
+    before, st = _live_table(page), page.evaluate("mpDesign.state")
+    page.locator("#d-paint").scroll_into_view_if_needed()
+    box = page.locator("#d-paint").bounding_box()
+    page.fill("#d-brush-colour", "#ff00ff")
+    page.mouse.move(box["x"] + 30, box["y"] + 40)
+    page.mouse.down()
+    for i in range(1, 4):
+        page.mouse.move(box["x"] + 30 + 20 * i, box["y"] + 40)
+    builds = st["ahead"]["builds"]
+    page.wait_for_function("(n) => mpDesign.state.ahead.builds > n", arg=builds, timeout=10_000)
+    assert np.any(_live_table(page) != before), "the stroke was not built before its release"
+    builds = page.evaluate("mpDesign.state.ahead.builds")
+    page.dispatch_event("#d-paint", "pointercancel")
+    page.wait_for_function("(n) => mpDesign.state.ahead.builds > n", arg=builds, timeout=10_000)
+    page.mouse.up()
+    got = page.evaluate("mpDesign.state")
+    assert got["history"] == st["history"] and got["design"] == st["design"], "a cancelled stroke was committed"
+    on_screen = page.evaluate("async () => (await import('/live_table.js')).mapOnScreen()")
+    assert on_screen == st["design"]["colormap"]
+    np.testing.assert_array_equal(_live_table(page), before)
 
 
 # The page's float target read back as base64 of RGBA float32 (read(), in the scripts below).

@@ -3,16 +3,18 @@
 // design to POST /api/design, where Python validates and bakes it, and the new bake replaces
 // the pattern on the plane. An edit of the colour map alone (a stop, a key, the brush) is drawn
 // first in the page (live_table.js: the map's texels and its colour table on the GPU) and the
-// server's bake follows quietly. A bad design gets the server's one-line message and the
-// previous pattern stays. Its colour map controls are design_map.js; window.mpDesign.state is
-// the tests' view of it.
+// server's bake follows quietly; a brush stroke's table is kept up to date dab by dab while the
+// pointer is down (stroke_ahead.js), so that its release has only its last dabs left. A bad
+// design gets the server's one-line message and the previous pattern stays. Its colour map
+// controls are design_map.js; window.mpDesign.state is the tests' view of it.
 
 import { drawPaint, fillPaletteColours, importPalette, renderKeys, renderStops, setupMap } from "./design_map.js";
 import { noiseFields } from "./design_noise.js";
 import { rebake } from "./design_bake.js";
 import { keyEdit } from "./key_edit.js";
-import { canDrawLive, drawLive, drawLiveLater, liveTable, prepareLive } from "./live_table.js";
+import { canDrawLive, drawLive, drawLiveLater, liveTable, mapOnScreen, prepareLive } from "./live_table.js";
 import { colourPassState, frame } from "./renderer.js";
+import { strokeAhead, strokeBuilds, strokeCommitted } from "./stroke_ahead.js";
 import { $, S, el, message } from "./state.js";
 
 const clone = (x) => JSON.parse(JSON.stringify(x));
@@ -23,6 +25,8 @@ const D = {
   lastBakeMs: null, lastServerMs: null, stagesSeen: [], bakes: 0, failures: 0,
   editAt: 0, lastLiveMs: null, liveStages: null, lives: 0, liveBakes: 0,   // the last edit's time; the last live draw's cost from it
   lastLiveFromKeys: false,   // whether it was a key edit drawn from the keys' responses (its table after its frame)
+  lastDabAt: null, lastDabMs: null,   // a stroke's last dab (its event's time); from it to the stroke drawn
+  liveMap: null,         // the colour map whose table the last live frame sampled (the tests check it)
   bakeStages: null,      // the last bake's parts, from the release to its first frame (ms)
   pattern: null,         // page_pattern JSON of the pattern on screen
   stop: 0,               // the selected gradient stop
@@ -50,8 +54,11 @@ function starter() {
 function channels(d) { return d.noise.generator === "gabor" ? 2 : (d.noise.noise2 ? 2 : 1); }
 
 // ------------------------------------------------------------------ history and baking
-function commit(edit) {
-  D.editAt = performance.now();
+// `at`: when the edit was made (a brush stroke's release: its event's time, which is earlier
+// than now where the page's thread was busy when it came).
+function commit(edit, at = performance.now()) {
+  D.editAt = at;
+  strokeCommitted();
   const d = clone(D.design);
   edit(d);
   D.history = D.history.slice(0, D.at + 1);
@@ -61,6 +68,7 @@ function commit(edit) {
   D.design = d;
   render();
   rebake(D, drawn());
+  D.lastDabAt = null;
 }
 
 function step(by) {
@@ -85,6 +93,7 @@ function drawn() {
       // a task of its own, so that the page shows the frame first.
       ms = frame(null, edit);     // drawn and read back: llvmpipe has done the work
       at = performance.now();
+      D.liveMap = clone(D.design.colormap);   // the kept frame plus this edit's response
       stages = { texels: null, table: null };
       drawLiveLater(() => (canDrawLive(D.design) ? D.design.colormap : null), (done) => {
         if (D.lastLiveFromKeys) D.liveStages = { ...D.liveStages, ...done };
@@ -93,12 +102,14 @@ function drawn() {
       stages = drawLive(D.design.colormap);
       ms = frame(null, true);
       at = performance.now();
+      D.liveMap = clone(mapOnScreen());
     }
   } catch (e) {
     console.warn(`the colour edit waits for the server: ${e.message || e}`);
     return false;
   }
   D.lastLiveMs = at - D.editAt;
+  D.lastDabMs = D.lastDabAt === null ? null : at - D.lastDabAt;
   D.liveStages = { panel: t0 - D.editAt, ...stages, frame: ms };
   D.lastLiveFromKeys = !!edit;
   D.lives++;
@@ -219,7 +230,7 @@ function setupPanel() {
 /** Fill the panel from the config and listen to it (once, after /api/config). */
 export function init() {
   setupPanel();
-  setupMap(D, commit);
+  setupMap(D, commit, (dabs) => strokeAhead(() => D.design, dabs));
   render();
 }
 
@@ -245,7 +256,8 @@ window.mpDesign = {
   get state() {
     return { design: D.design && clone(D.design), shown: shownDesign() && clone(shownDesign()), baking: D.baking,
              queued: D.queued, lastBakeMs: D.lastBakeMs, lastServerMs: D.lastServerMs, stagesSeen: D.stagesSeen.slice(), bakes: D.bakes,
-             failures: D.failures, history: D.history.length, at: D.at, lastLiveMs: D.lastLiveMs, liveStages: D.liveStages, lastLiveFromKeys: D.lastLiveFromKeys, lives: D.lives, liveBakes: D.liveBakes,
+             failures: D.failures, history: D.history.length, at: D.at, lastLiveMs: D.lastLiveMs, liveStages: D.liveStages, lastLiveFromKeys: D.lastLiveFromKeys, lastDabMs: D.lastDabMs,
+             ahead: strokeBuilds(), liveMap: D.liveMap, lives: D.lives, liveBakes: D.liveBakes,
              bakeStages: D.bakeStages };
   },
   // The colour table drawn live, read back as base64 of RGBA float32 (null: the server's is drawn).

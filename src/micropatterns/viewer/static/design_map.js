@@ -1,21 +1,26 @@
 // micropatterns viewer: the design panel's colour map controls. A 1D map is gradient stops
 // on a bar (click to add, drag to move); a 2D map is a grid of colour keys with paint dabs
 // over it, drawn over the server's picture of the map; a palette image imports either
-// (POST /api/palette). Every edit is a commit of design.js (setupMap).
+// (POST /api/palette). Every edit is a commit of design.js (setupMap); a brush stroke is also
+// shown to design.js's paint(dabs) dab by dab while the pointer is down.
 
 import { $, S, el, error, fetchJSON } from "./state.js";
 
 let D = null;           // design.js's state (setupMap)
-let commit = null;      // design.js's commit(edit)
+let commit = null;      // design.js's commit(edit, at)
+let paint = null;       // design.js's paint(dabs): the stroke so far, null where it is dropped
 
 /**
- * Listen to the map's controls; edits go through `commitFn(edit)` on the design of `state`.
+ * Listen to the map's controls; edits go through `commitFn(edit, at)` on the design of `state`,
+ * and a brush stroke not yet released through `paintFn(dabs)`.
  * @param {object} state - design.js's state: the design, the selected stop, the pattern
- * @param {function(function(object): void): void} commitFn
+ * @param {function(function(object): void, number=): void} commitFn - `at`: the event's time
+ * @param {function(Array<number[]>|null): void} paintFn
  */
-export function setupMap(state, commitFn) {
+export function setupMap(state, commitFn, paintFn) {
   D = state;
   commit = commitFn;
+  paint = paintFn;
   setupStops();
   setupPaint();
 }
@@ -138,28 +143,36 @@ function setupPaint() {
   const cv = $("d-paint");
   let stroke = null;
   const pos = (e) => { const r = cv.getBoundingClientRect(); return [(e.clientX - r.left) / r.width, 1 - (e.clientY - r.top) / r.height]; };
+  const fits = (n) => D.design.colormap.paint.length + n <= S.config.design_limits.max_dabs;
   const add = (e) => {
     const [x, y] = pos(e).map((v) => Math.round(Math.min(1, Math.max(0, v)) * 1000) / 1000);
     const r = Number($("d-brush-radius").value);
     const last = stroke[stroke.length - 1];
     if (last && Math.hypot(last[0] - x, last[1] - y) < r / 3) return;
     stroke.push([x, y, r, $("d-brush-colour").value]);
+    D.lastDabAt = e.timeStamp;
     drawPaint(stroke);
+    if (fits(stroke.length)) paint(stroke.slice());   // past the bound the release drops the stroke
+  };
+  const drop = () => {
+    const had = stroke && stroke.length;
+    stroke = null;
+    if (had) { drawPaint(); paint(null); }
   };
   cv.addEventListener("pointerdown", (e) => { stroke = []; cv.setPointerCapture(e.pointerId); add(e); });
   cv.addEventListener("pointermove", (e) => { if (stroke) add(e); });
-  cv.addEventListener("pointerup", () => {
+  cv.addEventListener("pointerup", (e) => {
     const s = stroke;
-    stroke = null;
-    if (!s || !s.length) return;
-    const max = S.config.design_limits.max_dabs;
-    if (D.design.colormap.paint.length + s.length > max) {
-      error(`the map holds at most ${max} paint dabs: clear the paint first`);
-      drawPaint();
+    if (!s || !s.length) { stroke = null; return; }
+    if (!fits(s.length)) {
+      error(`the map holds at most ${S.config.design_limits.max_dabs} paint dabs: clear the paint first`);
+      drop();
       return;
     }
-    commit((d) => { d.colormap.paint.push(...s); });
+    stroke = null;
+    commit((d) => { d.colormap.paint.push(...s); }, e.timeStamp);
   });
+  cv.addEventListener("pointercancel", drop);
   $("d-paint-clear").addEventListener("click", () => commit((d) => { d.colormap.paint = []; }));
   $("d-keys-side").addEventListener("change", () => commit((d) => {
     const old = d.colormap.keys, n = Number($("d-keys-side").value);

@@ -106,6 +106,13 @@ export function liveTexture() { return live ? live.builder.texture : null; }
 export function isLiveTable(texture) { return !!live && live.builder.texture === texture; }
 
 /**
+ * Whether the table on screen is that of colour map `cm` (design.js: a dropped brush stroke).
+ * @param {object} cm
+ * @returns {boolean}
+ */
+export function tableHolds(cm) { return canon(cm) === canon(mapOnScreen()); }
+
+/**
  * Whether the map drawn on screen differs from `design`'s (the server's bake of an older edit
  * came back): compare before drawing it live again.
  * @param {object} design
@@ -122,6 +129,9 @@ export function mapDiffers(design) { return canon(design.colormap) !== canon(S.p
  */
 export function drawLive(cm) {
   pending = null;
+  // The table on screen already holds `cm` (a brush stroke's, built while it was drawn:
+  // design.js paint), its passes waited for then: nothing to build.
+  if (live && live.drawn && S.gpu.table === live.builder.texture && canon(cm) === canon(live.drawnMap)) return { texels: 0, table: 0 };
   const t0 = performance.now();
   const texels = Float32Array.from(designTexels(cm, S.manifest.colormap.resolution));
   const t1 = performance.now();
