@@ -2,7 +2,7 @@
 ``tests/js/gpu_weights.mjs``) against Python's :func:`micropatterns.core.colorfilter.blur_matrix`.
 
 Every preset's table, as its ``--gpu-build`` bake's manifest describes it, in the passes' two
-layouts (x: four atlas columns a texel; y: four map texels a texel), and their bands: each
+layouts (x: four atlas columns a texel; y: four atlas rows a texel), and their bands: each
 weight within float32 rounding of Python's, and every weight left out of a band below the band's
 cut. The page's textures built from them are tested in test_gpu_build.py.
 """
@@ -76,24 +76,24 @@ def test_gpu_weights_match_blur_matrix(tables):
     for name, t in tables.items():
         table, resolution = t["table"], t["resolution"]
         wx = _rows(table["axes"][0], resolution[0])
-        x = res[name]["x"]
-        total, groups, n_in = wx.shape[0], x["groups"], resolution[0]
-        assert (x["total"], groups) == (total, -(-total // 4)), name
-        # texel (n, g) holds columns 4g..4g+3: (groups, n_in, 4) -> (4 groups, n_in)
-        got = _f32(x["weights"]).reshape(groups, n_in, 4).transpose(0, 2, 1).reshape(4 * groups, n_in)
-        assert np.all(got[total:] == 0), name
-        band = _f32(x["band"]).reshape(groups, 2)
-        _check(f"{name} x", wx, got[:total], np.repeat(band[:, 0], 4)[:total], np.repeat(band[:, 1], 4)[:total])
-        # The group's band is the union of its columns' own: its ends are some column's ends.
-        for g in range(groups):
-            nz = np.flatnonzero(np.abs(wx[4 * g: 4 * g + 4]).max(axis=0) > BAND)
-            assert (band[g, 0], band[g, 1]) == ((nz[0], nz[-1]) if nz.size else (n_in, -1)), (name, g)
+        _check_grouped(f"{name} x", wx, res[name]["x"], resolution[0])
         if table["ndim"] != 2:
             assert res[name]["y"] is None, name
             continue
-        wy, y, ry = _rows(table["axes"][1], resolution[1]), res[name]["y"], resolution[1]
-        wide = -(-ry // 4) * 4
-        got = _f32(y["weights"]).reshape(wy.shape[0], wide)
-        assert y["total"] == wy.shape[0] and np.all(got[:, ry:] == 0), name
-        band = _f32(y["band"]).reshape(-1, 2)
-        _check(f"{name} y", wy, got[:, :ry], band[:, 0], band[:, 1])
+        _check_grouped(f"{name} y", _rows(table["axes"][1], resolution[1]), res[name]["y"], resolution[1])
+
+
+def _check_grouped(name: str, want: np.ndarray, got: dict, n_in: int):
+    """One axis's weights in the blur's layout (texel (n, g) holds atlas rows 4g..4g+3 of map
+    texel n) against Python's rows ``want``, and each group's band the union of its rows' own."""
+    total, groups = want.shape[0], got["groups"]
+    assert (got["total"], groups) == (total, -(-total // 4)), name
+    # (groups, n_in, 4) -> (4 groups, n_in)
+    w = _f32(got["weights"]).reshape(groups, n_in, 4).transpose(0, 2, 1).reshape(4 * groups, n_in)
+    assert np.all(w[total:] == 0), name
+    band = _f32(got["band"]).reshape(groups, 2)
+    _check(name, want, w[:total], np.repeat(band[:, 0], 4)[:total], np.repeat(band[:, 1], 4)[:total])
+    # The group's band is the union of its rows' own: its ends are some row's ends.
+    for g in range(groups):
+        nz = np.flatnonzero(np.abs(want[4 * g: 4 * g + 4]).max(axis=0) > BAND)
+        assert (band[g, 0], band[g, 1]) == ((nz[0], nz[-1]) if nz.size else (n_in, -1)), (name, g)

@@ -4,7 +4,7 @@
 //   node tests/js/gpu_weights.mjs PATH/TO/gpu-weights.js < tables.json
 //
 // stdin: { name: { table: manifest colour_table, resolution } }; stdout: { name: { x, y } }, each
-// { weights, band } as base64 of the float32 arrays, plus groups (x) and total; y null for 1D.
+// { weights, band } as base64 of the float32 arrays, plus groups and total; y null for 1D.
 import { readFileSync } from 'node:fs';
 import { pathToFileURL } from 'node:url';
 
@@ -15,7 +15,7 @@ for (const [name, { table, resolution }] of Object.entries(JSON.parse(readFileSy
   const { x, y } = tableWeights(table, resolution);
   out[name] = {
     x: { weights: b64(x.weights), band: b64(x.band), groups: x.groups, total: x.total },
-    y: y && { weights: b64(y.weights), band: b64(y.band), total: y.total },
+    y: y && { weights: b64(y.weights), band: b64(y.band), groups: y.groups, total: y.total },
   };
 }
 process.stdout.write(JSON.stringify(out));

@@ -32,14 +32,14 @@ function psi(z) {
 }
 
 /**
- * One axis's weights into a pass's layout: atlas row r's weight of map texel n goes to
- * weights[(r >> shift) * rowStride + (r & mask) + n * stride], and band[2 (r >> shift)],
- * band[2 (r >> shift) + 1] widen to hold the row's first and last weights above BAND (the band
+ * One axis's weights into the blur's layout (four atlas rows a texel): atlas row r's weight of
+ * map texel n goes to weights[(r >> 2) * 4 nIn + (r & 3) + 4 n], and band[2 (r >> 2)],
+ * band[2 (r >> 2) + 1] widen to hold the row's first and last weights above BAND (the band
  * starts empty: nIn, -1). Copies with σ = 0 are the identity.
  * @param {object} axis - manifest colour_table.axes[a] (lo, hi, sigmas, sizes, offsets).
  * @param {number} nIn - the map's texels along the axis.
  */
-function axisWeights(axis, nIn, { weights, band, shift, mask, rowStride, stride }) {
+function axisWeights(axis, nIn, weights, band) {
   const p = new Float64Array(nIn + 2), w = new Float64Array(nIn);
   for (let c = 0; c < axis.sigmas.length; c++) {
     const sigma = axis.sigmas[c], nOut = axis.sizes[c], at = axis.offsets[c];
@@ -59,10 +59,10 @@ function axisWeights(axis, nIn, { weights, band, shift, mask, rowStride, stride 
     // noise). z falls by dz a texel, so a row's other texels are within 8.5 / dz + 2 of its centre.
     const reach = Math.ceil(8.5 / dz) + 2;
     for (let m = 0; m < nOut; m++) {
-      const row = at + m, base = (row >> shift) * rowStride + (row & mask), b = 2 * (row >> shift);
+      const row = at + m, base = (row >> 2) * nIn * 4 + (row & 3), b = 2 * (row >> 2);
       if (sigma === 0 || nIn === 1) {   // the identity (or a one-texel map: its only weight is 1)
         const n = sigma === 0 ? m : 0;
-        weights[base + n * stride] = 1;
+        weights[base + 4 * n] = 1;
         band[b] = Math.min(band[b], n);
         band[b + 1] = Math.max(band[b + 1], n);
         continue;
@@ -106,9 +106,9 @@ function axisWeights(axis, nIn, { weights, band, shift, mask, rowStride, stride 
         else for (let n = hi1; n > first; n--) if (Math.abs(w[n]) > BAND) { last = n; break; }
         // Only the window and the edges (w holds other rows' weights elsewhere, 0 in this row;
         // the arrays are fresh, so zeros need no writing).
-        for (let n = Math.max(first, n0), end = Math.min(last, n1); n <= end; n++) weights[base + n * stride] = w[n];
-        weights[base + first * stride] = w[first];
-        weights[base + last * stride] = w[last];
+        for (let n = Math.max(first, n0), end = Math.min(last, n1); n <= end; n++) weights[base + 4 * n] = w[n];
+        weights[base + 4 * first] = w[first];
+        weights[base + 4 * last] = w[last];
         band[b] = Math.min(band[b], first);
         band[b + 1] = Math.max(band[b + 1], last);
       }
@@ -121,28 +121,24 @@ const totalOf = (axis) => axis.sizes.reduce((a, b) => a + b, 0);
 /**
  * The blur weights of a bake's colour table, as gpu-table.js's passes read them.
  *
- * x: texel (n, g) of `weights` holds atlas columns 4g..4g+3's weights of map texel n (each within
- * its own band, 0 elsewhere; past the atlas, 0), and group g's band is the union of its four:
- * (groups, nIn) RGBA and (groups) first, last. y (2D maps, else null): row r of the atlas's
- * texels along y as RGBA texels of four map texels each (nIn padded to a multiple of 4; 0
- * outside the row's band), and its band: (total, ceil(nIn / 4)) RGBA and (total) first, last.
+ * Each axis in the blur's layout (gpu-blur.glsl): texel (n, g) of `weights` holds atlas rows
+ * (along that axis) 4g..4g+3's weights of map texel n (each within its own band, 0 elsewhere;
+ * past the atlas, 0), and group g's band is the union of its four: (groups, nIn) RGBA and
+ * (groups) first, last. x: the atlas's columns; y (2D maps, else null): its rows.
  * @param {object} table - the manifest's colour_table block (ndim, axes).
  * @param {number[]} resolution - the folded map's texels per axis, x first.
- * @returns {{ x: { weights, band, total, groups }, y: { weights, band, total } | null }}
+ * @returns {{ x: { weights, band, total, groups }, y: { weights, band, total, groups } | null }}
  */
 export function tableWeights(table, resolution) {
-  const rx = resolution[0], ax = table.axes[0], total = totalOf(ax), groups = Math.ceil(total / 4);
-  const x = { weights: new Float32Array(groups * rx * 4), band: new Float32Array(groups * 2), total, groups };
-  emptyBands(x.band, rx);
-  axisWeights(ax, rx, { weights: x.weights, band: x.band, shift: 2, mask: 3, rowStride: rx * 4, stride: 4 });
-  if (table.ndim !== 2) return { x, y: null };
-  const ry = resolution[1], ay = table.axes[1], wide = Math.ceil(ry / 4) * 4, height = totalOf(ay);
-  const y = { weights: new Float32Array(height * wide), band: new Float32Array(height * 2), total: height };
-  emptyBands(y.band, ry);
-  axisWeights(ay, ry, { weights: y.weights, band: y.band, shift: 0, mask: 0, rowStride: wide, stride: 1 });
-  return { x, y };
+  const x = grouped(table.axes[0], resolution[0]);
+  return { x, y: table.ndim === 2 ? grouped(table.axes[1], resolution[1]) : null };
 }
 
-function emptyBands(band, nIn) {
-  for (let i = 0; i < band.length; i += 2) { band[i] = nIn; band[i + 1] = -1; }
+// One axis's weights by groups of four atlas rows (tableWeights).
+function grouped(axis, nIn) {
+  const total = totalOf(axis), groups = Math.ceil(total / 4);
+  const out = { weights: new Float32Array(groups * nIn * 4), band: new Float32Array(groups * 2), total, groups };
+  for (let i = 0; i < out.band.length; i += 2) { out.band[i] = nIn; out.band[i + 1] = -1; }   // empty
+  axisWeights(axis, nIn, out.weights, out.band);
+  return out;
 }
