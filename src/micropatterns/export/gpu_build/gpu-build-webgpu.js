@@ -16,7 +16,7 @@ export { ATTACHMENT_BYTES };
 
 /**
  * A device for the GPU build: 'float32-filterable' where the adapter has it, and the colour
- * attachment bytes of the x blur's three rgba32float targets (48 per sample; WebGPU's default
+ * attachment bytes of the blurs' three rgba32float targets (48 per sample; WebGPU's default
  * limit is 32).
  * @param {GPUAdapter} adapter
  * @returns {Promise<GPUDevice>}

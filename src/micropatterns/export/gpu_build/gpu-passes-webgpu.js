@@ -16,7 +16,7 @@ import { halfToFloat } from './gpu-build.js';
 const FORMATS = { RGBA32F: 'rgba32float', RGB32F: 'rgb32float', RG32F: 'rg32float', R32F: 'r32float',
                   RGBA16F: 'rgba16float', R16F: 'r16float' };
 const CHANNELS = { rgba32float: 4, rg32float: 2, r32float: 1, rgba16float: 4, r16float: 1 };
-/** The colour attachment bytes per sample the passes need: the x blur's three rgba32float targets. */
+/** The colour attachment bytes per sample the passes need: the blurs' three rgba32float targets. */
 export const ATTACHMENT_BYTES = 48;
 
 /**
