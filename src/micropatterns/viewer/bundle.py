@@ -68,14 +68,14 @@ def bundle(cache, info: dict, held: str) -> tuple[dict, list[bytes]] | None:
 
 def send_pattern(handler, cache, info: dict, held: str | None) -> None:
     """Answer ``info`` (``handler``: the server's request handler) as JSON, or, where the page
-    sent ``X-Page-Texels`` (``held``) and the pattern is live, with its texels; the entry's
-    writer starts once they are out."""
+    sent ``X-Page-Texels`` (``held``) and the pattern is live, with its texels. The entry's
+    writer is not started here: it waits for the page's next request that needs the entry
+    (its input pictures, asked for after the new pattern's first frame), another bake or
+    :data:`~micropatterns.viewer.live.WRITE_DELAY`, so that its CPU shares the cores neither
+    with the page reading this answer nor with its frame."""
     found = None if held is None else bundle(cache, info, held)
     if found is None:
         return send_files(handler, [json.dumps(info, allow_nan=False).encode("utf-8")], "application/json")
     block, parts = found
     head = json.dumps({**info, "bundle": block}, allow_nan=False).encode("utf-8")
-    try:
-        send_files(handler, [struct.pack("<I", len(head)) + head, *parts], MEDIA_TYPE)
-    finally:
-        cache.live.start(info["id"])
+    send_files(handler, [struct.pack("<I", len(head)) + head, *parts], MEDIA_TYPE)

@@ -18,9 +18,11 @@ from dataclasses import dataclass, field
 
 from ..export.bake import PreparedBake
 
-#: Seconds the writer waits for the page to take the texels before it writes the entry
-#: anyway (a request that needs the entry, or another bake, starts it at once): its CPU
-#: would otherwise compete with the answer's transfer on a 2-core machine.
+#: Seconds the writer waits for the page before it writes the entry anyway: for its request
+#: of the texels, or, where they came in the answer (:mod:`micropatterns.viewer.bundle`), of
+#: the input pictures after its first frame (a request that needs the entry, or another bake,
+#: starts it at once). Its CPU would otherwise share a 2-core machine with the answer's
+#: transfer and the page's frame.
 WRITE_DELAY = 1.0
 #: Seconds a request for an entry's files waits for its writer at most.
 SETTLE_TIMEOUT = 60.0
@@ -60,12 +62,6 @@ class LiveBakes:
             return None
         live.go.set()
         return [live.prepared.encoded[n] for n in names(live.prepared.manifest)]
-
-    def start(self, pid: str) -> None:
-        """The page has the texels of ``pid`` (if it is live): its writer may start."""
-        live = self.get(pid)
-        if live is not None:
-            live.go.set()
 
     def hurry(self) -> None:
         """Start every writer now (another bake waits for the lock)."""

@@ -56,8 +56,10 @@ export async function rebake(D, quiet = false) {
     const s = (performance.now() - t0) / 1000;
     if (!quiet && s * 1000 >= SHOW_AFTER_MS) busy(`baking the design${stage}… ${s.toFixed(1)} s`);
   };
+  // The first poll at 200 ms: a 512² noise edit is answered before it, so no request and no
+  // JSON of the server's thread shares the cores with its bake.
   let ticks = 0;
-  const timer = setInterval(() => { if (ticks++ % 2 === 0) poll(); show(); }, 100);
+  const timer = setInterval(() => { if (ticks++ % 2 === 1) poll(); show(); }, 100);
   let failed = null;
   try {
     // The shaders the page holds, by their digest: the answer leaves them out when the new

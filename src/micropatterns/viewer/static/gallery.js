@@ -1,6 +1,7 @@
 // micropatterns viewer: the preset gallery (a thumbnail button per preset, the current one
 // marked) and the histograms under the noise pictures of the inputs panel.
 
+import { afterFrame } from "./loop.js";
 import { $, S, el } from "./state.js";
 import { choosePreset } from "./ui.js";
 
@@ -47,5 +48,5 @@ function histograms() {
 export function galleryShown(info) {
   const preset = (info.label.match(/^(\S+) \(preset/) || [])[1];
   for (const b of document.querySelectorAll("#gallery button")) b.classList.toggle("current", b.dataset.preset === preset);
-  histograms();
+  afterFrame(histograms);     // after ui.js's showInputs (also after the frame, asked for first)
 }

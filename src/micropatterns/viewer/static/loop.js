@@ -19,6 +19,16 @@ export function requestRender(refine = false) {
   requestAnimationFrame(tick);
 }
 
+/**
+ * Call `fn` once the next frame is drawn: after that animation frame's callbacks (the loop's
+ * frame among them, however late it was asked for in the same task), in the order asked.
+ * A new pattern's input pictures wait for its first frame: their requests start the server's
+ * writer of the pattern's entry (micropatterns.viewer.live), whose CPU would share the cores
+ * with the frame.
+ * @param {function(): void} fn
+ */
+export function afterFrame(fn) { requestAnimationFrame(() => { setTimeout(fn, 0); }); }
+
 function tick() {
   if (!S.gpu) { S.dirty = false; return; }
   S.dirty = false;

@@ -108,7 +108,7 @@ export async function fetchJSON(url, init) { return (await fetchAnswer(url, init
  */
 export async function fetchAnswer(url, init) {
   const r = await fetch(url, init);
-  if (r.ok && r.headers.get("Content-Type") === BUNDLE) return { body: bundled(await r.arrayBuffer()), headers: r.headers };
+  if (r.ok && r.headers.get("Content-Type") === BUNDLE) return { body: bundled(await bytesOf(r)), headers: r.headers };
   let body = null;
   try { body = await r.json(); } catch (e) { body = null; }
   if (!r.ok) throw new Error((body && body.error) || `${url}: HTTP ${r.status}`);
@@ -119,6 +119,11 @@ export async function fetchAnswer(url, init) {
 // little-endian length, the pattern's JSON, its texel files; the JSON's bundle block gets the
 // answer's bytes and where the files start (upload.js reads them).
 const BUNDLE = "application/x-micropatterns-pattern";
+
+// An answer's bytes through a Blob: in headless Chromium on llvmpipe 3.5 MB of texels came in
+// 58 ms against 81 ms for Response.arrayBuffer (medians of ten, alternating, one page)
+// (docs/viewer.md, "The answer read, the writer after the frame").
+async function bytesOf(r) { return (await r.blob()).arrayBuffer(); }
 
 function bundled(buf) {
   const n = new DataView(buf).getUint32(0, true);
@@ -135,5 +140,5 @@ function bundled(buf) {
 export async function fetchBin(url) {
   const r = await fetch(url);
   if (!r.ok) throw new Error(`${url}: HTTP ${r.status}`);
-  return r.arrayBuffer();
+  return bytesOf(r);
 }

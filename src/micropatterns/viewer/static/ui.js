@@ -4,7 +4,7 @@
 
 import { setCamera } from "./camera.js";
 import { setupUpload } from "./files.js";
-import { requestRender } from "./loop.js";
+import { afterFrame, requestRender } from "./loop.js";
 import { specular, twoNoises } from "./renderer.js";
 import { MIN_FPS, isAuto, setResolution } from "./resolution.js";
 import { $, S, busy, error, fetchJSON, message, option, params } from "./state.js";
@@ -120,13 +120,14 @@ export async function choosePreset(name) {
 }
 
 /**
- * What the panel shows of a pattern just loaded: its label, the toggles, its inputs.
+ * What the panel shows of a pattern just loaded: its label, the toggles, and after its first
+ * frame its inputs (a design's pictures are written with its entry, after the answer).
  * @param {object} info - the page_pattern JSON
  */
 export function showPattern(info) {
   $("pattern-label").textContent = info.label;
   syncPatternControls();
-  showInputs();
+  afterFrame(showInputs);
 }
 
 function showInputs() {

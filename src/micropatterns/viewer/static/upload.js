@@ -124,6 +124,9 @@ export async function loadPattern(info) {
   const bufs = await Promise.all(names.map((name, i) => {
     const part = all.slice(at, at + sizes[i]);
     at += sizes[i];
+    // A file sent without a channel (covariance_l0: zeros) is uploaded as null, which WebGL
+    // defines as zeros: the same texels, without their bytes built and copied to the GPU.
+    if (b && b.sent[i] === 0) return null;
     return texels(b ? withZeros(part, files[name], b.sent[i]) : part, files[name]);
   }));
   const tDecoded = performance.now();
