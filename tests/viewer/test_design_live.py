@@ -104,6 +104,7 @@ def _db(got, want) -> float:
 
 def _server_table(cache, page) -> np.ndarray:
     pid = page.evaluate("mpViewer.state.pattern")
+    cache.live.settle(pid)      # drawn from memory: its entry is written after the page's frame
     _, blobs = load_bake(cache.bake_dir(pid), check_ktx2=False)
     return blobs["colour_table"]
 
