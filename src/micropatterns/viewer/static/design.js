@@ -13,6 +13,7 @@ import { noiseFields } from "./design_noise.js";
 import { rebake } from "./design_bake.js";
 import { keyEdit } from "./key_edit.js";
 import { canDrawLive, drawLive, drawLiveLater, liveTable, mapOnScreen, prepareLive } from "./live_table.js";
+import { afterFrame } from "./loop.js";
 import { colourPassState, frame } from "./renderer.js";
 import { strokeAhead, strokeBuilds, strokeCommitted } from "./stroke_ahead.js";
 import { $, S, el, message } from "./state.js";
@@ -247,7 +248,8 @@ export function patternShown(info) {
   $("d-command").textContent = info.command || "";
   $("d-copy").disabled = !info.command;
   $("d-download-design").disabled = !shownDesign();
-  if (D.design && D.design.colormap.keys) drawPaint();
+  // The map's picture after the frame: its request starts the server's writer of the entry.
+  if (D.design && D.design.colormap.keys) afterFrame(() => drawPaint());
   prepareLive();
 }
 
