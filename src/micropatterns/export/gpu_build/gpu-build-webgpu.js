@@ -53,7 +53,8 @@ export async function loadGpuBuildWebGPU(device, manifest, get) {
   const builder = tableBuilderOf(px, manifest);
   const table = builder.build(await colormap);
   px.submit();   // the GPU draws the table while the examples decode
-  const pyr = pyramidsOf(px, manifest, await examples);
+  const { values, mean } = await examples;
+  const pyr = pyramidsOf(px, manifest, values, mean);
   px.submit();
   const rebuildTable = (texels) => {
     builder.build(texels);

@@ -29,19 +29,25 @@ function sampler(gl, t, min, wrap) {
  * @param {WebGL2RenderingContext} gl
  * @param {object} manifest - the bake's manifest (example_side, noise, colour_table, colormap).
  * @param {object} inputs - { examples: Float32Array[] (k, each side², row 0 first),
- *   colormap: Float32Array (the folded map's linear RGB, (ry, rx, 3) row-major) }.
+ *   colormap: Float32Array (the folded map's linear RGB, (ry, rx, 3) row-major),
+ *   mean: ē per example, float64 (optional: summed from the examples without it) }.
  * @returns {{ moments, covariance, table, levels, mean, rebuildTable(texels), px }}
  */
-export function gpuBuild(gl, manifest, { examples, colormap }) {
+export function gpuBuild(gl, manifest, { examples, colormap, mean = null }) {
   const px = passes(gl);
-  const pyr = pyramidsOf(px, manifest, examples);
+  const pyr = pyramidsOf(px, manifest, examples, mean);
   const builder = tableBuilderOf(px, manifest);
   return withSamplers(gl, pyr, builder.build(colormap), builder, px);
 }
 
-/** The manifest's pyramids of the examples (gpuBuild, loadGpuBuild and the WebGPU build read the manifest alike). */
-export const pyramidsOf = (px, manifest, examples) => buildPyramids(px, examples,
-  { side: manifest.example_side, form: manifest.noise.moment_form, sharpen: manifest.noise.sharpened });
+/**
+ * The manifest's pyramids of the examples (gpuBuild, loadGpuBuild and the WebGPU build read the
+ * manifest alike), float16 where the bake's moments are (its encodings): what the bake would
+ * have stored, and float16 targets cut the level-0 pass at 1024² (docs/engine.md).
+ */
+export const pyramidsOf = (px, manifest, examples, mean = null) => buildPyramids(px, examples,
+  { side: manifest.example_side, form: manifest.noise.moment_form, sharpen: manifest.noise.sharpened,
+    mean, half: manifest.encodings?.moments === 'float16' });
 /** The manifest's colour table builder (its weights made here unless given: gpu-weights.js's tableWeights). */
 export const tableBuilderOf = (px, manifest, weights) => colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution, weights);
 
@@ -71,9 +77,13 @@ export function halfToFloat(bits) {
 /**
  * One example of a GPU-build bake: undo the gradient predictor (micropatterns.export.gpu_inputs),
  * then x = lo + q (hi - lo) / (2^bits - 1) in float64, stored as float32.
+ * @returns {{ values: Float32Array, mean: number }} mean: ē, Python's float64 mean of the
+ *   decoded values, as lo + step Σq / N (Σq of integer codes is exact in float64), summed in
+ *   the decoding loop so that no later loop reads the 1024² values again.
  */
 export function decodeExample(residual, entry) {
   const [h, w] = entry.shape, q = new Uint16Array(w * h), x = new Float32Array(w * h);
+  let sum = 0;
   const step = (entry.hi - entry.lo) / (2 ** entry.bits - 1), lo = entry.lo;
   // left and up-left ride along the row, so the loop reads q only above (a hot path at load:
   // 2 × 1024² texels for camo).
@@ -83,11 +93,12 @@ export function decodeExample(residual, entry) {
       const up = j ? q[at - w] : 0, v = (residual[at] + left + up - diag) & 0xffff;
       q[at] = v;
       x[at] = lo + v * step;
+      sum += v;
       left = v;
       diag = up;
     }
   }
-  return x;
+  return { values: x, mean: lo + step * (sum / (w * h)) };
 }
 
 /**
@@ -123,7 +134,7 @@ export async function loadGpuBuild(gl, manifest, get) {
     const builder = tableBuilderOf(px, manifest, weights);
     return { builder, table: builder.build(map) };
   }));
-  const pyrBuilt = examples.then(issue((ex) => pyramidsOf(px, manifest, ex)));
+  const pyrBuilt = examples.then(issue(({ values, mean }) => pyramidsOf(px, manifest, values, mean)));
   const [{ builder, table }, pyr] = await Promise.all([tableBuilt, pyrBuilt]);
   return withSamplers(gl, pyr, table, builder, px);
 }
@@ -134,14 +145,16 @@ export async function loadGpuBuild(gl, manifest, get) {
  * build issues the table's passes as soon as the map is in and the GPU draws them while this
  * thread inflates and decodes the examples (on llvmpipe the table is most of the build; drawn
  * after the examples, nothing overlapped it).
- * @returns {{ colormap: Promise<Float32Array>, examples: Promise<Float32Array[]> }} as gpuBuild takes them.
+ * @returns {{ colormap: Promise<Float32Array>, examples: Promise<{ values: Float32Array[], mean: number[] }>}}
+ *   as gpuBuild takes them (examples: values, with ē of each).
  */
 export function gpuInputs(manifest, get) {
   const block = manifest.gpu_build;
   if (!block) throw new Error('this bake holds its textures: load its files, not a GPU build');
   const decode = async (entry) => texels(await get(entry.bin), entry);
   const colormap = decode(block.colormap).then(halfToFloat);
-  const examples = Promise.all(block.examples.map(async (entry) => decodeExample(await decode(entry), entry)));
+  const examples = Promise.all(block.examples.map(async (entry) => decodeExample(await decode(entry), entry)))
+    .then((decoded) => ({ values: decoded.map((d) => d.values), mean: decoded.map((d) => d.mean) }));
   return { colormap, examples };
 }
 

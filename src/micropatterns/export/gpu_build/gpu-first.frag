@@ -1,9 +1,9 @@
 #include "gpu-head.glsl"
 // Level 0, stored straight from the centred examples: never sharpened (it is the noise itself).
-uniform sampler2D ex;
+#include "gpu-examples.glsl"
 #include "gpu-raw.glsl"
 #include "gpu-stored.glsl"
 void main() {
-  vec2 c = texelFetch(ex, ivec2(gl_FragCoord.xy), 0).xy;
+  vec2 c = centredAt(ivec2(gl_FragCoord.xy), k);
   store(rawA(c, k), rawX(c, k), vec4(0.0), 0.0);
 }

@@ -23,50 +23,56 @@ export const PYRAMID_PASSES = [FIRST, HALF_EX, HALF, STORE];
  * Build the pyramids of `examples` on the GPU.
  * @param {object} px - passes(gl) (gpu-passes.js) or webgpuPasses(device, wgsl) (gpu-passes-webgpu.js).
  * @param {Float32Array[]} examples - the k (1 or 2) examples in field units, each side² texels,
- *   row 0 first (the bake's level-0 order).
- * @param {object} noise - { side, form: 'centred'|'raw', sharpen } (manifest example_side,
- *   noise.moment_form, noise.sharpened).
+ *   row 0 first (the bake's level-0 order), uploaded as they are: the passes centre them.
+ * @param {object} noise - { side, form: 'centred'|'raw', sharpen, mean, half } (manifest example_side,
+ *   noise.moment_form, noise.sharpened); mean: ē per example in float64 when the caller has it
+ *   (gpuInputs sums the codes as it decodes), else summed here; half: float16 outputs (the
+ *   bake's moments are float16), else float32 where the context filters float32.
  * @returns {{ moments, covariance, levels, mean }} moments: RGBA texture of every level;
  *   covariance: R texture (k = 2, else null); mean: ē per example (float64, as the manifest's noise.mean).
  */
-export function buildPyramids(px, examples, { side, form, sharpen }) {
+export function buildPyramids(px, examples, { side, form, sharpen, mean = null, half = false }) {
   const { formats: gl } = px;   // WebGL2's format names (gpu-passes.js; WebGPU's: gpu-passes-webgpu.js)
   const k = examples.length;
   if (k !== 1 && k !== 2) throw new Error(`the GPU build takes 1 or 2 examples, not ${k}`);
   if (!(side > 0 && (side & (side - 1)) === 0)) throw new Error(`example side ${side} is not a power of two`);
   const levels = Math.log2(side) + 1;
-  // ē in float64 (Python's), then the centred examples interleaved as float32.
-  const mean = examples.map((e) => {
+  examples.forEach((e) => {
     if (e.length !== side * side) throw new Error(`an example has ${e.length} texels, not ${side}x${side}`);
-    let sum = 0;
-    for (let i = 0; i < e.length; i++) sum += e[i];
-    return sum / e.length;
   });
-  const c = new Float32Array(side * side * 2);
-  for (let i = 0; i < side * side; i++) {
-    for (let a = 0; a < k; a++) c[2 * i + a] = examples[a][i] - mean[a];
-  }
-  const ex = px.texture(gl.RG32F, side, side, { data: c });
-  const internal = px.linear32 ? [gl.RGBA32F, gl.R32F] : [gl.RGBA16F, gl.R16F];
+  const means = mean ?? examples.map(meanOf);
+  const ex = examples.map((e) => px.texture(gl.R32F, side, side, { data: e }));
+  // k = 1 binds its one example as both (a pass's textures are all bound; gpu-examples.glsl).
+  const exIn = { ex1: ex[0], ex2: ex[k - 1] };
+  const bits = new Int32Array(Float32Array.from([means[0], means[k - 1]]).buffer);
+  const centre = { mean1: bits[0], mean2: bits[1] };
+  const internal = px.linear32 && !half ? [gl.RGBA32F, gl.R32F] : [gl.RGBA16F, gl.R16F];
   const moments = px.texture(internal[0], side, side, { levels });
   const covariance = k === 2 ? px.texture(internal[1], side, side, { levels }) : null;
   // k = 1 has no covariance: its passes draw into the moments alone.
   const stored = (l) => (covariance ? [[moments, l], [covariance, l]] : [[moments, l]]);
   const ints = { k, centred: form === 'centred' ? 1 : 0 };
-  px.draw(FIRST, stored(0), { w: side, h: side, inputs: { ex }, ints });
+  px.draw(FIRST, stored(0), { w: side, h: side, inputs: exIn, ints: { ...ints, ...centre } });
   // The raw levels are textures of their own: a pass never samples the texture it renders into.
   const scratch = [];
   let raw = null;
   for (let l = 1; l < levels; l++) {
     const s = side >> l;
     const next = [px.texture(gl.RGBA32F, s, s), px.texture(gl.R32F, s, s)];
-    if (l === 1) px.draw(HALF_EX, next, { w: s, h: s, inputs: { ex }, ints: { k } });
+    if (l === 1) px.draw(HALF_EX, next, { w: s, h: s, inputs: exIn, ints: { k, ...centre } });
     else px.draw(HALF, next, { w: s, h: s, inputs: { srcA: raw[0], srcB: raw[1] } });
     raw = next;
     scratch.push(...raw);
     px.draw(STORE, stored(l), { w: s, h: s, inputs: { srcA: raw[0], srcB: raw[1] }, ints: { ...ints, sharpen: sharpen ? 1 : 0 } });
   }
   scratch.forEach((t) => px.remove(t));
-  px.remove(ex);
-  return { moments, covariance, levels, mean };
+  ex.forEach((t) => px.remove(t));
+  return { moments, covariance, levels, mean: means };
+}
+
+// ē of float examples in float64 (Python's), for callers that hand in floats without it.
+function meanOf(e) {
+  let sum = 0;
+  for (let i = 0; i < e.length; i++) sum += e[i];
+  return sum / e.length;
 }
