@@ -40,14 +40,9 @@ export function gpuBuild(gl, manifest, { examples, colormap, mean = null }) {
   return withSamplers(gl, pyr, builder.build(colormap), builder, px);
 }
 
-/**
- * The manifest's pyramids of the examples (gpuBuild, loadGpuBuild and the WebGPU build read the
- * manifest alike), float16 where the bake's moments are (its encodings): what the bake would
- * have stored, and float16 targets cut the level-0 pass at 1024² (docs/engine.md).
- */
+/** The manifest's pyramids of the examples (gpuBuild, loadGpuBuild and the WebGPU build read the manifest alike). */
 export const pyramidsOf = (px, manifest, examples, mean = null) => buildPyramids(px, examples,
-  { side: manifest.example_side, form: manifest.noise.moment_form, sharpen: manifest.noise.sharpened,
-    mean, half: manifest.encodings?.moments === 'float16' });
+  { side: manifest.example_side, form: manifest.noise.moment_form, sharpen: manifest.noise.sharpened, mean });
 /** The manifest's colour table builder (its weights made here unless given: gpu-weights.js's tableWeights). */
 export const tableBuilderOf = (px, manifest, weights) => colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution, weights);
 

@@ -1,7 +1,8 @@
 // gpu-pyramid.js — the moment and covariance pyramids (micropatterns.core.moments.MomentPyramid)
 // built on the GPU from the field's examples, level by level as Python builds them:
 //
-//   raw level 0  = (c, c²[, c₁c₂]) of the centred examples c = E0 − ē (ē: the mean, in float64 here);
+//   raw level 0  = (c, c²[, c₁c₂]) of the centred examples c = E0 − ē (ē: the float64 mean, as
+//                   float32; the passes that read the examples centre them, gpu-examples.glsl);
 //   raw level l+1 = the mean of raw level l over 2×2 blocks (exact block statistics of level 0,
 //                   never the spread of coarser means);
 //   stored level l: centred form V = max(M − E², 0), C = X − E₁E₂; raw form as it is; with
@@ -24,14 +25,13 @@ export const PYRAMID_PASSES = [FIRST, HALF_EX, HALF, STORE];
  * @param {object} px - passes(gl) (gpu-passes.js) or webgpuPasses(device, wgsl) (gpu-passes-webgpu.js).
  * @param {Float32Array[]} examples - the k (1 or 2) examples in field units, each side² texels,
  *   row 0 first (the bake's level-0 order), uploaded as they are: the passes centre them.
- * @param {object} noise - { side, form: 'centred'|'raw', sharpen, mean, half } (manifest example_side,
+ * @param {object} noise - { side, form: 'centred'|'raw', sharpen, mean } (manifest example_side,
  *   noise.moment_form, noise.sharpened); mean: ē per example in float64 when the caller has it
- *   (gpuInputs sums the codes as it decodes), else summed here; half: float16 outputs (the
- *   bake's moments are float16), else float32 where the context filters float32.
+ *   (gpuInputs sums the codes as it decodes), else summed here.
  * @returns {{ moments, covariance, levels, mean }} moments: RGBA texture of every level;
  *   covariance: R texture (k = 2, else null); mean: ē per example (float64, as the manifest's noise.mean).
  */
-export function buildPyramids(px, examples, { side, form, sharpen, mean = null, half = false }) {
+export function buildPyramids(px, examples, { side, form, sharpen, mean = null }) {
   const { formats: gl } = px;   // WebGL2's format names (gpu-passes.js; WebGPU's: gpu-passes-webgpu.js)
   const k = examples.length;
   if (k !== 1 && k !== 2) throw new Error(`the GPU build takes 1 or 2 examples, not ${k}`);
@@ -46,7 +46,7 @@ export function buildPyramids(px, examples, { side, form, sharpen, mean = null, 
   const exIn = { ex1: ex[0], ex2: ex[k - 1] };
   const bits = new Int32Array(Float32Array.from([means[0], means[k - 1]]).buffer);
   const centre = { mean1: bits[0], mean2: bits[1] };
-  const internal = px.linear32 && !half ? [gl.RGBA32F, gl.R32F] : [gl.RGBA16F, gl.R16F];
+  const internal = px.linear32 ? [gl.RGBA32F, gl.R32F] : [gl.RGBA16F, gl.R16F];
   const moments = px.texture(internal[0], side, side, { levels });
   const covariance = k === 2 ? px.texture(internal[1], side, side, { levels }) : null;
   // k = 1 has no covariance: its passes draw into the moments alone.
