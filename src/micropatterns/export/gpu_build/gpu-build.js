@@ -141,7 +141,7 @@ export async function loadGpuBuild(gl, manifest, get) {
  * thread inflates and decodes the examples (on llvmpipe the table is most of the build; drawn
  * after the examples, nothing overlapped it).
  * @returns {{ colormap: Promise<Float32Array>, examples: Promise<{ values: Float32Array[], mean: number[] }>}}
- *   as gpuBuild takes them (examples: values, with ē of each).
+ *   the map, and the examples with ē of each (gpuBuild's examples and mean).
  */
 export function gpuInputs(manifest, get) {
   const block = manifest.gpu_build;
