@@ -97,3 +97,26 @@ def _check_grouped(name: str, want: np.ndarray, got: dict, n_in: int):
     for g in range(groups):
         nz = np.flatnonzero(np.abs(want[4 * g: 4 * g + 4]).max(axis=0) > BAND)
         assert (band[g, 0], band[g, 1]) == ((nz[0], nz[-1]) if nz.size else (n_in, -1)), (name, g)
+
+
+def test_gpu_weights_ndtr_and_psi_match_scipy():
+    """gpu-weights.js's Φ (Cody's erfc) and Ψ(z) = zΦ(z) + φ(z) against scipy's ndtr, to about a
+    double's rounding: the weights' second differences multiply Ψ's error by σ / h (up to 256)."""
+    from scipy.special import ndtr
+
+    node = shutil.which("node")
+    if node is None:
+        pytest.fail("node not found: the GPU build's weights test needs Node.js (Debian package nodejs)")
+    x = np.concatenate([np.linspace(-9.0, 9.0, 18001) + 1e-7, [-0.46875 * np.sqrt(2), 4 * np.sqrt(2), 0.0]])
+    script = (f"const m = await import({json.dumps(MODULE.as_uri())});"
+              "const x = JSON.parse((await import('node:fs')).readFileSync(0, 'utf8'));"
+              "process.stdout.write(JSON.stringify(x.map((v) => [m.ndtr(v), m.psi(v)])));")
+    r = subprocess.run([node, "--input-type=module", "-e", script], input=json.dumps(x.tolist()),
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    got = np.array(json.loads(r.stdout))
+    phi = ndtr(x)
+    assert np.abs(got[:, 0] - phi).max() <= 5e-16
+    psi = np.where(x < -8.5, 0.0, np.where(x > 8.5, x, x * phi + np.exp(-0.5 * x * x) / np.sqrt(2 * np.pi)))
+    # Ψ(z) ≈ z for large z: a few ulps of 9.
+    assert np.abs(got[:, 1] - psi).max() <= 4e-15
