@@ -27,7 +27,7 @@ from micropatterns.presets import PRESET_NAMES, load_preset
 
 MODULE = Path(__file__).resolve().parents[2] / "src/micropatterns/export/gpu_build/gpu-weights.js"
 #: gpu-weights.js's BAND: weights below it are left out of a row.
-BAND = 1e-9
+BAND = 1e-6
 
 
 def _f32(text: str) -> np.ndarray:
@@ -47,9 +47,11 @@ def _check(name: str, want: np.ndarray, got: np.ndarray, first: np.ndarray, last
     n = np.arange(want.shape[1])
     inside = (n >= first[:, None]) & (n <= last[:, None])
     assert np.all(got[~inside] == 0), name
-    left_out = np.abs(want[~inside])
+    # Inside a group's band, a row's weights outside its own band are 0 too (left out).
+    kept = inside & (got != 0)
+    left_out = np.abs(want[~kept])
     assert left_out.size == 0 or left_out.max() <= BAND, (name, left_out.max())
-    err = np.abs(got[inside].astype(np.float64) - want[inside])
+    err = np.abs(got[kept].astype(np.float64) - want[kept])
     assert err.max() <= 2e-7 * max(1.0, np.abs(want).max()), (name, err.max())
 
 

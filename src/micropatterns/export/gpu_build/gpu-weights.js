@@ -4,9 +4,8 @@
 // Each copy is the exact Gaussian blur of the clamped piecewise-linear map (colorfilter's
 // blur_matrix, through Ψ(z) = zΦ(z) + φ(z)). The weights are computed in float64 with the same
 // formula as Python: an error in Ψ is multiplied by σ / h in the second difference, which
-// float32 in a shader would not survive. Each row keeps only the weights above BAND: a row's
-// weights sum to 1, so the tails below it (at most a few times 1e-8 of a colour in all,
-// Gaussian tails falling off fast) change no float32 colour by more than its rounding.
+// float32 in a shader would not survive. Each row keeps only its weights from the first to the
+// last above BAND (the blurs' iterations: see BAND).
 //
 // Why plain loops over typed arrays and no callback a row: these weights are on the first
 // frame of a --gpu-build bake, in code run once per page, cold. Written as a callback and a
@@ -17,8 +16,18 @@
 // ms with Cody's erfc, Ψ once per t of one parity (half of them by symmetry) and a 2D map's
 // two equal ladders made once (docs/engine.md, "The table's cold weights").
 
-/** Weights below this are left out of a row's sum (rows sum to 1). */
-const BAND = 1e-9;
+/**
+ * Weights below this are left out of a row's sum (rows sum to 1). The blurs' iterations are
+ * what the table costs on the GPU (camo: 6.10 M of the x blur at 1e-9, 5.25 M at 1e-6, 4.89 M
+ * at 1e-5, 4.32 M at 1e-4; the y blur 2.06, 1.77, 1.65, 1.46 M), against the table's error
+ * from Python's, the worst preset's (tests/export/test_gpu_build.py, llvmpipe): 143.8 dB at
+ * 1e-9, 115.7 at 1e-6, 94.3 at 1e-5 (rgb), the bar being 60 dB. The tails left out at 1e-6
+ * are at most 7e-6 (camo) and 3e-5 (green: σ up to 256 texels) of a row's sum. Camo's table
+ * took 85 ms at 1e-6, 1e-5 and 1e-4 against 111 ms at 1e-9 (medians of 10 builds, one WebGL2
+ * context, llvmpipe, a load of 17; docs/engine.md, "The table's cold weights"): 1e-6 has
+ * that gain, and 1e-5 adds only 7 % fewer iterations for 21 dB less.
+ */
+const BAND = 1e-6;
 const INV_SQRT_2PI = 0.39894228040143267794;
 const INV_SQRT_PI = 0.56418958354775628695;
 
