@@ -24,8 +24,9 @@
  * 1e-9, 115.7 at 1e-6, 94.3 at 1e-5 (rgb), the bar being 60 dB. The tails left out at 1e-6
  * are at most 7e-6 (camo) and 3e-5 (green: σ up to 256 texels) of a row's sum. Camo's table
  * took 85 ms at 1e-6, 1e-5 and 1e-4 against 111 ms at 1e-9 (medians of 10 builds, one WebGL2
- * context, llvmpipe, a load of 17; docs/engine.md, "The table's cold weights"): 1e-6 has
- * that gain, and 1e-5 adds only 7 % fewer iterations for 21 dB less.
+ * context, llvmpipe, a load of 17; at a load of 7 the four were not apart; docs/engine.md,
+ * "The table's cold weights"): 1e-6 keeps 56 dB above the bar for 14 % fewer iterations, and
+ * 1e-5 adds only 7 % fewer for 21 dB less.
  */
 const BAND = 1e-6;
 const INV_SQRT_2PI = 0.39894228040143267794;
