@@ -16,17 +16,28 @@
 export const TEXEL_BYTES = { float32: 4, float16: 2, srgb8: 1, uint16: 2 };
 
 /**
+ * One .bin file's bytes as stored before its compression (shuffle-zlib: still in planes): for
+ * readers that take the planes themselves (gpu-build.js's examples decode from them, not
+ * through an interleaved copy).
+ * @param {ArrayBuffer} bytes - the file as fetched.
+ * @param {object} file - its manifest entry (compression).
+ * @returns {Promise<Uint8Array>}
+ */
+export async function inflated(bytes, file) {
+  const b = new Uint8Array(bytes);
+  if ((file.compression || 'none') === 'none') return b;
+  const stream = new Blob([b]).stream().pipeThrough(new DecompressionStream('deflate'));
+  return new Uint8Array(await new Response(stream).arrayBuffer());
+}
+
+/**
  * The texels of one .bin file as the typed array texImage2D takes: Uint16Array (float16 bits),
  * Float32Array or Uint8Array (srgb8), channels interleaved, rows in file order.
  * @param {ArrayBuffer} bytes - the file as fetched.
  * @param {object} file - its entry in manifest.files (dtype, shape, compression).
  */
 export async function texels(bytes, file) {
-  let b = new Uint8Array(bytes);
-  if ((file.compression || 'none') !== 'none') {
-    const stream = new Blob([b]).stream().pipeThrough(new DecompressionStream('deflate'));
-    b = new Uint8Array(await new Response(stream).arrayBuffer());
-  }
+  let b = await inflated(bytes, file);
   if (file.compression === 'shuffle-zlib') {
     const item = TEXEL_BYTES[file.dtype], ch = file.shape[2], n = b.length / (item * ch), out = new Uint8Array(b.length);
     for (let p = 0; p < item * ch; p++) {

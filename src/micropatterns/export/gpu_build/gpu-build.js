@@ -12,7 +12,7 @@ import { passes } from './gpu-passes.js';
 import { colourTableBuilder, TABLE_PASSES } from './gpu-table.js';
 import { tableWeights } from './gpu-weights.js';
 import { buildPyramids, PYRAMID_PASSES } from './gpu-pyramid.js';
-import { texels } from './micropatterns-bin.js';
+import { inflated, texels } from './micropatterns-bin.js';
 
 export { passes, colourTableBuilder, buildPyramids };
 
@@ -70,14 +70,22 @@ export function halfToFloat(bits) {
 }
 
 /**
- * One example of a GPU-build bake: undo the gradient predictor (micropatterns.export.gpu_inputs),
- * then x = lo + q (hi - lo) / (2^bits - 1) in float64, stored as float32.
+ * One example of a GPU-build bake from its file's inflated bytes (micropatterns-bin.js's
+ * inflated: shuffle-zlib's two byte planes, else little-endian uint16): undo the gradient
+ * predictor (micropatterns.export.gpu_inputs), then x = lo + q (hi - lo) / (2^bits - 1) in
+ * float64, stored as float32. The residual is read from the planes here, not from an
+ * interleaved copy: that unshuffle was a second loop over the 1024² texels on the first frame.
+ * @param {Uint8Array} bytes - the file's bytes after inflating.
+ * @param {object} entry - its entry in manifest.gpu_build.examples (shape, compression, bits, lo, hi).
  * @returns {{ values: Float32Array, mean: number }} mean: ē, Python's float64 mean of the
  *   decoded values, as lo + step Σq / N (Σq of integer codes is exact in float64), summed in
  *   the decoding loop so that no later loop reads the 1024² values again.
  */
-export function decodeExample(residual, entry) {
-  const [h, w] = entry.shape, q = new Uint16Array(w * h), x = new Float32Array(w * h);
+export function decodeExample(bytes, entry) {
+  const [h, w] = entry.shape, n = w * h, q = new Uint16Array(n), x = new Float32Array(n);
+  if (bytes.length !== 2 * n) throw new Error(`example ${entry.bin} has ${bytes.length} bytes, not 2 x ${w}x${h}`);
+  // Byte 0 (low) and byte 1 of texel t: planes at t and n + t; interleaved at 2t and 2t + 1.
+  const planes = entry.compression === 'shuffle-zlib', stride = planes ? 1 : 2, high = planes ? n : 1;
   let sum = 0;
   const step = (entry.hi - entry.lo) / (2 ** entry.bits - 1), lo = entry.lo;
   // left and up-left ride along the row, so the loop reads q only above (a hot path at load:
@@ -85,7 +93,8 @@ export function decodeExample(residual, entry) {
   for (let j = 0, at = 0; j < h; j++) {
     let left = 0, diag = 0;
     for (let i = 0; i < w; i++, at++) {
-      const up = j ? q[at - w] : 0, v = (residual[at] + left + up - diag) & 0xffff;
+      const b = at * stride, r = bytes[b] | (bytes[b + high] << 8);
+      const up = j ? q[at - w] : 0, v = (r + left + up - diag) & 0xffff;
       q[at] = v;
       x[at] = lo + v * step;
       sum += v;
@@ -93,7 +102,7 @@ export function decodeExample(residual, entry) {
       diag = up;
     }
   }
-  return { values: x, mean: lo + step * (sum / (w * h)) };
+  return { values: x, mean: lo + step * (sum / n) };
 }
 
 /**
@@ -146,9 +155,8 @@ export async function loadGpuBuild(gl, manifest, get) {
 export function gpuInputs(manifest, get) {
   const block = manifest.gpu_build;
   if (!block) throw new Error('this bake holds its textures: load its files, not a GPU build');
-  const decode = async (entry) => texels(await get(entry.bin), entry);
-  const colormap = decode(block.colormap).then(halfToFloat);
-  const examples = Promise.all(block.examples.map(async (entry) => decodeExample(await decode(entry), entry)))
+  const colormap = get(block.colormap.bin).then((b) => texels(b, block.colormap)).then(halfToFloat);
+  const examples = Promise.all(block.examples.map(async (entry) => decodeExample(await inflated(await get(entry.bin), entry), entry)))
     .then((decoded) => ({ values: decoded.map((d) => d.values), mean: decoded.map((d) => d.mean) }));
   return { colormap, examples };
 }
