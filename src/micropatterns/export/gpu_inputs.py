@@ -38,6 +38,9 @@ EXAMPLE_BITS = 12
 BUILT = ("moments_l", "covariance_l", "colour_table")
 #: The GPU build's entry module, written beside the manifest.
 MODULE = "gpu-build.js"
+#: Its inputs' fetching and decoding, a module of its own (it imports only the .bin reader), so
+#: that a page can start them while :data:`MODULE` and its imports load.
+INPUTS_MODULE = "gpu-inputs.js"
 
 
 def quantise(example: np.ndarray, bits: int = EXAMPLE_BITS):
@@ -88,7 +91,7 @@ def add_gpu_inputs(ref, codes, manifest: dict, encoded: dict) -> None:
     whose ``manifest`` / ``encoded`` hold none of the textures named by :data:`BUILT` (the page
     builds those), recorded as the manifest's ``gpu_build`` block; ``encoded`` gets their bytes
     by the names of :func:`input_entries`."""
-    block = {"module": MODULE, "examples": [], "colormap": None,
+    block = {"module": MODULE, "inputs_module": INPUTS_MODULE, "examples": [], "colormap": None,
              "predictor": "gradient: q = r + left + up - up_left (mod 2^16), 0 beyond the edges",
              "values": "x = lo + q * (hi - lo) / (2^bits - 1), field units"}
     for a, (q, lo, hi) in enumerate(codes):

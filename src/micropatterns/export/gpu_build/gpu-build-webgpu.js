@@ -9,7 +9,8 @@
 //   const { moments, covariance, table, rebuildTable } = await loadGpuBuildWebGPU(device, manifest, get);
 //   rebuildTable(newTexels);   // a colour edit: only the table's passes run again, into `table`
 
-import { gpuInputs, pyramidsOf, tableBuilderOf } from './gpu-build.js';
+import { pyramidsOf, tableBuilderOf } from './gpu-build.js';
+import { gpuInputs } from './gpu-inputs.js';
 import { ATTACHMENT_BYTES, webgpuPasses } from './gpu-passes-webgpu.js';
 
 export { ATTACHMENT_BYTES };

@@ -9,7 +9,7 @@
 // WebGPU draws the same fragment shaders into rgba32float / r32float targets.
 
 import { GLSL } from './gpu-sources.js';
-import { halfToFloat } from './gpu-build.js';
+import { halfToFloat } from './gpu-inputs.js';
 
 // The builders' texture formats by WebGL2's names. WebGPU has no RGB float format: RGB texels
 // (the colour map) are stored RGBA, 'rgb32float' telling upload to pad them.
