@@ -39,8 +39,9 @@ export function colourTableBuilder(px, table, resolution, weights = tableWeights
   }
   const x = { weights: px.texture(gl.RGBA32F, rx, gx.groups, { data: gx.weights }),
               band: px.texture(gl.RG32F, 1, gx.groups, { data: gx.band }) };
-  const y = gy && { weights: px.texture(gl.RGBA32F, ry, gy.groups, { data: gy.weights }),
-                    band: px.texture(gl.RG32F, 1, gy.groups, { data: gy.band }) };
+  // A square map's equal ladders share one weights object (tableWeights): one upload serves both.
+  const y = gy && (gy === gx ? x : { weights: px.texture(gl.RGBA32F, ry, gy.groups, { data: gy.weights }),
+                                     band: px.texture(gl.RG32F, 1, gy.groups, { data: gy.band }) });
   // The map is only read (texelFetch): RGB32F takes the texels as they come, no RGBA copy.
   const map = px.texture(gl.RGB32F, rx, ry);
   const along = y && px.texture(gl.RGBA32F, rx, height);
@@ -79,7 +80,7 @@ export function colourTableBuilder(px, table, resolution, weights = tableWeights
     return texture;
   }
   function dispose() {
-    for (const t of [map, along, texture, ...planes, ...(planesY || []), x.weights, x.band, y?.weights, y?.band]) if (t) px.remove(t);
+    for (const t of new Set([map, along, texture, ...planes, ...(planesY || []), x.weights, x.band, y?.weights, y?.band])) if (t) px.remove(t);
   }
   return { texture, width, height, build, dispose };
 }
