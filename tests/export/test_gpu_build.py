@@ -28,6 +28,10 @@ FLOOR_DB = 60.0
 #: float32, raw .bin files, every texture: what the GPU build must give back.
 SETTINGS = replace(DEFAULT, moments="float32", table="float32", compress=False, covariance="always")
 GPU = replace(DEFAULT, gpu_build=True)
+#: The compared GPU builds store the covariance too, so that it is built and checked on every preset.
+GPU_COV = replace(GPU, covariance="always")
+#: A default bake of a diagonal two-noise preset (no covariance stored): the build makes none.
+NO_COV = "camo"
 
 PAGE = """<!doctype html>
 <meta charset="utf-8">
@@ -65,9 +69,11 @@ def site(tmp_path_factory):
     (root / "index.html").write_text(PAGE)
     for name in PRESET_NAMES:
         pattern = load_preset(name, SIDE)
-        gpu = write_bake(pattern, root / name / "gpu", settings=GPU)
+        gpu = write_bake(pattern, root / name / "gpu", settings=GPU_COV)
         assert not any(f.startswith(("moments", "covariance", "colour_table")) for f in gpu.files), gpu.files
         write_bake(gpu_build_pattern(pattern)[0], root / name / "bake", settings=SETTINGS)
+    auto = write_bake(load_preset(NO_COV, SIDE), root / "auto" / "gpu", settings=GPU)
+    assert auto.manifest["channels"] == 2 and "covariance" not in auto.manifest["layout"]
     return root
 
 
@@ -86,7 +92,8 @@ def _bin(bake: Path, entry: dict) -> np.ndarray:
     return np.fromfile(bake / entry["bin"], np.float32).reshape(entry["shape"])
 
 
-def assert_matches_the_bake(res: dict, bake: Path, name: str, worst: dict) -> None:
+def assert_matches_the_bake(res: dict, bake: Path, name: str, worst: dict,
+                            textures=("moments", "covariance")) -> None:
     """A page's built textures (``res``: base64 float32 RGBA levels, as the pages here read
     them back) against the reference bake's ``.bin`` files, each level >= FLOOR_DB; ``worst``
     gets the lowest dB per (preset, texture)."""
@@ -95,7 +102,7 @@ def assert_matches_the_bake(res: dict, bake: Path, name: str, worst: dict) -> No
     # The page's examples are float32: ē to their rounding, against the noise's spread.
     np.testing.assert_allclose(res["mean"], manifest["noise"]["mean"], rtol=0,
                                atol=1e-6 * max(manifest["noise"]["std"]))
-    for tex in ("moments", "covariance"):
+    for tex in textures:
         want = [_bin(bake, files[f"{tex}_l{lv}"]) for lv in range(manifest["levels"]) if f"{tex}_l{lv}" in files]
         assert len(res[tex]) == len(want), (name, tex)
         if not want:   # one noise: no covariance
@@ -121,6 +128,11 @@ def every_preset_matches_the_bake(page, site, label: str, check) -> None:
         res = page.evaluate("(n) => window.build(n)", name)
         check(name, res)
         assert_matches_the_bake(res, site / name / "bake", name, worst)
+    # A bake that stores no covariance: the build draws none, and the same moments and table.
+    res = page.evaluate("(n) => window.build(n)", "auto")
+    check(NO_COV, res)
+    assert res["covariance"] == [], "a bake without a covariance pyramid built one"
+    assert_matches_the_bake(res, site / NO_COV / "bake", f"{NO_COV} (no covariance)", worst, textures=("moments",))
     print(f"GPU build on {label}, {SIDE}² examples, worst level per texture (dB): "
           + ", ".join(f"{n}/{t} {d:.1f}" for (n, t), d in worst.items()))
 

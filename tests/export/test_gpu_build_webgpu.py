@@ -18,7 +18,7 @@ import pytest
 from test_bake_example_page import _query
 from test_bake_targets import _tool
 from test_bake_webgpu_page import _open
-from test_gpu_build import GPU, SETTINGS, SIDE, every_preset_matches_the_bake
+from test_gpu_build import GPU, GPU_COV, NO_COV, SETTINGS, SIDE, every_preset_matches_the_bake
 from webgpu import assert_valid_wgsl
 
 from micropatterns.bench.browser import WEBGPU_FLAGS
@@ -75,8 +75,9 @@ def site(tmp_path_factory):
     (root / "index.html").write_text(PAGE)
     for name in PRESET_NAMES:
         pattern = load_preset(name, SIDE)
-        write_bake(pattern, root / name / "gpu", settings=GPU, targets=TARGETS)
+        write_bake(pattern, root / name / "gpu", settings=GPU_COV, targets=TARGETS)
         write_bake(gpu_build_pattern(pattern)[0], root / name / "bake", settings=SETTINGS)
+    write_bake(load_preset(NO_COV, SIDE), root / "auto" / "gpu", settings=GPU, targets=TARGETS)
     return root
 
 

@@ -40,9 +40,14 @@ export function gpuBuild(gl, manifest, { examples, colormap, mean = null }) {
   return withSamplers(gl, pyr, builder.build(colormap), builder, px);
 }
 
-/** The manifest's pyramids of the examples (gpuBuild, loadGpuBuild and the WebGPU build read the manifest alike). */
+/**
+ * The manifest's pyramids of the examples (gpuBuild, loadGpuBuild and the WebGPU build read the
+ * manifest alike): the covariance only where the bake stores one (its layout names it, as
+ * write_bake decides: the correlated filter or --covariance always).
+ */
 export const pyramidsOf = (px, manifest, examples, mean = null) => buildPyramids(px, examples,
-  { side: manifest.example_side, form: manifest.noise.moment_form, sharpen: manifest.noise.sharpened, mean });
+  { side: manifest.example_side, form: manifest.noise.moment_form, sharpen: manifest.noise.sharpened, mean,
+    covariance: 'covariance' in manifest.layout });
 /** The manifest's colour table builder (its weights made here unless given: gpu-weights.js's tableWeights). */
 export const tableBuilderOf = (px, manifest, weights) => colourTableBuilder(px, manifest.colour_table, manifest.colormap.resolution, weights);
 
