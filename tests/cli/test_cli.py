@@ -200,6 +200,17 @@ def test_bench_preset_needs_first_frame(capsys):
     assert "--first-frame" in err and "Traceback" not in err
 
 
+def test_bench_link_needs_first_frame_and_a_rate(capsys):
+    # --link throttles only the first-frame bench's downloads: elsewhere it would be ignored silently.
+    assert cli.main(["bench", "--link", "50"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--first-frame" in err and "Traceback" not in err and len(err.splitlines()) == 1
+    for bad in ("0", "-5", "inf", "fast"):
+        assert cli.main(["bench", "--first-frame", "--link", bad]) == 2
+        err = capsys.readouterr().err.strip()
+        assert "--link" in err and "Traceback" not in err and len(err.splitlines()) == 1, err
+
+
 def test_bench_quick_writes_json(tmp_path, capsys):
     path = tmp_path / "sub" / "bench.json"
     assert cli.main(["bench", "--quick", "--json", str(path)]) == 0

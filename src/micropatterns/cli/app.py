@@ -44,6 +44,7 @@ from .options import (
     FOOTPRINT,
     footprint_list,
     pattern_from_args,
+    positive_float,
 )
 from .phasor import add_phasor_arguments, evaluate_command as evaluate_phasor, wants_phasor
 from .render import add_render_parser
@@ -120,6 +121,8 @@ def cmd_bench(args) -> None:
                          "without --precompute, --backend, --mesh, --phasor, --frontier and --three")
     if args.preset is not None and not args.first_frame:
         raise UsageError("bench --preset picks the pattern of the first-frame bench: add --first-frame")
+    if args.link is not None and not args.first_frame:
+        raise UsageError("bench --link throttles the first-frame bench's downloads: add --first-frame")
     if args.mesh and (args.backend != "gpu" or args.phasor or args.frontier):
         raise UsageError("bench --mesh times the GPU's mesh mappings: use it with --backend gpu, alone")
     if args.three is not None:
@@ -133,7 +136,8 @@ def cmd_bench(args) -> None:
         if given:
             check_output_file(path, option, force=args.force)
     if args.first_frame:
-        result = run_first_frame_bench(preset=args.preset or "camo", quick=args.quick, progress=_bench_lines(args))
+        result = run_first_frame_bench(preset=args.preset or "camo", quick=args.quick, link_mbit=args.link,
+                                       progress=_bench_lines(args))
         print(format_first_frame_bench(result))
     elif args.precompute:
         result = run_precompute_bench(quick=args.quick, progress=not args.quiet)
@@ -332,6 +336,9 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--preset", choices=PRESET_NAMES, default=None, metavar="NAME",
                     help="with --first-frame: the preset baked instead of camo, at 1024² (one of "
                          + ", ".join(PRESET_NAMES) + ")")
+    be.add_argument("--link", type=positive_float, default=None, metavar="MBIT",
+                    help="with --first-frame: each load's downloads throttled to MBIT megabits per second "
+                         "(default: none, served from 127.0.0.1)")
     be.add_argument("--precompute", action="store_true",
                     help="the stages of camo's build and bake (Gaussianisation, pyramids, colour table, encoding; "
                          "1024² examples, 256² map) and the viewer's re-bake of a 512² design's noise edit")
