@@ -14,7 +14,7 @@
 // one reader, or --covariance always), covariance R (C12), every level stored (never a GPU
 // mipmap). Without it the passes draw into the moments alone: the cross moment is neither
 // stored nor kept in the raw levels (one R32F target fewer a pass: the pyramids took 96 ms
-// against 111 ms, camo 1024², medians of 5 builds in one page).
+// against 111 ms, camo 1024², medians of 5 builds in one page, each pass read back).
 
 import { GLSL } from './gpu-sources.js';
 
