@@ -83,7 +83,7 @@ export function psi(z) {
   if (z < -8.5) return 0;
   if (z > 8.5) return z;
   const a = Math.abs(z), y = a * Math.SQRT1_2;
-  if (y <= 0.46875) return z * (0.5 + 0.5 * erfSmall(z * Math.SQRT1_2)) + INV_SQRT_2PI * Math.exp(-0.5 * z * z);
+  if (y <= 0.46875) return z * ndtr(z) + INV_SQRT_2PI * Math.exp(-0.5 * z * z);   // (ndtr's own central range)
   const m = Math.exp(-0.5 * z * z) * (INV_SQRT_2PI - 0.5 * a * erfcScaled(y));   // Ψ(-a)
   return z < 0 ? m : z + m;
 }
